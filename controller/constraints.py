@@ -1,0 +1,135 @@
+"""Constraint shapes: the limits ``kc(t)`` of ``|x_i(t)| < kc_i(t)`` and the regions they describe.
+
+A shape gives ``kc``, ``kc_dot`` and ``kc_ddot`` (Assumption 3) and says whether a point lies in the
+region as a user states it. The two need not coincide: the ellipse-derived limits of eq. (41) bound
+``x`` by a box that changes with ``xd(t)``, not by the ellipse itself.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from controller.references import ReferenceSample
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ConstraintSample:
+    """``kc``, ``kc_dot`` and ``kc_ddot`` at one or many times, each of shape ``(..., 2)``."""
+
+    kc: Array
+    kc_dot: Array
+    kc_ddot: Array
+
+
+class Constraint(abc.ABC):
+    """Position constraint ``|x_i(t)| < kc_i(t)``, i = 1, 2."""
+
+    @abc.abstractmethod
+    def limits(self, t: ArrayLike, reference: ReferenceSample) -> ConstraintSample:
+        """``kc(t)`` and its first two derivatives; ``reference`` is ``xd`` at the same times."""
+
+    @abc.abstractmethod
+    def bound(self) -> Array:
+        """Constants ``C_i`` of Assumption 3, ``kc_i(t) <= C_i`` for all ``t``."""
+
+    @abc.abstractmethod
+    def region_contains(self, x: ArrayLike, t: ArrayLike) -> NDArray[np.bool_]:
+        """Whether ``x`` lies in the region as stated by the user, at time ``t``."""
+
+    def max_rate(self) -> float:
+        """Largest angular rate of ``kc(t)`` of its own, in rad/s (0 when it has none)."""
+        return 0.0
+
+
+@dataclass(frozen=True)
+class StaticBox(Constraint):
+    """Rectangle ``|x_i| < kc_i`` with constant limits, Section IV-A (paper: ``kc_i = 0.15`` m)."""
+
+    half_width: tuple[float, float] = (0.15, 0.15)
+
+    def limits(self, t: ArrayLike, reference: ReferenceSample) -> ConstraintSample:
+        kc = np.broadcast_to(np.asarray(self.half_width, dtype=float), reference.xd.shape)
+        zero = np.zeros_like(kc)
+        return ConstraintSample(kc=kc.copy(), kc_dot=zero, kc_ddot=zero.copy())
+
+    def bound(self) -> Array:
+        return np.asarray(self.half_width, dtype=float)
+
+    def region_contains(self, x: ArrayLike, t: ArrayLike) -> NDArray[np.bool_]:
+        inside: NDArray[np.bool_] = np.all(np.abs(x) < np.asarray(self.half_width), axis=-1)
+        return inside
+
+
+@dataclass(frozen=True)
+class EllipseConstraint(Constraint):
+    """Dynamic limits of eq. (41), ``kc_i(t) = a_i sqrt(1 - xd_j(t)^2 / a_j^2)``, ``j != i``.
+
+    The stated region is the ellipse ``x1^2/a1^2 + x2^2/a2^2 < 1`` (paper: ``a = (0.2, 0.15)``).
+    The limit on ``x_i`` is the half-chord of the ellipse at the reference's other coordinate, so
+    the box ``|x_i| < kc_i(t)`` pokes out of the ellipse at its corners.
+    """
+
+    semi_axes: tuple[float, float] = (0.2, 0.15)
+
+    def limits(self, t: ArrayLike, reference: ReferenceSample) -> ConstraintSample:
+        a = np.asarray(self.semi_axes, dtype=float)
+        a_other = a[::-1]
+        y, y_dot, y_ddot = (s[..., ::-1] for s in (reference.xd, reference.xd_dot, reference.xd_ddot))
+        s = 1.0 - y**2 / a_other**2
+        s_dot = -2.0 * y * y_dot / a_other**2
+        s_ddot = -2.0 * (y_dot**2 + y * y_ddot) / a_other**2
+        root = np.sqrt(np.maximum(s, 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kc_dot = a * s_dot / (2.0 * root)
+            kc_ddot = a * (s_ddot / (2.0 * root) - s_dot**2 / (4.0 * root**3))
+        return ConstraintSample(kc=a * root, kc_dot=kc_dot, kc_ddot=kc_ddot)
+
+    def bound(self) -> Array:
+        return np.asarray(self.semi_axes, dtype=float)
+
+    def region_contains(self, x: ArrayLike, t: ArrayLike) -> NDArray[np.bool_]:
+        inside: NDArray[np.bool_] = (
+            np.sum((np.asarray(x) / np.asarray(self.semi_axes)) ** 2, axis=-1) < 1.0
+        )
+        return inside
+
+
+@dataclass(frozen=True)
+class BreathingBox(Constraint):
+    """Smooth time-varying box ``kc_i(t) = mean_i + amplitude_i sin(rate_i t + phase_i)``.
+
+    Positive for all time when ``amplitude_i < mean_i``.
+    """
+
+    mean: tuple[float, float] = (0.15, 0.15)
+    amplitude: tuple[float, float] = (0.01, 0.01)
+    rate: tuple[float, float] = (0.3, 0.2)
+    phase: tuple[float, float] = (0.0, 0.0)
+
+    def limits(self, t: ArrayLike, reference: ReferenceSample) -> ConstraintSample:
+        t = np.asarray(t, dtype=float)[..., None]
+        amp, rate = np.asarray(self.amplitude), np.asarray(self.rate)
+        angle = rate * t + np.asarray(self.phase)
+        sin, cos = np.sin(angle), np.cos(angle)
+        return ConstraintSample(
+            kc=np.asarray(self.mean) + amp * sin,
+            kc_dot=amp * rate * cos,
+            kc_ddot=-amp * rate**2 * sin,
+        )
+
+    def bound(self) -> Array:
+        return np.asarray(self.mean) + np.abs(np.asarray(self.amplitude))
+
+    def region_contains(self, x: ArrayLike, t: ArrayLike) -> NDArray[np.bool_]:
+        kc = self.limits(t, ReferenceSample(*(np.zeros(2),) * 3)).kc
+        inside: NDArray[np.bool_] = np.all(np.abs(x) < kc, axis=-1)
+        return inside
+
+    def max_rate(self) -> float:
+        return float(np.max(np.abs(self.rate)))

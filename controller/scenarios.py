@@ -1,0 +1,215 @@
+"""Scenarios: everything that defines one closed-loop run, checked against the paper's assumptions.
+
+A :class:`Scenario` refuses, when it is built, any value that breaks an assumption of the paper or
+that no run could use, with a :class:`~controller.errors.ScenarioError` naming the assumption and
+the offending value. :func:`paper_static` and :func:`paper_dynamic` are Sections IV-A and IV-B.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controller.blf import LAWS, Gains
+from controller.constraints import Constraint, ConstraintSample, EllipseConstraint, StaticBox
+from controller.errors import ScenarioError
+from controller.references import Circle, Reference, ReferenceSample
+from controller.robot import Robot
+
+Array = NDArray[np.float64]
+
+#: Samples per period of the fastest rate in a scenario when its assumptions are checked over time.
+SAMPLES_PER_PERIOD = 400
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run: robot, initial state, constraint, reference, gains, law and horizon.
+
+    Parameters
+    ----------
+    robot
+        The true plant, with the robot's base position in the task frame.
+    theta_hat0
+        Initial parameter estimate ``theta_hat(0)`` for ``[m1, m2]``.
+    initial_position, initial_velocity
+        End-effector position ``x(0)`` and velocity ``xdot(0)`` in the task frame.
+    elbow
+        Branch of the inverse kinematics for the initial configuration: ``+1`` for ``q2 > 0``,
+        ``-1`` for ``q2 < 0``. The region holds no singularity, so the branch is kept for the run.
+    constraint, reference
+        Limits ``kc(t)`` and desired trajectory ``xd(t)``.
+    gains
+        ``lambda, Gamma, Kv, Kz``.
+    law
+        Name of the adaptation law, a key of :data:`controller.blf.LAWS`.
+    horizon
+        Simulated time in s.
+    singularity_margin
+        Smallest ``|sin q2|`` allowed anywhere in the region (Assumption 1): ``|det J| =
+        l1 l2 |sin q2|``, so this floor keeps ``J^-1`` and hence ``Mx``, ``Cx`` well conditioned.
+
+    Raises
+    ------
+    ScenarioError
+        If any assumption of the paper is broken, naming it and the offending value.
+    """
+
+    robot: Robot = field(default_factory=Robot)
+    theta_hat0: tuple[float, float] = (0.0, 0.0)
+    initial_position: tuple[float, float] = (0.0, 0.0)
+    initial_velocity: tuple[float, float] = (0.0, 0.0)
+    elbow: int = 1
+    constraint: Constraint = field(default_factory=StaticBox)
+    reference: Reference = field(default_factory=Circle)
+    gains: Gains = field(default_factory=Gains)
+    law: str = "paper"
+    horizon: float = 30.0
+    singularity_margin: float = 0.05
+
+    def __post_init__(self) -> None:
+        _check_values(self)
+        _check_assumptions(self)
+
+    def replace(self, **changes: object) -> Scenario:
+        """A copy with some fields changed, checked again."""
+        return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
+
+    def time_grid(self) -> Array:
+        """The times at which the assumptions that hold over time are checked."""
+        rate = max(self.reference.max_rate(), self.constraint.max_rate(), 1e-9)
+        periods = self.horizon * rate / (2 * math.pi)
+        count = int(min(max(2001, SAMPLES_PER_PERIOD * periods), 200_001))
+        return np.linspace(0.0, self.horizon, count)
+
+    def signals_at(self, t: Array) -> tuple[ReferenceSample, ConstraintSample]:
+        """``xd`` and ``kc`` with their derivatives at ``t``."""
+        reference = self.reference.sample(t)
+        return reference, self.constraint.limits(t, reference)
+
+
+def _numbers(value: object, path: str) -> list[tuple[str, float]]:
+    """Every number in a (nested) scenario value, with a dotted path naming it."""
+    if isinstance(value, bool | str):
+        return []
+    if isinstance(value, int | float):
+        return [(path, float(value))]
+    if isinstance(value, tuple | list):
+        return [n for i, v in enumerate(value) for n in _numbers(v, f"{path}[{i}]")]
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return [
+            n for f in dataclasses.fields(value) for n in _numbers(getattr(value, f.name), f"{path}.{f.name}")
+        ]
+    return []
+
+
+def _check_values(s: Scenario) -> None:
+    for name, number in _numbers(s, "scenario"):
+        if not math.isfinite(number):
+            raise ScenarioError("finite values", f"{name} = {number}")
+    positive = {
+        "robot.m1": s.robot.m1,
+        "robot.m2": s.robot.m2,
+        "robot.l1": s.robot.l1,
+        "robot.l2": s.robot.l2,
+        "gains.lam": s.gains.lam,
+        "horizon": s.horizon,
+        "singularity_margin": s.singularity_margin,
+        **{f"gains.{g}[{i}]": getattr(s.gains, g)[i] for g in ("Gamma", "Kv", "Kz") for i in (0, 1)},
+    }
+    for name, number in positive.items():
+        if not number > 0:
+            raise ScenarioError("positive masses, lengths, gains and horizon", f"{name} = {number}")
+    if s.elbow not in (1, -1):
+        raise ScenarioError("elbow branch", f"elbow must be +1 or -1, got {s.elbow!r}")
+    if s.law not in LAWS:
+        raise ScenarioError("adaptation law", f"unknown law {s.law!r}; known: {sorted(LAWS)}")
+
+
+def _worst(margin: Array) -> tuple[int, int]:
+    """Time index and axis of the smallest margin over a ``(time, axis)`` grid."""
+    k, axis = np.unravel_index(int(np.argmin(margin)), margin.shape)
+    return int(k), int(axis)
+
+
+def _check_assumptions(s: Scenario) -> None:
+    t = s.time_grid()
+    reference, limits = s.signals_at(t)
+    k, i = _worst(limits.kc)
+    if not limits.kc[k, i] > 0:
+        raise ScenarioError("Assumption 3", f"kc_{i + 1}(t={t[k]:.4g}) = {limits.kc[k, i]:.6g} <= 0")
+    for name, values in (("kc_dot", limits.kc_dot), ("kc_ddot", limits.kc_ddot)):
+        if not np.all(np.isfinite(values)):
+            raise ScenarioError("Assumption 3", f"{name} is not finite on [0, {s.horizon}]")
+    inside = limits.kc - np.abs(reference.xd)
+    k, i = _worst(inside)
+    if not inside[k, i] > 0:
+        raise ScenarioError(
+            "Assumption 2",
+            f"the reference leaves the region: |xd_{i + 1}(t={t[k]:.4g})| = "
+            f"{abs(reference.xd[k, i]):.6g} >= kc_{i + 1} = {limits.kc[k, i]:.6g}",
+        )
+    _check_workspace(s)
+    x0 = np.asarray(s.initial_position, dtype=float)
+    kc0 = limits.kc[0]
+    if not np.all(np.abs(x0) < kc0):
+        axis = int(np.argmin(kc0 - np.abs(x0))) + 1
+        raise ScenarioError(
+            "condition (33)",
+            f"|x_{axis}(0)| = {abs(x0[axis - 1]):.6g} is not below kc_{axis}(0) = {kc0[axis - 1]:.6g}",
+        )
+
+
+def _check_workspace(s: Scenario) -> None:
+    """Assumption 1 over the whole region ``|x_i| <= C_i``, not only at the start.
+
+    ``cos q2`` grows with the distance ``r`` from the base, so its extremes over the box are at
+    the nearest point and the farthest corner; the arm reaches the box without a singularity iff
+    ``|cos q2| <= sqrt(1 - margin^2)`` at both.
+    """
+    robot = s.robot
+    bound = s.constraint.bound()
+    base = np.asarray(robot.base, dtype=float)
+    nearest = np.clip(base, -bound, bound)
+    corners = np.array([[sx * bound[0], sy * bound[1]] for sx in (-1, 1) for sy in (-1, 1)])
+    farthest = corners[np.argmax(np.sum((corners - base) ** 2, axis=1))]
+    limit = math.sqrt(1.0 - min(s.singularity_margin, 1.0) ** 2)
+    for point, what in ((nearest, "nearest"), (farthest, "farthest")):
+        c2 = float(robot.elbow_cosine(point))
+        if abs(c2) > limit:
+            state = "out of reach" if abs(c2) > 1 else "singular or too close to a singularity"
+            raise ScenarioError(
+                "Assumption 1",
+                f"the region |x_i| <= {tuple(bound.tolist())} holds a point {state} for base "
+                f"{robot.base}: at its {what} point {tuple(point.tolist())}, "
+                f"cos q2 = {c2:.4f} (|sin q2| must be >= {s.singularity_margin})",
+            )
+
+
+def paper_static(**changes: object) -> Scenario:
+    """Section IV-A: the circle (40) inside the static box ``|x_i| < 0.15`` m.
+
+    Paper values: ``m = (1.5, 1.0)`` kg, ``l = (0.3, 0.3)`` m, ``lambda = 1``, ``Gamma = I``,
+    ``Kv = I``, ``Kz = 4 I``, end-effector at rest at the origin. Choices the paper leaves open:
+
+    - base at ``(0, -0.35)`` m: the box is reachable with ``|sin q2| >= 0.62`` everywhere in it
+      (and in the ellipse's box of Section IV-B), so Assumption 1 holds with a wide margin;
+    - ``theta_hat(0) = (0, 0)``: no prior knowledge of the masses;
+    - elbow branch ``+1`` (``q2 > 0``);
+    - horizon 30 s: more than two periods of the circle (period ``4 pi`` s).
+
+    Any field can be overridden by keyword.
+    """
+    return Scenario(**changes)  # type: ignore[arg-type]
+
+
+def paper_dynamic(**changes: object) -> Scenario:
+    """Section IV-B: the circle (40) under the ellipse-derived limits (41), ``a = (0.2, 0.15)`` m.
+
+    The choices left open by the paper are those of :func:`paper_static`.
+    """
+    return Scenario(**{"constraint": EllipseConstraint(), **changes})  # type: ignore[arg-type]

@@ -1,0 +1,22 @@
+"""Shared fixtures and Hypothesis settings profiles (dev, ci, thorough, replay)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, settings
+
+_slow = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
+settings.register_profile("dev", max_examples=25, **_slow)
+settings.register_profile("ci", max_examples=25, derandomize=True, print_blob=True, **_slow)
+settings.register_profile("thorough", max_examples=1000, **_slow)
+settings.register_profile("replay", max_examples=1, **_slow)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded generator, so that random-state tests are reproducible."""
+    return np.random.default_rng(20261214)

@@ -1,0 +1,336 @@
+"""The fast path: a compiled closed-loop right-hand side and an adaptive Dormand-Prince 5(4) integrator.
+
+This is a second, independent implementation of the plant and controller of ``controller/``,
+written in scalar form for numba. ``tests/verification`` checks it against ``controller`` state
+by state and trajectory by trajectory. A scenario reaches it packed into flat arrays by
+:func:`pack`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from controller import LAWS, BreathingBox, Circle, EllipseConstraint, Lissajous, Scenario, StaticBox
+
+Array = NDArray[np.float64]
+
+COMPLETED, BARRIER_REACHED, DIVERGED, BUDGET_EXHAUSTED = 0, 1, 2, 3
+_OK, _OUTSIDE, _NONFINITE = 0, 1, 2
+_BOX, _ELLIPSE = 0, 1
+
+
+def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
+    """Flatten a scenario into ``(plant and gains, reference, constraint kind, constraint)``.
+
+    Both reference families become per-axis sinusoids ``xd_i = c_i + A_i sin(w_i t + phi_i)``;
+    the static box is a breathing box of zero amplitude.
+
+    Raises
+    ------
+    TypeError
+        For a reference or constraint type the fast path does not know.
+    """
+    r, g = scenario.robot, scenario.gains
+    params = np.array(
+        [r.m1, r.m2, r.l1, r.l2, *r.base, g.lam, *g.Gamma, *g.Kv, *g.Kz, LAWS[scenario.law].sign]
+    )
+    ref = scenario.reference
+    if isinstance(ref, Circle):
+        phase = ref.phase + math.pi / 2
+        reference = np.array(
+            [*ref.center, ref.radius, ref.radius, ref.rate, ref.rate, phase, ref.phase]
+        )
+    elif isinstance(ref, Lissajous):
+        reference = np.array([*ref.center, *ref.amplitude, *ref.rate, *ref.phase])
+    else:
+        raise TypeError(f"the fast path has no kernel for reference {type(ref).__name__}")
+    con = scenario.constraint
+    if isinstance(con, StaticBox):
+        kind, constraint = _BOX, np.array([*con.half_width, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    elif isinstance(con, BreathingBox):
+        kind, constraint = _BOX, np.array([*con.mean, *con.amplitude, *con.rate, *con.phase])
+    elif isinstance(con, EllipseConstraint):
+        kind, constraint = _ELLIPSE, np.array(con.semi_axes, dtype=float)
+    else:
+        raise TypeError(f"the fast path has no kernel for constraint {type(con).__name__}")
+    return params, reference, kind, constraint
+
+
+@numba.njit(cache=True, inline="always")
+def _sinusoid(t: float, c: float, a: float, w: float, phi: float) -> tuple[float, float, float]:
+    s, co = math.sin(w * t + phi), math.cos(w * t + phi)
+    return c + a * s, a * w * co, -a * w * w * s
+
+
+@numba.njit(cache=True, inline="always")
+def _ellipse_limit(
+    a: float, b: float, y: float, yd: float, ydd: float
+) -> tuple[float, float, float]:
+    """``kc = a sqrt(1 - y^2/b^2)`` of eq. (41) and its derivatives along ``y(t)``."""
+    s = 1.0 - y * y / (b * b)
+    if not s > 0.0:
+        return 0.0, 0.0, 0.0
+    sd = -2.0 * y * yd / (b * b)
+    sdd = -2.0 * (yd * yd + y * ydd) / (b * b)
+    root = math.sqrt(s)
+    return a * root, a * sd / (2.0 * root), a * (sdd / (2.0 * root) - sd * sd / (4.0 * s * root))
+
+
+@numba.njit(cache=True, inline="always")
+def _axis(
+    x: float,
+    xdot: float,
+    kc: float,
+    kcd: float,
+    kcdd: float,
+    r: float,
+    rd: float,
+    rdd: float,
+    lam: float,
+    kz: float,
+) -> tuple[bool, float, float, float, float]:
+    """One axis of eqs. (12)-(20), (26), (31): ``(inside, xi, alpha, alpha_dot, g)``."""
+    ka, kb = kc + r, kc - r
+    kad, kbd = kcd + rd, kcd - rd
+    kadd, kbdd = kcdd + rdd, kcdd - rdd
+    z, zd = x - r, xdot - rd
+    if z > 0.0:
+        k, kd = kb, kbd
+    else:
+        k, kd = ka, kad
+    xi = z / k
+    if not (ka > 0.0 and kb > 0.0 and abs(xi) < 1.0):
+        return False, xi, 0.0, 0.0, 0.0
+    ra, rb = kad / ka, kbd / kb
+    s = math.sqrt(ra * ra + rb * rb + lam)
+    sd = (ra * (kadd / ka - ra * ra) + rb * (kbdd / kb - rb * rb)) / s
+    alpha = -kz * z**3 / (k * k) + rd - z * s
+    alpha_dot = (
+        -3.0 * kz * z * z * zd / (k * k) + 2.0 * kz * z**3 * kd / k**3 + rdd - zd * s - z * sd
+    )
+    g = -xi / (k * (1.0 - xi * xi))
+    return True, xi, alpha, alpha_dot, g
+
+
+@numba.njit(cache=True)
+def rhs(
+    t: float, y: Array, params: Array, reference: Array, kind: int, constraint: Array, dy: Array
+) -> int:
+    """Closed-loop derivative of ``y = [q, qdot, theta_hat]`` into ``dy``; returns a status.
+
+    ``_OUTSIDE`` when some ``|xi_i| >= 1`` (the controller is undefined there), ``_NONFINITE``
+    when a derivative is not finite, else ``_OK``.
+    """
+    m1, m2, l1, l2, bx, by = params[0], params[1], params[2], params[3], params[4], params[5]
+    lam = params[6]
+    q1, q2, w1, w2, th1, th2 = y[0], y[1], y[2], y[3], y[4], y[5]
+    s1, c1 = math.sin(q1), math.cos(q1)
+    s2, c2 = math.sin(q2), math.cos(q2)
+    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    w12 = w1 + w2
+    x1 = bx + l1 * c1 + l2 * c12
+    x2 = by + l1 * s1 + l2 * s12
+    j11, j12 = -l1 * s1 - l2 * s12, -l2 * s12
+    j21, j22 = l1 * c1 + l2 * c12, l2 * c12
+    jd11, jd12 = -l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12
+    jd21, jd22 = -l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12
+    det = j11 * j22 - j12 * j21
+    xdot1 = j11 * w1 + j12 * w2
+    xdot2 = j21 * w1 + j22 * w2
+
+    r1, rd1, rdd1 = _sinusoid(t, reference[0], reference[2], reference[4], reference[6])
+    r2, rd2, rdd2 = _sinusoid(t, reference[1], reference[3], reference[5], reference[7])
+    if kind == _BOX:
+        kc1, kcd1, kcdd1 = _sinusoid(t, constraint[0], constraint[2], constraint[4], constraint[6])
+        kc2, kcd2, kcdd2 = _sinusoid(t, constraint[1], constraint[3], constraint[5], constraint[7])
+    else:
+        kc1, kcd1, kcdd1 = _ellipse_limit(constraint[0], constraint[1], r2, rd2, rdd2)
+        kc2, kcd2, kcdd2 = _ellipse_limit(constraint[1], constraint[0], r1, rd1, rdd1)
+
+    in1, _, a1, ad1, g1 = _axis(x1, xdot1, kc1, kcd1, kcdd1, r1, rd1, rdd1, lam, params[11])
+    in2, _, a2, ad2, g2 = _axis(x2, xdot2, kc2, kcd2, kcdd2, r2, rd2, rdd2, lam, params[12])
+    if not (in1 and in2):
+        return _OUTSIDE
+    v1, v2 = xdot1 - a1, xdot2 - a2
+
+    # Regressor psi(alpha_dot, alpha, x, xdot) = J^-T [A u, B u + B_C w], see Robot.regressor.
+    wa1 = (j22 * a1 - j12 * a2) / det
+    wa2 = (j11 * a2 - j21 * a1) / det
+    e1 = ad1 - (jd11 * wa1 + jd12 * wa2)
+    e2 = ad2 - (jd21 * wa1 + jd22 * wa2)
+    u1 = (j22 * e1 - j12 * e2) / det
+    u2 = (j11 * e2 - j21 * e1) / det
+    b11 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2
+    b12 = l2 * l2 + l1 * l2 * c2
+    b22 = l2 * l2
+    h = l1 * l2 * s2
+    p1 = l1 * l1 * u1  # A u = (l1^2 u1, 0)
+    n1 = b11 * u1 + b12 * u2 + h * (-w2 * wa1 - w12 * wa2)
+    n2 = b12 * u1 + b22 * u2 + h * w1 * wa1
+    psi11, psi21 = j22 * p1 / det, -j12 * p1 / det
+    psi12, psi22 = (j22 * n1 - j21 * n2) / det, (j11 * n2 - j12 * n1) / det
+
+    f1 = -params[9] * v1 + psi11 * th1 + psi12 * th2 + g1
+    f2 = -params[10] * v2 + psi21 * th1 + psi22 * th2 + g2
+    tau1 = j11 * f1 + j21 * f2
+    tau2 = j12 * f1 + j22 * f2
+
+    # Plant (39): M qddot = tau - C qdot with the true masses.
+    m11 = m1 * l1 * l1 + m2 * b11
+    m12 = m2 * b12
+    m22 = m2 * b22
+    rhs1 = tau1 - m2 * h * (-w2 * w1 - w12 * w2)
+    rhs2 = tau2 - m2 * h * w1 * w1
+    mdet = m11 * m22 - m12 * m12
+    dy[0] = w1
+    dy[1] = w2
+    dy[2] = (m22 * rhs1 - m12 * rhs2) / mdet
+    dy[3] = (m11 * rhs2 - m12 * rhs1) / mdet
+    sign = params[13]
+    dy[4] = sign * params[7] * (psi11 * v1 + psi21 * v2)
+    dy[5] = sign * params[8] * (psi12 * v1 + psi22 * v2)
+    for i in range(6):
+        if not math.isfinite(dy[i]):
+            return _NONFINITE
+    return _OK
+
+
+# Dormand-Prince 5(4) tableau (Hairer, Norsett & Wanner, Table II.5.2).
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = np.array(
+    [
+        [0, 0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+        [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+    ]
+)
+# Fifth-order weights minus fourth-order weights: the local error estimate.
+_E = np.array(
+    [71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40]
+)
+
+
+@numba.njit(cache=True)
+def _error_norm(err: Array, y: Array, y_new: Array, rtol: float, atol: float) -> float:
+    total = 0.0
+    for i in range(y.size):
+        scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+        total += (err[i] / scale) ** 2
+    return math.sqrt(total / y.size)
+
+
+@numba.njit(cache=True)
+def integrate(
+    y0: Array,
+    horizon: float,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+    max_state: float,
+) -> tuple[int, Array, Array, int, int, int]:
+    """Integrate the closed loop on ``[0, horizon]`` and keep every accepted step.
+
+    A trial step is rejected when its error estimate exceeds the tolerance or when any stage
+    leaves the barrier's domain; the step is then cut. A run ends early when the step size
+    underflows (``BARRIER_REACHED`` if the last failure was the barrier, else ``DIVERGED``), when
+    the state exceeds ``max_state`` or turns non-finite (``DIVERGED``), or after ``max_steps``
+    trial steps (``BUDGET_EXHAUSTED``).
+
+    Returns
+    -------
+    status, t, y, accepted, rejected, evaluations
+    """
+    n = y0.size
+    capacity = 1024
+    ts = np.empty(capacity)
+    ys = np.empty((capacity, n))
+    ts[0] = 0.0
+    ys[0] = y0
+    count = 1
+    k = np.zeros((7, n))
+    y = y0.copy()
+    y_stage = np.empty(n)
+    y_new = np.empty(n)
+    err = np.empty(n)
+    t = 0.0
+    evaluations = 1
+    if rhs(t, y, params, reference, kind, constraint, k[0]) != _OK:
+        return DIVERGED, ts[:count], ys[:count], 0, 0, evaluations
+
+    # Initial step from the size of the derivative (Hairer, Norsett & Wanner, II.4).
+    d0 = _error_norm(y, y, y, rtol, atol)
+    d1 = _error_norm(k[0], y, y, rtol, atol)
+    h = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    h = min(h, horizon)
+    accepted = 0
+    rejected = 0
+    status = COMPLETED
+    last_failure = _OK
+    while t < horizon:
+        if accepted + rejected >= max_steps:
+            status = BUDGET_EXHAUSTED
+            break
+        if h < 1e-14 * max(1.0, t):
+            status = BARRIER_REACHED if last_failure == _OUTSIDE else DIVERGED
+            break
+        if t + h > horizon:
+            h = horizon - t
+        stage_status = _OK
+        for s in range(1, 7):
+            for i in range(n):
+                acc = 0.0
+                for j in range(s):
+                    acc += _A[s, j] * k[j, i]
+                y_stage[i] = y[i] + h * acc
+            stage_status = rhs(t + _C[s] * h, y_stage, params, reference, kind, constraint, k[s])
+            evaluations += 1
+            if stage_status != _OK:
+                break
+        if stage_status != _OK:
+            last_failure = stage_status
+            rejected += 1
+            h *= 0.25
+            continue
+        for i in range(n):
+            y_new[i] = y_stage[i]
+            acc = 0.0
+            for j in range(7):
+                acc += _E[j] * k[j, i]
+            err[i] = h * acc
+        norm = _error_norm(err, y, y_new, rtol, atol)
+        if not norm <= 1.0:
+            last_failure = _OK
+            rejected += 1
+            h *= max(0.2, 0.9 * norm**-0.2) if math.isfinite(norm) else 0.25
+            continue
+        t = t + h
+        y[:] = y_new
+        k[0] = k[6]
+        accepted += 1
+        if count == capacity:
+            capacity *= 2
+            grown_t = np.empty(capacity)
+            grown_y = np.empty((capacity, n))
+            grown_t[:count] = ts[:count]
+            grown_y[:count] = ys[:count]
+            ts, ys = grown_t, grown_y
+        ts[count] = t
+        ys[count] = y
+        count += 1
+        if np.max(np.abs(y)) > max_state:
+            status = DIVERGED
+            break
+        h *= min(10.0, 0.9 * norm**-0.2) if norm > 0.0 else 10.0
+    return status, ts[:count], ys[:count], accepted, rejected, evaluations

@@ -1,0 +1,226 @@
+"""Simulation: a scenario in, one frozen :class:`Trace` out, by a fast or a reference path."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controller import Scenario, evaluate, initial_state
+from verification import _kernel, _reference
+
+Array = NDArray[np.float64]
+
+#: Integrators of the reference path, passed to ``scipy.integrate.solve_ivp``.
+REFERENCE_METHODS = ("DOP853", "Radau", "RK45", "BDF", "LSODA")
+
+
+class Outcome(enum.Enum):
+    """How a simulation ended."""
+
+    COMPLETED = "completed"
+    BARRIER_REACHED = "barrier reached"
+    DIVERGED = "diverged"
+    BUDGET_EXHAUSTED = "step budget exhausted"
+
+
+@dataclass(frozen=True)
+class Status:
+    """How and when a run ended, and why when it ended early."""
+
+    outcome: Outcome
+    time: float
+    reason: str
+
+    @property
+    def completed(self) -> bool:
+        """Whether the run reached the scenario's horizon."""
+        return self.outcome is Outcome.COMPLETED
+
+    def __str__(self) -> str:
+        text = f"{self.outcome.value} at t = {self.time:.6g} s"
+        return f"{text}: {self.reason}" if self.reason else text
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A closed-loop run: the scenario, how it ended, and every signal at every accepted step.
+
+    Arrays are read-only, indexed by time first; vectors have shape ``(len(t), 2)``.
+    ``V2`` uses the true parameters (eq. 24). Solver statistics: ``accepted``, ``rejected``
+    steps and right-hand-side ``evaluations``.
+    """
+
+    scenario: Scenario
+    status: Status
+    method: str
+    rtol: float
+    atol: float
+    t: Array
+    q: Array
+    qdot: Array
+    x: Array
+    xdot: Array
+    xd: Array
+    z: Array
+    xi: Array
+    ka: Array
+    kb: Array
+    kc: Array
+    alpha: Array
+    v: Array
+    theta_hat: Array
+    tau: Array
+    V1: Array
+    V2: Array
+    accepted: int
+    rejected: int
+    evaluations: int
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    method: str = "fast",
+    max_steps: int = 1_000_000,
+    max_state: float = 1e6,
+) -> Trace:
+    """Simulate the closed loop of a scenario over its horizon.
+
+    Parameters
+    ----------
+    scenario
+        What to run.
+    rtol, atol
+        Relative and absolute tolerance of the local error estimate, on the state
+        ``[q (rad), qdot (rad/s), theta_hat (kg)]``.
+    method
+        ``"fast"``: the compiled Dormand-Prince 5(4) path. Otherwise a ``solve_ivp`` method of
+        :data:`REFERENCE_METHODS` on the ``controller`` implementation (the reference path).
+    max_steps
+        Budget of trial steps (fast path) or of right-hand-side evaluations (reference path).
+    max_state
+        A state component larger than this in magnitude ends the run as diverged (fast path;
+        the reference path stops on non-finite values).
+
+    Returns
+    -------
+    Trace
+        The run up to its end; ``trace.status`` says whether it reached the horizon.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or a non-positive tolerance or budget, before anything runs.
+    """
+    if method != "fast" and method not in REFERENCE_METHODS:
+        raise ValueError(f"unknown method {method!r}; use 'fast' or one of {REFERENCE_METHODS}")
+    if not (rtol > 0 and atol > 0 and max_steps > 0 and max_state > 0):
+        raise ValueError(
+            f"tolerances and budgets must be positive: rtol={rtol}, atol={atol}, "
+            f"max_steps={max_steps}, max_state={max_state}"
+        )
+    if method == "fast":
+        params, reference, kind, constraint = _kernel.pack(scenario)
+        code, t, y, accepted, rejected, evaluations = _kernel.integrate(
+            initial_state(scenario),
+            scenario.horizon,
+            params,
+            reference,
+            kind,
+            constraint,
+            rtol,
+            atol,
+            max_steps,
+            max_state,
+        )
+        outcome = {
+            _kernel.COMPLETED: Outcome.COMPLETED,
+            _kernel.BARRIER_REACHED: Outcome.BARRIER_REACHED,
+            _kernel.DIVERGED: Outcome.DIVERGED,
+            _kernel.BUDGET_EXHAUSTED: Outcome.BUDGET_EXHAUSTED,
+        }[code]
+        reason = {
+            Outcome.COMPLETED: "",
+            Outcome.BARRIER_REACHED: "the step size underflowed: every smaller trial step left "
+            "the barrier's domain |xi_i| < 1",
+            Outcome.DIVERGED: "the state grew past max_state, turned non-finite or the step "
+            "size underflowed",
+            Outcome.BUDGET_EXHAUSTED: f"{max_steps} trial steps spent",
+        }[outcome]
+    else:
+        run = _reference.integrate(
+            scenario, method=method, rtol=rtol, atol=atol, max_evaluations=max_steps
+        )
+        t, y, evaluations, accepted = run.t, run.y, run.evaluations, run.accepted
+        rejected = -1
+        outcome = {
+            "completed": Outcome.COMPLETED,
+            "barrier": Outcome.BARRIER_REACHED,
+            "diverged": Outcome.DIVERGED,
+            "budget": Outcome.BUDGET_EXHAUSTED,
+        }[run.outcome]
+        reason = run.reason
+    return _trace(
+        scenario, outcome, reason, method, rtol, atol, t, y, accepted, rejected, evaluations
+    )
+
+
+def _trace(
+    scenario: Scenario,
+    outcome: Outcome,
+    reason: str,
+    method: str,
+    rtol: float,
+    atol: float,
+    t: Array,
+    y: Array,
+    accepted: int,
+    rejected: int,
+    evaluations: int,
+) -> Trace:
+    q, qdot, theta_hat = y[:, 0:2], y[:, 2:4], y[:, 4:6]
+    s = evaluate(scenario, t, q, qdot, theta_hat)
+    arrays = {
+        "t": t,
+        "q": q,
+        "qdot": qdot,
+        "x": s.x,
+        "xdot": s.xdot,
+        "xd": s.xd,
+        "z": s.z,
+        "xi": s.xi,
+        "ka": s.limits.k_a,
+        "kb": s.limits.k_b,
+        "kc": s.kc,
+        "alpha": s.alpha,
+        "v": s.v,
+        "theta_hat": theta_hat,
+        "tau": s.tau,
+        "V1": s.V1,
+        "V2": s.V2,
+    }
+    for name, value in arrays.items():
+        value = np.ascontiguousarray(value, dtype=float)
+        value.flags.writeable = False
+        arrays[name] = value
+    nonfinite = [name for name, value in arrays.items() if not np.all(np.isfinite(value))]
+    if nonfinite and outcome is Outcome.COMPLETED:
+        outcome, reason = Outcome.DIVERGED, f"non-finite values in {', '.join(nonfinite)}"
+    if outcome is Outcome.BARRIER_REACHED:
+        reason += f" (max |xi| at the last accepted step: {np.max(np.abs(s.xi[-1])):.9f})"
+    return Trace(
+        scenario=scenario,
+        status=Status(outcome, float(t[-1]), reason),
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        accepted=accepted,
+        rejected=rejected,
+        evaluations=evaluations,
+        **arrays,
+    )
