@@ -80,7 +80,9 @@ class EllipseConstraint(Constraint):
     def limits(self, t: ArrayLike, reference: ReferenceSample) -> ConstraintSample:
         a = np.asarray(self.semi_axes, dtype=float)
         a_other = a[::-1]
-        y, y_dot, y_ddot = (s[..., ::-1] for s in (reference.xd, reference.xd_dot, reference.xd_ddot))
+        y, y_dot, y_ddot = (
+            s[..., ::-1] for s in (reference.xd, reference.xd_dot, reference.xd_ddot)
+        )
         s = 1.0 - y**2 / a_other**2
         s_dot = -2.0 * y * y_dot / a_other**2
         s_ddot = -2.0 * (y_dot**2 + y * y_ddot) / a_other**2
@@ -124,7 +126,8 @@ class BreathingBox(Constraint):
         )
 
     def bound(self) -> Array:
-        return np.asarray(self.mean) + np.abs(np.asarray(self.amplitude))
+        out: Array = np.asarray(self.mean, dtype=float) + np.abs(np.asarray(self.amplitude, float))
+        return out
 
     def region_contains(self, x: ArrayLike, t: ArrayLike) -> NDArray[np.bool_]:
         kc = self.limits(t, ReferenceSample(*(np.zeros(2),) * 3)).kc

@@ -93,10 +93,12 @@ class Lissajous(Reference):
         )
 
     def speed_bound(self) -> Array:
-        return np.abs(np.asarray(self.amplitude) * np.asarray(self.rate))
+        out: Array = np.abs(np.asarray(self.amplitude, dtype=float) * np.asarray(self.rate))
+        return out
 
     def acceleration_bound(self) -> Array:
-        return np.abs(np.asarray(self.amplitude)) * np.asarray(self.rate) ** 2
+        out: Array = np.abs(np.asarray(self.amplitude, dtype=float)) * np.square(self.rate)
+        return out
 
     def max_rate(self) -> float:
         return float(np.max(np.abs(self.rate)))

@@ -82,7 +82,7 @@ class Robot:
         return a, b
 
     def coriolis_basis(self, q: Array, qdot: Array) -> Array:
-        """Matrix ``B_C`` with ``C(q, qdot) = m2 B_C``, in the form that makes ``Mdot - 2C`` skew."""
+        """``B_C`` with ``C(q, qdot) = m2 B_C``, in the form that makes ``Mdot - 2C`` skew."""
         h = self.l1 * self.l2 * np.sin(q[..., 1])
         qd1, qd2 = qdot[..., 0], qdot[..., 1]
         return _matrix(-h * qd2, -h * (qd1 + qd2), h * qd1, np.zeros_like(h))
@@ -140,7 +140,8 @@ class Robot:
         Values outside ``[-1, 1]`` mean ``x`` is out of reach; ``|cos q2| = 1`` is a singularity.
         """
         r = x - np.asarray(self.base)
-        return (np.sum(r * r, axis=-1) - self.l1**2 - self.l2**2) / (2 * self.l1 * self.l2)
+        out: Array = (np.sum(r * r, axis=-1) - self.l1**2 - self.l2**2) / (2 * self.l1 * self.l2)
+        return out
 
     def inverse_kinematics(self, x: Array, elbow: int) -> Array:
         """Joint angles with ``Omega(q) = x`` on the branch ``sign(q2) = elbow`` (+1 or -1).
@@ -176,7 +177,7 @@ class Robot:
         return np.swapaxes(j_inv, -1, -2) @ inner @ j_inv
 
     def regressor(self, phi1: Array, phi2: Array, q: Array, qdot: Array) -> Array:
-        """Regressor ``psi(phi1, phi2, x, xdot)`` of eq. (5), with ``Mx phi1 + Cx phi2 = psi theta``.
+        """Regressor ``psi(phi1, phi2, x, xdot)`` of eq. (5): ``Mx phi1 + Cx phi2 = psi theta``.
 
         The task-space state is given through the joint state on the scenario's elbow branch,
         ``x = Omega(q)`` and ``xdot = J qdot``. Column ``k`` of the result multiplies ``theta[k]``.

@@ -102,7 +102,9 @@ def _numbers(value: object, path: str) -> list[tuple[str, float]]:
         return [n for i, v in enumerate(value) for n in _numbers(v, f"{path}[{i}]")]
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return [
-            n for f in dataclasses.fields(value) for n in _numbers(getattr(value, f.name), f"{path}.{f.name}")
+            n
+            for f in dataclasses.fields(value)
+            for n in _numbers(getattr(value, f.name), f"{path}.{f.name}")
         ]
     return []
 
@@ -119,7 +121,9 @@ def _check_values(s: Scenario) -> None:
         "gains.lam": s.gains.lam,
         "horizon": s.horizon,
         "singularity_margin": s.singularity_margin,
-        **{f"gains.{g}[{i}]": getattr(s.gains, g)[i] for g in ("Gamma", "Kv", "Kz") for i in (0, 1)},
+        **{
+            f"gains.{g}[{i}]": getattr(s.gains, g)[i] for g in ("Gamma", "Kv", "Kz") for i in (0, 1)
+        },
     }
     for name, number in positive.items():
         if not number > 0:
@@ -141,7 +145,9 @@ def _check_assumptions(s: Scenario) -> None:
     reference, limits = s.signals_at(t)
     k, i = _worst(limits.kc)
     if not limits.kc[k, i] > 0:
-        raise ScenarioError("Assumption 3", f"kc_{i + 1}(t={t[k]:.4g}) = {limits.kc[k, i]:.6g} <= 0")
+        raise ScenarioError(
+            "Assumption 3", f"kc_{i + 1}(t={t[k]:.4g}) = {limits.kc[k, i]:.6g} <= 0"
+        )
     for name, values in (("kc_dot", limits.kc_dot), ("kc_ddot", limits.kc_ddot)):
         if not np.all(np.isfinite(values)):
             raise ScenarioError("Assumption 3", f"{name} is not finite on [0, {s.horizon}]")
@@ -160,7 +166,8 @@ def _check_assumptions(s: Scenario) -> None:
         axis = int(np.argmin(kc0 - np.abs(x0))) + 1
         raise ScenarioError(
             "condition (33)",
-            f"|x_{axis}(0)| = {abs(x0[axis - 1]):.6g} is not below kc_{axis}(0) = {kc0[axis - 1]:.6g}",
+            f"|x_{axis}(0)| = {abs(x0[axis - 1]):.6g} is not below "
+            f"kc_{axis}(0) = {kc0[axis - 1]:.6g}",
         )
 
 

@@ -3,6 +3,13 @@
 Data flows one way: scenario -> :func:`simulate` -> :class:`Trace` -> properties -> report.
 """
 
-from verification.simulation import REFERENCE_METHODS, Outcome, Status, Trace, simulate
+from verification.simulation import (
+    REFERENCE_METHODS,
+    Outcome,
+    Status,
+    Trace,
+    position_deviation,
+    simulate,
+)
 
-__all__ = ["REFERENCE_METHODS", "Outcome", "Status", "Trace", "simulate"]
+__all__ = ["REFERENCE_METHODS", "Outcome", "Status", "Trace", "position_deviation", "simulate"]

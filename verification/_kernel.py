@@ -1,4 +1,4 @@
-"""The fast path: a compiled closed-loop right-hand side and an adaptive Dormand-Prince 5(4) integrator.
+"""The fast path: a compiled closed-loop right-hand side and an adaptive Dormand-Prince 5(4).
 
 This is a second, independent implementation of the plant and controller of ``controller/``,
 written in scalar form for numba. ``tests/verification`` checks it against ``controller`` state
@@ -18,7 +18,7 @@ from controller import LAWS, BreathingBox, Circle, EllipseConstraint, Lissajous,
 
 Array = NDArray[np.float64]
 
-COMPLETED, BARRIER_REACHED, DIVERGED, BUDGET_EXHAUSTED = 0, 1, 2, 3
+COMPLETED, BARRIER_REACHED, DIVERGED, BUDGET_EXHAUSTED, STEP_UNDERFLOW = 0, 1, 2, 3, 4
 _OK, _OUTSIDE, _NONFINITE = 0, 1, 2
 _BOX, _ELLIPSE = 0, 1
 
@@ -213,9 +213,7 @@ _A = np.array(
     ]
 )
 # Fifth-order weights minus fourth-order weights: the local error estimate.
-_E = np.array(
-    [71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40]
-)
+_E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
 
 @numba.njit(cache=True)
@@ -244,9 +242,9 @@ def integrate(
 
     A trial step is rejected when its error estimate exceeds the tolerance or when any stage
     leaves the barrier's domain; the step is then cut. A run ends early when the step size
-    underflows (``BARRIER_REACHED`` if the last failure was the barrier, else ``DIVERGED``), when
-    the state exceeds ``max_state`` or turns non-finite (``DIVERGED``), or after ``max_steps``
-    trial steps (``BUDGET_EXHAUSTED``).
+    underflows (``BARRIER_REACHED`` if the last failure was the barrier, else
+    ``STEP_UNDERFLOW``), when the state exceeds ``max_state`` or turns non-finite
+    (``DIVERGED``), or after ``max_steps`` trial steps (``BUDGET_EXHAUSTED``).
 
     Returns
     -------
@@ -266,8 +264,9 @@ def integrate(
     err = np.empty(n)
     t = 0.0
     evaluations = 1
-    if rhs(t, y, params, reference, kind, constraint, k[0]) != _OK:
-        return DIVERGED, ts[:count], ys[:count], 0, 0, evaluations
+    first = rhs(t, y, params, reference, kind, constraint, k[0])
+    if first != _OK:
+        return (BARRIER_REACHED if first == _OUTSIDE else DIVERGED), ts[:1], ys[:1], 0, 0, 1
 
     # Initial step from the size of the derivative (Hairer, Norsett & Wanner, II.4).
     d0 = _error_norm(y, y, y, rtol, atol)
@@ -283,7 +282,7 @@ def integrate(
             status = BUDGET_EXHAUSTED
             break
         if h < 1e-14 * max(1.0, t):
-            status = BARRIER_REACHED if last_failure == _OUTSIDE else DIVERGED
+            status = BARRIER_REACHED if last_failure == _OUTSIDE else STEP_UNDERFLOW
             break
         if t + h > horizon:
             h = horizon - t

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.interpolate import CubicHermiteSpline
 
 from controller import Scenario, evaluate, initial_state
 from verification import _kernel, _reference
@@ -88,6 +89,8 @@ def simulate(
     method: str = "fast",
     max_steps: int = 1_000_000,
     max_state: float = 1e6,
+    barrier_tolerance: float = 1e-6,
+    compiled_rhs: bool = False,
 ) -> Trace:
     """Simulate the closed loop of a scenario over its horizon.
 
@@ -106,6 +109,13 @@ def simulate(
     max_state
         A state component larger than this in magnitude ends the run as diverged (fast path;
         the reference path stops on non-finite values).
+    barrier_tolerance
+        A run that stops early with some ``|xi_i| >= 1 - barrier_tolerance`` at its last
+        accepted step is reported as ``barrier reached``: the barrier, not the dynamics, stopped
+        the integrator.
+    compiled_rhs
+        Reference path only: integrate the fast path's compiled right-hand side instead of the
+        ``controller`` one, to measure the fast path's integrator against a scipy method alone.
 
     Returns
     -------
@@ -119,10 +129,10 @@ def simulate(
     """
     if method != "fast" and method not in REFERENCE_METHODS:
         raise ValueError(f"unknown method {method!r}; use 'fast' or one of {REFERENCE_METHODS}")
-    if not (rtol > 0 and atol > 0 and max_steps > 0 and max_state > 0):
+    if not (rtol > 0 and atol > 0 and max_steps > 0 and max_state > 0 and barrier_tolerance > 0):
         raise ValueError(
             f"tolerances and budgets must be positive: rtol={rtol}, atol={atol}, "
-            f"max_steps={max_steps}, max_state={max_state}"
+            f"max_steps={max_steps}, max_state={max_state}, barrier_tolerance={barrier_tolerance}"
         )
     if method == "fast":
         params, reference, kind, constraint = _kernel.pack(scenario)
@@ -138,23 +148,27 @@ def simulate(
             max_steps,
             max_state,
         )
-        outcome = {
-            _kernel.COMPLETED: Outcome.COMPLETED,
-            _kernel.BARRIER_REACHED: Outcome.BARRIER_REACHED,
-            _kernel.DIVERGED: Outcome.DIVERGED,
-            _kernel.BUDGET_EXHAUSTED: Outcome.BUDGET_EXHAUSTED,
+        outcome, reason = {
+            _kernel.COMPLETED: (Outcome.COMPLETED, ""),
+            _kernel.BARRIER_REACHED: (
+                Outcome.BARRIER_REACHED,
+                "the step size underflowed: every smaller trial step left the barrier's domain",
+            ),
+            _kernel.STEP_UNDERFLOW: (Outcome.DIVERGED, "the step size underflowed"),
+            _kernel.DIVERGED: (
+                Outcome.DIVERGED,
+                f"the state left |y| <= max_state = {max_state:g} or turned non-finite",
+            ),
+            _kernel.BUDGET_EXHAUSTED: (Outcome.BUDGET_EXHAUSTED, f"{max_steps} trial steps spent"),
         }[code]
-        reason = {
-            Outcome.COMPLETED: "",
-            Outcome.BARRIER_REACHED: "the step size underflowed: every smaller trial step left "
-            "the barrier's domain |xi_i| < 1",
-            Outcome.DIVERGED: "the state grew past max_state, turned non-finite or the step "
-            "size underflowed",
-            Outcome.BUDGET_EXHAUSTED: f"{max_steps} trial steps spent",
-        }[outcome]
     else:
         run = _reference.integrate(
-            scenario, method=method, rtol=rtol, atol=atol, max_evaluations=max_steps
+            scenario,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            max_evaluations=max_steps,
+            compiled=compiled_rhs,
         )
         t, y, evaluations, accepted = run.t, run.y, run.evaluations, run.accepted
         rejected = -1
@@ -166,7 +180,18 @@ def simulate(
         }[run.outcome]
         reason = run.reason
     return _trace(
-        scenario, outcome, reason, method, rtol, atol, t, y, accepted, rejected, evaluations
+        scenario,
+        outcome,
+        reason,
+        method,
+        rtol,
+        atol,
+        t,
+        y,
+        accepted,
+        rejected,
+        evaluations,
+        barrier_tolerance,
     )
 
 
@@ -182,6 +207,7 @@ def _trace(
     accepted: int,
     rejected: int,
     evaluations: int,
+    barrier_tolerance: float,
 ) -> Trace:
     q, qdot, theta_hat = y[:, 0:2], y[:, 2:4], y[:, 4:6]
     s = evaluate(scenario, t, q, qdot, theta_hat)
@@ -211,8 +237,11 @@ def _trace(
     nonfinite = [name for name, value in arrays.items() if not np.all(np.isfinite(value))]
     if nonfinite and outcome is Outcome.COMPLETED:
         outcome, reason = Outcome.DIVERGED, f"non-finite values in {', '.join(nonfinite)}"
-    if outcome is Outcome.BARRIER_REACHED:
-        reason += f" (max |xi| at the last accepted step: {np.max(np.abs(s.xi[-1])):.9f})"
+    last_xi = float(np.max(np.abs(s.xi[-1])))
+    if outcome is Outcome.DIVERGED and last_xi >= 1.0 - barrier_tolerance:
+        outcome = Outcome.BARRIER_REACHED
+    if outcome is not Outcome.COMPLETED:
+        reason += f" (max |xi| at the last accepted step: {last_xi:.9f})"
     return Trace(
         scenario=scenario,
         status=Status(outcome, float(t[-1]), reason),
@@ -224,3 +253,16 @@ def _trace(
         evaluations=evaluations,
         **arrays,
     )
+
+
+def position_deviation(a: Trace, b: Trace) -> float:
+    """Largest distance in m between the end-effector positions of two traces of one scenario.
+
+    The trace with more steps is interpolated (cubic Hermite in ``x`` and ``xdot``, error
+    ``O(h^4)``) at the accepted steps of the other, over the time both cover.
+    """
+    coarse, fine = (a, b) if len(a.t) <= len(b.t) else (b, a)
+    end = min(coarse.t[-1], fine.t[-1])
+    keep = coarse.t <= end
+    spline = CubicHermiteSpline(fine.t, fine.x, fine.xdot)
+    return float(np.max(np.linalg.norm(spline(coarse.t[keep]) - coarse.x[keep], axis=1)))

@@ -95,7 +95,12 @@ def test_alpha_dot_matches_numerical_time_derivative_along_a_trajectory(make) ->
     scenario = make(horizon=12.0)
     trace = simulate(scenario)
     picks = np.linspace(0, len(trace.t) - 1, 200).astype(int)
-    t, q, qdot, theta_hat = trace.t[picks], trace.q[picks], trace.qdot[picks], trace.theta_hat[picks]
+    t, q, qdot, theta_hat = (
+        trace.t[picks],
+        trace.q[picks],
+        trace.qdot[picks],
+        trace.theta_hat[picks],
+    )
     signals = evaluate(scenario, t, q, qdot, theta_hat)
 
     def alpha_at(time: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -104,7 +109,10 @@ def test_alpha_dot_matches_numerical_time_derivative_along_a_trajectory(make) ->
         return blf.stabilising_function(x - reference.xd, limits, reference.xd_dot, scenario.gains)
 
     h = 1e-6
-    fd = (alpha_at(t + h, signals.x + h * signals.xdot) - alpha_at(t - h, signals.x - h * signals.xdot)) / (2 * h)
+    fd = (
+        alpha_at(t + h, signals.x + h * signals.xdot)
+        - alpha_at(t - h, signals.x - h * signals.xdot)
+    ) / (2 * h)
     assert_allclose(signals.alpha_dot, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
 
 

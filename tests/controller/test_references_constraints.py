@@ -55,7 +55,17 @@ def test_ellipse_limits_are_eq_41() -> None:
 def test_region_membership() -> None:
     points = np.array([[0.0, 0.0], [0.149, -0.149], [0.151, 0.0], [0.19, 0.0], [0.15, 0.1]])
     assert StaticBox().region_contains(points, 0.0).tolist() == [True, True, False, False, False]
-    assert EllipseConstraint().region_contains(points, 0.0).tolist() == [True, False, True, True, False]
+    assert EllipseConstraint().region_contains(points, 0.0).tolist() == [
+        True,
+        False,
+        True,
+        True,
+        False,
+    ]
     assert BreathingBox(amplitude=(0.0, 0.0)).region_contains(points, 1.0).tolist() == [
-        True, True, False, False, False,
+        True,
+        True,
+        False,
+        False,
+        False,
     ]

@@ -16,13 +16,16 @@ ROBOT = Robot(m1=1.5, m2=1.0, l1=0.3, l2=0.25, base=(0.05, -0.35))
 def random_states(rng: np.random.Generator, count: int = 50) -> tuple[np.ndarray, np.ndarray]:
     """Joint states away from the singularities ``q2 = 0, pi``."""
     q = np.column_stack(
-        (rng.uniform(-np.pi, np.pi, count), rng.choice([-1, 1], count) * rng.uniform(0.3, 2.8, count))
+        (
+            rng.uniform(-np.pi, np.pi, count),
+            rng.choice([-1, 1], count) * rng.uniform(0.3, 2.8, count),
+        )
     )
     return q, rng.normal(size=(count, 2))
 
 
 def lagrangian_dynamics() -> sp.Lambda:
-    """``tau(q, qdot, qddot, m1, m2, l1, l2)`` for point masses at the link ends, by Euler-Lagrange."""
+    """``tau(q, qdot, qddot, m1, m2, l1, l2)`` of point masses at the link ends, by Lagrange."""
     t = sp.symbols("t")
     m1, m2, l1, l2 = sp.symbols("m1 m2 l1 l2", positive=True)
     q1, q2 = sp.Function("q1")(t), sp.Function("q2")(t)
@@ -32,7 +35,12 @@ def lagrangian_dynamics() -> sp.Lambda:
     tau = [sp.diff(kinetic.diff(qi.diff(t)), t) - kinetic.diff(qi) for qi in (q1, q2)]
     a, b, va, vb, aa, ab = sp.symbols("a b va vb aa ab")
     subs = {
-        q1.diff(t, 2): aa, q2.diff(t, 2): ab, q1.diff(t): va, q2.diff(t): vb, q1: a, q2: b,
+        q1.diff(t, 2): aa,
+        q2.diff(t, 2): ab,
+        q1.diff(t): va,
+        q2.diff(t): vb,
+        q1: a,
+        q2: b,
     }
     tau = [sp.simplify(ti.subs(subs)) for ti in tau]
     return sp.lambdify((a, b, va, vb, aa, ab, m1, m2, l1, l2), tau, "numpy")
@@ -45,7 +53,18 @@ def test_joint_dynamics_match_euler_lagrange(rng: np.random.Generator) -> None:
     r = ROBOT
     ours = matvec(r.mass_matrix(q), qddot) + matvec(r.coriolis(q, qdot), qdot)
     theirs = np.column_stack(
-        tau_of(q[:, 0], q[:, 1], qdot[:, 0], qdot[:, 1], qddot[:, 0], qddot[:, 1], r.m1, r.m2, r.l1, r.l2)
+        tau_of(
+            q[:, 0],
+            q[:, 1],
+            qdot[:, 0],
+            qdot[:, 1],
+            qddot[:, 0],
+            qddot[:, 1],
+            r.m1,
+            r.m2,
+            r.l1,
+            r.l2,
+        )
     )
     assert_allclose(ours, theirs, rtol=1e-12, atol=1e-12)
 
@@ -62,7 +81,11 @@ def test_joint_dynamics_match_eq_39_as_printed(rng: np.random.Generator) -> None
         - m2 * l1 * l2 * s2 * qdot[:, 1] ** 2
         - 2 * m2 * l1 * l2 * s2 * qdot[:, 0] * qdot[:, 1]
     )
-    tau2 = m2 * l2**2 * (qdd[:, 0] + qdd[:, 1]) + m2 * l1 * l2 * c2 * qdd[:, 0] + m2 * l1 * l2 * s2 * qdot[:, 0] ** 2
+    tau2 = (
+        m2 * l2**2 * (qdd[:, 0] + qdd[:, 1])
+        + m2 * l1 * l2 * c2 * qdd[:, 0]
+        + m2 * l1 * l2 * s2 * qdot[:, 0] ** 2
+    )
     ours = matvec(ROBOT.mass_matrix(q), qdd) + matvec(ROBOT.coriolis(q, qdot), qdot)
     assert_allclose(ours, np.column_stack((tau1, tau2)), rtol=1e-12, atol=1e-12)
 
@@ -97,7 +120,9 @@ def test_property_3_regressor(rng: np.random.Generator) -> None:
     q, qdot = random_states(rng)
     phi1, phi2 = rng.normal(size=q.shape), rng.normal(size=q.shape)
     theta = rng.uniform(0.1, 5.0, size=q.shape)
-    lhs = matvec(ROBOT.task_inertia(q, theta), phi1) + matvec(ROBOT.task_coriolis(q, qdot, theta), phi2)
+    lhs = matvec(ROBOT.task_inertia(q, theta), phi1) + matvec(
+        ROBOT.task_coriolis(q, qdot, theta), phi2
+    )
     rhs = matvec(ROBOT.regressor(phi1, phi2, q, qdot), theta)
     assert_allclose(lhs, rhs, rtol=1e-9, atol=1e-9)
 

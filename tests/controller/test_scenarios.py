@@ -1,0 +1,94 @@
+"""Scenarios: the paper's two, and every assumption a scenario can break."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from controller import (
+    BreathingBox,
+    Circle,
+    EllipseConstraint,
+    Gains,
+    Robot,
+    ScenarioError,
+    StaticBox,
+    paper_dynamic,
+    paper_static,
+)
+
+
+def test_paper_scenarios_hold_the_paper_values() -> None:
+    for scenario in (paper_static(), paper_dynamic()):
+        assert (scenario.robot.m1, scenario.robot.m2) == (1.5, 1.0)
+        assert (scenario.robot.l1, scenario.robot.l2) == (0.3, 0.3)
+        assert scenario.gains == Gains(lam=1.0, Gamma=(1.0, 1.0), Kv=(1.0, 1.0), Kz=(4.0, 4.0))
+        assert scenario.initial_position == (0.0, 0.0) and scenario.initial_velocity == (0.0, 0.0)
+        assert scenario.reference == Circle(radius=0.14, rate=0.5)
+        assert scenario.law == "paper"
+    assert paper_static().constraint == StaticBox((0.15, 0.15))
+    assert paper_dynamic().constraint == EllipseConstraint((0.2, 0.15))
+
+
+def test_overrides_are_checked_again() -> None:
+    assert paper_static(horizon=5.0).horizon == 5.0
+    with pytest.raises(ScenarioError, match="condition \\(33\\)"):
+        paper_static().replace(initial_position=(0.2, 0.0))
+
+
+@pytest.mark.parametrize(
+    ("changes", "assumption", "value"),
+    [
+        ({"initial_position": (0.15, 0.0)}, "condition (33)", "|x_1(0)| = 0.15"),
+        ({"initial_position": (0.0, -0.151)}, "condition (33)", "|x_2(0)| = 0.151"),
+        ({"reference": Circle(radius=0.16)}, "Assumption 2", "|xd_1(t=0)| = 0.16"),
+        ({"reference": Circle(radius=0.1, center=(0.0, 0.06))}, "Assumption 2", "xd_2"),
+        (
+            {"constraint": BreathingBox(mean=(0.15, 0.15), amplitude=(0.2, 0.0))},
+            "Assumption 3",
+            "kc_1",
+        ),
+        ({"constraint": StaticBox((0.15, -0.15))}, "Assumption 3", "kc_2(t=0) = -0.15"),
+        ({"robot": Robot(base=(0.0, -0.5))}, "Assumption 1", "out of reach"),
+        ({"robot": Robot(base=(0.0, -0.155))}, "Assumption 1", "singular"),
+        ({"robot": Robot(base=(0.0, 0.0))}, "Assumption 1", "nearest point (0.0, 0.0)"),
+        ({"robot": Robot(m1=0.0)}, "positive", "robot.m1 = 0.0"),
+        ({"robot": Robot(l2=-0.3)}, "positive", "robot.l2 = -0.3"),
+        ({"gains": Gains(lam=0.0)}, "positive", "gains.lam = 0.0"),
+        ({"gains": Gains(Kv=(1.0, -1.0))}, "positive", "gains.Kv[1] = -1.0"),
+        ({"gains": Gains(Gamma=(0.0, 1.0))}, "positive", "gains.Gamma[0] = 0.0"),
+        ({"gains": Gains(Kz=(4.0, 0.0))}, "positive", "gains.Kz[1] = 0.0"),
+        ({"horizon": 0.0}, "positive", "horizon = 0.0"),
+        ({"theta_hat0": (math.nan, 1.0)}, "finite", "scenario.theta_hat0[0] = nan"),
+        ({"initial_velocity": (0.0, math.inf)}, "finite", "scenario.initial_velocity[1] = inf"),
+        ({"reference": Circle(rate=math.inf)}, "finite", "scenario.reference.rate = inf"),
+        ({"law": "nope"}, "adaptation law", "'nope'"),
+        ({"elbow": 0}, "elbow", "got 0"),
+    ],
+)
+def test_broken_assumptions_are_refused_with_their_name_and_value(
+    changes: dict, assumption: str, value: str
+) -> None:
+    with pytest.raises(ScenarioError) as info:
+        paper_static(**changes)
+    assert assumption in info.value.assumption
+    assert value in str(info.value)
+    assert isinstance(info.value, ValueError)
+
+
+def test_assumption_1_covers_the_whole_region_not_only_the_start() -> None:
+    """The start is well inside the workspace, but the box's far corner is out of reach."""
+    robot = Robot(base=(0.0, -0.44))
+    robot.inverse_kinematics(np.array([0.0, 0.0]), 1)  # the start is reachable
+    with pytest.raises(ScenarioError, match=r"Assumption 1.*farthest"):
+        paper_static(robot=robot)
+
+
+def test_assumption_2_is_checked_over_the_whole_horizon() -> None:
+    """A box that squeezes the circle only near t = 5 pi s is refused; cut short, it is not."""
+    box = BreathingBox(mean=(0.151, 0.151), amplitude=(0.0, 0.02), rate=(0.0, 0.3))
+    with pytest.raises(ScenarioError, match=r"Assumption 2.*xd_2"):
+        paper_static(constraint=box)
+    paper_static(constraint=box, horizon=2.0)
