@@ -1,0 +1,188 @@
+"""Report: the paper's Figures 1-6 regenerated from traces, and a README that shows them.
+
+Files are written to a temporary folder beside the output and moved into place only once all of
+them exist, so an interrupted run leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Ellipse, Rectangle
+
+from controller import BreathingBox, EllipseConstraint, StaticBox
+from verification.simulation import Trace
+
+
+def _path(trace: Trace) -> Figure:
+    fig, ax = plt.subplots(figsize=(5.2, 4.8))
+    constraint = trace.scenario.constraint
+    if isinstance(constraint, StaticBox | BreathingBox):
+        c = constraint.bound()
+        ax.add_patch(Rectangle((-c[0], -c[1]), 2 * c[0], 2 * c[1], fill=False, color="k", lw=1.2))
+    if isinstance(constraint, EllipseConstraint):
+        a = constraint.semi_axes
+        ax.add_patch(Ellipse((0, 0), 2 * a[0], 2 * a[1], fill=False, color="k", lw=1.2))
+        kc = trace.kc[0]
+        ax.add_patch(
+            Rectangle(
+                (-kc[0], -kc[1]),
+                2 * kc[0],
+                2 * kc[1],
+                fill=False,
+                color="0.5",
+                ls="--",
+                lw=0.8,
+                label="limits $|x_i| < k_{ci}(0)$",
+            )
+        )
+    ax.plot(trace.xd[:, 0], trace.xd[:, 1], color="tab:red", lw=1.2, label="desired $x_d$")
+    ax.plot(trace.x[:, 0], trace.x[:, 1], color="tab:blue", lw=1.0, label="end-effector $x$")
+    ax.plot(*trace.x[0], "o", color="tab:blue", ms=4)
+    ax.set_aspect("equal")
+    ax.set_xlabel("$x_1$ [m]")
+    ax.set_ylabel("$x_2$ [m]")
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_title("End-effector path in the constrained region")
+    return fig
+
+
+def _position(trace: Trace) -> Figure:
+    fig, axes = plt.subplots(2, 1, figsize=(6.4, 4.8), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(trace.t, trace.x[:, i], color="tab:blue", lw=1.0, label=f"$x_{i + 1}$")
+        ax.plot(
+            trace.t, trace.xd[:, i], color="tab:red", lw=0.8, ls="--", label=f"$x_{{d{i + 1}}}$"
+        )
+        ax.plot(trace.t, trace.kc[:, i], color="k", lw=0.8, label=f"$\\pm k_{{c{i + 1}}}$")
+        ax.plot(trace.t, -trace.kc[:, i], color="k", lw=0.8)
+        ax.set_ylabel(f"$x_{i + 1}$ [m]")
+        ax.legend(loc="upper right", fontsize=7, ncol=3)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title("End-effector position against the limits")
+    return fig
+
+
+def _error(trace: Trace) -> Figure:
+    fig, axes = plt.subplots(2, 1, figsize=(6.4, 4.8), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(trace.t, trace.z[:, i], color="tab:blue", lw=1.0, label=f"$z_{i + 1}$")
+        ax.plot(trace.t, trace.kb[:, i], color="tab:green", lw=0.8, label=f"$k_{{b{i + 1}}}$")
+        ax.plot(trace.t, -trace.ka[:, i], color="tab:orange", lw=0.8, label=f"$-k_{{a{i + 1}}}$")
+        ax.set_ylabel(f"$z_{i + 1}$ [m]")
+        ax.legend(loc="upper right", fontsize=7, ncol=3)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title("Tracking error between the time-varying barriers")
+    return fig
+
+
+def _estimates_torque(trace: Trace) -> Figure:
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 4.8), sharex=True)
+    theta = trace.scenario.robot.theta
+    for i, color in enumerate(("tab:blue", "tab:red")):
+        top.plot(
+            trace.t, trace.theta_hat[:, i], color=color, lw=1.0, label=f"$\\hat\\theta_{i + 1}$"
+        )
+        top.axhline(theta[i], color=color, lw=0.6, ls=":", label=f"$\\theta_{i + 1}$ (true)")
+        bottom.plot(trace.t, trace.tau[:, i], color=color, lw=0.8, label=f"$\\tau_{i + 1}$")
+    top.set_ylabel("estimate [kg]")
+    bottom.set_ylabel("torque [N m]")
+    bottom.set_xlabel("t [s]")
+    top.legend(loc="best", fontsize=7, ncol=2)
+    bottom.legend(loc="best", fontsize=7)
+    top.set_title("Parameter estimates and input torque")
+    return fig
+
+
+PLOTS: dict[str, tuple[Callable[[Trace], Figure], str]] = {
+    "path": (_path, "end-effector path with the region and the reference"),
+    "position": (_position, "x(t) against the limits ±kc(t)"),
+    "error": (_error, "z(t) between -ka(t) and kb(t)"),
+    "estimates-torque": (_estimates_torque, "θ̂(t) against the true masses, and τ(t)"),
+}
+
+#: The paper's figure each plot reproduces, by scenario name.
+PAPER_FIGURES = {
+    ("paper-static", "path"): "Fig. 1",
+    ("paper-static", "position"): "Fig. 2",
+    ("paper-static", "error"): "Fig. 3",
+    ("paper-static", "estimates-torque"): "Fig. 4",
+    ("paper-dynamic", "path"): "Fig. 5",
+    ("paper-dynamic", "error"): "Fig. 6",
+}
+
+
+def _summary_row(name: str, trace: Trace) -> str:
+    limit_margin = np.min(trace.kc - np.abs(trace.x))
+    tail = trace.t >= trace.t[-1] - 2 * np.pi / max(trace.scenario.reference.max_rate(), 1e-9)
+    return (
+        f"| {name} | {trace.scenario.law} | {trace.status} | {np.max(np.abs(trace.xi)):.4f} | "
+        f"{limit_margin * 1e3:.3f} | {np.max(np.abs(trace.z[tail])) * 1e3:.3f} | "
+        f"{trace.V2[0]:.4f} → {trace.V2[-1]:.4f} | {np.max(np.abs(trace.tau)):.3f} | "
+        f"{trace.accepted} / {trace.rejected} |"
+    )
+
+
+def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path]:
+    """Write the figures of every trace and a ``README.md`` into ``out``.
+
+    Parameters
+    ----------
+    traces
+        Traces by scenario name (e.g. ``paper-static``).
+    out
+        Output folder, created if missing; files of the same names are replaced.
+    command
+        The command that regenerates the report, quoted in the README.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
+    try:
+        names: list[str] = []
+        lines = [
+            "# Reproduction of the paper's simulations",
+            "",
+            f"Regenerated by `{command}`. Every figure is drawn from every accepted step of the "
+            "fast path (Dormand-Prince 5(4)), "
+            f"rtol = {next(iter(traces.values())).rtol:g}.",
+            "",
+            "| scenario | law | status | max abs ξ | min (kc − abs x) [mm] "
+            "| max abs z, last period [mm] | V2(0) → V2(end) | max abs τ [N m] "
+            "| steps accepted / rejected |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        lines += [_summary_row(name, trace) for name, trace in traces.items()]
+        for name, trace in traces.items():
+            lines += ["", f"## {name}", ""]
+            for plot, (draw, caption) in PLOTS.items():
+                fig = draw(trace)
+                file = f"{name}-{plot}.png"
+                fig.tight_layout()
+                fig.savefig(staging / file, dpi=110)
+                plt.close(fig)
+                names.append(file)
+                paper = PAPER_FIGURES.get((name, plot))
+                label = f"{caption} ({paper} of the paper)" if paper else caption
+                lines += [f"![{label}]({file})", "", f"*{label}*", ""]
+        (staging / "README.md").write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+        names.append("README.md")
+        for file in names:
+            os.replace(staging / file, out / file)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return [out / file for file in names]
