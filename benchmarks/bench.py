@@ -1,0 +1,79 @@
+"""Benchmark: median wall time per simulation of the paper's static scenario (30 s, rtol = 1e-8).
+
+Prints the fast path (whole ``simulate`` call, and the compiled integrator alone), the reference
+path (``solve_ivp`` DOP853 on ``controller``) and the numpy + ``solve_ivp`` baseline of
+``baseline.py``, then the ratios, all measured in this one run. Run with ``nox -s bench``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import baseline
+
+from controller import initial_state, paper_static
+from verification import (
+    _kernel,
+    simulate,
+)
+
+
+def median_seconds(run: Callable[[], object], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--fast-repeats", type=int, default=50)
+    parser.add_argument("--slow-repeats", type=int, default=3)
+    args = parser.parse_args()
+    scenario = paper_static(horizon=30.0)
+    packed = _kernel.pack(scenario)
+    y0 = initial_state(scenario)
+
+    def kernel_only() -> object:
+        return _kernel.integrate(y0, scenario.horizon, *packed, 1e-8, 1e-10, 1_000_000, 1e6)
+
+    simulate(scenario)  # compile (or load the cached compilation) before timing
+    print(
+        f"paper-static, horizon {scenario.horizon:g} s, rtol 1e-8, one process (pid {os.getpid()})"
+    )
+    rows = {
+        "fast path, simulate() with Trace": median_seconds(
+            lambda: simulate(scenario, rtol=1e-8), args.fast_repeats
+        ),
+        "fast path, compiled integrator only": median_seconds(kernel_only, args.fast_repeats),
+        "reference path, solve_ivp DOP853": median_seconds(
+            lambda: simulate(scenario, rtol=1e-8, method="DOP853"), args.slow_repeats
+        ),
+        "baseline, numpy + solve_ivp RK45": median_seconds(
+            lambda: baseline.simulate(30.0, rtol=1e-8), args.slow_repeats
+        ),
+    }
+    for name, seconds in rows.items():
+        print(f"  {name:<40} median {seconds * 1e3:10.2f} ms")
+    base = rows["baseline, numpy + solve_ivp RK45"]
+    fast = rows["fast path, simulate() with Trace"]
+    print(f"  baseline / fast path (simulate)        {base / fast:10.1f} x  (target >= 100 x)")
+    kernel = rows["fast path, compiled integrator only"]
+    print(f"  baseline / fast path (integrator)      {base / kernel:10.1f} x")
+    ref = rows["reference path, solve_ivp DOP853"]
+    print(f"  reference / fast path (simulate)       {ref / fast:10.1f} x")
+    print(f"  fast path per simulation               {fast * 1e3:10.2f} ms (target < 15 ms)")
+
+
+if __name__ == "__main__":
+    main()
