@@ -52,11 +52,16 @@ class AdaptationLaw:
         Sign in front of ``Gamma psi^T v``.
     summary
         One line saying what the law is and where it comes from.
+    mutation
+        Zero for a controller as written. Non-zero only for the deliberately broken controllers
+        that ``verification.mutants`` registers to test the harness; only the fast path
+        implements them, and :func:`controller.closed_loop.evaluate` refuses them.
     """
 
     name: str
     sign: float
     summary: str
+    mutation: int = 0
 
 
 LAWS: dict[str, AdaptationLaw] = {

@@ -58,7 +58,16 @@ def initial_state(scenario: Scenario) -> Array:
 def evaluate(
     scenario: Scenario, t: ArrayLike, q: Array, qdot: Array, theta_hat: Array
 ) -> ClosedLoopSignals:
-    """Controller and proof signals at time(s) ``t`` and joint state(s) ``(q, qdot, theta_hat)``."""
+    """Controller and proof signals at time(s) ``t`` and joint state(s) ``(q, qdot, theta_hat)``.
+
+    Raises
+    ------
+    ValueError
+        For a mutant law (``mutation != 0``), which exists only on the fast path.
+    """
+    law = blf.LAWS[scenario.law]
+    if law.mutation:
+        raise ValueError(f"law {law.name!r} is a mutant of the harness; only the fast path runs it")
     robot, gains = scenario.robot, scenario.gains
     reference, constraint = scenario.signals_at(np.asarray(t, dtype=float))
     limits = blf.barrier_limits(constraint, reference)
@@ -74,7 +83,7 @@ def evaluate(
     psi = robot.regressor(alpha_dot, alpha, q, qdot)
     f = blf.task_force(v, psi, theta_hat, g, gains)
     tau = matvec(np.swapaxes(jac, -1, -2), f)
-    theta_hat_dot = blf.adaptation_rate(blf.LAWS[scenario.law], gains, psi, v)
+    theta_hat_dot = blf.adaptation_rate(law, gains, psi, v)
     xi = blf.barrier_variable(z, limits)
     v1 = blf.barrier_energy(z, limits)
     theta_tilde = theta_hat - robot.theta

@@ -35,8 +35,9 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
         For a reference or constraint type the fast path does not know.
     """
     r, g = scenario.robot, scenario.gains
+    law = LAWS[scenario.law]
     params = np.array(
-        [r.m1, r.m2, r.l1, r.l2, *r.base, g.lam, *g.Gamma, *g.Kv, *g.Kz, LAWS[scenario.law].sign]
+        [r.m1, r.m2, r.l1, r.l2, *r.base, g.lam, *g.Gamma, *g.Kv, *g.Kz, law.sign, law.mutation]
     )
     ref = scenario.reference
     if isinstance(ref, Circle):
@@ -80,6 +81,21 @@ def _ellipse_limit(
     return a * root, a * sd / (2.0 * root), a * (sdd / (2.0 * root) - sd * sd / (4.0 * s * root))
 
 
+# Deliberate defects of the controller, understood by this kernel only (see verification.mutants).
+NO_MUTATION = 0
+COUPLING_SIGN, COUPLING_DROPPED, BARRIER_SIDE, DAMPING_DROPPED = 1, 2, 3, 4
+ALPHA_DOT_DROPPED, ALPHA_DOT_TERM, REGRESSOR_CORIOLIS, REGRESSOR_SWAP = 5, 6, 7, 8
+KV_SIGN, CUBIC_SIGN, FEEDFORWARD_DROPPED, ADAPTATION_FROZEN, ADAPTATION_SIGN = 9, 10, 11, 12, 13
+
+#: Columns of the signal rows written by :func:`signals_along`.
+SIGNALS = (
+    *("x1", "x2", "xdot1", "xdot2", "xd1", "xd2", "z1", "z2", "xi1", "xi2", "ka1", "ka2"),
+    *("kb1", "kb2", "kc1", "kc2", "alpha1", "alpha2", "v1", "v2", "tau1", "tau2", "g1", "g2"),
+    *("V1", "V2"),
+)
+_N_SIGNALS = len(SIGNALS)
+
+
 @numba.njit(cache=True, inline="always")
 def _axis(
     x: float,
@@ -92,41 +108,61 @@ def _axis(
     rdd: float,
     lam: float,
     kz: float,
-) -> tuple[bool, float, float, float, float]:
-    """One axis of eqs. (12)-(20), (26), (31): ``(inside, xi, alpha, alpha_dot, g)``."""
+    mutation: int,
+) -> tuple[bool, float, float, float, float, float, float]:
+    """One axis of eqs. (12)-(20), (26), (31): ``(inside, xi, alpha, alpha_dot, g, ka, kb)``."""
     ka, kb = kc + r, kc - r
     kad, kbd = kcd + rd, kcd - rd
     kadd, kbdd = kcdd + rdd, kcdd - rdd
     z, zd = x - r, xdot - rd
-    if z > 0.0:
+    if (z > 0.0) != (mutation == BARRIER_SIDE):
         k, kd = kb, kbd
     else:
         k, kd = ka, kad
-    xi = z / k
+    xi = z / kb if z > 0.0 else z / ka
     if not (ka > 0.0 and kb > 0.0 and abs(xi) < 1.0):
-        return False, xi, 0.0, 0.0, 0.0
+        return False, xi, 0.0, 0.0, 0.0, ka, kb
     ra, rb = kad / ka, kbd / kb
     s = math.sqrt(ra * ra + rb * rb + lam)
     sd = (ra * (kadd / ka - ra * ra) + rb * (kbdd / kb - rb * rb)) / s
-    alpha = -kz * z**3 / (k * k) + rd - z * s
-    alpha_dot = (
-        -3.0 * kz * z * z * zd / (k * k) + 2.0 * kz * z**3 * kd / k**3 + rdd - zd * s - z * sd
-    )
-    g = -xi / (k * (1.0 - xi * xi))
-    return True, xi, alpha, alpha_dot, g
+    if mutation == DAMPING_DROPPED:
+        s, sd = 0.0, 0.0
+    cubic = -kz if mutation != CUBIC_SIGN else kz
+    ff, ffd = (rd, rdd) if mutation != FEEDFORWARD_DROPPED else (0.0, 0.0)
+    alpha = cubic * z**3 / (k * k) + ff - z * s
+    alpha_dot = 3.0 * cubic * z * z * zd / (k * k) - 2.0 * cubic * z**3 * kd / k**3 + ffd - zd * s
+    if mutation != ALPHA_DOT_TERM:
+        alpha_dot -= z * sd
+    xi_k = z / k
+    g = -xi_k / (k * (1.0 - xi_k * xi_k))
+    if mutation == COUPLING_SIGN:
+        g = -g
+    elif mutation == COUPLING_DROPPED:
+        g = 0.0
+    return True, xi, alpha, alpha_dot, g, ka, kb
 
 
 @numba.njit(cache=True)
-def rhs(
-    t: float, y: Array, params: Array, reference: Array, kind: int, constraint: Array, dy: Array
+def evaluate(
+    t: float,
+    y: Array,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+    dy: Array,
+    signals: Array,
+    want_signals: bool,
 ) -> int:
     """Closed-loop derivative of ``y = [q, qdot, theta_hat]`` into ``dy``; returns a status.
 
     ``_OUTSIDE`` when some ``|xi_i| >= 1`` (the controller is undefined there), ``_NONFINITE``
-    when a derivative is not finite, else ``_OK``.
+    when a derivative is not finite, else ``_OK``. With ``want_signals``, the row of
+    :data:`SIGNALS` at this state is written into ``signals``.
     """
     m1, m2, l1, l2, bx, by = params[0], params[1], params[2], params[3], params[4], params[5]
     lam = params[6]
+    mutation = int(params[14])
     q1, q2, w1, w2, th1, th2 = y[0], y[1], y[2], y[3], y[4], y[5]
     s1, c1 = math.sin(q1), math.cos(q1)
     s2, c2 = math.sin(q2), math.cos(q2)
@@ -151,11 +187,17 @@ def rhs(
         kc1, kcd1, kcdd1 = _ellipse_limit(constraint[0], constraint[1], r2, rd2, rdd2)
         kc2, kcd2, kcdd2 = _ellipse_limit(constraint[1], constraint[0], r1, rd1, rdd1)
 
-    in1, _, a1, ad1, g1 = _axis(x1, xdot1, kc1, kcd1, kcdd1, r1, rd1, rdd1, lam, params[11])
-    in2, _, a2, ad2, g2 = _axis(x2, xdot2, kc2, kcd2, kcdd2, r2, rd2, rdd2, lam, params[12])
+    in1, xi1, a1, ad1, g1, ka1, kb1 = _axis(
+        x1, xdot1, kc1, kcd1, kcdd1, r1, rd1, rdd1, lam, params[11], mutation
+    )
+    in2, xi2, a2, ad2, g2, ka2, kb2 = _axis(
+        x2, xdot2, kc2, kcd2, kcdd2, r2, rd2, rdd2, lam, params[12], mutation
+    )
     if not (in1 and in2):
         return _OUTSIDE
     v1, v2 = xdot1 - a1, xdot2 - a2
+    if mutation == ALPHA_DOT_DROPPED:
+        ad1, ad2 = 0.0, 0.0
 
     # Regressor psi(alpha_dot, alpha, x, xdot) = J^-T [A u, B u + B_C w], see Robot.regressor.
     wa1 = (j22 * a1 - j12 * a2) / det
@@ -169,13 +211,17 @@ def rhs(
     b22 = l2 * l2
     h = l1 * l2 * s2
     p1 = l1 * l1 * u1  # A u = (l1^2 u1, 0)
-    n1 = b11 * u1 + b12 * u2 + h * (-w2 * wa1 - w12 * wa2)
-    n2 = b12 * u1 + b22 * u2 + h * w1 * wa1
+    coriolis = 0.0 if mutation == REGRESSOR_CORIOLIS else h
+    n1 = b11 * u1 + b12 * u2 + coriolis * (-w2 * wa1 - w12 * wa2)
+    n2 = b12 * u1 + b22 * u2 + coriolis * w1 * wa1
     psi11, psi21 = j22 * p1 / det, -j12 * p1 / det
     psi12, psi22 = (j22 * n1 - j21 * n2) / det, (j11 * n2 - j12 * n1) / det
+    if mutation == REGRESSOR_SWAP:
+        psi11, psi21, psi12, psi22 = psi12, psi22, psi11, psi21
 
-    f1 = -params[9] * v1 + psi11 * th1 + psi12 * th2 + g1
-    f2 = -params[10] * v2 + psi21 * th1 + psi22 * th2 + g2
+    kv1, kv2 = (params[9], params[10]) if mutation != KV_SIGN else (-params[9], -params[10])
+    f1 = -kv1 * v1 + psi11 * th1 + psi12 * th2 + g1
+    f2 = -kv2 * v2 + psi21 * th1 + psi22 * th2 + g2
     tau1 = j11 * f1 + j21 * f2
     tau2 = j12 * f1 + j22 * f2
 
@@ -190,13 +236,49 @@ def rhs(
     dy[1] = w2
     dy[2] = (m22 * rhs1 - m12 * rhs2) / mdet
     dy[3] = (m11 * rhs2 - m12 * rhs1) / mdet
-    sign = params[13]
+    sign = params[13] if mutation != ADAPTATION_SIGN else -params[13]
+    if mutation == ADAPTATION_FROZEN:
+        sign = 0.0
     dy[4] = sign * params[7] * (psi11 * v1 + psi21 * v2)
     dy[5] = sign * params[8] * (psi12 * v1 + psi22 * v2)
+    if want_signals:
+        # V2 of eq. (24) with the true masses: v^T Mx v = (J^-1 v)^T M (J^-1 v).
+        jv1 = (j22 * v1 - j12 * v2) / det
+        jv2 = (j11 * v2 - j21 * v1) / det
+        kinetic = 0.5 * (m11 * jv1 * jv1 + 2.0 * m12 * jv1 * jv2 + m22 * jv2 * jv2)
+        v_1 = -0.5 * (math.log1p(-xi1 * xi1) + math.log1p(-xi2 * xi2))
+        tilde1, tilde2 = th1 - m1, th2 - m2
+        adaptive = 0.5 * (tilde1 * tilde1 / params[7] + tilde2 * tilde2 / params[8])
+        row = (
+            x1, x2, xdot1, xdot2, r1, r2, x1 - r1, x2 - r2, xi1, xi2, ka1, ka2, kb1, kb2,
+            kc1, kc2, a1, a2, v1, v2, tau1, tau2, g1, g2, v_1, v_1 + kinetic + adaptive,
+        )  # fmt: skip
+        for i in range(len(row)):
+            signals[i] = row[i]
     for i in range(6):
         if not math.isfinite(dy[i]):
             return _NONFINITE
     return _OK
+
+
+@numba.njit(cache=True)
+def rhs(
+    t: float, y: Array, params: Array, reference: Array, kind: int, constraint: Array, dy: Array
+) -> int:
+    """:func:`evaluate` without the signal row: the integrators' right-hand side."""
+    return evaluate(t, y, params, reference, kind, constraint, dy, dy, False)
+
+
+@numba.njit(cache=True)
+def signals_along(
+    ts: Array, ys: Array, params: Array, reference: Array, kind: int, constraint: Array
+) -> Array:
+    """Rows of :data:`SIGNALS` at every ``(ts[k], ys[k])``; ``nan`` rows outside the domain."""
+    out = np.full((ts.size, _N_SIGNALS), np.nan)
+    dy = np.empty(ys.shape[1])
+    for k in range(ts.size):
+        evaluate(ts[k], ys[k], params, reference, kind, constraint, dy, out[k], True)
+    return out
 
 
 # Dormand-Prince 5(4) tableau (Hairer, Norsett & Wanner, Table II.5.2).

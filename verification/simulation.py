@@ -72,6 +72,7 @@ class Trace:
     kc: Array
     alpha: Array
     v: Array
+    g: Array
     theta_hat: Array
     tau: Array
     V1: Array
@@ -179,39 +180,41 @@ def simulate(
             "budget": Outcome.BUDGET_EXHAUSTED,
         }[run.outcome]
         reason = run.reason
-    return _trace(
-        scenario,
-        outcome,
-        reason,
-        method,
-        rtol,
-        atol,
-        t,
-        y,
-        accepted,
-        rejected,
-        evaluations,
-        barrier_tolerance,
+    signals = (
+        _controller_signals(scenario, t, y)
+        if method != "fast" and not compiled_rhs
+        else _kernel_signals(scenario, t, y)
+    )
+    last_xi = float(np.max(np.abs(signals["xi"][-1])))
+    if outcome is Outcome.DIVERGED and last_xi >= 1.0 - barrier_tolerance:
+        outcome = Outcome.BARRIER_REACHED
+    nonfinite = [name for name, value in signals.items() if not np.all(np.isfinite(value))]
+    if nonfinite and outcome is Outcome.COMPLETED:
+        outcome, reason = Outcome.DIVERGED, f"non-finite values in {', '.join(nonfinite)}"
+    if outcome is not Outcome.COMPLETED:
+        reason += f" (max |xi| at the last accepted step: {last_xi:.9f})"
+    for name, value in signals.items():
+        value = np.ascontiguousarray(value, dtype=float)
+        value.flags.writeable = False
+        signals[name] = value
+    return Trace(
+        scenario=scenario,
+        status=Status(outcome, float(t[-1]), reason),
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        accepted=accepted,
+        rejected=rejected,
+        evaluations=evaluations,
+        **signals,
     )
 
 
-def _trace(
-    scenario: Scenario,
-    outcome: Outcome,
-    reason: str,
-    method: str,
-    rtol: float,
-    atol: float,
-    t: Array,
-    y: Array,
-    accepted: int,
-    rejected: int,
-    evaluations: int,
-    barrier_tolerance: float,
-) -> Trace:
+def _controller_signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
+    """The trace's signals computed by ``controller/`` (the reference path's own formulas)."""
     q, qdot, theta_hat = y[:, 0:2], y[:, 2:4], y[:, 4:6]
     s = evaluate(scenario, t, q, qdot, theta_hat)
-    arrays = {
+    return {
         "t": t,
         "q": q,
         "qdot": qdot,
@@ -225,34 +228,33 @@ def _trace(
         "kc": s.kc,
         "alpha": s.alpha,
         "v": s.v,
+        "g": s.g,
         "theta_hat": theta_hat,
         "tau": s.tau,
         "V1": s.V1,
         "V2": s.V2,
     }
-    for name, value in arrays.items():
-        value = np.ascontiguousarray(value, dtype=float)
-        value.flags.writeable = False
-        arrays[name] = value
-    nonfinite = [name for name, value in arrays.items() if not np.all(np.isfinite(value))]
-    if nonfinite and outcome is Outcome.COMPLETED:
-        outcome, reason = Outcome.DIVERGED, f"non-finite values in {', '.join(nonfinite)}"
-    last_xi = float(np.max(np.abs(s.xi[-1])))
-    if outcome is Outcome.DIVERGED and last_xi >= 1.0 - barrier_tolerance:
-        outcome = Outcome.BARRIER_REACHED
-    if outcome is not Outcome.COMPLETED:
-        reason += f" (max |xi| at the last accepted step: {last_xi:.9f})"
-    return Trace(
-        scenario=scenario,
-        status=Status(outcome, float(t[-1]), reason),
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        accepted=accepted,
-        rejected=rejected,
-        evaluations=evaluations,
-        **arrays,
+
+
+def _kernel_signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
+    """The trace's signals computed by the compiled kernel (which also runs the mutants)."""
+    rows = _kernel.signals_along(
+        np.ascontiguousarray(t), np.ascontiguousarray(y), *_kernel.pack(scenario)
     )
+    column = {name: rows[:, i] for i, name in enumerate(_kernel.SIGNALS)}
+    pairs = {
+        name: np.column_stack((column[f"{name}1"], column[f"{name}2"]))
+        for name in ("x", "xdot", "xd", "z", "xi", "ka", "kb", "kc", "alpha", "v", "tau", "g")
+    }
+    return {
+        "t": t,
+        "q": y[:, 0:2],
+        "qdot": y[:, 2:4],
+        **pairs,
+        "theta_hat": y[:, 4:6],
+        "V1": column["V1"],
+        "V2": column["V2"],
+    }
 
 
 def position_deviation(a: Trace, b: Trace) -> float:

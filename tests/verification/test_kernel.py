@@ -19,7 +19,7 @@ from controller import (
     initial_state,
     vector_field,
 )
-from verification import _kernel
+from verification import _kernel, simulate
 
 SCENARIOS = [
     Scenario(),
@@ -105,3 +105,16 @@ def test_pack_refuses_unknown_shapes() -> None:
 
     with pytest.raises(TypeError, match="no kernel for reference Still"):
         _kernel.pack(Scenario(reference=Still(), initial_position=(0.01, 0.0)))
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=range(len(SCENARIOS)))
+def test_kernel_signals_equal_controller_signals(scenario: Scenario) -> None:
+    from verification.simulation import _controller_signals, _kernel_signals
+
+    trace = simulate(scenario.replace(horizon=3.0))
+    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
+    ours, theirs = _kernel_signals(scenario, trace.t, y), _controller_signals(scenario, trace.t, y)
+    assert ours.keys() == theirs.keys()
+    for name in ours:
+        scale = max(np.abs(theirs[name]).max(), 1e-12)
+        assert_allclose(ours[name], theirs[name], rtol=1e-9, atol=1e-10 * scale, err_msg=name)
