@@ -39,8 +39,17 @@ class Constraint(abc.ABC):
         """Constants ``C_i`` of Assumption 3, ``kc_i(t) <= C_i`` for all ``t``."""
 
     @abc.abstractmethod
+    def region_margin(self, x: ArrayLike, t: ArrayLike) -> Array:
+        """Signed distance-like margin of ``x`` to the stated region's edge at ``t``, in m.
+
+        Positive inside, negative outside; for a box the distance to the nearest side, for the
+        ellipse ``(1 - r) min(a)`` with ``r`` its normalised radius.
+        """
+
     def region_contains(self, x: ArrayLike, t: ArrayLike) -> NDArray[np.bool_]:
         """Whether ``x`` lies in the region as stated by the user, at time ``t``."""
+        inside: NDArray[np.bool_] = self.region_margin(x, t) > 0
+        return inside
 
     def max_rate(self) -> float:
         """Largest angular rate of ``kc(t)`` of its own, in rad/s (0 when it has none)."""
@@ -61,9 +70,9 @@ class StaticBox(Constraint):
     def bound(self) -> Array:
         return np.asarray(self.half_width, dtype=float)
 
-    def region_contains(self, x: ArrayLike, t: ArrayLike) -> NDArray[np.bool_]:
-        inside: NDArray[np.bool_] = np.all(np.abs(x) < np.asarray(self.half_width), axis=-1)
-        return inside
+    def region_margin(self, x: ArrayLike, t: ArrayLike) -> Array:
+        out: Array = np.min(np.asarray(self.half_width) - np.abs(x), axis=-1)
+        return out
 
 
 @dataclass(frozen=True)
@@ -95,11 +104,10 @@ class EllipseConstraint(Constraint):
     def bound(self) -> Array:
         return np.asarray(self.semi_axes, dtype=float)
 
-    def region_contains(self, x: ArrayLike, t: ArrayLike) -> NDArray[np.bool_]:
-        inside: NDArray[np.bool_] = (
-            np.sum((np.asarray(x) / np.asarray(self.semi_axes)) ** 2, axis=-1) < 1.0
-        )
-        return inside
+    def region_margin(self, x: ArrayLike, t: ArrayLike) -> Array:
+        radius = np.sqrt(np.sum((np.asarray(x) / np.asarray(self.semi_axes)) ** 2, axis=-1))
+        out: Array = (1.0 - radius) * min(self.semi_axes)
+        return out
 
 
 @dataclass(frozen=True)
@@ -129,10 +137,10 @@ class BreathingBox(Constraint):
         out: Array = np.asarray(self.mean, dtype=float) + np.abs(np.asarray(self.amplitude, float))
         return out
 
-    def region_contains(self, x: ArrayLike, t: ArrayLike) -> NDArray[np.bool_]:
+    def region_margin(self, x: ArrayLike, t: ArrayLike) -> Array:
         kc = self.limits(t, ReferenceSample(*(np.zeros(2),) * 3)).kc
-        inside: NDArray[np.bool_] = np.all(np.abs(x) < kc, axis=-1)
-        return inside
+        out: Array = np.min(kc - np.abs(x), axis=-1)
+        return out
 
     def max_rate(self) -> float:
         return float(np.max(np.abs(self.rate)))

@@ -86,6 +86,7 @@ NO_MUTATION = 0
 COUPLING_SIGN, COUPLING_DROPPED, BARRIER_SIDE, DAMPING_DROPPED = 1, 2, 3, 4
 ALPHA_DOT_DROPPED, ALPHA_DOT_TERM, REGRESSOR_CORIOLIS, REGRESSOR_SWAP = 5, 6, 7, 8
 KV_SIGN, CUBIC_SIGN, FEEDFORWARD_DROPPED, ADAPTATION_FROZEN, ADAPTATION_SIGN = 9, 10, 11, 12, 13
+DAMPING_ONE_SIDED = 14
 
 #: Columns of the signal rows written by :func:`signals_along`.
 SIGNALS = (
@@ -125,7 +126,7 @@ def _axis(
     ra, rb = kad / ka, kbd / kb
     s = math.sqrt(ra * ra + rb * rb + lam)
     sd = (ra * (kadd / ka - ra * ra) + rb * (kbdd / kb - rb * rb)) / s
-    if mutation == DAMPING_DROPPED:
+    if mutation == DAMPING_DROPPED or (mutation == DAMPING_ONE_SIDED and z <= 0.0):
         s, sd = 0.0, 0.0
     cubic = -kz if mutation != CUBIC_SIGN else kz
     ff, ffd = (rd, rdd) if mutation != FEEDFORWARD_DROPPED else (0.0, 0.0)
@@ -278,6 +279,48 @@ def signals_along(
     dy = np.empty(ys.shape[1])
     for k in range(ts.size):
         evaluate(ts[k], ys[k], params, reference, kind, constraint, dy, out[k], True)
+    return out
+
+
+@numba.njit(cache=True)
+def v2_step_tolerance(
+    ts: Array,
+    ys: Array,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+    rtol: float,
+    atol: float,
+) -> Array:
+    """``sqrt(n) sum_i |dV2/dy_i| (atol + rtol |y_i|)`` at every state.
+
+    An accepted step's error-norm ``<= 1`` bounds each component's local error by
+    ``sqrt(n) (atol + rtol |y_i|)``; this is that error's first-order effect on ``V2``. The
+    gradient is taken by forward differences (backward next to the barrier): first-order
+    accurate, which is enough for a tolerance.
+    """
+    n = ys.shape[1]
+    out = np.empty(ts.size)
+    dy = np.empty(n)
+    row = np.empty(_N_SIGNALS)
+    y = np.empty(n)
+    last = _N_SIGNALS - 1
+    for k in range(ts.size):
+        y[:] = ys[k]
+        evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True)
+        centre = row[last]
+        total = 0.0
+        for i in range(n):
+            h = 1e-7 * max(1.0, abs(ys[k, i]))
+            y[i] = ys[k, i] + h
+            if evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True) == _OUTSIDE:
+                h = -h
+                y[i] = ys[k, i] + h
+                evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True)
+            y[i] = ys[k, i]
+            total += abs((row[last] - centre) / h) * (atol + rtol * abs(ys[k, i]))
+        out[k] = math.sqrt(n) * total
     return out
 
 

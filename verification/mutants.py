@@ -1,0 +1,72 @@
+"""Deliberately broken controllers: the harness must catch every one of them.
+
+Each mutant is one defect planted in the ``sign-corrected`` controller (the one that satisfies
+the proof), registered as a law named ``mutant-<name>`` so that scenarios, ``check`` and
+``replay`` accept it. Only the fast path implements them (``verification/_kernel.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from controller import LAWS, AdaptationLaw
+from verification import _kernel
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """A planted defect: its law name, the kernel's mutation code, and what it changes."""
+
+    name: str
+    code: int
+    defect: str
+
+    @property
+    def law(self) -> str:
+        """The name under which the mutant is registered in ``controller.LAWS``."""
+        return f"mutant-{self.name}"
+
+
+MUTANTS: tuple[Mutant, ...] = (
+    Mutant("coupling-sign", _kernel.COUPLING_SIGN, "g of (31) with the wrong sign"),
+    Mutant("coupling-dropped", _kernel.COUPLING_DROPPED, "g of (31) left out of f (29)"),
+    Mutant(
+        "barrier-side", _kernel.BARRIER_SIDE, "k_a used for z > 0 and k_b for z <= 0 in (20), (31)"
+    ),
+    Mutant("damping-dropped", _kernel.DAMPING_DROPPED, "the -z sqrt(...) term of (20) left out"),
+    Mutant(
+        "damping-one-sided",
+        _kernel.DAMPING_ONE_SIDED,
+        "the -z sqrt(...) term of (20) for z > 0 only",
+    ),
+    Mutant("alpha-dot-dropped", _kernel.ALPHA_DOT_DROPPED, "alpha_dot replaced by 0 in psi"),
+    Mutant(
+        "alpha-dot-term", _kernel.ALPHA_DOT_TERM, "the -z dS/dt term of alpha_dot (26) left out"
+    ),
+    Mutant(
+        "regressor-coriolis",
+        _kernel.REGRESSOR_CORIOLIS,
+        "the Coriolis entry C J^-1 alpha of psi (5) left out",
+    ),
+    Mutant("regressor-swap", _kernel.REGRESSOR_SWAP, "the columns of psi (5) swapped"),
+    Mutant("kv-sign", _kernel.KV_SIGN, "+Kv v instead of -Kv v in (29)"),
+    Mutant("cubic-sign", _kernel.CUBIC_SIGN, "+kappa_z z^3 / k^2 instead of - in (20)"),
+    Mutant("feedforward-dropped", _kernel.FEEDFORWARD_DROPPED, "xd_dot left out of alpha (20)"),
+    Mutant("adaptation-frozen", _kernel.ADAPTATION_FROZEN, "theta_hat_dot = 0 instead of (28)"),
+    Mutant(
+        "adaptation-sign", _kernel.ADAPTATION_SIGN, "theta_hat_dot = +Gamma psi^T v (as printed)"
+    ),
+)
+
+BASE_LAW = "sign-corrected"
+
+for _mutant in MUTANTS:
+    LAWS.setdefault(
+        _mutant.law,
+        AdaptationLaw(
+            _mutant.law,
+            LAWS[BASE_LAW].sign,
+            f"mutant of {BASE_LAW}: {_mutant.defect}",
+            mutation=_mutant.code,
+        ),
+    )

@@ -1,0 +1,383 @@
+"""Properties: the claims of Theorem 1 and the steps of its proof, each with a margin.
+
+Every property returns a :class:`Verdict` whose ``margin`` says how far the worst sample was from
+violation (negative: violated), so that a search can steer toward near-violations. Trace
+properties take their margins at every accepted integration step; state properties sample the
+vector field without simulating.
+
+Tolerances, and why:
+
+- ``BARRIER_TOLERANCE = 1e-6``: a state with ``|xi| > 1 - 1e-6`` counts as at the barrier; the
+  simulator reports ``barrier reached`` at the same threshold, where its steps underflow.
+- V2 per step (``lyapunov``, ``bounded``): ``SAFETY * sqrt(n) sum_i |dV2/dy_i| (atol + rtol|y_i|)``,
+  the first-order effect on ``V2`` of the largest local error an accepted step allows at the
+  trace's own tolerances, times ``SAFETY = 10`` because the embedded error estimate is an
+  estimate, not a bound (notably where ``g`` is only Lipschitz, at ``z = 0``).
+- ``convergence``: errors below ``max(1e-6, 100 rtol)`` of the barrier width are integrator noise;
+  an envelope that grows by less than ``GROWTH_TOLERANCE = 25 %`` from one period to the next is
+  not evidence of divergence on a finite horizon (paper-static under the printed law wobbles by
+  up to 13 % between 15-s windows, under the corrected law by 0.5 %).
+- state properties: central differences in time along the flow with ``h = 1e-6`` s carry
+  truncation ``~h^2`` and rounding ``~1e-16 / h`` relative errors (1e-12, 1e-10); the checks allow
+  ``FD_TOLERANCE = 1e-5`` of the size of the terms they compare.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controller import Scenario, blf
+from controller.robot import matvec
+from verification import _kernel
+from verification.simulation import Outcome, Trace
+
+Array = NDArray[np.float64]
+
+BARRIER_TOLERANCE = 1e-6
+SAFETY = 10.0
+FD_STEP = 1e-6
+FD_TOLERANCE = 1e-5
+C1_TOLERANCE = 1e-5
+GROWTH_TOLERANCE = 0.25
+
+TRACE_PROPERTIES = ("barrier", "constraint", "region", "bounded", "lyapunov", "convergence")
+STATE_PROPERTIES = ("alpha_c1", "proof_steps")
+PROPERTIES = TRACE_PROPERTIES + STATE_PROPERTIES
+
+#: What each property checks, for tables and help texts.
+CLAIMS = {
+    "barrier": "Theorem 1 (i): |xi_i(t)| < 1, i.e. -ka_i < z_i < kb_i",
+    "constraint": "Theorem 1 (ii): |x_i(t)| < kc_i(t)",
+    "region": "x(t) stays in the region as stated (the box; the ellipse for (41))",
+    "bounded": "Theorem 1 (iii): signals finite, V1, v^T Mx v / 2, theta_tilde part <= V2(0)",
+    "lyapunov": "(32): V2 non-increasing, dissipating at least rho + v^T Kv v",
+    "convergence": "Theorem 1 (iv), finite horizon: the error does not grow late in the run",
+    "alpha_c1": "(20): alpha and d alpha / dz continuous at z = 0 from both sides",
+    "proof_steps": "(19), (21), (22), (27), (32) at sampled states, against finite differences",
+}
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Outcome of one property on one trace or one set of sampled states.
+
+    ``status`` is ``holds``, ``violated`` or ``inconclusive`` (the trace ended before the
+    horizon for a reason that says nothing about the property). ``margin`` is the worst margin
+    (negative when violated), ``time`` when it occurred (``nan`` for state properties), and
+    ``series`` the margin at every accepted step, for trace properties.
+    """
+
+    name: str
+    status: str
+    margin: float
+    time: float
+    detail: str
+    series: Array | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def violated(self) -> bool:
+        """Whether the property failed."""
+        return self.status == "violated"
+
+
+def _verdict(name: str, series: Array, t: Array, detail: str, ended_early: bool = False) -> Verdict:
+    finite = np.where(np.isfinite(series), series, -1.0)
+    k = int(np.argmin(finite))
+    margin = float(finite[k])
+    status = "violated" if margin < 0 else ("inconclusive" if ended_early else "holds")
+    return Verdict(name, status, margin, float(t[k]), detail, finite)
+
+
+def _at_barrier(trace: Trace) -> bool:
+    return trace.status.outcome is Outcome.BARRIER_REACHED
+
+
+def barrier(trace: Trace) -> Verdict:
+    """Theorem 1 (i): ``1 - max_i |xi_i| - BARRIER_TOLERANCE`` at every step."""
+    series = 1.0 - np.max(np.abs(trace.xi), axis=1) - BARRIER_TOLERANCE
+    if _at_barrier(trace):
+        series[-1] = min(series[-1], -BARRIER_TOLERANCE)
+    return _verdict("barrier", series, trace.t, "1 - max|xi| - 1e-6", _ended_early(trace))
+
+
+def constraint(trace: Trace) -> Verdict:
+    """Theorem 1 (ii): ``min_i (kc_i - |x_i|)`` in m, less ``BARRIER_TOLERANCE kc_i``."""
+    series = np.min(trace.kc * (1.0 - BARRIER_TOLERANCE) - np.abs(trace.x), axis=1)
+    if _at_barrier(trace):
+        series[-1] = min(series[-1], -BARRIER_TOLERANCE * float(np.min(trace.kc[-1])))
+    return _verdict("constraint", series, trace.t, "min(kc - |x|) [m]", _ended_early(trace))
+
+
+def region(trace: Trace) -> Verdict:
+    """The stated region: its margin in m at every step (strict; no tolerance)."""
+    series = trace.scenario.constraint.region_margin(trace.x, trace.t)
+    return _verdict(
+        "region", np.asarray(series), trace.t, "margin to the region [m]", _ended_early(trace)
+    )
+
+
+def _ended_early(trace: Trace) -> bool:
+    return trace.status.outcome is Outcome.BUDGET_EXHAUSTED
+
+
+def _step_tolerance(trace: Trace) -> Array:
+    y = np.ascontiguousarray(np.column_stack((trace.q, trace.qdot, trace.theta_hat)))
+    tol = _kernel.v2_step_tolerance(
+        np.ascontiguousarray(trace.t), y, *_kernel.pack(trace.scenario), trace.rtol, trace.atol
+    )
+    out: Array = SAFETY * np.asarray(tol)
+    return out
+
+
+def _dissipation(trace: Trace) -> Array:
+    """``rho + v^T Kv v`` of (32) at every step, ``rho = sum kappa_z xi^4 / (1 - xi^2)``."""
+    kz, kv = np.asarray(trace.scenario.gains.Kz), np.asarray(trace.scenario.gains.Kv)
+    rho = np.sum(kz * trace.xi**4 / (1.0 - trace.xi**2), axis=1)
+    out: Array = rho + np.sum(kv * trace.v**2, axis=1)
+    return out
+
+
+def _energy_parts(trace: Trace) -> tuple[Array, Array, Array]:
+    gamma = np.asarray(trace.scenario.gains.Gamma)
+    adaptive = 0.5 * np.sum((trace.theta_hat - trace.scenario.robot.theta) ** 2 / gamma, axis=1)
+    kinetic = trace.V2 - trace.V1 - adaptive
+    return trace.V1, kinetic, adaptive
+
+
+def lyapunov(trace: Trace, tolerance: Array | None = None) -> Verdict:
+    """(32) over each step: ``V2(t+h) - V2(t) <= -(h/2) min(d(t), d(t+h)) + tol``.
+
+    ``d = rho + v^T Kv v >= 0``; half the smaller endpoint value times ``h`` is a lower bound of
+    its integral over the step whenever ``d`` stays above half its smaller endpoint value, which
+    the error control's small steps ensure. The margin is in units of ``V2(0)``.
+    """
+    tol = _step_tolerance(trace) if tolerance is None else tolerance
+    if len(trace.t) < 2:
+        return Verdict("lyapunov", "inconclusive", 0.0, float(trace.t[0]), "no step taken")
+    d = _dissipation(trace)
+    h = np.diff(trace.t)
+    excess = np.diff(trace.V2) + 0.5 * h * np.minimum(d[:-1], d[1:]) - np.maximum(tol[:-1], tol[1:])
+    scale = max(float(trace.V2[0]), 1e-12)
+    series = np.concatenate(([0.0], -excess / scale))
+    series[0] = series[1] if len(series) > 1 else 0.0
+    return _verdict(
+        "lyapunov", series, trace.t, "(tol - dV2 - dissipation) / V2(0)", _ended_early(trace)
+    )
+
+
+def bounded(trace: Trace, tolerance: Array | None = None) -> Verdict:
+    """Theorem 1 (iii): finite signals, and each part of ``V2`` below ``V2(0)`` (+ tolerance).
+
+    ``V2`` is a sum of non-negative terms, so ``V2(t) <= V2(0)`` bounds ``V1`` (hence ``xi``),
+    ``v^T Mx v / 2`` (hence ``v``) and ``theta_tilde^T Gamma^-1 theta_tilde / 2``; the tolerance
+    is the accumulated per-step tolerance of :func:`lyapunov`.
+    """
+    if trace.status.outcome is Outcome.DIVERGED:
+        return Verdict("bounded", "violated", -1.0, trace.status.time, str(trace.status))
+    tol = _step_tolerance(trace) if tolerance is None else tolerance
+    allowed = trace.V2[0] + np.concatenate(([0.0], np.cumsum(np.maximum(tol[:-1], tol[1:]))))
+    largest = np.max(np.column_stack(_energy_parts(trace)), axis=1)
+    series = 1.0 - largest / allowed
+    return _verdict(
+        "bounded", series, trace.t, "1 - max(V1, kinetic, adaptive) / V2(0)", _ended_early(trace)
+    )
+
+
+def _slowest_period(scenario: Scenario) -> float:
+    """The longest period among the reference's and the constraint's own rates, in s."""
+    rates = []
+    for shape in (scenario.reference, scenario.constraint):
+        rate = getattr(shape, "rate", 0.0)
+        rates += [abs(r) for r in np.atleast_1d(rate) if abs(r) > 0]
+    return 2 * math.pi / min(rates) if rates else math.inf
+
+
+def convergence(trace: Trace) -> Verdict:
+    """Theorem 1 (iv) on a finite horizon: the error envelope must not grow at the end of the run.
+
+    ``E_late`` and ``E_early`` are the largest ``|xi|`` over the last window and the one before,
+    each one period of the slowest reference or constraint rate long (at most a quarter of the
+    horizon), so that both see the same periodic pattern of the error. The check is
+    ``E_late <= (1 + GROWTH_TOLERANCE) E_early + floor``: a merely slow or stalled convergence
+    passes (paper-static under the corrected law wobbles by 0.5 % between periods), an error
+    growing by a quarter or more per period fails. The margin is in units of
+    ``GROWTH_TOLERANCE E_early + floor``.
+    """
+    horizon = trace.scenario.horizon
+    if not trace.status.completed:
+        status = (
+            "violated" if trace.status.outcome is not Outcome.BUDGET_EXHAUSTED else "inconclusive"
+        )
+        margin = -1.0 if status == "violated" else 0.0
+        return Verdict("convergence", status, margin, trace.status.time, str(trace.status))
+    error = np.max(np.abs(trace.xi), axis=1)
+    floor = max(1e-6, 100.0 * trace.rtol)
+    window = min(_slowest_period(trace.scenario), horizon / 4)
+    early = (trace.t >= horizon - 2 * window) & (trace.t <= horizon - window)
+    late = trace.t >= horizon - window
+    e_early, e_late = float(np.max(error[early])), float(np.max(error[late]))
+    allowance = GROWTH_TOLERANCE * e_early + floor
+    margin = ((1 + GROWTH_TOLERANCE) * e_early + floor - e_late) / allowance
+    k = int(np.argmax(np.where(late, error, -np.inf)))
+    return Verdict(
+        "convergence",
+        "violated" if margin < 0 else "holds",
+        margin,
+        float(trace.t[k]),
+        f"max|xi| over the last {window:.3g} s = {e_late:.3g}, over the {window:.3g} s "
+        f"before = {e_early:.3g}",
+    )
+
+
+def check_trace(trace: Trace, names: tuple[str, ...] = TRACE_PROPERTIES) -> dict[str, Verdict]:
+    """The trace properties among ``names``, by name."""
+    tol = _step_tolerance(trace) if {"lyapunov", "bounded"} & set(names) else None
+    table = {
+        "barrier": lambda: barrier(trace),
+        "constraint": lambda: constraint(trace),
+        "region": lambda: region(trace),
+        "bounded": lambda: bounded(trace, tol),
+        "lyapunov": lambda: lyapunov(trace, tol),
+        "convergence": lambda: convergence(trace),
+    }
+    return {name: table[name]() for name in names if name in table}
+
+
+# -- state properties ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SampledStates:
+    """Times and closed-loop states ``[q, qdot, theta_hat]`` at which the proof is checked."""
+
+    t: Array
+    y: Array
+
+
+def _signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
+    rows = _kernel.signals_along(
+        np.ascontiguousarray(t, float), np.ascontiguousarray(y, float), *_kernel.pack(scenario)
+    )
+    return {name: rows[:, i] for i, name in enumerate(_kernel.SIGNALS)}
+
+
+def _pairs(signals: dict[str, Array], name: str) -> Array:
+    return np.column_stack((signals[f"{name}1"], signals[f"{name}2"]))
+
+
+def alpha_c1(scenario: Scenario, states: SampledStates) -> Verdict:
+    """``alpha_i`` and ``d alpha_i / d z_i`` continuous at ``z_i = 0`` (20), for the law as run.
+
+    At each sampled time and axis, the end-effector is placed at ``z_i = 0`` and at
+    ``z_i = +-eps`` (``eps = 1e-6 min(ka_i, kb_i)``), the other axis at its sampled position, and
+    the one-sided difference quotients of ``alpha_i`` must agree within ``C1_TOLERANCE (1 +
+    |slope|)``: rounding in them is ~1e-8 relative, while a jump of ``d alpha / dz`` of the size
+    of the damping term (``>= sqrt(lambda)``) exceeds it by orders of magnitude.
+    """
+    robot = scenario.robot
+    base = _signals(scenario, states.t, states.y)
+    worst, detail = math.inf, ""
+    for axis in (0, 1):
+        x = _pairs(base, "x").copy()
+        xd = _pairs(base, "xd")
+        k = np.minimum(_pairs(base, "ka")[:, axis], _pairs(base, "kb")[:, axis])
+        alphas, zs = [], []
+        for offset in (-1e-6 * k, 0.0 * k, 1e-6 * k):
+            x[:, axis] = xd[:, axis] + offset
+            q = robot.inverse_kinematics(x, scenario.elbow)
+            moved = _signals(scenario, states.t, np.column_stack((q, states.y[:, 2:])))
+            alphas.append(_pairs(moved, "alpha")[:, axis])
+            zs.append(_pairs(moved, "z")[:, axis])
+        (a_minus, a_zero, a_plus), (z_minus, z_zero, z_plus) = alphas, zs
+        left = (a_zero - a_minus) / (z_zero - z_minus)
+        right = (a_plus - a_zero) / (z_plus - z_zero)
+        tolerance = C1_TOLERANCE * (1.0 + np.abs(left))
+        margin = (tolerance - np.abs(right - left)) / tolerance
+        j = int(np.argmin(margin))
+        if margin[j] < worst:
+            worst = float(margin[j])
+            detail = (
+                f"axis {axis + 1} at t = {states.t[j]:.4g}: d alpha/dz = {left[j]:.6g} (z -> 0-) "
+                f"vs {right[j]:.6g} (z -> 0+)"
+            )
+    return Verdict("alpha_c1", "violated" if worst < 0 else "holds", worst, math.nan, detail)
+
+
+def proof_steps(scenario: Scenario, states: SampledStates) -> Verdict:
+    """The derivation of Section III at sampled states, against finite differences along the flow.
+
+    ``V1_dot`` and ``V2_dot`` are central differences of ``V1`` and ``V2`` along the closed-loop
+    vector field of the law as run; against them: the identity (19), the inequality (21), the
+    bound (22), the identity (27) (with the true rate of ``alpha`` and ``psi theta = Mx
+    alpha_dot + Cx alpha``) and the bound (32). Margins are in units of the terms compared.
+    """
+    robot, gains = scenario.robot, scenario.gains
+    packed = _kernel.pack(scenario)
+    count = len(states.t)
+    field_ = np.empty((count, 6))
+    for j in range(count):
+        _kernel.rhs(float(states.t[j]), np.ascontiguousarray(states.y[j]), *packed, field_[j])
+    h = FD_STEP
+    centre = _signals(scenario, states.t, states.y)
+    ahead = _signals(scenario, states.t + h, states.y + h * field_)
+    behind = _signals(scenario, states.t - h, states.y - h * field_)
+    v1_dot = (ahead["V1"] - behind["V1"]) / (2 * h)
+    v2_dot = (ahead["V2"] - behind["V2"]) / (2 * h)
+    alpha_dot = (_pairs(ahead, "alpha") - _pairs(behind, "alpha")) / (2 * h)
+
+    reference, limits_ = scenario.signals_at(states.t)
+    limits = blf.barrier_limits(limits_, reference)
+    z, v, alpha = _pairs(centre, "z"), _pairs(centre, "v"), _pairs(centre, "alpha")
+    q, qdot, theta_hat = states.y[:, 0:2], states.y[:, 2:4], states.y[:, 4:6]
+    jac = robot.jacobian(q)
+    xdot = matvec(jac, qdot)
+    k = np.where(z > 0, limits.k_b, limits.k_a)
+    k_dot = np.where(z > 0, limits.k_b_dot, limits.k_a_dot)
+    xi = z / k
+    weight = xi / (k * (1 - xi**2))
+    kz = np.asarray(gains.Kz)
+    checks: dict[str, tuple[Array, Array]] = {}
+
+    eq19 = np.sum(weight * (xdot - reference.xd_dot - z * k_dot / k), axis=1)
+    checks["(19)"] = (np.abs(v1_dot - eq19), np.abs(v1_dot) + np.abs(eq19))
+    eq21 = blf.damping_rate(limits, gains.lam) + k_dot / k
+    checks["(21)"] = (np.max(-eq21, axis=1), np.max(np.abs(eq21), axis=1))
+    rho = np.sum(kz * xi**4 / (1 - xi**2), axis=1)
+    cross = np.sum(weight * v, axis=1)
+    checks["(22)"] = (v1_dot - (-rho + cross), np.abs(v1_dot) + rho + np.abs(cross))
+    psi_theta = matvec(
+        robot.regressor(alpha_dot, alpha, q, qdot), np.broadcast_to(robot.theta, q.shape)
+    )
+    f = np.linalg.solve(np.swapaxes(jac, -1, -2), _pairs(centre, "tau")[..., None])[..., 0]
+    adapt = np.sum((theta_hat - robot.theta) * field_[:, 4:6] / np.asarray(gains.Gamma), axis=1)
+    eq27 = np.sum(v * (f - psi_theta), axis=1) + adapt + v1_dot
+    scale27 = np.sum(np.abs(v * f) + np.abs(v * psi_theta), axis=1) + np.abs(adapt) + np.abs(v1_dot)
+    checks["(27)"] = (np.abs(v2_dot - eq27), scale27 + np.abs(v2_dot))
+    damping = np.sum(np.asarray(gains.Kv) * v**2, axis=1)
+    checks["(32)"] = (v2_dot + rho + damping, np.abs(v2_dot) + rho + damping)
+
+    worst, detail = math.inf, ""
+    for name, (excess, scale) in checks.items():
+        tolerance = FD_TOLERANCE * scale + 1e-12
+        margin = (tolerance - excess) / tolerance
+        margin = np.maximum(margin, -1e6)
+        j = int(np.argmin(margin))
+        if margin[j] < worst:
+            worst = float(margin[j])
+            detail = (
+                f"{name} at sample {j} (t = {states.t[j]:.4g}): "
+                f"excess {excess[j]:.3e}, scale {scale[j]:.3e}"
+            )
+    return Verdict("proof_steps", "violated" if worst < 0 else "holds", worst, math.nan, detail)
+
+
+def check_states(
+    scenario: Scenario, states: SampledStates, names: tuple[str, ...] = STATE_PROPERTIES
+) -> dict[str, Verdict]:
+    """The state properties among ``names``, by name."""
+    table = {"alpha_c1": alpha_c1, "proof_steps": proof_steps}
+    return {name: table[name](scenario, states) for name in names if name in table}
