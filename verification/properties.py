@@ -17,9 +17,10 @@ Tolerances, and why:
   an envelope that grows by less than ``GROWTH_TOLERANCE = 25 %`` from one period to the next is
   not evidence of divergence on a finite horizon (paper-static under the printed law wobbles by
   up to 13 % between 15-s windows, under the corrected law by 0.5 %).
-- state properties: central differences in time along the flow with ``h = 1e-6`` s carry
-  truncation ``~h^2`` and rounding ``~1e-16 / h`` relative errors (1e-12, 1e-10); the checks allow
-  ``FD_TOLERANCE = 1e-5`` of the size of the terms they compare.
+- state properties: second-order differences in time along the flow with ``h = 1e-6`` s; each
+  check allows ``FD_TOLERANCE = 1e-5`` of the size of the terms it compares (rounding is
+  ``~1e-16 / h = 1e-10`` of them) plus twice the differences' own error estimate
+  ``|D(h) - D(2h)|``, which covers truncation where the compared terms are tiny (near ``z = 0``).
 """
 
 from __future__ import annotations
@@ -200,8 +201,8 @@ def convergence(trace: Trace) -> Verdict:
     """Theorem 1 (iv) on a finite horizon: the error envelope must not grow at the end of the run.
 
     ``E_late`` and ``E_early`` are the largest ``|xi|`` over the last window and the one before,
-    each one period of the slowest reference or constraint rate long (at most a quarter of the
-    horizon), so that both see the same periodic pattern of the error. The check is
+    each one period of the slowest reference or constraint rate long (at most half the horizon),
+    so that both see the same periodic pattern of the error. The check is
     ``E_late <= (1 + GROWTH_TOLERANCE) E_early + floor``: a merely slow or stalled convergence
     passes (paper-static under the corrected law wobbles by 0.5 % between periods), an error
     growing by a quarter or more per period fails. The margin is in units of
@@ -216,7 +217,7 @@ def convergence(trace: Trace) -> Verdict:
         return Verdict("convergence", status, margin, trace.status.time, str(trace.status))
     error = np.max(np.abs(trace.xi), axis=1)
     floor = max(1e-6, 100.0 * trace.rtol)
-    window = min(_slowest_period(trace.scenario), horizon / 4)
+    window = min(_slowest_period(trace.scenario), horizon / 2)
     early = (trace.t >= horizon - 2 * window) & (trace.t <= horizon - window)
     late = trace.t >= horizon - window
     e_early, e_late = float(np.max(error[early])), float(np.max(error[late]))
@@ -307,7 +308,69 @@ def alpha_c1(scenario: Scenario, states: SampledStates) -> Verdict:
     return Verdict("alpha_c1", "violated" if worst < 0 else "holds", worst, math.nan, detail)
 
 
-def proof_steps(scenario: Scenario, states: SampledStates) -> Verdict:
+def _flow_rates(
+    scenario: Scenario, states: SampledStates, field_: Array, step: float
+) -> tuple[dict[str, Array], dict[str, Array]]:
+    """``V1_dot``, ``V2_dot`` and ``alpha_dot`` along the flow, and their estimated errors.
+
+    Second-order differences with steps ``h`` and ``2h``; ``|D(h) - D(2h)|`` (three times the
+    Richardson estimate of ``D(h)``'s error) is returned as the error. ``V1 = sum_i V1_i(xi_i)``
+    is only C1 where ``z_i`` changes sign (its second derivative jumps from ``1/ka_i^2`` to
+    ``1/kb_i^2``), so each ``V1_i`` uses the central stencil when ``z_i`` keeps its side over it,
+    else a one-sided stencil that stays on one side. ``V2 - V1`` and ``alpha`` are C2 at
+    ``z = 0`` and use the central stencil.
+    """
+    offsets = range(-4, 5)
+    rows = {
+        k: _signals(scenario, states.t + k * step, states.y + k * step * field_) for k in offsets
+    }
+
+    def central(values: dict[int, Array], m: int) -> Array:
+        out: Array = (values[m] - values[-m]) / (2 * m * step)
+        return out
+
+    def v1_rate(m: int) -> Array:
+        total = np.zeros(len(states.t))
+        for axis in ("1", "2"):
+            part = {k: -0.5 * np.log1p(-(rows[k]["xi" + axis] ** 2)) for k in offsets}
+            side = {k: rows[k]["z" + axis] > 0 for k in offsets}
+
+            def keeps(span: tuple[int, ...], side: dict[int, Array] = side) -> Array:
+                out: Array = np.all([side[k] == side[span[0]] for k in span], axis=0)
+                return out
+
+            forward = (-3 * part[0] + 4 * part[m] - part[2 * m]) / (2 * m * step)
+            backward = (3 * part[0] - 4 * part[-m] + part[-2 * m]) / (2 * m * step)
+            total += np.where(
+                keeps((-m, 0, m)),
+                central(part, m),
+                np.where(
+                    keeps((0, m, 2 * m)),
+                    forward,
+                    np.where(keeps((-2 * m, -m, 0)), backward, central(part, m)),
+                ),
+            )
+        return total
+
+    def others(m: int) -> tuple[Array, Array]:
+        rest = central({k: rows[k]["V2"] - rows[k]["V1"] for k in offsets}, m)
+        alpha = np.column_stack(
+            [central({k: rows[k]["alpha" + axis] for k in offsets}, m) for axis in ("1", "2")]
+        )
+        return rest, alpha
+
+    fine, coarse = v1_rate(1), v1_rate(2)
+    (rest_fine, alpha_fine), (rest_coarse, alpha_coarse) = others(1), others(2)
+    rates = {"V1": fine, "V2": fine + rest_fine, "alpha": alpha_fine}
+    errors = {
+        "V1": np.abs(fine - coarse),
+        "V2": np.abs(fine + rest_fine - coarse - rest_coarse),
+        "alpha": np.abs(alpha_fine - alpha_coarse),
+    }
+    return rates, errors
+
+
+def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP) -> Verdict:
     """The derivation of Section III at sampled states, against finite differences along the flow.
 
     ``V1_dot`` and ``V2_dot`` are central differences of ``V1`` and ``V2`` along the closed-loop
@@ -321,13 +384,10 @@ def proof_steps(scenario: Scenario, states: SampledStates) -> Verdict:
     field_ = np.empty((count, 6))
     for j in range(count):
         _kernel.rhs(float(states.t[j]), np.ascontiguousarray(states.y[j]), *packed, field_[j])
-    h = FD_STEP
     centre = _signals(scenario, states.t, states.y)
-    ahead = _signals(scenario, states.t + h, states.y + h * field_)
-    behind = _signals(scenario, states.t - h, states.y - h * field_)
-    v1_dot = (ahead["V1"] - behind["V1"]) / (2 * h)
-    v2_dot = (ahead["V2"] - behind["V2"]) / (2 * h)
-    alpha_dot = (_pairs(ahead, "alpha") - _pairs(behind, "alpha")) / (2 * h)
+    rates, errors = _flow_rates(scenario, states, field_, step)
+    v1_dot, v2_dot, alpha_dot = rates["V1"], rates["V2"], rates["alpha"]
+    e1, e2 = errors["V1"], errors["V2"]
 
     reference, limits_ = scenario.signals_at(states.t)
     limits = blf.barrier_limits(limits_, reference)
@@ -340,29 +400,30 @@ def proof_steps(scenario: Scenario, states: SampledStates) -> Verdict:
     xi = z / k
     weight = xi / (k * (1 - xi**2))
     kz = np.asarray(gains.Kz)
-    checks: dict[str, tuple[Array, Array]] = {}
+    checks: dict[str, tuple[Array, Array, Array]] = {}
 
     eq19 = np.sum(weight * (xdot - reference.xd_dot - z * k_dot / k), axis=1)
-    checks["(19)"] = (np.abs(v1_dot - eq19), np.abs(v1_dot) + np.abs(eq19))
+    checks["(19)"] = (np.abs(v1_dot - eq19), np.abs(v1_dot) + np.abs(eq19), e1)
     eq21 = blf.damping_rate(limits, gains.lam) + k_dot / k
-    checks["(21)"] = (np.max(-eq21, axis=1), np.max(np.abs(eq21), axis=1))
+    checks["(21)"] = (np.max(-eq21, axis=1), np.max(np.abs(eq21), axis=1), 0 * e1)
     rho = np.sum(kz * xi**4 / (1 - xi**2), axis=1)
     cross = np.sum(weight * v, axis=1)
-    checks["(22)"] = (v1_dot - (-rho + cross), np.abs(v1_dot) + rho + np.abs(cross))
-    psi_theta = matvec(
-        robot.regressor(alpha_dot, alpha, q, qdot), np.broadcast_to(robot.theta, q.shape)
-    )
+    checks["(22)"] = (v1_dot - (-rho + cross), np.abs(v1_dot) + rho + np.abs(cross), e1)
+    theta = np.broadcast_to(robot.theta, q.shape)
+    psi_theta = matvec(robot.regressor(alpha_dot, alpha, q, qdot), theta)
+    psi_error = matvec(robot.regressor(errors["alpha"], 0 * alpha, q, qdot), theta)
     f = np.linalg.solve(np.swapaxes(jac, -1, -2), _pairs(centre, "tau")[..., None])[..., 0]
     adapt = np.sum((theta_hat - robot.theta) * field_[:, 4:6] / np.asarray(gains.Gamma), axis=1)
     eq27 = np.sum(v * (f - psi_theta), axis=1) + adapt + v1_dot
     scale27 = np.sum(np.abs(v * f) + np.abs(v * psi_theta), axis=1) + np.abs(adapt) + np.abs(v1_dot)
-    checks["(27)"] = (np.abs(v2_dot - eq27), scale27 + np.abs(v2_dot))
+    error27 = e2 + e1 + np.sum(np.abs(v * psi_error), axis=1)
+    checks["(27)"] = (np.abs(v2_dot - eq27), scale27 + np.abs(v2_dot), error27)
     damping = np.sum(np.asarray(gains.Kv) * v**2, axis=1)
-    checks["(32)"] = (v2_dot + rho + damping, np.abs(v2_dot) + rho + damping)
+    checks["(32)"] = (v2_dot + rho + damping, np.abs(v2_dot) + rho + damping, e2)
 
     worst, detail = math.inf, ""
-    for name, (excess, scale) in checks.items():
-        tolerance = FD_TOLERANCE * scale + 1e-12
+    for name, (excess, scale, fd_error) in checks.items():
+        tolerance = FD_TOLERANCE * scale + 2 * fd_error + 1e-300
         margin = (tolerance - excess) / tolerance
         margin = np.maximum(margin, -1e6)
         j = int(np.argmin(margin))
@@ -376,8 +437,14 @@ def proof_steps(scenario: Scenario, states: SampledStates) -> Verdict:
 
 
 def check_states(
-    scenario: Scenario, states: SampledStates, names: tuple[str, ...] = STATE_PROPERTIES
+    scenario: Scenario,
+    states: SampledStates,
+    names: tuple[str, ...] = STATE_PROPERTIES,
+    step: float = FD_STEP,
 ) -> dict[str, Verdict]:
-    """The state properties among ``names``, by name."""
-    table = {"alpha_c1": alpha_c1, "proof_steps": proof_steps}
-    return {name: table[name](scenario, states) for name in names if name in table}
+    """The state properties among ``names``, by name; ``step`` is the finite-difference step."""
+    table = {
+        "alpha_c1": lambda: alpha_c1(scenario, states),
+        "proof_steps": lambda: proof_steps(scenario, states, step),
+    }
+    return {name: table[name]() for name in names if name in table}

@@ -1,0 +1,224 @@
+"""Hypothesis strategies for valid scenarios: Assumptions 1-3 and (33) hold by construction.
+
+Every piece shrinks toward the base scenario (one of the paper's): each choice is
+``just(paper value) | varied values``, and Hypothesis shrinks a ``one_of`` toward its first branch.
+A scenario these strategies build and :class:`controller.Scenario` refuses is a bug here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import strategies as st
+
+from controller import (
+    BreathingBox,
+    Circle,
+    Constraint,
+    EllipseConstraint,
+    Gains,
+    Lissajous,
+    Reference,
+    Robot,
+    Scenario,
+    StaticBox,
+)
+from verification.properties import SampledStates
+
+#: Largest ``|cos q2|`` the strategies allow anywhere in the region: ``|sin q2| >= 0.1``, twice
+#: the scenarios' default singularity margin, so rounding never decides validity.
+_COS_LIMIT = math.sqrt(1 - 0.1**2)
+
+
+def _vary(paper: float, low: float, high: float) -> st.SearchStrategy[float]:
+    return st.just(paper) | st.floats(low, high, allow_nan=False, allow_infinity=False)
+
+
+def _pair(
+    paper: tuple[float, float], low: float, high: float
+) -> st.SearchStrategy[tuple[float, float]]:
+    return st.just(paper) | st.tuples(st.floats(low, high), st.floats(low, high))
+
+
+def gains(base: Gains) -> st.SearchStrategy[Gains]:
+    """``lambda, Gamma, Kv, Kz`` from the paper's values to two decades around them."""
+    return st.builds(
+        Gains,
+        lam=_vary(base.lam, 0.05, 20.0),
+        Gamma=_pair(base.Gamma, 0.01, 20.0),
+        Kv=_pair(base.Kv, 1e-3, 20.0),
+        Kz=_pair(base.Kz, 0.1, 20.0),
+    )
+
+
+def constraints(base: Constraint) -> st.SearchStrategy[Constraint]:
+    """Boxes of varied size, the ellipse-derived limits (41) with varied axes, breathing boxes."""
+    size = st.floats(0.04, 0.25)
+    breathing = st.builds(
+        BreathingBox,
+        mean=st.tuples(size, size),
+        amplitude=st.tuples(st.floats(0.0, 0.3), st.floats(0.0, 0.3)),
+        rate=st.tuples(st.floats(0.0, 2.0), st.floats(0.0, 2.0)),
+        phase=st.tuples(st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi)),
+    ).map(_amplitude_as_fraction)
+    return (
+        st.just(base)
+        | st.builds(StaticBox, st.tuples(size, size))
+        | st.builds(EllipseConstraint, st.tuples(size, size))
+        | breathing
+    )
+
+
+def _amplitude_as_fraction(box: BreathingBox) -> BreathingBox:
+    """Read the drawn amplitudes as fractions (< 0.3) of the means, so that ``kc > 0``."""
+    amplitude = (box.amplitude[0] * box.mean[0], box.amplitude[1] * box.mean[1])
+    return BreathingBox(box.mean, amplitude, box.rate, box.phase)
+
+
+def _room(constraint: Constraint) -> tuple[float, float, bool]:
+    """Half-widths a reference centred at the origin may use, and whether they are an ellipse's."""
+    if isinstance(constraint, EllipseConstraint):
+        a = constraint.semi_axes
+        return a[0], a[1], True
+    if isinstance(constraint, BreathingBox):
+        low = np.asarray(constraint.mean) - np.abs(constraint.amplitude)
+        return float(low[0]), float(low[1]), False
+    c = constraint.bound()
+    return float(c[0]), float(c[1]), False
+
+
+@st.composite
+def references(draw: st.DrawFn, constraint: Constraint, paper: Reference) -> Reference:
+    """A circle or Lissajous curve strictly inside the region at all times (Assumption 2).
+
+    For a box the curve keeps ``|c_i| + A_i <= f room_i``; for an ellipse, a circle keeps
+    ``|c| + R <= f min(a)`` and a Lissajous curve ``|c_i| + A_i <= f a_i / sqrt(2)``, with the
+    fill fraction ``f < 0.98``, so a margin of at least 2 % remains.
+    """
+    r1, r2, ellipse = _room(constraint)
+    if _fits(paper, r1, r2) and not draw(st.booleans()):
+        return paper
+    fill = draw(st.floats(0.05, 0.98))
+    rate = st.floats(-2.0, 2.0).filter(lambda w: abs(w) > 1e-3)
+    phase = st.floats(-math.pi, math.pi)
+    if draw(st.booleans()):
+        room = min(r1, r2) * fill
+        share = draw(st.floats(0.2, 1.0))
+        angle = draw(phase)
+        offset = (1 - share) * room
+        return Circle(
+            radius=share * room,
+            rate=draw(rate),
+            phase=draw(phase),
+            center=(offset * math.cos(angle), offset * math.sin(angle)),
+        )
+    scale = fill / math.sqrt(2) if ellipse else fill
+    amplitude, center = [], []
+    for r in (r1, r2):
+        share = draw(st.floats(0.1, 1.0))
+        amplitude.append(share * r * scale)
+        center.append(draw(st.floats(-1.0, 1.0)) * (1 - share) * r * scale)
+    return Lissajous(
+        amplitude=(amplitude[0], amplitude[1]),
+        rate=(draw(rate), draw(rate)),
+        phase=(draw(phase), draw(phase)),
+        center=(center[0], center[1]),
+    )
+
+
+def _fits(reference: Reference, r1: float, r2: float) -> bool:
+    if not isinstance(reference, Circle):
+        return False
+    reach = math.hypot(*reference.center) + abs(reference.radius)
+    return reach <= 0.98 * min(r1, r2)
+
+
+@st.composite
+def robots(draw: st.DrawFn, constraint: Constraint, paper: Robot) -> Robot:
+    """Masses and lengths, and a base below the region from which all of it is reachable.
+
+    With the base at ``(b_x, -(C_2 + d))``, ``|b_x| <= C_1``, the nearest point of the box
+    ``|x_i| <= C_i`` is at distance ``d`` and the farthest corner at
+    ``sqrt((C_1 + |b_x|)^2 + (2 C_2 + d)^2)``; both must give ``|cos q2| <= _COS_LIMIT``.
+    """
+    m1, m2 = draw(_pair((paper.m1, paper.m2), 0.2, 5.0))
+    l1, l2 = draw(_pair((paper.l1, paper.l2), 0.2, 0.45))
+    bound = constraint.bound()
+    r_low = math.sqrt(max(l1**2 + l2**2 - 2 * l1 * l2 * _COS_LIMIT, 0.0))
+    r_high = math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * _COS_LIMIT)
+    kept = Robot(m1, m2, l1, l2, paper.base)
+    if _reachable(kept, bound, r_low, r_high) and not draw(st.booleans()):
+        return kept
+    bx = draw(st.floats(-0.5, 0.5)) * bound[0]
+    d_high = math.sqrt(max(r_high**2 - (bound[0] + abs(bx)) ** 2, 0.0)) - 2 * bound[1]
+    if d_high > 1.02 * r_low:
+        d = draw(st.floats(1.01 * r_low, 0.99 * d_high))
+        return Robot(m1, m2, l1, l2, (bx, -(bound[1] + d)))
+    # These links cannot reach the whole region: scale the paper's arm and base to it.
+    scale = max(1.0, 1.6 * float(np.max(bound)) / 0.15)
+    return Robot(m1, m2, 0.3 * scale, 0.3 * scale, (0.0, -0.35 * scale))
+
+
+def _reachable(robot: Robot, bound: np.ndarray, r_low: float, r_high: float) -> bool:
+    base = np.asarray(robot.base)
+    nearest = np.clip(base, -bound, bound)
+    corners = np.array([[sx * bound[0], sy * bound[1]] for sx in (-1, 1) for sy in (-1, 1)])
+    far = float(np.max(np.linalg.norm(corners - base, axis=1)))
+    return r_low < float(np.linalg.norm(nearest - base)) and far < r_high
+
+
+@st.composite
+def scenarios(draw: st.DrawFn, base: Scenario, law: str | None = None) -> Scenario:
+    """Valid scenarios around ``base``, with the adaptation law ``law`` (default: the base's).
+
+    Varies the constraint shape, the reference, the robot and its base, the gains, the initial
+    position anywhere in ``|x_i(0)| < kc_i(0)`` (near its edge included), the initial velocity
+    and the initial estimate ``theta_hat(0)`` near or far from the true masses.
+    """
+    constraint = draw(constraints(base.constraint))
+    reference = draw(references(constraint, base.reference))
+    robot = draw(robots(constraint, base.robot))
+    kc0 = constraint.limits(0.0, reference.sample(0.0)).kc
+    edge = st.sampled_from([0.9, 0.99, 0.999, 0.9999]) | st.floats(-0.9999, 0.9999)
+    fraction = st.just((0.0, 0.0)) | st.tuples(edge, edge)
+    f = draw(fraction)
+    x0 = (float(f[0] * kc0[0]), float(f[1] * kc0[1]))
+    velocity = _pair(base.initial_velocity, -1.0, 1.0)
+    factor = st.floats(-0.01, 0.01).map(lambda d: 1 + d) | st.floats(-1.0, 3.0)
+    theta = robot.theta
+    theta_hat0 = draw(
+        st.just(base.theta_hat0)
+        | st.tuples(factor, factor).map(lambda k: (k[0] * theta[0], k[1] * theta[1]))
+    )
+    return Scenario(
+        robot=robot,
+        theta_hat0=(float(theta_hat0[0]), float(theta_hat0[1])),
+        initial_position=x0,
+        initial_velocity=draw(velocity),
+        elbow=draw(st.sampled_from([base.elbow, -base.elbow])),
+        constraint=constraint,
+        reference=reference,
+        gains=draw(gains(base.gains)),
+        law=law or base.law,
+        horizon=base.horizon,
+    )
+
+
+@st.composite
+def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 8) -> SampledStates:
+    """States inside the barrier's domain (``|xi_i| <= 0.98``) at times within the horizon."""
+    robot = scenario.robot
+    times, states = [], []
+    for _ in range(count):
+        t = draw(st.floats(0.0, scenario.horizon))
+        reference, limits = scenario.signals_at(np.array(t))
+        fraction = np.array(draw(st.tuples(st.floats(-0.98, 0.98), st.floats(-0.98, 0.98))))
+        ka, kb = limits.kc + reference.xd, limits.kc - reference.xd
+        x = reference.xd + np.where(fraction > 0, fraction * kb, fraction * ka)
+        q = robot.inverse_kinematics(x, scenario.elbow)
+        qdot = draw(st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)))
+        theta_hat = draw(st.tuples(st.floats(-2.0, 8.0), st.floats(-2.0, 8.0)))
+        times.append(t)
+        states.append([*q, *qdot, *theta_hat])
+    return SampledStates(np.array(times), np.array(states))
