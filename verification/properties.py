@@ -18,9 +18,11 @@ Tolerances, and why:
   not evidence of divergence on a finite horizon (paper-static under the printed law wobbles by
   up to 13 % between 15-s windows, under the corrected law by 0.5 %).
 - state properties: second-order differences in time along the flow with ``h = 1e-6`` s; each
-  check allows ``FD_TOLERANCE = 1e-5`` of the size of the terms it compares (rounding is
-  ``~1e-16 / h = 1e-10`` of them) plus twice the differences' own error estimate
-  ``|D(h) - D(2h)|``, which covers truncation where the compared terms are tiny (near ``z = 0``).
+  check allows ``FD_TOLERANCE = 1e-5`` of the size of the terms it compares plus twice the
+  differences' own error estimate: truncation ``|D(h) - D(2h)|`` and rounding
+  ``ROUNDING |V| / h``, ``ROUNDING = 1e-13`` (a few hundred ulps: ``V`` is computed from the state
+  through kinematics, logs and sums). Both matter where the compared rates are tiny next to
+  ``V`` itself: near ``z = 0``, or at rest with ``V2`` dominated by ``theta_tilde``.
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ BARRIER_TOLERANCE = 1e-6
 SAFETY = 10.0
 FD_STEP = 1e-6
 FD_TOLERANCE = 1e-5
+ROUNDING = 1e-13
 C1_TOLERANCE = 1e-5
 GROWTH_TOLERANCE = 0.25
 
@@ -193,7 +196,7 @@ def _slowest_period(scenario: Scenario) -> float:
     rates = []
     for shape in (scenario.reference, scenario.constraint):
         rate = getattr(shape, "rate", 0.0)
-        rates += [abs(r) for r in np.atleast_1d(rate) if abs(r) > 0]
+        rates += [abs(r) for r in np.atleast_1d(rate) if abs(r) > 1e-9]
     return 2 * math.pi / min(rates) if rates else math.inf
 
 
@@ -313,8 +316,9 @@ def _flow_rates(
 ) -> tuple[dict[str, Array], dict[str, Array]]:
     """``V1_dot``, ``V2_dot`` and ``alpha_dot`` along the flow, and their estimated errors.
 
-    Second-order differences with steps ``h`` and ``2h``; ``|D(h) - D(2h)|`` (three times the
-    Richardson estimate of ``D(h)``'s error) is returned as the error. ``V1 = sum_i V1_i(xi_i)``
+    Second-order differences with steps ``h`` and ``2h``; the error returned is ``|D(h) - D(2h)|``
+    (three times the Richardson estimate of ``D(h)``'s truncation error) plus the rounding
+    ``ROUNDING |f| / h`` of differencing values of size ``|f|``. ``V1 = sum_i V1_i(xi_i)``
     is only C1 where ``z_i`` changes sign (its second derivative jumps from ``1/ka_i^2`` to
     ``1/kb_i^2``), so each ``V1_i`` uses the central stencil when ``z_i`` keeps its side over it,
     else a one-sided stencil that stays on one side. ``V2 - V1`` and ``alpha`` are C2 at
@@ -362,10 +366,12 @@ def _flow_rates(
     fine, coarse = v1_rate(1), v1_rate(2)
     (rest_fine, alpha_fine), (rest_coarse, alpha_coarse) = others(1), others(2)
     rates = {"V1": fine, "V2": fine + rest_fine, "alpha": alpha_fine}
+    noise = ROUNDING / step
+    alpha_0 = np.column_stack((rows[0]["alpha1"], rows[0]["alpha2"]))
     errors = {
-        "V1": np.abs(fine - coarse),
-        "V2": np.abs(fine + rest_fine - coarse - rest_coarse),
-        "alpha": np.abs(alpha_fine - alpha_coarse),
+        "V1": np.abs(fine - coarse) + noise * np.abs(rows[0]["V1"]),
+        "V2": np.abs(fine + rest_fine - coarse - rest_coarse) + noise * np.abs(rows[0]["V2"]),
+        "alpha": np.abs(alpha_fine - alpha_coarse) + noise * np.abs(alpha_0),
     }
     return rates, errors
 

@@ -277,7 +277,7 @@ def run_check(
     except Violation:
         pass
     except BaseExceptionGroup as group:
-        rest = group.subgroup(lambda e: not isinstance(e, Violation))
+        _, rest = group.split(Violation)
         if rest is not None:
             raise rest from None
     seconds = time.perf_counter() - start

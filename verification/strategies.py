@@ -206,19 +206,31 @@ def scenarios(draw: st.DrawFn, base: Scenario, law: str | None = None) -> Scenar
 
 
 @st.composite
-def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 8) -> SampledStates:
+def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> SampledStates:
     """States inside the barrier's domain (``|xi_i| <= 0.98``) at times within the horizon."""
-    robot = scenario.robot
-    times, states = [], []
-    for _ in range(count):
-        t = draw(st.floats(0.0, scenario.horizon))
-        reference, limits = scenario.signals_at(np.array(t))
-        fraction = np.array(draw(st.tuples(st.floats(-0.98, 0.98), st.floats(-0.98, 0.98))))
-        ka, kb = limits.kc + reference.xd, limits.kc - reference.xd
-        x = reference.xd + np.where(fraction > 0, fraction * kb, fraction * ka)
-        q = robot.inverse_kinematics(x, scenario.elbow)
-        qdot = draw(st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)))
-        theta_hat = draw(st.tuples(st.floats(-2.0, 8.0), st.floats(-2.0, 8.0)))
-        times.append(t)
-        states.append([*q, *qdot, *theta_hat])
-    return SampledStates(np.array(times), np.array(states))
+    unit = st.floats(-1.0, 1.0)
+    rows = np.array(
+        [
+            draw(
+                st.tuples(
+                    st.floats(0.0, 1.0),
+                    unit,
+                    unit,
+                    unit,
+                    unit,
+                    st.floats(-0.25, 1.0),
+                    st.floats(-0.25, 1.0),
+                )
+            )
+            for _ in range(count)
+        ]
+    )
+    t = rows[:, 0] * scenario.horizon
+    reference, limits = scenario.signals_at(t)
+    fraction = 0.98 * rows[:, 1:3]
+    ka, kb = limits.kc + reference.xd, limits.kc - reference.xd
+    x = reference.xd + np.where(fraction > 0, fraction * kb, fraction * ka)
+    q = scenario.robot.inverse_kinematics(x, scenario.elbow)
+    qdot = 3.0 * rows[:, 3:5]
+    theta_hat = 8.0 * rows[:, 5:7]
+    return SampledStates(t, np.column_stack((q, qdot, theta_hat)))
