@@ -15,8 +15,9 @@ Tolerances, and why:
   estimate, not a bound (notably where ``g`` is only Lipschitz, at ``z = 0``).
 - ``convergence``: errors below ``max(1e-6, 100 rtol)`` of the barrier width are integrator noise;
   an envelope that grows by less than ``GROWTH_TOLERANCE = 25 %`` from one period to the next is
-  not evidence of divergence on a finite horizon (paper-static under the printed law wobbles by
-  up to 13 % between 15-s windows, under the corrected law by 0.5 %).
+  not evidence of divergence (paper-static under the printed law wobbles by up to 13 % between
+  15-s windows, under the corrected law by 0.5 %); larger growth must persist when the run is
+  extended to 8 times its horizon.
 - state properties: second-order differences in time along the flow with ``h = 1e-6`` s; each
   check allows ``FD_TOLERANCE = 1e-5`` of the size of the terms it compares plus twice the
   differences' own error estimate: truncation ``|D(h) - D(2h)|`` and rounding
@@ -36,7 +37,7 @@ from numpy.typing import NDArray
 from controller import Scenario, blf
 from controller.robot import matvec
 from verification import _kernel
-from verification.simulation import Outcome, Trace
+from verification.simulation import Outcome, Trace, simulate
 
 Array = NDArray[np.float64]
 
@@ -47,6 +48,7 @@ FD_TOLERANCE = 1e-5
 ROUNDING = 1e-13
 C1_TOLERANCE = 1e-5
 GROWTH_TOLERANCE = 0.25
+EXTENSIONS = (2, 4, 8)
 
 TRACE_PROPERTIES = ("barrier", "constraint", "region", "bounded", "lyapunov", "convergence")
 STATE_PROPERTIES = ("alpha_c1", "proof_steps")
@@ -200,40 +202,61 @@ def _slowest_period(scenario: Scenario) -> float:
     return 2 * math.pi / min(rates) if rates else math.inf
 
 
-def convergence(trace: Trace) -> Verdict:
-    """Theorem 1 (iv) on a finite horizon: the error envelope must not grow at the end of the run.
+def _late_envelope(trace: Trace, window: float, end: float) -> float:
+    """Largest ``|xi|`` over ``[end - window, end]``."""
+    inside = (trace.t >= end - window) & (trace.t <= end)
+    return float(np.max(np.abs(trace.xi[inside])))
 
-    ``E_late`` and ``E_early`` are the largest ``|xi|`` over the last window and the one before,
-    each one period of the slowest reference or constraint rate long (at most half the horizon),
-    so that both see the same periodic pattern of the error. The check is
-    ``E_late <= (1 + GROWTH_TOLERANCE) E_early + floor``: a merely slow or stalled convergence
-    passes (paper-static under the corrected law wobbles by 0.5 % between periods), an error
-    growing by a quarter or more per period fails. The margin is in units of
-    ``GROWTH_TOLERANCE E_early + floor``.
+
+def convergence(trace: Trace) -> Verdict:
+    """Theorem 1 (iv) on a finite horizon: the error envelope must not keep growing.
+
+    ``E(a)`` is the largest ``|xi|`` over the window ``[a - P, a]``, with ``P`` one period of the
+    slowest reference or constraint rate (at most half the horizon ``T``), so that windows see the
+    same periodic pattern of the error. The error grew if ``E(T) > (1 + GROWTH_TOLERANCE)
+    E(T - P) + floor``. Growth on one horizon is not yet evidence against an asymptotic claim:
+    the proof lets ``V2``'s estimate-error share turn into tracking error for a while. So the
+    run is extended to ``2T``, ``4T`` and ``8T`` (same path and tolerances); the claim is
+    violated only if at ``8T`` the envelope still exceeds the bound set at ``T``. A merely slow
+    convergence passes as soon as the error falls back; an error that keeps growing fails.
+    The margin is in units of ``GROWTH_TOLERANCE E(T - P) + floor``.
     """
-    horizon = trace.scenario.horizon
+    scenario = trace.scenario
+    horizon = scenario.horizon
     if not trace.status.completed:
         status = (
             "violated" if trace.status.outcome is not Outcome.BUDGET_EXHAUSTED else "inconclusive"
         )
         margin = -1.0 if status == "violated" else 0.0
         return Verdict("convergence", status, margin, trace.status.time, str(trace.status))
-    error = np.max(np.abs(trace.xi), axis=1)
     floor = max(1e-6, 100.0 * trace.rtol)
-    window = min(_slowest_period(trace.scenario), horizon / 2)
-    early = (trace.t >= horizon - 2 * window) & (trace.t <= horizon - window)
-    late = trace.t >= horizon - window
-    e_early, e_late = float(np.max(error[early])), float(np.max(error[late]))
-    allowance = GROWTH_TOLERANCE * e_early + floor
-    margin = ((1 + GROWTH_TOLERANCE) * e_early + floor - e_late) / allowance
-    k = int(np.argmax(np.where(late, error, -np.inf)))
+    window = min(_slowest_period(scenario), horizon / 2)
+    before = _late_envelope(trace, window, horizon - window)
+    allowance = GROWTH_TOLERANCE * before + floor
+    bound = before + allowance
+    late, end, current = _late_envelope(trace, window, horizon), horizon, trace
+    for factor in EXTENSIONS:
+        if late <= bound:
+            break
+        end = factor * horizon
+        current = simulate(
+            scenario.replace(horizon=end), method=trace.method, rtol=trace.rtol, atol=trace.atol
+        )
+        if not current.status.completed:
+            return Verdict(
+                "convergence", "violated", -1.0, current.status.time, str(current.status)
+            )
+        late = _late_envelope(current, window, end)
+    margin = (bound - late) / allowance
+    inside = current.t >= end - window
+    k = int(np.argmax(np.where(inside, np.max(np.abs(current.xi), axis=1), -np.inf)))
     return Verdict(
         "convergence",
         "violated" if margin < 0 else "holds",
         margin,
-        float(trace.t[k]),
-        f"max|xi| over the last {window:.3g} s = {e_late:.3g}, over the {window:.3g} s "
-        f"before = {e_early:.3g}",
+        float(current.t[k]),
+        f"max|xi| over [{end - window:.4g}, {end:.4g}] s = {late:.3g}; "
+        f"over [{horizon - 2 * window:.4g}, {horizon - window:.4g}] s = {before:.3g}",
     )
 
 
@@ -339,7 +362,7 @@ def _flow_rates(
             part = {k: -0.5 * np.log1p(-(rows[k]["xi" + axis] ** 2)) for k in offsets}
             side = {k: rows[k]["z" + axis] > 0 for k in offsets}
 
-            def keeps(span: tuple[int, ...], side: dict[int, Array] = side) -> Array:
+            def keeps(span: tuple[int, ...], side: dict[int, NDArray[np.bool_]] = side) -> Array:
                 out: Array = np.all([side[k] == side[span[0]] for k in span], axis=0)
                 return out
 

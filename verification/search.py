@@ -190,6 +190,7 @@ def run_check(
     names: tuple[str, ...] = properties.PROPERTIES,
     progress: Callable[[int, dict[str, float]], None] | None = None,
     shrink: bool = True,
+    stop_at_first: bool = False,
 ) -> CheckSummary:
     """Search ``examples`` scenarios around ``base`` under ``law`` for violations of ``names``.
 
@@ -211,6 +212,8 @@ def run_check(
         Called after every example with the examples run and the smallest margins so far.
     shrink
         Whether to shrink failing examples before recording them.
+    stop_at_first
+        Stop at the first failure instead of looking for every distinct one.
     """
     tallies = {name: _Tally() for name in names}
     exceptions: dict[tuple[str, ...], type[Violation]] = {}
@@ -226,7 +229,7 @@ def run_check(
         database=None,
         deadline=None,
         derandomize=False,
-        report_multiple_bugs=True,
+        report_multiple_bugs=not stop_at_first,
         phases=phases,
         suppress_health_check=list(HealthCheck),
         print_blob=False,

@@ -1,0 +1,107 @@
+"""Each property holds on the controller that satisfies the proof and fails on broken ones."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+
+import verification.mutants  # noqa: F401  (registers the mutant laws)
+from controller import EllipseConstraint, Gains, paper_dynamic, paper_static
+from verification import properties, simulate
+from verification.properties import SampledStates
+from verification.strategies import sampled_states, scenarios
+
+HOLDING = tuple(p for p in properties.PROPERTIES if p != "region")
+
+
+def states_of(scenario, count: int = 16, seed: int = 0) -> SampledStates:
+    rng = np.random.default_rng(seed)
+    t = rng.uniform(0, scenario.horizon, count)
+    reference, limits = scenario.signals_at(t)
+    fraction = rng.uniform(-0.95, 0.95, (count, 2))
+    ka, kb = limits.kc + reference.xd, limits.kc - reference.xd
+    x = reference.xd + np.where(fraction > 0, fraction * kb, fraction * ka)
+    q = scenario.robot.inverse_kinematics(x, scenario.elbow)
+    rest = np.column_stack((rng.normal(0, 1, (count, 2)), rng.uniform(-1, 4, (count, 2))))
+    return SampledStates(t, np.column_stack((q, rest)))
+
+
+def verdicts(scenario) -> dict:
+    out = properties.check_trace(simulate(scenario))
+    out.update(properties.check_states(scenario, states_of(scenario)))
+    return out
+
+
+@pytest.mark.parametrize("make", [paper_static, paper_dynamic], ids=["static", "dynamic"])
+def test_everything_holds_for_the_corrected_law_on_the_paper_scenarios(make) -> None:
+    for name, verdict in verdicts(make(law="sign-corrected")).items():
+        assert verdict.status == "holds", (name, verdict)
+        assert verdict.margin >= 0
+
+
+@given(
+    scenarios(paper_static(), "sign-corrected").flatmap(
+        lambda s: sampled_states(s).map(lambda st: (s, st))
+    )
+)
+def test_no_false_alarm_on_the_corrected_law(pair) -> None:
+    scenario, states = pair
+    found = properties.check_trace(simulate(scenario), HOLDING)
+    found.update(properties.check_states(scenario, states))
+    assert not [v for v in found.values() if v.violated], found
+
+
+@pytest.mark.parametrize("make", [paper_static, paper_dynamic], ids=["static", "dynamic"])
+def test_the_printed_law_breaks_the_proof(make) -> None:
+    found = verdicts(make())
+    for name in ("lyapunov", "bounded", "proof_steps"):
+        assert found[name].violated, (name, found[name])
+    assert "(32)" in found["proof_steps"].detail or "(27)" not in found["proof_steps"].detail
+
+
+def test_the_printed_law_reaches_the_barrier_with_a_small_kv() -> None:
+    found = properties.check_trace(simulate(paper_static(gains=Gains(Kv=(1e-3, 1e-3)))))
+    assert found["barrier"].violated and found["constraint"].violated
+    assert found["barrier"].time == pytest.approx(2.6172, abs=1e-3)
+
+
+def test_region_and_constraint_differ_for_the_ellipse() -> None:
+    """(33) admits x(0) in the corner of the box |x_i| < kc_i(0), outside the ellipse."""
+    scenario = paper_dynamic(law="sign-corrected", initial_position=(0.19, 0.1))
+    assert not EllipseConstraint().region_contains(np.array([0.19, 0.1]), 0.0)
+    found = properties.check_trace(simulate(scenario))
+    assert found["region"].violated and found["region"].time == 0.0
+    assert not found["constraint"].violated and not found["barrier"].violated
+
+
+@pytest.mark.parametrize(
+    ("mutant", "caught_by"),
+    [
+        ("coupling-sign", "barrier"),
+        ("coupling-dropped", "constraint"),
+        ("barrier-side", "barrier"),
+        ("damping-dropped", "lyapunov"),
+        ("damping-one-sided", "alpha_c1"),
+        ("alpha-dot-dropped", "proof_steps"),
+        ("regressor-coriolis", "lyapunov"),
+        ("regressor-swap", "lyapunov"),
+        ("kv-sign", "proof_steps"),
+        ("cubic-sign", "proof_steps"),
+        ("feedforward-dropped", "lyapunov"),
+        ("adaptation-frozen", "lyapunov"),
+        ("adaptation-sign", "bounded"),
+    ],
+)
+def test_a_broken_controller_fails_its_property(mutant: str, caught_by: str) -> None:
+    found = verdicts(paper_static(law=f"mutant-{mutant}"))
+    assert found[caught_by].violated, found[caught_by]
+    assert found[caught_by].margin < 0
+
+
+def test_margins_are_series_over_every_accepted_step() -> None:
+    trace = simulate(paper_static(law="sign-corrected", horizon=5.0))
+    for name, verdict in properties.check_trace(trace).items():
+        if name != "convergence":
+            assert verdict.series is not None and len(verdict.series) == len(trace.t), name
+            assert verdict.margin == pytest.approx(float(np.min(verdict.series))), name
