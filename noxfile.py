@@ -18,6 +18,38 @@ def tests(session: nox.Session) -> None:
 
 
 @nox.session
+def properties(session: nox.Session) -> None:
+    """The property tests under the ``thorough`` Hypothesis profile (long; not in CI)."""
+    session.install("-e", ".[test]")
+    session.run(
+        "pytest",
+        "tests/verification/test_properties.py",
+        "tests/verification/test_strategies.py",
+        *session.posargs,
+        env={"HYPOTHESIS_PROFILE": "thorough"},
+    )
+
+
+@nox.session
+def replay(session: nox.Session) -> None:
+    """Replay the committed corpus of counterexamples (``tests/corpus``)."""
+    session.install("-e", ".[test]")
+    session.run(
+        "pytest",
+        "tests/verification/test_corpus.py",
+        *session.posargs,
+        env={"HYPOTHESIS_PROFILE": "replay"},
+    )
+
+
+@nox.session
+def mutants(session: nox.Session) -> None:
+    """The search on every deliberately broken controller: kill rate and the property per kill."""
+    session.install("-e", ".")
+    session.run("python", "-m", "verification", "mutants", *session.posargs, env=ONE_CORE)
+
+
+@nox.session
 def lint(session: nox.Session) -> None:
     """ruff lint and format check."""
     session.install("ruff>=0.6")
@@ -43,7 +75,7 @@ def reproduce(session: nox.Session) -> None:
 
 @nox.session
 def bench(session: nox.Session) -> None:
-    """Median wall time per simulation: fast path, reference path, numpy baseline; ratios."""
+    """Per-simulation medians (fast, reference, baseline), ratios, and search throughput."""
     session.install("-e", ".")
     session.run("python", "benchmarks/bench.py", *session.posargs, env=ONE_CORE)
 

@@ -2,7 +2,8 @@
 
 Prints the fast path (whole ``simulate`` call, and the compiled integrator alone), the reference
 path (``solve_ivp`` DOP853 on ``controller``) and the numpy + ``solve_ivp`` baseline of
-``baseline.py``, then the ratios, all measured in this one run. Run with ``nox -s bench``.
+``baseline.py``, then the ratios, all measured in this one run; then the examples per second of
+the property search. Run with ``nox -s bench``.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import argparse
 import os
 import statistics
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -20,10 +22,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 import baseline
 
 from controller import initial_state, paper_static
-from verification import (
-    _kernel,
-    simulate,
-)
+from verification import _kernel, properties, simulate
+from verification.search import run_check
 
 
 def median_seconds(run: Callable[[], object], repeats: int) -> float:
@@ -39,6 +39,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--fast-repeats", type=int, default=50)
     parser.add_argument("--slow-repeats", type=int, default=3)
+    parser.add_argument("--examples", type=int, default=300, help="examples of the search")
     args = parser.parse_args()
     scenario = paper_static(horizon=30.0)
     packed = _kernel.pack(scenario)
@@ -73,6 +74,30 @@ def main() -> None:
     ref = rows["reference path, solve_ivp DOP853"]
     print(f"  reference / fast path (simulate)       {ref / fast:10.1f} x")
     print(f"  fast path per simulation               {fast * 1e3:10.2f} ms (target < 15 ms)")
+    throughput(args.examples)
+
+
+def throughput(examples: int) -> None:
+    """Examples per second of the property search, Hypothesis included (no failure to shrink)."""
+    names = tuple(n for n in properties.PROPERTIES if n != "region")
+    with tempfile.TemporaryDirectory() as out:
+        summary = run_check(
+            paper_static(law="sign-corrected"),
+            scenario_name="paper-static",
+            law="sign-corrected",
+            examples=examples,
+            seed=0,
+            out=Path(out),
+            names=names,
+            shrink=False,
+        )
+    failed = [n for n, r in summary.properties.items() if r.status != "holds"]
+    print(
+        f"search around paper-static (30-s horizons, law sign-corrected, {len(names)} properties):"
+        f" {summary.examples} examples in {summary.seconds:.1f} s = "
+        f"{summary.examples / summary.seconds:.1f} examples/s (target >= 30)"
+        + (f"; failing: {failed}" if failed else "")
+    )
 
 
 if __name__ == "__main__":

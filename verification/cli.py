@@ -21,7 +21,7 @@ from controller import LAWS, Scenario, ScenarioError, paper_dynamic, paper_stati
 from verification import mutants, properties
 from verification.counterexample import confirm, scenario_from_json, write_atomic
 from verification.properties import SampledStates
-from verification.report import write_report
+from verification.report import write_claims, write_report
 from verification.search import CheckSummary, run_check
 from verification.simulation import simulate
 
@@ -204,6 +204,15 @@ def _mutants(args: argparse.Namespace) -> int:
     return 0 if killed == total else 1
 
 
+def _claims(args: argparse.Namespace) -> int:
+    try:
+        path = write_claims(Path(args.folder), Path(args.out))
+    except FileNotFoundError as error:
+        raise _UsageError(str(error)) from error
+    print(f"wrote {path}")
+    return 0
+
+
 def _laws(args: argparse.Namespace) -> int:
     for name, law in LAWS.items():
         print(f"{name}\t{law.summary}")
@@ -288,6 +297,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, default=Path("out/mutants"), help="folder for the results"
     )
     mutants_.set_defaults(run=_mutants)
+
+    claims = commands.add_parser("claims", help="the claims table from the summaries of checks")
+    claims.add_argument("folder", type=Path, help="folder holding <search>/summary.json")
+    claims.add_argument("--out", type=Path, default=Path("reports/claims.md"), help="markdown file")
+    claims.set_defaults(run=_claims)
 
     commands.add_parser("laws", help="list the laws --law accepts").set_defaults(run=_laws)
     commands.add_parser("scenarios", help="list the scenarios --scenario accepts").set_defaults(

@@ -3,7 +3,9 @@
 A violation found on the fast path is re-simulated at a tighter tolerance by ``solve_ivp``
 (DOP853) on the reference path (``controller/``; the compiled right-hand side for mutants, which
 exist only there) and re-checked: ``confirmed`` when it is still violated, ``spurious`` (a
-numerical artifact) otherwise. State properties are re-checked with a finite-difference step ten
+numerical artifact) otherwise. A run that stops at the barrier is also spurious when the proof
+itself lets the solution come closer to it than double precision resolves (large ``V2(0)``)
+while ``V2`` never increased. State properties are re-checked with a finite-difference step ten
 times smaller. Scenarios are written as JSON that :func:`scenario_from_json` turns back into the
 identical scenario (floats round-trip exactly).
 """
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -35,6 +38,9 @@ from verification.simulation import Trace, simulate
 
 #: Tolerances of the confirming run.
 CONFIRM_RTOL, CONFIRM_ATOL = 1e-10, 1e-12
+
+#: Smallest ``1 - |xi|`` a double-precision run can tell from 0 at the barrier.
+RESOLUTION = 1e-12
 
 _SHAPES: dict[str, type] = {
     cls.__name__: cls for cls in (StaticBox, EllipseConstraint, BreathingBox, Circle, Lissajous)
@@ -144,12 +150,33 @@ def confirm(
         ), None
     trace = confirming_trace(scenario)
     verdict = properties.check_trace(trace, (name,))[name]
-    method = (
-        f"DOP853 rtol={CONFIRM_RTOL:g} ({'compiled' if _mutant(scenario) else 'controller'} rhs)"
+    rhs = "compiled" if _mutant(scenario) else "controller"
+    method = f"DOP853 rtol={CONFIRM_RTOL:g} ({rhs} rhs)"
+    confirmed, detail = verdict.violated, verdict.detail
+    if confirmed and "barrier reached" in f"{trace.status} {verdict.detail}":
+        unresolvable = _unresolvable(trace)
+        if unresolvable:
+            confirmed, detail = False, f"{detail}; {unresolvable}"
+    return Confirmation(confirmed, verdict.margin, verdict.time, method, detail), trace
+
+
+def _unresolvable(trace: Trace) -> str:
+    """Why reaching the barrier is no evidence against the theorem, or ``""`` if it is.
+
+    The proof gives ``V1(t) <= V2(0)`` while ``V2`` does not increase, hence only
+    ``1 - xi^2 >= exp(-2 V2(0))``. When that bound lies below :data:`RESOLUTION`, the exact
+    solution may legitimately come closer to the barrier than a double-precision integrator
+    can follow (the coupling ``g`` grows like ``1 / (1 - xi)``); a run that stops there while
+    ``V2`` has not increased shows a limit of the arithmetic, not of the theorem.
+    """
+    gap = math.exp(-2.0 * float(trace.V2[0]))
+    lyapunov = properties.check_trace(trace, ("lyapunov",))["lyapunov"]
+    if gap >= RESOLUTION or lyapunov.violated:
+        return ""
+    return (
+        f"spurious: V2(0) = {float(trace.V2[0]):.4g} allows 1 - xi^2 down to {gap:.1e}, "
+        f"closer to the barrier than double precision follows, and V2 never increased"
     )
-    return Confirmation(
-        verdict.violated, verdict.margin, verdict.time, method, verdict.detail
-    ), trace
 
 
 def counterexample_json(

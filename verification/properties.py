@@ -7,8 +7,9 @@ vector field without simulating.
 
 Tolerances, and why:
 
-- ``BARRIER_TOLERANCE = 1e-6``: a state with ``|xi| > 1 - 1e-6`` counts as at the barrier; the
-  simulator reports ``barrier reached`` at the same threshold, where its steps underflow.
+- ``barrier``, ``constraint``: none. The theorem allows ``|xi|`` arbitrarily close to 1 when
+  ``V2(0)`` is large, so only a run that stops at the barrier (the simulator's ``barrier
+  reached``: every smaller step crosses it) or a step past it violates them.
 - V2 per step (``lyapunov``, ``bounded``): ``SAFETY * sqrt(n) sum_i |dV2/dy_i| (atol + rtol|y_i|)``,
   the first-order effect on ``V2`` of the largest local error an accepted step allows at the
   trace's own tolerances, times ``SAFETY = 10`` because the embedded error estimate is an
@@ -41,7 +42,6 @@ from verification.simulation import Outcome, Trace, simulate
 
 Array = NDArray[np.float64]
 
-BARRIER_TOLERANCE = 1e-6
 SAFETY = 10.0
 FD_STEP = 1e-6
 FD_TOLERANCE = 1e-5
@@ -98,23 +98,29 @@ def _verdict(name: str, series: Array, t: Array, detail: str, ended_early: bool 
     return Verdict(name, status, margin, float(t[k]), detail, finite)
 
 
-def _at_barrier(trace: Trace) -> bool:
-    return trace.status.outcome is Outcome.BARRIER_REACHED
+def _reached(trace: Trace, series: Array, gap: float) -> Array:
+    """The margins, with the last one made negative when the run stopped at the barrier."""
+    if trace.status.outcome is Outcome.BARRIER_REACHED:
+        series[-1] = -max(gap, 1e-300)
+    return series
 
 
 def barrier(trace: Trace) -> Verdict:
-    """Theorem 1 (i): ``1 - max_i |xi_i| - BARRIER_TOLERANCE`` at every step."""
-    series = 1.0 - np.max(np.abs(trace.xi), axis=1) - BARRIER_TOLERANCE
-    if _at_barrier(trace):
-        series[-1] = min(series[-1], -BARRIER_TOLERANCE)
-    return _verdict("barrier", series, trace.t, "1 - max|xi| - 1e-6", _ended_early(trace))
+    """Theorem 1 (i): ``1 - max_i |xi_i|`` at every step; negative if the run hit the barrier.
+
+    No tolerance: the theorem allows ``|xi|`` arbitrarily close to 1 when ``V2(0)`` is large
+    (``V1 <= V2(0)`` only gives ``xi^2 <= 1 - exp(-2 V2(0))``), so only a step at or past the
+    barrier, or a run that cannot go on because every smaller step crosses it, violates it.
+    """
+    series = 1.0 - np.max(np.abs(trace.xi), axis=1)
+    series = _reached(trace, series, float(series[-1]))
+    return _verdict("barrier", series, trace.t, "1 - max|xi|", _ended_early(trace))
 
 
 def constraint(trace: Trace) -> Verdict:
-    """Theorem 1 (ii): ``min_i (kc_i - |x_i|)`` in m, less ``BARRIER_TOLERANCE kc_i``."""
-    series = np.min(trace.kc * (1.0 - BARRIER_TOLERANCE) - np.abs(trace.x), axis=1)
-    if _at_barrier(trace):
-        series[-1] = min(series[-1], -BARRIER_TOLERANCE * float(np.min(trace.kc[-1])))
+    """Theorem 1 (ii): ``min_i (kc_i - |x_i|)`` in m; negative if the run hit the barrier."""
+    series = np.min(trace.kc - np.abs(trace.x), axis=1)
+    series = _reached(trace, series, float(series[-1]))
     return _verdict("constraint", series, trace.t, "min(kc - |x|) [m]", _ended_early(trace))
 
 

@@ -1,21 +1,23 @@
 """Search: Hypothesis looks for scenarios that break the claims, shrinks them, and we record them.
 
-Each example draws a valid scenario around a base, simulates it on the fast path, checks every
-selected property, and steers the search with ``hypothesis.target`` on each margin. An example
-that violates some properties fails with an exception specific to that set of properties, so
-that Hypothesis shrinks each distinct failure on its own. On the final replay of each minimal
-failing example, and only then, every violated property is confirmed with an independent
-integrator and written as ``<property>-<hash>.rrd`` and ``.json`` in the output folder.
+Each example draws a valid scenario around a base, simulates it on the fast path and checks
+every selected property. Each property has a search of its own, steered by
+``hypothesis.target`` on its margin, which stops at its first failure and shrinks it to a
+minimal example; all searches share one seed and a cache of verdicts, so the examples they have
+in common are computed once. On the final replay of a minimal example, and only then, the
+violation is confirmed with an independent integrator and written as ``<property>-<hash>.rrd``
+and ``.json`` in the output folder.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +59,7 @@ class _Tally:
     min_margin: float = math.inf
     violations: int = 0
     counterexample: Counterexample | None = None
+    worst: tuple[Scenario, SampledStates | None, Verdict] | None = None
 
 
 @dataclass(frozen=True)
@@ -65,6 +68,7 @@ class PropertyResult:
 
     ``status`` is ``holds`` (no violation seen), ``violated`` (a confirmed counterexample) or
     ``spurious-only`` (violations were seen, and the minimal one was a numerical artifact).
+    A violation that only another property's search came across is recorded unshrunk.
     """
 
     name: str
@@ -123,15 +127,6 @@ class CheckSummary:
                 )
             out["properties"][name] = entry
         return out
-
-
-def _exception_for(
-    names: tuple[str, ...], cache: dict[tuple[str, ...], type[Violation]]
-) -> type[Violation]:
-    """One exception class per set of violated properties, so Hypothesis shrinks each apart."""
-    if names not in cache:
-        cache[names] = type("Violation_" + "_".join(names), (Violation,), {})
-    return cache[names]
 
 
 def _digest(scenario_json: dict[str, Any]) -> str:
@@ -194,6 +189,10 @@ def run_check(
 ) -> CheckSummary:
     """Search ``examples`` scenarios around ``base`` under ``law`` for violations of ``names``.
 
+    One Hypothesis search per property, each shrinking its own first failure to a minimal
+    example. All searches use the same seed, so they draw the same examples first; every
+    example's verdicts on all properties are computed once and cached.
+
     Parameters
     ----------
     base
@@ -201,7 +200,7 @@ def run_check(
     scenario_name, law
         Names for the summary; ``law`` is the adaptation law every example runs.
     examples
-        Hypothesis's ``max_examples``.
+        Hypothesis's ``max_examples`` for each property's search.
     seed
         Seed of the search; the same seed gives the same examples.
     out
@@ -209,89 +208,90 @@ def run_check(
     names
         The properties to check.
     progress
-        Called after every example with the examples run and the smallest margins so far.
+        Called after every new example with the examples run and the smallest margins so far.
     shrink
         Whether to shrink failing examples before recording them.
     stop_at_first
-        Stop at the first failure instead of looking for every distinct one.
+        Skip the remaining properties' searches once one has a confirmed counterexample.
     """
     tallies = {name: _Tally() for name in names}
-    exceptions: dict[tuple[str, ...], type[Violation]] = {}
     trace_names = tuple(n for n in names if n in properties.TRACE_PROPERTIES)
     state_names = tuple(n for n in names if n in properties.STATE_PROPERTIES)
-    count = 0
-    phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target] + (
-        [Phase.shrink] if shrink else []
-    )
+    cache: dict[tuple[Scenario, bytes], tuple[dict[str, Verdict], Trace | None]] = {}
+    phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target]
+    phases += [Phase.shrink] if shrink else []
 
-    @settings(
-        max_examples=examples,
-        database=None,
-        deadline=None,
-        derandomize=False,
-        report_multiple_bugs=not stop_at_first,
-        phases=phases,
-        suppress_health_check=list(HealthCheck),
-        print_blob=False,
-    )
-    @hypothesis.seed(seed)
-    @given(st.data())
-    def body(data: st.DataObject) -> None:
-        nonlocal count
-        scenario = data.draw(scenarios(base, law), label="scenario")
-        verdicts: dict[str, Verdict] = {}
-        trace = simulate(scenario) if trace_names else None
-        if trace is not None:
-            verdicts.update(properties.check_trace(trace, trace_names))
-        states = data.draw(sampled_states(scenario), label="states") if state_names else None
-        if states is not None:
-            verdicts.update(properties.check_states(scenario, states, state_names))
-        final = current_build_context().is_final
-        for name, verdict in verdicts.items():
-            hypothesis.target(_clip(verdict.margin), label=name)
-            if not final:
+    def evaluate(
+        scenario: Scenario, states: SampledStates | None
+    ) -> tuple[dict[str, Verdict], Trace | None]:
+        key = (scenario, b"" if states is None else states.t.tobytes() + states.y.tobytes())
+        if key not in cache:
+            verdicts: dict[str, Verdict] = {}
+            trace = simulate(scenario) if trace_names else None
+            if trace is not None:
+                verdicts.update(properties.check_trace(trace, trace_names))
+            if states is not None:
+                verdicts.update(properties.check_states(scenario, states, state_names))
+            for name, verdict in verdicts.items():
                 tally = tallies[name]
                 tally.examples += 1
+                if verdict.violated and verdict.margin < tally.min_margin:
+                    tally.worst = (scenario, states, replace(verdict, series=None))
                 tally.min_margin = min(tally.min_margin, verdict.margin)
                 tally.violations += verdict.violated
-        if not final:
-            count += 1
+            cache[key] = ({n: replace(v, series=None) for n, v in verdicts.items()}, None)
             if progress is not None:
-                progress(count, {n: t.min_margin for n, t in tallies.items()})
-        broken = tuple(name for name, verdict in verdicts.items() if verdict.violated)
-        if not broken:
-            return
-        if final:
-            for name in broken:
-                if tallies[name].counterexample is None:
-                    tallies[name].counterexample = _record(
-                        name, scenario, verdicts[name], trace, states, out
-                    )
-            files = ", ".join(
-                f"{n}: {tallies[n].counterexample.json}"  # type: ignore[union-attr]
-                for n in broken
-            )
-            raise _exception_for(broken, exceptions)(f"violated {', '.join(broken)}; files {files}")
-        raise _exception_for(broken, exceptions)(f"violated {', '.join(broken)}")
+                progress(len(cache), {n: t.min_margin for n, t in tallies.items()})
+            return verdicts, trace
+        return cache[key]
+
+    def search(name: str) -> None:
+        @settings(
+            max_examples=examples,
+            database=None,
+            deadline=None,
+            report_multiple_bugs=False,
+            phases=phases,
+            suppress_health_check=list(HealthCheck),
+            print_blob=False,
+        )
+        @hypothesis.seed(seed)
+        @given(st.data())
+        def body(data: st.DataObject) -> None:
+            scenario = data.draw(scenarios(base, law), label="scenario")
+            states = data.draw(sampled_states(scenario), label="states") if state_names else None
+            verdicts, trace = evaluate(scenario, states)
+            verdict = verdicts[name]
+            hypothesis.target(_clip(verdict.margin), label=name)
+            if not verdict.violated:
+                return
+            if current_build_context().is_final:
+                found = _record(name, scenario, verdict, trace, states, out)
+                tallies[name].counterexample = found
+                raise Violation(f"{name} violated; counterexample {found.json}, {found.recording}")
+            raise Violation(f"{name} violated")
+
+        with contextlib.suppress(Violation):
+            body()
 
     start = time.perf_counter()
-    try:
-        body()
-    except Violation:
-        pass
-    except BaseExceptionGroup as group:
-        _, rest = group.split(Violation)
-        if rest is not None:
-            raise rest from None
+    for name in names:
+        search(name)
+        tally = tallies[name]
+        if tally.counterexample is None and tally.worst is not None:
+            # Seen while another property's search explored, never by this one's: record the
+            # worst such example as it is, unshrunk.
+            scenario, states, verdict = tally.worst
+            tally.counterexample = _record(name, scenario, verdict, None, states, out)
+        found = tally.counterexample
+        if stop_at_first and found is not None and found.confirmed:
+            break
     seconds = time.perf_counter() - start
     results = {}
     for name, tally in tallies.items():
         c = tally.counterexample
-        if c is not None:
-            status = "violated" if c.confirmed else "spurious-only"
-        else:
-            status = "unconfirmed" if tally.violations else "holds"
+        status = "holds" if c is None else ("violated" if c.confirmed else "spurious-only")
         results[name] = PropertyResult(
             name, properties.CLAIMS[name], status, tally.examples, tally.min_margin, c
         )
-    return CheckSummary(scenario_name, law, seed, count, seconds, results)
+    return CheckSummary(scenario_name, law, seed, len(cache), seconds, results)
