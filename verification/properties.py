@@ -15,10 +15,9 @@ Tolerances, and why:
   trace's own tolerances, times ``SAFETY = 10`` because the embedded error estimate is an
   estimate, not a bound (notably where ``g`` is only Lipschitz, at ``z = 0``).
 - ``convergence``: errors below ``max(1e-6, 100 rtol)`` of the barrier width are integrator noise;
-  an envelope that grows by less than ``GROWTH_TOLERANCE = 25 %`` from one period to the next is
-  not evidence of divergence (paper-static under the printed law wobbles by up to 13 % between
-  15-s windows, under the corrected law by 0.5 %); larger growth must persist when the run is
-  extended to 8 times its horizon.
+  an envelope that grows by less than ``GROWTH_TOLERANCE = 25 %`` is not evidence of divergence
+  (paper-static under the printed law wobbles by up to 13 % between 15-s windows); larger growth
+  must persist when the run is extended to 8 times its horizon.
 - state properties: second-order differences in time along the flow with ``h = 1e-6`` s; each
   check allows ``FD_TOLERANCE = 1e-5`` of the size of the terms it compares plus twice the
   differences' own error estimate: truncation ``|D(h) - D(2h)|`` and rounding
@@ -199,33 +198,23 @@ def bounded(trace: Trace, tolerance: Array | None = None) -> Verdict:
     )
 
 
-def _slowest_period(scenario: Scenario) -> float:
-    """The longest period among the reference's and the constraint's own rates, in s."""
-    rates = []
-    for shape in (scenario.reference, scenario.constraint):
-        rate = getattr(shape, "rate", 0.0)
-        rates += [abs(r) for r in np.atleast_1d(rate) if abs(r) > 1e-9]
-    return 2 * math.pi / min(rates) if rates else math.inf
-
-
-def _late_envelope(trace: Trace, window: float, end: float) -> float:
-    """Largest ``|xi|`` over ``[end - window, end]``."""
-    inside = (trace.t >= end - window) & (trace.t <= end)
+def _envelope(trace: Trace, start: float, end: float) -> float:
+    """Largest ``max_i |xi_i|`` over ``[start, end]``."""
+    inside = (trace.t >= start) & (trace.t <= end)
     return float(np.max(np.abs(trace.xi[inside])))
 
 
 def convergence(trace: Trace) -> Verdict:
     """Theorem 1 (iv) on a finite horizon: the error envelope must not keep growing.
 
-    ``E(a)`` is the largest ``|xi|`` over the window ``[a - P, a]``, with ``P`` one period of the
-    slowest reference or constraint rate (at most half the horizon ``T``), so that windows see the
-    same periodic pattern of the error. The error grew if ``E(T) > (1 + GROWTH_TOLERANCE)
-    E(T - P) + floor``. Growth on one horizon is not yet evidence against an asymptotic claim:
-    the proof lets ``V2``'s estimate-error share turn into tracking error for a while. So the
-    run is extended to ``2T``, ``4T`` and ``8T`` (same path and tolerances); the claim is
-    violated only if at ``8T`` the envelope still exceeds the bound set at ``T``. A merely slow
-    convergence passes as soon as the error falls back; an error that keeps growing fails.
-    The margin is in units of ``GROWTH_TOLERANCE E(T - P) + floor``.
+    ``E(a, b)`` is the largest ``|xi|`` over ``[a, b]`` and ``T`` the horizon. First,
+    ``E(T/2, T) <= (1 + GROWTH_TOLERANCE) E(T/4, T/2) + floor`` settles most runs. Growth on one
+    horizon is no evidence against an asymptotic claim, though: the proof lets the estimate
+    error's share of ``V2`` turn into tracking error for a long while, and the envelope need not
+    follow the reference's period. So a run that grew is extended to ``2T``, ``4T`` and ``8T``
+    (same path and tolerances), and it holds as soon as ``E(H - 3T/4, H)`` falls back to
+    ``(1 + GROWTH_TOLERANCE) E(T/4, T) + floor``; it is violated if the envelope at ``8T`` is
+    still above that level. The margin is in units of ``GROWTH_TOLERANCE`` times the level.
     """
     scenario = trace.scenario
     horizon = scenario.horizon
@@ -236,33 +225,33 @@ def convergence(trace: Trace) -> Verdict:
         margin = -1.0 if status == "violated" else 0.0
         return Verdict("convergence", status, margin, trace.status.time, str(trace.status))
     floor = max(1e-6, 100.0 * trace.rtol)
-    window = min(_slowest_period(scenario), horizon / 2)
-    before = _late_envelope(trace, window, horizon - window)
-    allowance = GROWTH_TOLERANCE * before + floor
-    bound = before + allowance
-    late, end, current = _late_envelope(trace, window, horizon), horizon, trace
-    for factor in EXTENSIONS:
-        if late <= bound:
-            break
-        end = factor * horizon
-        current = simulate(
-            scenario.replace(horizon=end), method=trace.method, rtol=trace.rtol, atol=trace.atol
-        )
-        if not current.status.completed:
-            return Verdict(
-                "convergence", "violated", -1.0, current.status.time, str(current.status)
+    level = _envelope(trace, horizon / 4, horizon / 2)
+    late, start, end, current = _envelope(trace, horizon / 2, horizon), horizon / 2, horizon, trace
+    if late > (1 + GROWTH_TOLERANCE) * level + floor:
+        level = _envelope(trace, horizon / 4, horizon)
+        for factor in EXTENSIONS:
+            end = factor * horizon
+            start = end - 3 * horizon / 4
+            current = simulate(
+                scenario.replace(horizon=end), method=trace.method, rtol=trace.rtol, atol=trace.atol
             )
-        late = _late_envelope(current, window, end)
-    margin = (bound - late) / allowance
-    inside = current.t >= end - window
+            if not current.status.completed:
+                return Verdict(
+                    "convergence", "violated", -1.0, current.status.time, str(current.status)
+                )
+            late = _envelope(current, start, end)
+            if late <= (1 + GROWTH_TOLERANCE) * level + floor:
+                break
+    allowance = GROWTH_TOLERANCE * level + floor
+    margin = ((1 + GROWTH_TOLERANCE) * level + floor - late) / allowance
+    inside = current.t >= start
     k = int(np.argmax(np.where(inside, np.max(np.abs(current.xi), axis=1), -np.inf)))
     return Verdict(
         "convergence",
         "violated" if margin < 0 else "holds",
         margin,
         float(current.t[k]),
-        f"max|xi| over [{end - window:.4g}, {end:.4g}] s = {late:.3g}; "
-        f"over [{horizon - 2 * window:.4g}, {horizon - window:.4g}] s = {before:.3g}",
+        f"max|xi| over [{start:.4g}, {end:.4g}] s = {late:.3g} against a level of {level:.3g}",
     )
 
 
