@@ -33,6 +33,9 @@ SCENARIOS: dict[str, tuple[Callable[..., Scenario], str]] = {
 assert mutants.MUTANTS  # registering the mutants' laws is what makes --law accept them
 
 
+MUTANT_PROPERTIES = tuple(p for p in properties.PROPERTIES if p != "region")
+
+
 class _UsageError(Exception):
     pass
 
@@ -165,7 +168,9 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _mutants(args: argparse.Namespace) -> int:
-    names = _property_names(args.properties)
+    # region fails for the correct controller too (the limits (41) are not the ellipse), so it
+    # cannot tell a mutant from the controller it mutates.
+    names = _property_names(args.properties or [",".join(MUTANT_PROPERTIES)])
     out = Path(args.out)
     rows, killed = [], 0
     start = time.perf_counter()

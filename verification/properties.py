@@ -60,7 +60,7 @@ CLAIMS = {
     "region": "x(t) stays in the region as stated (the box; the ellipse for (41))",
     "bounded": "Theorem 1 (iii): signals finite, V1, v^T Mx v / 2, theta_tilde part <= V2(0)",
     "lyapunov": "(32): V2 non-increasing, dissipating at least rho + v^T Kv v",
-    "convergence": "Theorem 1 (iv), finite horizon: the error does not grow late in the run",
+    "convergence": "Theorem 1 (iv), finite horizon: the error envelope does not keep growing",
     "alpha_c1": "(20): alpha and d alpha / dz continuous at z = 0 from both sides",
     "proof_steps": "(19), (21), (22), (27), (32) at sampled states, against finite differences",
 }

@@ -22,6 +22,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse, Rectangle
 
 from controller import BreathingBox, EllipseConstraint, StaticBox
+from verification.properties import CLAIMS
 from verification.simulation import Trace
 
 
@@ -231,11 +232,8 @@ def write_claims(check_folder: Path, out: Path) -> Path:
                 when = f" at t = {entry['time']:.4g} s" if entry.get("time") is not None else ""
                 text += f": [counterexample]({link}){when}"
             cells.append(text)
-        lines.append(
-            f"| `{name}` | {summaries[0]['properties'][name]['claim']} | "
-            + " | ".join(cells)
-            + " |"
-        )
+        claim = CLAIMS.get(name, summaries[0]["properties"][name]["claim"]).replace("|", "\\|")
+        lines.append(f"| `{name}` | {claim} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "| search | examples | seconds | seed |",
