@@ -169,6 +169,12 @@ def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path
             "|---|---|---|---|---|---|---|---|---|",
         ]
         lines += [_summary_row(name, trace) for name, trace in traces.items()]
+        if (out / "claims.md").exists():
+            lines += [
+                "",
+                "What the property searches found is in [claims.md](claims.md)"
+                + (" and [ERRATA.md](ERRATA.md)." if (out / "ERRATA.md").exists() else "."),
+            ]
         for name, trace in traces.items():
             lines += ["", f"## {name}", ""]
             for plot, (draw, caption) in PLOTS.items():
