@@ -427,12 +427,18 @@ def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP
     checks: dict[str, tuple[Array, Array, Array]] = {}
 
     eq19 = np.sum(weight * (xdot - reference.xd_dot - z * k_dot / k), axis=1)
-    checks["(19)"] = (np.abs(v1_dot - eq19), np.abs(v1_dot) + np.abs(eq19), e1)
+    # z = x - xd carries a rounding error ~ ROUNDING (|x| + |xd|), which (19) and (22) divide by
+    # k^2: near z = 0 that, not the finite differences, sets what can be told apart from zero.
+    speeds = np.abs(xdot) + np.abs(reference.xd_dot) + np.abs(z * k_dot / k)
+    floor = np.sum(
+        ROUNDING * (np.abs(z + reference.xd) + np.abs(reference.xd)) / k**2 * speeds, axis=1
+    )
+    checks["(19)"] = (np.abs(v1_dot - eq19), np.abs(v1_dot) + np.abs(eq19), e1 + floor)
     eq21 = blf.damping_rate(limits, gains.lam) + k_dot / k
     checks["(21)"] = (np.max(-eq21, axis=1), np.max(np.abs(eq21), axis=1), 0 * e1)
     rho = np.sum(kz * xi**4 / (1 - xi**2), axis=1)
     cross = np.sum(weight * v, axis=1)
-    checks["(22)"] = (v1_dot - (-rho + cross), np.abs(v1_dot) + rho + np.abs(cross), e1)
+    checks["(22)"] = (v1_dot - (-rho + cross), np.abs(v1_dot) + rho + np.abs(cross), e1 + floor)
     theta = np.broadcast_to(robot.theta, q.shape)
     psi_theta = matvec(robot.regressor(alpha_dot, alpha, q, qdot), theta)
     psi_error = matvec(robot.regressor(errors["alpha"], 0 * alpha, q, qdot), theta)
