@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from controller.references import ReferenceSample
+from controller.references import ReferenceSample, sinusoids
 
 Array = NDArray[np.float64]
 
@@ -123,15 +123,7 @@ class BreathingBox(Constraint):
     phase: tuple[float, float] = (0.0, 0.0)
 
     def limits(self, t: ArrayLike, reference: ReferenceSample) -> ConstraintSample:
-        t = np.asarray(t, dtype=float)[..., None]
-        amp, rate = np.asarray(self.amplitude), np.asarray(self.rate)
-        angle = rate * t + np.asarray(self.phase)
-        sin, cos = np.sin(angle), np.cos(angle)
-        return ConstraintSample(
-            kc=np.asarray(self.mean) + amp * sin,
-            kc_dot=amp * rate * cos,
-            kc_ddot=-amp * rate**2 * sin,
-        )
+        return ConstraintSample(*sinusoids(t, self.mean, self.amplitude, self.rate, self.phase))
 
     def bound(self) -> Array:
         out: Array = np.asarray(self.mean, dtype=float) + np.abs(np.asarray(self.amplitude, float))

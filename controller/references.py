@@ -20,6 +20,21 @@ class ReferenceSample:
     xd_ddot: Array
 
 
+def sinusoids(
+    t: ArrayLike,
+    offset: tuple[float, float],
+    amplitude: tuple[float, float],
+    rate: tuple[float, float],
+    phase: tuple[float, float],
+) -> tuple[Array, Array, Array]:
+    """``offset + amplitude sin(rate t + phase)`` per axis and its first two time derivatives."""
+    t = np.asarray(t, dtype=float)[..., None]
+    amp, w = np.asarray(amplitude, dtype=float), np.asarray(rate, dtype=float)
+    angle = w * t + np.asarray(phase)
+    sin, cos = np.sin(angle), np.cos(angle)
+    return np.asarray(offset) + amp * sin, amp * w * cos, -amp * w**2 * sin
+
+
 class Reference(abc.ABC):
     """A smooth desired end-effector trajectory ``xd(t)``."""
 
@@ -82,15 +97,7 @@ class Lissajous(Reference):
     center: tuple[float, float] = (0.0, 0.0)
 
     def sample(self, t: ArrayLike) -> ReferenceSample:
-        t = np.asarray(t, dtype=float)[..., None]
-        amp, rate = np.asarray(self.amplitude), np.asarray(self.rate)
-        angle = rate * t + np.asarray(self.phase)
-        sin, cos = np.sin(angle), np.cos(angle)
-        return ReferenceSample(
-            xd=np.asarray(self.center) + amp * sin,
-            xd_dot=amp * rate * cos,
-            xd_ddot=-amp * rate**2 * sin,
-        )
+        return ReferenceSample(*sinusoids(t, self.center, self.amplitude, self.rate, self.phase))
 
     def speed_bound(self) -> Array:
         out: Array = np.abs(np.asarray(self.amplitude, dtype=float) * np.asarray(self.rate))

@@ -29,6 +29,7 @@ Tolerances, and why:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -87,6 +88,16 @@ class Verdict:
     def violated(self) -> bool:
         """Whether the property failed."""
         return self.status == "violated"
+
+
+def _worst_sample(name: str, candidates: list[tuple[Array, Callable[[int], str]]]) -> Verdict:
+    """The state-property verdict of the lowest margin among ``(margins, describe)`` pairs."""
+    worst, detail = math.inf, ""
+    for margin, describe in candidates:
+        j = int(np.argmin(margin))
+        if margin[j] < worst:
+            worst, detail = float(margin[j]), describe(j)
+    return Verdict(name, "violated" if worst < 0 else "holds", worst, math.nan, detail)
 
 
 def _verdict(name: str, series: Array, t: Array, detail: str, ended_early: bool = False) -> Verdict:
@@ -302,7 +313,7 @@ def alpha_c1(scenario: Scenario, states: SampledStates) -> Verdict:
     """
     robot = scenario.robot
     base = _signals(scenario, states.t, states.y)
-    worst, detail = math.inf, ""
+    candidates: list[tuple[Array, Callable[[int], str]]] = []
     for axis in (0, 1):
         x = _pairs(base, "x").copy()
         xd = _pairs(base, "xd")
@@ -319,14 +330,15 @@ def alpha_c1(scenario: Scenario, states: SampledStates) -> Verdict:
         right = (a_plus - a_zero) / (z_plus - z_zero)
         tolerance = C1_TOLERANCE * (1.0 + np.abs(left))
         margin = (tolerance - np.abs(right - left)) / tolerance
-        j = int(np.argmin(margin))
-        if margin[j] < worst:
-            worst = float(margin[j])
-            detail = (
+
+        def describe(j: int, axis: int = axis, left: Array = left, right: Array = right) -> str:
+            return (
                 f"axis {axis + 1} at t = {states.t[j]:.4g}: d alpha/dz = {left[j]:.6g} (z -> 0-) "
                 f"vs {right[j]:.6g} (z -> 0+)"
             )
-    return Verdict("alpha_c1", "violated" if worst < 0 else "holds", worst, math.nan, detail)
+
+        candidates.append((margin, describe))
+    return _worst_sample("alpha_c1", candidates)
 
 
 def _flow_rates(
@@ -451,19 +463,19 @@ def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP
     damping = np.sum(np.asarray(gains.Kv) * v**2, axis=1)
     checks["(32)"] = (v2_dot + rho + damping, np.abs(v2_dot) + rho + damping, e2)
 
-    worst, detail = math.inf, ""
+    candidates: list[tuple[Array, Callable[[int], str]]] = []
     for name, (excess, scale, fd_error) in checks.items():
         tolerance = FD_TOLERANCE * scale + 2 * fd_error + 1e-300
-        margin = (tolerance - excess) / tolerance
-        margin = np.maximum(margin, -1e6)
-        j = int(np.argmin(margin))
-        if margin[j] < worst:
-            worst = float(margin[j])
-            detail = (
+        margin = np.maximum((tolerance - excess) / tolerance, -1e6)
+
+        def describe(j: int, name: str = name, excess: Array = excess, scale: Array = scale) -> str:
+            return (
                 f"{name} at sample {j} (t = {states.t[j]:.4g}): "
                 f"excess {excess[j]:.3e}, scale {scale[j]:.3e}"
             )
-    return Verdict("proof_steps", "violated" if worst < 0 else "holds", worst, math.nan, detail)
+
+        candidates.append((margin, describe))
+    return _worst_sample("proof_steps", candidates)
 
 
 def check_states(
