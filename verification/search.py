@@ -164,7 +164,10 @@ def _record(
         time=verdict.time,
         detail=verdict.detail,
         confirmed=confirmation.confirmed,
-        confirmation=f"{confirmation.method}: margin {confirmation.margin:.4g}",
+        confirmation=(
+            f"{confirmation.method}: margin {confirmation.margin:.4g}"
+            + ("" if confirmation.confirmed else f" ({confirmation.detail})")
+        ),
         recording=str(recording),
         json=str(json_path),
     )
