@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
+import typing
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -72,6 +74,7 @@ class Scenario:
     singularity_margin: float = 0.05
 
     def __post_init__(self) -> None:
+        _check_types(self, "scenario")
         _check_values(self)
         _check_assumptions(self)
 
@@ -90,6 +93,52 @@ class Scenario:
         """``xd`` and ``kc`` with their derivatives at ``t``."""
         reference = self.reference.sample(t)
         return reference, self.constraint.limits(t, reference)
+
+
+def _describe(hint: object) -> str:
+    if hint is float:
+        return "a real number"
+    if hint is int:
+        return "an integer"
+    if hint is str:
+        return "a string"
+    if typing.get_origin(hint) is tuple:
+        return f"a tuple of {len(typing.get_args(hint))} real numbers"
+    return f"a {getattr(hint, '__name__', hint)}"
+
+
+def _fits(value: object, hint: object) -> bool:
+    if hint is float:
+        return isinstance(value, numbers.Real) and not isinstance(value, bool)
+    if hint is int:
+        return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    if hint is str:
+        return isinstance(value, str)
+    if typing.get_origin(hint) is tuple:
+        args = typing.get_args(hint)
+        return (
+            isinstance(value, tuple)
+            and len(value) == len(args)
+            and all(_fits(v, a) for v, a in zip(value, args, strict=True))
+        )
+    return isinstance(hint, type) and isinstance(value, hint)
+
+
+def _check_types(value: object, path: str) -> None:
+    """Every field of a scenario, and of its parts, has the type and length it is declared with.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the field (``scenario.robot.base``), what it must be and what it is.
+    """
+    hints = typing.get_type_hints(type(value))
+    for f in dataclasses.fields(value):  # type: ignore[arg-type]
+        item, hint, where = getattr(value, f.name), hints[f.name], f"{path}.{f.name}"
+        if not _fits(item, hint):
+            raise ScenarioError("field types", f"{where} must be {_describe(hint)}, got {item!r}")
+        if dataclasses.is_dataclass(item) and not isinstance(item, type):
+            _check_types(item, where)
 
 
 def _numbers(value: object, path: str) -> list[tuple[str, float]]:

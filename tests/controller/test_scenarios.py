@@ -92,3 +92,29 @@ def test_assumption_2_is_checked_over_the_whole_horizon() -> None:
     with pytest.raises(ScenarioError, match=r"Assumption 2.*xd_2"):
         paper_static(constraint=box)
     paper_static(constraint=box, horizon=2.0)
+
+
+@pytest.mark.parametrize(
+    ("changes", "field", "expected"),
+    [
+        ({"theta_hat0": (1.0,)}, "scenario.theta_hat0", "a tuple of 2 real numbers"),
+        ({"initial_position": (0.1,)}, "scenario.initial_position", "a tuple of 2"),
+        ({"initial_velocity": (0.0, 0.0, 0.0)}, "scenario.initial_velocity", "a tuple of 2"),
+        ({"initial_position": [0.0, 0.0]}, "scenario.initial_position", "a tuple of 2"),
+        ({"horizon": "30"}, "scenario.horizon", "a real number"),
+        ({"elbow": True}, "scenario.elbow", "an integer"),
+        ({"law": 3}, "scenario.law", "a string"),
+        ({"gains": Gains(Kv=(1.0,))}, "scenario.gains.Kv", "a tuple of 2"),  # type: ignore[arg-type]
+        ({"robot": Robot(base=[0.0, -0.35])}, "scenario.robot.base", "a tuple of 2"),  # type: ignore[arg-type]
+        ({"reference": Circle(radius=None)}, "scenario.reference.radius", "a real number"),  # type: ignore[arg-type]
+        ({"constraint": "box"}, "scenario.constraint", "a Constraint"),
+    ],
+)
+def test_every_field_has_its_type_and_length_checked(
+    changes: dict, field: str, expected: str
+) -> None:
+    """Wrong lengths used to reach the compiled kernel (reading past the state) or broadcast."""
+    with pytest.raises(ScenarioError) as info:
+        paper_static(**changes)
+    assert info.value.assumption == "field types"
+    assert f"{field} must be {expected}" in str(info.value)
