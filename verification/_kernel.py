@@ -290,15 +290,15 @@ def v2_step_tolerance(
     reference: Array,
     kind: int,
     constraint: Array,
-    rtol: float,
-    atol: float,
+    errors: Array,
 ) -> Array:
-    """``sqrt(n) sum_i |dV2/dy_i| (atol + rtol |y_i|)`` at every state.
+    """``sum_i |dV2/dy_i| errors[k, i]`` at every state: a state error's first-order effect on V2.
 
-    An accepted step's error-norm ``<= 1`` bounds each component's local error by
-    ``sqrt(n) (atol + rtol |y_i|)``; this is that error's first-order effect on ``V2``. The
-    gradient is taken by forward differences (backward next to the barrier): first-order
-    accurate, which is enough for a tolerance.
+    ``errors[k]`` is the local error of the step that ended at state ``k`` (committed or
+    allowed; see :class:`verification.simulation.Trace`). The gradient is taken by forward
+    differences (backward next to the barrier): first-order accurate, which is enough for a
+    tolerance. ``nan`` where ``V2`` or its gradient is undefined: the state, or both of its
+    neighbours along one component, outside the barrier's domain.
     """
     n = ys.shape[1]
     out = np.empty(ts.size)
@@ -308,19 +308,25 @@ def v2_step_tolerance(
     last = _N_SIGNALS - 1
     for k in range(ts.size):
         y[:] = ys[k]
-        evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True)
+        if evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True) == _OUTSIDE:
+            out[k] = np.nan
+            continue
         centre = row[last]
         total = 0.0
         for i in range(n):
             h = 1e-7 * max(1.0, abs(ys[k, i]))
             y[i] = ys[k, i] + h
-            if evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True) == _OUTSIDE:
+            status = evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True)
+            if status == _OUTSIDE:
                 h = -h
                 y[i] = ys[k, i] + h
-                evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True)
+                status = evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True)
             y[i] = ys[k, i]
-            total += abs((row[last] - centre) / h) * (atol + rtol * abs(ys[k, i]))
-        out[k] = math.sqrt(n) * total
+            if status == _OUTSIDE:
+                total = np.nan
+                break
+            total += abs((row[last] - centre) / h) * errors[k, i]
+        out[k] = total
     return out
 
 
@@ -362,7 +368,7 @@ def integrate(
     atol: float,
     max_steps: int,
     max_state: float,
-) -> tuple[int, Array, Array, int, int, int]:
+) -> tuple[int, Array, Array, Array, int, int, int]:
     """Integrate the closed loop on ``[0, horizon]`` and keep every accepted step.
 
     A trial step is rejected when its error estimate exceeds the tolerance or when any stage
@@ -373,12 +379,15 @@ def integrate(
 
     Returns
     -------
-    status, t, y, accepted, rejected, evaluations
+    status, t, y, errors, accepted, rejected, evaluations
+        ``errors[k]`` is the magnitude of the embedded local error estimate of the step that
+        ended at ``t[k]``, per component (zero at ``t[0]``).
     """
     n = y0.size
     capacity = 1024
     ts = np.empty(capacity)
     ys = np.empty((capacity, n))
+    es = np.zeros((capacity, n))
     ts[0] = 0.0
     ys[0] = y0
     count = 1
@@ -391,7 +400,8 @@ def integrate(
     evaluations = 1
     first = rhs(t, y, params, reference, kind, constraint, k[0])
     if first != _OK:
-        return (BARRIER_REACHED if first == _OUTSIDE else DIVERGED), ts[:1], ys[:1], 0, 0, 1
+        code = BARRIER_REACHED if first == _OUTSIDE else DIVERGED
+        return code, ts[:1], ys[:1], es[:1], 0, 0, 1
 
     # Initial step from the size of the derivative (Hairer, Norsett & Wanner, II.4).
     d0 = _error_norm(y, y, y, rtol, atol)
@@ -406,7 +416,8 @@ def integrate(
         if accepted + rejected >= max_steps:
             status = BUDGET_EXHAUSTED
             break
-        if h < 1e-14 * max(1.0, t):
+        # Underflow only when rejections cut the step, not when the horizon is just close.
+        if h < 1e-14 * max(1.0, t) and h < horizon - t:
             status = BARRIER_REACHED if last_failure == _OUTSIDE else STEP_UNDERFLOW
             break
         if t + h > horizon:
@@ -447,14 +458,17 @@ def integrate(
             capacity *= 2
             grown_t = np.empty(capacity)
             grown_y = np.empty((capacity, n))
+            grown_e = np.zeros((capacity, n))
             grown_t[:count] = ts[:count]
             grown_y[:count] = ys[:count]
-            ts, ys = grown_t, grown_y
+            grown_e[:count] = es[:count]
+            ts, ys, es = grown_t, grown_y, grown_e
         ts[count] = t
         ys[count] = y
+        es[count] = np.abs(err)
         count += 1
         if np.max(np.abs(y)) > max_state:
             status = DIVERGED
             break
         h *= min(10.0, 0.9 * norm**-0.2) if norm > 0.0 else 10.0
-    return status, ts[:count], ys[:count], accepted, rejected, evaluations
+    return status, ts[:count], ys[:count], es[:count], accepted, rejected, evaluations

@@ -10,10 +10,16 @@ Tolerances, and why:
 - ``barrier``, ``constraint``: none. The theorem allows ``|xi|`` arbitrarily close to 1 when
   ``V2(0)`` is large, so only a run that stops at the barrier (the simulator's ``barrier
   reached``: every smaller step crosses it) or a step past it violates them.
-- V2 per step (``lyapunov``, ``bounded``): ``SAFETY * sqrt(n) sum_i |dV2/dy_i| (atol + rtol|y_i|)``,
-  the first-order effect on ``V2`` of the largest local error an accepted step allows at the
-  trace's own tolerances, times ``SAFETY = 10`` because the embedded error estimate is an
-  estimate, not a bound (notably where ``g`` is only Lipschitz, at ``z = 0``).
+- V2 per step (``lyapunov``, ``bounded``): ``SAFETY * sum_i |dV2/dy_i| e_i``, the first-order
+  effect on ``V2`` of the local error ``e`` of the step (``Trace.local_error``: on the fast path
+  the embedded estimate the step committed, on the reference path what its tolerances allow),
+  times ``SAFETY = 10`` because the embedded estimate is an estimate, not a bound (notably where
+  ``g`` is only Lipschitz, at ``z = 0``). Only the step's own local error enters: the exact flow
+  from the step's start satisfies (32), so the global error committed before it does not. Plus
+  ``2 ROUNDING |V2|`` for the rounding of the two values of ``V2`` a step compares.
+- the dissipation ``d = rho + v^T Kv v`` of (32) over a step is integrated by the trapezoid
+  rule, less its error bound ``h^3 / 12 max|d''|`` (``d''`` from second divided differences of
+  ``d`` over neighbouring steps, times ``SAFETY``): a lower bound of the integral.
 - ``convergence``: errors below ``max(1e-6, 100 rtol)`` of the barrier width are integrator noise;
   an envelope that grows by less than ``GROWTH_TOLERANCE = 25 %`` is not evidence of divergence
   (paper-static under the printed law wobbles by up to 13 % between 15-s windows); larger growth
@@ -47,6 +53,7 @@ FD_STEP = 1e-6
 FD_TOLERANCE = 1e-5
 ROUNDING = 1e-13
 C1_TOLERANCE = 1e-5
+C1_OFFSET = 1e-6
 GROWTH_TOLERANCE = 0.25
 EXTENSIONS = (2, 4, 8)
 
@@ -100,10 +107,29 @@ def _worst_sample(name: str, candidates: list[tuple[Array, Callable[[int], str]]
     return Verdict(name, "violated" if worst < 0 else "holds", worst, math.nan, detail)
 
 
-def _verdict(name: str, series: Array, t: Array, detail: str, ended_early: bool = False) -> Verdict:
+def _verdict(
+    name: str,
+    series: Array,
+    t: Array,
+    detail: str,
+    ended_early: bool = False,
+    unjudged: NDArray[np.bool_] | None = None,
+) -> Verdict:
+    """The verdict of a margin series; a non-finite margin counts as a violation (-1).
+
+    ``unjudged`` marks steps no margin could be computed for (they are left out of the
+    minimum); a property that is not violated elsewhere is then ``inconclusive``, like one on
+    a run that ended early: what was not looked at cannot be said to hold.
+    """
     finite = np.where(np.isfinite(series), series, -1.0)
+    if unjudged is not None and unjudged.any():
+        finite = np.where(unjudged, np.inf, finite)
+        detail += f" ({int(unjudged.sum())} steps could not be judged)"
+        ended_early = True
     k = int(np.argmin(finite))
     margin = float(finite[k])
+    if not math.isfinite(margin):
+        return Verdict(name, "inconclusive", 0.0, float(t[0]), detail, finite)
     status = "violated" if margin < 0 else ("inconclusive" if ended_early else "holds")
     return Verdict(name, status, margin, float(t[k]), detail, finite)
 
@@ -143,15 +169,28 @@ def region(trace: Trace) -> Verdict:
 
 
 def _ended_early(trace: Trace) -> bool:
-    return trace.status.outcome is Outcome.BUDGET_EXHAUSTED
+    """Whether the run ended before the horizon: a claim over ``[0, T]`` cannot hold on it.
+
+    (``barrier`` and ``constraint`` are violated by a stop at the barrier; every other property
+    is inconclusive on such a run unless a step before the stop violates it.)
+    """
+    return not trace.status.completed
 
 
 def _step_tolerance(trace: Trace) -> Array:
+    """The error of each step's change of ``V2``: its local error's effect, and rounding.
+
+    ``SAFETY`` times the local error's effect on ``V2`` (``nan`` where undefined), plus
+    ``2 ROUNDING |V2|``: both ends of a difference of ``V2`` carry its rounding.
+    """
     y = np.ascontiguousarray(np.column_stack((trace.q, trace.qdot, trace.theta_hat)))
     tol = _kernel.v2_step_tolerance(
-        np.ascontiguousarray(trace.t), y, *_kernel.pack(trace.scenario), trace.rtol, trace.atol
+        np.ascontiguousarray(trace.t),
+        y,
+        *_kernel.pack(trace.scenario),
+        np.ascontiguousarray(trace.local_error),
     )
-    out: Array = SAFETY * np.asarray(tol)
+    out: Array = SAFETY * np.asarray(tol) + 2.0 * ROUNDING * np.abs(trace.V2)
     return out
 
 
@@ -170,24 +209,47 @@ def _energy_parts(trace: Trace) -> tuple[Array, Array, Array]:
     return trace.V1, kinetic, adaptive
 
 
-def lyapunov(trace: Trace, tolerance: Array | None = None) -> Verdict:
-    """(32) over each step: ``V2(t+h) - V2(t) <= -(h/2) min(d(t), d(t+h)) + tol``.
+def _quadrature_error(t: Array, d: Array) -> Array:
+    """``SAFETY h^3 / 12 |d''|`` per step: the trapezoid rule's error bound on ``int d``.
 
-    ``d = rho + v^T Kv v >= 0``; half the smaller endpoint value times ``h`` is a lower bound of
-    its integral over the step whenever ``d`` stays above half its smaller endpoint value, which
-    the error control's small steps ensure. The margin is in units of ``V2(0)``.
+    ``|d''|`` on a step is the larger second divided difference of ``d`` at its two ends.
+    """
+    h = np.diff(t)
+    curvature = np.zeros(len(t))
+    if len(t) >= 3:
+        slopes = np.diff(d) / h
+        curvature[1:-1] = np.abs(2.0 * np.diff(slopes) / (h[:-1] + h[1:]))
+        curvature[0], curvature[-1] = curvature[1], curvature[-2]
+    out: Array = SAFETY * h**3 / 12.0 * np.maximum(curvature[:-1], curvature[1:])
+    return out
+
+
+def lyapunov(trace: Trace, tolerance: Array | None = None) -> Verdict:
+    """(32) over each step: ``V2(t+h) - V2(t) <= -int_t^{t+h} d + tol``, ``d = rho + v^T Kv v``.
+
+    The integral is bounded below by the trapezoid rule less its error bound (see the module
+    docstring), ``tol`` is the step's local error effect on ``V2``. The margin is in units of
+    ``V2(0)``.
     """
     tol = _step_tolerance(trace) if tolerance is None else tolerance
     if len(trace.t) < 2:
         return Verdict("lyapunov", "inconclusive", 0.0, float(trace.t[0]), "no step taken")
     d = _dissipation(trace)
     h = np.diff(trace.t)
-    excess = np.diff(trace.V2) + 0.5 * h * np.minimum(d[:-1], d[1:]) - np.maximum(tol[:-1], tol[1:])
+    dissipated = 0.5 * h * (d[:-1] + d[1:]) - _quadrature_error(trace.t, d)
+    excess = np.diff(trace.V2) + dissipated - tol[1:]
     scale = max(float(trace.V2[0]), 1e-12)
     series = np.concatenate(([0.0], -excess / scale))
-    series[0] = series[1] if len(series) > 1 else 0.0
+    series[0] = series[1]
+    unjudged = np.concatenate(([False], ~np.isfinite(tol[1:])))
+    unjudged[0] = unjudged[1]
     return _verdict(
-        "lyapunov", series, trace.t, "(tol - dV2 - dissipation) / V2(0)", _ended_early(trace)
+        "lyapunov",
+        series,
+        trace.t,
+        "(tol - dV2 - dissipation) / V2(0)",
+        _ended_early(trace),
+        unjudged,
     )
 
 
@@ -201,11 +263,19 @@ def bounded(trace: Trace, tolerance: Array | None = None) -> Verdict:
     if trace.status.outcome is Outcome.DIVERGED:
         return Verdict("bounded", "violated", -1.0, trace.status.time, str(trace.status))
     tol = _step_tolerance(trace) if tolerance is None else tolerance
-    allowed = trace.V2[0] + np.concatenate(([0.0], np.cumsum(np.maximum(tol[:-1], tol[1:]))))
+    steps = np.where(np.isfinite(tol[1:]), tol[1:], 0.0)
+    allowed = trace.V2[0] + np.concatenate(([0.0], np.cumsum(steps)))
     largest = np.max(np.column_stack(_energy_parts(trace)), axis=1)
     series = 1.0 - largest / allowed
+    # After a step whose tolerance is undefined, the accumulated allowance is unknown.
+    unjudged = np.cumsum(~np.isfinite(tol)) > 0
     return _verdict(
-        "bounded", series, trace.t, "1 - max(V1, kinetic, adaptive) / V2(0)", _ended_early(trace)
+        "bounded",
+        series,
+        trace.t,
+        "1 - max(V1, kinetic, adaptive) / V2(0)",
+        _ended_early(trace),
+        unjudged,
     )
 
 
@@ -302,11 +372,11 @@ def _pairs(signals: dict[str, Array], name: str) -> Array:
     return np.column_stack((signals[f"{name}1"], signals[f"{name}2"]))
 
 
-def alpha_c1(scenario: Scenario, states: SampledStates) -> Verdict:
+def alpha_c1(scenario: Scenario, states: SampledStates, offset: float = C1_OFFSET) -> Verdict:
     """``alpha_i`` and ``d alpha_i / d z_i`` continuous at ``z_i = 0`` (20), for the law as run.
 
     At each sampled time and axis, the end-effector is placed at ``z_i = 0`` and at
-    ``z_i = +-eps`` (``eps = 1e-6 min(ka_i, kb_i)``), the other axis at its sampled position, and
+    ``z_i = +-eps`` (``eps = offset min(ka_i, kb_i)``), the other axis at its sampled position, and
     the one-sided difference quotients of ``alpha_i`` must agree within ``C1_TOLERANCE (1 +
     |slope|)``: rounding in them is ~1e-8 relative, while a jump of ``d alpha / dz`` of the size
     of the damping term (``>= sqrt(lambda)``) exceeds it by orders of magnitude.
@@ -319,8 +389,8 @@ def alpha_c1(scenario: Scenario, states: SampledStates) -> Verdict:
         xd = _pairs(base, "xd")
         k = np.minimum(_pairs(base, "ka")[:, axis], _pairs(base, "kb")[:, axis])
         alphas, zs = [], []
-        for offset in (-1e-6 * k, 0.0 * k, 1e-6 * k):
-            x[:, axis] = xd[:, axis] + offset
+        for shift in (-offset * k, 0.0 * k, offset * k):
+            x[:, axis] = xd[:, axis] + shift
             q = robot.inverse_kinematics(x, scenario.elbow)
             moved = _signals(scenario, states.t, np.column_stack((q, states.y[:, 2:])))
             alphas.append(_pairs(moved, "alpha")[:, axis])
@@ -406,14 +476,10 @@ def _flow_rates(
     return rates, errors
 
 
-def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP) -> Verdict:
-    """The derivation of Section III at sampled states, against finite differences along the flow.
-
-    ``V1_dot`` and ``V2_dot`` are central differences of ``V1`` and ``V2`` along the closed-loop
-    vector field of the law as run; against them: the identity (19), the inequality (21), the
-    bound (22), the identity (27) (with the true rate of ``alpha`` and ``psi theta = Mx
-    alpha_dot + Cx alpha``) and the bound (32). Margins are in units of the terms compared.
-    """
+def _proof_checks(
+    scenario: Scenario, states: SampledStates, step: float
+) -> dict[str, tuple[Array, Array, Array]]:
+    """Each step of the proof at each sample: ``(excess, scale, error)`` (see proof_steps)."""
     robot, gains = scenario.robot, scenario.gains
     packed = _kernel.pack(scenario)
     count = len(states.t)
@@ -446,8 +512,23 @@ def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP
         ROUNDING * (np.abs(z + reference.xd) + np.abs(reference.xd)) / k**2 * speeds, axis=1
     )
     checks["(19)"] = (np.abs(v1_dot - eq19), np.abs(v1_dot) + np.abs(eq19), e1 + floor)
-    eq21 = blf.damping_rate(limits, gains.lam) + k_dot / k
-    checks["(21)"] = (np.max(-eq21, axis=1), np.max(np.abs(eq21), axis=1), 0 * e1)
+    # (21) as the controller uses it: with alpha of (20) as run, each axis' share of V1_dot
+    # without v, w (alpha - xd_dot - z k_dot / k) + kz xi^4 / (1 - xi^2), equals
+    # -xi^2 (S + k_dot / k) / (1 - xi^2), which (21) makes non-positive.
+    share = weight * (alpha - reference.xd_dot - z * k_dot / k) + kz * xi**4 / (1 - xi**2)
+    size = np.abs(weight) * (np.abs(alpha) + np.abs(reference.xd_dot) + np.abs(z * k_dot / k))
+    size += kz * xi**4 / (1 - xi**2)
+    # Rounding: alpha carries ~ROUNDING |xd_dot| (alpha ~ xd_dot near z = 0), and z = x - xd
+    # carries ROUNDING (|x| + |xd|), which the weight divides by k^2 as in (19).
+    rounding = ROUNDING * (
+        np.abs(weight) * (np.abs(alpha) + np.abs(reference.xd_dot))
+        + (np.abs(z + reference.xd) + np.abs(reference.xd))
+        / k**2
+        * (np.abs(alpha - reference.xd_dot) + np.abs(z * k_dot / k))
+    )
+    worst = np.argmax(share / (FD_TOLERANCE * size + 2 * rounding + 1e-300), axis=1)
+    pick = np.arange(count), worst
+    checks["(21)"] = (share[pick], size[pick], rounding[pick])
     rho = np.sum(kz * xi**4 / (1 - xi**2), axis=1)
     cross = np.sum(weight * v, axis=1)
     checks["(22)"] = (v1_dot - (-rho + cross), np.abs(v1_dot) + rho + np.abs(cross), e1 + floor)
@@ -462,11 +543,39 @@ def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP
     checks["(27)"] = (np.abs(v2_dot - eq27), scale27 + np.abs(v2_dot), error27)
     damping = np.sum(np.asarray(gains.Kv) * v**2, axis=1)
     checks["(32)"] = (v2_dot + rho + damping, np.abs(v2_dot) + rho + damping, e2)
+    return checks
 
+
+def _margins(
+    scenario: Scenario, states: SampledStates, step: float
+) -> dict[str, tuple[Array, Array, Array]]:
+    """``(margin, excess, scale)`` of each step of the proof at each sample."""
+    out = {}
+    for name, (excess, scale, error) in _proof_checks(scenario, states, step).items():
+        tolerance = FD_TOLERANCE * scale + 2 * error + 1e-300
+        out[name] = (np.maximum((tolerance - excess) / tolerance, -1e6), excess, scale)
+    return out
+
+
+def proof_margins(
+    scenario: Scenario, states: SampledStates, step: float = FD_STEP
+) -> dict[str, Array]:
+    """The margin of each step of the proof (``"(19)"``, ``"(21)"``, ...) at each sample."""
+    return {name: margin for name, (margin, _, _) in _margins(scenario, states, step).items()}
+
+
+def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP) -> Verdict:
+    """The derivation of Section III at sampled states, against finite differences along the flow.
+
+    ``V1_dot`` and ``V2_dot`` are central differences of ``V1`` and ``V2`` along the closed-loop
+    vector field of the law as run; against them: the identity (19), the inequality (21) as the
+    controller's ``alpha`` uses it, the bound (22), the identity (27) (with the true rate of
+    ``alpha`` and ``psi theta = Mx alpha_dot + Cx alpha``) and the bound (32). Each allows
+    ``FD_TOLERANCE`` of the size of the terms it compares plus twice their estimated error;
+    margins are in units of that allowance.
+    """
     candidates: list[tuple[Array, Callable[[int], str]]] = []
-    for name, (excess, scale, fd_error) in checks.items():
-        tolerance = FD_TOLERANCE * scale + 2 * fd_error + 1e-300
-        margin = np.maximum((tolerance - excess) / tolerance, -1e6)
+    for name, (margin, excess, scale) in _margins(scenario, states, step).items():
 
         def describe(j: int, name: str = name, excess: Array = excess, scale: Array = scale) -> str:
             return (

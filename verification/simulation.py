@@ -50,8 +50,13 @@ class Trace:
     """A closed-loop run: the scenario, how it ended, and every signal at every accepted step.
 
     Arrays are read-only, indexed by time first; vectors have shape ``(len(t), 2)``.
-    ``V2`` uses the true parameters (eq. 24). Solver statistics: ``accepted``, ``rejected``
-    steps and right-hand-side ``evaluations``.
+    ``V2`` uses the true parameters (eq. 24). ``local_error[k]`` bounds, per component of the
+    state ``[q, qdot, theta_hat]``, the local error of the step that ended at ``t[k]``: on the
+    fast path the magnitude of the embedded estimate that step committed (``local_error_kind
+    = "committed"``); on the reference path, whose solver does not expose it, what the error
+    control allows, ``sqrt(n) (atol + rtol |y|)`` (``"allowed"``); on a step where some
+    ``z_i`` changes sign, at least the kink bound of :func:`_kink_error`. Solver statistics:
+    ``accepted``, ``rejected`` steps and right-hand-side ``evaluations``.
     """
 
     scenario: Scenario
@@ -77,9 +82,32 @@ class Trace:
     tau: Array
     V1: Array
     V2: Array
+    local_error: Array
+    local_error_kind: str
     accepted: int
     rejected: int
     evaluations: int
+
+
+#: Relative tolerances a run accepts. Below ``1e-13`` (about 500 ulps) the error control asks
+#: for more than double precision can deliver and the step size collapses; above ``1e-2`` the
+#: local error estimate no longer describes the error (the asymptotic regime is left).
+RTOL_RANGE = (1e-13, 1e-2)
+#: Absolute tolerances a run accepts, in the state's units (rad, rad/s, kg).
+ATOL_RANGE = (1e-16, 1e-2)
+
+
+def check_tolerances(rtol: float, atol: float) -> None:
+    """Refuse tolerances outside :data:`RTOL_RANGE` and :data:`ATOL_RANGE`, naming the value.
+
+    Raises
+    ------
+    ValueError
+        Naming the tolerance, its value and the accepted range.
+    """
+    for name, value, (low, high) in (("rtol", rtol, RTOL_RANGE), ("atol", atol, ATOL_RANGE)):
+        if not (isinstance(value, int | float) and low <= value <= high):
+            raise ValueError(f"{name} = {value!r} is outside [{low:g}, {high:g}]")
 
 
 def simulate(
@@ -126,18 +154,20 @@ def simulate(
     Raises
     ------
     ValueError
-        For an unknown method or a non-positive tolerance or budget, before anything runs.
+        For an unknown method, a tolerance outside :data:`RTOL_RANGE` / :data:`ATOL_RANGE`, or a
+        non-positive budget, before anything runs.
     """
+    check_tolerances(rtol, atol)
     if method != "fast" and method not in REFERENCE_METHODS:
         raise ValueError(f"unknown method {method!r}; use 'fast' or one of {REFERENCE_METHODS}")
-    if not (rtol > 0 and atol > 0 and max_steps > 0 and max_state > 0 and barrier_tolerance > 0):
+    if not (max_steps > 0 and max_state > 0 and 0 < barrier_tolerance < 1):
         raise ValueError(
-            f"tolerances and budgets must be positive: rtol={rtol}, atol={atol}, "
-            f"max_steps={max_steps}, max_state={max_state}, barrier_tolerance={barrier_tolerance}"
+            f"budgets must be positive: max_steps={max_steps}, max_state={max_state}, "
+            f"and 0 < barrier_tolerance < 1: {barrier_tolerance}"
         )
     if method == "fast":
         params, reference, kind, constraint = _kernel.pack(scenario)
-        code, t, y, accepted, rejected, evaluations = _kernel.integrate(
+        code, t, y, local_error, accepted, rejected, evaluations = _kernel.integrate(
             initial_state(scenario),
             scenario.horizon,
             params,
@@ -162,6 +192,7 @@ def simulate(
             ),
             _kernel.BUDGET_EXHAUSTED: (Outcome.BUDGET_EXHAUSTED, f"{max_steps} trial steps spent"),
         }[code]
+        error_kind = "committed"
     else:
         run = _reference.integrate(
             scenario,
@@ -180,11 +211,14 @@ def simulate(
             "budget": Outcome.BUDGET_EXHAUSTED,
         }[run.outcome]
         reason = run.reason
+        local_error = np.sqrt(y.shape[1]) * (atol + rtol * np.abs(y))
+        error_kind = "allowed"
     signals = (
         _controller_signals(scenario, t, y)
         if method != "fast" and not compiled_rhs
         else _kernel_signals(scenario, t, y)
     )
+    local_error = np.maximum(local_error, _kink_error(scenario, t, y, signals["z"]))
     last_xi = float(np.max(np.abs(signals["xi"][-1])))
     if outcome is Outcome.DIVERGED and last_xi >= 1.0 - barrier_tolerance:
         outcome = Outcome.BARRIER_REACHED
@@ -193,21 +227,61 @@ def simulate(
         outcome, reason = Outcome.DIVERGED, f"non-finite values in {', '.join(nonfinite)}"
     if outcome is not Outcome.COMPLETED:
         reason += f" (max |xi| at the last accepted step: {last_xi:.9f})"
-    for name, value in signals.items():
-        value = np.ascontiguousarray(value, dtype=float)
-        value.flags.writeable = False
-        signals[name] = value
+    signals = {name: _frozen(value) for name, value in signals.items()}
     return Trace(
         scenario=scenario,
         status=Status(outcome, float(t[-1]), reason),
         method=method,
         rtol=rtol,
         atol=atol,
+        local_error=_frozen(local_error),
+        local_error_kind=error_kind,
         accepted=accepted,
         rejected=rejected,
         evaluations=evaluations,
         **signals,
     )
+
+
+def _kink_error(scenario: Scenario, t: Array, y: Array, z: Array) -> Array:
+    """A bound of the local error of each step on which some ``z_i`` changes sign.
+
+    The closed loop is only Lipschitz at ``z_i = 0``: ``k`` switches between ``k_a`` and ``k_b``
+    there, so the slope of ``g`` (31) jumps, and with it the slope of the vector field ``F``
+    along the solution. An embedded error estimate assumes a smooth ``F`` and can miss such a
+    step's error by orders of magnitude (measured: 70 times on paper-static). Any quadrature
+    that is exact for linear integrands errs on a step of length ``h`` over a slope jump ``J``
+    by at most ``J h^2 / 2`` (the integrand leaves the best line by at most ``J h / 4``);
+    ``J`` is taken as the difference of the slopes of ``F`` on the neighbouring steps plus the
+    slope across the step itself, so that a missing neighbour (first or last step) errs on the
+    large side. Zero on every other step.
+    """
+    out = np.zeros_like(y)
+    crossing = np.flatnonzero(np.any(np.sign(z[1:]) != np.sign(z[:-1]), axis=1))
+    if not crossing.size:
+        return out
+    packed = _kernel.pack(scenario)
+
+    def field(k: int) -> Array:
+        dy = np.zeros(y.shape[1])
+        _kernel.rhs(float(t[k]), np.ascontiguousarray(y[k]), *packed, dy)
+        return dy
+
+    last = len(t) - 1
+    for k in map(int, crossing):
+        h = t[k + 1] - t[k]
+        here, there = field(k), field(k + 1)
+        before = (here - field(k - 1)) / (t[k] - t[k - 1]) if k >= 1 else 0.0
+        after = (field(k + 2) - there) / (t[k + 2] - t[k + 1]) if k + 2 <= last else 0.0
+        jump = np.abs(after - before) + np.abs(there - here) / h
+        out[k + 1] = jump * h**2 / 2
+    return out
+
+
+def _frozen(value: Array) -> Array:
+    out = np.ascontiguousarray(value, dtype=float)
+    out.flags.writeable = False
+    return out
 
 
 def _controller_signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:

@@ -118,3 +118,50 @@ def test_kernel_signals_equal_controller_signals(scenario: Scenario) -> None:
     for name in ours:
         scale = max(np.abs(theirs[name]).max(), 1e-12)
         assert_allclose(ours[name], theirs[name], rtol=1e-9, atol=1e-10 * scale, err_msg=name)
+
+
+def test_v2_step_tolerance_never_reads_a_row_nothing_wrote() -> None:
+    """A state outside the barrier's domain has no V2: ``nan``, whatever came before it."""
+    scenario = Scenario(law="sign-corrected")
+    robot = scenario.robot
+    inside = initial_state(scenario)
+    outside = inside.copy()
+    outside[:2] = robot.inverse_kinematics(np.array([0.16, 0.0]), 1)  # past kc = 0.15
+    other = inside.copy()
+    other[2:4] = (0.3, -0.2)
+    errors = np.full((2, 6), 1e-9)
+    packed = _kernel.pack(scenario)
+    results = [
+        _kernel.v2_step_tolerance(np.array([0.0, 1.0]), np.array([first, outside]), *packed, errors)
+        for first in (inside, other)
+    ]
+    for tolerance in results:
+        assert np.isfinite(tolerance[0]) and np.isnan(tolerance[1]), tolerance
+
+
+def test_a_step_across_z_equal_zero_gets_the_kink_bound() -> None:
+    """Where ``z_i`` changes sign the embedded estimate misses the error (the field has a kink).
+
+    The bound must cover the true local error of such a step, measured against DOP853 at
+    rtol = 1e-13 from the step's start.
+    """
+    from scipy.integrate import solve_ivp
+
+    scenario = Scenario(law="sign-corrected", horizon=3.0)
+    trace = simulate(scenario)
+    packed = _kernel.pack(scenario)
+    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
+    crossing = np.flatnonzero(np.any(np.sign(trace.z[1:]) != np.sign(trace.z[:-1]), axis=1))
+    assert crossing.size, "no crossing of z = 0 in the run: the test proves nothing"
+
+    def field(t: float, state: np.ndarray) -> np.ndarray:
+        dy = np.empty(6)
+        _kernel.rhs(t, np.ascontiguousarray(state), *packed, dy)
+        return dy
+
+    for k in crossing[:10]:
+        exact = solve_ivp(field, trace.t[k : k + 2], y[k], method="DOP853", rtol=1e-13, atol=1e-16)
+        error = np.abs(y[k + 1] - exact.y[:, -1])
+        bound = trace.local_error[k + 1]
+        reference_error = 1e-13 * np.abs(y[k + 1]) + 1e-16  # what the DOP853 run allows itself
+        assert np.all(error <= bound + reference_error), (k, error, bound)

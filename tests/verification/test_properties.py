@@ -49,15 +49,50 @@ def test_no_false_alarm_on_the_corrected_law(pair) -> None:
     scenario, states = pair
     found = properties.check_trace(simulate(scenario), HOLDING)
     found.update(properties.check_states(scenario, states))
-    assert not [v for v in found.values() if v.violated], found
+    assert not [v for v in found.values() if v.violated], (scenario, found)
 
 
 @pytest.mark.parametrize("make", [paper_static, paper_dynamic], ids=["static", "dynamic"])
 def test_the_printed_law_breaks_the_proof(make) -> None:
-    found = verdicts(make())
+    scenario = make()
+    found = verdicts(scenario)
     for name in ("lyapunov", "bounded", "proof_steps"):
         assert found[name].violated, (name, found[name])
-    assert "(32)" in found["proof_steps"].detail or "(27)" not in found["proof_steps"].detail
+    # It breaks the bound (32), not the identities: (19) and (27) hold for any adaptation law.
+    margins = properties.proof_margins(scenario, states_of(scenario))
+    assert margins["(32)"].min() < 0
+    for step in ("(19)", "(21)", "(22)", "(27)"):
+        assert margins[step].min() >= 0, (step, margins[step])
+
+
+@pytest.mark.parametrize("make", [paper_static, paper_dynamic], ids=["static", "dynamic"])
+def test_lyapunov_catches_the_printed_law_with_slow_adaptation(make) -> None:
+    """Gamma = 0.01, theta_hat(0) = 3 theta: V2 rises by ~4e-4 per step out of ~650.
+
+    The tolerance is the error each step committed (not the larger one it was allowed), so
+    the rise is seen; the corrected law on the same scenario holds.
+    """
+    slow = {"gains": Gains(Gamma=(0.01, 0.01)), "theta_hat0": (4.5, 3.0)}
+    assert properties.lyapunov(simulate(make(**slow))).violated
+    assert properties.lyapunov(simulate(make(law="sign-corrected", **slow))).status == "holds"
+
+
+def test_21_is_checked_on_the_controller_as_run() -> None:
+    """(21) through alpha as the kernel computes it: a controller without damping breaks it."""
+    for law, broken in (("sign-corrected", False), ("mutant-damping-dropped", True)):
+        scenario = paper_static(law=law)
+        margin = properties.proof_margins(scenario, states_of(scenario, 64))["(21)"]
+        assert (margin.min() < 0) == broken, (law, margin.min())
+
+
+def test_a_diverged_run_holds_nothing() -> None:
+    """A run that ended before the horizon cannot show a claim over [0, T]."""
+    trace = simulate(paper_static(law="sign-corrected"), max_state=2.0)
+    assert trace.status.outcome.value == "diverged"
+    found = properties.check_trace(trace)
+    assert found["bounded"].violated
+    for name in ("barrier", "constraint", "region", "lyapunov", "convergence"):
+        assert found[name].status != "holds", (name, found[name])
 
 
 def test_the_printed_law_reaches_the_barrier_with_a_small_kv() -> None:

@@ -159,7 +159,10 @@ def test_a_state_past_max_state_is_divergence() -> None:
     ("kwargs", "message"),
     [
         ({"method": "euler"}, "unknown method"),
-        ({"rtol": 0.0}, "rtol=0.0"),
+        ({"rtol": 0.0}, r"rtol = 0.0 is outside \[1e-13, 0.01\]"),
+        ({"rtol": 1.0}, "rtol = 1.0 is outside"),
+        ({"rtol": 1e-20}, "rtol = 1e-20 is outside"),
+        ({"atol": -1.0}, "atol = -1.0 is outside"),
         ({"max_steps": 0}, "max_steps=0"),
     ],
 )
