@@ -52,8 +52,8 @@ class Trace:
     Arrays are read-only, indexed by time first; vectors have shape ``(len(t), 2)``.
     ``V2`` uses the true parameters (eq. 24). ``local_error[k]`` bounds, per component of the
     state ``[q, qdot, theta_hat]``, the local error of the step that ended at ``t[k]``: on the
-    fast path the magnitude of the embedded estimate that step committed (``local_error_kind
-    = "committed"``); on the reference path, whose solver does not expose it, what the error
+    fast path what that step committed (``local_error_kind = "committed"``: see
+    :func:`_committed_error`); on the reference path, whose solver does not expose it, what the error
     control allows, ``sqrt(n) (atol + rtol |y|)`` (``"allowed"``); on a step where some
     ``z_i`` changes sign, at least the kink bound of :func:`_kink_error`. Solver statistics:
     ``accepted``, ``rejected`` steps and right-hand-side ``evaluations``.
@@ -192,6 +192,7 @@ def simulate(
             ),
             _kernel.BUDGET_EXHAUSTED: (Outcome.BUDGET_EXHAUSTED, f"{max_steps} trial steps spent"),
         }[code]
+        local_error = _committed_error(local_error, y, rtol, atol)
         error_kind = "committed"
     else:
         run = _reference.integrate(
@@ -241,6 +242,23 @@ def simulate(
         evaluations=evaluations,
         **signals,
     )
+
+
+def _committed_error(estimate: Array, y: Array, rtol: float, atol: float) -> Array:
+    """Per component, the larger of its embedded estimate and its share of the step's norm.
+
+    The error control accepts a step on the norm ``||err / scale||_rms <= 1``, ``scale = atol
+    + rtol max(|y_k|, |y_k+1|)``; the estimate is meaningful as that norm, not component by
+    component: where a component's fourth- and fifth-order errors nearly agree, its estimate
+    is small while both are wrong (measured: theta_hat_2's error 30 times its estimate on a
+    converged loop). Each component is therefore credited with at least ``norm * scale_i``,
+    the error it would carry if the step's committed norm were spread evenly.
+    """
+    scale = atol + rtol * np.maximum(np.abs(y), np.abs(np.roll(y, 1, axis=0)))
+    norm = np.sqrt(np.mean((estimate / scale) ** 2, axis=1, keepdims=True))
+    out: Array = np.maximum(estimate, norm * scale)
+    out[0] = 0.0
+    return out
 
 
 def _kink_error(scenario: Scenario, t: Array, y: Array, z: Array) -> Array:

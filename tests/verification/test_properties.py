@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 
 import verification.mutants  # noqa: F401  (registers the mutant laws)
-from controller import EllipseConstraint, Gains, paper_dynamic, paper_static
+from controller import EllipseConstraint, Gains, Robot, paper_dynamic, paper_static
 from verification import properties, simulate
 from verification.properties import SampledStates
 from verification.strategies import sampled_states, scenarios
@@ -140,3 +140,17 @@ def test_margins_are_series_over_every_accepted_step() -> None:
         if name != "convergence":
             assert verdict.series is not None and len(verdict.series) == len(trace.t), name
             assert verdict.margin == pytest.approx(float(np.min(verdict.series))), name
+
+
+def test_no_false_alarm_where_a_component_error_hides_from_its_estimate() -> None:
+    """A converged loop (z ~ 1e-8) under large steps: theta_hat_2's true local error was 30
+    times its embedded estimate, so V2 rose 7e-13 against a tolerance of 3.6e-13. The
+    tolerance credits each component with its share of the step's error norm."""
+    scenario = paper_static(
+        law="sign-corrected",
+        robot=Robot(m1=2.4028328966527686, m2=2.748837269426599, base=(0.0, -0.3655854954124339)),
+        theta_hat0=(2.404209321689044, 2.733288903465249),
+        initial_position=(0.10744807698040619, 0.0),
+        gains=Gains(Gamma=(0.01, 3.0832343213134825), Kz=(6.29895993126636, 0.156715100140263)),
+    )
+    assert properties.lyapunov(simulate(scenario)).status == "holds"
