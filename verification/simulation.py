@@ -53,8 +53,8 @@ class Trace:
     ``V2`` uses the true parameters (eq. 24). ``local_error[k]`` bounds, per component of the
     state ``[q, qdot, theta_hat]``, the local error of the step that ended at ``t[k]``: on the
     fast path what that step committed (``local_error_kind = "committed"``: see
-    :func:`_committed_error`); on the reference path, whose solver does not expose it, what the error
-    control allows, ``sqrt(n) (atol + rtol |y|)`` (``"allowed"``); on a step where some
+    :func:`_committed_error`); on the reference path, whose solver does not expose it, what the
+    error control allows, ``sqrt(n) (atol + rtol |y|)`` (``"allowed"``); on a step where some
     ``z_i`` changes sign, at least the kink bound of :func:`_kink_error`. Solver statistics:
     ``accepted``, ``rejected`` steps and right-hand-side ``evaluations``.
     """
