@@ -1,4 +1,4 @@
-"""The reference path: ``scipy.integrate.solve_ivp`` on the closed loop of ``controller/``."""
+"""The reference path: a ``scipy.integrate`` solver stepped over ``controller/``'s closed loop."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import solve_ivp
+from scipy.integrate import BDF, DOP853, LSODA, RK45, OdeSolver, Radau
 
 from controller import Scenario, initial_state, vector_field
 from verification import _kernel
@@ -18,6 +18,16 @@ Array = NDArray[np.float64]
 
 class _BudgetSpent(Exception):
     pass
+
+
+#: The ``scipy.integrate`` solvers the reference path steps through.
+SOLVERS: dict[str, type[OdeSolver]] = {
+    "DOP853": DOP853,
+    "Radau": Radau,
+    "RK45": RK45,
+    "BDF": BDF,
+    "LSODA": LSODA,
+}
 
 
 @dataclass(frozen=True)
@@ -52,16 +62,18 @@ def integrate(
     atol: float,
     max_evaluations: int,
     compiled: bool = False,
+    on_step: Callable[[float], None] | None = None,
 ) -> ReferenceRun:
-    """Integrate with ``solve_ivp`` and keep every accepted step.
+    """Step a ``scipy.integrate`` solver over the horizon and keep every accepted step.
 
     With ``compiled``, the right-hand side is the fast path's kernel instead of ``controller``:
-    a quick tight reference for the fast path's integrator alone.
+    a quick tight reference for the fast path's integrator alone. ``on_step`` is called with
+    the time of every accepted step (for progress).
 
     The right-hand side is ``nan`` outside the barrier's domain, which makes the solver reject
     the trial step (its error estimate is not finite) and cut the step size. The outcome is
     ``completed``, ``barrier`` (the solver gave up with the last trial outside the domain),
-    ``diverged`` or ``budget``.
+    ``diverged`` or ``budget``; in every case the steps accepted until then are kept.
     """
     evaluations = 0
     outside_last = False
@@ -77,24 +89,25 @@ def integrate(
         return dy
 
     y0 = initial_state(scenario)
+    times, states = [0.0], [y0]
+    solver = SOLVERS[method](fun, 0.0, y0, scenario.horizon, rtol=rtol, atol=atol)
+    outcome, reason = "completed", ""
     try:
-        sol = solve_ivp(fun, (0.0, scenario.horizon), y0, method=method, rtol=rtol, atol=atol)
+        while solver.status == "running":
+            message = solver.step()
+            if solver.status == "failed" or not np.all(np.isfinite(solver.y)):
+                if outside_last:
+                    outcome, reason = "barrier", f"solver stopped at the barrier: {message}"
+                else:
+                    outcome, reason = "diverged", f"solver stopped: {message}"
+                break
+            times.append(float(solver.t))
+            states.append(np.array(solver.y))
+            if on_step is not None:
+                on_step(float(solver.t))
     except _BudgetSpent:
-        return ReferenceRun(
-            np.zeros(1),
-            y0[None, :],
-            "budget",
-            f"{max_evaluations} evaluations spent",
-            evaluations,
-            0,
-        )
-    t, y = sol.t, sol.y.T
-    finite = np.all(np.isfinite(y), axis=1)
-    t, y = t[finite], y[finite]
-    if sol.status == 0 and finite.all():
-        outcome, reason = "completed", ""
-    elif outside_last:
-        outcome, reason = "barrier", f"solver stopped at the barrier: {sol.message}"
-    else:
-        outcome, reason = "diverged", f"solver stopped: {sol.message}"
-    return ReferenceRun(t, y, outcome, reason, evaluations, len(sol.t) - 1)
+        outcome = "budget"
+        reason = f"{max_evaluations} evaluations spent (reached t = {times[-1]:.6g} s)"
+    return ReferenceRun(
+        np.asarray(times), np.asarray(states), outcome, reason, evaluations, len(times) - 1
+    )

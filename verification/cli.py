@@ -1,29 +1,46 @@
-"""Command line of the harness: ``python -m verification {reproduce,check,replay,laws,scenarios}``.
+"""Command line of the harness: ``python -m verification COMMAND``.
 
-Exit status: 0 when every checked property holds (or the command succeeded), 1 when a property
-is violated (confirmed), 2 for bad usage or a refused scenario.
+Exit status (:data:`EXIT_CODES`): 0 when every checked property holds or the command succeeded,
+1 when a violation is confirmed (and only then), 2 for bad usage or refused input (one line on
+stderr, before any work starts), 3 for an internal error (with its traceback) or a defect of the
+harness (the fast path and ``controller/`` disagree on a violation), 4 when
+``mutants`` finds a deliberately broken controller that survived, 130 when interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import subprocess
 import sys
 import time
+import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 
 from controller import LAWS, Scenario, ScenarioError, paper_dynamic, paper_static
 from verification import mutants, properties
-from verification.counterexample import confirm, scenario_from_json, write_atomic
+from verification._files import FolderBusy, check_writable, exclusive, write_atomic
+from verification.counterexample import check_faithful, confirm, scenario_from_json
 from verification.properties import SampledStates
 from verification.report import write_claims, write_report
-from verification.search import CheckSummary, run_check
-from verification.simulation import simulate
+from verification.search import STATUSES, CheckSummary, run_check
+from verification.simulation import ATOL_RANGE, RTOL_RANGE, check_tolerances, simulate
+
+EXIT_CODES = {
+    0: "every checked property holds, or the command succeeded",
+    1: "a violation was confirmed by an independent re-check",
+    2: "bad usage or refused input (a scenario that breaks an assumption, a malformed file)",
+    3: "internal error or defect of the harness (a traceback, or the fast path and controller/ "
+    "disagreeing on a violation)",
+    4: "mutants: a deliberately broken controller survived every property",
+    130: "interrupted (Ctrl-C or SIGTERM); a check leaves a summary of what it did",
+}
 
 SCENARIOS: dict[str, tuple[Callable[..., Scenario], str]] = {
     "paper-static": (paper_static, "Section IV-A: the circle (40) in the box |x_i| < 0.15 m"),
@@ -40,8 +57,54 @@ class _UsageError(Exception):
     pass
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"error: {self.prog}: {message} (see --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _horizon(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text}")
+    return value
+
+
+def _rtol(text: str) -> float:
+    try:
+        value = float(text)
+        check_tolerances(value, ATOL_RANGE[0])
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error) if "rtol" in str(error) else text) from None
+    return value
+
+
+def _writable(folder: Path) -> Path:
+    try:
+        check_writable(folder)
+    except OSError as error:
+        raise _UsageError(f"cannot write to --out {folder}: {error}") from error
+    return folder
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     scenarios = {name: SCENARIOS[name][0](law=args.law) for name in args.scenario or SCENARIOS}
+    _writable(Path(args.out))
     traces = {}
     for i, (name, scenario) in enumerate(scenarios.items(), 1):
         start = time.perf_counter()
@@ -62,6 +125,10 @@ def _property_names(given: list[str] | None) -> tuple[str, ...]:
     if not given:
         return properties.PROPERTIES
     names = [n.strip() for item in given for n in item.split(",") if n.strip()]
+    if not names:
+        raise _UsageError(
+            f"--properties names no property; known: {', '.join(properties.PROPERTIES)}"
+        )
     unknown = sorted(set(names) - set(properties.PROPERTIES))
     if unknown:
         raise _UsageError(
@@ -70,23 +137,25 @@ def _property_names(given: list[str] | None) -> tuple[str, ...]:
     return tuple(n for n in properties.PROPERTIES if n in names)
 
 
-def _progress() -> Callable[[int, dict[str, float]], None]:
+def _progress() -> Callable[[str, int, dict[str, float]], None]:
+    """A progress line on stderr: the phase, examples so far, rate, and the smallest margin."""
     start = time.perf_counter()
     interactive = sys.stderr.isatty()
-    last = [0.0]
+    last_time, last_phase = 0.0, ""
 
-    def show(count: int, margins: dict[str, float]) -> None:
+    def show(phase: str, count: int, margins: dict[str, float]) -> None:
+        nonlocal last_time, last_phase
         now = time.perf_counter()
-        if now - last[0] < (0.2 if interactive else 5.0):
+        if phase == last_phase and now - last_time < (0.2 if interactive else 5.0):
             return
-        last[0] = now
+        last_time, last_phase = now, phase
         worst = min(margins.items(), key=lambda item: item[1])
         line = (
-            f"{count} examples ({count / max(now - start, 1e-9):.1f}/s); "
+            f"{phase}: {count} examples ({count / max(now - start, 1e-9):.1f}/s); "
             f"smallest margin: {worst[0]} {worst[1]:.3g}"
         )
         print(
-            ("\r" + line).ljust(80) if interactive else line,
+            ("\r" + line).ljust(100) if interactive else line,
             end="" if interactive else "\n",
             file=sys.stderr,
             flush=True,
@@ -96,26 +165,41 @@ def _progress() -> Callable[[int, dict[str, float]], None]:
 
 
 def _table(summary: CheckSummary) -> str:
-    lines = [f"{'property':<13} {'status':<14} {'examples':>8} {'min margin':>11}  counterexample"]
+    lines = [
+        f"{'property':<13} {'status':<14} {'examples':>8} {'violations':>10} {'checked':>7} "
+        f"{'min margin':>11}  counterexample"
+    ]
     for name, result in summary.properties.items():
         margin = f"{result.min_margin:.3g}" if math.isfinite(result.min_margin) else "-"
         where = result.counterexample.json if result.counterexample else ""
-        lines.append(f"{name:<13} {result.status:<14} {result.examples:>8} {margin:>11}  {where}")
+        lines.append(
+            f"{name:<13} {result.status:<14} {result.examples:>8} {result.violations:>10} "
+            f"{len(result.checked):>7} {margin:>11}  {where}"
+        )
     return "\n".join(lines)
 
 
 def _check(args: argparse.Namespace) -> int:
     names = _property_names(args.properties)
-    if args.examples < 1:
-        raise _UsageError(f"--examples must be at least 1, got {args.examples}")
-    base = SCENARIOS[args.scenario][0](
-        law=args.law, **({"horizon": args.horizon} if args.horizon else {})
-    )
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    changes = {} if args.horizon is None else {"horizon": args.horizon}
+    base = SCENARIOS[args.scenario][0](law=args.law, **changes)
+    out = _writable(Path(args.out))
+    try:
+        with exclusive(out):
+            return _run_check(args, base, names, out)
+    except FolderBusy as error:
+        raise _UsageError(str(error)) from error
+
+
+def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...], out: Path) -> int:
+    summary_path = out / "summary.json"
+
+    def save(summary: CheckSummary) -> None:
+        write_atomic(summary_path, (json.dumps(summary.to_json(), indent=2) + "\n").encode())
+
     print(
         f"checking {', '.join(names)} on {args.scenario} under law {args.law}: "
-        f"{args.examples} examples, seed {args.seed}",
+        f"{args.examples} examples per property's search, seed {args.seed}",
         file=sys.stderr,
     )
     summary = run_check(
@@ -128,42 +212,101 @@ def _check(args: argparse.Namespace) -> int:
         names=names,
         progress=_progress(),
         shrink=not args.no_shrink,
+        on_update=lambda partial: save(dataclasses.replace(partial, state="running")),
     )
     print(file=sys.stderr)
-    write_atomic(out / "summary.json", (json.dumps(summary.to_json(), indent=2) + "\n").encode())
+    save(summary)
     print(_table(summary))
     print(
-        f"summary: {out / 'summary.json'} ({summary.examples} examples in {summary.seconds:.1f} s)"
+        f"summary: {summary_path} ({summary.examples} distinct examples in "
+        f"{summary.seconds:.1f} s; state: {summary.state})"
     )
+    defects = [n for n, r in summary.properties.items() if r.status == "harness defect"]
+    if defects:
+        print(
+            f"HARNESS DEFECT: the fast path and controller/ disagree on {', '.join(defects)}; "
+            "this is a bug of the harness, not a finding about the paper (exit 3)",
+            file=sys.stderr,
+        )
+        return 3
+    if summary.state == "interrupted":
+        return 130
     return 1 if summary.violated else 0
 
 
-def _replay(args: argparse.Namespace) -> int:
+def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
+    """A counterexample JSON file, checked field by field; every defect is a usage error."""
     try:
-        record = json.loads(Path(args.file).read_text(encoding="utf-8"))
+        record = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as error:
-        raise _UsageError(f"cannot read {args.file}: {error}") from error
-    scenario = scenario_from_json(record["scenario"])
-    name = record["property"]
+        raise _UsageError(f"cannot read {path}: {error}") from error
+    if not isinstance(record, dict):
+        raise _UsageError(f"{path} is not a counterexample: a JSON object is expected")
+    name = record.get("property")
+    if name not in properties.PROPERTIES:
+        raise _UsageError(
+            f"{path}: 'property' must be one of {', '.join(properties.PROPERTIES)}, got {name!r}"
+        )
+    if not isinstance(record.get("scenario"), dict):
+        raise _UsageError(f"{path}: 'scenario' must be a JSON object")
+    try:
+        scenario = scenario_from_json(record["scenario"])
+    except ValueError as error:
+        raise _UsageError(f"{path}: {error}") from error
     states = None
-    if "states" in record:
-        states = SampledStates(np.asarray(record["states"]["t"]), np.asarray(record["states"]["y"]))
     if name in properties.STATE_PROPERTIES:
-        if states is None:
-            raise _UsageError(f"{args.file} holds no sampled states for {name}")
+        raw = record.get("states")
+        try:
+            t = np.asarray(raw["t"], dtype=np.float64)  # type: ignore[index]
+            y = np.asarray(raw["y"], dtype=np.float64)  # type: ignore[index]
+        except (KeyError, TypeError, ValueError) as error:
+            raise _UsageError(f"{path}: {name} needs 'states' with 't' and 'y': {error}") from error
+        if t.ndim != 1 or y.shape != (t.size, 6) or not t.size:
+            raise _UsageError(
+                f"{path}: 'states' must hold n times and n states of 6 values, got shapes "
+                f"{t.shape} and {y.shape}"
+            )
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
+            raise _UsageError(f"{path}: 'states' holds non-finite values")
+        states = SampledStates(t, y)
+    return record, scenario, states
+
+
+def _replay(args: argparse.Namespace) -> int:
+    path = Path(args.file)
+    record, scenario, states = _load_record(path)
+    name = record["property"]
+    recording = None
+    if args.viewer:
+        named = record.get("recording")
+        recording = path.parent / named if isinstance(named, str) else None
+        if recording is None or not recording.is_file():
+            raise _UsageError(f"no recording beside {path} (looked for {recording})")
+    if states is not None:
         verdict = properties.check_states(scenario, states, (name,))[name]
     else:
         verdict = properties.check_trace(simulate(scenario), (name,))[name]
-    confirmation, _ = confirm(scenario, name, states)
-    print(f"{name}: {verdict.status} (margin {verdict.margin:.4g}, t = {verdict.time:.6g})")
+    print(
+        f"{name}: {verdict.status} on the fast path "
+        f"(margin {verdict.margin:.4g}, t = {verdict.time:.6g})"
+    )
     print(f"  {verdict.detail}")
-    outcome = "confirmed" if confirmation.confirmed else "not confirmed"
-    print(f"confirmation: {outcome} by {confirmation.method}, margin {confirmation.margin:.4g}")
-    if args.viewer:
-        recording = record.get("recording")
-        if not recording or not Path(recording).exists():
-            raise _UsageError(f"no recording next to {args.file}")
-        subprocess.run([sys.executable, "-m", "rerun", recording], check=False)
+    confirmation, _ = confirm(scenario, name, states)
+    print(
+        f"is it a numerical artifact? re-check by {confirmation.method}: "
+        f"{confirmation.outcome} (margin {confirmation.margin:.4g})"
+    )
+    print(f"  {confirmation.detail}")
+    faithful = check_faithful(scenario, name, confirmation)
+    print(f"is the fast path faithful? {faithful.verdict} {faithful.method}".rstrip())
+    print(f"  {faithful.detail}")
+    if faithful.verdict == "disagrees":
+        print("HARNESS DEFECT: the two implementations disagree (exit 3)", file=sys.stderr)
+        return 3
+    if recording is not None:
+        subprocess.run(
+            [sys.executable, "-m", "rerun", "--bind", "127.0.0.1", str(recording)], check=False
+        )
     return 1 if verdict.violated and confirmation.confirmed else 0
 
 
@@ -171,7 +314,7 @@ def _mutants(args: argparse.Namespace) -> int:
     # region fails for the correct controller too (the limits (41) are not the ellipse), so it
     # cannot tell a mutant from the controller it mutates.
     names = _property_names(args.properties or [",".join(MUTANT_PROPERTIES)])
-    out = Path(args.out)
+    out = _writable(Path(args.out))
     rows, killed = [], 0
     start = time.perf_counter()
     for i, mutant in enumerate(mutants.MUTANTS, 1):
@@ -206,13 +349,13 @@ def _mutants(args: argparse.Namespace) -> int:
         f"({args.examples} examples per mutant and scenario, seed {args.seed}, "
         f"{time.perf_counter() - start:.0f} s)"
     )
-    return 0 if killed == total else 1
+    return 0 if killed == total else 4
 
 
 def _claims(args: argparse.Namespace) -> int:
     try:
         path = write_claims(Path(args.folder), Path(args.out))
-    except FileNotFoundError as error:
+    except (OSError, ValueError) as error:
         raise _UsageError(str(error)) from error
     print(f"wrote {path}")
     return 0
@@ -230,19 +373,30 @@ def _scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _epilog() -> str:
+    return "exit status: " + "; ".join(f"{code} {text}" for code, text in EXIT_CODES.items())
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m verification``."""
-    parser = argparse.ArgumentParser(
+    formatter = argparse.ArgumentDefaultsHelpFormatter
+    parser = _Parser(
         prog="python -m verification",
         description="Verification harness for the adaptive BLF controller of a two-link arm: "
         "reproduce the paper's simulations, search for scenarios that break Theorem 1's claims, "
-        "replay counterexamples. Exit status: 0 all hold, 1 a confirmed violation, 2 bad usage "
-        "or a refused scenario.",
+        "replay counterexamples.",
+        epilog=_epilog(),
+        formatter_class=formatter,
     )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    reproduce = commands.add_parser(
-        "reproduce", help="regenerate the paper's Figures 1-6 into a folder"
-    )
+
+    def command(name: str, help_: str, **kwargs: Any) -> argparse.ArgumentParser:
+        sub: argparse.ArgumentParser = commands.add_parser(
+            name, help=help_, formatter_class=formatter, epilog=_epilog(), **kwargs
+        )
+        return sub
+
+    reproduce = command("reproduce", "regenerate the paper's Figures 1-6 into a folder")
     reproduce.add_argument("--out", type=Path, default=Path("reports"), help="output folder")
     reproduce.add_argument(
         "--scenario", action="append", choices=sorted(SCENARIOS), help="only these (repeatable)"
@@ -250,17 +404,27 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument(
         "--law", default="paper", choices=sorted(LAWS), metavar="LAW", help="adaptation law"
     )
-    reproduce.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance")
+    reproduce.add_argument(
+        "--rtol",
+        type=_rtol,
+        default=1e-8,
+        help=f"relative tolerance, in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}]",
+    )
     reproduce.set_defaults(run=_reproduce)
 
-    check = commands.add_parser(
+    check = command(
         "check",
-        help="search scenarios around a base for violations of the paper's claims",
+        "search scenarios around a base for violations of the paper's claims",
         description="Hypothesis varies the base scenario (initial state, masses, estimates, "
         "constraint shape, reference, gains, robot base), simulates each example, checks the "
-        "properties, shrinks every failure to a minimal one, confirms it with an independent "
-        "integrator and writes <property>-<hash>.rrd and .json into --out, with summary.json. "
-        "Properties: " + "; ".join(f"{k}: {v}" for k, v in properties.CLAIMS.items()),
+        "properties, shrinks every failure to a minimal one, re-checks it with an independent "
+        "integrator and writes <property>-<hash>.rrd and .json into --out, with summary.json "
+        "(rewritten after each property's search, so an interrupted check leaves one). "
+        "Properties: "
+        + "; ".join(f"{k}: {v}" for k, v in properties.CLAIMS.items())
+        + ". Statuses: "
+        + "; ".join(f"{k}: {v}" for k, v in STATUSES.items())
+        + ".",
     )
     check.add_argument(
         "--scenario", default="paper-static", choices=sorted(SCENARIOS), help="base scenario"
@@ -268,28 +432,43 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument(
         "--law", default="paper", choices=sorted(LAWS), metavar="LAW", help="see the laws command"
     )
-    check.add_argument("--examples", type=int, default=200, help="examples to generate")
+    check.add_argument(
+        "--examples",
+        type=_positive_int,
+        default=200,
+        help="examples per property's search (Hypothesis's max_examples); the searches together "
+        "simulate more distinct examples than this, since each property has its own search and "
+        "shrinking tries more (summary.json counts them)",
+    )
     check.add_argument("--seed", type=int, default=0, help="seed of the search")
     check.add_argument("--out", type=Path, default=Path("out/check"), help="folder for the results")
     check.add_argument(
-        "--properties", action="append", metavar="NAMES", help="comma-separated subset"
+        "--properties",
+        action="append",
+        metavar="NAMES",
+        help="comma-separated subset (repeatable); default: all",
     )
-    check.add_argument("--horizon", type=float, default=None, help="simulated time per example, s")
+    check.add_argument(
+        "--horizon",
+        type=_horizon,
+        default=None,
+        help="simulated time per example in s; default: the scenario's (30 s)",
+    )
     check.add_argument("--no-shrink", action="store_true", help="record failures without shrinking")
     check.set_defaults(run=_check)
 
-    replay = commands.add_parser("replay", help="re-simulate and re-check a counterexample")
+    replay = command("replay", "re-simulate and re-check a counterexample")
     replay.add_argument("file", type=Path, help="a counterexample .json written by check")
     replay.add_argument(
-        "--viewer", action="store_true", help="open its recording in the Rerun viewer"
+        "--viewer",
+        action="store_true",
+        help="open its recording (found beside the .json) in the Rerun viewer, bound to 127.0.0.1",
     )
     replay.set_defaults(run=_replay)
 
-    mutants_ = commands.add_parser(
-        "mutants", help="run the search on every mutant and print the kill rate"
-    )
+    mutants_ = command("mutants", "run the search on every mutant and print the kill rate")
     mutants_.add_argument(
-        "--examples", type=int, default=100, help="budget per mutant and scenario"
+        "--examples", type=_positive_int, default=100, help="budget per mutant and scenario"
     )
     mutants_.add_argument("--seed", type=int, default=0, help="seed of the searches")
     mutants_.add_argument(
@@ -303,25 +482,36 @@ def build_parser() -> argparse.ArgumentParser:
     )
     mutants_.set_defaults(run=_mutants)
 
-    claims = commands.add_parser("claims", help="the claims table from the summaries of checks")
+    claims = command("claims", "the claims table from the summaries of checks")
     claims.add_argument("folder", type=Path, help="folder holding <search>/summary.json")
     claims.add_argument("--out", type=Path, default=Path("reports/claims.md"), help="markdown file")
     claims.set_defaults(run=_claims)
 
-    commands.add_parser("laws", help="list the laws --law accepts").set_defaults(run=_laws)
-    commands.add_parser("scenarios", help="list the scenarios --scenario accepts").set_defaults(
-        run=_scenarios
-    )
+    command("laws", "list the laws --law accepts").set_defaults(run=_laws)
+    command("scenarios", "list the scenarios --scenario accepts").set_defaults(run=_scenarios)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line and return its exit status."""
+    """Run the command line and return its exit status (see :data:`EXIT_CODES`)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:
+        return exit_.code if isinstance(exit_.code, int) else 2
     try:
         status: int = args.run(args)
     except (_UsageError, ScenarioError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return 130
+    except Exception:
+        traceback.print_exc()
+        print(
+            "internal error of the harness (exit 3); please report it with the traceback above",
+            file=sys.stderr,
+        )
+        return 3
     return status

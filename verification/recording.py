@@ -10,8 +10,6 @@ renamed into place.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import uuid
 from pathlib import Path
 from typing import Any
@@ -21,6 +19,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from controller import EllipseConstraint
+from verification._files import atomic_target
 from verification.properties import Verdict
 from verification.simulation import Trace
 
@@ -67,15 +66,8 @@ def write_recording(
     path: Path, trace: Trace, verdict: Verdict, scenario_json: dict[str, Any]
 ) -> Path:
     """Write the recording of ``trace`` failing ``verdict`` to ``path`` and return ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".rrd", dir=path.parent)
-    os.close(handle)
-    try:
-        _write(Path(temporary), trace, verdict, scenario_json)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    with atomic_target(path, suffix=".rrd") as temporary:
+        _write(temporary, trace, verdict, scenario_json)
     return path
 
 

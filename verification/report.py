@@ -12,6 +12,7 @@ import shutil
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -22,6 +23,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse, Rectangle
 
 from controller import BreathingBox, EllipseConstraint, StaticBox
+from verification._files import write_atomic
 from verification.properties import CLAIMS
 from verification.simulation import Trace
 
@@ -196,20 +198,65 @@ def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path
     return [out / file for file in names]
 
 
+def _summary(path: Path) -> dict[str, Any]:
+    """A ``summary.json``, checked for the fields the table reads.
+
+    Raises
+    ------
+    ValueError
+        Naming the file and what is wrong with it.
+    """
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as error:
+        raise ValueError(f"{path} is not a summary: {error}") from error
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} is not a summary: a JSON object is expected")
+    for key in ("scenario", "law", "examples", "seconds", "seed"):
+        if key not in data:
+            raise ValueError(f"{path} is not a summary: no {key!r}")
+    entries = data.get("properties")
+    if not isinstance(entries, dict) or not all(
+        isinstance(e, dict) and isinstance(e.get("status"), str) for e in entries.values()
+    ):
+        raise ValueError(f"{path} is not a summary: 'properties' must map names to entries")
+    return data
+
+
+def _link(folder: Path, named: str, out: Path) -> str:
+    """The path of ``named`` (relative to its summary's folder) as seen from ``out``'s folder."""
+    target = folder / named
+    if not target.exists() and Path(named).exists():
+        target = Path(named)  # summaries written before paths were relative to their folder
+    return Path(os.path.relpath(target.resolve(), out.parent.resolve())).as_posix()
+
+
 def write_claims(check_folder: Path, out: Path) -> Path:
     """A claims table from every ``summary.json`` under ``check_folder``, written to ``out``.
 
-    One row per property, one column per (scenario, law) search; a cell holds the status, the
-    smallest margin seen and, for a violation, a link to the counterexample.
+    One row per property any summary checked, one column per (scenario, law) search; a cell
+    holds the status, the smallest margin seen and, for a violation, a link to the
+    counterexample (relative to ``out``), or ``not checked`` where that search did not check
+    the property.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``check_folder`` holds no ``*/summary.json``.
+    ValueError
+        If one of them is not a summary.
     """
-    summaries = [
-        json.loads(path.read_text(encoding="utf-8"))
-        for path in sorted(check_folder.glob("*/summary.json"))
-    ]
-    if not summaries:
+    found = sorted(check_folder.glob("*/summary.json"))
+    if not found:
         raise FileNotFoundError(f"no */summary.json under {check_folder}")
-    columns = [f"{s['scenario']}, law `{s['law']}`" for s in summaries]
-    names = list(summaries[0]["properties"])
+    summaries = [(path.parent, _summary(path)) for path in found]
+    checked = {name for _, s in summaries for name in s["properties"]}
+    names = [n for n in CLAIMS if n in checked] + sorted(checked - set(CLAIMS))
+    columns = [
+        f"{s['scenario']}, law `{s['law']}`"
+        + ("" if s.get("state", "finished") == "finished" else f" ({s['state']})")
+        for _, s in summaries
+    ]
     lines = [
         "# Claims of the paper, checked",
         "",
@@ -224,21 +271,20 @@ def write_claims(check_folder: Path, out: Path) -> Path:
     ]
     for name in names:
         cells = []
-        for summary in summaries:
-            entry = summary["properties"][name]
-            margin = entry["min_margin"]
+        for folder, summary in summaries:
+            entry = summary["properties"].get(name)
+            if entry is None:
+                cells.append("not checked")
+                continue
+            margin = entry.get("min_margin")
             text = f"**{entry['status']}**" + (
-                f" (min margin {margin:.3g})" if margin is not None else ""
+                f" (min margin {margin:.3g})" if isinstance(margin, int | float) else ""
             )
-            if entry.get("json"):
-                target = Path(entry["json"])
-                link = (
-                    target.relative_to(out.parent) if target.is_relative_to(out.parent) else target
-                )
+            if isinstance(entry.get("json"), str):
                 when = f" at t = {entry['time']:.4g} s" if entry.get("time") is not None else ""
-                text += f": [counterexample]({link}){when}"
+                text += f": [counterexample]({_link(folder, entry['json'], out)}){when}"
             cells.append(text)
-        claim = CLAIMS.get(name, summaries[0]["properties"][name]["claim"]).replace("|", "\\|")
+        claim = str(CLAIMS.get(name, name)).replace("|", "\\|")
         lines.append(f"| `{name}` | {claim} | " + " | ".join(cells) + " |")
     lines += [
         "",
@@ -247,11 +293,7 @@ def write_claims(check_folder: Path, out: Path) -> Path:
     ]
     lines += [
         f"| {c} | {s['examples']} | {s['seconds']} | {s['seed']} |"
-        for c, s in zip(columns, summaries, strict=True)
+        for c, (_, s) in zip(columns, summaries, strict=True)
     ]
-    text = "\n".join(lines) + "\n"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = out.with_name(f".{out.name}.tmp")
-    staging.write_text(text, encoding="utf-8")
-    os.replace(staging, out)
+    write_atomic(out, ("\n".join(lines) + "\n").encode())
     return out

@@ -11,6 +11,7 @@ and ``.json`` in the output folder.
 
 from __future__ import annotations
 
+import builtins
 import contextlib
 import hashlib
 import json
@@ -28,6 +29,7 @@ from hypothesis.control import current_build_context
 
 from controller import Scenario
 from verification import counterexample, properties
+from verification._files import write_atomic
 from verification.properties import SampledStates, Verdict
 from verification.recording import write_recording
 from verification.simulation import Trace, simulate
@@ -40,35 +42,75 @@ class Violation(AssertionError):
 
 @dataclass(frozen=True)
 class Counterexample:
-    """A minimal failing example of one property, confirmed or not, and where it was saved."""
+    """A failing example of one property, re-checked, and where it was saved.
+
+    ``outcome`` is the artifact re-check's (:data:`verification.counterexample.OUTCOMES`), or
+    ``disagreement`` when it confirmed the violation and the independent ``controller/`` path
+    did not (``faithfulness`` says what that path found);
+    ``recording`` and ``json`` are file names relative to the folder of the search's
+    ``summary.json``, so that a copied or committed folder still works.
+    """
 
     property: str
     scenario: dict[str, Any]
     margin: float
     time: float
     detail: str
-    confirmed: bool
+    outcome: str
     confirmation: str
+    faithfulness: str
     recording: str | None
     json: str
+    shrunk: bool
+
+    @builtins.property  # the field ``property`` shadows the builtin in this class body
+    def confirmed(self) -> bool:
+        """Whether the independent re-check reproduced the violation."""
+        return self.outcome == "confirmed"
+
+    def to_json(self) -> dict[str, Any]:
+        """The counterexample's entry in ``summary.json``."""
+        return {
+            "scenario": self.scenario,
+            "recording": self.recording,
+            "json": self.json,
+            "confirmed": self.confirmed,
+            "outcome": self.outcome,
+            "confirmation": self.confirmation,
+            "faithfulness": self.faithfulness,
+            "margin": self.margin,
+            "time": self.time if math.isfinite(self.time) else None,
+            "detail": self.detail,
+            "shrunk": self.shrunk,
+        }
 
 
 @dataclass
 class _Tally:
+    """Everything every search saw of one property, whichever search drew the example."""
+
     examples: int = 0
+    held: int = 0
     min_margin: float = math.inf
-    violations: int = 0
+    started: bool = False
+    searched: bool = False
     counterexample: Counterexample | None = None
-    worst: tuple[Scenario, SampledStates | None, Verdict] | None = None
+    checked: list[Counterexample] = field(default_factory=list)
+    seen: list[tuple[Scenario, SampledStates | None, Verdict]] = field(default_factory=list)
+
+    @property
+    def violations(self) -> int:
+        return len(self.seen)
 
 
 @dataclass(frozen=True)
 class PropertyResult:
-    """What the search found for one property.
+    """What the searches found for one property.
 
-    ``status`` is ``holds`` (no violation seen), ``violated`` (a confirmed counterexample) or
-    ``spurious-only`` (violations were seen, and the minimal one was a numerical artifact).
-    A violation that only another property's search came across is recorded unshrunk.
+    ``status`` is one of :data:`STATUSES`. Every example any search drew counts, whichever
+    property's search drew it: a property ``holds`` only if none of them violated it.
+    ``violations`` counts the distinct violating examples and ``checked`` the confirmations run
+    on them (the property's own shrunk example first, then the worst others).
     """
 
     name: str
@@ -77,18 +119,47 @@ class PropertyResult:
     examples: int
     min_margin: float
     counterexample: Counterexample | None
+    violations: int = 0
+    checked: tuple[Counterexample, ...] = ()
+    inconclusive: int = 0
+
+
+#: What a property's status means, for summaries, tables and ``--help``.
+STATUSES = {
+    "holds": "no example of any search violated it",
+    "violated": "a violation was confirmed by an independent integrator (and, for trace "
+    "properties, by the independent controller/ implementation)",
+    "harness defect": "the fast path's violation was confirmed on its own equations but not by "
+    "the independent controller/ implementation: a defect of the harness, not of the paper",
+    "spurious-only": "every violating example was re-checked, and none was confirmed",
+    "unresolved": "violations were seen and none was confirmed, but not every one was shown to "
+    "be an artifact: some were not re-checked, or their re-check was unresolvable or "
+    "inconclusive (see 'checked')",
+    "inconclusive": "no example could be judged (every run ended early for another reason)",
+    "interrupted": "its search was stopped before it finished; no example violated it",
+    "not searched": "its search did not run (stopped at the first confirmed violation, or "
+    "interrupted before), and no other search's example violated it",
+}
 
 
 @dataclass(frozen=True)
 class CheckSummary:
-    """The outcome of one search."""
+    """The outcome of one check: every property's searches over one base scenario and law.
+
+    ``examples`` counts the distinct examples simulated by all searches together;
+    ``examples_per_search`` is the budget of each property's search (Hypothesis's
+    ``max_examples``). ``state`` is ``finished``, or ``interrupted`` when the check was stopped
+    early: the results are then what was found until that moment.
+    """
 
     scenario: str
     law: str
     seed: int
     examples: int
+    examples_per_search: int
     seconds: float
     properties: dict[str, PropertyResult] = field(default_factory=dict)
+    state: str = "finished"
 
     @property
     def violated(self) -> bool:
@@ -101,9 +172,12 @@ class CheckSummary:
             "scenario": self.scenario,
             "law": self.law,
             "seed": self.seed,
+            "state": self.state,
             "examples": self.examples,
+            "examples_per_search": self.examples_per_search,
             "seconds": round(self.seconds, 3),
             "examples_per_second": round(self.examples / self.seconds, 2) if self.seconds else None,
+            "statuses": STATUSES,
             "properties": {},
         }
         for name, result in self.properties.items():
@@ -111,26 +185,26 @@ class CheckSummary:
                 "claim": result.claim,
                 "status": result.status,
                 "examples": result.examples,
+                "inconclusive": result.inconclusive,
+                "violations": result.violations,
+                "checked": [
+                    {"json": c.json, "outcome": c.outcome, "margin": c.margin}
+                    for c in result.checked
+                ],
                 "min_margin": result.min_margin if math.isfinite(result.min_margin) else None,
             }
-            c = result.counterexample
-            if c is not None:
-                entry.update(
-                    scenario=c.scenario,
-                    recording=c.recording,
-                    json=c.json,
-                    confirmed=c.confirmed,
-                    confirmation=c.confirmation,
-                    margin=c.margin,
-                    time=c.time if math.isfinite(c.time) else None,
-                    detail=c.detail,
-                )
+            if result.counterexample is not None:
+                entry.update(result.counterexample.to_json())
             out["properties"][name] = entry
         return out
 
 
-def _digest(scenario_json: dict[str, Any]) -> str:
-    return hashlib.sha256(json.dumps(scenario_json, sort_keys=True).encode()).hexdigest()[:10]
+def _stem(name: str, scenario: Scenario, states: SampledStates | None) -> str:
+    """``<property>-<hash>``, the hash over the scenario and the sampled states, if any."""
+    text = json.dumps(counterexample.scenario_to_json(scenario), sort_keys=True).encode()
+    if states is not None:
+        text += states.t.tobytes() + states.y.tobytes()
+    return f"{name}-{hashlib.sha256(text).hexdigest()[:10]}"
 
 
 def _record(
@@ -140,21 +214,38 @@ def _record(
     trace: Trace | None,
     states: SampledStates | None,
     out: Path,
+    shrunk: bool,
+    on_step: Callable[[str, float], None] | None = None,
 ) -> Counterexample:
-    """Confirm one violation and write its recording and JSON; return where they went."""
-    confirmation, confirming = counterexample.confirm(scenario, name, states)
+    """Re-check one violation and write its recording and JSON; return where they went.
+
+    ``on_step`` is told which re-check runs and how far it got in simulated time.
+    """
+
+    def stepping(label: str) -> Callable[[float], None] | None:
+        if on_step is None:
+            return None
+        return lambda t: on_step(label, t)
+
+    confirmation, confirming = counterexample.confirm(
+        scenario, name, states, stepping(f"is {name}'s violation an artifact? DOP853")
+    )
+    faithful = counterexample.check_faithful(
+        scenario, name, confirmation, stepping(f"is the fast path faithful? controller/ on {name}")
+    )
+    outcome = "disagreement" if faithful.verdict == "disagrees" else confirmation.outcome
     described = counterexample.scenario_to_json(scenario)
-    stem = f"{name}-{_digest(described)}"
+    stem = _stem(name, scenario, states)
     if confirming is not None:
         shown, shown_verdict = confirming, properties.check_trace(confirming, (name,))[name]
     else:
         shown, shown_verdict = trace if trace is not None else simulate(scenario), verdict
     recording = write_recording(out / f"{stem}.rrd", shown, shown_verdict, described)
     json_path = out / f"{stem}.json"
-    counterexample.write_atomic(
+    write_atomic(
         json_path,
         counterexample.counterexample_json(
-            name, scenario, verdict, confirmation, states, recording
+            name, scenario, verdict, confirmation, faithful, states, recording.name
         ),
     )
     return Counterexample(
@@ -163,18 +254,62 @@ def _record(
         margin=verdict.margin,
         time=verdict.time,
         detail=verdict.detail,
-        confirmed=confirmation.confirmed,
-        confirmation=(
-            f"{confirmation.method}: margin {confirmation.margin:.4g}"
-            + ("" if confirmation.confirmed else f" ({confirmation.detail})")
+        outcome=outcome,
+        confirmation=f"{confirmation.method}: margin {confirmation.margin:.4g}; "
+        f"{confirmation.outcome}: {confirmation.detail}",
+        faithfulness=f"{faithful.verdict}"
+        + (
+            f" ({faithful.method}): {faithful.detail}"
+            if faithful.method
+            else f": {faithful.detail}"
         ),
-        recording=str(recording),
-        json=str(json_path),
+        recording=recording.name,
+        json=json_path.name,
+        shrunk=shrunk,
     )
 
 
 def _clip(margin: float) -> float:
     return float(min(max(margin, -1e6), 1e6))
+
+
+def _status(tally: _Tally) -> str:
+    """A property's status from everything the searches saw of it (see :data:`STATUSES`)."""
+    if tally.violations:
+        if any(c.outcome == "disagreement" for c in tally.checked):
+            return "harness defect"
+        if any(c.confirmed for c in tally.checked):
+            return "violated"
+        every = len(tally.checked) == tally.violations
+        spurious = all(c.outcome == "spurious" for c in tally.checked)
+        return "spurious-only" if every and spurious else "unresolved"
+    if not tally.searched:
+        return "interrupted" if tally.started else "not searched"
+    return "holds" if tally.held else "inconclusive"
+
+
+def _recheck(
+    tally: _Tally,
+    name: str,
+    out: Path,
+    limit: int,
+    on_step: Callable[[str, float], None] | None = None,
+) -> None:
+    """Re-check the worst violations a search saw but did not shrink, up to ``limit`` of them.
+
+    Stops at the first confirmed one: one confirmed violation settles the status.
+    """
+    done = {c.json for c in tally.checked}
+    for scenario, states, verdict in sorted(tally.seen, key=lambda item: item[2].margin):
+        if len(tally.checked) >= limit or any(c.confirmed for c in tally.checked):
+            return
+        if f"{_stem(name, scenario, states)}.json" in done:
+            continue
+        found = _record(name, scenario, verdict, None, states, out, False, on_step)
+        done.add(found.json)
+        tally.checked.append(found)
+        if tally.counterexample is None or (found.confirmed and not tally.counterexample.confirmed):
+            tally.counterexample = found
 
 
 def run_check(
@@ -186,15 +321,18 @@ def run_check(
     seed: int,
     out: Path,
     names: tuple[str, ...] = properties.PROPERTIES,
-    progress: Callable[[int, dict[str, float]], None] | None = None,
+    progress: Callable[[str, int, dict[str, float]], None] | None = None,
     shrink: bool = True,
     stop_at_first: bool = False,
+    recheck_limit: int = 5,
+    on_update: Callable[[CheckSummary], None] | None = None,
 ) -> CheckSummary:
-    """Search ``examples`` scenarios around ``base`` under ``law`` for violations of ``names``.
+    """Search ``examples`` scenarios per property around ``base`` for violations of ``names``.
 
     One Hypothesis search per property, each shrinking its own first failure to a minimal
     example. All searches use the same seed, so they draw the same examples first; every
-    example's verdicts on all properties are computed once and cached.
+    example's verdicts on all properties are computed once and cached, and every verdict counts
+    for its property, whichever search drew the example.
 
     Parameters
     ----------
@@ -203,7 +341,8 @@ def run_check(
     scenario_name, law
         Names for the summary; ``law`` is the adaptation law every example runs.
     examples
-        Hypothesis's ``max_examples`` for each property's search.
+        Hypothesis's ``max_examples`` for each property's search; the searches together
+        simulate more distinct examples than this (shrinking, and one search per property).
     seed
         Seed of the search; the same seed gives the same examples.
     out
@@ -211,42 +350,82 @@ def run_check(
     names
         The properties to check.
     progress
-        Called after every new example with the examples run and the smallest margins so far.
+        Called with the phase (``searching <property>``, ``shrinking <property>``,
+        ``re-checking <property>``), the distinct examples run so far and the smallest margins.
     shrink
         Whether to shrink failing examples before recording them.
     stop_at_first
-        Skip the remaining properties' searches once one has a confirmed counterexample.
+        Skip the remaining properties' searches once one has a confirmed counterexample; the
+        skipped ones are ``not searched`` unless an example of another search violated them.
+    recheck_limit
+        Most re-checks per property. A property whose violations were not all re-checked, none
+        confirmed, is ``unresolved``, not ``spurious-only``.
+    on_update
+        Called with the summary so far after each property's search, so that a check stopped
+        at any moment leaves a summary of what it did.
+
+    Notes
+    -----
+    A ``KeyboardInterrupt`` during the searches ends them: the summary returned then has
+    ``state = "interrupted"`` and holds what was found until then.
     """
     tallies = {name: _Tally() for name in names}
     trace_names = tuple(n for n in names if n in properties.TRACE_PROPERTIES)
     state_names = tuple(n for n in names if n in properties.STATE_PROPERTIES)
-    cache: dict[tuple[Scenario, bytes], tuple[dict[str, Verdict], Trace | None]] = {}
+    # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
+    traced: dict[Scenario, dict[str, Verdict]] = {}
+    sampled: dict[tuple[Scenario, bytes], dict[str, Verdict]] = {}
     phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target]
     phases += [Phase.shrink] if shrink else []
+    phase = ["searching"]
+
+    def distinct() -> int:
+        return max(len(traced), len(sampled))
+
+    def count(
+        verdicts: dict[str, Verdict], scenario: Scenario, states: SampledStates | None
+    ) -> dict[str, Verdict]:
+        for name, verdict in verdicts.items():
+            t = tallies[name]
+            t.examples += 1
+            t.held += verdict.status == "holds"
+            t.min_margin = min(t.min_margin, verdict.margin)
+            if verdict.violated:
+                t.seen.append((scenario, states, replace(verdict, series=None)))
+        return {n: replace(v, series=None) for n, v in verdicts.items()}
 
     def evaluate(
         scenario: Scenario, states: SampledStates | None
     ) -> tuple[dict[str, Verdict], Trace | None]:
-        key = (scenario, b"" if states is None else states.t.tobytes() + states.y.tobytes())
-        if key not in cache:
-            verdicts: dict[str, Verdict] = {}
-            trace = simulate(scenario) if trace_names else None
-            if trace is not None:
-                verdicts.update(properties.check_trace(trace, trace_names))
-            if states is not None:
-                verdicts.update(properties.check_states(scenario, states, state_names))
-            for name, verdict in verdicts.items():
-                tally = tallies[name]
-                tally.examples += 1
-                if verdict.violated and verdict.margin < tally.min_margin:
-                    tally.worst = (scenario, states, replace(verdict, series=None))
-                tally.min_margin = min(tally.min_margin, verdict.margin)
-                tally.violations += verdict.violated
-            cache[key] = ({n: replace(v, series=None) for n, v in verdicts.items()}, None)
-            if progress is not None:
-                progress(len(cache), {n: t.min_margin for n, t in tallies.items()})
-            return verdicts, trace
-        return cache[key]
+        verdicts: dict[str, Verdict] = {}
+        trace = None
+        new = False
+        if trace_names:
+            if scenario not in traced:
+                trace, new = simulate(scenario), True
+                traced[scenario] = count(properties.check_trace(trace, trace_names), scenario, None)
+            verdicts.update(traced[scenario])
+        if states is not None:
+            key = (scenario, states.t.tobytes() + states.y.tobytes())
+            if key not in sampled:
+                new = True
+                found = properties.check_states(scenario, states, state_names)
+                sampled[key] = count(found, scenario, states)
+            verdicts.update(sampled[key])
+        if new and progress is not None:
+            progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
+        return verdicts, trace
+
+    shown = [0.0]
+
+    def stepping(label: str, t: float) -> None:
+        """Progress of a re-check, at most once a second."""
+        now = time.perf_counter()
+        if progress is None or now - shown[0] < 1.0:
+            return
+        shown[0] = now
+        margins = {n: t.min_margin for n, t in tallies.items()}
+        progress(f"{label} at t = {t:.4g} of {base.horizon:g} s", distinct(), margins)
 
     def search(name: str) -> None:
         @settings(
@@ -269,32 +448,63 @@ def run_check(
             if not verdict.violated:
                 return
             if current_build_context().is_final:
-                found = _record(name, scenario, verdict, trace, states, out)
+                phase[0] = f"re-checking {name}"
+                own = states if name in properties.STATE_PROPERTIES else None
+                found = _record(name, scenario, verdict, trace, own, out, shrink, stepping)
                 tallies[name].counterexample = found
+                tallies[name].checked.append(found)
                 raise Violation(f"{name} violated; counterexample {found.json}, {found.recording}")
+            phase[0] = f"shrinking {name}" if shrink else phase[0]
             raise Violation(f"{name} violated")
 
+        phase[0] = f"searching {name}"
+        tallies[name].started = True
         with contextlib.suppress(Violation):
             body()
+        tallies[name].searched = True
 
     start = time.perf_counter()
-    for name in names:
-        search(name)
-        tally = tallies[name]
-        if tally.counterexample is None and tally.worst is not None:
-            # Seen while another property's search explored, never by this one's: record the
-            # worst such example as it is, unshrunk.
-            scenario, states, verdict = tally.worst
-            tally.counterexample = _record(name, scenario, verdict, None, states, out)
-        found = tally.counterexample
-        if stop_at_first and found is not None and found.confirmed:
-            break
-    seconds = time.perf_counter() - start
-    results = {}
-    for name, tally in tallies.items():
-        c = tally.counterexample
-        status = "holds" if c is None else ("violated" if c.confirmed else "spurious-only")
-        results[name] = PropertyResult(
-            name, properties.CLAIMS[name], status, tally.examples, tally.min_margin, c
+    state = "finished"
+
+    def summary() -> CheckSummary:
+        results = {
+            name: PropertyResult(
+                name,
+                properties.CLAIMS[name],
+                _status(tally),
+                tally.examples,
+                tally.min_margin,
+                tally.counterexample,
+                tally.violations,
+                tuple(tally.checked),
+                tally.examples - tally.held - tally.violations,
+            )
+            for name, tally in tallies.items()
+        }
+        return CheckSummary(
+            scenario_name,
+            law,
+            seed,
+            distinct(),
+            examples,
+            time.perf_counter() - start,
+            results,
+            state,
         )
-    return CheckSummary(scenario_name, law, seed, len(cache), seconds, results)
+
+    try:
+        for name in names:
+            if stop_at_first and any(c.confirmed for t in tallies.values() for c in t.checked):
+                break
+            search(name)
+            if on_update is not None:
+                on_update(summary())
+        # Violations other searches came across, and those the shrunk example did not settle.
+        for name, tally in tallies.items():
+            phase[0] = f"re-checking {name}"
+            if progress is not None and tally.seen:
+                progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
+            _recheck(tally, name, out, recheck_limit, stepping)
+    except KeyboardInterrupt:
+        state = "interrupted"
+    return summary()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,7 +15,7 @@ from verification import _kernel, _reference
 
 Array = NDArray[np.float64]
 
-#: Integrators of the reference path, passed to ``scipy.integrate.solve_ivp``.
+#: Integrators of the reference path: the ``scipy.integrate`` solvers of that name.
 REFERENCE_METHODS = ("DOP853", "Radau", "RK45", "BDF", "LSODA")
 
 
@@ -120,6 +121,7 @@ def simulate(
     max_state: float = 1e6,
     barrier_tolerance: float = 1e-6,
     compiled_rhs: bool = False,
+    on_step: Callable[[float], None] | None = None,
 ) -> Trace:
     """Simulate the closed loop of a scenario over its horizon.
 
@@ -131,7 +133,7 @@ def simulate(
         Relative and absolute tolerance of the local error estimate, on the state
         ``[q (rad), qdot (rad/s), theta_hat (kg)]``.
     method
-        ``"fast"``: the compiled Dormand-Prince 5(4) path. Otherwise a ``solve_ivp`` method of
+        ``"fast"``: the compiled Dormand-Prince 5(4) path. Otherwise a ``scipy.integrate`` solver of
         :data:`REFERENCE_METHODS` on the ``controller`` implementation (the reference path).
     max_steps
         Budget of trial steps (fast path) or of right-hand-side evaluations (reference path).
@@ -145,6 +147,8 @@ def simulate(
     compiled_rhs
         Reference path only: integrate the fast path's compiled right-hand side instead of the
         ``controller`` one, to measure the fast path's integrator against a scipy method alone.
+    on_step
+        Reference path only: called with the time of every accepted step, for progress.
 
     Returns
     -------
@@ -202,6 +206,7 @@ def simulate(
             atol=atol,
             max_evaluations=max_steps,
             compiled=compiled_rhs,
+            on_step=on_step,
         )
         t, y, evaluations, accepted = run.t, run.y, run.evaluations, run.accepted
         rejected = -1

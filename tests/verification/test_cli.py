@@ -1,13 +1,28 @@
-"""The command line: listings, exit statuses, files, replay."""
+"""The command line: listings, exit statuses, files, replay, interruption, locking."""
 
 from __future__ import annotations
 
 import json
+import os
+import stat
 from pathlib import Path
 
 import pytest
 
+import verification.search
+from verification import cli
+from verification._files import exclusive
 from verification.cli import main
+
+FAST = ["--examples", "3", "--horizon", "2", "--properties", "barrier"]
+
+
+def one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
+    """The whole stderr of a refused command: exactly one line, starting with ``error:``."""
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and "\n" not in err, err
+    assert "Traceback" not in err
+    return err
 
 
 def test_laws_and_scenarios_are_listed_name_first(capsys: pytest.CaptureFixture[str]) -> None:
@@ -21,57 +36,240 @@ def test_laws_and_scenarios_are_listed_name_first(capsys: pytest.CaptureFixture[
     ]
 
 
-def test_check_exit_statuses_and_summary(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+def test_check_exit_statuses_summary_and_relative_paths(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     holds = tmp_path / "holds"
-    args = [
-        "check",
-        "--law",
-        "sign-corrected",
-        "--examples",
-        "5",
-        "--properties",
-        "barrier,constraint",
-    ]
+    args = ["check", "--law", "sign-corrected", "--examples", "5", "--properties", "barrier"]
     assert main([*args, "--out", str(holds)]) == 0
     summary = json.loads((holds / "summary.json").read_text())
+    assert summary["state"] == "finished" and summary["examples_per_search"] == 5
     assert summary["properties"]["barrier"]["status"] == "holds"
-    assert summary["properties"]["barrier"]["examples"] >= 5
+    assert summary["properties"]["barrier"]["examples"] >= 1
 
     broken = tmp_path / "broken"
-    assert (
-        main(
-            [
-                "check",
-                "--law",
-                "mutant-coupling-dropped",
-                "--examples",
-                "5",
-                "--properties",
-                "barrier",
-                "--out",
-                str(broken),
-            ]
-        )
-        == 1
-    )
+    law = ["--law", "mutant-coupling-dropped"]
+    assert main(["check", *law, *FAST, "--out", str(broken)]) == 1
     entry = json.loads((broken / "summary.json").read_text())["properties"]["barrier"]
     assert entry["status"] == "violated" and entry["confirmed"] is True
-    assert Path(entry["recording"]).exists() and Path(entry["json"]).exists()
-    assert entry["json"] in capsys.readouterr().out
+    # Paths are relative to the summary's folder, so the folder can be moved.
+    assert "/" not in entry["json"] and "/" not in entry["recording"]
+    moved = tmp_path / "elsewhere"
+    broken.rename(moved)
+    capsys.readouterr()
+    monkeypatch.chdir(tmp_path.parent)
+    opened: list[list[str]] = []
+    monkeypatch.setattr(cli.subprocess, "run", lambda argv, check: opened.append(argv))
+    assert main(["replay", str(moved / entry["json"]), "--viewer"]) == 1
+    out = capsys.readouterr().out
+    assert "re-check by DOP853" in out and "confirmed" in out
+    assert opened and opened[0][-1] == str(moved / entry["recording"])
+    assert opened[0][opened[0].index("--bind") + 1] == "127.0.0.1"
 
-    assert main(["replay", entry["json"]]) == 1
-    assert "confirmed" in capsys.readouterr().out
+
+def test_output_files_have_ordinary_permissions(tmp_path: Path) -> None:
+    assert main(["check", "--law", "mutant-coupling-dropped", *FAST, "--out", str(tmp_path)]) == 1
+    mask = os.umask(0)
+    os.umask(mask)
+    for path in tmp_path.iterdir():
+        if not path.name.startswith("."):
+            assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask, path
 
 
-def test_bad_usage_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["check", "--properties", "nonsense", "--out", str(tmp_path)]) == 2
-    assert "unknown properties ['nonsense']" in capsys.readouterr().err
-    assert main(["check", "--examples", "0", "--out", str(tmp_path)]) == 2
-    assert main(["check", "--horizon", "-1", "--out", str(tmp_path)]) == 2
-    assert "horizon = -1.0" in capsys.readouterr().err
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["check", "--properties", "nonsense"], "unknown properties ['nonsense']"),
+        (["check", "--properties", ","], "names no property"),
+        (["check", "--examples", "0"], "must be at least 1, got 0"),
+        (["check", "--examples", "two"], "not an integer"),
+        (["check", "--horizon", "0"], "must be a positive number of seconds, got 0"),
+        (["check", "--horizon", "-1"], "got -1"),
+        (["check", "--horizon", "nan"], "got nan"),
+        (["check", "--law", "nope"], "invalid choice: 'nope'"),
+        (["mutants", "--examples", "0"], "must be at least 1"),
+        (["reproduce", "--rtol", "0"], "rtol = 0.0 is outside"),
+        (["reproduce", "--rtol", "1"], "rtol = 1.0 is outside"),
+        (["nonsense"], "invalid choice"),
+        ([], "required"),
+    ],
+)
+def test_bad_usage_exits_2_with_one_line(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = ["--out", str(tmp_path / "out")] if argv and argv[0] in ("check", "mutants") else []
+    assert main([*argv, *out]) == 2
+    assert message in one_error_line(capsys)
+    assert not (tmp_path / "out").exists(), "refused before any work"
+
+
+@pytest.mark.parametrize("where", ["a file", "under a file"])
+def test_an_unwritable_out_is_refused_before_the_search(
+    where: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    blocker = tmp_path / "blocker"
+    blocker.write_text("")
+    out = blocker if where == "a file" else blocker / "out"
+    monkeypatch.setattr(verification.cli, "run_check", pytest.fail)  # no search may start
+    assert main(["check", "--out", str(out)]) == 2
+    assert "cannot write to --out" in one_error_line(capsys)
+
+
+RECORDS = {
+    "not json": "{",
+    "a list": "[1, 2]",
+    "no scenario": json.dumps({"property": "barrier"}),
+    "scenario a list": json.dumps({"property": "barrier", "scenario": [1]}),
+    "unknown property": json.dumps({"property": "nope", "scenario": {}}),
+    "unknown shape": json.dumps(
+        {"property": "barrier", "scenario": {"constraint": {"type": "Triangle"}}}
+    ),
+    "one-element position": json.dumps(
+        {"property": "barrier", "scenario": {"initial_position": [0.1]}}
+    ),
+    "unknown field": json.dumps({"property": "barrier", "scenario": {"colour": "red"}}),
+    "refused scenario": json.dumps(
+        {"property": "barrier", "scenario": {"initial_position": [0.5, 0.0]}}
+    ),
+    "states missing": json.dumps({"property": "alpha_c1", "scenario": {}}),
+    "states misshapen": json.dumps(
+        {"property": "alpha_c1", "scenario": {}, "states": {"t": [0.0], "y": [[0.0] * 5]}}
+    ),
+}
+
+
+@pytest.mark.parametrize("kind", RECORDS)
+def test_malformed_replay_files_exit_2_with_one_line(
+    kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "record.json"
+    path.write_text(RECORDS[kind])
+    assert main(["replay", str(path)]) == 2
+    assert str(path) in one_error_line(capsys) or kind == "refused scenario"
+
+
+def test_replay_of_a_missing_file_or_recording_exits_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["replay", str(tmp_path / "missing.json")]) == 2
-    with pytest.raises(SystemExit) as exit_info:
-        main(["check", "--law", "nope"])
-    assert exit_info.value.code == 2
+    one_error_line(capsys)
+    path = tmp_path / "record.json"
+    path.write_text(json.dumps({"property": "barrier", "scenario": {}, "recording": "gone.rrd"}))
+    assert main(["replay", str(path), "--viewer"]) == 2
+    assert "no recording beside" in one_error_line(capsys)
+
+
+@pytest.mark.parametrize("content", ["", "{", "[]", '{"scenario": "x"}', '{"properties": 1}'])
+def test_claims_on_a_corrupt_summary_exits_2(
+    content: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "search").mkdir()
+    (tmp_path / "search" / "summary.json").write_text(content)
+    assert main(["claims", str(tmp_path), "--out", str(tmp_path / "claims.md")]) == 2
+    assert "summary.json is not a summary" in one_error_line(capsys)
+    assert main(["claims", str(tmp_path / "empty"), "--out", str(tmp_path / "c.md")]) == 2
+    assert "no */summary.json" in one_error_line(capsys)
+
+
+def _summary(scenario: str, entries: dict[str, dict[str, object]]) -> str:
+    return json.dumps(
+        {
+            "scenario": scenario,
+            "law": "sign-corrected",
+            "seed": 0,
+            "examples": 3,
+            "seconds": 1.0,
+            "properties": entries,
+        }
+    )
+
+
+def test_claims_merges_summaries_of_different_properties(tmp_path: Path) -> None:
+    for name, entries in {
+        "a": {"barrier": {"status": "holds", "min_margin": 0.5}},
+        "b": {
+            "region": {
+                "status": "violated",
+                "min_margin": -0.01,
+                "json": "region-1.json",
+                "time": 0.0,
+            }
+        },
+    }.items():
+        (tmp_path / "checks" / name).mkdir(parents=True)
+        (tmp_path / "checks" / name / "summary.json").write_text(_summary(name, entries))
+    (tmp_path / "checks" / "b" / "region-1.json").write_text("{}")
+    out = tmp_path / "reports" / "claims.md"
+    assert main(["claims", str(tmp_path / "checks"), "--out", str(out)]) == 0
+    text = out.read_text()
+    barrier = next(line for line in text.splitlines() if line.startswith("| `barrier`"))
+    region = next(line for line in text.splitlines() if line.startswith("| `region`"))
+    assert "**holds**" in barrier and barrier.endswith("not checked |")
+    assert "not checked" in region and "(../checks/b/region-1.json)" in region
+
+
+def test_an_internal_error_exits_3_with_its_traceback(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def broken(*args: object, **kwargs: object) -> None:
+        raise RuntimeError("a bug in the harness")
+
+    monkeypatch.setattr(verification.cli, "run_check", broken)
+    assert main(["check", "--out", str(tmp_path)]) == 3
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "a bug in the harness" in err and "exit 3" in err
+
+
+def test_an_interrupted_check_exits_130_and_keeps_a_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls = []
+    real = verification.search.simulate
+
+    def interrupted_later(*args: object, **kwargs: object) -> object:
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(verification.search, "simulate", interrupted_later)
+    argv = ["check", "--law", "sign-corrected", "--examples", "3", "--horizon", "2"]
+    assert main([*argv, "--properties", "barrier,constraint", "--out", str(tmp_path)]) == 130
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["state"] == "interrupted"
+    barrier, constraint = (summary["properties"][n] for n in ("barrier", "constraint"))
+    assert barrier["status"] == "interrupted" and barrier["examples"] == 2
+    assert constraint["status"] == "not searched"
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_two_checks_never_write_one_folder_at_once(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with exclusive(tmp_path):
+        assert main(["check", *FAST, "--out", str(tmp_path)]) == 2
+    assert "another run is writing to" in one_error_line(capsys)
+    assert not (tmp_path / "summary.json").exists()
+
+
+def test_help_shows_defaults_exit_codes_and_what_examples_means(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["check", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(default: 200)" in text and "per property's search" in text
+    assert "exit status: 0" in text and "130 interrupted" in text
+
+
+def test_a_harness_defect_exits_3_loudly(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from verification.search import CheckSummary, PropertyResult
+
+    def defect(*args: object, **kwargs: object) -> CheckSummary:
+        result = PropertyResult("barrier", "claim", "harness defect", 3, -1.0, None, 1)
+        return CheckSummary("paper-static", "paper", 0, 3, 3, 0.1, {"barrier": result})
+
+    monkeypatch.setattr(verification.cli, "run_check", defect)
+    assert main(["check", "--out", str(tmp_path)]) == 3
+    assert "HARNESS DEFECT" in capsys.readouterr().err

@@ -28,7 +28,10 @@ def test_counterexample_still_fails(path: Path) -> None:
         verdict = properties.check_trace(simulate(scenario), (name,))[name]
     assert verdict.violated == record["confirmed"], verdict
     if verdict.violated:
-        assert verdict.margin == pytest.approx(record["margin"], rel=1e-3, abs=1e-9)
+        # The same computation on the same arithmetic gives the same margin; rel = 1e-3 leaves
+        # room for last-bit differences of libm amplified by the closed loop (the barrier
+        # margins, 1 - |xi| ~ 1e-10, are resolved to ~1e-16 / 1e-10 = 1e-6 of themselves).
+        assert verdict.margin == pytest.approx(record["margin"], rel=1e-3)
 
 
 def test_the_corpus_is_not_empty() -> None:

@@ -8,12 +8,8 @@ from pathlib import Path
 from hypothesis import given
 
 from controller import Gains, paper_dynamic, paper_static
-from verification.counterexample import (
-    confirm,
-    scenario_from_json,
-    scenario_to_json,
-    write_atomic,
-)
+from verification._files import write_atomic
+from verification.counterexample import confirm, scenario_from_json, scenario_to_json
 from verification.strategies import scenarios
 
 
@@ -39,3 +35,40 @@ def test_confirmation_on_the_reference_path() -> None:
     assert trace is not None and trace.rtol == 1e-10
     holding, _ = confirm(paper_static(law="sign-corrected", horizon=4.0), "barrier")
     assert not holding.confirmed
+
+
+#: A corrected-law run that stops at the barrier: theta_hat(0) = (theta_1, -theta_2) with
+#: Gamma = 0.01 gives V2(0) = 204, so the proof allows 1 - xi^2 down to exp(-408), and the start
+#: at 0.999 kc_2 with the velocity along the edge drives xi to within 2e-10 of 1 at t = 0.80 s.
+APPROACH = {
+    "robot": {"m1": 1.5, "m2": 1.0, "l1": 0.3, "l2": 0.3, "base": [0.0, -0.35]},
+    "theta_hat0": [1.5, -1.0],
+    "initial_position": [0.13270046775299787, 0.09307421581618258],
+    "initial_velocity": [-0.865697009638696, 1e-08],
+    "elbow": -1,
+    "constraint": {"type": "StaticBox", "half_width": [0.14744496416999764, 0.09316738319938196]},
+    "reference": {
+        "type": "Lissajous",
+        "amplitude": [0.0074276225612318015, 0.04295028394229375],
+        "rate": [0.3507579502162552, 0.3507579502162552],
+        "phase": [-0.2153447237179833, 0.0],
+        "center": [0.0, 0.0015703839848019388],
+    },
+    "gains": {"lam": 1.0, "Gamma": [0.01, 0.01], "Kv": [1.0, 1.0], "Kz": [4.0, 4.0]},
+    "law": "sign-corrected",
+    "horizon": 30.0,
+}
+
+
+def test_an_unresolvable_approach_is_its_own_label_for_barrier_and_constraint_only() -> None:
+    scenario = scenario_from_json(APPROACH)
+    found, trace = confirm(scenario, "barrier")
+    assert found.outcome == "unresolvable" and not found.confirmed
+    assert trace is not None and trace.status.outcome.value == "barrier reached"
+    gap = 1 - float(abs(trace.xi[-1]).max())
+    # The reason states the data: where the run stopped, V2(0), and the proof's floor.
+    assert f"1 - |xi| = {gap:.2e}" in found.detail and "V2(0) = 204.1" in found.detail
+    assert "1 - xi^2 >= " in found.detail and "the integrator, not the solution" in found.detail
+    for name in ("region", "lyapunov", "bounded"):
+        other, _ = confirm(scenario, name)
+        assert other.outcome != "unresolvable", (name, other)

@@ -5,11 +5,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from rerun.chunk import RrdReader
 
 import verification.mutants  # noqa: F401  (registers the mutant laws)
-from controller import paper_static
+from controller import LAWS, AdaptationLaw, Scenario, paper_static
+from verification import Trace, _kernel, properties
 from verification.counterexample import scenario_from_json
+from verification.properties import Verdict
 from verification.search import run_check
 
 
@@ -27,12 +30,13 @@ def test_a_mutant_is_caught_shrunk_confirmed_and_recorded(tmp_path: Path) -> Non
     assert result.status == "violated" and summary.violated
     found = result.counterexample
     assert found is not None and found.confirmed and found.margin < 0
-    record = json.loads(Path(found.json).read_text())
+    record = json.loads((tmp_path / found.json).read_text())
     assert record["property"] == "barrier" and record["confirmed"] is True
     assert scenario_from_json(record["scenario"]) == scenario_from_json(found.scenario)
     # Shrinking goes to the paper's own scenario: the defect alone breaks the claim.
     assert scenario_from_json(record["scenario"]) == paper_static(law="mutant-coupling-sign")
-    reader = RrdReader(Path(found.recording))
+    assert record["recording"] == found.recording  # beside the JSON, named relative to it
+    reader = RrdReader(tmp_path / found.recording)
     paths = reader.store().schema().entity_paths()
     for path in ("/world/arm", "/signals/xi/1", "/signals/V/V2", "/margin/barrier", "/events"):
         assert path in paths, path
@@ -50,7 +54,108 @@ def test_the_corrected_law_passes_a_short_search(tmp_path: Path) -> None:
         names=("barrier", "constraint", "bounded", "lyapunov", "proof_steps"),
     )
     assert not summary.violated
-    assert all(r.status == "holds" and r.examples >= 15 for r in summary.properties.values())
+    assert all(r.status == "holds" and r.violations == 0 for r in summary.properties.values())
+    # Trace properties count distinct scenarios, state properties distinct sampled states too.
+    assert summary.properties["proof_steps"].examples == summary.examples >= 15
+    assert 1 <= summary.properties["barrier"].examples <= summary.examples
     assert not list(tmp_path.iterdir())
     document = summary.to_json()
     assert set(document["properties"]) == set(summary.properties)
+
+
+def test_a_violation_seen_by_another_search_is_never_holds(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``barrier`` is violated on one example only, the first new one of ``constraint``'s search.
+
+    Its own search ran first and never saw it; the property must still not hold.
+    """
+    real = properties.check_trace
+    calls: list[Scenario] = []
+    plant_at: list[int] = []
+
+    def plant(trace: Trace, names: tuple[str, ...] = properties.TRACE_PROPERTIES) -> dict:
+        found = real(trace, names)
+        if trace.method != "fast":  # the re-check sees the real properties
+            return found
+        calls.append(trace.scenario)
+        estimate = abs(trace.scenario.theta_hat0[0])
+        if "constraint" in names and estimate > 0:  # shrinking then has work to do
+            found["constraint"] = Verdict("constraint", "violated", -estimate, 0.0, "planted")
+        if plant_at and len(calls) == plant_at[0]:
+            found["barrier"] = Verdict("barrier", "violated", -0.5, 0.0, "planted")
+        return found
+
+    monkeypatch.setattr(properties, "check_trace", plant)
+    settings = dict(
+        scenario_name="paper-static",
+        law="sign-corrected",
+        examples=5,
+        seed=0,
+        out=tmp_path,
+        recheck_limit=1,
+    )
+    base = paper_static(law="sign-corrected", horizon=1.0)
+    alone = run_check(base, names=("barrier",), **settings)  # type: ignore[arg-type]
+    assert alone.properties["barrier"].status == "holds"
+    plant_at.append(len(calls) + 1)  # the first example barrier's own search never drew
+    calls.clear()
+    summary = run_check(base, names=("barrier", "constraint"), **settings)  # type: ignore[arg-type]
+    assert len(calls) >= plant_at[0], "the planted example was never drawn: the test proves nothing"
+    barrier = summary.properties["barrier"]
+    assert barrier.violations == 1 and barrier.status != "holds"
+    # The re-check runs the real property, which holds: a planted artifact, checked once.
+    assert barrier.status == "spurious-only" and len(barrier.checked) == 1
+    assert not barrier.checked[0].confirmed and barrier.checked[0].outcome == "spurious"
+
+
+def test_unchecked_violations_make_a_property_unresolved_not_spurious(tmp_path: Path) -> None:
+    from verification.search import _status, _Tally
+
+    tally = _Tally(started=True, searched=True, examples=10, held=7)
+    scenario = paper_static(horizon=1.0)
+    verdict = Verdict("barrier", "violated", -1.0, 0.0, "")
+    tally.seen = [(scenario, None, verdict)] * 3
+    assert _status(tally) == "unresolved"
+    assert _status(_Tally(started=True, searched=True, examples=4, held=0)) == "inconclusive"
+    assert _status(_Tally(started=True, examples=4, held=4)) == "interrupted"
+    assert _status(_Tally(examples=4, held=4)) == "not searched"
+
+
+def test_a_defect_of_the_fast_path_alone_is_a_harness_defect_never_spurious(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The kernel runs g with the wrong sign for a law the controller/ path runs correctly.
+
+    The artifact re-check (same compiled equations) confirms the violation; the independent
+    controller/ implementation does not: that is a defect of the harness.
+    """
+    law = "hidden-defect"
+    monkeypatch.setitem(LAWS, law, AdaptationLaw(law, -1.0, "sign-corrected; kernel broken"))
+    real = _kernel.pack
+
+    def broken(scenario: Scenario) -> tuple:
+        params, reference, kind, constraint = real(scenario)
+        if scenario.law == law:
+            params = params.copy()
+            params[-1] = _kernel.COUPLING_SIGN
+        return params, reference, kind, constraint
+
+    monkeypatch.setattr(_kernel, "pack", broken)
+    summary = run_check(
+        paper_static(law=law, horizon=5.0),
+        scenario_name="paper-static",
+        law=law,
+        examples=5,
+        seed=0,
+        out=tmp_path,
+        names=("barrier",),
+    )
+    barrier = summary.properties["barrier"]
+    assert barrier.status == "harness defect", barrier
+    found = barrier.counterexample
+    assert found is not None and found.outcome == "disagreement" and not found.confirmed
+    assert found.faithfulness.startswith("disagrees")
+    record = json.loads((tmp_path / found.json).read_text())
+    assert record["outcome"] == "disagreement" and record["confirmed"] is False
+    assert record["faithfulness"]["verdict"] == "disagrees"
