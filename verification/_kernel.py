@@ -85,8 +85,8 @@ def _ellipse_limit(
 NO_MUTATION = 0
 COUPLING_SIGN, COUPLING_DROPPED, BARRIER_SIDE, DAMPING_DROPPED = 1, 2, 3, 4
 ALPHA_DOT_DROPPED, ALPHA_DOT_TERM, REGRESSOR_CORIOLIS, REGRESSOR_SWAP = 5, 6, 7, 8
-KV_SIGN, CUBIC_SIGN, FEEDFORWARD_DROPPED, ADAPTATION_FROZEN, ADAPTATION_SIGN = 9, 10, 11, 12, 13
-DAMPING_ONE_SIDED = 14
+KV_SIGN, CUBIC_SIGN, FEEDFORWARD_DROPPED, ADAPTATION_FROZEN = 9, 10, 11, 12
+DAMPING_ONE_SIDED, DAMPING_RATE_SIGN, DAMPING_LAMBDA_ONLY = 14, 15, 16
 
 #: Columns of the signal rows written by :func:`signals_along`.
 SIGNALS = (
@@ -128,6 +128,10 @@ def _axis(
     sd = (ra * (kadd / ka - ra * ra) + rb * (kbdd / kb - rb * rb)) / s
     if mutation == DAMPING_DROPPED or (mutation == DAMPING_ONE_SIDED and z <= 0.0):
         s, sd = 0.0, 0.0
+    elif mutation == DAMPING_RATE_SIGN:
+        sd = -sd
+    elif mutation == DAMPING_LAMBDA_ONLY:
+        s, sd = math.sqrt(lam), 0.0
     cubic = -kz if mutation != CUBIC_SIGN else kz
     ff, ffd = (rd, rdd) if mutation != FEEDFORWARD_DROPPED else (0.0, 0.0)
     alpha = cubic * z**3 / (k * k) + ff - z * s
@@ -237,9 +241,7 @@ def evaluate(
     dy[1] = w2
     dy[2] = (m22 * rhs1 - m12 * rhs2) / mdet
     dy[3] = (m11 * rhs2 - m12 * rhs1) / mdet
-    sign = params[13] if mutation != ADAPTATION_SIGN else -params[13]
-    if mutation == ADAPTATION_FROZEN:
-        sign = 0.0
+    sign = params[13] if mutation != ADAPTATION_FROZEN else 0.0
     dy[4] = sign * params[7] * (psi11 * v1 + psi21 * v2)
     dy[5] = sign * params[8] * (psi12 * v1 + psi22 * v2)
     if want_signals:

@@ -54,9 +54,19 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("feedforward-dropped", _kernel.FEEDFORWARD_DROPPED, "xd_dot left out of alpha (20)"),
     Mutant("adaptation-frozen", _kernel.ADAPTATION_FROZEN, "theta_hat_dot = 0 instead of (28)"),
     Mutant(
-        "adaptation-sign", _kernel.ADAPTATION_SIGN, "theta_hat_dot = +Gamma psi^T v (as printed)"
+        "damping-rate-sign",
+        _kernel.DAMPING_RATE_SIGN,
+        "+z dS/dt instead of -z dS/dt in alpha_dot (26)",
+    ),
+    Mutant(
+        "damping-lambda-only",
+        _kernel.DAMPING_LAMBDA_ONLY,
+        "S = sqrt(lambda) in (20): the (k_dot / k)^2 terms left out",
     ),
 )
+"""The planted defects. The printed law (28) is not among them: it is the paper's own, and the
+flipped adaptation sign is exactly it (``paper``), so counting it as a mutant would count the
+headline finding as a planted defect."""
 
 BASE_LAW = "sign-corrected"
 

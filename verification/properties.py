@@ -20,10 +20,8 @@ Tolerances, and why:
 - the dissipation ``d = rho + v^T Kv v`` of (32) over a step is integrated by the trapezoid
   rule, less its error bound ``h^3 / 12 max|d''|`` (``d''`` from second divided differences of
   ``d`` over neighbouring steps, times ``SAFETY``): a lower bound of the integral.
-- ``convergence``: errors below ``max(1e-6, 100 rtol)`` of the barrier width are integrator noise;
-  an envelope that grows by less than ``GROWTH_TOLERANCE = 25 %`` is not evidence of divergence
-  (paper-static under the printed law wobbles by up to 13 % between 15-s windows); larger growth
-  must persist when the run is extended to 8 times its horizon.
+- ``convergence``: none; Theorem 1 (iv) is not testable on a finite horizon (see
+  :func:`convergence`), and the property says so instead of holding.
 - state properties: second-order differences in time along the flow with ``h = 1e-6`` s; each
   check allows ``FD_TOLERANCE = 1e-5`` of the size of the terms it compares plus twice the
   differences' own error estimate: truncation ``|D(h) - D(2h)|`` and rounding
@@ -44,7 +42,7 @@ from numpy.typing import NDArray
 from controller import Scenario, blf
 from controller.robot import matvec
 from verification import _kernel
-from verification.simulation import Outcome, Trace, simulate
+from verification.simulation import Outcome, Trace
 
 Array = NDArray[np.float64]
 
@@ -54,8 +52,6 @@ FD_TOLERANCE = 1e-5
 ROUNDING = 1e-13
 C1_TOLERANCE = 1e-5
 C1_OFFSET = 1e-6
-GROWTH_TOLERANCE = 0.25
-EXTENSIONS = (2, 4, 8)
 
 TRACE_PROPERTIES = ("barrier", "constraint", "region", "bounded", "lyapunov", "convergence")
 STATE_PROPERTIES = ("alpha_c1", "proof_steps")
@@ -68,7 +64,7 @@ CLAIMS = {
     "region": "x(t) stays in the region as stated (the box; the ellipse for (41))",
     "bounded": "Theorem 1 (iii): signals finite, V1, v^T Mx v / 2, theta_tilde part <= V2(0)",
     "lyapunov": "(32): V2 non-increasing, dissipating at least rho + v^T Kv v",
-    "convergence": "Theorem 1 (iv), finite horizon: the error envelope does not keep growing",
+    "convergence": "Theorem 1 (iv): z(t) -> 0 as t -> infinity (not testable on a finite horizon)",
     "alpha_c1": "(20): alpha and d alpha / dz continuous at z = 0 from both sides",
     "proof_steps": "(19), (21), (22), (27), (32) at sampled states, against finite differences",
 }
@@ -78,10 +74,11 @@ CLAIMS = {
 class Verdict:
     """Outcome of one property on one trace or one set of sampled states.
 
-    ``status`` is ``holds``, ``violated`` or ``inconclusive`` (the trace ended before the
-    horizon for a reason that says nothing about the property). ``margin`` is the worst margin
-    (negative when violated), ``time`` when it occurred (``nan`` for state properties), and
-    ``series`` the margin at every accepted step, for trace properties.
+    ``status`` is ``holds``, ``violated``, ``inconclusive`` (the trace ended before the
+    horizon for a reason that says nothing about the property) or ``not testable`` (the
+    claim cannot be decided on any finite trace; see :func:`convergence`). ``margin`` is the
+    worst margin (negative when violated), ``time`` when it occurred (``nan`` for state
+    properties), and ``series`` the margin at every accepted step, for trace properties.
     """
 
     name: str
@@ -286,54 +283,33 @@ def _envelope(trace: Trace, start: float, end: float) -> float:
 
 
 def convergence(trace: Trace) -> Verdict:
-    """Theorem 1 (iv) on a finite horizon: the error envelope must not keep growing.
+    """Theorem 1 (iv), ``z -> 0``: ``not testable`` on a finite horizon, with the figures why.
 
-    ``E(a, b)`` is the largest ``|xi|`` over ``[a, b]`` and ``T`` the horizon. First,
-    ``E(T/2, T) <= (1 + GROWTH_TOLERANCE) E(T/4, T/2) + floor`` settles most runs. Growth on one
-    horizon is no evidence against an asymptotic claim, though: the proof lets the estimate
-    error's share of ``V2`` turn into tracking error for a long while, and the envelope need not
-    follow the reference's period. So a run that grew is extended to ``2T``, ``4T`` and ``8T``
-    (same path and tolerances), and it holds as soon as ``E(H - 3T/4, H)`` falls back to
-    ``(1 + GROWTH_TOLERANCE) E(T/4, T) + floor``; it is violated if the envelope at ``8T`` is
-    still above that level. The margin is in units of ``GROWTH_TOLERANCE`` times the level.
+    The claim is asymptotic and the proof gives it no rate (Barbalat's lemma), so no finite
+    run contradicts it. Every finite-horizon consequence the proof does give, such as
+    ``int_0^T rho dt <= V2(0) - V2(T)``, is (32) summed over the run, so a check of it could
+    never fail where :func:`lyapunov` passes. Nor does the envelope of ``xi`` tell converging
+    from non-converging loops on affordable horizons: on the paper's scenarios the corrected
+    law's own envelope is flat over 480 s (``max|xi|`` 0.0320 -> 0.0315 on paper-static), as
+    flat as three loops that do not converge (frozen adaptation 0.0333, no feed-forward 0.0236,
+    the printed law 0.0372), because its error decays on the timescale of its adaptation
+    (``theta_hat_1`` moves from 0 to 0.04 of 1.5 kg in 480 s). A test that failed on those
+    three would fail on the correct controller too.
+
+    The verdict is therefore ``not testable`` on a completed run (``inconclusive`` on a run
+    that ended early), never ``holds``; its detail reports the envelope over the first and
+    last quarters of the horizon and how much ``V2`` fell, so that a reader sees the figures.
     """
-    scenario = trace.scenario
-    horizon = scenario.horizon
+    horizon = trace.scenario.horizon
     if not trace.status.completed:
-        status = (
-            "violated" if trace.status.outcome is not Outcome.BUDGET_EXHAUSTED else "inconclusive"
-        )
-        margin = -1.0 if status == "violated" else 0.0
-        return Verdict("convergence", status, margin, trace.status.time, str(trace.status))
-    floor = max(1e-6, 100.0 * trace.rtol)
-    level = _envelope(trace, horizon / 4, horizon / 2)
-    late, start, end, current = _envelope(trace, horizon / 2, horizon), horizon / 2, horizon, trace
-    if late > (1 + GROWTH_TOLERANCE) * level + floor:
-        level = _envelope(trace, horizon / 4, horizon)
-        for factor in EXTENSIONS:
-            end = factor * horizon
-            start = end - 3 * horizon / 4
-            current = simulate(
-                scenario.replace(horizon=end), method=trace.method, rtol=trace.rtol, atol=trace.atol
-            )
-            if not current.status.completed:
-                return Verdict(
-                    "convergence", "violated", -1.0, current.status.time, str(current.status)
-                )
-            late = _envelope(current, start, end)
-            if late <= (1 + GROWTH_TOLERANCE) * level + floor:
-                break
-    allowance = GROWTH_TOLERANCE * level + floor
-    margin = ((1 + GROWTH_TOLERANCE) * level + floor - late) / allowance
-    inside = current.t >= start
-    k = int(np.argmax(np.where(inside, np.max(np.abs(current.xi), axis=1), -np.inf)))
-    return Verdict(
-        "convergence",
-        "violated" if margin < 0 else "holds",
-        margin,
-        float(current.t[k]),
-        f"max|xi| over [{start:.4g}, {end:.4g}] s = {late:.3g} against a level of {level:.3g}",
+        return Verdict("convergence", "inconclusive", 0.0, trace.status.time, str(trace.status))
+    early = _envelope(trace, horizon / 4, horizon / 2)
+    late = _envelope(trace, 3 * horizon / 4, horizon)
+    detail = (
+        f"not testable on a finite horizon: max|xi| over [T/4, T/2] = {early:.4g}, over "
+        f"[3T/4, T] = {late:.4g}; V2 {float(trace.V2[0]):.4g} -> {float(trace.V2[-1]):.4g}"
     )
+    return Verdict("convergence", "not testable", math.inf, horizon, detail)
 
 
 def check_trace(trace: Trace, names: tuple[str, ...] = TRACE_PROPERTIES) -> dict[str, Verdict]:
@@ -366,6 +342,11 @@ def _signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
         np.ascontiguousarray(t, float), np.ascontiguousarray(y, float), *_kernel.pack(scenario)
     )
     return {name: rows[:, i] for i, name in enumerate(_kernel.SIGNALS)}
+
+
+def stabilising_function(scenario: Scenario, t: Array, y: Array) -> Array:
+    """``alpha`` of (20) as the compiled kernel computes it for the law as run, shape ``(n, 2)``."""
+    return _pairs(_signals(scenario, t, y), "alpha")
 
 
 def _pairs(signals: dict[str, Array], name: str) -> Array:

@@ -91,6 +91,7 @@ class _Tally:
 
     examples: int = 0
     held: int = 0
+    untestable: int = 0
     min_margin: float = math.inf
     started: bool = False
     searched: bool = False
@@ -136,6 +137,8 @@ STATUSES = {
     "be an artifact: some were not re-checked, or their re-check was unresolvable or "
     "inconclusive (see 'checked')",
     "inconclusive": "no example could be judged (every run ended early for another reason)",
+    "not testable": "no finite run can decide the claim (an asymptotic claim without a rate); "
+    "the detail of each example reports the figures",
     "interrupted": "its search was stopped before it finished; no example violated it",
     "not searched": "its search did not run (stopped at the first confirmed violation, or "
     "interrupted before), and no other search's example violated it",
@@ -285,6 +288,8 @@ def _status(tally: _Tally) -> str:
         return "spurious-only" if every and spurious else "unresolved"
     if not tally.searched:
         return "interrupted" if tally.started else "not searched"
+    if tally.untestable and not tally.held:
+        return "not testable"
     return "holds" if tally.held else "inconclusive"
 
 
@@ -389,6 +394,7 @@ def run_check(
             t = tallies[name]
             t.examples += 1
             t.held += verdict.status == "holds"
+            t.untestable += verdict.status == "not testable"
             t.min_margin = min(t.min_margin, verdict.margin)
             if verdict.violated:
                 t.seen.append((scenario, states, replace(verdict, series=None)))
@@ -477,7 +483,7 @@ def run_check(
                 tally.counterexample,
                 tally.violations,
                 tuple(tally.checked),
-                tally.examples - tally.held - tally.violations,
+                tally.examples - tally.held - tally.untestable - tally.violations,
             )
             for name, tally in tallies.items()
         }

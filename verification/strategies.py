@@ -24,7 +24,7 @@ from controller import (
     Scenario,
     StaticBox,
 )
-from verification.properties import SampledStates
+from verification.properties import SampledStates, stabilising_function
 
 #: Largest ``|cos q2|`` the strategies allow anywhere in the region: ``|sin q2| >= 0.1``, twice
 #: the scenarios' default singularity margin, so rounding never decides validity.
@@ -205,32 +205,61 @@ def scenarios(draw: st.DrawFn, base: Scenario, law: str | None = None) -> Scenar
     )
 
 
+#: Where the sampled states put each axis' barrier variable ``xi_i``, as a fraction of the way
+#: to the barrier on its side. The proof's inequalities are tight, and a wrong term shows,
+#: in bands a uniform draw almost never hits: near ``z_i = 0`` (``rho`` and the damping share
+#: fall like ``xi^4`` and ``xi^2`` while an error in ``alpha`` or ``alpha_dot`` falls only like
+#: ``xi``: a defect shows only where both ``|xi_i| < ~0.02``), and near the barrier (``g`` and
+#: ``V1`` grow like ``1 / (1 - |xi|)``). The finite differences of ``proof_steps`` need room
+#: along the flow, so the barrier band stops at ``|xi| = 1 - 1e-4``.
+XI_BANDS = ("uniform", "near zero", "zero", "near the barrier")
+
+
+def _fraction(band: str, magnitude: float, sign: float) -> float:
+    if band == "zero":
+        return 0.0
+    if band == "near zero":
+        return sign * float(10.0 ** (-8.0 + 6.3 * magnitude))  # 1e-8 ... 0.02
+    if band == "near the barrier":
+        return sign * (1.0 - float(10.0 ** (-4.0 + 2.3 * magnitude)))  # 0.98 ... 0.9999
+    return sign * 0.98 * magnitude
+
+
 @st.composite
 def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> SampledStates:
-    """States inside the barrier's domain (``|xi_i| <= 0.98``) at times within the horizon."""
-    unit = st.floats(-1.0, 1.0)
-    rows = np.array(
-        [
-            draw(
-                st.tuples(
-                    st.floats(0.0, 1.0),
-                    unit,
-                    unit,
-                    unit,
-                    unit,
-                    st.floats(-0.25, 1.0),
-                    st.floats(-0.25, 1.0),
-                )
-            )
-            for _ in range(count)
-        ]
-    )
-    t = rows[:, 0] * scenario.horizon
+    """States inside the barrier's domain at times within the horizon, where the proof is tight.
+
+    Each axis' ``xi_i`` falls in one of :data:`XI_BANDS`, drawn for each axis independently
+    (so both axes near zero, one near zero and one near the barrier, ...); the velocity error
+    ``v = xdot - alpha`` is either drawn freely (joint rates up to 3 rad/s) or placed near
+    ``v = 0`` (``|v_i|`` from 1e-8 to 1e-2 m/s), where the coupling and damping terms vanish;
+    ``theta_hat`` spans ``[-2, 8]`` kg.
+    """
+    unit = st.floats(0.0, 1.0)
+    sign = st.sampled_from([1.0, -1.0])
+    rows = []
+    for _ in range(count):
+        bands = (draw(st.sampled_from(XI_BANDS)), draw(st.sampled_from(XI_BANDS)))
+        fraction = [_fraction(b, draw(unit), draw(sign)) for b in bands]
+        small_v = draw(st.booleans())
+        velocity = [draw(st.floats(-1.0, 1.0)) for _ in range(2)]
+        estimate = [draw(st.floats(-0.25, 1.0)) for _ in range(2)]
+        rows.append([draw(unit), *fraction, float(small_v), *velocity, *estimate])
+    table = np.array(rows)
+    t = table[:, 0] * scenario.horizon
     reference, limits = scenario.signals_at(t)
-    fraction = 0.98 * rows[:, 1:3]
+    share = table[:, 1:3]
     ka, kb = limits.kc + reference.xd, limits.kc - reference.xd
-    x = reference.xd + np.where(fraction > 0, fraction * kb, fraction * ka)
-    q = scenario.robot.inverse_kinematics(x, scenario.elbow)
-    qdot = 3.0 * rows[:, 3:5]
-    theta_hat = 8.0 * rows[:, 5:7]
+    x = reference.xd + np.where(share > 0, share * kb, share * ka)
+    robot = scenario.robot
+    q = robot.inverse_kinematics(x, scenario.elbow)
+    qdot = 3.0 * table[:, 4:6]
+    theta_hat = 8.0 * table[:, 6:8]
+    near = table[:, 3] > 0
+    if near.any():
+        # alpha depends on (t, x) alone: read it at the sampled position, then aim xdot at it.
+        alpha = stabilising_function(scenario, t, np.column_stack((q, qdot, theta_hat)))
+        v = np.sign(table[:, 4:6]) * 10.0 ** (-8.0 + 6.0 * np.abs(table[:, 4:6]))
+        wanted = np.linalg.solve(robot.jacobian(q), (alpha + v)[..., None])[..., 0]
+        qdot = np.where(near[:, None], wanted, qdot)
     return SampledStates(t, np.column_stack((q, qdot, theta_hat)))

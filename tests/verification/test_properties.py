@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-import verification.mutants  # noqa: F401  (registers the mutant laws)
+import verification.mutants  # registers the mutant laws
 from controller import EllipseConstraint, Gains, Robot, paper_dynamic, paper_static
 from verification import properties, simulate
 from verification.properties import SampledStates
@@ -36,6 +36,9 @@ def verdicts(scenario) -> dict:
 @pytest.mark.parametrize("make", [paper_static, paper_dynamic], ids=["static", "dynamic"])
 def test_everything_holds_for_the_corrected_law_on_the_paper_scenarios(make) -> None:
     for name, verdict in verdicts(make(law="sign-corrected")).items():
+        if name == "convergence":
+            assert verdict.status == "not testable" and "max|xi|" in verdict.detail
+            continue
         assert verdict.status == "holds", (name, verdict)
         assert verdict.margin >= 0
 
@@ -110,24 +113,31 @@ def test_region_and_constraint_differ_for_the_ellipse() -> None:
     assert not found["constraint"].violated and not found["barrier"].violated
 
 
-@pytest.mark.parametrize(
-    ("mutant", "caught_by"),
-    [
-        ("coupling-sign", "barrier"),
-        ("coupling-dropped", "constraint"),
-        ("barrier-side", "barrier"),
-        ("damping-dropped", "lyapunov"),
-        ("damping-one-sided", "alpha_c1"),
-        ("alpha-dot-dropped", "proof_steps"),
-        ("regressor-coriolis", "lyapunov"),
-        ("regressor-swap", "lyapunov"),
-        ("kv-sign", "proof_steps"),
-        ("cubic-sign", "proof_steps"),
-        ("feedforward-dropped", "lyapunov"),
-        ("adaptation-frozen", "lyapunov"),
-        ("adaptation-sign", "bounded"),
-    ],
-)
+#: Every mutant, and a property that must catch it on the paper's own static scenario.
+KILLS = {
+    "coupling-sign": "barrier",
+    "coupling-dropped": "constraint",
+    "barrier-side": "barrier",
+    "damping-dropped": "proof_steps",
+    "damping-one-sided": "alpha_c1",
+    "alpha-dot-dropped": "proof_steps",
+    "alpha-dot-term": "lyapunov",
+    "regressor-coriolis": "lyapunov",
+    "regressor-swap": "proof_steps",
+    "kv-sign": "proof_steps",
+    "cubic-sign": "proof_steps",
+    "feedforward-dropped": "proof_steps",
+    "adaptation-frozen": "lyapunov",
+    "damping-rate-sign": "lyapunov",
+    "damping-lambda-only": "proof_steps",
+}
+
+
+def test_every_mutant_is_in_the_kill_table() -> None:
+    assert set(KILLS) == {m.name for m in verification.mutants.MUTANTS}
+
+
+@pytest.mark.parametrize(("mutant", "caught_by"), KILLS.items())
 def test_a_broken_controller_fails_its_property(mutant: str, caught_by: str) -> None:
     found = verdicts(paper_static(law=f"mutant-{mutant}"))
     assert found[caught_by].violated, found[caught_by]

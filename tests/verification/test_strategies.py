@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import find, given, settings
 
 from controller import paper_dynamic, paper_static
 from verification import simulate
+from verification.properties import _signals
 from verification.strategies import sampled_states, scenarios
 
 
@@ -32,3 +34,35 @@ def test_sampled_states_lie_inside_the_barrier(pair) -> None:
 def test_search_shrinks_toward_the_paper_scenarios() -> None:
     for base in (paper_static(), paper_dynamic()):
         assert find(scenarios(base), lambda s: True, settings=settings(database=None)) == base
+
+
+def _signal(scenario, states, name):  # type: ignore[no-untyped-def]
+    rows = _signals(scenario, states.t, states.y)
+    return np.abs(np.column_stack((rows[f"{name}1"], rows[f"{name}2"])))
+
+
+@pytest.mark.parametrize(
+    "band",
+    ["both axes near z = 0", "one axis near z = 0", "near the barrier", "v near 0"],
+)
+def test_sampled_states_reach_the_bands_where_the_proof_is_tight(band: str) -> None:
+    """Each band is a deliberate branch of the strategy, not a one-in-thousands draw.
+
+    A uniform draw of xi over +-0.98 lands with both |xi_i| < 0.02 once in ~2,500 samples.
+    """
+    scenario = paper_static(law="sign-corrected")
+
+    def reached(states) -> bool:  # type: ignore[no-untyped-def]
+        xi, v = _signal(scenario, states, "xi"), _signal(scenario, states, "v")
+        inside = np.all(xi < 1.0)
+        return bool(
+            inside
+            and {
+                "both axes near z = 0": np.any(np.all((xi > 0) & (xi < 0.02), axis=1)),
+                "one axis near z = 0": np.any((xi[:, 0] < 1e-4) & (xi[:, 1] > 0.5)),
+                "near the barrier": np.any(xi > 0.999),
+                "v near 0": np.any(np.all(v < 1e-6, axis=1) & np.all(xi > 0.1, axis=1)),
+            }[band]
+        )
+
+    find(sampled_states(scenario), reached, settings=settings(database=None, max_examples=2000))
