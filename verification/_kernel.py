@@ -332,6 +332,35 @@ def v2_step_tolerance(
     return out
 
 
+#: A step across z_i = 0 is cut to end past the crossing by at most this share of itself...
+KINK_SLIVER = 1e-6
+#: ... or this length relative to max(1, t), whichever is longer.
+KINK_STEP = 1e-9
+
+
+@numba.njit(cache=True, inline="always")
+def _tracking_error(t: float, y: Array, params: Array, reference: Array) -> tuple[float, float]:
+    """``z = x - xd`` at ``(t, y)``: forward kinematics of (39) less the reference."""
+    l1, l2, bx, by = params[2], params[3], params[4], params[5]
+    x1 = bx + l1 * math.cos(y[0]) + l2 * math.cos(y[0] + y[1])
+    x2 = by + l1 * math.sin(y[0]) + l2 * math.sin(y[0] + y[1])
+    r1, _, _ = _sinusoid(t, reference[0], reference[2], reference[4], reference[6])
+    r2, _, _ = _sinusoid(t, reference[1], reference[3], reference[5], reference[7])
+    return x1 - r1, x2 - r2
+
+
+@numba.njit(cache=True)
+def _crossing(t: float, h: float, y: Array, y_new: Array, params: Array, reference: Array) -> float:
+    """The fraction of a step at which some ``z_i`` first changes sign (linear), else 1."""
+    a1, a2 = _tracking_error(t, y, params, reference)
+    b1, b2 = _tracking_error(t + h, y_new, params, reference)
+    fraction = 1.0
+    for a, b in ((a1, b1), (a2, b2)):
+        if (a > 0.0) != (b > 0.0) and a != b:
+            fraction = min(fraction, a / (a - b))
+    return fraction
+
+
 # Dormand-Prince 5(4) tableau (Hairer, Norsett & Wanner, Table II.5.2).
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _A = np.array(
@@ -451,6 +480,16 @@ def integrate(
             last_failure = _OK
             rejected += 1
             h *= max(0.2, 0.9 * norm**-0.2) if math.isfinite(norm) else 0.25
+            continue
+        # The field has a kink where some z_i = 0 (g switches between k_a and k_b): a step
+        # across it is cut to end just past the crossing, so that every step integrates a
+        # smooth field but for a sliver of at most KINK_SLIVER of itself (or KINK_STEP), whose
+        # kink error J (sliver)^2 / 2 is ~1e-12 of an uncut step's.
+        fraction = _crossing(t, h, y, y_new, params, reference)
+        sliver = max(KINK_SLIVER * h, KINK_STEP * max(1.0, t))
+        if (1.0 - fraction) * h > sliver:
+            rejected += 1
+            h = max(h * fraction * (1.0 + KINK_SLIVER), sliver)
             continue
         t = t + h
         y[:] = y_new

@@ -16,7 +16,7 @@ Tolerances, and why:
   times ``SAFETY = 10`` because the embedded estimate is an estimate, not a bound (notably where
   ``g`` is only Lipschitz, at ``z = 0``). Only the step's own local error enters: the exact flow
   from the step's start satisfies (32), so the global error committed before it does not. Plus
-  ``2 ROUNDING |V2|`` for the rounding of the two values of ``V2`` a step compares.
+  twice the rounding of ``V2`` (:func:`v2_rounding`), for the two values a step compares.
 - the dissipation ``d = rho + v^T Kv v`` of (32) over a step is integrated by the trapezoid
   rule, less its error bound ``h^3 / 12 max|d''|`` (``d''`` from second divided differences of
   ``d`` over neighbouring steps, times ``SAFETY``): a lower bound of the integral.
@@ -174,11 +174,34 @@ def _ended_early(trace: Trace) -> bool:
     return not trace.status.completed
 
 
+def v2_rounding(trace: Trace) -> Array:
+    """The rounding error of ``V2`` at every step, propagated through the subtractions.
+
+    Each part of ``V2`` is formed from a difference whose inputs carry ``ROUNDING`` of their
+    size: ``z = x - xd`` in ``V1`` (``dV1/dz_i ~ |z_i| / k_i^2``), ``v = xdot - alpha`` in the
+    kinetic part (``|Mx v| <= |Mx|_F |v|``), ``theta_tilde = theta_hat - theta`` in the
+    adaptive part (``|theta_tilde_i| / Gamma_i``); plus ``ROUNDING |V2|`` for the sums and logs.
+    Near ``z = 0``, ``v = 0`` or ``theta_hat = theta`` the differences, not ``|V2|``, dominate.
+    """
+    scenario = trace.scenario
+    k = np.minimum(trace.ka, trace.kb)
+    barrier = np.sum(np.abs(trace.z) / k**2 * (np.abs(trace.x) + np.abs(trace.xd)), axis=1)
+    inertia = np.linalg.norm(scenario.robot.task_inertia(trace.q), axis=(-2, -1))
+    speed = np.sum(np.abs(trace.xdot) + np.abs(trace.alpha), axis=1)
+    kinetic = inertia * np.linalg.norm(trace.v, axis=1) * speed
+    theta = scenario.robot.theta
+    tilde = trace.theta_hat - theta
+    gamma = np.asarray(scenario.gains.Gamma)
+    adaptive = np.sum(np.abs(tilde) / gamma * (np.abs(trace.theta_hat) + theta), axis=1)
+    out: Array = ROUNDING * (np.abs(trace.V2) + barrier + kinetic + adaptive)
+    return out
+
+
 def _step_tolerance(trace: Trace) -> Array:
     """The error of each step's change of ``V2``: its local error's effect, and rounding.
 
-    ``SAFETY`` times the local error's effect on ``V2`` (``nan`` where undefined), plus
-    ``2 ROUNDING |V2|``: both ends of a difference of ``V2`` carry its rounding.
+    ``SAFETY`` times the local error's effect on ``V2`` (``nan`` where undefined), plus twice
+    :func:`v2_rounding`: both ends of a difference of ``V2`` carry its rounding.
     """
     y = np.ascontiguousarray(np.column_stack((trace.q, trace.qdot, trace.theta_hat)))
     tol = _kernel.v2_step_tolerance(
@@ -187,7 +210,7 @@ def _step_tolerance(trace: Trace) -> Array:
         *_kernel.pack(trace.scenario),
         np.ascontiguousarray(trace.local_error),
     )
-    out: Array = SAFETY * np.asarray(tol) + 2.0 * ROUNDING * np.abs(trace.V2)
+    out: Array = SAFETY * np.asarray(tol) + 2.0 * v2_rounding(trace)
     return out
 
 
@@ -399,7 +422,8 @@ def _flow_rates(
 
     Second-order differences with steps ``h`` and ``2h``; the error returned is ``|D(h) - D(2h)|``
     (three times the Richardson estimate of ``D(h)``'s truncation error) plus the rounding
-    ``ROUNDING |f| / h`` of differencing values of size ``|f|``. ``V1 = sum_i V1_i(xi_i)``
+    ``ROUNDING |f| / h`` of differencing values of size ``|f|`` (for ``V1`` also the rounding
+    it inherits from ``z``, which dominates near ``z = 0``). ``V1 = sum_i V1_i(xi_i)``
     is only C1 where ``z_i`` changes sign (its second derivative jumps from ``1/ka_i^2`` to
     ``1/kb_i^2``), so each ``V1_i`` uses the central stencil when ``z_i`` keeps its side over it,
     else a one-sided stencil that stays on one side. ``V2 - V1`` and ``alpha`` are C2 at
@@ -449,9 +473,21 @@ def _flow_rates(
     rates = {"V1": fine, "V2": fine + rest_fine, "alpha": alpha_fine}
     noise = ROUNDING / step
     alpha_0 = np.column_stack((rows[0]["alpha1"], rows[0]["alpha2"]))
+    # V1 ~ z^2 / 2k^2 inherits the rounding of z = x - xd, ROUNDING (|x| + |xd|), times
+    # dV1/dz ~ |z| / k^2: near z = 0 that, not ROUNDING |V1|, is V1's own rounding.
+    centre = rows[0]
+    inherited = sum(
+        np.abs(centre["z" + a])
+        / np.minimum(centre["ka" + a], centre["kb" + a]) ** 2
+        * (np.abs(centre["x" + a]) + np.abs(centre["xd" + a]))
+        for a in ("1", "2")
+    )
+    v1_noise = noise * (np.abs(centre["V1"]) + inherited)
     errors = {
-        "V1": np.abs(fine - coarse) + noise * np.abs(rows[0]["V1"]),
-        "V2": np.abs(fine + rest_fine - coarse - rest_coarse) + noise * np.abs(rows[0]["V2"]),
+        "V1": np.abs(fine - coarse) + v1_noise,
+        "V2": np.abs(fine + rest_fine - coarse - rest_coarse)
+        + noise * np.abs(centre["V2"])
+        + v1_noise,
         "alpha": np.abs(alpha_fine - alpha_coarse) + noise * np.abs(alpha_0),
     }
     return rates, errors

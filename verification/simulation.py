@@ -224,7 +224,7 @@ def simulate(
         if method != "fast" and not compiled_rhs
         else _kernel_signals(scenario, t, y)
     )
-    local_error = np.maximum(local_error, _kink_error(scenario, t, y, signals["z"]))
+    local_error = np.maximum(local_error, _kink_error(scenario, t, y, signals))
     last_xi = float(np.max(np.abs(signals["xi"][-1])))
     if outcome is Outcome.DIVERGED and last_xi >= 1.0 - barrier_tolerance:
         outcome = Outcome.BARRIER_REACHED
@@ -266,38 +266,39 @@ def _committed_error(estimate: Array, y: Array, rtol: float, atol: float) -> Arr
     return out
 
 
-def _kink_error(scenario: Scenario, t: Array, y: Array, z: Array) -> Array:
+def _kink_error(scenario: Scenario, t: Array, y: Array, signals: dict[str, Array]) -> Array:
     """A bound of the local error of each step on which some ``z_i`` changes sign.
 
     The closed loop is only Lipschitz at ``z_i = 0``: ``k`` switches between ``k_a`` and ``k_b``
-    there, so the slope of ``g`` (31) jumps, and with it the slope of the vector field ``F``
-    along the solution. An embedded error estimate assumes a smooth ``F`` and can miss such a
-    step's error by orders of magnitude (measured: 70 times on paper-static). Any quadrature
-    that is exact for linear integrands errs on a step of length ``h`` over a slope jump ``J``
-    by at most ``J h^2 / 2`` (the integrand leaves the best line by at most ``J h / 4``);
-    ``J`` is taken as the difference of the slopes of ``F`` on the neighbouring steps plus the
-    slope across the step itself, so that a missing neighbour (first or last step) errs on the
-    large side. Zero on every other step.
+    there, so the slope of ``g_i ~ -z_i / k^2`` (31) jumps by ``|1/k_a^2 - 1/k_b^2|``, and with
+    it the rate of ``qddot = M^-1 J^T f`` by ``J_i = |M^-1 J^T e_i| |1/k_a,i^2 - 1/k_b,i^2|
+    |z_dot_i|`` (``alpha`` (20) is C1 there, ``alpha_dot`` and ``psi`` smooth, so ``g`` is the
+    only kink). An embedded error estimate assumes a smooth field and can miss such a step's
+    error by orders of magnitude (measured: 70 times on paper-static). Integrating a rate whose
+    slope jumps by ``J`` over a step of length ``h``, any quadrature exact for linear integrands
+    errs by at most ``J h^2 / 2`` (the integrand leaves the best line by at most ``J h / 4``);
+    the positions integrate that error once more, ``J h^3 / 2``. Zero on every other step.
     """
     out = np.zeros_like(y)
+    z = signals["z"]
     crossing = np.flatnonzero(np.any(np.sign(z[1:]) != np.sign(z[:-1]), axis=1))
     if not crossing.size:
         return out
-    packed = _kernel.pack(scenario)
-
-    def field(k: int) -> Array:
-        dy = np.zeros(y.shape[1])
-        _kernel.rhs(float(t[k]), np.ascontiguousarray(y[k]), *packed, dy)
-        return dy
-
-    last = len(t) - 1
-    for k in map(int, crossing):
-        h = t[k + 1] - t[k]
-        here, there = field(k), field(k + 1)
-        before = (here - field(k - 1)) / (t[k] - t[k - 1]) if k >= 1 else 0.0
-        after = (field(k + 2) - there) / (t[k + 2] - t[k + 1]) if k + 2 <= last else 0.0
-        jump = np.abs(after - before) + np.abs(there - here) / h
-        out[k + 1] = jump * h**2 / 2
+    robot = scenario.robot
+    at = crossing  # the state at the start of each crossing step
+    q = y[at, 0:2]
+    reference, _ = scenario.signals_at(t[at])
+    z_dot = np.abs(signals["xdot"][at] - reference.xd_dot)
+    ka, kb = signals["ka"][at], signals["kb"][at]
+    slope_jump = np.abs(1.0 / ka**2 - 1.0 / kb**2) * z_dot
+    jac = robot.jacobian(q)
+    mass = robot.mass_matrix(q)
+    response = np.abs(np.linalg.solve(mass, np.swapaxes(jac, -1, -2)))  # |M^-1 J^T|
+    changes = np.sign(z[at + 1]) != np.sign(z[at])
+    jump = np.einsum("kij,kj->ki", response, np.where(changes, slope_jump, 0.0))
+    h = (t[at + 1] - t[at])[:, None]
+    out[at + 1, 2:4] = jump * h**2 / 2
+    out[at + 1, 0:2] = jump * h**3 / 2
     return out
 
 

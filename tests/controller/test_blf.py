@@ -81,11 +81,35 @@ def test_alpha_z_derivative_by_finite_differences(rng: np.random.Generator) -> N
     assert_allclose(blf.stabilising_function_dz(z, limits, GAINS), fd, rtol=1e-6, atol=1e-6)
 
 
-def test_inequality_21_holds(rng: np.random.Generator) -> None:
-    limits = random_limits(rng, 1000)
-    z = rng.normal(size=(1000, 2))
-    k_dot_over_k = np.where(z > 0, limits.k_b_dot / limits.k_b, limits.k_a_dot / limits.k_a)
-    assert np.all(blf.damping_rate(limits, GAINS.lam) + k_dot_over_k >= 0)
+@pytest.mark.parametrize("make", [paper_static, paper_dynamic], ids=["static", "dynamic"])
+def test_inequality_21_makes_v1_fall_by_rho_when_v_is_zero(make, rng: np.random.Generator) -> None:
+    """(19)-(22) with ``v = 0``: moving with ``xdot = alpha``, ``V1`` falls at least by ``rho``.
+
+    ``V1_dot`` is taken by central differences of ``V1`` (11) along ``(t, x) -> (t + h, x + h
+    alpha)``, not from any formula of the proof; (21) is what makes the ``-z S`` term of (20)
+    outweigh ``z k_dot / k``, so the bound fails if the damping rate is wrong.
+    """
+    scenario = make(law="sign-corrected")
+    gains = scenario.gains
+    t = rng.uniform(0, scenario.horizon, 400)
+    reference, constraint = scenario.signals_at(t)
+    limits = blf.barrier_limits(constraint, reference)
+    fraction = rng.uniform(-0.9, 0.9, (400, 2))
+    z = np.where(fraction > 0, fraction * limits.k_b, fraction * limits.k_a)
+    x = reference.xd + z
+
+    def v1_at(time: np.ndarray, position: np.ndarray) -> np.ndarray:
+        ref, con = scenario.signals_at(time)
+        return blf.barrier_energy(position - ref.xd, blf.barrier_limits(con, ref))
+
+    alpha = blf.stabilising_function(z, limits, reference.xd_dot, gains)
+    h = 1e-6
+    v1_dot = (v1_at(t + h, x + h * alpha) - v1_at(t - h, x - h * alpha)) / (2 * h)
+    xi = blf.barrier_variable(z, limits)
+    rho = np.sum(np.asarray(gains.Kz) * xi**4 / (1 - xi**2), axis=1)
+    # Central differences err by O(h^2) and by rounding ~1e-16 V1 / h, far below 1e-6.
+    assert np.all(v1_dot <= -rho + 1e-6), np.max(v1_dot + rho)
+    assert np.any(v1_dot < -rho - 1e-3), "the damping term should make V1 fall faster than rho"
 
 
 @pytest.mark.parametrize("make", [paper_static, paper_dynamic], ids=["static", "dynamic"])
@@ -116,15 +140,23 @@ def test_alpha_dot_matches_numerical_time_derivative_along_a_trajectory(make) ->
     assert_allclose(signals.alpha_dot, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
 
 
-def test_coupling_cancels_the_cross_term_of_eq_22(rng: np.random.Generator) -> None:
-    """``v^T g`` equals minus the second sum of eq. (22), so it cancels it in eq. (32)."""
+def test_coupling_is_minus_the_gradient_of_v1(rng: np.random.Generator) -> None:
+    """``g_i = -dV1/dz_i`` (31), so ``v^T g`` cancels the cross term of (22) in (32).
+
+    The gradient is taken by central differences of ``V1`` (11), on each side of ``z = 0``.
+    """
     limits = random_limits(rng, 100)
     fraction = rng.uniform(-0.99, 0.99, (100, 2))
     z = np.where(fraction > 0, fraction * limits.k_b, fraction * limits.k_a)
-    v = rng.normal(size=(100, 2))
-    xi_a, xi_b = z / limits.k_a, z / limits.k_b
-    p = blf.indicator(z)
-    cross = p * xi_b * v / (limits.k_b * (1 - xi_b**2)) + (1 - p) * xi_a * v / (
-        limits.k_a * (1 - xi_a**2)
-    )
-    assert_allclose(blf.coupling(z, limits) * v, -cross, rtol=1e-12)
+    h = 1e-6 * np.minimum(limits.k_a, limits.k_b)
+    gradient = np.empty_like(z)
+    for axis in (0, 1):
+        step = np.zeros_like(z)
+        step[:, axis] = h[:, axis]
+        gradient[:, axis] = (
+            blf.barrier_energy(z + step, limits) - blf.barrier_energy(z - step, limits)
+        ) / (2 * h[:, axis])
+    # Truncation, O(h^2) times the third derivative of V1, is ~1e-7 relative here; rounding
+    # is ~10 ulps of V1 over the step 2h.
+    rounding = 1e-15 * blf.barrier_energy(z, limits)[:, None] / h
+    assert_allclose(blf.coupling(z, limits), -gradient, rtol=1e-5, atol=float(rounding.max()))

@@ -17,6 +17,7 @@ import baseline
 def test_baseline_field_equals_the_controller_field(rng: np.random.Generator) -> None:
     scenario = paper_static()
     assert_allclose(baseline.initial_state(), initial_state(scenario), atol=1e-15)
+    compared = 0
     for _ in range(50):
         t = rng.uniform(0, 30)
         state = initial_state(scenario) + np.concatenate(
@@ -26,3 +27,5 @@ def test_baseline_field_equals_the_controller_field(rng: np.random.Generator) ->
         if np.isnan(expected).any():
             continue
         assert_allclose(baseline.rhs(t, state), expected, rtol=1e-10, atol=1e-10)
+        compared += 1
+    assert compared >= 25, f"only {compared} of 50 states were inside the barrier's domain"

@@ -14,6 +14,7 @@ from controller import (
     Lissajous,
     Robot,
     Scenario,
+    StaticBox,
     paper_dynamic,
     paper_static,
 )
@@ -83,18 +84,94 @@ WELL_CONDITIONED = [
 ]
 
 
+def restarted(trace: Trace, k: int, **changes: float) -> Scenario:
+    """The closed loop restarted from its state at step ``k``: the circle's phase advanced by
+    ``rate t_k`` (the box and the limits (41) depend on time through ``xd`` alone), the
+    end-effector where it was, plus ``changes`` to position, velocity or estimate."""
+    scenario = trace.scenario
+    reference = scenario.reference
+    assert isinstance(reference, Circle) and isinstance(
+        scenario.constraint, StaticBox | EllipseConstraint
+    )
+    shifted = Circle(
+        reference.radius,
+        reference.rate,
+        reference.phase + reference.rate * trace.t[k],
+        reference.center,
+    )
+    x, xdot, estimate = trace.x[k].copy(), trace.xdot[k].copy(), trace.theta_hat[k].copy()
+    x[0] += changes.get("x1", 0.0)
+    x[1] += changes.get("x2", 0.0)
+    xdot[0] += changes.get("v1", 0.0)
+    xdot[1] += changes.get("v2", 0.0)
+    estimate[0] += changes.get("m1", 0.0)
+    estimate[1] += changes.get("m2", 0.0)
+    return scenario.replace(
+        reference=shifted,
+        initial_position=(float(x[0]), float(x[1])),
+        initial_velocity=(float(xdot[0]), float(xdot[1])),
+        theta_hat0=(float(estimate[0]), float(estimate[1])),
+        elbow=1 if trace.q[k, 1] > 0 else -1,
+        horizon=float(scenario.horizon - trace.t[k]),
+    )
+
+
+def global_error_bound(trace: Trace) -> float:
+    """A bound, in m, of the end-effector error the fast path's local errors can add up to.
+
+    A one-step method's global error is at most the sum over steps of each local error times
+    the closed loop's amplification of a perturbation from that step to the end. The
+    amplification is measured: the loop restarted from its state at a quarter, half and
+    three quarters of the horizon and at 0, nudged by 1e-9 in each position (m), velocity (m/s)
+    and estimate (kg); the largest later deviation per unit nudge, for each kind, is ``A``.
+    The local errors of each step (``Trace.local_error``, in joint space) are carried into
+    task space by ``|J| <= l1 + l2`` (and ``|J_dot| <= (l1 + l2) |qdot|`` for the velocity).
+    """
+    scenario = trace.scenario
+    nudge = 1e-9
+    gains = {"x": 0.0, "v": 0.0, "m": 0.0}
+    for k in np.searchsorted(trace.t, np.array([0.0, 0.25, 0.5, 0.75]) * scenario.horizon):
+        base = simulate(restarted(trace, int(k)), rtol=1e-12, atol=1e-14)
+        for kind in gains:
+            for axis in ("1", "2"):
+                nudged = simulate(
+                    restarted(trace, int(k), **{kind + axis: nudge}), rtol=1e-12, atol=1e-14
+                )
+                gains[kind] = max(gains[kind], position_deviation(base, nudged) / nudge)
+    reach = scenario.robot.l1 + scenario.robot.l2
+    error = trace.local_error
+    dq = np.max(error[:, 0:2], axis=1)
+    dqdot = np.max(error[:, 2:4], axis=1)
+    speed = np.max(np.abs(trace.qdot), axis=1)
+    dtheta = np.max(error[:, 4:6], axis=1)
+    per_step = (
+        gains["x"] * reach * dq + gains["v"] * reach * (dqdot + speed * dq) + gains["m"] * dtheta
+    )
+    return float(np.sum(per_step))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "law"), WELL_CONDITIONED)
-def test_fast_path_default_tolerance_within_2e_5_m_of_tight_radau(name: str, law: str) -> None:
+def test_fast_path_default_tolerance_within_its_derived_global_error_bound(
+    name: str, law: str
+) -> None:
+    """At rtol = 1e-8 the fast path stays within what its own local errors can add up to.
+
+    The bound is derived (:func:`global_error_bound`), not a measured value plus a margin, so
+    neither rounding nor an algebraically equal rewrite of the kernel decides the test; it is
+    loose (it adds worst cases), and ``nox -s accuracy`` prints the deviation itself.
+    """
     scenario = PAPER[name](law=law)
-    assert position_deviation(simulate(scenario), tight_radau(scenario)) < 2e-5
+    trace = simulate(scenario)
+    deviation = position_deviation(trace, tight_radau(scenario))
+    assert deviation <= global_error_bound(trace)
 
 
 @pytest.mark.slow
 def test_paper_static_under_the_printed_law_is_ill_conditioned() -> None:
     """Under (28) as printed, a 1e-9 m change of x(0) grows more than 1000-fold by t = 30 s
-    (measured: 3.5e3), so no integrator at rtol = 1e-8 stays within 2e-5 m of the exact
-    solution; at rtol = 1e-10 the fast path does (measured: 4e-6 m)."""
+    (``nox -s accuracy`` prints the factor), so no integrator at rtol = 1e-8 follows that run
+    to the micrometre; at rtol = 1e-10 the fast path stays within 2e-5 m of tight Radau."""
     scenario = paper_static()
     base = simulate(scenario, rtol=1e-12, atol=1e-14)
     nudged = simulate(scenario.replace(initial_position=(1e-9, 0.0)), rtol=1e-12, atol=1e-14)
