@@ -158,10 +158,19 @@ def _numbers(value: object, path: str) -> list[tuple[str, float]]:
     return []
 
 
+#: Largest magnitude of any number in a scenario: far beyond any physical value here (metres,
+#: kilograms, seconds, gains), and small enough that squares and products cannot overflow.
+MAGNITUDE = 1e6
+
+
 def _check_values(s: Scenario) -> None:
     for name, number in _numbers(s, "scenario"):
         if not math.isfinite(number):
             raise ScenarioError("finite values", f"{name} = {number}")
+        if abs(number) > MAGNITUDE:
+            raise ScenarioError(
+                "finite values", f"|{name}| = {abs(number):g} exceeds {MAGNITUDE:g}"
+            )
     positive = {
         "robot.m1": s.robot.m1,
         "robot.m2": s.robot.m2,

@@ -65,6 +65,7 @@ def test_overrides_are_checked_again() -> None:
         ({"initial_velocity": (0.0, math.inf)}, "finite", "scenario.initial_velocity[1] = inf"),
         ({"reference": Circle(rate=math.inf)}, "finite", "scenario.reference.rate = inf"),
         ({"law": "nope"}, "adaptation law", "'nope'"),
+        ({"robot": Robot(l1=1e300)}, "finite values", "|scenario.robot.l1| = 1e+300 exceeds 1e+06"),
         ({"elbow": 0}, "elbow", "got 0"),
     ],
 )
