@@ -1,7 +1,7 @@
 """Benchmark: median wall time per simulation of the paper's static scenario (30 s, rtol = 1e-8).
 
 Prints the fast path (whole ``simulate`` call, and the compiled integrator alone), the reference
-path (``solve_ivp`` DOP853 on ``controller``) and the numpy + ``solve_ivp`` baseline of
+path (scipy's DOP853 on ``controller``) and the numpy + ``solve_ivp`` baseline of
 ``baseline.py``, then the ratios, all measured in this one run; then the examples per second of
 the property search. Run with ``nox -s bench``.
 """
@@ -57,7 +57,7 @@ def main() -> None:
             lambda: simulate(scenario, rtol=1e-8), args.fast_repeats
         ),
         "fast path, compiled integrator only": median_seconds(kernel_only, args.fast_repeats),
-        "reference path, solve_ivp DOP853": median_seconds(
+        "reference path, DOP853 on controller/": median_seconds(
             lambda: simulate(scenario, rtol=1e-8, method="DOP853"), args.slow_repeats
         ),
         "baseline, numpy + solve_ivp RK45": median_seconds(
@@ -71,7 +71,7 @@ def main() -> None:
     print(f"  baseline / fast path (simulate)        {base / fast:10.1f} x  (target >= 100 x)")
     kernel = rows["fast path, compiled integrator only"]
     print(f"  baseline / fast path (integrator)      {base / kernel:10.1f} x")
-    ref = rows["reference path, solve_ivp DOP853"]
+    ref = rows["reference path, DOP853 on controller/"]
     print(f"  reference / fast path (simulate)       {ref / fast:10.1f} x")
     print(f"  fast path per simulation               {fast * 1e3:10.2f} ms (target < 15 ms)")
     throughput(args.examples)
@@ -91,11 +91,11 @@ def throughput(examples: int) -> None:
             names=names,
             shrink=False,
         )
-    failed = [n for n, r in summary.properties.items() if r.status != "holds"]
+    failed = [n for n, r in summary.properties.items() if r.status not in ("holds", "not testable")]
     print(
         f"search around paper-static (30-s horizons, law sign-corrected, {len(names)} properties):"
         f" {summary.examples} examples in {summary.seconds:.1f} s = "
-        f"{summary.examples / summary.seconds:.1f} examples/s (target >= 30)"
+        f"{summary.examples / summary.seconds:.1f} distinct examples/s (target >= 30)"
         + (f"; failing: {failed}" if failed else "")
     )
 

@@ -277,9 +277,8 @@ def write_claims(check_folder: Path, out: Path) -> Path:
                 cells.append("not checked")
                 continue
             margin = entry.get("min_margin")
-            text = f"**{entry['status']}**" + (
-                f" (min margin {margin:.3g})" if isinstance(margin, int | float) else ""
-            )
+            judged = isinstance(margin, int | float) and entry["status"] != "not testable"
+            text = f"**{entry['status']}**" + (f" (min margin {margin:.3g})" if judged else "")
             if isinstance(entry.get("json"), str):
                 when = f" at t = {entry['time']:.4g} s" if entry.get("time") is not None else ""
                 text += f": [counterexample]({_link(folder, entry['json'], out)}){when}"
