@@ -5,8 +5,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 from hypothesis import given
 
+import verification.mutants  # noqa: F401  (registers the mutant laws)
 from controller import Gains, paper_dynamic, paper_static
 from verification._files import write_atomic
 from verification.counterexample import confirm, scenario_from_json, scenario_to_json
@@ -72,3 +74,27 @@ def test_an_unresolvable_approach_is_its_own_label_for_barrier_and_constraint_on
     for name in ("region", "lyapunov", "bounded"):
         other, _ = confirm(scenario, name)
         assert other.outcome != "unresolvable", (name, other)
+
+
+def test_state_properties_are_rechecked_with_another_step_not_the_same_differences() -> None:
+    """Re-running the identical finite differences would confirm any artifact."""
+    from verification import properties
+    from verification.counterexample import STATE_RECHECK
+    from verification.properties import SampledStates
+
+    assert STATE_RECHECK["alpha_c1"][1] != properties.C1_OFFSET
+    assert STATE_RECHECK["proof_steps"][1] != properties.FD_STEP
+    scenario = paper_static(law="mutant-damping-one-sided")
+    t = np.array([1.0, 7.0])
+    x = scenario.signals_at(t)[0].xd + np.array([[0.001, 0.0], [0.0, -0.001]])
+    q = scenario.robot.inverse_kinematics(x, 1)
+    states = SampledStates(t, np.column_stack((q, np.zeros((2, 2)), np.ones((2, 2)))))
+    found, _ = confirm(scenario, "alpha_c1", states)
+    assert found.confirmed and "offset 0.0001" in found.method
+
+
+def test_a_horizon_shorter_than_the_step_floor_completes() -> None:
+    from verification import simulate
+
+    trace = simulate(paper_static(horizon=1e-15))
+    assert trace.status.completed and trace.t[-1] == 1e-15
