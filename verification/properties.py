@@ -174,18 +174,31 @@ def _ended_early(trace: Trace) -> bool:
     return not trace.status.completed
 
 
+def position_size(scenario: Scenario, xd: Array) -> Array:
+    """The size of the terms ``z = x - xd`` is computed from, per axis: its rounding scale.
+
+    ``x = base + l1 c1 + l2 c12`` (forward kinematics) is a sum of terms of size
+    ``|base_i| + l1 + l2``, so its rounding is ``ROUNDING`` of that, not of ``|x|``, which may be 0.
+    """
+    robot = scenario.robot
+    out: Array = np.abs(np.asarray(robot.base)) + robot.l1 + robot.l2 + np.abs(xd)
+    return out
+
+
 def v2_rounding(trace: Trace) -> Array:
     """The rounding error of ``V2`` at every step, propagated through the subtractions.
 
     Each part of ``V2`` is formed from a difference whose inputs carry ``ROUNDING`` of their
-    size: ``z = x - xd`` in ``V1`` (``dV1/dz_i ~ |z_i| / k_i^2``), ``v = xdot - alpha`` in the
-    kinetic part (``|Mx v| <= |Mx|_F |v|``), ``theta_tilde = theta_hat - theta`` in the
-    adaptive part (``|theta_tilde_i| / Gamma_i``); plus ``ROUNDING |V2|`` for the sums and logs.
+    size: ``z = x - xd`` in ``V1`` (``dV1/dz_i ~ |z_i| / k_i^2``, :func:`position_size`),
+    ``v = xdot - alpha`` in the kinetic part (``|Mx v| <= |Mx|_F |v|``), ``theta_tilde =
+    theta_hat - theta`` in the adaptive part (``|theta_tilde_i| / Gamma_i``); plus
+    ``ROUNDING |V2|`` for the sums and logs.
     Near ``z = 0``, ``v = 0`` or ``theta_hat = theta`` the differences, not ``|V2|``, dominate.
     """
     scenario = trace.scenario
     k = np.minimum(trace.ka, trace.kb)
-    barrier = np.sum(np.abs(trace.z) / k**2 * (np.abs(trace.x) + np.abs(trace.xd)), axis=1)
+    size = position_size(scenario, trace.xd)
+    barrier = np.sum(np.abs(trace.z) / k**2 * size, axis=1)
     inertia = np.linalg.norm(scenario.robot.task_inertia(trace.q), axis=(-2, -1))
     speed = np.sum(np.abs(trace.xdot) + np.abs(trace.alpha), axis=1)
     kinetic = inertia * np.linalg.norm(trace.v, axis=1) * speed
@@ -473,14 +486,16 @@ def _flow_rates(
     rates = {"V1": fine, "V2": fine + rest_fine, "alpha": alpha_fine}
     noise = ROUNDING / step
     alpha_0 = np.column_stack((rows[0]["alpha1"], rows[0]["alpha2"]))
-    # V1 ~ z^2 / 2k^2 inherits the rounding of z = x - xd, ROUNDING (|x| + |xd|), times
-    # dV1/dz ~ |z| / k^2: near z = 0 that, not ROUNDING |V1|, is V1's own rounding.
+    # V1 ~ z^2 / 2k^2 inherits the rounding of z = x - xd, ROUNDING position_size, times
+    # dV1/dz ~ |z| / k^2 at each point of the stencil: near z = 0 that, not ROUNDING |V1|, is
+    # V1's own rounding (at the centre z may be 0 while the points around it are not).
     centre = rows[0]
+    size = position_size(scenario, np.column_stack((centre["xd1"], centre["xd2"])))
     inherited = sum(
-        np.abs(centre["z" + a])
+        np.max([np.abs(rows[k]["z" + a]) for k in offsets], axis=0)
         / np.minimum(centre["ka" + a], centre["kb" + a]) ** 2
-        * (np.abs(centre["x" + a]) + np.abs(centre["xd" + a]))
-        for a in ("1", "2")
+        * size[:, i]
+        for i, a in enumerate(("1", "2"))
     )
     v1_noise = noise * (np.abs(centre["V1"]) + inherited)
     errors = {
@@ -522,12 +537,10 @@ def _proof_checks(
     checks: dict[str, tuple[Array, Array, Array]] = {}
 
     eq19 = np.sum(weight * (xdot - reference.xd_dot - z * k_dot / k), axis=1)
-    # z = x - xd carries a rounding error ~ ROUNDING (|x| + |xd|), which (19) and (22) divide by
+    # z = x - xd carries a rounding error ~ ROUNDING position_size, which (19) and (22) divide by
     # k^2: near z = 0 that, not the finite differences, sets what can be told apart from zero.
     speeds = np.abs(xdot) + np.abs(reference.xd_dot) + np.abs(z * k_dot / k)
-    floor = np.sum(
-        ROUNDING * (np.abs(z + reference.xd) + np.abs(reference.xd)) / k**2 * speeds, axis=1
-    )
+    floor = np.sum(ROUNDING * position_size(scenario, reference.xd) / k**2 * speeds, axis=1)
     checks["(19)"] = (np.abs(v1_dot - eq19), np.abs(v1_dot) + np.abs(eq19), e1 + floor)
     # (21) as the controller uses it: with alpha of (20) as run, each axis' share of V1_dot
     # without v, w (alpha - xd_dot - z k_dot / k) + kz xi^4 / (1 - xi^2), equals
@@ -536,10 +549,10 @@ def _proof_checks(
     size = np.abs(weight) * (np.abs(alpha) + np.abs(reference.xd_dot) + np.abs(z * k_dot / k))
     size += kz * xi**4 / (1 - xi**2)
     # Rounding: alpha carries ~ROUNDING |xd_dot| (alpha ~ xd_dot near z = 0), and z = x - xd
-    # carries ROUNDING (|x| + |xd|), which the weight divides by k^2 as in (19).
+    # carries ROUNDING position_size, which the weight divides by k^2 as in (19).
     rounding = ROUNDING * (
         np.abs(weight) * (np.abs(alpha) + np.abs(reference.xd_dot))
-        + (np.abs(z + reference.xd) + np.abs(reference.xd))
+        + position_size(scenario, reference.xd)
         / k**2
         * (np.abs(alpha - reference.xd_dot) + np.abs(z * k_dot / k))
     )
