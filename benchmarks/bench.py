@@ -96,7 +96,7 @@ def throughput(examples: int) -> None:
         f"search around paper-static (30-s horizons, law sign-corrected, {len(names)} properties):"
         f" {summary.examples} examples in {summary.seconds:.1f} s = "
         f"{summary.examples / summary.seconds:.1f} distinct examples/s (target >= 30)"
-        + (f"; failing: {failed}" if failed else "")
+        + (f"; not holding: {others}" if others else "")
     )
 
 
