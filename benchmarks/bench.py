@@ -91,7 +91,11 @@ def throughput(examples: int) -> None:
             names=names,
             shrink=False,
         )
-    failed = [n for n, r in summary.properties.items() if r.status not in ("holds", "not testable")]
+    others = {
+        n: r.status
+        for n, r in summary.properties.items()
+        if r.status not in ("holds", "not testable")
+    }
     print(
         f"search around paper-static (30-s horizons, law sign-corrected, {len(names)} properties):"
         f" {summary.examples} examples in {summary.seconds:.1f} s = "
