@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -74,6 +75,13 @@ def main() -> None:
     ref = rows["reference path, DOP853 on controller/"]
     print(f"  reference / fast path (simulate)       {ref / fast:10.1f} x")
     print(f"  fast path per simulation               {fast * 1e3:10.2f} ms (target < 15 ms)")
+    startup = median_seconds(
+        lambda: subprocess.run(
+            [sys.executable, "-m", "verification", "laws"], check=True, capture_output=True
+        ),
+        5,
+    )
+    print(f"  command line start-up (laws)           {startup * 1e3:10.2f} ms (target < 1 s)")
     throughput(args.examples)
 
 

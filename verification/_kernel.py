@@ -15,6 +15,23 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller import LAWS, BreathingBox, Circle, EllipseConstraint, Lissajous, Scenario, StaticBox
+from verification._catalog import (
+    ADAPTATION_FROZEN,
+    ALPHA_DOT_DROPPED,
+    ALPHA_DOT_TERM,
+    BARRIER_SIDE,
+    COUPLING_DROPPED,
+    COUPLING_SIGN,
+    CUBIC_SIGN,
+    DAMPING_DROPPED,
+    DAMPING_LAMBDA_ONLY,
+    DAMPING_ONE_SIDED,
+    DAMPING_RATE_SIGN,
+    FEEDFORWARD_DROPPED,
+    KV_SIGN,
+    REGRESSOR_CORIOLIS,
+    REGRESSOR_SWAP,
+)
 
 Array = NDArray[np.float64]
 
@@ -80,13 +97,6 @@ def _ellipse_limit(
     root = math.sqrt(s)
     return a * root, a * sd / (2.0 * root), a * (sdd / (2.0 * root) - sd * sd / (4.0 * s * root))
 
-
-# Deliberate defects of the controller, understood by this kernel only (see verification.mutants).
-NO_MUTATION = 0
-COUPLING_SIGN, COUPLING_DROPPED, BARRIER_SIDE, DAMPING_DROPPED = 1, 2, 3, 4
-ALPHA_DOT_DROPPED, ALPHA_DOT_TERM, REGRESSOR_CORIOLIS, REGRESSOR_SWAP = 5, 6, 7, 8
-KV_SIGN, CUBIC_SIGN, FEEDFORWARD_DROPPED, ADAPTATION_FROZEN = 9, 10, 11, 12
-DAMPING_ONE_SIDED, DAMPING_RATE_SIGN, DAMPING_LAMBDA_ONLY = 14, 15, 16
 
 #: Columns of the signal rows written by :func:`signals_along`.
 SIGNALS = (

@@ -19,18 +19,22 @@ import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
 from controller import LAWS, Scenario, ScenarioError, paper_dynamic, paper_static
-from verification import mutants, properties
+from verification import _catalog as properties
+from verification import mutants
+from verification._catalog import ATOL_RANGE, RTOL_RANGE, STATUSES, check_tolerances
 from verification._files import FolderBusy, check_writable, exclusive, write_atomic
-from verification.counterexample import check_faithful, confirm, scenario_from_json
-from verification.properties import SampledStates
-from verification.report import write_claims, write_report
-from verification.search import STATUSES, CheckSummary, run_check
-from verification.simulation import ATOL_RANGE, RTOL_RANGE, check_tolerances, simulate
+
+if TYPE_CHECKING:
+    from verification.properties import SampledStates
+    from verification.search import CheckSummary
+
+# The compiled kernel, scipy, Hypothesis, rerun and matplotlib load inside the commands that
+# use them (a listing or --help needs none of them).
 
 EXIT_CODES = {
     0: "every checked property holds, or the command succeeded",
@@ -55,6 +59,13 @@ MUTANT_PROPERTIES = tuple(p for p in properties.PROPERTIES if p != "region")
 
 class _UsageError(Exception):
     pass
+
+
+def run_check(*args: Any, **kwargs: Any) -> CheckSummary:
+    """:func:`verification.search.run_check`, loaded (with Hypothesis) on first use."""
+    from verification.search import run_check as search
+
+    return search(*args, **kwargs)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -103,6 +114,9 @@ def _writable(folder: Path) -> Path:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    from verification.report import write_report
+    from verification.simulation import simulate
+
     scenarios = {name: SCENARIOS[name][0](law=args.law) for name in args.scenario or SCENARIOS}
     _writable(Path(args.out))
     traces = {}
@@ -236,6 +250,9 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
 
 def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
     """A counterexample JSON file, checked field by field; every defect is a usage error."""
+    from verification.counterexample import scenario_from_json
+    from verification.properties import SampledStates
+
     try:
         record = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as error:
@@ -273,6 +290,10 @@ def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | 
 
 
 def _replay(args: argparse.Namespace) -> int:
+    from verification import properties as checks
+    from verification.counterexample import check_faithful, confirm
+    from verification.simulation import simulate
+
     path = Path(args.file)
     record, scenario, states = _load_record(path)
     name = record["property"]
@@ -283,9 +304,9 @@ def _replay(args: argparse.Namespace) -> int:
         if recording is None or not recording.is_file():
             raise _UsageError(f"no recording beside {path} (looked for {recording})")
     if states is not None:
-        verdict = properties.check_states(scenario, states, (name,))[name]
+        verdict = checks.check_states(scenario, states, (name,))[name]
     else:
-        verdict = properties.check_trace(simulate(scenario), (name,))[name]
+        verdict = checks.check_trace(simulate(scenario), (name,))[name]
     print(
         f"{name}: {verdict.status} on the fast path "
         f"(margin {verdict.margin:.4g}, t = {verdict.time:.6g})"
@@ -353,6 +374,8 @@ def _mutants(args: argparse.Namespace) -> int:
 
 
 def _claims(args: argparse.Namespace) -> int:
+    from verification.report import write_claims
+
     try:
         path = write_claims(Path(args.folder), Path(args.out))
     except (OSError, ValueError) as error:

@@ -37,6 +37,7 @@ from controller import (
     StaticBox,
 )
 from verification import properties
+from verification._catalog import OUTCOMES as OUTCOMES
 from verification.properties import SampledStates, Verdict
 from verification.simulation import Outcome, Trace, simulate
 
@@ -110,16 +111,6 @@ def scenario_from_json(data: dict[str, Any]) -> Scenario:
 
 def _tuples(entry: dict[str, Any]) -> dict[str, Any]:
     return {k: tuple(v) if isinstance(v, list) else v for k, v in entry.items()}
-
-
-#: Outcomes of a re-check, and what each means.
-OUTCOMES = {
-    "confirmed": "the independent re-check violates the property too",
-    "spurious": "the independent re-check does not violate it: a numerical artifact",
-    "unresolvable": "barrier or constraint only: the re-check stopped at the barrier while the "
-    "proof's premise still held; neither a crossing nor an artifact can be shown",
-    "inconclusive": "the re-check ended early for a reason that says nothing about the property",
-}
 
 
 @dataclass(frozen=True)

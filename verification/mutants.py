@@ -2,7 +2,7 @@
 
 Each mutant is one defect planted in the ``sign-corrected`` controller (the one that satisfies
 the proof), registered as a law named ``mutant-<name>`` so that scenarios, ``check`` and
-``replay`` accept it. Only the fast path implements them (``verification/_kernel.py``).
+``replay`` accept it. Only the fast path implements them (``verification/codes.py``).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from controller import LAWS, AdaptationLaw
-from verification import _kernel
+from verification import _catalog as codes
 
 
 @dataclass(frozen=True)
@@ -28,39 +28,37 @@ class Mutant:
 
 
 MUTANTS: tuple[Mutant, ...] = (
-    Mutant("coupling-sign", _kernel.COUPLING_SIGN, "g of (31) with the wrong sign"),
-    Mutant("coupling-dropped", _kernel.COUPLING_DROPPED, "g of (31) left out of f (29)"),
+    Mutant("coupling-sign", codes.COUPLING_SIGN, "g of (31) with the wrong sign"),
+    Mutant("coupling-dropped", codes.COUPLING_DROPPED, "g of (31) left out of f (29)"),
     Mutant(
-        "barrier-side", _kernel.BARRIER_SIDE, "k_a used for z > 0 and k_b for z <= 0 in (20), (31)"
+        "barrier-side", codes.BARRIER_SIDE, "k_a used for z > 0 and k_b for z <= 0 in (20), (31)"
     ),
-    Mutant("damping-dropped", _kernel.DAMPING_DROPPED, "the -z sqrt(...) term of (20) left out"),
+    Mutant("damping-dropped", codes.DAMPING_DROPPED, "the -z sqrt(...) term of (20) left out"),
     Mutant(
         "damping-one-sided",
-        _kernel.DAMPING_ONE_SIDED,
+        codes.DAMPING_ONE_SIDED,
         "the -z sqrt(...) term of (20) for z > 0 only",
     ),
-    Mutant("alpha-dot-dropped", _kernel.ALPHA_DOT_DROPPED, "alpha_dot replaced by 0 in psi"),
-    Mutant(
-        "alpha-dot-term", _kernel.ALPHA_DOT_TERM, "the -z dS/dt term of alpha_dot (26) left out"
-    ),
+    Mutant("alpha-dot-dropped", codes.ALPHA_DOT_DROPPED, "alpha_dot replaced by 0 in psi"),
+    Mutant("alpha-dot-term", codes.ALPHA_DOT_TERM, "the -z dS/dt term of alpha_dot (26) left out"),
     Mutant(
         "regressor-coriolis",
-        _kernel.REGRESSOR_CORIOLIS,
+        codes.REGRESSOR_CORIOLIS,
         "the Coriolis entry C J^-1 alpha of psi (5) left out",
     ),
-    Mutant("regressor-swap", _kernel.REGRESSOR_SWAP, "the columns of psi (5) swapped"),
-    Mutant("kv-sign", _kernel.KV_SIGN, "+Kv v instead of -Kv v in (29)"),
-    Mutant("cubic-sign", _kernel.CUBIC_SIGN, "+kappa_z z^3 / k^2 instead of - in (20)"),
-    Mutant("feedforward-dropped", _kernel.FEEDFORWARD_DROPPED, "xd_dot left out of alpha (20)"),
-    Mutant("adaptation-frozen", _kernel.ADAPTATION_FROZEN, "theta_hat_dot = 0 instead of (28)"),
+    Mutant("regressor-swap", codes.REGRESSOR_SWAP, "the columns of psi (5) swapped"),
+    Mutant("kv-sign", codes.KV_SIGN, "+Kv v instead of -Kv v in (29)"),
+    Mutant("cubic-sign", codes.CUBIC_SIGN, "+kappa_z z^3 / k^2 instead of - in (20)"),
+    Mutant("feedforward-dropped", codes.FEEDFORWARD_DROPPED, "xd_dot left out of alpha (20)"),
+    Mutant("adaptation-frozen", codes.ADAPTATION_FROZEN, "theta_hat_dot = 0 instead of (28)"),
     Mutant(
         "damping-rate-sign",
-        _kernel.DAMPING_RATE_SIGN,
+        codes.DAMPING_RATE_SIGN,
         "+z dS/dt instead of -z dS/dt in alpha_dot (26)",
     ),
     Mutant(
         "damping-lambda-only",
-        _kernel.DAMPING_LAMBDA_ONLY,
+        codes.DAMPING_LAMBDA_ONLY,
         "S = sqrt(lambda) in (20): the (k_dot / k)^2 terms left out",
     ),
 )

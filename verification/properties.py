@@ -42,6 +42,10 @@ from numpy.typing import NDArray
 from controller import Scenario, blf
 from controller.robot import matvec
 from verification import _kernel
+from verification._catalog import CLAIMS as CLAIMS
+from verification._catalog import PROPERTIES as PROPERTIES
+from verification._catalog import STATE_PROPERTIES as STATE_PROPERTIES
+from verification._catalog import TRACE_PROPERTIES as TRACE_PROPERTIES
 from verification.simulation import Outcome, Trace
 
 Array = NDArray[np.float64]
@@ -52,22 +56,6 @@ FD_TOLERANCE = 1e-5
 ROUNDING = 1e-13
 C1_TOLERANCE = 1e-5
 C1_OFFSET = 1e-6
-
-TRACE_PROPERTIES = ("barrier", "constraint", "region", "bounded", "lyapunov", "convergence")
-STATE_PROPERTIES = ("alpha_c1", "proof_steps")
-PROPERTIES = TRACE_PROPERTIES + STATE_PROPERTIES
-
-#: What each property checks, for tables and help texts.
-CLAIMS = {
-    "barrier": "Theorem 1 (i): |xi_i(t)| < 1, i.e. -ka_i < z_i < kb_i",
-    "constraint": "Theorem 1 (ii): |x_i(t)| < kc_i(t)",
-    "region": "x(t) stays in the region as stated (the box; the ellipse for (41))",
-    "bounded": "Theorem 1 (iii): signals finite, V1, v^T Mx v / 2, theta_tilde part <= V2(0)",
-    "lyapunov": "(32): V2 non-increasing, dissipating at least rho + v^T Kv v",
-    "convergence": "Theorem 1 (iv): z(t) -> 0 as t -> infinity (not testable on a finite horizon)",
-    "alpha_c1": "(20): alpha and d alpha / dz continuous at z = 0 from both sides",
-    "proof_steps": "(19), (21), (22), (27), (32) at sampled states, against finite differences",
-}
 
 
 @dataclass(frozen=True)

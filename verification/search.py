@@ -29,9 +29,9 @@ from hypothesis.control import current_build_context
 
 from controller import Scenario
 from verification import counterexample, properties
+from verification._catalog import STATUSES as STATUSES
 from verification._files import write_atomic
 from verification.properties import SampledStates, Verdict
-from verification.recording import write_recording
 from verification.simulation import Trace, simulate
 from verification.strategies import sampled_states, scenarios
 
@@ -123,26 +123,6 @@ class PropertyResult:
     violations: int = 0
     checked: tuple[Counterexample, ...] = ()
     inconclusive: int = 0
-
-
-#: What a property's status means, for summaries, tables and ``--help``.
-STATUSES = {
-    "holds": "no example of any search violated it",
-    "violated": "a violation was confirmed by an independent integrator (and, for trace "
-    "properties, by the independent controller/ implementation)",
-    "harness defect": "the fast path's violation was confirmed on its own equations but not by "
-    "the independent controller/ implementation: a defect of the harness, not of the paper",
-    "spurious-only": "every violating example was re-checked, and none was confirmed",
-    "unresolved": "violations were seen and none was confirmed, but not every one was shown to "
-    "be an artifact: some were not re-checked, or their re-check was unresolvable or "
-    "inconclusive (see 'checked')",
-    "inconclusive": "no example could be judged (every run ended early for another reason)",
-    "not testable": "no finite run can decide the claim (an asymptotic claim without a rate); "
-    "the detail of each example reports the figures",
-    "interrupted": "its search was stopped before it finished; no example violated it",
-    "not searched": "its search did not run (stopped at the first confirmed violation, or "
-    "interrupted before), and no other search's example violated it",
-}
 
 
 @dataclass(frozen=True)
@@ -243,6 +223,8 @@ def _record(
         shown, shown_verdict = confirming, properties.check_trace(confirming, (name,))[name]
     else:
         shown, shown_verdict = trace if trace is not None else simulate(scenario), verdict
+    from verification.recording import write_recording  # rerun loads only when recording
+
     recording = write_recording(out / f"{stem}.rrd", shown, shown_verdict, described)
     json_path = out / f"{stem}.json"
     write_atomic(

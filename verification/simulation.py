@@ -8,10 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import CubicHermiteSpline
 
 from controller import Scenario, evaluate, initial_state
-from verification import _kernel, _reference
+from verification import _kernel
+from verification._catalog import ATOL_RANGE as ATOL_RANGE
+from verification._catalog import RTOL_RANGE as RTOL_RANGE
+from verification._catalog import check_tolerances as check_tolerances
 
 Array = NDArray[np.float64]
 
@@ -88,27 +90,6 @@ class Trace:
     accepted: int
     rejected: int
     evaluations: int
-
-
-#: Relative tolerances a run accepts. Below ``1e-13`` (about 500 ulps) the error control asks
-#: for more than double precision can deliver and the step size collapses; above ``1e-2`` the
-#: local error estimate no longer describes the error (the asymptotic regime is left).
-RTOL_RANGE = (1e-13, 1e-2)
-#: Absolute tolerances a run accepts, in the state's units (rad, rad/s, kg).
-ATOL_RANGE = (1e-16, 1e-2)
-
-
-def check_tolerances(rtol: float, atol: float) -> None:
-    """Refuse tolerances outside :data:`RTOL_RANGE` and :data:`ATOL_RANGE`, naming the value.
-
-    Raises
-    ------
-    ValueError
-        Naming the tolerance, its value and the accepted range.
-    """
-    for name, value, (low, high) in (("rtol", rtol, RTOL_RANGE), ("atol", atol, ATOL_RANGE)):
-        if not (isinstance(value, int | float) and low <= value <= high):
-            raise ValueError(f"{name} = {value!r} is outside [{low:g}, {high:g}]")
 
 
 def simulate(
@@ -199,6 +180,8 @@ def simulate(
         local_error = _committed_error(local_error, y, rtol, atol)
         error_kind = "committed"
     else:
+        from verification import _reference  # scipy.integrate loads only for this path
+
         run = _reference.integrate(
             scenario,
             method=method,
@@ -361,6 +344,8 @@ def position_deviation(a: Trace, b: Trace) -> float:
     The trace with more steps is interpolated (cubic Hermite in ``x`` and ``xdot``, error
     ``O(h^4)``) at the accepted steps of the other, over the time both cover.
     """
+    from scipy.interpolate import CubicHermiteSpline
+
     coarse, fine = (a, b) if len(a.t) <= len(b.t) else (b, a)
     end = min(coarse.t[-1], fine.t[-1])
     keep = coarse.t <= end

@@ -273,3 +273,21 @@ def test_a_harness_defect_exits_3_loudly(
     monkeypatch.setattr(verification.cli, "run_check", defect)
     assert main(["check", "--out", str(tmp_path)]) == 3
     assert "HARNESS DEFECT" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [["laws"], ["scenarios"], ["check", "--help"]])
+def test_listings_and_help_load_no_heavy_module(argv: list[str]) -> None:
+    """Start-up: a command that needs no simulation loads no kernel, solver, viewer or plots."""
+    import subprocess
+    import sys
+
+    heavy = ("numba", "scipy.integrate", "rerun", "matplotlib", "hypothesis")
+    code = (
+        "import sys\nfrom verification.cli import main\n"
+        f"status = main({argv!r})\n"
+        f"print([m for m in {heavy!r} if m in sys.modules])\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout

@@ -1,0 +1,83 @@
+"""The names the harness shows, importable without the compiled kernel, scipy or rerun.
+
+The command line builds its help from these, so that ``python -m verification laws`` or
+``--help`` start in a fraction of a second; the modules that use them re-export them.
+"""
+
+from __future__ import annotations
+
+TRACE_PROPERTIES = ("barrier", "constraint", "region", "bounded", "lyapunov", "convergence")
+STATE_PROPERTIES = ("alpha_c1", "proof_steps")
+PROPERTIES = TRACE_PROPERTIES + STATE_PROPERTIES
+
+#: What each property checks, for tables and help texts.
+CLAIMS = {
+    "barrier": "Theorem 1 (i): |xi_i(t)| < 1, i.e. -ka_i < z_i < kb_i",
+    "constraint": "Theorem 1 (ii): |x_i(t)| < kc_i(t)",
+    "region": "x(t) stays in the region as stated (the box; the ellipse for (41))",
+    "bounded": "Theorem 1 (iii): signals finite, V1, v^T Mx v / 2, theta_tilde part <= V2(0)",
+    "lyapunov": "(32): V2 non-increasing, dissipating at least rho + v^T Kv v",
+    "convergence": "Theorem 1 (iv): z(t) -> 0 as t -> infinity (not testable on a finite horizon)",
+    "alpha_c1": "(20): alpha and d alpha / dz continuous at z = 0 from both sides",
+    "proof_steps": "(19), (21), (22), (27), (32) at sampled states, against finite differences",
+}
+
+
+#: What a property's status means, for summaries, tables and ``--help``.
+STATUSES = {
+    "holds": "no example of any search violated it",
+    "violated": "a violation was confirmed by an independent integrator (and, for trace "
+    "properties, by the independent controller/ implementation)",
+    "harness defect": "the fast path's violation was confirmed on its own equations but not by "
+    "the independent controller/ implementation: a defect of the harness, not of the paper",
+    "spurious-only": "every violating example was re-checked, and none was confirmed",
+    "unresolved": "violations were seen and none was confirmed, but not every one was shown to "
+    "be an artifact: some were not re-checked, or their re-check was unresolvable or "
+    "inconclusive (see 'checked')",
+    "inconclusive": "no example could be judged (every run ended early for another reason)",
+    "not testable": "no finite run can decide the claim (an asymptotic claim without a rate); "
+    "the detail of each example reports the figures",
+    "interrupted": "its search was stopped before it finished; no example violated it",
+    "not searched": "its search did not run (stopped at the first confirmed violation, or "
+    "interrupted before), and no other search's example violated it",
+}
+
+
+#: Outcomes of a re-check, and what each means.
+OUTCOMES = {
+    "confirmed": "the independent re-check violates the property too",
+    "spurious": "the independent re-check does not violate it: a numerical artifact",
+    "unresolvable": "barrier or constraint only: the re-check stopped at the barrier while the "
+    "proof's premise still held; neither a crossing nor an artifact can be shown",
+    "inconclusive": "the re-check ended early for a reason that says nothing about the property",
+}
+
+
+#: Relative tolerances a run accepts. Below ``1e-13`` (about 500 ulps) the error control asks
+#: for more than double precision can deliver and the step size collapses; above ``1e-2`` the
+#: local error estimate no longer describes the error (the asymptotic regime is left).
+RTOL_RANGE = (1e-13, 1e-2)
+#: Absolute tolerances a run accepts, in the state's units (rad, rad/s, kg).
+ATOL_RANGE = (1e-16, 1e-2)
+
+
+def check_tolerances(rtol: float, atol: float) -> None:
+    """Refuse tolerances outside :data:`RTOL_RANGE` and :data:`ATOL_RANGE`, naming the value.
+
+    Raises
+    ------
+    ValueError
+        Naming the tolerance, its value and the accepted range.
+    """
+    for name, value, (low, high) in (("rtol", rtol, RTOL_RANGE), ("atol", atol, ATOL_RANGE)):
+        if not (isinstance(value, int | float) and low <= value <= high):
+            raise ValueError(f"{name} = {value!r} is outside [{low:g}, {high:g}]")
+
+
+# Deliberate defects of the controller, understood by the compiled kernel only (see
+# verification.mutants).
+NO_MUTATION = 0
+COUPLING_SIGN, COUPLING_DROPPED, BARRIER_SIDE, DAMPING_DROPPED = 1, 2, 3, 4
+ALPHA_DOT_DROPPED, ALPHA_DOT_TERM, REGRESSOR_CORIOLIS, REGRESSOR_SWAP = 5, 6, 7, 8
+KV_SIGN, CUBIC_SIGN, FEEDFORWARD_DROPPED, ADAPTATION_FROZEN = 9, 10, 11, 12
+DAMPING_ONE_SIDED, DAMPING_RATE_SIGN, DAMPING_LAMBDA_ONLY = 14, 15, 16
