@@ -432,7 +432,8 @@ def run_check(
             states = data.draw(sampled_states(scenario), label="states") if state_names else None
             verdicts, trace = evaluate(scenario, states)
             verdict = verdicts[name]
-            hypothesis.target(_clip(verdict.margin), label=name)
+            # Hypothesis maximises a target: steer toward small margins, i.e. near-violations.
+            hypothesis.target(_clip(-verdict.margin), label=name)
             if not verdict.violated:
                 return
             if current_build_context().is_final:

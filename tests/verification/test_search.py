@@ -159,3 +159,38 @@ def test_a_defect_of_the_fast_path_alone_is_a_harness_defect_never_spurious(
     record = json.loads((tmp_path / found.json).read_text())
     assert record["outcome"] == "disagreement" and record["confirmed"] is False
     assert record["faithfulness"]["verdict"] == "disagrees"
+
+
+def test_the_search_steers_toward_small_margins(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Hypothesis maximises what ``target`` observes, so the search observes ``-margin``.
+
+    (It used to observe the margin itself, steering every search away from violations.)
+    """
+    import verification.search as search
+
+    seen: list[tuple[float, str]] = []
+    margins: list[float] = []
+    real = properties.check_trace
+
+    def recorded(trace: Trace, names: tuple[str, ...] = properties.TRACE_PROPERTIES) -> dict:
+        found = real(trace, names)
+        margins.append(found["barrier"].margin)
+        return found
+
+    monkeypatch.setattr(properties, "check_trace", recorded)
+    monkeypatch.setattr(
+        search.hypothesis, "target", lambda value, label: seen.append((value, label))
+    )
+    run_check(
+        paper_static(law="sign-corrected", horizon=1.0),
+        scenario_name="paper-static",
+        law="sign-corrected",
+        examples=3,
+        seed=0,
+        out=tmp_path,
+        names=("barrier",),
+    )
+    assert seen and all(label == "barrier" for _, label in seen)
+    assert {value for value, _ in seen} <= {-m for m in margins}
