@@ -146,11 +146,40 @@ def constraint(trace: Trace) -> Verdict:
 
 
 def region(trace: Trace) -> Verdict:
-    """The stated region: its margin in m at every step (strict; no tolerance)."""
-    series = trace.scenario.constraint.region_margin(trace.x, trace.t)
-    return _verdict(
-        "region", np.asarray(series), trace.t, "margin to the region [m]", _ended_early(trace)
-    )
+    """A run that starts inside the stated region stays in it: its margin in m at every step.
+
+    Condition (33) admits starts outside the stated region (for (41), the corners of the box
+    ``|x_i| < kc_i(0)`` outside the ellipse: :func:`admissible_outside_region` measures them).
+    Such a run says nothing about the closed loop: it is ``inconclusive``, with that reason, and
+    its margin is the start's distance outside (so the search steers back inside), so that the
+    search keeps looking for a run that the dynamics carry out of the region.
+    """
+    series = np.asarray(trace.scenario.constraint.region_margin(trace.x, trace.t))
+    if series[0] <= 0:
+        return Verdict(
+            "region",
+            "inconclusive",
+            float(-series[0]),
+            float(trace.t[0]),
+            f"the start lies {-series[0]:.3g} m outside the stated region, which condition (33) "
+            "admits: only runs that start inside can show the dynamics leaving it",
+        )
+    return _verdict("region", series, trace.t, "margin to the region [m]", _ended_early(trace))
+
+
+def admissible_outside_region(scenario: Scenario, grid: int = 801) -> tuple[float, float]:
+    """Areas in m^2 of the starts (33) admits, ``|x_i| < kc_i(0)``, and of those outside it.
+
+    Counted on a ``grid x grid`` lattice of cell centres over the box, so each area is exact to
+    the lattice's resolution (the boundary cells, ``~2 grid`` of ``grid^2``, bound the error).
+    """
+    kc = scenario.signals_at(np.array([0.0]))[1].kc[0]
+    u = (np.arange(grid) + 0.5) / grid * 2.0 - 1.0
+    x1, x2 = np.meshgrid(u * kc[0], u * kc[1])
+    points = np.column_stack((x1.ravel(), x2.ravel()))
+    outside = scenario.constraint.region_margin(points, 0.0) <= 0
+    box = 4.0 * float(kc[0] * kc[1])
+    return box, box * float(np.mean(outside))
 
 
 def _ended_early(trace: Trace) -> bool:

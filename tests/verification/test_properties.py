@@ -104,13 +104,27 @@ def test_the_printed_law_reaches_the_barrier_with_a_small_kv() -> None:
     assert found["barrier"].time == pytest.approx(2.6172, abs=1e-3)
 
 
-def test_region_and_constraint_differ_for_the_ellipse() -> None:
+def test_a_start_outside_the_ellipse_is_not_a_region_violation_of_the_loop() -> None:
     """(33) admits x(0) in the corner of the box |x_i| < kc_i(0), outside the ellipse."""
     scenario = paper_dynamic(law="sign-corrected", initial_position=(0.19, 0.1))
     assert not EllipseConstraint().region_contains(np.array([0.19, 0.1]), 0.0)
     found = properties.check_trace(simulate(scenario))
-    assert found["region"].violated and found["region"].time == 0.0
+    assert found["region"].status == "inconclusive" and "condition (33)" in found["region"].detail
     assert not found["constraint"].violated and not found["barrier"].violated
+
+
+def test_the_admissible_starts_outside_the_ellipse_match_the_closed_form() -> None:
+    """Box |x1| < a1, |x2| < h with h = kc_2(0); the ellipse covers 2 a1 b (u sqrt(1-u^2) +
+    asin u) of it, u = h / b (the integral of the ellipse's chord over |x2| < h)."""
+    scenario = paper_dynamic()
+    box, outside = properties.admissible_outside_region(scenario)
+    (a1, b), h = EllipseConstraint().semi_axes, scenario.signals_at(np.array([0.0]))[1].kc[0, 1]
+    u = h / b
+    inside = 2 * a1 * b * (u * np.sqrt(1 - u**2) + np.arcsin(u))
+    assert box == pytest.approx(4 * a1 * h, rel=1e-12)
+    # The lattice's boundary cells, ~2 / 801 of the box, bound its error.
+    assert outside == pytest.approx(box - inside, abs=3 / 801 * box)
+    assert properties.admissible_outside_region(paper_static())[1] == 0.0
 
 
 #: Every mutant, and a property that must catch it on the paper's own static scenario.
