@@ -14,7 +14,8 @@ PROPERTIES = TRACE_PROPERTIES + STATE_PROPERTIES
 CLAIMS = {
     "barrier": "Theorem 1 (i): |xi_i(t)| < 1, i.e. -ka_i < z_i < kb_i",
     "constraint": "Theorem 1 (ii): |x_i(t)| < kc_i(t)",
-    "region": "x(t) stays in the region as stated (the box; the ellipse for (41))",
+    "region": "a run that starts inside the region as stated (the box; the ellipse for (41)) "
+    "stays in it",
     "bounded": "Theorem 1 (iii): signals finite, V1, v^T Mx v / 2, theta_tilde part <= V2(0)",
     "lyapunov": "(32): V2 non-increasing, dissipating at least rho + v^T Kv v",
     "convergence": "Theorem 1 (iv): z(t) -> 0 as t -> infinity (not testable on a finite horizon)",

@@ -9,6 +9,7 @@ renamed into place.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import uuid
 from pathlib import Path
@@ -71,7 +72,44 @@ def write_recording(
     return path
 
 
+#: Most accepted steps a recording holds. A run that crawls toward the barrier can take 1e5
+#: steps within microseconds; the viewer shows no more than a few thousand legibly.
+MAX_STEPS = 3000
+
+
+def thinned(trace: Trace, verdict: Verdict, limit: int = MAX_STEPS) -> tuple[Trace, Verdict]:
+    """The trace (and the verdict's margin series) at no more than about ``limit`` steps.
+
+    Keeps evenly spaced steps, the first and the last ``limit // 10`` (where a run that stops
+    early does its crawling) and the ``limit // 10`` around the violation.
+    """
+    count = len(trace.t)
+    if count <= limit:
+        return trace, verdict
+    tail = limit // 10
+    worst = int(np.searchsorted(trace.t, verdict.time)) if np.isfinite(verdict.time) else 0
+    keep = np.unique(
+        np.concatenate(
+            (
+                np.linspace(0, count - 1, limit - 3 * tail).astype(int),
+                np.arange(count - tail, count),
+                np.arange(max(0, worst - tail), min(count, worst + tail)),
+            )
+        )
+    )
+    arrays = {
+        f.name: getattr(trace, f.name)[keep]
+        for f in dataclasses.fields(trace)
+        if isinstance(getattr(trace, f.name), np.ndarray) and len(getattr(trace, f.name)) == count
+    }
+    series = verdict.series
+    if series is not None and len(series) == count:
+        verdict = dataclasses.replace(verdict, series=series[keep])
+    return dataclasses.replace(trace, **arrays), verdict
+
+
 def _write(path: Path, trace: Trace, verdict: Verdict, scenario_json: dict[str, Any]) -> None:
+    trace, verdict = thinned(trace, verdict)
     rec = rr.RecordingStream("blf-harness", recording_id=str(uuid.uuid4()))
     rec.save(path)
     rec.send_recording_name(f"{verdict.name} counterexample")

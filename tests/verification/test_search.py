@@ -194,3 +194,22 @@ def test_the_search_steers_toward_small_margins(
     )
     assert seen and all(label == "barrier" for _, label in seen)
     assert {value for value, _ in seen} <= {-m for m in margins}
+
+
+def test_a_recording_holds_at_most_a_few_thousand_steps() -> None:
+    """A crawl toward the barrier takes ~1e5 steps; a recording keeps its ends and the violation."""
+    from verification.recording import MAX_STEPS, thinned
+
+    trace = simulate_long()
+    verdict = properties.check_trace(trace, ("barrier",))["barrier"]
+    short, kept = thinned(trace, verdict, limit=500)
+    assert len(short.t) <= 500 and short.t[0] == trace.t[0] and short.t[-1] == trace.t[-1]
+    assert kept.series is not None and len(kept.series) == len(short.t)
+    assert verdict.time in short.t
+    assert MAX_STEPS <= 5000
+
+
+def simulate_long() -> Trace:
+    from verification import simulate
+
+    return simulate(paper_static(law="sign-corrected", horizon=10.0))
