@@ -130,7 +130,8 @@ def _summary_row(name: str, trace: Trace) -> str:
     limit_margin = np.min(trace.kc - np.abs(trace.x))
     tail = trace.t >= trace.t[-1] - 2 * np.pi / max(trace.scenario.reference.max_rate(), 1e-9)
     return (
-        f"| {name} | {trace.scenario.law} | {trace.status} | {np.max(np.abs(trace.xi)):.4f} | "
+        f"| {name} | {trace.scenario.law} | {trace.status} | {abs(trace.xi[0]).max():.4f} | "
+        f"{np.max(np.abs(trace.xi[tail])):.4f} | "
         f"{limit_margin * 1e3:.3f} | {np.max(np.abs(trace.z[tail])) * 1e3:.3f} | "
         f"{trace.V2[0]:.4f} → {trace.V2[-1]:.4f} | {np.max(np.abs(trace.tau)):.3f} | "
         f"{trace.accepted} / {trace.rejected} |"
@@ -165,10 +166,11 @@ def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path
             "fast path (Dormand-Prince 5(4)), "
             f"rtol = {next(iter(traces.values())).rtol:g}.",
             "",
-            "| scenario | law | status | max abs ξ | min (kc − abs x) [mm] "
+            "| scenario | law | status | max abs ξ(0) | max abs ξ, last period "
+            "| min (kc − abs x) [mm] "
             "| max abs z, last period [mm] | V2(0) → V2(end) | max abs τ [N m] "
             "| steps accepted / rejected |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
         lines += [_summary_row(name, trace) for name, trace in traces.items()]
         if (out / "claims.md").exists():
