@@ -227,6 +227,12 @@ class Faithfulness:
     detail: str
 
 
+def outcome_of(confirmation: Confirmation, faithfulness: Faithfulness) -> str:
+    """The violation's outcome: ``disagreement`` when the implementations disagree, else the
+    artifact re-check's (:data:`OUTCOMES`)."""
+    return "disagreement" if faithfulness.verdict == "disagrees" else confirmation.outcome
+
+
 def check_faithful(
     scenario: Scenario,
     name: str,
@@ -305,8 +311,8 @@ def counterexample_json(
         "margin": verdict.margin,
         "time": verdict.time,
         "detail": verdict.detail,
-        "confirmed": confirmation.confirmed and faithfulness.verdict != "disagrees",
-        "outcome": "disagreement" if faithfulness.verdict == "disagrees" else confirmation.outcome,
+        "confirmed": outcome_of(confirmation, faithfulness) == "confirmed",
+        "outcome": outcome_of(confirmation, faithfulness),
         "confirmation": dataclasses.asdict(confirmation),
         "faithfulness": dataclasses.asdict(faithfulness),
         "recording": recording,

@@ -216,7 +216,7 @@ def _record(
     faithful = counterexample.check_faithful(
         scenario, name, confirmation, stepping(f"is the fast path faithful? controller/ on {name}")
     )
-    outcome = "disagreement" if faithful.verdict == "disagrees" else confirmation.outcome
+    outcome = counterexample.outcome_of(confirmation, faithful)
     described = counterexample.scenario_to_json(scenario)
     stem = _stem(name, scenario, states)
     if confirming is not None:
