@@ -342,6 +342,115 @@ def v2_step_tolerance(
     return out
 
 
+#: Units in the last place by which :func:`field_rounding` moves each input.
+FIELD_ULPS = 4.0
+
+
+@numba.njit(cache=True)
+def _difference(
+    t: float,
+    y: Array,
+    j: int,
+    h: float,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+    centre: Array,
+    out: Array,
+) -> bool:
+    """``(f(input_j + h) - f) / h`` into ``out`` (``j = len(y)``: the time), or backward when
+    the forward neighbour leaves the barrier's domain; ``False`` when both do."""
+    n = y.size
+    shifted = np.empty(n)
+    for sign in (1.0, -1.0):
+        moved = y.copy()
+        when = t
+        if j < n:
+            moved[j] += sign * h
+        else:
+            when += sign * h
+        if rhs(when, moved, params, reference, kind, constraint, shifted) == _OK:
+            for i in range(n):
+                out[i] = (shifted[i] - centre[i]) / (sign * h)
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def field_rounding(
+    ts: Array,
+    ys: Array,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+    ulps: float,
+) -> tuple[Array, Array]:
+    """The field at every ``(ts[k], ys[k])`` and a bound of what rounding alone can change in it.
+
+    Two implementations of the same equations differ by rounding: every input of the field
+    (the six states and the time, through ``x = Omega(q)``, ``xd(t)`` and ``kc(t)``) is rounded
+    to ``eps |input|`` before the first operation that can amplify it (``z = x - xd`` is such
+    a cancellation, ``g ~ 1 / (1 - xi^2)`` such an amplification), so the outputs of two
+    orderings of the same arithmetic differ by about the field's change under a move of each
+    input by ``ulps`` units in its last place, plus ``ulps`` rounding of the output itself:
+
+        bound_i = ulps eps (sum_j |df_i/dy_j| max(1, |y_j|) + |df_i/dt| max(1, t) + |f_i|).
+
+    ``max(1, |y_j|)`` also covers inputs near zero whose rounding enters through a term of
+    unit size (``q1 + q2``, ``w t + phi``). The partial derivatives are difference quotients
+    (backward next to the barrier) from a step of ``1e-7`` relative, cut by 4 until two
+    successive quotients agree within a quarter, at most eight times: next to the barrier the
+    field varies on the scale of the distance to it, and a longer step would see its secant,
+    not its slope. ``nan`` rows where the field or a partial derivative is undefined.
+    """
+    n = ys.shape[1]
+    count = ts.size
+    field = np.full((count, n), np.nan)
+    bound = np.full((count, n), np.nan)
+    centre = np.empty(n)
+    coarse = np.empty(n)
+    fine = np.empty(n)
+    total = np.empty(n)
+    eps = 2.220446049250313e-16
+    for k in range(count):
+        y = ys[k].copy()
+        t = ts[k]
+        if rhs(t, y, params, reference, kind, constraint, centre) != _OK:
+            continue
+        total[:] = 0.0
+        defined = True
+        for j in range(n + 1):
+            scale = max(1.0, abs(y[j])) if j < n else max(1.0, abs(t))
+            h = 1e-7 * scale
+            defined = _difference(t, y, j, h, params, reference, kind, constraint, centre, coarse)
+            for _ in range(8):
+                if not defined:
+                    break
+                h *= 0.25
+                defined = _difference(t, y, j, h, params, reference, kind, constraint, centre, fine)
+                settled = True
+                for i in range(n):
+                    size = max(abs(coarse[i]), abs(fine[i]))
+                    if abs(fine[i] - coarse[i]) > 0.25 * size:
+                        settled = False
+                    coarse[i] = size
+                if settled:
+                    break
+                coarse[:] = fine
+            if not defined:
+                break
+            for i in range(n):
+                total[i] += abs(coarse[i]) * scale
+        if not defined:
+            continue
+        for i in range(n):
+            field[k, i] = centre[i]
+            bound[k, i] = ulps * eps * (total[i] + abs(centre[i]))
+    return field, bound
+
+
 #: A step across z_i = 0 is cut to end past the crossing by at most this share of itself...
 KINK_SLIVER = 1e-6
 #: ... or this length relative to max(1, t), whichever is longer.

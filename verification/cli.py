@@ -231,6 +231,11 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
     print(file=sys.stderr)
     save(summary)
     print(_table(summary))
+    for name, result in summary.properties.items():
+        found = result.counterexample
+        if found is not None:
+            said = f"{found.kind}: {found.what_happened}" if found.kind else found.what_happened
+            print(f"{name}: {found.outcome.upper()}; {said}")
     print(
         f"summary: {summary_path} ({summary.examples} distinct examples in "
         f"{summary.seconds:.1f} s; state: {summary.state})"
@@ -291,7 +296,8 @@ def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | 
 
 def _replay(args: argparse.Namespace) -> int:
     from verification import properties as checks
-    from verification.counterexample import check_faithful, confirm
+    from verification.counterexample import check_faithful, confirm, violation_kind
+    from verification.search import amend
     from verification.simulation import simulate
 
     path = Path(args.file)
@@ -312,15 +318,24 @@ def _replay(args: argparse.Namespace) -> int:
         f"(margin {verdict.margin:.4g}, t = {verdict.time:.6g})"
     )
     print(f"  {verdict.detail}")
-    confirmation, _ = confirm(scenario, name, states)
+    confirmation, confirming = confirm(scenario, name, states)
     print(
         f"is it a numerical artifact? re-check by {confirmation.method}: "
         f"{confirmation.outcome} (margin {confirmation.margin:.4g})"
     )
     print(f"  {confirmation.detail}")
-    faithful = check_faithful(scenario, name, confirmation)
+    if confirming is not None:
+        shown = checks.check_trace(confirming, (name,))[name]
+        kind, happened = violation_kind(confirming, shown, confirmation.outcome)
+        print(f"what happened: {kind or 'not violated'}" if shown.violated else "what happened:")
+        print(f"  {happened if shown.violated else 'the re-check does not violate ' + name}")
+    faithful = check_faithful(
+        scenario, name, confirmation, confirming, independent=args.independent
+    )
     print(f"is the fast path faithful? {faithful.verdict} {faithful.method}".rstrip())
     print(f"  {faithful.detail}")
+    if args.independent:
+        amend(path, faithful)
     if faithful.verdict == "disagrees":
         print("HARNESS DEFECT: the two implementations disagree (exit 3)", file=sys.stderr)
         return 3
@@ -486,6 +501,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--viewer",
         action="store_true",
         help="open its recording (found beside the .json) in the Rerun viewer, bound to 127.0.0.1",
+    )
+    replay.add_argument(
+        "--independent",
+        action="store_true",
+        help="answer 'is the fast path faithful?' by a full re-simulation on controller/ "
+        "(slow), and write its verdict into the .json and the summary.json beside it",
     )
     replay.set_defaults(run=_replay)
 

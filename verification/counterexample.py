@@ -20,7 +20,7 @@ import dataclasses
 import json
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -35,11 +35,12 @@ from controller import (
     Robot,
     Scenario,
     StaticBox,
+    vector_field,
 )
-from verification import properties
+from verification import _kernel, properties
 from verification._catalog import OUTCOMES as OUTCOMES
 from verification.properties import SampledStates, Verdict
-from verification.simulation import Outcome, Trace, simulate
+from verification.simulation import Outcome, Trace, simulate, with_controller_signals
 
 #: Tolerances of the confirming run.
 CONFIRM_RTOL, CONFIRM_ATOL = 1e-10, 1e-12
@@ -171,12 +172,16 @@ def confirm(
     name: str,
     states: SampledStates | None = None,
     on_step: Callable[[float], None] | None = None,
+    until: float | None = None,
 ) -> tuple[Confirmation, Trace | None]:
     """Is the violation a numerical artifact? Re-check it; see the module docstring.
 
     Trace properties are re-simulated on the compiled right-hand side by DOP853 at
     :data:`CONFIRM_RTOL` (``on_step`` sees each accepted step); state properties are
-    re-differenced with another step (:data:`STATE_RECHECK`).
+    re-differenced with another step (:data:`STATE_RECHECK`). For a claim at every instant
+    (:data:`properties.INSTANT_PROPERTIES`) the re-check covers ``[0, until]`` first: a
+    violation there is one of the whole run. Whatever it does not confirm is re-checked over
+    the whole horizon.
     """
     if name in properties.STATE_PROPERTIES:
         if states is None:
@@ -189,6 +194,11 @@ def confirm(
         method = f"finite differences, {what} {value:g}"
         outcome = "confirmed" if verdict.violated else "spurious"
         return Confirmation(outcome, verdict.margin, verdict.time, method, verdict.detail), None
+    if until is not None and name in properties.INSTANT_PROPERTIES and until < scenario.horizon:
+        prefix = confirming_trace(replace(scenario, horizon=until), on_step=on_step)
+        found = _judge(prefix, name, f"compiled rhs, over [0, {until:.4g}] s")
+        if found.outcome in ("confirmed", "unresolvable"):
+            return found, prefix
     trace = confirming_trace(scenario, on_step=on_step)
     return _judge(trace, name, "compiled rhs"), trace
 
@@ -237,9 +247,19 @@ def check_faithful(
     scenario: Scenario,
     name: str,
     confirmation: Confirmation,
+    confirming: Trace | None = None,
+    *,
+    independent: bool = False,
     on_step: Callable[[float], None] | None = None,
 ) -> Faithfulness:
-    """Re-run a confirmed violation of trace property ``name`` on the ``controller/`` path."""
+    """Is the fast path faithful to ``controller/`` on a confirmed violation of ``name``?
+
+    Answered along the confirming run when one is given (:func:`along_the_run`): if the two
+    implementations' fields agree to rounding at every state it visited and ``controller/``'s
+    own signals violate the property there too, they agree. Otherwise, or with
+    ``independent``, the scenario is re-simulated on ``controller/`` (DOP853 at the
+    confirming tolerances) and that run decides: ``disagrees`` is a defect of the harness.
+    """
     if not confirmation.confirmed:
         return Faithfulness("not checked", "", f"the violation was {confirmation.outcome}")
     if name in properties.STATE_PROPERTIES:
@@ -250,16 +270,82 @@ def check_faithful(
         return Faithfulness(
             "not checked", "", f"{scenario.law} is planted in the fast path only, on purpose"
         )
-    independent = _judge(
+    if confirming is not None and not independent:
+        along = along_the_run(confirming, name)
+        if along.verdict == "agrees":
+            return along
+    independent_run = _judge(
         confirming_trace(scenario, independent=True, on_step=on_step), name, "controller rhs"
     )
-    if independent.outcome == "inconclusive":
-        return Faithfulness("inconclusive", independent.method, independent.detail)
-    agrees = independent.outcome in ("confirmed", "unresolvable")
+    if independent_run.outcome == "inconclusive":
+        return Faithfulness("inconclusive", independent_run.method, independent_run.detail)
+    agrees = independent_run.outcome in ("confirmed", "unresolvable")
     return Faithfulness(
         "agrees" if agrees else "disagrees",
-        independent.method,
-        f"{independent.outcome}: {independent.detail} (margin {independent.margin:.4g})",
+        independent_run.method,
+        f"{independent_run.outcome}: {independent_run.detail} "
+        f"(margin {independent_run.margin:.4g})",
+    )
+
+
+def field_mismatch(trace: Trace) -> tuple[float, int, int]:
+    """How far ``controller/``'s field is from the kernel's along a run, in rounding bounds.
+
+    Both fields are evaluated at every accepted state and at the midpoint of every step
+    (linear in the state: any state of the domain is a fair comparison point). Returns the
+    largest ``|f_controller - f_kernel|_i / bound_i`` (:func:`verification._kernel.field_rounding`),
+    the number of states compared, and the number that could not be (a field or a rounding
+    bound undefined: within ``1e-10`` of the barrier, or one implementation outside its domain
+    where the other is not, which counts as an infinite mismatch).
+    """
+    t = np.asarray(trace.t)
+    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
+    t = np.concatenate((t, (t[1:] + t[:-1]) / 2))
+    y = np.concatenate((y, (y[1:] + y[:-1]) / 2))
+    kernel, bound = _kernel.field_rounding(
+        np.ascontiguousarray(t),
+        np.ascontiguousarray(y),
+        *_kernel.pack(trace.scenario),
+        _kernel.FIELD_ULPS,
+    )
+    with np.errstate(invalid="ignore"):
+        independent = vector_field(trace.scenario, t, y)
+    kernel_defined = np.all(np.isfinite(kernel), axis=1)
+    independent_defined = np.all(np.isfinite(independent), axis=1)
+    if np.any(kernel_defined != independent_defined):
+        return math.inf, len(t), int(np.sum(~(kernel_defined & independent_defined)))
+    both = kernel_defined & np.all(np.isfinite(bound), axis=1)
+    if not both.any():
+        return math.inf, 0, len(t)
+    gap = np.abs(independent[both] - kernel[both])
+    share = np.where(gap > 0, gap / np.where(bound[both] > 0, bound[both], math.inf), 0.0)
+    worst = float(np.max(np.where(bound[both] > 0, share, np.where(gap > 0, math.inf, 0.0))))
+    return worst, int(both.sum()), int(len(t) - both.sum())
+
+
+def along_the_run(confirming: Trace, name: str) -> Faithfulness:
+    """The faithfulness question answered on the confirming run's own states (see
+    :func:`check_faithful`): ``agrees``, or ``undecided`` with the reason."""
+    share, compared, skipped = field_mismatch(confirming)
+    method = "controller/ field and signals along the DOP853 re-check"
+    if not share <= 1.0:
+        return Faithfulness(
+            "undecided",
+            method,
+            f"the fields differ by {share:.3g} times their rounding bound "
+            f"({compared} states compared, {skipped} not)",
+        )
+    judged = _judge(with_controller_signals(confirming), name, "controller signals")
+    if judged.outcome not in ("confirmed", "unresolvable"):
+        return Faithfulness(
+            "undecided", method, f"controller/'s signals give {judged.outcome}: {judged.detail}"
+        )
+    return Faithfulness(
+        "agrees",
+        method,
+        f"the fields agree within {share:.2g} of their rounding bound at {compared} states "
+        f"({skipped} within reach of the barrier not compared); controller/'s own signals: "
+        f"{judged.outcome}, margin {judged.margin:.4g}",
     )
 
 
@@ -291,6 +377,77 @@ def _unresolvable(trace: Trace, verdict: Verdict) -> str:
     )
 
 
+#: The kinds of violation a counterexample reports, and what each means.
+KINDS = {
+    "at the initial condition": "violated at t = 0: the start itself, not the closed loop",
+    "crossed": "an accepted step of the run lies past the bound",
+    "finite-time blow-up": "the run stopped at the violation while signals grew without bound",
+    "reached within round-off": "the run stopped at the bound, within round-off of it, with no "
+    "signal growing: the integrator could not take a smaller step that stays inside",
+}
+
+#: A signal that grew this many times over the last ``BLOW_UP_WINDOW`` of a run is blowing up.
+BLOW_UP_GROWTH, BLOW_UP_WINDOW = 10.0, 0.01
+
+
+def _growth(trace: Trace) -> list[tuple[str, float, float]]:
+    """Signals that grew ``BLOW_UP_GROWTH``-fold over the last ``BLOW_UP_WINDOW`` of the run:
+    ``(name, at the window's start, at the end)``, the largest growth first."""
+    t = np.asarray(trace.t)
+    start = int(np.searchsorted(t, t[-1] * (1.0 - BLOW_UP_WINDOW)))
+    if start >= len(t) - 1:
+        return []
+    found = []
+    for name, unit in (("tau", "N m"), ("theta_hat", "kg"), ("qdot", "rad/s"), ("g", "")):
+        values = np.abs(np.asarray(getattr(trace, name)))
+        for i in (0, 1):
+            before, after = float(values[start, i]), float(values[-1, i])
+            if after > BLOW_UP_GROWTH * max(before, 1e-12):
+                found.append((f"{name}_{i + 1}" + (f" [{unit}]" if unit else ""), before, after))
+    return sorted(found, key=lambda item: -item[2] / max(item[1], 1e-12))
+
+
+def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple[str, str]:
+    """What happened at a violation of a trace property: a key of :data:`KINDS` and a sentence.
+
+    Read on the run that is shown (the re-check's when there is one). A state property has no
+    run: ``("", ...)``. An ``unresolvable`` approach, which the proof still bounds, is never
+    called a blow-up.
+    """
+    if trace is None:
+        return "", "violated at sampled states of the vector field, not along a run"
+    t = np.asarray(trace.t)
+    when = verdict.time
+    if math.isfinite(when) and when <= t[0]:
+        return "at the initial condition", (
+            f"{verdict.name} is violated by the start itself (margin {verdict.margin:.3g}): "
+            "the closed loop has not acted yet"
+        )
+    at_stop = not trace.status.completed and math.isfinite(when) and when >= t[-1]
+    if not at_stop:
+        return "crossed", (
+            f"an accepted step at t = {when:.6g} s lies past the bound by {-verdict.margin:.3g} "
+            f"({verdict.detail})"
+        )
+    grown = [] if outcome == "unresolvable" else _growth(trace)
+    if grown:
+        listed = ", ".join(f"{n} {a:.3g} -> {b:.3g}" for n, a, b in grown[:4])
+        return "finite-time blow-up", (
+            f"the run stopped at t = {when:.6g} s at the bound; over its last "
+            f"{BLOW_UP_WINDOW:.0%} {listed}"
+        )
+    why = (
+        "the proof still bounds the gap, so the integrator, not the solution, stopped"
+        if outcome == "unresolvable"
+        else "every smaller step left the domain, so the stop is the violation"
+    )
+    return "reached within round-off", (
+        f"the run stopped at t = {when:.6g} s with margin {verdict.margin:.3g}, within round-off "
+        f"of the bound and no signal growing {BLOW_UP_GROWTH:g}-fold in its last "
+        f"{BLOW_UP_WINDOW:.0%}: {why}"
+    )
+
+
 def counterexample_json(
     name: str,
     scenario: Scenario,
@@ -299,10 +456,13 @@ def counterexample_json(
     faithfulness: Faithfulness,
     states: SampledStates | None,
     recording: str | None,
+    kind: str = "",
+    what_happened: str = "",
 ) -> bytes:
     """The replayable JSON record of a counterexample.
 
-    ``recording`` is the recording's file name, relative to the JSON file's own folder.
+    ``recording`` is the recording's file name, relative to the JSON file's own folder;
+    ``kind`` and ``what_happened`` come from :func:`violation_kind`.
     """
     record: dict[str, Any] = {
         "property": name,
@@ -311,6 +471,8 @@ def counterexample_json(
         "margin": verdict.margin,
         "time": verdict.time,
         "detail": verdict.detail,
+        "kind": kind,
+        "what_happened": what_happened,
         "confirmed": outcome_of(confirmation, faithfulness) == "confirmed",
         "outcome": outcome_of(confirmation, faithfulness),
         "confirmation": dataclasses.asdict(confirmation),

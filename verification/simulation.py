@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -336,6 +337,18 @@ def _kernel_signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
         "V1": column["V1"],
         "V2": column["V2"],
     }
+
+
+def with_controller_signals(trace: Trace) -> Trace:
+    """The same run, its states as they are, with every signal recomputed by ``controller/``.
+
+    A property judged on this trace reads the independent implementation's ``xi``, ``kc``,
+    ``V2``, ... at the states the run visited.
+    """
+    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
+    signals = _controller_signals(trace.scenario, np.asarray(trace.t), y)
+    changes: dict[str, Any] = {name: _frozen(value) for name, value in signals.items()}
+    return replace(trace, **changes)
 
 
 def position_deviation(a: Trace, b: Trace) -> float:

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 import verification.search
+from controller import Gains, paper_static
 from verification import cli
 from verification._files import exclusive
 from verification.cli import main
@@ -291,3 +292,39 @@ def test_listings_and_help_load_no_heavy_module(argv: list[str]) -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout
+
+
+def test_a_later_disagreement_reaches_the_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``replay --independent`` re-simulates on controller/ and writes its verdict into the
+    counterexample and the summary beside it; a disagreement found then turns the property
+    into ``harness defect``, whatever the search concluded."""
+    from verification.counterexample import Faithfulness
+    from verification.search import amend, run_check
+
+    out = tmp_path / "printed"
+    base = paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=4.0)  # barrier at t = 2.6 s
+    summary = run_check(
+        base, scenario_name="weak-damping", law="paper", examples=3, seed=0, out=out,
+        names=("barrier",),
+    )  # fmt: skip
+    (out / "summary.json").write_text(json.dumps(summary.to_json()))
+    entry = json.loads((out / "summary.json").read_text())["properties"]["barrier"]
+    record_path = out / entry["json"]
+    assert "along the DOP853 re-check" in entry["faithfulness"]
+    capsys.readouterr()
+    assert main(["replay", str(record_path), "--independent"]) == 1
+    assert "controller rhs" in capsys.readouterr().out
+    record = json.loads(record_path.read_text())
+    assert record["faithfulness"]["verdict"] == "agrees"
+    assert "controller rhs" in record["faithfulness"]["method"]
+    entry = json.loads((out / "summary.json").read_text())["properties"]["barrier"]
+    assert entry["status"] == "violated" and "controller rhs" in entry["faithfulness"]
+
+    amend(record_path, Faithfulness("disagrees", "controller rhs", "not violated"))
+    record = json.loads(record_path.read_text())
+    assert record["outcome"] == "disagreement" and record["confirmed"] is False
+    entry = json.loads((out / "summary.json").read_text())["properties"]["barrier"]
+    assert entry["status"] == "harness defect" and entry["outcome"] == "disagreement"
+    assert entry["checked"][0]["outcome"] == "disagreement"

@@ -6,13 +6,26 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given
 
-import verification.mutants  # noqa: F401  (registers the mutant laws)
-from controller import Gains, paper_dynamic, paper_static
+from controller import Gains, Scenario, paper_dynamic, paper_static
+from verification import Trace, _kernel, properties
 from verification._files import write_atomic
-from verification.counterexample import confirm, scenario_from_json, scenario_to_json
+from verification.counterexample import (
+    KINDS,
+    check_faithful,
+    confirm,
+    field_mismatch,
+    scenario_from_json,
+    scenario_to_json,
+    violation_kind,
+)
+from verification.mutants import MUTANTS
+from verification.properties import Verdict
 from verification.strategies import scenarios
+
+CORPUS = Path(__file__).parents[1] / "corpus"
 
 
 @given(scenarios(paper_dynamic()))
@@ -98,3 +111,84 @@ def test_a_horizon_shorter_than_the_step_floor_completes() -> None:
 
     trace = simulate(paper_static(horizon=1e-15))
     assert trace.status.completed and trace.t[-1] == 1e-15
+
+
+def _states_of(trace: Trace) -> tuple[np.ndarray, np.ndarray]:
+    return np.asarray(trace.t), np.column_stack((trace.q, trace.qdot, trace.theta_hat))
+
+
+@pytest.mark.parametrize(
+    "scenario",
+    [
+        paper_static(law="sign-corrected", horizon=8.0),
+        paper_dynamic(law="paper", horizon=8.0),
+        # into the barrier: the field grows like 1 / (1 - xi^2) and its rounding with it
+        paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=4.0),
+        paper_static(initial_position=(0.135, 0.135), elbow=-1, horizon=2.0),
+    ],
+    ids=["static-corrected", "dynamic-printed", "static-into-the-barrier", "static-corner"],
+)
+def test_field_mismatch_is_rounding_for_the_same_equations_and_large_for_others(
+    scenario: Scenario, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """controller/ and the kernel compute one field, within its rounding bound, at every state
+    of a tight run (barrier approaches included); every planted defect of the kernel, even the
+    smallest (a term of alpha_dot, the Coriolis entries of the regressor), exceeds it 1e10-fold."""
+    _, trace = confirm(scenario, "barrier")
+    assert trace is not None
+    share, compared, skipped = field_mismatch(trace)
+    assert compared > 100 and skipped == 0
+    assert share <= 1.0, share
+    real = _kernel.pack
+    for mutant in MUTANTS:
+
+        def broken(s: Scenario, code: int = mutant.code) -> tuple:
+            params, reference, kind, constraint = real(s)
+            params = params.copy()
+            params[-1] = code
+            return params, reference, kind, constraint
+
+        monkeypatch.setattr(_kernel, "pack", broken)
+        assert field_mismatch(trace)[0] > 1e10, mutant.name
+    monkeypatch.setattr(_kernel, "pack", real)
+
+
+def test_faithfulness_is_answered_along_the_confirming_run() -> None:
+    """Where the fields agree, controller/'s own signals decide, without a second run."""
+    scenario = paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=4.0)
+    confirmation, trace = confirm(scenario, "barrier")
+    faithful = check_faithful(scenario, "barrier", confirmation, trace)
+    assert faithful.verdict == "agrees" and "along the DOP853 re-check" in faithful.method
+    assert "controller/'s own signals: confirmed" in faithful.detail
+    full = check_faithful(scenario, "barrier", confirmation, trace, independent=True)
+    assert full.verdict == "agrees" and "controller rhs" in full.method
+
+
+def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
+    """Blow-up into the barrier, a crossing of the region, the start itself, and an approach
+    the proof still bounds (never called a blow-up)."""
+    into = paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=4.0)
+    confirmation, trace = confirm(into, "barrier")
+    assert trace is not None
+    verdict = properties.barrier(trace)
+    kind, happened = violation_kind(trace, verdict, confirmation.outcome)
+    assert kind == "finite-time blow-up" and "tau_" in happened, happened
+    kind, happened = violation_kind(trace, verdict, "unresolvable")
+    assert kind == "reached within round-off" and "proof still bounds" in happened
+    exit_ = scenario_from_json(
+        json.loads((CORPUS / "paper-dynamic-sign-corrected-region.json").read_text())["scenario"]
+    )
+    _, crossing = confirm(exit_, "region")
+    assert crossing is not None
+    region = properties.region(crossing)
+    assert region.violated
+    assert violation_kind(crossing, region, "confirmed")[0] == "crossed"
+    at_start = Verdict("region", "violated", -0.01, 0.0, "planted at t = 0")
+    assert violation_kind(crossing, at_start, "confirmed")[0] == "at the initial condition"
+    assert violation_kind(None, at_start, "confirmed")[0] == ""
+    assert set(KINDS) == {
+        "at the initial condition",
+        "crossed",
+        "finite-time blow-up",
+        "reached within round-off",
+    }
