@@ -12,6 +12,7 @@ import math
 import numbers
 import typing
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -124,6 +125,16 @@ def _fits(value: object, hint: object) -> bool:
     return isinstance(hint, type) and isinstance(value, hint)
 
 
+_HINTS: dict[type, dict[str, Any]] = {}
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    """The resolved field types of a class, once (resolving the annotations' text is slow)."""
+    if cls not in _HINTS:
+        _HINTS[cls] = typing.get_type_hints(cls)
+    return _HINTS[cls]
+
+
 def _check_types(value: object, path: str) -> None:
     """Every field of a scenario, and of its parts, has the type and length it is declared with.
 
@@ -132,7 +143,7 @@ def _check_types(value: object, path: str) -> None:
     ScenarioError
         Naming the field (``scenario.robot.base``), what it must be and what it is.
     """
-    hints = typing.get_type_hints(type(value))
+    hints = _hints(type(value))
     for f in dataclasses.fields(value):  # type: ignore[arg-type]
         item, hint, where = getattr(value, f.name), hints[f.name], f"{path}.{f.name}"
         if not _fits(item, hint):

@@ -7,6 +7,7 @@ A scenario these strategies build and :class:`controller.Scenario` refuses is a 
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -31,16 +32,24 @@ from verification.properties import SampledStates, stabilising_function
 _COS_LIMIT = math.sqrt(1 - 0.1**2)
 
 
+@functools.lru_cache(maxsize=256)
+def _floats(low: float, high: float) -> st.SearchStrategy[float]:
+    return st.floats(low, high, allow_nan=False, allow_infinity=False)
+
+
+@functools.lru_cache(maxsize=64)
 def _vary(paper: float, low: float, high: float) -> st.SearchStrategy[float]:
-    return st.just(paper) | st.floats(low, high, allow_nan=False, allow_infinity=False)
+    return st.just(paper) | _floats(low, high)
 
 
+@functools.lru_cache(maxsize=64)
 def _pair(
     paper: tuple[float, float], low: float, high: float
 ) -> st.SearchStrategy[tuple[float, float]]:
-    return st.just(paper) | st.tuples(st.floats(low, high), st.floats(low, high))
+    return st.just(paper) | st.tuples(_floats(low, high), _floats(low, high))
 
 
+@functools.lru_cache(maxsize=16)
 def gains(base: Gains) -> st.SearchStrategy[Gains]:
     """``lambda, Gamma, Kv, Kz`` from the paper's values to two decades around them."""
     return st.builds(
@@ -52,6 +61,7 @@ def gains(base: Gains) -> st.SearchStrategy[Gains]:
     )
 
 
+@functools.lru_cache(maxsize=16)
 def constraints(base: Constraint) -> st.SearchStrategy[Constraint]:
     """Boxes of varied size, the ellipse-derived limits (41) with varied axes, breathing boxes."""
     size = st.floats(0.04, 0.25)
@@ -88,23 +98,33 @@ def _room(constraint: Constraint) -> tuple[float, float, bool]:
     return float(c[0]), float(c[1]), False
 
 
-@st.composite
+# Built once: Hypothesis validates a strategy object the first time it draws from it, which
+# costs more than a simulation when the objects are made anew for every example.
+_BOOLEANS = st.booleans()
+_FILL = st.floats(0.05, 0.98)
+_RATE = st.floats(-2.0, 2.0).filter(lambda w: abs(w) > 1e-3)
+_PHASE = st.floats(-math.pi, math.pi)
+_CIRCLE_SHARE = st.floats(0.2, 1.0)
+_CURVE_SHARE = st.floats(0.1, 1.0)
+_SIGNED_UNIT = st.floats(-1.0, 1.0)
+
+
 def references(draw: st.DrawFn, constraint: Constraint, paper: Reference) -> Reference:
-    """A circle or Lissajous curve strictly inside the region at all times (Assumption 2).
+    """A circle or Lissajous curve strictly inside the region at all times (Assumption 2),
+    drawn with ``draw`` (a part of :func:`scenarios`).
 
     For a box the curve keeps ``|c_i| + A_i <= f room_i``; for an ellipse, a circle keeps
     ``|c| + R <= f min(a)`` and a Lissajous curve ``|c_i| + A_i <= f a_i / sqrt(2)``, with the
     fill fraction ``f < 0.98``, so a margin of at least 2 % remains.
     """
     r1, r2, ellipse = _room(constraint)
-    if _fits(paper, r1, r2) and not draw(st.booleans()):
+    if _fits(paper, r1, r2) and not draw(_BOOLEANS):
         return paper
-    fill = draw(st.floats(0.05, 0.98))
-    rate = st.floats(-2.0, 2.0).filter(lambda w: abs(w) > 1e-3)
-    phase = st.floats(-math.pi, math.pi)
-    if draw(st.booleans()):
+    fill = draw(_FILL)
+    rate, phase = _RATE, _PHASE
+    if draw(_BOOLEANS):
         room = min(r1, r2) * fill
-        share = draw(st.floats(0.2, 1.0))
+        share = draw(_CIRCLE_SHARE)
         angle = draw(phase)
         offset = (1 - share) * room
         return Circle(
@@ -116,9 +136,9 @@ def references(draw: st.DrawFn, constraint: Constraint, paper: Reference) -> Ref
     scale = fill / math.sqrt(2) if ellipse else fill
     amplitude, center = [], []
     for r in (r1, r2):
-        share = draw(st.floats(0.1, 1.0))
+        share = draw(_CURVE_SHARE)
         amplitude.append(share * r * scale)
-        center.append(draw(st.floats(-1.0, 1.0)) * (1 - share) * r * scale)
+        center.append(draw(_SIGNED_UNIT) * (1 - share) * r * scale)
     return Lissajous(
         amplitude=(amplitude[0], amplitude[1]),
         rate=(draw(rate), draw(rate)),
@@ -134,9 +154,9 @@ def _fits(reference: Reference, r1: float, r2: float) -> bool:
     return reach <= 0.98 * min(r1, r2)
 
 
-@st.composite
 def robots(draw: st.DrawFn, constraint: Constraint, paper: Robot) -> Robot:
-    """Masses and lengths, and a base below the region from which all of it is reachable.
+    """Masses and lengths, and a base below the region from which all of it is reachable,
+    drawn with ``draw`` (a part of :func:`scenarios`).
 
     With the base at ``(b_x, -(C_2 + d))``, ``|b_x| <= C_1``, the nearest point of the box
     ``|x_i| <= C_i`` is at distance ``d`` and the farthest corner at
@@ -148,12 +168,12 @@ def robots(draw: st.DrawFn, constraint: Constraint, paper: Robot) -> Robot:
     r_low = math.sqrt(max(l1**2 + l2**2 - 2 * l1 * l2 * _COS_LIMIT, 0.0))
     r_high = math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * _COS_LIMIT)
     kept = Robot(m1, m2, l1, l2, paper.base)
-    if _reachable(kept, bound, r_low, r_high) and not draw(st.booleans()):
+    if _reachable(kept, bound, r_low, r_high) and not draw(_BOOLEANS):
         return kept
-    bx = draw(st.floats(-0.5, 0.5)) * bound[0]
+    bx = draw(_floats(-0.5, 0.5)) * bound[0]
     d_high = math.sqrt(max(r_high**2 - (bound[0] + abs(bx)) ** 2, 0.0)) - 2 * bound[1]
     if d_high > 1.02 * r_low:
-        d = draw(st.floats(1.01 * r_low, 0.99 * d_high))
+        d = draw(_floats(1.01 * r_low, 0.99 * d_high))
         return Robot(m1, m2, l1, l2, (bx, -(bound[1] + d)))
     # These links cannot reach the whole region: scale the paper's arm and base to it.
     scale = max(1.0, 1.6 * float(np.max(bound)) / 0.15)
@@ -169,40 +189,80 @@ def _reachable(robot: Robot, bound: np.ndarray, r_low: float, r_high: float) -> 
 
 
 @st.composite
-def scenarios(draw: st.DrawFn, base: Scenario, law: str | None = None) -> Scenario:
+def scenarios(
+    draw: st.DrawFn, base: Scenario, law: str | None = None, inside_region: bool = False
+) -> Scenario:
     """Valid scenarios around ``base``, with the adaptation law ``law`` (default: the base's).
 
     Varies the constraint shape, the reference, the robot and its base, the gains, the initial
-    position anywhere in ``|x_i(0)| < kc_i(0)`` (near its edge included), the initial velocity
-    and the initial estimate ``theta_hat(0)`` near or far from the true masses.
+    position anywhere in ``|x_i(0)| < kc_i(0)`` (near its edge included; with ``inside_region``
+    only inside the region as stated, see :func:`initial_position`), the initial velocity and
+    the initial estimate ``theta_hat(0)`` near or far from the true masses.
     """
     constraint = draw(constraints(base.constraint))
-    reference = draw(references(constraint, base.reference))
-    robot = draw(robots(constraint, base.robot))
+    reference = references(draw, constraint, base.reference)
+    robot = robots(draw, constraint, base.robot)
     kc0 = constraint.limits(0.0, reference.sample(0.0)).kc
-    edge = st.sampled_from([0.9, 0.99, 0.999, 0.9999]) | st.floats(-0.9999, 0.9999)
-    fraction = st.just((0.0, 0.0)) | st.tuples(edge, edge)
-    f = draw(fraction)
-    x0 = (float(f[0] * kc0[0]), float(f[1] * kc0[1]))
-    velocity = _pair(base.initial_velocity, -1.0, 1.0)
-    factor = st.floats(-0.01, 0.01).map(lambda d: 1 + d) | st.floats(-1.0, 3.0)
+    x0 = initial_position(draw, constraint, (float(kc0[0]), float(kc0[1])), inside_region)
     theta = robot.theta
-    theta_hat0 = draw(
-        st.just(base.theta_hat0)
-        | st.tuples(factor, factor).map(lambda k: (k[0] * theta[0], k[1] * theta[1]))
-    )
+    theta_hat0 = draw(_ESTIMATES)
     return Scenario(
         robot=robot,
-        theta_hat0=(float(theta_hat0[0]), float(theta_hat0[1])),
+        theta_hat0=base.theta_hat0
+        if theta_hat0 is None
+        else (float(theta_hat0[0] * theta[0]), float(theta_hat0[1] * theta[1])),
         initial_position=x0,
-        initial_velocity=draw(velocity),
-        elbow=draw(st.sampled_from([base.elbow, -base.elbow])),
+        initial_velocity=draw(_pair(base.initial_velocity, -1.0, 1.0)),
+        elbow=draw(_elbows(base.elbow)),
         constraint=constraint,
         reference=reference,
         gains=draw(gains(base.gains)),
         law=law or base.law,
         horizon=base.horizon,
     )
+
+
+#: Fractions of the way to an edge: a few next to it, or anywhere.
+_EDGE = st.sampled_from([0.9, 0.99, 0.999, 0.9999]) | st.floats(-0.9999, 0.9999)
+_EDGES = st.tuples(_EDGE, _EDGE)
+#: ``theta_hat(0)`` as multiples of the true masses: within 1 % of them, or far from them.
+_FACTOR = st.floats(-0.01, 0.01).map(lambda d: 1 + d) | st.floats(-1.0, 3.0)
+_ESTIMATES = st.just(None) | st.tuples(_FACTOR, _FACTOR)
+
+
+@functools.lru_cache(maxsize=4)
+def _elbows(elbow: int) -> st.SearchStrategy[int]:
+    return st.sampled_from([elbow, -elbow])
+
+
+#: Where ``x(0)`` is drawn: the paper's start, fractions of the box (33), or, for the limits
+#: (41), fractions of the ellipse's chords.
+_STARTS = st.sampled_from(("origin", "box", "inside the ellipse"))
+_STARTS_INSIDE = st.sampled_from(("origin", "inside the ellipse"))
+
+
+def initial_position(
+    draw: st.DrawFn, constraint: Constraint, kc0: tuple[float, float], inside_region: bool = False
+) -> tuple[float, float]:
+    """``x(0)`` anywhere in ``|x_i(0)| < kc_i(0)`` (33), near its edges too; for the limits (41)
+    also directly inside the ellipse the region is stated to be, near its edge too.
+
+    (33) admits starts outside the ellipse, where ``region`` is not judged; a search for a
+    run that leaves the region must start inside it, which box fractions reach only by chance.
+    With ``inside_region``, only starts inside the region as stated (the box is the region for
+    every other constraint). Shrinks toward the origin.
+    """
+    ellipse = isinstance(constraint, EllipseConstraint)
+    start = draw(_STARTS_INSIDE if inside_region and ellipse else _STARTS)
+    if start == "origin":
+        return 0.0, 0.0
+    f = draw(_EDGES)
+    if start == "box" or not isinstance(constraint, EllipseConstraint):
+        return float(f[0] * kc0[0]), float(f[1] * kc0[1])
+    a1, a2 = constraint.semi_axes
+    x1 = f[0] * min(kc0[0], a1)
+    chord = a2 * math.sqrt(max(0.0, 1.0 - (x1 / a1) ** 2))
+    return float(x1), float(f[1] * min(kc0[1], chord))
 
 
 #: Where the sampled states put each axis' barrier variable ``xi_i``, as a fraction of the way
