@@ -3,12 +3,15 @@
 Prints the fast path (whole ``simulate`` call, and the compiled integrator alone), the reference
 path (scipy's DOP853 on ``controller``) and the numpy + ``solve_ivp`` baseline of
 ``baseline.py``, then the ratios, all measured in this one run; then the examples per second of
-the property search. Run with ``nox -s bench``.
+the property search, and the time to a minimal, confirmed, recorded counterexample on the two
+searches users run first. Run with ``nox -s bench``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
 import statistics
 import subprocess
@@ -41,6 +44,7 @@ def main() -> None:
     parser.add_argument("--fast-repeats", type=int, default=50)
     parser.add_argument("--slow-repeats", type=int, default=3)
     parser.add_argument("--examples", type=int, default=300, help="examples of the search")
+    parser.add_argument("--seeds", type=int, default=7, help="seeds of the counterexample timing")
     args = parser.parse_args()
     scenario = paper_static(horizon=30.0)
     packed = _kernel.pack(scenario)
@@ -83,6 +87,41 @@ def main() -> None:
     )
     print(f"  command line start-up (laws)           {startup * 1e3:10.2f} ms (target < 1 s)")
     throughput(args.examples)
+    counterexamples(args.seeds)
+
+
+#: The searches a user runs first: the printed law into the barrier, a dynamic exit from the
+#: ellipse under the corrected law.
+SEARCHES = (
+    ("paper-static", "paper", "barrier"),
+    ("paper-dynamic", "sign-corrected", "region"),
+)
+
+
+def counterexamples(seeds: int) -> None:
+    """Seconds from the start of the search to its first violation and to the minimal,
+    confirmed, recorded counterexample, and of the whole ``check`` process, over seeds."""
+    for scenario, law, name in SEARCHES:
+        first, final, whole, outcomes = [], [], [], []
+        for seed in range(seeds):
+            with tempfile.TemporaryDirectory() as out:
+                command = [sys.executable, "-m", "verification", "check", "--scenario", scenario]
+                command += ["--law", law, "--properties", name, "--seed", str(seed)]
+                command += ["--examples", "200", "--out", out]
+                start = time.perf_counter()
+                subprocess.run(command, capture_output=True, check=False)
+                whole.append(time.perf_counter() - start)
+                entry = json.loads((Path(out) / "summary.json").read_text())["properties"][name]
+            first.append(entry["seconds_to_first_violation"] or math.nan)
+            final.append(entry["seconds_to_counterexample"] or math.nan)
+            outcomes.append(entry.get("outcome", entry["status"]))
+        print(
+            f"check --scenario {scenario} --law {law} --properties {name}, seeds 0-{seeds - 1}:"
+            f" first violation median {statistics.median(first):.2f} s, minimal confirmed"
+            f" recorded counterexample median {statistics.median(final):.2f} s (slowest"
+            f" {max(final):.2f} s; target <= 2 s), whole process median"
+            f" {statistics.median(whole):.2f} s (target <= 3 s); outcomes {outcomes}"
+        )
 
 
 def throughput(examples: int) -> None:

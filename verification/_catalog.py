@@ -9,6 +9,8 @@ from __future__ import annotations
 TRACE_PROPERTIES = ("barrier", "constraint", "region", "bounded", "lyapunov", "convergence")
 STATE_PROPERTIES = ("alpha_c1", "proof_steps")
 PROPERTIES = TRACE_PROPERTIES + STATE_PROPERTIES
+#: Claims at every instant: a violation on a prefix of the horizon is a violation of the run.
+INSTANT_PROPERTIES = ("barrier", "constraint", "region")
 
 #: What each property checks, for tables and help texts.
 CLAIMS = {

@@ -43,6 +43,7 @@ from controller import Scenario, blf
 from controller.robot import matvec
 from verification import _kernel
 from verification._catalog import CLAIMS as CLAIMS
+from verification._catalog import INSTANT_PROPERTIES as INSTANT_PROPERTIES
 from verification._catalog import PROPERTIES as PROPERTIES
 from verification._catalog import STATE_PROPERTIES as STATE_PROPERTIES
 from verification._catalog import TRACE_PROPERTIES as TRACE_PROPERTIES

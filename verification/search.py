@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import builtins
 import contextlib
+import dataclasses
 import hashlib
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,12 @@ from verification.properties import SampledStates, Verdict
 from verification.simulation import Trace, simulate
 from verification.strategies import sampled_states, scenarios
 
+#: While the failure of a claim at every instant (:data:`properties.INSTANT_PROPERTIES`) is
+#: shrunk, a candidate runs only up to twice the latest violation time plus ``PREFIX_SLACK``
+#: seconds; the minimal example is then judged over the whole horizon and re-checked
+#: (:func:`verification.counterexample.confirm`) on the same prefix first.
+PREFIX_SLACK = 0.1
+
 
 class Violation(AssertionError):
     """An example broke one or more properties; the message names them and their files."""
@@ -46,7 +53,9 @@ class Counterexample:
 
     ``outcome`` is the artifact re-check's (:data:`verification.counterexample.OUTCOMES`), or
     ``disagreement`` when it confirmed the violation and the independent ``controller/`` path
-    did not (``faithfulness`` says what that path found);
+    did not (``faithfulness`` says what that path found); ``kind`` says what the run did at the
+    violation (:data:`verification.counterexample.KINDS`, empty for state properties) and
+    ``what_happened`` says it in a sentence;
     ``recording`` and ``json`` are file names relative to the folder of the search's
     ``summary.json``, so that a copied or committed folder still works.
     """
@@ -62,6 +71,8 @@ class Counterexample:
     recording: str | None
     json: str
     shrunk: bool
+    kind: str = ""
+    what_happened: str = ""
 
     @builtins.property  # the field ``property`` shadows the builtin in this class body
     def confirmed(self) -> bool:
@@ -81,6 +92,8 @@ class Counterexample:
             "margin": self.margin,
             "time": self.time if math.isfinite(self.time) else None,
             "detail": self.detail,
+            "kind": self.kind,
+            "what_happened": self.what_happened,
             "shrunk": self.shrunk,
         }
 
@@ -98,10 +111,29 @@ class _Tally:
     counterexample: Counterexample | None = None
     checked: list[Counterexample] = field(default_factory=list)
     seen: list[tuple[Scenario, SampledStates | None, Verdict]] = field(default_factory=list)
+    judged: set[tuple[Scenario, bytes | None]] = field(default_factory=set)
+    first_violation: float | None = None
+    recorded: float | None = None
 
     @property
     def violations(self) -> int:
         return len(self.seen)
+
+    def judge(self, scenario: Scenario, states: SampledStates | None, verdict: Verdict) -> None:
+        """Count one example's verdict, once however often (or on however much of its
+        horizon) it is evaluated."""
+        key = (scenario, None if states is None else states.t.tobytes() + states.y.tobytes())
+        if key in self.judged:
+            return
+        self.judged.add(key)
+        self.examples += 1
+        self.held += verdict.status == "holds"
+        self.untestable += verdict.status == "not testable"
+        self.min_margin = min(self.min_margin, verdict.margin)
+        if verdict.violated:
+            self.seen.append((scenario, states, replace(verdict, series=None)))
+            if self.first_violation is None:
+                self.first_violation = time.perf_counter()
 
 
 @dataclass(frozen=True)
@@ -123,6 +155,8 @@ class PropertyResult:
     violations: int = 0
     checked: tuple[Counterexample, ...] = ()
     inconclusive: int = 0
+    first_violation_seconds: float | None = None
+    counterexample_seconds: float | None = None
 
 
 @dataclass(frozen=True)
@@ -175,11 +209,17 @@ class CheckSummary:
                     for c in result.checked
                 ],
                 "min_margin": result.min_margin if math.isfinite(result.min_margin) else None,
+                "seconds_to_first_violation": _rounded(result.first_violation_seconds),
+                "seconds_to_counterexample": _rounded(result.counterexample_seconds),
             }
             if result.counterexample is not None:
                 entry.update(result.counterexample.to_json())
             out["properties"][name] = entry
         return out
+
+
+def _rounded(seconds: float | None) -> float | None:
+    return None if seconds is None else round(seconds, 3)
 
 
 def _stem(name: str, scenario: Scenario, states: SampledStates | None) -> str:
@@ -211,10 +251,18 @@ def _record(
         return lambda t: on_step(label, t)
 
     confirmation, confirming = counterexample.confirm(
-        scenario, name, states, stepping(f"is {name}'s violation an artifact? DOP853")
+        scenario,
+        name,
+        states,
+        stepping(f"is {name}'s violation an artifact? DOP853"),
+        until=2.0 * verdict.time + PREFIX_SLACK,
     )
     faithful = counterexample.check_faithful(
-        scenario, name, confirmation, stepping(f"is the fast path faithful? controller/ on {name}")
+        scenario,
+        name,
+        confirmation,
+        confirming,
+        on_step=stepping(f"is the fast path faithful? controller/ on {name}"),
     )
     outcome = counterexample.outcome_of(confirmation, faithful)
     described = counterexample.scenario_to_json(scenario)
@@ -223,6 +271,7 @@ def _record(
         shown, shown_verdict = confirming, properties.check_trace(confirming, (name,))[name]
     else:
         shown, shown_verdict = trace if trace is not None else simulate(scenario), verdict
+    kind, happened = counterexample.violation_kind(confirming, shown_verdict, confirmation.outcome)
     from verification.recording import write_recording  # rerun loads only when recording
 
     recording = write_recording(out / f"{stem}.rrd", shown, shown_verdict, described)
@@ -230,7 +279,7 @@ def _record(
     write_atomic(
         json_path,
         counterexample.counterexample_json(
-            name, scenario, verdict, confirmation, faithful, states, recording.name
+            name, scenario, verdict, confirmation, faithful, states, recording.name, kind, happened
         ),
     )
     return Counterexample(
@@ -251,7 +300,46 @@ def _record(
         recording=recording.name,
         json=json_path.name,
         shrunk=shrunk,
+        kind=kind,
+        what_happened=happened,
     )
+
+
+def amend(record_path: Path, faithful: counterexample.Faithfulness) -> None:
+    """Write a later answer to 'is the fast path faithful?' into a counterexample's JSON and
+    into the ``summary.json`` beside it, if that summary lists it.
+
+    A disagreement turns the violation's outcome into ``disagreement`` and its property's status
+    into ``harness defect``, whatever the search concluded before.
+    """
+    record = json.loads(record_path.read_text())
+    record["faithfulness"] = dataclasses.asdict(faithful)
+    if faithful.verdict == "disagrees":
+        record["outcome"], record["confirmed"] = "disagreement", False
+    write_atomic(record_path, (json.dumps(record, indent=2, allow_nan=True) + "\n").encode())
+    summary_path = record_path.parent / "summary.json"
+    if not summary_path.is_file():
+        return
+    summary = json.loads(summary_path.read_text())
+    entry = summary.get("properties", {}).get(record.get("property"))
+    if not isinstance(entry, dict):
+        return
+    text = f"{faithful.verdict} ({faithful.method}): {faithful.detail}"
+    for checked in entry.get("checked", []):
+        if checked.get("json") == record_path.name:
+            checked["outcome"] = record["outcome"]
+            if entry.get("json") == record_path.name:
+                entry.update(
+                    faithfulness=text, outcome=record["outcome"], confirmed=record["confirmed"]
+                )
+            if record["outcome"] == "disagreement":
+                entry["status"] = "harness defect"
+            write_atomic(summary_path, (json.dumps(summary, indent=2) + "\n").encode())
+            return
+
+
+def _since(start: float, moment: float | None) -> float | None:
+    return None if moment is None else moment - start
 
 
 def _clip(margin: float) -> float:
@@ -297,6 +385,30 @@ def _recheck(
         tally.checked.append(found)
         if tally.counterexample is None or (found.confirmed and not tally.counterexample.confirmed):
             tally.counterexample = found
+
+
+@contextlib.contextmanager
+def _without_local_constants() -> Iterator[None]:
+    """Run searches that draw the same examples for a seed whatever the process imported.
+
+    Hypothesis also draws, now and then, numbers it finds in the source of every local module
+    imported so far (``hypothesis.internal.conjecture.providers``): which those are depends on
+    what the process happened to import (the Python API and the command line differ, and so
+    does a session that imported ``matplotlib.pyplot``), and so, for one seed, would the
+    examples. The searches run with that set empty; Hypothesis's own constants stay.
+    """
+    from hypothesis.internal.conjecture import providers
+    from hypothesis.internal.constants_ast import Constants
+
+    real = providers._get_local_constants
+    empty = Constants()
+    providers._get_local_constants = lambda: empty
+    providers.CONSTANTS_CACHE.cache.clear()
+    try:
+        yield
+    finally:
+        providers._get_local_constants = real
+        providers.CONSTANTS_CACHE.cache.clear()
 
 
 def run_check(
@@ -361,6 +473,9 @@ def run_check(
     state_names = tuple(n for n in names if n in properties.STATE_PROPERTIES)
     # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
     traced: dict[Scenario, dict[str, Verdict]] = {}
+    prefixed: dict[tuple[Scenario, float], Verdict] = {}
+    # The latest violation time of each instant-wise property's search: its shrink target.
+    latest: dict[str, float] = {}
     sampled: dict[tuple[Scenario, bytes], dict[str, Verdict]] = {}
     phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target]
     phases += [Phase.shrink] if shrink else []
@@ -373,14 +488,20 @@ def run_check(
         verdicts: dict[str, Verdict], scenario: Scenario, states: SampledStates | None
     ) -> dict[str, Verdict]:
         for name, verdict in verdicts.items():
-            t = tallies[name]
-            t.examples += 1
-            t.held += verdict.status == "holds"
-            t.untestable += verdict.status == "not testable"
-            t.min_margin = min(t.min_margin, verdict.margin)
-            if verdict.violated:
-                t.seen.append((scenario, states, replace(verdict, series=None)))
+            tallies[name].judge(scenario, states, verdict)
         return {n: replace(v, series=None) for n, v in verdicts.items()}
+
+    def on_prefix(scenario: Scenario, name: str, until: float) -> Verdict:
+        """``name``'s verdict on the run up to ``until`` only; a violation there is one of the
+        whole run (``name`` is a claim at every instant), a prefix that holds decides nothing."""
+        key = (scenario, until)
+        if key not in prefixed:
+            trace = simulate(replace(scenario, horizon=until))
+            verdict = properties.check_trace(trace, (name,))[name]
+            if verdict.violated:
+                tallies[name].judge(scenario, None, verdict)
+            prefixed[key] = replace(verdict, series=None)
+        return prefixed[key]
 
     def evaluate(
         scenario: Scenario, states: SampledStates | None
@@ -415,6 +536,10 @@ def run_check(
         margins = {n: t.min_margin for n, t in tallies.items()}
         progress(f"{label} at t = {t:.4g} of {base.horizon:g} s", distinct(), margins)
 
+    # The region search starts inside the region as stated: (33) also admits starts outside
+    # it, where region is not judged, and what it asks is whether the dynamics leave it.
+    drawn = {name: scenarios(base, law, inside_region=name == "region") for name in names}
+
     def search(name: str) -> None:
         @settings(
             max_examples=examples,
@@ -428,20 +553,28 @@ def run_check(
         @hypothesis.seed(seed)
         @given(st.data())
         def body(data: st.DataObject) -> None:
-            scenario = data.draw(scenarios(base, law), label="scenario")
+            scenario = data.draw(drawn[name], label="scenario")
             states = data.draw(sampled_states(scenario), label="states") if state_names else None
-            verdicts, trace = evaluate(scenario, states)
-            verdict = verdicts[name]
+            final = current_build_context().is_final
+            until = 2.0 * latest[name] + PREFIX_SLACK if name in latest else math.inf
+            if not final and until < scenario.horizon and scenario not in traced:
+                verdict, trace = on_prefix(scenario, name, until), None
+            else:
+                verdicts, trace = evaluate(scenario, states)
+                verdict = verdicts[name]
             # Hypothesis maximises a target: steer toward small margins, i.e. near-violations.
             hypothesis.target(_clip(-verdict.margin), label=name)
             if not verdict.violated:
                 return
-            if current_build_context().is_final:
+            if name in properties.INSTANT_PROPERTIES and math.isfinite(verdict.time):
+                latest[name] = verdict.time
+            if final:
                 phase[0] = f"re-checking {name}"
                 own = states if name in properties.STATE_PROPERTIES else None
                 found = _record(name, scenario, verdict, trace, own, out, shrink, stepping)
                 tallies[name].counterexample = found
                 tallies[name].checked.append(found)
+                tallies[name].recorded = time.perf_counter()
                 raise Violation(f"{name} violated; counterexample {found.json}, {found.recording}")
             phase[0] = f"shrinking {name}" if shrink else phase[0]
             raise Violation(f"{name} violated")
@@ -467,6 +600,8 @@ def run_check(
                 tally.violations,
                 tuple(tally.checked),
                 tally.examples - tally.held - tally.untestable - tally.violations,
+                _since(start, tally.first_violation),
+                _since(start, tally.recorded),
             )
             for name, tally in tallies.items()
         }
@@ -482,18 +617,19 @@ def run_check(
         )
 
     try:
-        for name in names:
-            if stop_at_first and any(c.confirmed for t in tallies.values() for c in t.checked):
-                break
-            search(name)
-            if on_update is not None:
-                on_update(summary())
-        # Violations other searches came across, and those the shrunk example did not settle.
-        for name, tally in tallies.items():
-            phase[0] = f"re-checking {name}"
-            if progress is not None and tally.seen:
-                progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
-            _recheck(tally, name, out, recheck_limit, stepping)
+        with _without_local_constants():
+            for name in names:
+                if stop_at_first and any(c.confirmed for t in tallies.values() for c in t.checked):
+                    break
+                search(name)
+                if on_update is not None:
+                    on_update(summary())
+            # Violations other searches came across, and those the shrunk example did not settle.
+            for name, tally in tallies.items():
+                phase[0] = f"re-checking {name}"
+                if progress is not None and tally.seen:
+                    progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
+                _recheck(tally, name, out, recheck_limit, stepping)
     except KeyboardInterrupt:
         state = "interrupted"
     return summary()

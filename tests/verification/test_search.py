@@ -5,11 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
 import verification.mutants  # noqa: F401  (registers the mutant laws)
-from controller import LAWS, AdaptationLaw, Scenario, paper_static
+from controller import LAWS, AdaptationLaw, Scenario, paper_dynamic, paper_static
 from verification import Trace, _kernel, properties
 from verification.counterexample import scenario_from_json
 from verification.properties import Verdict
@@ -76,12 +77,14 @@ def test_a_violation_seen_by_another_search_is_never_holds(
 
     def plant(trace: Trace, names: tuple[str, ...] = properties.TRACE_PROPERTIES) -> dict:
         found = real(trace, names)
-        if trace.method != "fast":  # the re-check sees the real properties
-            return found
+        if trace.method != "fast" or "barrier" not in names:
+            return found  # the re-check sees the real properties; a shrink prefix judges one
         calls.append(trace.scenario)
         estimate = abs(trace.scenario.theta_hat0[0])
         if "constraint" in names and estimate > 0:  # shrinking then has work to do
-            found["constraint"] = Verdict("constraint", "violated", -estimate, 0.0, "planted")
+            # Late in the run, so that its shrinking runs whole examples, not prefixes.
+            late = 0.9 * trace.scenario.horizon
+            found["constraint"] = Verdict("constraint", "violated", -estimate, late, "planted")
         if plant_at and len(calls) == plant_at[0]:
             found["barrier"] = Verdict("barrier", "violated", -0.5, 0.0, "planted")
         return found
@@ -213,3 +216,95 @@ def simulate_long() -> Trace:
     from verification import simulate
 
     return simulate(paper_static(law="sign-corrected", horizon=10.0))
+
+
+_SEARCH_IN_A_PROCESS = """
+import json, sys
+from pathlib import Path
+sys.path.insert(0, sys.argv[1])
+if sys.argv[2] == "import more":
+    import matplotlib.pyplot
+    import many_numbers
+from controller import paper_static
+from verification.search import run_check
+summary = run_check(
+    paper_static(law="sign-corrected", horizon=3.0),
+    scenario_name="paper-static",
+    law="sign-corrected",
+    examples=60,
+    seed=3,
+    out=Path(sys.argv[3]),
+    names=("bounded",),
+    shrink=False,
+)
+bounded = summary.properties["bounded"]
+print(json.dumps([summary.examples, bounded.violations, bounded.min_margin]))
+"""
+
+
+def test_a_seed_gives_the_same_examples_whatever_the_process_imported(tmp_path: Path) -> None:
+    """Hypothesis draws numbers from the source of every local module imported so far; the
+    searches run without them, so one seed gives one search in any process.
+
+    Without that guard the second process, which imported a module of numbers inside the
+    strategies' ranges (and matplotlib.pyplot), draws other examples.
+    """
+    import subprocess
+    import sys
+
+    numbers = np.linspace(-1.0, 5.0, 400)
+    (tmp_path / "many_numbers.py").write_text(
+        "".join(f"N{i} = {value!r}\n" for i, value in enumerate(numbers.tolist()))
+    )
+    found = []
+    for imports in ("import nothing", "import more"):
+        out = tmp_path / imports.replace(" ", "-")
+        out.mkdir()
+        done = subprocess.run(
+            [sys.executable, "-c", _SEARCH_IN_A_PROCESS, str(tmp_path), imports, str(out)],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=300,
+        )
+        found.append(json.loads(done.stdout.strip().splitlines()[-1]))
+    assert found[0][0] >= 30, found
+    assert found[0] == found[1]
+
+
+def test_a_counterexample_shrunk_on_prefixes_is_judged_over_the_whole_horizon(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """While region's exit is shrunk, candidates run only a prefix of the horizon; the minimal
+    example is re-run, confirmed and recorded over all of it."""
+    import verification.search as search
+
+    horizons: list[float] = []
+    real = search.simulate
+
+    def recorded(scenario: Scenario, **kwargs: object) -> Trace:
+        horizons.append(scenario.horizon)
+        return real(scenario, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(search, "simulate", recorded)
+    base = paper_dynamic(law="sign-corrected", horizon=10.0)
+    summary = run_check(
+        base,
+        scenario_name="paper-dynamic",
+        law="sign-corrected",
+        examples=200,
+        seed=0,
+        out=tmp_path,
+        names=("region",),
+    )
+    region = summary.properties["region"]
+    assert region.status == "violated", region
+    found = region.counterexample
+    assert found is not None and found.shrunk and found.kind == "crossed"
+    assert any(h < base.horizon for h in horizons), "no candidate ran on a prefix"
+    assert horizons[-1] == base.horizon, "the minimal example was not replayed whole"
+    record = json.loads((tmp_path / found.json).read_text())
+    assert record["scenario"]["horizon"] == base.horizon
+    # Re-checked on the prefix first, which a violation at t < T / 2 confirms.
+    assert f"over [0, {2 * found.time + 0.1:.4g}] s" in record["confirmation"]["method"]
+    assert record["outcome"] == "confirmed"
