@@ -66,7 +66,9 @@ class Verdict:
     horizon for a reason that says nothing about the property) or ``not testable`` (the
     claim cannot be decided on any finite trace; see :func:`convergence`). ``margin`` is the
     worst margin (negative when violated), ``time`` when it occurred (``nan`` for state
-    properties), and ``series`` the margin at every accepted step, for trace properties.
+    properties), and ``series`` the margin at every accepted step, for trace properties; for
+    state properties the margin at each sampled state (the least over its checks), at the
+    sampled times ``series_time``.
     """
 
     name: str
@@ -75,6 +77,7 @@ class Verdict:
     time: float
     detail: str
     series: Array | None = field(default=None, repr=False, compare=False)
+    series_time: Array | None = field(default=None, repr=False, compare=False)
 
     @property
     def violated(self) -> bool:
@@ -82,14 +85,21 @@ class Verdict:
         return self.status == "violated"
 
 
-def _worst_sample(name: str, candidates: list[tuple[Array, Callable[[int], str]]]) -> Verdict:
-    """The state-property verdict of the lowest margin among ``(margins, describe)`` pairs."""
+def _worst_sample(
+    name: str, candidates: list[tuple[Array, Callable[[int], str]]], t: Array
+) -> Verdict:
+    """The state-property verdict of the lowest margin among ``(margins, describe)`` pairs.
+
+    Its series is each sample's least margin over the pairs, at the sampled times ``t``.
+    """
     worst, detail = math.inf, ""
     for margin, describe in candidates:
         j = int(np.argmin(margin))
         if margin[j] < worst:
             worst, detail = float(margin[j]), describe(j)
-    return Verdict(name, "violated" if worst < 0 else "holds", worst, math.nan, detail)
+    series = np.min([margin for margin, _ in candidates], axis=0)
+    status = "violated" if worst < 0 else "holds"
+    return Verdict(name, status, worst, math.nan, detail, series, np.asarray(t, float))
 
 
 def _verdict(
@@ -442,7 +452,7 @@ def alpha_c1(scenario: Scenario, states: SampledStates, offset: float = C1_OFFSE
             )
 
         candidates.append((margin, describe))
-    return _worst_sample("alpha_c1", candidates)
+    return _worst_sample("alpha_c1", candidates, states.t)
 
 
 def _flow_rates(
@@ -631,7 +641,7 @@ def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP
             )
 
         candidates.append((margin, describe))
-    return _worst_sample("proof_steps", candidates)
+    return _worst_sample("proof_steps", candidates, states.t)
 
 
 def check_states(
