@@ -42,7 +42,8 @@ EXIT_CODES = {
     2: "bad usage or refused input (a scenario that breaks an assumption, a malformed file)",
     3: "internal error or defect of the harness (a traceback, or the fast path and controller/ "
     "disagreeing on a violation)",
-    4: "mutants: a deliberately broken controller survived every property",
+    4: "mutants: a deliberately broken controller survived every property; pictures: the "
+    "display tools (xvfb-run, a Vulkan driver) are missing",
     130: "interrupted (Ctrl-C or SIGTERM); a check leaves a summary of what it did",
 }
 
@@ -384,6 +385,23 @@ def _claims(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pictures(args: argparse.Namespace) -> int:
+    from verification import pictures
+
+    folder = Path(args.folder)
+    if not folder.is_dir():
+        raise _UsageError(f"{folder} is not a folder")
+    failed = 0
+    try:
+        for recording, what, failure in pictures.render_folder(folder, args.force, args.timeout):
+            print(f"{recording}: {what}", file=sys.stderr if failure else sys.stdout)
+            failed += failure
+    except pictures.ToolsMissing as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 4
+    return 3 if failed else 0
+
+
 def _laws(args: argparse.Namespace) -> int:
     for name, law in LAWS.items():
         print(f"{name}\t{law.summary}")
@@ -509,6 +527,20 @@ def build_parser() -> argparse.ArgumentParser:
     claims.add_argument("folder", type=Path, help="folder holding <search>/summary.json")
     claims.add_argument("--out", type=Path, default=Path("reports/claims.md"), help="markdown file")
     claims.set_defaults(run=_claims)
+
+    pictures = command(
+        "pictures",
+        "render each recording (.rrd) under a folder to a PNG beside it, as the viewer lays it "
+        "out, with the time cursor on the violation",
+    )
+    pictures.add_argument("folder", type=Path, help="folder searched for .rrd files")
+    pictures.add_argument(
+        "--force", action="store_true", help="redraw pictures newer than their recordings"
+    )
+    pictures.add_argument(
+        "--timeout", type=_horizon, default=90.0, help="seconds allowed per recording"
+    )
+    pictures.set_defaults(run=_pictures)
 
     command("laws", "list the laws --law accepts").set_defaults(run=_laws)
     command("scenarios", "list the scenarios --scenario accepts").set_defaults(run=_scenarios)
