@@ -532,6 +532,9 @@ def build_parser() -> argparse.ArgumentParser:
         "pictures",
         "render each recording (.rrd) under a folder to a PNG beside it, as the viewer lays it "
         "out, with the time cursor on the violation",
+        description="Runs rerun-sdk's viewer headless under xvfb-run (bound to 127.0.0.1) with "
+        "Mesa's software Vulkan driver; exit 4 if either is missing, 3 if a recording could not "
+        "be rendered (the others are still tried).",
     )
     pictures.add_argument("folder", type=Path, help="folder searched for .rrd files")
     pictures.add_argument(

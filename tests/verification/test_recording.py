@@ -222,6 +222,8 @@ def test_a_recording_reads_back_with_its_verdict_marks_and_layout(
         assert views[name] == "TimeSeries", name
     panel = latest(layout, "/time_panel")
     assert only(panel, "TimePanelBlueprint:play_state") == 1  # PlayState.Paused
+    # At the end of the run: unlooped, so that the viewer opens with the cursor on it.
+    assert only(panel, "TimePanelBlueprint:loop_mode") == 1  # LoopMode.Off
     assert only(panel, "TimePanelBlueprint:timeline") == "sim_time"
     selection = only(panel, "TimePanelBlueprint:time_selection")
     assert selection["min"] <= round(verdict.time * 1e9) <= selection["max"]
@@ -229,6 +231,43 @@ def test_a_recording_reads_back_with_its_verdict_marks_and_layout(
     ranges = [p for p in layout if "VisibleTimeRanges:ranges" in latest(layout, p)]
     assert len(ranges) == 2  # the zoomed margin and xi views
     assert not list(tmp_path.glob(".*")), "temporary files left behind"
+
+
+def test_a_violation_before_the_end_loops_over_its_window(
+    crawl: tuple[Trace, Verdict], tmp_path: Path
+) -> None:
+    """A hand-made verdict at mid-run: the selection loops, the marks stand at its time."""
+    trace, verdict = crawl
+    k = len(trace.t) // 2
+    middle = dataclasses.replace(verdict, time=float(trace.t[k]), margin=-0.5)
+    path = write_recording(tmp_path / "m.rrd", trace, middle, {}, panel_for(trace, "barrier"))
+    found = components(path)
+    assert temporal(found, "/signals/xi/violation")["step"] == [k]
+    panel = latest(components(path, blueprint=True), "/time_panel")
+    assert only(panel, "TimePanelBlueprint:loop_mode") == 2  # LoopMode.Selection
+    selection = only(panel, "TimePanelBlueprint:time_selection")
+    assert selection["min"] < round(trace.t[k] * 1e9) < selection["max"]
+
+
+@pytest.mark.parametrize(
+    ("outcome", "headline"),
+    [
+        ("confirmed", "# CONFIRMED"),
+        ("spurious", "# SPURIOUS"),
+        ("unresolvable", "# UNRESOLVABLE"),
+        ("inconclusive", "# INCONCLUSIVE"),
+        ("disagreement", "# HARNESS DEFECT"),
+    ],
+)
+def test_each_outcome_has_its_own_headline(
+    crawl: tuple[Trace, Verdict], tmp_path: Path, outcome: str, headline: str
+) -> None:
+    trace, verdict = crawl
+    path = write_recording(
+        tmp_path / "o.rrd", trace, verdict, {}, panel_for(trace, "barrier", outcome=outcome)
+    )
+    text = only(static(components(path), "/verdict"), "TextDocument:text")
+    assert text.splitlines()[0].startswith(headline)
 
 
 def test_a_spurious_result_does_not_read_like_a_confirmed_one(
