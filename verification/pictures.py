@@ -22,6 +22,7 @@ import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from verification._files import atomic_target
 
@@ -142,10 +143,19 @@ def _headless_viewer(port: int, log: Path) -> Iterator[subprocess.Popen[bytes]]:
             viewer.wait(timeout=5)
 
 
-def _screenshot(recording: Path, shot: Path, moment: float | None, timeout: float) -> None:
-    """Open ``recording`` in a headless viewer, pause on ``moment`` (if any), save the screen."""
+def _client(url: str) -> Any:
+    """A client driving the viewer at ``url``: ``rerun.Viewer`` (rerun-sdk 0.46 on), else the
+    same interface as ``rerun.experimental.ViewerClient`` (0.41 to 0.45)."""
     import rerun as rr
 
+    client = getattr(rr, "Viewer", None)
+    if client is None:
+        client = importlib.import_module("rerun.experimental").ViewerClient
+    return client(url)
+
+
+def _screenshot(recording: Path, shot: Path, moment: float | None, timeout: float) -> None:
+    """Open ``recording`` in a headless viewer, pause on ``moment`` (if any), save the screen."""
     deadline = time.monotonic() + timeout
     with tempfile.TemporaryDirectory(prefix="blf-pictures-") as scratch:
         log = Path(scratch) / "viewer.log"
@@ -156,12 +166,13 @@ def _screenshot(recording: Path, shot: Path, moment: float | None, timeout: floa
                 if process.poll() is not None or time.monotonic() > deadline:
                     raise RuntimeError(f"the viewer did not start: {_tail(log)}")
                 try:
-                    viewer = rr.Viewer(f"rerun+http://127.0.0.1:{port}/proxy")
+                    viewer = _client(f"rerun+http://127.0.0.1:{port}/proxy")
                     viewer.get_state()
-                except Exception:
+                except (ConnectionError, RuntimeError, TimeoutError):
                     viewer = None
                     time.sleep(0.2)
-            viewer.set_settings({"show_notification_toasts": False})
+            if hasattr(viewer, "set_settings"):  # 0.46 on: no toasts over the views
+                viewer.set_settings({"show_notification_toasts": False})
             viewer.open(str(recording.resolve()))
             while viewer.get_state().loading:
                 if time.monotonic() > deadline:
