@@ -37,8 +37,9 @@ import rerun.blueprint as rrb
 from numpy.typing import NDArray
 
 from controller import EllipseConstraint
+from verification import properties
 from verification._files import atomic_target
-from verification.properties import CLAIMS, STATE_PROPERTIES, Verdict
+from verification.properties import CLAIMS, STATE_PROPERTIES, TRACE_PROPERTIES, Verdict
 from verification.simulation import Trace
 
 #: The headline of each re-check outcome, as the verdict panel shows it.
@@ -164,11 +165,15 @@ def write_recording(
 ) -> Path:
     """Write the recording of ``trace`` failing ``verdict`` to ``path`` and return ``path``.
 
-    ``verdict`` should carry its margin series (``Verdict.series``) for the margin view to be
-    filled: the trace's for a trace property, the sampled states' (with
-    ``Verdict.series_time``) for a state property. Without a ``panel`` the verdict panel says
-    the violation was not re-checked.
+    The margin view plots ``Verdict.series``: a trace property's is computed again from
+    ``trace`` when the verdict comes without it; a state property's (with
+    ``Verdict.series_time``) must come with the verdict, as :func:`properties.check_states`
+    returns it. Without a ``panel`` the verdict panel says the violation was not re-checked.
     """
+    if verdict.series is None and verdict.name in TRACE_PROPERTIES:
+        verdict = dataclasses.replace(
+            verdict, series=properties.check_trace(trace, (verdict.name,))[verdict.name].series
+        )
     if panel is None:
         panel = Panel(
             claim=CLAIMS[verdict.name],

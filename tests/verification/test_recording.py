@@ -270,6 +270,17 @@ def test_each_outcome_has_its_own_headline(
     assert text.splitlines()[0].startswith(headline)
 
 
+def test_a_trace_verdict_without_its_series_still_fills_the_margin_view(
+    crawl: tuple[Trace, Verdict], tmp_path: Path
+) -> None:
+    trace, verdict = crawl
+    bare = dataclasses.replace(verdict, series=None)
+    path = write_recording(tmp_path / "b.rrd", trace, bare, {}, panel_for(trace, "barrier"))
+    values = [v[0] for v in temporal(components(path), "/margin/barrier")["Scalars:scalars"]]
+    assert verdict.series is not None
+    np.testing.assert_array_equal(values, verdict.series)
+
+
 def test_a_spurious_result_does_not_read_like_a_confirmed_one(
     crawl: tuple[Trace, Verdict], tmp_path: Path
 ) -> None:
