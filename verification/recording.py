@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from controller import EllipseConstraint
 from verification import properties
 from verification._files import atomic_target
-from verification.properties import CLAIMS, STATE_PROPERTIES, TRACE_PROPERTIES, Verdict
+from verification.properties import STATE_PROPERTIES, TRACE_PROPERTIES, Verdict
 from verification.simulation import Trace
 
 #: The headline of each re-check outcome, as the verdict panel shows it.
@@ -49,7 +49,6 @@ HEADLINES = {
     "unresolvable": "UNRESOLVABLE: neither a crossing nor an artifact can be shown",
     "inconclusive": "INCONCLUSIVE: the re-check ended early, for another reason",
     "disagreement": "HARNESS DEFECT: the fast path and controller/ disagree",
-    "unchecked": "NOT RE-CHECKED: a violation on the fast path, before any re-check",
 }
 
 #: Units of each property's margin, for the names of its series.
@@ -85,8 +84,7 @@ _AXES = ([230, 80, 60], [60, 160, 240])
 class Panel:
     """What the verdict panel says about a counterexample, besides what the trace shows.
 
-    ``outcome`` is one of :data:`HEADLINES` (``"unchecked"`` only for a recording written
-    before its re-checks); ``kind`` says what happened (``"at the initial
+    ``outcome`` is one of :data:`HEADLINES`; ``kind`` says what happened (``"at the initial
     condition"``, ``"crossed"``, ``"finite-time blow-up"``, ``"reached within round-off"``, or
     ``""`` for state properties) and ``what_happened`` explains it in a sentence or two.
     ``confirmation`` and ``faithfulness`` are the two re-checks, one line each; ``changes``
@@ -161,30 +159,18 @@ def write_recording(
     trace: Trace,
     verdict: Verdict,
     scenario_json: dict[str, Any],
-    panel: Panel | None = None,
+    panel: Panel,
 ) -> Path:
     """Write the recording of ``trace`` failing ``verdict`` to ``path`` and return ``path``.
 
     The margin view plots ``Verdict.series``: a trace property's is computed again from
     ``trace`` when the verdict comes without it; a state property's (with
     ``Verdict.series_time``) must come with the verdict, as :func:`properties.check_states`
-    returns it. Without a ``panel`` the verdict panel says the violation was not re-checked.
+    returns it. ``panel`` is what the verdict panel says.
     """
     if verdict.series is None and verdict.name in TRACE_PROPERTIES:
         verdict = dataclasses.replace(
             verdict, series=properties.check_trace(trace, (verdict.name,))[verdict.name].series
-        )
-    if panel is None:
-        panel = Panel(
-            claim=CLAIMS[verdict.name],
-            design="tv-asymmetric-blf",
-            law=trace.scenario.law,
-            outcome="unchecked",
-            kind="",
-            what_happened=verdict.detail,
-            confirmation="not run",
-            faithfulness="not run",
-            changes=(),
         )
     with atomic_target(path, suffix=".rrd") as temporary:
         _write(temporary, trace, verdict, scenario_json, panel)

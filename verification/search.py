@@ -232,6 +232,7 @@ def _stem(name: str, scenario: Scenario, states: SampledStates | None) -> str:
 
 def _record(
     name: str,
+    base: Scenario,
     scenario: Scenario,
     verdict: Verdict,
     trace: Trace | None,
@@ -272,9 +273,29 @@ def _record(
     else:
         shown, shown_verdict = trace if trace is not None else simulate(scenario), verdict
     kind, happened = counterexample.violation_kind(confirming, shown_verdict, confirmation.outcome)
-    from verification.recording import write_recording  # rerun loads only when recording
+    from verification.recording import Panel, scenario_changes, write_recording  # loads rerun
 
-    recording = write_recording(out / f"{stem}.rrd", shown, shown_verdict, described)
+    confirmed_text = (
+        f"{confirmation.method}: margin {confirmation.margin:.4g}; "
+        f"{confirmation.outcome}: {confirmation.detail}"
+    )
+    faithful_text = f"{faithful.verdict}" + (
+        f" ({faithful.method}): {faithful.detail}" if faithful.method else f": {faithful.detail}"
+    )
+    if states is not None:  # the margin of every sampled state, which the search strips
+        shown_verdict = properties.check_states(scenario, states, (name,))[name]
+    panel = Panel(
+        claim=properties.CLAIMS[name],
+        design="tv-asymmetric-blf",
+        law=scenario.law,
+        outcome=outcome,
+        kind=kind,
+        what_happened=happened,
+        confirmation=confirmed_text,
+        faithfulness=faithful_text,
+        changes=scenario_changes(counterexample.scenario_to_json(base), described),
+    )
+    recording = write_recording(out / f"{stem}.rrd", shown, shown_verdict, described, panel)
     json_path = out / f"{stem}.json"
     write_atomic(
         json_path,
@@ -289,14 +310,8 @@ def _record(
         time=verdict.time,
         detail=verdict.detail,
         outcome=outcome,
-        confirmation=f"{confirmation.method}: margin {confirmation.margin:.4g}; "
-        f"{confirmation.outcome}: {confirmation.detail}",
-        faithfulness=f"{faithful.verdict}"
-        + (
-            f" ({faithful.method}): {faithful.detail}"
-            if faithful.method
-            else f": {faithful.detail}"
-        ),
+        confirmation=confirmed_text,
+        faithfulness=faithful_text,
         recording=recording.name,
         json=json_path.name,
         shrunk=shrunk,
@@ -366,6 +381,7 @@ def _status(tally: _Tally) -> str:
 def _recheck(
     tally: _Tally,
     name: str,
+    base: Scenario,
     out: Path,
     limit: int,
     on_step: Callable[[str, float], None] | None = None,
@@ -380,7 +396,7 @@ def _recheck(
             return
         if f"{_stem(name, scenario, states)}.json" in done:
             continue
-        found = _record(name, scenario, verdict, None, states, out, False, on_step)
+        found = _record(name, base, scenario, verdict, None, states, out, False, on_step)
         done.add(found.json)
         tally.checked.append(found)
         if tally.counterexample is None or (found.confirmed and not tally.counterexample.confirmed):
@@ -474,6 +490,7 @@ def run_check(
     # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
     traced: dict[Scenario, dict[str, Verdict]] = {}
     prefixed: dict[tuple[Scenario, float], Verdict] = {}
+    simulated: set[Scenario] = set()  # on the whole horizon or on a prefix
     # The latest violation time of each instant-wise property's search: its shrink target.
     latest: dict[str, float] = {}
     sampled: dict[tuple[Scenario, bytes], dict[str, Verdict]] = {}
@@ -482,7 +499,7 @@ def run_check(
     phase = ["searching"]
 
     def distinct() -> int:
-        return max(len(traced), len(sampled))
+        return max(len(simulated), len(sampled))
 
     def count(
         verdicts: dict[str, Verdict], scenario: Scenario, states: SampledStates | None
@@ -497,6 +514,7 @@ def run_check(
         key = (scenario, until)
         if key not in prefixed:
             trace = simulate(replace(scenario, horizon=until))
+            simulated.add(scenario)
             verdict = properties.check_trace(trace, (name,))[name]
             if verdict.violated:
                 tallies[name].judge(scenario, None, verdict)
@@ -512,6 +530,7 @@ def run_check(
         if trace_names:
             if scenario not in traced:
                 trace, new = simulate(scenario), True
+                simulated.add(scenario)
                 traced[scenario] = count(properties.check_trace(trace, trace_names), scenario, None)
             verdicts.update(traced[scenario])
         if states is not None:
@@ -571,7 +590,7 @@ def run_check(
             if final:
                 phase[0] = f"re-checking {name}"
                 own = states if name in properties.STATE_PROPERTIES else None
-                found = _record(name, scenario, verdict, trace, own, out, shrink, stepping)
+                found = _record(name, base, scenario, verdict, trace, own, out, shrink, stepping)
                 tallies[name].counterexample = found
                 tallies[name].checked.append(found)
                 tallies[name].recorded = time.perf_counter()
@@ -629,7 +648,7 @@ def run_check(
                 phase[0] = f"re-checking {name}"
                 if progress is not None and tally.seen:
                     progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
-                _recheck(tally, name, out, recheck_limit, stepping)
+                _recheck(tally, name, base, out, recheck_limit, stepping)
     except KeyboardInterrupt:
         state = "interrupted"
     return summary()

@@ -365,15 +365,6 @@ def test_the_window_holds_the_violation_inside_the_run(crawl: tuple[Trace, Verdi
         assert 0.09 * end <= high - low <= 0.1 * end + 1e-12
 
 
-def test_without_a_panel_the_recording_says_it_was_not_rechecked(
-    crawl: tuple[Trace, Verdict], tmp_path: Path
-) -> None:
-    trace, verdict = crawl
-    path = write_recording(tmp_path / "plain.rrd", trace, verdict, {})
-    text = only(static(components(path), "/verdict"), "TextDocument:text")
-    assert text.startswith("# NOT RE-CHECKED")
-
-
 def test_pictures_without_the_display_tools_exits_4_naming_the_install(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
