@@ -86,6 +86,16 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
+    return value
+
+
 def _horizon(text: str) -> float:
     try:
         value = float(text)
@@ -227,6 +237,7 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
         progress=_progress(),
         shrink=not args.no_shrink,
         on_update=lambda partial: save(dataclasses.replace(partial, state="running")),
+        iid=args.iid,
     )
     print(file=sys.stderr)
     save(summary)
@@ -478,6 +489,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="simulated time per example in s; default: the scenario's (30 s)",
     )
     check.add_argument("--no-shrink", action="store_true", help="record failures without shrinking")
+    check.add_argument(
+        "--iid",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="after the searches, N scenarios drawn independently (verification.iid): per trace "
+        "property k violations of n and the Clopper-Pearson 95 %% upper bound; 0 skips it",
+    )
     check.set_defaults(run=_check)
 
     replay = command("replay", "re-simulate and re-check a counterexample")

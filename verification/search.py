@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import hypothesis
 from hypothesis import HealthCheck, Phase, given, settings
@@ -31,9 +31,13 @@ from controller import Scenario
 from verification import counterexample, properties
 from verification._catalog import STATUSES as STATUSES
 from verification._files import write_atomic
+from verification.coverage import coverage
 from verification.properties import SampledStates, Verdict
 from verification.simulation import Trace, simulate
 from verification.strategies import sampled_states, scenarios
+
+if TYPE_CHECKING:
+    from verification.iid import IidResult
 
 
 class Violation(AssertionError):
@@ -123,6 +127,7 @@ class PropertyResult:
     violations: int = 0
     checked: tuple[Counterexample, ...] = ()
     inconclusive: int = 0
+    iid: dict[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -143,6 +148,8 @@ class CheckSummary:
     seconds: float
     properties: dict[str, PropertyResult] = field(default_factory=dict)
     state: str = "finished"
+    #: Further top-level entries of ``summary.json``: the i.i.d. phase (``iid``), ``coverage``.
+    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def violated(self) -> bool:
@@ -176,9 +183,12 @@ class CheckSummary:
                 ],
                 "min_margin": result.min_margin if math.isfinite(result.min_margin) else None,
             }
+            if result.iid is not None:
+                entry["iid"] = result.iid
             if result.counterexample is not None:
                 entry.update(result.counterexample.to_json())
             out["properties"][name] = entry
+        out.update(self.extra)
         return out
 
 
@@ -299,6 +309,30 @@ def _recheck(
             tally.counterexample = found
 
 
+def _iid_phase(
+    base: Scenario,
+    law: str,
+    n: int,
+    seed: int,
+    tallies: dict[str, _Tally],
+    progress: Callable[[int, int], None] | None,
+) -> IidResult:
+    """The i.i.d. phase (:mod:`verification.iid`), its violations fed into the tallies.
+
+    A violation only this phase saw counts for its property like every other one: the
+    property cannot be ``holds``, and the violation is re-checked with the searches' others.
+    """
+    from verification.iid import run_iid
+
+    result = run_iid(base, law, n, seed, tuple(tallies), progress)
+    for name, found in result.violating.items():
+        tally = tallies[name]
+        for scenario, verdict in found:
+            tally.seen.append((scenario, None, verdict))
+            tally.min_margin = min(tally.min_margin, verdict.margin)
+    return result
+
+
 def run_check(
     base: Scenario,
     *,
@@ -313,6 +347,7 @@ def run_check(
     stop_at_first: bool = False,
     recheck_limit: int = 5,
     on_update: Callable[[CheckSummary], None] | None = None,
+    iid: int = 0,
 ) -> CheckSummary:
     """Search ``examples`` scenarios per property around ``base`` for violations of ``names``.
 
@@ -350,6 +385,10 @@ def run_check(
     on_update
         Called with the summary so far after each property's search, so that a check stopped
         at any moment leaves a summary of what it did.
+    iid
+        Scenarios of the i.i.d. phase (:mod:`verification.iid`), run after the searches with
+        the same seed; 0 skips it. Its figures go into each trace property's ``iid`` entry,
+        its distribution and the coverage of both phases into the summary.
 
     Notes
     -----
@@ -454,6 +493,7 @@ def run_check(
 
     start = time.perf_counter()
     state = "finished"
+    drawn: list[IidResult] = []
 
     def summary() -> CheckSummary:
         results = {
@@ -467,9 +507,17 @@ def run_check(
                 tally.violations,
                 tuple(tally.checked),
                 tally.examples - tally.held - tally.untestable - tally.violations,
+                drawn[0].properties[name].to_json()
+                if drawn and name in drawn[0].properties
+                else None,
             )
             for name, tally in tallies.items()
         }
+        searched = set(traced) | {s for s, _ in sampled}
+        extra: dict[str, Any] = {"coverage": {"search": coverage(searched)}}
+        if drawn:
+            extra["iid"] = drawn[0].to_json()
+            extra["coverage"]["iid"] = coverage(drawn[0].scenarios)
         return CheckSummary(
             scenario_name,
             law,
@@ -479,6 +527,7 @@ def run_check(
             time.perf_counter() - start,
             results,
             state,
+            extra,
         )
 
     try:
@@ -488,6 +537,15 @@ def run_check(
             search(name)
             if on_update is not None:
                 on_update(summary())
+        if iid:
+            phase[0] = "i.i.d. phase"
+
+            def drawing(i: int, n: int) -> None:
+                if progress is not None and (i == n or i % 10 == 0):
+                    margins = {n: t.min_margin for n, t in tallies.items()}
+                    progress(f"i.i.d. phase: {i} of {n} draws", distinct(), margins)
+
+            drawn.append(_iid_phase(base, law, iid, seed, tallies, drawing))
         # Violations other searches came across, and those the shrunk example did not settle.
         for name, tally in tallies.items():
             phase[0] = f"re-checking {name}"

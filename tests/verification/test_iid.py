@@ -1,0 +1,163 @@
+"""The i.i.d. phase: the Clopper-Pearson bound, the sampler against its stated distribution."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from controller import Scenario, paper_dynamic, paper_static
+from verification import Trace, iid, properties
+from verification.iid import DISTRIBUTION, clopper_pearson_upper, draw_scenarios, run_iid
+from verification.properties import Verdict
+from verification.search import run_check
+
+
+@pytest.mark.parametrize("n", [1, 2, 5, 30, 1000, 10_000])
+def test_the_bound_is_the_beta_quantile_and_the_binomial_tail(n: int) -> None:
+    for k in sorted({0, 1, n // 3, n - 1, n}):
+        bound = clopper_pearson_upper(k, n)
+        expected = 1.0 if k == n else float(stats.beta.ppf(0.95, k + 1, n - k))
+        assert bound == pytest.approx(expected, rel=1e-10, abs=1e-15)
+        if k < n:  # the defining property: P(X <= k | p = bound) = 5 %
+            assert stats.binom.cdf(k, n, bound) == pytest.approx(0.05, rel=1e-7)
+    assert clopper_pearson_upper(0, n) == pytest.approx(1 - 0.05 ** (1 / n), rel=1e-12)
+
+
+def test_the_bound_of_ten_thousand_clean_draws_is_three_in_ten_thousand() -> None:
+    assert f"{clopper_pearson_upper(0, 10_000):.1e}" == "3.0e-04"
+
+
+@pytest.mark.parametrize(("k", "n"), [(-1, 5), (6, 5), (0, 0)])
+def test_the_bound_refuses_impossible_counts(k: int, n: int) -> None:
+    with pytest.raises(ValueError, match="violations"):
+        clopper_pearson_upper(k, n)
+
+
+def _ks(values: list[float], cdf: object) -> float:
+    return float(stats.kstest(values, cdf).pvalue)
+
+
+def test_the_sampler_draws_its_stated_marginals() -> None:
+    """Kolmogorov-Smirnov per continuous marginal, binomial tests per discrete choice.
+
+    The proposal is tested (every raw draw, refused ones included): the distribution of the
+    accepted scenarios is that proposal conditioned on validity, which the acceptance rate
+    reports. A p-value below 1e-4 in any of the ~15 tests would be a defect, not bad luck.
+    """
+    _, _, drawn = draw_scenarios(paper_static(), "sign-corrected", 1500, seed=3)
+    floor = 1e-4
+
+    def uniform(name: str, spec: dict[str, float]) -> None:
+        low, high = float(spec["low"]), float(spec["high"])
+        assert len(drawn[name]) > 200, name
+        assert _ks(drawn[name], stats.uniform(low, high - low).cdf) > floor, name
+
+    uniform("constraint.size", DISTRIBUTION["constraint"]["size"])
+    uniform("constraint.phase", DISTRIBUTION["constraint"]["breathing_phase"])
+    uniform("initial_velocity", DISTRIBUTION["initial_velocity"])
+    uniform("initial_position.anywhere", DISTRIBUTION["initial_position"]["anywhere"])
+    uniform("theta_hat0.far", DISTRIBUTION["theta_hat0"]["far"])
+    uniform("robot.masses", DISTRIBUTION["robot"]["masses"])
+    uniform("reference.fill", DISTRIBUTION["reference"]["fill"])
+    for gain in ("Kv", "Gamma", "Kz"):
+        spec = DISTRIBUTION["gains"][gain]
+        logs = np.log(drawn[f"gains.{gain}"])
+        low, high = math.log(spec["low"]), math.log(spec["high"])
+        assert _ks(list(logs), stats.uniform(low, high - low).cdf) > floor, gain
+    for name, choices in (
+        ("constraint", DISTRIBUTION["constraint"]["choices"]),
+        ("theta_hat0", DISTRIBUTION["theta_hat0"]["choices"]),
+        ("elbow", DISTRIBUTION["elbow"]["choices"]),
+    ):
+        picks = np.asarray(drawn[name], dtype=int)
+        for k, p in enumerate(choices.values()):
+            hits = int(np.sum(picks == k))
+            assert stats.binomtest(hits, picks.size, p).pvalue > floor, (name, k)
+    keeps = np.asarray(drawn["initial_velocity.keep"])
+    assert stats.binomtest(int(keeps.sum()), keeps.size, 0.5).pvalue > floor
+
+
+def test_draws_are_valid_reproducible_and_around_the_base() -> None:
+    first, _, _ = draw_scenarios(paper_dynamic(), "paper", 40, seed=7)
+    again, _, _ = draw_scenarios(paper_dynamic(), "paper", 40, seed=7)
+    other, _, _ = draw_scenarios(paper_dynamic(), "paper", 40, seed=8)
+    assert first == again and first != other
+    assert all(isinstance(s, Scenario) and s.law == "paper" for s in first)
+    assert any(s.constraint == paper_dynamic().constraint for s in first)
+    assert len(set(first)) == 40
+
+
+def test_refusals_are_redrawn_and_counted(monkeypatch: pytest.MonkeyPatch) -> None:
+    real = iid.propose
+    calls = [0]
+
+    def every_other(base: Scenario, law: str, draw: iid._Sampler) -> Scenario:
+        calls[0] += 1
+        if calls[0] % 2:
+            return Scenario(initial_position=(0.2, 0.0))  # breaks (33): refused
+        return real(base, law, draw)
+
+    monkeypatch.setattr(iid, "propose", every_other)
+    scenarios, refused, _ = draw_scenarios(paper_static(), "paper", 5, seed=0)
+    assert len(scenarios) == 5 and refused == 5
+
+
+def test_the_phase_counts_judged_inconclusive_and_untestable_apart() -> None:
+    result = run_iid(paper_static(horizon=1.0), "sign-corrected", 6, seed=2)
+    assert result.drawn == 6 and result.acceptance == 1.0 - result.refused / (6 + result.refused)
+    for name, figure in result.properties.items():
+        assert figure.n + figure.inconclusive + figure.not_testable == 6, name
+    assert result.properties["convergence"].n == 0
+    assert result.properties["convergence"].upper_95 is None
+    barrier = result.properties["barrier"]
+    assert barrier.upper_95 == clopper_pearson_upper(barrier.violations, barrier.n)
+    document = result.to_json()
+    assert document["distribution"] == DISTRIBUTION and document["drawn"] == 6
+
+
+def test_a_violation_seen_only_by_the_iid_phase_is_never_holds(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A planted violation on the first i.i.d. draw, that no search example ever shows."""
+    real_check, real_run = properties.check_trace, iid.run_iid
+    inside: list[int] = []
+
+    def plant(trace: Trace, names: tuple[str, ...] = properties.TRACE_PROPERTIES) -> dict:
+        found = real_check(trace, names)
+        if inside and trace.method == "fast":
+            inside[0] += 1
+            if inside[0] == 1:
+                found["bounded"] = Verdict("bounded", "violated", -0.5, 0.0, "planted")
+        return found
+
+    def phase(*args: object, **kwargs: object) -> iid.IidResult:
+        inside.append(0)
+        try:
+            return real_run(*args, **kwargs)  # type: ignore[arg-type]
+        finally:
+            inside.clear()
+
+    monkeypatch.setattr(properties, "check_trace", plant)
+    monkeypatch.setattr(iid, "run_iid", phase)
+    base = paper_static(law="sign-corrected", horizon=1.0)
+    settings = dict(
+        scenario_name="paper-static", law="sign-corrected", examples=3, seed=0, out=tmp_path
+    )
+    clean = run_check(base, names=("bounded",), **settings)  # type: ignore[arg-type]
+    assert clean.properties["bounded"].status == "holds"
+    summary = run_check(base, names=("bounded",), iid=4, **settings)  # type: ignore[arg-type]
+    bounded = summary.properties["bounded"]
+    assert bounded.iid is not None and bounded.iid["violations"] == 1 and bounded.iid["n"] == 4
+    assert bounded.violations == 1 and bounded.status != "holds"
+    # Re-checked like any other violation: the real property holds there, so an artifact.
+    assert bounded.status == "spurious-only" and len(bounded.checked) == 1
+    document = summary.to_json()
+    assert document["properties"]["bounded"]["iid"]["upper_95"] == pytest.approx(
+        clopper_pearson_upper(1, 4)
+    )
+    assert document["iid"]["distribution"] == DISTRIBUTION
+    assert document["coverage"]["iid"]["scenarios"] == 4

@@ -1,0 +1,95 @@
+"""Coverage: which part of the scenario space a check visited.
+
+A ``holds`` is only as wide as the scenarios it was tested on. This module reduces a set of
+scenarios to what a reader needs to see that: for every number a scenario holds (masses,
+lengths, base, gains, initial state, estimates, the constraint's and the reference's
+parameters, horizon) its range and a 10-bin histogram over that range, and counts per
+discrete choice (constraint type, reference type, law, elbow branch).
+
+A number is named by its path in :func:`verification.counterexample.scenario_to_json`, with
+the shape's type for the constraint's and the reference's fields (their fields differ by
+type) and ``[i]`` for a component: ``constraint.StaticBox.half_width[0]``, ``gains.Kv[1]``.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import numpy as np
+
+from controller import Scenario
+from verification.counterexample import scenario_to_json
+
+#: Bins of each histogram.
+BINS = 10
+
+#: The discrete choices counted, and how to read each from a scenario's JSON.
+CHOICES: dict[str, Callable[[dict[str, Any]], str]] = {
+    "constraint type": lambda d: str(d["constraint"]["type"]),
+    "reference type": lambda d: str(d["reference"]["type"]),
+    "law": lambda d: str(d["law"]),
+    "elbow": lambda d: str(d["elbow"]),
+}
+
+
+def _numbers(value: Any, path: str, out: dict[str, float]) -> None:
+    if isinstance(value, bool | str):
+        return
+    if isinstance(value, int | float):
+        out[path] = float(value)
+    elif isinstance(value, list | tuple):
+        for i, item in enumerate(value):
+            _numbers(item, f"{path}[{i}]", out)
+    elif isinstance(value, dict):
+        kind = value.get("type")
+        prefix = f"{path}.{kind}" if isinstance(kind, str) else path
+        for key, item in value.items():
+            if key != "type":
+                _numbers(item, f"{prefix}.{key}" if prefix else key, out)
+
+
+def coverage(scenarios: Iterable[Scenario]) -> dict[str, Any]:
+    """The visited part of the scenario space: ranges, histograms and choice counts.
+
+    Returns
+    -------
+    dict
+        ``{"scenarios": n, "numbers": {path: {"count", "min", "max", "varied", "edges",
+        "histogram"}}, "choices": {choice: {option: count}}}``. ``count`` is the number of
+        scenarios that hold the number (a shape's fields exist only for that shape);
+        ``varied`` whether it took more than one value; ``edges`` the ``BINS + 1`` bin edges
+        over ``[min, max]`` and ``histogram`` the counts (a constant number has one bin).
+    """
+    values: dict[str, list[float]] = {}
+    choices: dict[str, Counter[str]] = {name: Counter() for name in CHOICES}
+    total = 0
+    for scenario in scenarios:
+        total += 1
+        described = scenario_to_json(scenario)
+        for name, read in CHOICES.items():
+            choices[name][read(described)] += 1
+        found: dict[str, float] = {}
+        _numbers(described, "", found)
+        for path, number in found.items():
+            values.setdefault(path, []).append(number)
+    numbers: dict[str, Any] = {}
+    for path in sorted(values):
+        array = np.asarray(values[path])
+        low, high = float(array.min()), float(array.max())
+        varied = high > low
+        counts, edges = np.histogram(array, bins=BINS if varied else 1, range=(low, high))
+        numbers[path] = {
+            "count": int(array.size),
+            "min": low,
+            "max": high,
+            "varied": varied,
+            "edges": [float(e) for e in edges],
+            "histogram": [int(c) for c in counts],
+        }
+    return {
+        "scenarios": total,
+        "numbers": numbers,
+        "choices": {name: dict(sorted(c.items())) for name, c in choices.items()},
+    }

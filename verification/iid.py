@@ -1,0 +1,494 @@
+"""The i.i.d. phase: scenarios drawn independently from a stated distribution, and a bound.
+
+The targeted search (:mod:`verification.search`) is what finds counterexamples: Hypothesis
+steers toward small margins and shrinks. It says nothing about how likely a violation is. This
+phase does: ``N`` scenarios are drawn independently from :data:`DISTRIBUTION`, simulated on the
+fast path and judged by every trace property; for ``k`` violations among the ``n`` judged the
+exact Clopper-Pearson one-sided 95 % upper bound on the violation probability *under that
+distribution* is reported (:func:`clopper_pearson_upper`).
+
+The distribution covers the scenario space of :mod:`verification.strategies` (the same ranges
+and the same construction, drawn with numpy's ``Generator`` instead of Hypothesis), around a
+base scenario:
+
+- each ``just(paper value) | varied values`` choice of the strategies keeps the base's value
+  with probability ``keep`` (0.5) and otherwise draws the varied value;
+- sizes, fractions, phases, rates and velocities are uniform on the strategies' ranges; gains,
+  which span decades, are log-uniform on theirs;
+- discrete choices (constraint shape, reference shape, ``theta_hat(0)`` near or far from the
+  masses, elbow branch, an initial position at the edge or anywhere) are uniform over the
+  options, with the probabilities stated in :data:`DISTRIBUTION`.
+
+:class:`controller.Scenario` refuses a draw that breaks Assumptions 1-3 or (33). Such a draw is
+redrawn, and the refusals are counted and reported with the acceptance rate: the distribution
+the bound is about is the **conditional** one, the proposal above given that the scenario is
+valid. Nothing is dropped silently.
+
+An example the property cannot judge (``inconclusive``: the run ended early for a reason that
+says nothing about it, or ``region`` from a start outside the stated region; ``not testable``:
+``convergence``) is counted apart and left out of ``n``: the bound is about the judged ones.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from scipy import special
+
+from controller import (
+    BreathingBox,
+    Circle,
+    Constraint,
+    EllipseConstraint,
+    Gains,
+    Lissajous,
+    Reference,
+    Robot,
+    Scenario,
+    ScenarioError,
+    StaticBox,
+)
+from verification import properties
+from verification.properties import Verdict
+from verification.simulation import simulate
+from verification.strategies import _COS_LIMIT, _fits, _reachable, _room
+
+#: Confidence of the one-sided upper bound.
+CONFIDENCE = 0.95
+
+#: Most redraws of one scenario before the phase gives up (a base whose neighbourhood is
+#: almost all invalid is a defect of the sampler, not something to wait out).
+MAX_REDRAWS = 1000
+
+_PI = math.pi
+
+#: The proposal distribution, as data: what :func:`draw_scenario` reads, and what a summary
+#: states. ``uniform`` and ``log-uniform`` are on ``[low, high]``; ``keep`` is the probability of
+#: keeping the base's value; ``choices`` map an option to its probability.
+DISTRIBUTION: dict[str, Any] = {
+    "conditioned_on": "the scenario is valid (Assumptions 1-3 and (33)); refused draws are "
+    "redrawn and counted",
+    "constraint": {
+        "choices": {
+            "base": 0.25,
+            "StaticBox": 0.25,
+            "EllipseConstraint": 0.25,
+            "BreathingBox": 0.25,
+        },
+        "size": {"law": "uniform", "low": 0.04, "high": 0.25, "unit": "m"},
+        "breathing_amplitude_fraction": {"law": "uniform", "low": 0.0, "high": 0.3},
+        "breathing_rate": {"law": "uniform", "low": 0.0, "high": 2.0, "unit": "rad/s"},
+        "breathing_phase": {"law": "uniform", "low": -_PI, "high": _PI, "unit": "rad"},
+    },
+    "reference": {
+        "keep": 0.5,
+        "keep_applies": "only when the base's circle fits the drawn region",
+        "choices": {"Circle": 0.5, "Lissajous": 0.5},
+        "fill": {"law": "uniform", "low": 0.05, "high": 0.98},
+        "rate": {"law": "uniform", "low": -2.0, "high": 2.0, "unit": "rad/s", "excluded": 1e-3},
+        "phase": {"law": "uniform", "low": -_PI, "high": _PI, "unit": "rad"},
+        "circle_share": {"law": "uniform", "low": 0.2, "high": 1.0},
+        "lissajous_share": {"law": "uniform", "low": 0.1, "high": 1.0},
+        "lissajous_center": {"law": "uniform", "low": -1.0, "high": 1.0},
+    },
+    "robot": {
+        "masses": {"keep": 0.5, "law": "uniform", "low": 0.2, "high": 5.0, "unit": "kg"},
+        "lengths": {"keep": 0.5, "law": "uniform", "low": 0.2, "high": 0.45, "unit": "m"},
+        "base": {"keep": 0.5, "keep_applies": "only when the region is reachable from it"},
+        "base_x_fraction": {"law": "uniform", "low": -0.5, "high": 0.5},
+        "base_depth": {"law": "uniform", "low": "1.01 r_low", "high": "0.99 d_high"},
+    },
+    "initial_position": {
+        "choices": {"origin": 0.5, "per axis": 0.5},
+        "per_axis": {"choices": {"edge": 0.5, "anywhere": 0.5}},
+        "edge": {"values": [0.9, 0.99, 0.999, 0.9999], "sign": "+ or - with 0.5 each"},
+        "anywhere": {"law": "uniform", "low": -0.9999, "high": 0.9999},
+        "unit": "fraction of kc_i(0)",
+    },
+    "initial_velocity": {"keep": 0.5, "law": "uniform", "low": -1.0, "high": 1.0, "unit": "m/s"},
+    "theta_hat0": {
+        "choices": {"base": 1 / 3, "near": 1 / 3, "far": 1 / 3},
+        "near": {"law": "uniform", "low": 0.99, "high": 1.01, "unit": "factor of the true mass"},
+        "far": {"law": "uniform", "low": -1.0, "high": 3.0, "unit": "factor of the true mass"},
+    },
+    "elbow": {"choices": {"base": 0.5, "flipped": 0.5}},
+    "gains": {
+        "keep": 0.5,
+        "lam": {"law": "log-uniform", "low": 0.05, "high": 20.0},
+        "Gamma": {"law": "log-uniform", "low": 0.01, "high": 20.0},
+        "Kv": {"law": "log-uniform", "low": 1e-3, "high": 20.0},
+        "Kz": {"law": "log-uniform", "low": 0.1, "high": 20.0},
+    },
+}
+
+
+def clopper_pearson_upper(violations: int, n: int, confidence: float = CONFIDENCE) -> float:
+    """The exact one-sided Clopper-Pearson upper bound on a probability from ``k`` of ``n``.
+
+    The ``p`` at which ``P(X <= k) = 1 - confidence`` for ``X ~ Binomial(n, p)``, i.e. the
+    ``confidence`` quantile of ``Beta(k + 1, n - k)``; for ``k = 0`` it is
+    ``1 - (1 - confidence)^(1/n)``, for ``k = n`` it is 1.
+
+    Raises
+    ------
+    ValueError
+        If ``n < 1``, ``k`` is not in ``[0, n]`` or ``confidence`` not in ``(0, 1)``.
+    """
+    if n < 1 or not 0 <= violations <= n:
+        raise ValueError(f"need 0 <= violations <= n and n >= 1, got {violations} of {n}")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    if violations == n:
+        return 1.0
+    return float(special.betaincinv(violations + 1, n - violations, confidence))
+
+
+class _Sampler:
+    """numpy draws by the specs of :data:`DISTRIBUTION`, each recorded under its name."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self.drawn: dict[str, list[float]] = {}
+
+    def note(self, name: str, value: float) -> float:
+        self.drawn.setdefault(name, []).append(value)
+        return value
+
+    def number(self, name: str, spec: dict[str, Any], low: float = 0, high: float = 0) -> float:
+        """A number by ``spec``; ``low``, ``high`` replace bounds the spec states as formulas."""
+        a = spec["low"] if isinstance(spec["low"], int | float) else low
+        b = spec["high"] if isinstance(spec["high"], int | float) else high
+        if spec["law"] == "log-uniform":
+            return self.note(name, float(math.exp(self.rng.uniform(math.log(a), math.log(b)))))
+        excluded = float(spec.get("excluded", 0.0))
+        while True:
+            value = float(self.rng.uniform(a, b))
+            if abs(value) > excluded or excluded == 0.0:
+                return self.note(name, value)
+
+    def pair(self, name: str, spec: dict[str, Any]) -> tuple[float, float]:
+        return self.number(name, spec), self.number(name, spec)
+
+    def choice(self, name: str, choices: dict[str, float]) -> str:
+        options = list(choices)
+        k = int(self.rng.choice(len(options), p=np.asarray(list(choices.values()))))
+        self.note(name, float(k))
+        return options[k]
+
+    def keep(self, name: str, probability: float) -> bool:
+        return bool(self.note(name, float(self.rng.random() < probability)))
+
+
+def _constraint(draw: _Sampler, base: Constraint) -> Constraint:
+    spec = DISTRIBUTION["constraint"]
+    kind = draw.choice("constraint", spec["choices"])
+    if kind == "base":
+        return base
+    size = spec["size"]
+    if kind == "StaticBox":
+        return StaticBox(draw.pair("constraint.size", size))
+    if kind == "EllipseConstraint":
+        return EllipseConstraint(draw.pair("constraint.size", size))
+    mean = draw.pair("constraint.size", size)
+    share = draw.pair("constraint.amplitude_fraction", spec["breathing_amplitude_fraction"])
+    return BreathingBox(
+        mean=mean,
+        amplitude=(share[0] * mean[0], share[1] * mean[1]),
+        rate=draw.pair("constraint.rate", spec["breathing_rate"]),
+        phase=draw.pair("constraint.phase", spec["breathing_phase"]),
+    )
+
+
+def _reference(draw: _Sampler, constraint: Constraint, base: Reference) -> Reference:
+    """As :func:`verification.strategies.references`: strictly inside the region."""
+    spec = DISTRIBUTION["reference"]
+    r1, r2, ellipse = _room(constraint)
+    if _fits(base, r1, r2) and draw.keep("reference.keep", spec["keep"]):
+        return base
+    fill = draw.number("reference.fill", spec["fill"])
+    if draw.choice("reference", spec["choices"]) == "Circle":
+        room = min(r1, r2) * fill
+        share = draw.number("reference.circle_share", spec["circle_share"])
+        angle = draw.number("reference.phase", spec["phase"])
+        offset = (1 - share) * room
+        return Circle(
+            radius=share * room,
+            rate=draw.number("reference.rate", spec["rate"]),
+            phase=draw.number("reference.phase", spec["phase"]),
+            center=(offset * math.cos(angle), offset * math.sin(angle)),
+        )
+    scale = fill / math.sqrt(2) if ellipse else fill
+    amplitude, center = [], []
+    for r in (r1, r2):
+        share = draw.number("reference.lissajous_share", spec["lissajous_share"])
+        amplitude.append(share * r * scale)
+        where = draw.number("reference.lissajous_center", spec["lissajous_center"])
+        center.append(where * (1 - share) * r * scale)
+    return Lissajous(
+        amplitude=(amplitude[0], amplitude[1]),
+        rate=(
+            draw.number("reference.rate", spec["rate"]),
+            draw.number("reference.rate", spec["rate"]),
+        ),
+        phase=(
+            draw.number("reference.phase", spec["phase"]),
+            draw.number("reference.phase", spec["phase"]),
+        ),
+        center=(center[0], center[1]),
+    )
+
+
+def _robot(draw: _Sampler, constraint: Constraint, base: Robot) -> Robot:
+    """As :func:`verification.strategies.robots`: a base from which the region is reachable."""
+    spec = DISTRIBUTION["robot"]
+    masses, lengths = spec["masses"], spec["lengths"]
+    m1, m2 = (base.m1, base.m2)
+    if not draw.keep("robot.masses.keep", masses["keep"]):
+        m1, m2 = draw.pair("robot.masses", masses)
+    l1, l2 = (base.l1, base.l2)
+    if not draw.keep("robot.lengths.keep", lengths["keep"]):
+        l1, l2 = draw.pair("robot.lengths", lengths)
+    bound = constraint.bound()
+    r_low = math.sqrt(max(l1**2 + l2**2 - 2 * l1 * l2 * _COS_LIMIT, 0.0))
+    r_high = math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * _COS_LIMIT)
+    kept = Robot(m1, m2, l1, l2, base.base)
+    if _reachable(kept, bound, r_low, r_high) and draw.keep(
+        "robot.base.keep", spec["base"]["keep"]
+    ):
+        return kept
+    bx = draw.number("robot.base_x_fraction", spec["base_x_fraction"]) * float(bound[0])
+    d_high = math.sqrt(max(r_high**2 - (bound[0] + abs(bx)) ** 2, 0.0)) - 2 * bound[1]
+    if d_high > 1.02 * r_low:
+        d = draw.number("robot.base_depth", spec["base_depth"], 1.01 * r_low, 0.99 * d_high)
+        return Robot(m1, m2, l1, l2, (bx, -(float(bound[1]) + d)))
+    scale = max(1.0, 1.6 * float(np.max(bound)) / 0.15)
+    return Robot(m1, m2, 0.3 * scale, 0.3 * scale, (0.0, -0.35 * scale))
+
+
+def _position_fraction(draw: _Sampler) -> tuple[float, float]:
+    spec = DISTRIBUTION["initial_position"]
+    if draw.choice("initial_position", spec["choices"]) == "origin":
+        return 0.0, 0.0
+    out = []
+    for _ in range(2):
+        if draw.choice("initial_position.axis", spec["per_axis"]["choices"]) == "edge":
+            values = spec["edge"]["values"]
+            magnitude = values[int(draw.rng.integers(len(values)))]
+            out.append(draw.note("initial_position.edge", magnitude * draw.rng.choice((-1, 1))))
+        else:
+            out.append(draw.number("initial_position.anywhere", spec["anywhere"]))
+    return out[0], out[1]
+
+
+def _gains(draw: _Sampler, base: Gains) -> Gains:
+    spec = DISTRIBUTION["gains"]
+    values: dict[str, Any] = {}
+    for name in ("lam", "Gamma", "Kv", "Kz"):
+        if draw.keep(f"gains.{name}.keep", spec["keep"]):
+            values[name] = getattr(base, name)
+        elif name == "lam":
+            values[name] = draw.number("gains.lam", spec[name])
+        else:
+            values[name] = draw.pair(f"gains.{name}", spec[name])
+    return Gains(**values)
+
+
+def propose(base: Scenario, law: str, draw: _Sampler) -> Scenario:
+    """One draw of the proposal :data:`DISTRIBUTION` around ``base``, checked by ``Scenario``.
+
+    Raises
+    ------
+    ScenarioError
+        If the draw breaks an assumption (the caller redraws and counts it).
+    """
+    constraint = _constraint(draw, base.constraint)
+    reference = _reference(draw, constraint, base.reference)
+    robot = _robot(draw, constraint, base.robot)
+    kc0 = constraint.limits(0.0, reference.sample(0.0)).kc
+    f = _position_fraction(draw)
+    velocity = base.initial_velocity
+    spec = DISTRIBUTION["initial_velocity"]
+    if not draw.keep("initial_velocity.keep", spec["keep"]):
+        velocity = draw.pair("initial_velocity", spec)
+    estimate = DISTRIBUTION["theta_hat0"]
+    which = draw.choice("theta_hat0", estimate["choices"])
+    theta_hat0 = base.theta_hat0
+    if which != "base":
+        k = draw.pair(f"theta_hat0.{which}", estimate[which])
+        theta_hat0 = (k[0] * robot.theta[0], k[1] * robot.theta[1])
+    flipped = draw.choice("elbow", DISTRIBUTION["elbow"]["choices"]) == "flipped"
+    return Scenario(
+        robot=robot,
+        theta_hat0=(float(theta_hat0[0]), float(theta_hat0[1])),
+        initial_position=(float(f[0] * kc0[0]), float(f[1] * kc0[1])),
+        initial_velocity=(float(velocity[0]), float(velocity[1])),
+        elbow=-base.elbow if flipped else base.elbow,
+        constraint=constraint,
+        reference=reference,
+        gains=_gains(draw, base.gains),
+        law=law,
+        horizon=base.horizon,
+    )
+
+
+def draw_scenarios(
+    base: Scenario, law: str, n: int, seed: int
+) -> tuple[list[Scenario], int, dict[str, list[float]]]:
+    """``n`` valid scenarios drawn independently, the refusals on the way, and every raw draw.
+
+    Raises
+    ------
+    RuntimeError
+        If :data:`MAX_REDRAWS` draws in a row are refused.
+    """
+    draw = _Sampler(np.random.default_rng(seed))
+    out: list[Scenario] = []
+    refused = 0
+    while len(out) < n:
+        for _ in range(MAX_REDRAWS):
+            try:
+                out.append(propose(base, law, draw))
+                break
+            except ScenarioError:
+                refused += 1
+        else:
+            raise RuntimeError(f"{MAX_REDRAWS} draws in a row were refused around {base}")
+    return out, refused, draw.drawn
+
+
+@dataclass(frozen=True)
+class IidProperty:
+    """One property over the i.i.d. draws: ``violations`` of ``n`` judged, and the bound.
+
+    ``inconclusive`` counts the draws it could not judge (left out of ``n``), ``not_testable``
+    those no finite run decides; ``upper_95`` is ``None`` when nothing was judged.
+    """
+
+    n: int
+    violations: int
+    inconclusive: int
+    not_testable: int
+    upper_95: float | None
+
+    def to_json(self) -> dict[str, Any]:
+        """The entry ``{"n", "violations", "inconclusive", "not_testable", "upper_95"}``."""
+        return {
+            "n": self.n,
+            "violations": self.violations,
+            "inconclusive": self.inconclusive,
+            "not_testable": self.not_testable,
+            "upper_95": self.upper_95,
+        }
+
+
+@dataclass(frozen=True)
+class IidResult:
+    """What the i.i.d. phase found: per property figures, and the violating draws.
+
+    ``violating`` maps a property to its violating ``(scenario, verdict)`` pairs, for the
+    search to re-check; ``scenarios`` are all the accepted draws (for coverage).
+    """
+
+    seed: int
+    drawn: int
+    refused: int
+    seconds: float
+    properties: dict[str, IidProperty]
+    violating: dict[str, tuple[tuple[Scenario, Verdict], ...]] = field(repr=False)
+    scenarios: tuple[Scenario, ...] = field(repr=False, default=())
+
+    @property
+    def acceptance(self) -> float:
+        """Share of proposals ``Scenario`` accepted."""
+        return self.drawn / (self.drawn + self.refused) if self.drawn else 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        """The phase's description for ``summary.json``: distribution, acceptance, figures."""
+        return {
+            "seed": self.seed,
+            "drawn": self.drawn,
+            "refused": self.refused,
+            "acceptance": round(self.acceptance, 6),
+            "seconds": round(self.seconds, 3),
+            "scenarios_per_second": round(self.drawn / self.seconds, 2) if self.seconds else None,
+            "confidence": CONFIDENCE,
+            "distribution": DISTRIBUTION,
+            "properties": {n: p.to_json() for n, p in self.properties.items()},
+        }
+
+
+def run_iid(
+    base: Scenario,
+    law: str,
+    n: int,
+    seed: int,
+    names: tuple[str, ...] = properties.TRACE_PROPERTIES,
+    progress: Callable[[int, int], None] | None = None,
+) -> IidResult:
+    """Draw ``n`` scenarios around ``base`` under ``law``, simulate and judge each.
+
+    Parameters
+    ----------
+    base
+        The scenario the distribution is centred on (its values are the ``keep`` branches).
+    law
+        The adaptation law every draw runs.
+    n
+        Number of accepted draws.
+    seed
+        Seed of numpy's ``Generator``: the same seed gives the same draws.
+    names
+        Properties to judge; state properties among them are ignored (they sample the vector
+        field, not a run).
+    progress
+        Called with the draws judged so far and ``n``.
+
+    Raises
+    ------
+    ValueError
+        If ``n < 1``.
+    """
+    if n < 1:
+        raise ValueError(f"the i.i.d. phase needs at least 1 draw, got {n}")
+    judged = tuple(p for p in names if p in properties.TRACE_PROPERTIES)
+    start = time.perf_counter()
+    drawn, refused, _ = draw_scenarios(base, law, n, seed)
+    counts = {p: {"holds": 0, "violated": 0, "inconclusive": 0, "not testable": 0} for p in judged}
+    violating: dict[str, list[tuple[Scenario, Verdict]]] = {p: [] for p in judged}
+    for i, scenario in enumerate(drawn, 1):
+        verdicts = properties.check_trace(simulate(scenario), judged)
+        for name, verdict in verdicts.items():
+            counts[name][verdict.status] += 1
+            if verdict.violated:
+                violating[name].append((scenario, replace(verdict, series=None)))
+        if progress is not None:
+            progress(i, n)
+    figures = {}
+    for name, c in counts.items():
+        judged_n = c["holds"] + c["violated"]
+        bound = clopper_pearson_upper(c["violated"], judged_n) if judged_n else None
+        figures[name] = IidProperty(
+            judged_n, c["violated"], c["inconclusive"], c["not testable"], bound
+        )
+    return IidResult(
+        seed,
+        len(drawn),
+        refused,
+        time.perf_counter() - start,
+        figures,
+        {p: tuple(v) for p, v in violating.items()},
+        tuple(drawn),
+    )
+
+
+def describe(figure: dict[str, Any]) -> str:
+    """``0 of 10,000; p <= 3.0e-4`` for a property's i.i.d. entry (as in ``summary.json``)."""
+    n, k, bound = figure.get("n"), figure.get("violations"), figure.get("upper_95")
+    if not isinstance(n, int) or not n or not isinstance(bound, int | float):
+        return "no i.i.d. draw judged"
+    return f"{k:,} of {n:,}; p ≤ {bound:.1e}"
