@@ -259,6 +259,56 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
     return 1 if summary.violated else 0
 
 
+def _campaign(args: argparse.Namespace) -> int:
+    import os
+
+    from verification import campaign
+
+    settings: dict[str, Any] = {}
+    if args.config is not None:
+        try:
+            settings = campaign.load_config(args.config)
+        except campaign.CampaignError as error:
+            raise _UsageError(str(error)) from error
+    given = {
+        "designs": args.designs,
+        "laws": args.laws,
+        "scenarios": args.scenarios,
+        "properties": ",".join(args.properties) if args.properties else None,
+        "seeds": args.seeds,
+        "examples": args.examples,
+        "iid": args.iid,
+        "horizon": args.horizon,
+    }
+    settings.update({k: v for k, v in given.items() if v is not None})
+    workers = args.workers or settings.pop("workers", None) or os.cpu_count() or 1
+    settings.pop("workers", None)
+    try:
+        cells = campaign.matrix(settings)
+    except campaign.CampaignError as error:
+        raise _UsageError(str(error)) from error
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise _UsageError(f"workers must be a positive integer, got {workers!r}")
+    security = None
+    if args.tls_ca_file or args.tls_cert or args.tls_key:
+        if not (args.tls_ca_file and args.tls_cert and args.tls_key):
+            raise _UsageError("--tls-ca-file, --tls-cert and --tls-key go together")
+        from distributed import Security
+
+        security = Security(  # type: ignore[no-untyped-call]
+            tls_ca_file=str(args.tls_ca_file),
+            tls_client_cert=str(args.tls_cert),
+            tls_client_key=str(args.tls_key),
+            require_encryption=True,
+        )
+    out = _writable(Path(args.out))
+    try:
+        with exclusive(out):
+            return campaign.run_and_show(cells, out, args.scheduler, workers, security, args.force)
+    except FolderBusy as error:
+        raise _UsageError(str(error)) from error
+
+
 def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
     """A counterexample JSON file, checked field by field; every defect is a usage error."""
     from verification.counterexample import scenario_from_json
@@ -498,6 +548,51 @@ def build_parser() -> argparse.ArgumentParser:
         "property k violations of n and the Clopper-Pearson 95 %% upper bound; 0 skips it",
     )
     check.set_defaults(run=_check)
+
+    campaign = command(
+        "campaign",
+        "run the matrix of checks (design x law x scenario x seed) on Dask, resumably",
+        description="Each cell is one check (searches, then the i.i.d. phase) of one design, "
+        "law, base scenario, property set and seed, run as a Dask task: locally on a "
+        "LocalCluster of single-threaded workers bound to 127.0.0.1, or on the workers of "
+        "--scheduler. Each finished cell is written to OUT/cells/<cell-id>/ (summary.json "
+        "last); OUT/campaign.json and OUT/claims.md are regenerated from what is there. A "
+        "second run does only the cells not finished. Default: the matrix behind "
+        "reports/claims.md (both paper scenarios, laws paper and sign-corrected, all "
+        "properties, seed 1). Exit status 1 only if some cell has a confirmed violation, 3 if "
+        "a cell crashed or found a harness defect.",
+    )
+    campaign.add_argument("--out", type=Path, required=True, help="folder of the campaign")
+    campaign.add_argument("--config", type=Path, help="a TOML file with any of the keys below")
+    campaign.add_argument("--designs", help="comma-separated designs; default tv-asymmetric-blf")
+    campaign.add_argument("--laws", help="comma-separated laws; default paper,sign-corrected")
+    campaign.add_argument("--scenarios", help="comma-separated; default both paper scenarios")
+    campaign.add_argument(
+        "--properties", action="append", metavar="NAMES", help="comma-separated; default all"
+    )
+    campaign.add_argument("--seeds", type=_positive_int, help="seeds 1..N; default 1")
+    campaign.add_argument(
+        "--examples", type=_positive_int, help="examples per property's search; default 200"
+    )
+    campaign.add_argument(
+        "--iid", type=_non_negative_int, metavar="N", help="i.i.d. draws per cell; default 0"
+    )
+    campaign.add_argument(
+        "--horizon", type=_horizon, help="simulated time per example in s; default 30"
+    )
+    campaign.add_argument(
+        "--workers", type=_positive_int, help="local workers; default: the number of cores"
+    )
+    campaign.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="connect to a running Dask scheduler (tcp:// or tls://) instead of a local cluster",
+    )
+    campaign.add_argument("--tls-ca-file", type=Path, help="TLS: CA certificate (with tls://)")
+    campaign.add_argument("--tls-cert", type=Path, help="TLS: this client's certificate")
+    campaign.add_argument("--tls-key", type=Path, help="TLS: this client's private key")
+    campaign.add_argument("--force", action="store_true", help="redo finished cells too")
+    campaign.set_defaults(run=_campaign)
 
     replay = command("replay", "re-simulate and re-check a counterexample")
     replay.add_argument("file", type=Path, help="a counterexample .json written by check")

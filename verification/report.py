@@ -24,6 +24,7 @@ from matplotlib.patches import Ellipse, Rectangle
 
 from controller import BreathingBox, EllipseConstraint, StaticBox
 from verification._files import write_atomic
+from verification.iid import describe
 from verification.properties import CLAIMS
 from verification.simulation import Trace
 
@@ -236,8 +237,9 @@ def _link(folder: Path, named: str, out: Path) -> str:
 def write_claims(check_folder: Path, out: Path) -> Path:
     """A claims table from every ``summary.json`` under ``check_folder``, written to ``out``.
 
-    One row per property any summary checked, one column per (scenario, law) search; a cell
-    holds the status, the smallest margin seen and, for a violation, a link to the
+    One row per property any summary checked, one column per (scenario, law) search (and
+    seed, when they differ); a cell holds the status, the smallest margin seen, the i.i.d.
+    phase's ``k of n; p <= bound`` when it ran, and, for a violation, a link to the
     counterexample (relative to ``out``), or ``not checked`` where that search did not check
     the property.
 
@@ -256,6 +258,7 @@ def write_claims(check_folder: Path, out: Path) -> Path:
     names = [n for n in CLAIMS if n in checked] + sorted(checked - set(CLAIMS))
     columns = [
         f"{s['scenario']}, law `{s['law']}`"
+        + (f", seed {s['seed']}" if len({t["seed"] for _, t in summaries}) > 1 else "")
         + ("" if s.get("state", "finished") == "finished" else f" ({s['state']})")
         for _, s in summaries
     ]
@@ -281,6 +284,8 @@ def write_claims(check_folder: Path, out: Path) -> Path:
             margin = entry.get("min_margin")
             judged = isinstance(margin, int | float) and entry["status"] != "not testable"
             text = f"**{entry['status']}**" + (f" (min margin {margin:.3g})" if judged else "")
+            if isinstance(entry.get("iid"), dict):
+                text += f"; i.i.d.: {describe(entry['iid'])}"
             if isinstance(entry.get("json"), str):
                 when = f" at t = {entry['time']:.4g} s" if entry.get("time") is not None else ""
                 text += f": [counterexample]({_link(folder, entry['json'], out)}){when}"

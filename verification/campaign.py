@@ -1,0 +1,490 @@
+"""Campaigns: the matrix of checks (design x law x scenario x properties x seed) on Dask.
+
+One cell is one :func:`verification.search.run_check` (searches, then the i.i.d. phase) of one
+design, law, base scenario, property set and seed. Cells are independent, so they run as Dask
+tasks: on a :class:`distributed.LocalCluster` of single-threaded workers bound to 127.0.0.1,
+or on the workers of a running scheduler (``--scheduler ADDRESS``; ``tls://`` with Dask's
+security settings). The same code path serves both: a :class:`distributed.Client` and
+:func:`run_campaign`.
+
+A worker checks into a private temporary folder and returns the cell's files as bytes, so
+workers need no shared file system; the client writes them under ``DIR/cells/<cell-id>/``,
+each atomically and ``summary.json`` last: a cell is finished when its ``summary.json`` says
+``state: finished``. A second run therefore does only the cells not finished (``force``
+redoes them). After every cell ``DIR/campaign.json`` and ``DIR/claims.md`` are regenerated
+from what ``DIR/cells/`` holds.
+
+A worker refuses a cell when its copy of ``controller/`` and ``verification/`` differs from the
+client's (:func:`source_digest`): results from another version of the harness must not mix,
+and equal sources mean each worker loads the compiled kernel from numba's on-disk cache
+(``cache=True``) rather than compiling it per cell.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import math
+import sys
+import tempfile
+import time
+import tomllib
+import traceback
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from controller import LAWS, Scenario
+from verification._catalog import PROPERTIES
+from verification._files import write_atomic
+from verification.cli import SCENARIOS
+
+#: Controller designs a cell may name. One for now; a registry of designs plugs in here.
+DESIGNS = {
+    "tv-asymmetric-blf": "the paper's adaptive backstepping with an asymmetric, time-varying BLF",
+}
+
+#: The matrix behind ``reports/claims.md``: both paper scenarios under both laws, seed 1.
+DEFAULTS: dict[str, Any] = {
+    "designs": ["tv-asymmetric-blf"],
+    "laws": ["paper", "sign-corrected"],
+    "scenarios": ["paper-static", "paper-dynamic"],
+    "properties": list(PROPERTIES),
+    "seeds": 1,
+    "examples": 200,
+    "iid": 0,
+    "horizon": None,
+}
+
+#: Keys a ``--config`` TOML file may hold (those of :data:`DEFAULTS`, and ``workers``).
+CONFIG_KEYS = (*DEFAULTS, "workers")
+
+
+class CampaignError(ValueError):
+    """A campaign description that cannot run: the message names the field and the value."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One check of the matrix. ``horizon`` ``None`` keeps the scenario's own (30 s)."""
+
+    design: str
+    law: str
+    scenario: str
+    properties: tuple[str, ...]
+    seed: int
+    examples: int
+    iid: int = 0
+    horizon: float | None = None
+
+    @property
+    def id(self) -> str:
+        """``<design>-<scenario>-<law>-seed<seed>-<hash>``, the hash over every axis.
+
+        Changing the size or the property set makes another cell: a resumed campaign never
+        takes a cell of another size for a finished one.
+        """
+        digest = hashlib.sha256(json.dumps(self.axes(), sort_keys=True).encode()).hexdigest()
+        return f"{self.design}-{self.scenario}-{self.law}-seed{self.seed}-{digest[:8]}"
+
+    def axes(self) -> dict[str, Any]:
+        """The cell's axes as plain data."""
+        out = asdict(self)
+        out["properties"] = list(self.properties)
+        return out
+
+    def base(self) -> Scenario:
+        """The base scenario of the cell, under its law and horizon."""
+        changes: dict[str, Any] = {"law": self.law}
+        if self.horizon is not None:
+            changes["horizon"] = self.horizon
+        return SCENARIOS[self.scenario][0](**changes)
+
+
+def _names(value: Any, key: str, known: Sequence[str]) -> list[str]:
+    if isinstance(value, str):
+        value = [n.strip() for n in value.split(",") if n.strip()]
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        raise CampaignError(f"{key} must be a non-empty list of names, got {value!r}")
+    unknown = sorted(set(value) - set(known))
+    if unknown:
+        raise CampaignError(f"unknown {key} {unknown}; known: {', '.join(known)}")
+    return list(dict.fromkeys(value))
+
+
+def _count(value: Any, key: str, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise CampaignError(f"{key} must be an integer of at least {low}, got {value!r}")
+    return value
+
+
+def matrix(settings: dict[str, Any]) -> list[Cell]:
+    """The cells of a campaign described by ``settings`` (keys of :data:`DEFAULTS`).
+
+    Missing keys take :data:`DEFAULTS`; ``seeds`` ``N`` means seeds ``1 .. N``.
+
+    Raises
+    ------
+    CampaignError
+        Naming the first key whose value cannot run.
+    """
+    unknown = sorted(set(settings) - set(CONFIG_KEYS))
+    if unknown:
+        raise CampaignError(f"unknown campaign keys {unknown}; known: {', '.join(CONFIG_KEYS)}")
+    given = {**DEFAULTS, **{k: v for k, v in settings.items() if v is not None}}
+    designs = _names(given["designs"], "designs", list(DESIGNS))
+    laws = _names(given["laws"], "laws", list(LAWS))
+    scenarios = _names(given["scenarios"], "scenarios", list(SCENARIOS))
+    chosen = set(_names(given["properties"], "properties", PROPERTIES))
+    names = tuple(p for p in PROPERTIES if p in chosen)
+    seeds = _count(given["seeds"], "seeds", 1)
+    examples = _count(given["examples"], "examples", 1)
+    iid = _count(given["iid"], "iid", 0)
+    horizon = given["horizon"]
+    if horizon is not None and not (
+        isinstance(horizon, int | float) and not isinstance(horizon, bool) and horizon > 0
+    ):
+        raise CampaignError(f"horizon must be a positive number of seconds, got {horizon!r}")
+    if horizon is not None and not math.isfinite(horizon):
+        raise CampaignError(f"horizon must be finite, got {horizon!r}")
+    return [
+        Cell(design, law, scenario, names, seed, examples, iid, horizon)
+        for design in designs
+        for scenario in scenarios
+        for law in laws
+        for seed in range(1, seeds + 1)
+    ]
+
+
+def load_config(path: Path) -> dict[str, Any]:
+    """The settings of a ``--config`` TOML file (keys of :data:`CONFIG_KEYS`).
+
+    Raises
+    ------
+    CampaignError
+        If the file cannot be read, is not TOML, or holds an unknown key.
+    """
+    try:
+        settings = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        raise CampaignError(f"cannot read the campaign config {path}: {error}") from error
+    unknown = sorted(set(settings) - set(CONFIG_KEYS))
+    if unknown:
+        raise CampaignError(f"{path}: unknown keys {unknown}; known: {', '.join(CONFIG_KEYS)}")
+    return settings
+
+
+def source_digest() -> str:
+    """SHA-256 over the sources of ``controller/`` and ``verification/`` (paths and bytes)."""
+    import controller
+    import verification
+
+    digest = hashlib.sha256()
+    for package in (controller, verification):
+        root = Path(str(package.__file__)).parent
+        for path in sorted(root.glob("*.py")):
+            digest.update(f"{package.__name__}/{path.name}\0".encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+@dataclass(frozen=True)
+class CellResult:
+    """What a worker sends back: the cell's ``summary.json`` content and its files' bytes."""
+
+    cell: Cell
+    summary: dict[str, Any]
+    files: dict[str, bytes] = field(repr=False)
+    worker: str
+
+
+def run_cell(cell: Cell, digest: str) -> CellResult:
+    """Run one cell (on a worker): check into a private folder, return everything it wrote.
+
+    Raises
+    ------
+    RuntimeError
+        If this worker's harness sources differ from the client's (``digest``).
+    """
+    import socket
+
+    from verification.search import run_check
+
+    mine = source_digest()
+    if mine != digest:
+        raise RuntimeError(
+            f"worker {socket.gethostname()} imports other harness sources than the client "
+            f"(digest {mine[:12]} != {digest[:12]}): install the same version on every worker"
+        )
+    with tempfile.TemporaryDirectory(prefix="blf-cell-") as folder:
+        out = Path(folder)
+        summary = run_check(
+            cell.base(),
+            scenario_name=cell.scenario,
+            law=cell.law,
+            examples=cell.examples,
+            seed=cell.seed,
+            out=out,
+            names=cell.properties,
+            iid=cell.iid,
+        )
+        files = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()}
+    document = summary.to_json()
+    document["cell"] = {"id": cell.id, **cell.axes()}
+    return CellResult(cell, document, files, socket.gethostname())
+
+
+def finished(out: Path, cell: Cell) -> bool:
+    """Whether ``out`` holds the finished summary of ``cell``."""
+    try:
+        document = json.loads((out / "cells" / cell.id / "summary.json").read_text("utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(document, dict) and document.get("state") == "finished"
+
+
+def _save(out: Path, result: CellResult) -> None:
+    """The cell's files, each atomically, ``summary.json`` last (it marks the cell finished)."""
+    folder = out / "cells" / result.cell.id
+    for name, data in result.files.items():
+        write_atomic(folder / name, data)
+    (folder / "crash.txt").unlink(missing_ok=True)
+    write_atomic(folder / "summary.json", (json.dumps(result.summary, indent=2) + "\n").encode())
+
+
+def _entry(folder: Path) -> dict[str, Any] | None:
+    """A cell's entry of ``campaign.json`` from its folder, ``None`` if it holds no cell."""
+    crash = folder / "crash.txt"
+    try:
+        document = json.loads((folder / "summary.json").read_text("utf-8"))
+    except (OSError, ValueError):
+        document = None
+    if isinstance(document, dict) and isinstance(document.get("cell"), dict):
+        return {
+            **document["cell"],
+            "state": document.get("state"),
+            "seconds": document.get("seconds"),
+            "examples_simulated": document.get("examples"),
+            "properties": {
+                name: {"status": entry.get("status"), "iid": entry.get("iid")}
+                for name, entry in document.get("properties", {}).items()
+            },
+        }
+    if crash.is_file():
+        return {"id": folder.name, "state": "crashed", "error": crash.read_text("utf-8")}
+    return None
+
+
+def write_merged(out: Path) -> Path:
+    """``DIR/campaign.json`` and ``DIR/claims.md`` from what ``DIR/cells/`` holds now."""
+    from verification.report import write_claims
+
+    folders = sorted(p for p in (out / "cells").glob("*") if p.is_dir())
+    entries = [e for e in (_entry(p) for p in folders) if e is not None]
+    path = out / "campaign.json"
+    write_atomic(path, (json.dumps({"cells": entries}, indent=2) + "\n").encode())
+    if any(e.get("state") == "finished" for e in entries):
+        write_claims(out / "cells", out / "claims.md")
+    return path
+
+
+@dataclass(frozen=True)
+class CampaignOutcome:
+    """Which cells ran, which were already finished, which crashed (id: traceback)."""
+
+    ran: tuple[str, ...]
+    skipped: tuple[str, ...]
+    crashed: dict[str, str]
+    interrupted: bool
+    seconds: float
+
+
+def run_campaign(
+    cells: Sequence[Cell],
+    out: Path,
+    client: Any,
+    *,
+    force: bool = False,
+    on_cell: Callable[[Cell, CellResult | None, str | None], None] | None = None,
+) -> CampaignOutcome:
+    """Run the cells not finished under ``out`` on the workers of ``client``.
+
+    Parameters
+    ----------
+    cells
+        The matrix (:func:`matrix`).
+    out
+        The campaign's folder.
+    client
+        A :class:`distributed.Client`, local or remote.
+    force
+        Redo finished cells too.
+    on_cell
+        Called as each cell ends with the cell and its result, or the traceback of its crash.
+
+    Notes
+    -----
+    A ``KeyboardInterrupt`` cancels the cells still running; what finished stays written.
+    """
+    from distributed import as_completed
+
+    start = time.perf_counter()
+    todo = [c for c in cells if force or not finished(out, c)]
+    skipped = tuple(c.id for c in cells if c not in todo)
+    digest = source_digest()
+    futures = {client.submit(run_cell, c, digest, pure=False, key=f"cell-{c.id}"): c for c in todo}
+    ran: list[str] = []
+    crashed: dict[str, str] = {}
+    interrupted = False
+    try:
+        for future in as_completed(futures):  # type: ignore[no-untyped-call]
+            cell = futures[future]
+            try:
+                result: CellResult = future.result()
+            except Exception as error:
+                text = "".join(traceback.format_exception(error))
+                crashed[cell.id] = text
+                write_atomic(out / "cells" / cell.id / "crash.txt", text.encode())
+                write_merged(out)
+                if on_cell is not None:
+                    on_cell(cell, None, text)
+                continue
+            _save(out, result)
+            ran.append(cell.id)
+            write_merged(out)
+            if on_cell is not None:
+                on_cell(cell, result, None)
+    except KeyboardInterrupt:
+        interrupted = True
+        client.cancel(list(futures))
+    write_merged(out)
+    return CampaignOutcome(tuple(ran), skipped, crashed, interrupted, time.perf_counter() - start)
+
+
+@contextlib.contextmanager
+def connect(
+    scheduler: str | None,
+    workers: int,
+    security: Any = None,
+) -> Iterator[Any]:
+    """A Dask client: on a local cluster of ``workers`` single-threaded workers, or a scheduler.
+
+    The local cluster listens on 127.0.0.1 only and has no dashboard: a Dask scheduler runs
+    whatever a client sends it. ``scheduler`` connects to a running one instead; a ``tls://``
+    address uses ``security`` (a :class:`distributed.Security`), by default Dask's own
+    configuration (``distributed.comm.tls.*``).
+    """
+    from distributed import Client, LocalCluster, Security
+
+    if scheduler is None:
+        with (
+            LocalCluster(  # type: ignore[no-untyped-call]
+                n_workers=workers,
+                threads_per_worker=1,
+                host="127.0.0.1",
+                dashboard_address=None,
+                processes=True,
+            ) as cluster,
+            Client(cluster) as client,  # type: ignore[no-untyped-call]
+        ):
+            yield client
+        return
+    chosen = security or Security()  # type: ignore[no-untyped-call]
+    with Client(scheduler, security=chosen, timeout=30) as client:  # type: ignore[no-untyped-call]
+        yield client
+
+
+def exit_status(cells: Sequence[Cell], out: Path, outcome: CampaignOutcome) -> int:
+    """The exit status of a campaign, as ``check``'s (see :data:`verification.cli.EXIT_CODES`).
+
+    3 if a cell crashed or some property is a ``harness defect``, else 130 if interrupted,
+    else 1 if some cell has a confirmed violation, else 0.
+    """
+    statuses = [status for cell in cells for status in _statuses(out, cell).values()]
+    if outcome.crashed or "harness defect" in statuses:
+        return 3
+    if outcome.interrupted:
+        return 130
+    return 1 if "violated" in statuses else 0
+
+
+def _statuses(out: Path, cell: Cell) -> dict[str, str]:
+    try:
+        document = json.loads((out / "cells" / cell.id / "summary.json").read_text("utf-8"))
+    except (OSError, ValueError):
+        return {}
+    entries = document.get("properties", {}) if isinstance(document, dict) else {}
+    return {name: str(entry.get("status")) for name, entry in entries.items()}
+
+
+def _shown(cell: Cell, out: Path) -> list[str]:
+    """One row of the final table: the cell's axes, and per property status and i.i.d. figure."""
+    from verification.iid import describe
+
+    try:
+        document = json.loads((out / "cells" / cell.id / "summary.json").read_text("utf-8"))
+    except (OSError, ValueError):
+        return [cell.scenario, cell.law, str(cell.seed), "not finished"]
+    parts = []
+    for name, entry in document.get("properties", {}).items():
+        text = f"{name}: {entry.get('status')}"
+        if isinstance(entry.get("iid"), dict) and entry["iid"].get("n"):
+            text += f" ({describe(entry['iid'])})"
+        parts.append(text)
+    return [cell.scenario, cell.law, str(cell.seed), "\n".join(parts)]
+
+
+def run_and_show(
+    cells: Sequence[Cell],
+    out: Path,
+    scheduler: str | None,
+    workers: int,
+    security: Any,
+    force: bool,
+) -> int:
+    """Run a campaign with a progress bar over its cells and a final table; its exit status."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+    from rich.table import Table
+
+    console = Console(stderr=True)
+    where = scheduler or f"a local cluster of {workers} workers on 127.0.0.1"
+    console.print(f"campaign of {len(cells)} cells on {where}; results in {out}/cells/")
+    todo = [c for c in cells if force or not finished(out, c)]
+    with (
+        connect(scheduler, workers, security) as client,
+        Progress(
+            "[progress.description]{task.description}",
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=console,
+        ) as progress,
+    ):
+        task = progress.add_task("cells", total=len(todo))
+
+        def ended(cell: Cell, result: CellResult | None, crash: str | None) -> None:
+            state = "crashed" if crash is not None else "finished"
+            progress.console.print(f"{cell.id}: {state}")
+            progress.advance(task)
+
+        outcome = run_campaign(cells, out, client, force=force, on_cell=ended)
+    table = Table(title=f"campaign {out}")
+    for column in ("scenario", "law", "seed", "properties"):
+        table.add_column(column)
+    for cell in cells:
+        table.add_row(*_shown(cell, out))
+    Console().print(table)
+    print(
+        f"{len(outcome.ran)} cells run, {len(outcome.skipped)} already finished, "
+        f"{len(outcome.crashed)} crashed, in {outcome.seconds:.1f} s; "
+        f"{out / 'campaign.json'}, {out / 'claims.md'}"
+    )
+    for name, text in outcome.crashed.items():
+        last = text.strip().splitlines()[-1] if text.strip() else ""
+        print(
+            f"CRASHED: {name}: {last} (traceback in {out}/cells/{name}/crash.txt)", file=sys.stderr
+        )
+    return exit_status(cells, out, outcome)
