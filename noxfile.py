@@ -85,3 +85,10 @@ def accuracy(session: nox.Session) -> None:
     """Each path against Radau at rtol = 1e-10 on both paper scenarios and both laws."""
     session.install("-e", ".")
     session.run("python", "benchmarks/accuracy.py", *session.posargs, env=ONE_CORE)
+
+
+@nox.session(name="campaign-bench")
+def campaign_bench(session: nox.Session) -> None:
+    """i.i.d. scenarios/s per core, search examples/s (8 properties), 2- vs 1-worker speed-up."""
+    session.install("-e", ".")
+    session.run("python", "benchmarks/campaign_bench.py", *session.posargs, env=ONE_CORE)

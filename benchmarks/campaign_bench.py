@@ -1,0 +1,150 @@
+"""Benchmark of campaigns: i.i.d. throughput, search throughput, and scaling over workers.
+
+Prints, all measured in this one run (``nox -s campaign-bench``):
+
+- the i.i.d. phase on paper-static (30-s horizons, law sign-corrected, every trace property):
+  scenarios per second on one core, and where the time per scenario goes (drawing, the
+  simulation, the per-step V2 tolerance of ``bounded``/``lyapunov``, the other properties),
+  medians over the draws;
+- the targeted search with all eight properties: distinct examples per second, the time of
+  the re-checks of violations left out (it is reported beside);
+- the same campaign on a local cluster of 1 and of 2 workers, and the ratio of wall times
+  (cluster start-up excluded: it is paid once per campaign, not per cell).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from controller import paper_static
+from verification import campaign, properties, search
+from verification.iid import draw_scenarios, run_iid
+from verification.simulation import simulate
+
+
+def _timed(run: Callable[[], Any]) -> tuple[Any, float]:
+    start = time.perf_counter()
+    value = run()
+    return value, time.perf_counter() - start
+
+
+def iid_throughput(n: int) -> None:
+    base = paper_static(law="sign-corrected")
+    run_iid(base, "sign-corrected", 2, seed=0)  # load the compiled kernel before timing
+    result = run_iid(base, "sign-corrected", n, seed=1)
+    print(
+        f"i.i.d. phase, paper-static, 30-s horizons, {len(properties.TRACE_PROPERTIES)} trace "
+        f"properties: {result.drawn} scenarios in {result.seconds:.2f} s = "
+        f"{result.drawn / result.seconds:.1f} scenarios/s on one core (target >= 100); "
+        f"acceptance {result.acceptance:.3f}"
+    )
+    parts: dict[str, list[float]] = {"draw": [], "simulate": [], "V2 tolerance": [], "rest": []}
+    (scenarios, _, _), drawing = _timed(lambda: draw_scenarios(base, "sign-corrected", n, 1))
+    steps = []
+    for scenario in scenarios:
+        trace, seconds = _timed(lambda s=scenario: simulate(s))
+        parts["simulate"].append(seconds)
+        steps.append(trace.accepted)
+        tolerance, seconds = _timed(lambda t=trace: properties._step_tolerance(t))
+        parts["V2 tolerance"].append(seconds)
+
+        def rest(t: Any = trace, tol: Any = tolerance) -> list[properties.Verdict]:
+            return [
+                properties.barrier(t),
+                properties.constraint(t),
+                properties.region(t),
+                properties.bounded(t, tol),
+                properties.lyapunov(t, tol),
+                properties.convergence(t),
+            ]
+
+        parts["rest"].append(_timed(rest)[1])
+    parts["draw"] = [drawing / n] * n
+    total = sum(statistics.median(v) for v in parts.values())
+    print(f"  per scenario (medians over {n}; {statistics.median(steps):.0f} accepted steps):")
+    for name, values in parts.items():
+        median = statistics.median(values)
+        print(f"    {name:<14} {median * 1e3:8.2f} ms  ({100 * median / total:4.1f} %)")
+    print(f"    {'sum':<14} {total * 1e3:8.2f} ms  = {1 / total:.1f} scenarios/s")
+
+
+def search_throughput(examples: int) -> None:
+    """Examples per second of the searches over all eight properties; re-checks timed apart."""
+    spent = [0.0]
+    real = search._record
+
+    def timed_record(*args: Any, **kwargs: Any) -> search.Counterexample:
+        start = time.perf_counter()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            spent[0] += time.perf_counter() - start
+
+    search._record = timed_record  # type: ignore[assignment]
+    try:
+        with tempfile.TemporaryDirectory() as out:
+            summary = search.run_check(
+                paper_static(law="sign-corrected"),
+                scenario_name="paper-static",
+                law="sign-corrected",
+                examples=examples,
+                seed=0,
+                out=Path(out),
+                shrink=False,
+                recheck_limit=1,
+            )
+    finally:
+        search._record = real  # type: ignore[assignment]
+    searching = summary.seconds - spent[0]
+    statuses = {n: r.status for n, r in summary.properties.items()}
+    print(
+        f"targeted search, all {len(statuses)} properties, law sign-corrected: "
+        f"{summary.examples} distinct examples in {searching:.1f} s of searching = "
+        f"{summary.examples / searching:.1f} examples/s (target >= 40); re-checks "
+        f"{spent[0]:.1f} s besides; statuses {statuses}"
+    )
+
+
+def scaling(iid: int, examples: int) -> None:
+    cells = campaign.matrix(
+        {
+            "laws": ["sign-corrected"],
+            "seeds": 2,
+            "examples": examples,
+            "iid": iid,
+            "properties": ["bounded", "lyapunov", "convergence"],
+        }
+    )
+    walls = {}
+    for workers in (1, 2):
+        with (
+            tempfile.TemporaryDirectory() as out,
+            campaign.connect(None, workers) as client,
+        ):
+            outcome = campaign.run_campaign(cells, Path(out), client)
+            assert not outcome.crashed, outcome.crashed
+            walls[workers] = outcome.seconds
+        print(f"  campaign of {len(cells)} cells on {workers} worker(s): {walls[workers]:.1f} s")
+    print(f"  2 workers / 1 worker speed-up: {walls[1] / walls[2]:.2f} x (target >= 1.8)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--iid", type=int, default=300, help="draws of the i.i.d. measurement")
+    parser.add_argument("--examples", type=int, default=100, help="examples of the search")
+    parser.add_argument("--cell-iid", type=int, default=100, help="i.i.d. draws per cell")
+    parser.add_argument("--cell-examples", type=int, default=10, help="examples per cell")
+    args = parser.parse_args()
+    iid_throughput(args.iid)
+    search_throughput(args.examples)
+    scaling(args.cell_iid, args.cell_examples)
+
+
+if __name__ == "__main__":
+    main()

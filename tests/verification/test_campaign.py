@@ -1,0 +1,214 @@
+"""Campaigns: the matrix, a tiny run on a local cluster and on a scheduler, resuming, crashes."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+import verification
+from verification import campaign
+from verification.campaign import CampaignError, Cell, matrix
+from verification.cli import main
+
+TINY = [
+    "--scenarios",
+    "paper-static",
+    "--laws",
+    "sign-corrected,paper",
+    "--properties",
+    "bounded,lyapunov",
+    "--examples",
+    "3",
+    "--iid",
+    "5",
+    "--horizon",
+    "1",
+]
+
+
+def _cells(out: Path) -> list[dict[str, object]]:
+    document = json.loads((out / "campaign.json").read_text())
+    cells: list[dict[str, object]] = document["cells"]
+    return cells
+
+
+def test_the_default_matrix_is_the_claims_matrix() -> None:
+    cells = matrix({})
+    assert {(c.scenario, c.law, c.seed) for c in cells} == {
+        (s, law, 1)
+        for s in ("paper-static", "paper-dynamic")
+        for law in ("paper", "sign-corrected")
+    }
+    assert all(c.design == "tv-asymmetric-blf" and len(c.properties) == 8 for c in cells)
+    assert len({c.id for c in cells}) == 4
+    sized = matrix({"seeds": 3, "laws": ["paper"], "examples": 7, "iid": 100})
+    assert [c.seed for c in sized if c.scenario == "paper-static"] == [1, 2, 3]
+    assert not {c.id for c in sized} & {c.id for c in cells}  # another size, another cell
+
+
+@pytest.mark.parametrize(
+    ("settings", "named"),
+    [
+        ({"laws": ["nope"]}, "laws"),
+        ({"designs": []}, "designs"),
+        ({"seeds": 0}, "seeds"),
+        ({"examples": True}, "examples"),
+        ({"horizon": -1.0}, "horizon"),
+        ({"colour": "red"}, "colour"),
+    ],
+)
+def test_a_campaign_that_cannot_run_is_refused_naming_the_key(
+    settings: dict[str, object], named: str
+) -> None:
+    with pytest.raises(CampaignError, match=named):
+        matrix(settings)
+
+
+def test_a_config_file_describes_the_matrix_and_bad_input_exits_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    config = tmp_path / "campaign.toml"
+    config.write_text('laws = ["paper"]\nscenarios = ["paper-dynamic"]\nseeds = 2\niid = 10\n')
+    cells = matrix(campaign.load_config(config))
+    assert [(c.scenario, c.law, c.seed, c.iid) for c in cells] == [
+        ("paper-dynamic", "paper", 1, 10),
+        ("paper-dynamic", "paper", 2, 10),
+    ]
+    config.write_text("workerz = 2\n")
+    assert main(["campaign", "--out", str(tmp_path / "c"), "--config", str(config)]) == 2
+    assert "workerz" in capsys.readouterr().err
+    assert main(["campaign", "--out", str(tmp_path / "c"), "--laws", "nope"]) == 2
+    assert main(["campaign", "--out", str(tmp_path / "c"), "--iid", "-1"]) == 2
+
+
+def test_a_tiny_campaign_runs_on_two_local_workers_and_resumes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "campaign"
+    # The printed law violates both properties on paper-static: exit 1, confirmed.
+    assert main(["campaign", "--out", str(out), "--workers", "2", *TINY]) == 1
+    first = capsys.readouterr().out
+    assert "2 cells run, 0 already finished, 0 crashed" in first
+    cells = _cells(out)
+    assert {c["law"] for c in cells} == {"paper", "sign-corrected"}
+    for entry in cells:
+        assert entry["state"] == "finished"
+        for figure in entry["properties"].values():  # type: ignore[attr-defined]
+            assert figure["iid"]["n"] + figure["iid"]["inconclusive"] == 5
+        summary = json.loads((out / "cells" / str(entry["id"]) / "summary.json").read_text())
+        assert summary["cell"]["examples"] == 3 and summary["iid"]["drawn"] == 5
+        assert summary["coverage"]["iid"]["scenarios"] == 5
+    corrected = next(c for c in cells if c["law"] == "sign-corrected")
+    assert corrected["properties"]["bounded"]["status"] == "holds"  # type: ignore[index]
+    claims = (out / "claims.md").read_text()
+    assert "i.i.d.: 0 of 5; p ≤ 4.5e-01" in claims
+    stamps = {p: p.stat().st_mtime_ns for p in out.glob("cells/*/summary.json")}
+    # A second run of the same campaign runs no finished cell.
+    assert main(["campaign", "--out", str(out), "--workers", "2", *TINY]) == 1
+    assert "0 cells run, 2 already finished" in capsys.readouterr().out
+    assert {p: p.stat().st_mtime_ns for p in out.glob("cells/*/summary.json")} == stamps
+
+
+def test_a_crashed_cell_is_reported_and_redone_by_the_next_run(tmp_path: Path) -> None:
+    from distributed import Client, LocalCluster
+
+    broken = Cell("tv-asymmetric-blf", "paper", "no-such-scenario", ("bounded",), 1, 1)
+    with (
+        LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        outcome = campaign.run_campaign([broken], tmp_path, client)
+        assert set(outcome.crashed) == {broken.id}
+        assert "no-such-scenario" in outcome.crashed[broken.id]
+        assert campaign.exit_status([broken], tmp_path, outcome) == 3
+        assert _cells(tmp_path) == [
+            {"id": broken.id, "state": "crashed", "error": outcome.crashed[broken.id]}
+        ]
+        again = campaign.run_campaign([broken], tmp_path, client)
+        assert set(again.crashed) == {broken.id} and not again.skipped
+
+
+def _wait_for(path: Path, process: subprocess.Popen[bytes], seconds: float) -> None:
+    end = time.monotonic() + seconds
+    while not path.exists():
+        if process.poll() is not None or time.monotonic() > end:
+            raise RuntimeError(f"the dask process did not start ({process.returncode})")
+        time.sleep(0.2)
+
+
+@pytest.fixture
+def scheduler(tmp_path: Path) -> Iterator[str]:
+    """A ``dask scheduler`` and one ``dask worker`` on 127.0.0.1, stopped after the test."""
+    root = str(Path(verification.__file__).parent.parent)
+    env = {**os.environ, "PYTHONPATH": root, "NUMBA_NUM_THREADS": "1"}
+    file = tmp_path / "scheduler.json"
+    started: list[subprocess.Popen[bytes]] = []
+    try:
+        started.append(
+            subprocess.Popen(
+                [
+                    "dask",
+                    "scheduler",
+                    "--host",
+                    "127.0.0.1",
+                    "--port",
+                    "0",
+                    "--no-dashboard",
+                    "--scheduler-file",
+                    str(file),
+                ],
+                env=env,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        )
+        _wait_for(file, started[0], 30)
+        address = json.loads(file.read_text())["address"]
+        started.append(
+            subprocess.Popen(
+                [
+                    "dask",
+                    "worker",
+                    address,
+                    "--host",
+                    "127.0.0.1",
+                    "--nthreads",
+                    "1",
+                    "--nworkers",
+                    "1",
+                    "--no-dashboard",
+                    "--local-directory",
+                    str(tmp_path / "worker"),
+                ],
+                env=env,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        )
+        yield str(address)
+    finally:
+        for process in reversed(started):
+            process.terminate()
+            try:
+                process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait(timeout=5)
+
+
+def test_the_same_campaign_runs_through_a_scheduler_address(
+    tmp_path: Path, scheduler: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert scheduler.startswith("tcp://127.0.0.1:")
+    out = tmp_path / "remote"
+    tiny = [*TINY[:2], "--laws", "sign-corrected", *TINY[4:]]
+    assert main(["campaign", "--out", str(out), "--scheduler", scheduler, *tiny]) == 0
+    assert "1 cells run, 0 already finished, 0 crashed" in capsys.readouterr().out
+    (entry,) = _cells(out)
+    assert entry["state"] == "finished" and entry["law"] == "sign-corrected"
