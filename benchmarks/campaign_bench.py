@@ -4,8 +4,10 @@ Prints, all measured in this one run (``nox -s campaign-bench``):
 
 - the i.i.d. phase on paper-static (30-s horizons, law sign-corrected, every trace property):
   scenarios per second on one core, and where the time per scenario goes (drawing, the
-  simulation, the per-step V2 tolerance of ``bounded``/``lyapunov``, the other properties),
-  medians over the draws;
+  compiled integrator, the rest of ``simulate`` that builds the ``Trace``, the per-step V2
+  tolerance of ``bounded``/``lyapunov``, the other properties), medians and means over the
+  draws: the ``Trace`` share bounds what batching many scenarios into one compiled call could
+  save;
 - the targeted search with all eight properties: distinct examples per second, the time of
   the re-checks of violations left out (it is reported beside);
 - the same campaign on a local cluster of 1 and of 2 workers, and the ratio of wall times
@@ -15,6 +17,7 @@ Prints, all measured in this one run (``nox -s campaign-bench``):
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import tempfile
 import time
@@ -22,10 +25,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from controller import paper_static
-from verification import campaign, properties, search
+from controller import initial_state, paper_static
+from verification import _kernel, campaign, properties, search
 from verification.iid import draw_scenarios, run_iid
 from verification.simulation import simulate
+
+#: ``simulate``'s defaults: rtol, atol, max_steps, max_state.
+BUDGET = (1e-8, 1e-10, 1_000_000, 1e6)
 
 
 def _timed(run: Callable[[], Any]) -> tuple[Any, float]:
@@ -44,12 +50,24 @@ def iid_throughput(n: int) -> None:
         f"{result.drawn / result.seconds:.1f} scenarios/s on one core (target >= 100); "
         f"acceptance {result.acceptance:.3f}"
     )
-    parts: dict[str, list[float]] = {"draw": [], "simulate": [], "V2 tolerance": [], "rest": []}
+    parts: dict[str, list[float]] = {
+        "draw": [],
+        "integrator": [],
+        "Trace": [],
+        "V2 tolerance": [],
+        "rest": [],
+    }
     (scenarios, _, _), drawing = _timed(lambda: draw_scenarios(base, "sign-corrected", n, 1))
     steps = []
     for scenario in scenarios:
         trace, seconds = _timed(lambda s=scenario: simulate(s))
-        parts["simulate"].append(seconds)
+
+        def integrate(s: Any = scenario) -> object:
+            return _kernel.integrate(initial_state(s), s.horizon, *_kernel.pack(s), *BUDGET)
+
+        alone = _timed(integrate)[1]
+        parts["integrator"].append(alone)
+        parts["Trace"].append(seconds - alone)
         steps.append(trace.accepted)
         tolerance, seconds = _timed(lambda t=trace: properties._step_tolerance(t))
         parts["V2 tolerance"].append(seconds)
@@ -66,12 +84,13 @@ def iid_throughput(n: int) -> None:
 
         parts["rest"].append(_timed(rest)[1])
     parts["draw"] = [drawing / n] * n
-    total = sum(statistics.median(v) for v in parts.values())
-    print(f"  per scenario (medians over {n}; {statistics.median(steps):.0f} accepted steps):")
-    for name, values in parts.items():
-        median = statistics.median(values)
-        print(f"    {name:<14} {median * 1e3:8.2f} ms  ({100 * median / total:4.1f} %)")
-    print(f"    {'sum':<14} {total * 1e3:8.2f} ms  = {1 / total:.1f} scenarios/s")
+    for label, average in (("medians", statistics.median), ("means", statistics.fmean)):
+        total = sum(average(v) for v in parts.values())
+        print(f"  per scenario ({label} over {n}; {average(steps):.0f} accepted steps):")
+        for name, values in parts.items():
+            share = average(values)
+            print(f"    {name:<14} {share * 1e3:8.2f} ms  ({100 * share / total:4.1f} %)")
+        print(f"    {'sum':<14} {total * 1e3:8.2f} ms  = {1 / total:.1f} scenarios/s")
 
 
 def search_throughput(examples: int) -> None:
@@ -131,7 +150,11 @@ def scaling(iid: int, examples: int) -> None:
             assert not outcome.crashed, outcome.crashed
             walls[workers] = outcome.seconds
         print(f"  campaign of {len(cells)} cells on {workers} worker(s): {walls[workers]:.1f} s")
-    print(f"  2 workers / 1 worker speed-up: {walls[1] / walls[2]:.2f} x (target >= 1.8)")
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
+    print(
+        f"  2 workers / 1 worker speed-up: {walls[1] / walls[2]:.2f} x (target >= 1.8); load "
+        f"average {load} on {os.cpu_count()} cores (other processes share them)"
+    )
 
 
 def main() -> None:

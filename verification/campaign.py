@@ -31,6 +31,7 @@ import tempfile
 import time
 import tomllib
 import traceback
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -218,7 +219,10 @@ def run_cell(cell: Cell, digest: str) -> CellResult:
             f"worker {socket.gethostname()} imports other harness sources than the client "
             f"(digest {mine[:12]} != {digest[:12]}): install the same version on every worker"
         )
-    with tempfile.TemporaryDirectory(prefix="blf-cell-") as folder:
+    with tempfile.TemporaryDirectory(prefix="blf-cell-") as folder, warnings.catch_warnings():
+        # The worker's own threads touch the global ``random`` module while Hypothesis draws;
+        # the strategies do not use it, so Hypothesis's warning about it says nothing here.
+        warnings.filterwarnings("ignore", message="Do not use the `random` module")
         out = Path(folder)
         summary = run_check(
             cell.base(),
@@ -371,8 +375,8 @@ def connect(
 ) -> Iterator[Any]:
     """A Dask client: on a local cluster of ``workers`` single-threaded workers, or a scheduler.
 
-    The local cluster listens on 127.0.0.1 only and has no dashboard: a Dask scheduler runs
-    whatever a client sends it. ``scheduler`` connects to a running one instead; a ``tls://``
+    The local cluster listens on 127.0.0.1 only (its scheduler's HTTP endpoints too): a Dask
+    scheduler runs whatever a client sends it. ``scheduler`` connects to a running one instead; a ``tls://``
     address uses ``security`` (a :class:`distributed.Security`), by default Dask's own
     configuration (``distributed.comm.tls.*``).
     """

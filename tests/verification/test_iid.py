@@ -161,3 +161,19 @@ def test_a_violation_seen_only_by_the_iid_phase_is_never_holds(
     )
     assert document["iid"]["distribution"] == DISTRIBUTION
     assert document["coverage"]["iid"]["scenarios"] == 4
+
+
+def test_check_iid_writes_the_figures_the_distribution_and_the_coverage(tmp_path: Path) -> None:
+    import json
+
+    from verification.cli import main
+
+    argv = ["check", "--law", "sign-corrected", "--examples", "2", "--horizon", "1"]
+    argv += ["--properties", "bounded,alpha_c1", "--iid", "3", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["properties"]["bounded"]["iid"]["n"] == 3
+    assert "iid" not in summary["properties"]["alpha_c1"]  # a state property: not drawn
+    assert summary["iid"]["drawn"] == 3 and summary["iid"]["distribution"] == DISTRIBUTION
+    assert summary["coverage"]["search"]["scenarios"] >= 2
+    assert main([*argv[:-4], "--iid", "-2", "--out", str(tmp_path)]) == 2
