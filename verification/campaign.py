@@ -28,6 +28,7 @@ import json
 import math
 import sys
 import tempfile
+import threading
 import time
 import tomllib
 import traceback
@@ -201,8 +202,36 @@ class CellResult:
     worker: str
 
 
+#: The Dask event topic on which workers report a cell's progress (phase, examples so far).
+PROGRESS_TOPIC = "blf-harness-progress"
+
+
+def _reporter(cell: Cell, every: float = 1.0) -> Callable[[str, int, dict[str, float]], None]:
+    """A ``run_check`` progress callback that logs a Dask event at most once per ``every`` s.
+
+    Outside a Dask worker (a cell run in the client's process) it reports nothing.
+    """
+    from distributed import get_worker
+
+    last_time, last_phase = -math.inf, ""
+
+    def report(phase: str, count: int, margins: dict[str, float]) -> None:
+        nonlocal last_time, last_phase
+        now = time.monotonic()
+        if phase == last_phase and now - last_time < every:
+            return
+        last_time, last_phase = now, phase
+        with contextlib.suppress(ValueError):  # not on a worker
+            message = {"cell": cell.id, "phase": phase, "examples": count}
+            get_worker().log_event(PROGRESS_TOPIC, message)
+
+    return report
+
+
 def run_cell(cell: Cell, digest: str) -> CellResult:
     """Run one cell (on a worker): check into a private folder, return everything it wrote.
+
+    While it runs, the worker logs its progress as Dask events on :data:`PROGRESS_TOPIC`.
 
     Raises
     ------
@@ -233,6 +262,7 @@ def run_cell(cell: Cell, digest: str) -> CellResult:
             out=out,
             names=cell.properties,
             iid=cell.iid,
+            progress=_reporter(cell),
         )
         files = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()}
     document = summary.to_json()
@@ -312,6 +342,7 @@ def run_campaign(
     *,
     force: bool = False,
     on_cell: Callable[[Cell, CellResult | None, str | None], None] | None = None,
+    on_progress: Callable[[str, str, int], None] | None = None,
 ) -> CampaignOutcome:
     """Run the cells not finished under ``out`` on the workers of ``client``.
 
@@ -327,6 +358,9 @@ def run_campaign(
         Redo finished cells too.
     on_cell
         Called as each cell ends with the cell and its result, or the traceback of its crash.
+    on_progress
+        Called (in the client's event-loop thread) with a running cell's id, its phase and the
+        distinct examples it has simulated so far, as its worker reports them.
 
     Notes
     -----
@@ -338,6 +372,14 @@ def run_campaign(
     todo = [c for c in cells if force or not finished(out, c)]
     skipped = tuple(c.id for c in cells if c not in todo)
     digest = source_digest()
+    if on_progress is not None:
+        shown = on_progress
+
+        def relay(event: tuple[float, dict[str, Any]]) -> None:
+            message = event[1]
+            shown(str(message["cell"]), str(message["phase"]), int(message["examples"]))
+
+        client.subscribe_topic(PROGRESS_TOPIC, relay)
     futures = {client.submit(run_cell, c, digest, pure=False, key=f"cell-{c.id}"): c for c in todo}
     ran: list[str] = []
     crashed: dict[str, str] = {}
@@ -363,6 +405,9 @@ def run_campaign(
     except KeyboardInterrupt:
         interrupted = True
         client.cancel(list(futures))
+    finally:
+        if on_progress is not None:
+            client.unsubscribe_topic(PROGRESS_TOPIC)
     write_merged(out)
     return CampaignOutcome(tuple(ran), skipped, crashed, interrupted, time.perf_counter() - start)
 
@@ -468,13 +513,29 @@ def run_and_show(
         ) as progress,
     ):
         task = progress.add_task("cells", total=len(todo))
+        running: dict[str, Any] = {}
+        done: set[str] = set()
+        lock = threading.Lock()  # events arrive on the client's event-loop thread
+
+        def examples(cell_id: str, phase: str, count: int) -> None:
+            with lock:
+                if cell_id in done:
+                    return
+                if cell_id not in running:
+                    running[cell_id] = progress.add_task("", total=None)
+                text = f"{cell_id}: {phase}: {count} examples"
+                progress.update(running[cell_id], description=text)
 
         def ended(cell: Cell, result: CellResult | None, crash: str | None) -> None:
             state = "crashed" if crash is not None else "finished"
             progress.console.print(f"{cell.id}: {state}")
+            with lock:
+                done.add(cell.id)
+                if cell.id in running:
+                    progress.remove_task(running.pop(cell.id))
             progress.advance(task)
 
-        outcome = run_campaign(cells, out, client, force=force, on_cell=ended)
+        outcome = run_campaign(cells, out, client, force=force, on_cell=ended, on_progress=examples)
     table = Table(title=f"campaign {out}")
     for column in ("scenario", "law", "seed", "properties"):
         table.add_column(column)

@@ -212,3 +212,23 @@ def test_the_same_campaign_runs_through_a_scheduler_address(
     assert "1 cells run, 0 already finished, 0 crashed" in capsys.readouterr().out
     (entry,) = _cells(out)
     assert entry["state"] == "finished" and entry["law"] == "sign-corrected"
+
+
+def test_workers_report_progress_and_force_redoes_a_finished_cell(tmp_path: Path) -> None:
+    from distributed import Client, LocalCluster
+
+    cell = Cell("tv-asymmetric-blf", "sign-corrected", "paper-static", ("bounded",), 1, 2, 2, 1.0)
+    seen: list[tuple[str, str, int]] = []
+    with (
+        LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        report = campaign.run_campaign
+        first = report([cell], tmp_path, client, on_progress=lambda *e: seen.append(e))
+        assert first.ran == (cell.id,) and not first.crashed
+        end = time.monotonic() + 10
+        while not seen and time.monotonic() < end:  # events travel through the scheduler
+            time.sleep(0.1)
+        assert seen and all(e[0] == cell.id and e[2] >= 0 for e in seen)
+        assert report([cell], tmp_path, client).skipped == (cell.id,)
+        assert report([cell], tmp_path, client, force=True).ran == (cell.id,)
