@@ -199,7 +199,6 @@ class CellResult:
     cell: Cell
     summary: dict[str, Any]
     files: dict[str, bytes] = field(repr=False)
-    worker: str
 
 
 #: The Dask event topic on which workers report a cell's progress (phase, examples so far).
@@ -267,7 +266,8 @@ def run_cell(cell: Cell, digest: str) -> CellResult:
         files = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()}
     document = summary.to_json()
     document["cell"] = {"id": cell.id, **cell.axes()}
-    return CellResult(cell, document, files, socket.gethostname())
+    document["worker"] = socket.gethostname()
+    return CellResult(cell, document, files)
 
 
 def finished(out: Path, cell: Cell) -> bool:
@@ -280,11 +280,19 @@ def finished(out: Path, cell: Cell) -> bool:
 
 
 def _save(out: Path, result: CellResult) -> None:
-    """The cell's files, each atomically, ``summary.json`` last (it marks the cell finished)."""
+    """The cell's files, each atomically, ``summary.json`` last (it marks the cell finished).
+
+    A redone cell's previous files go first, its summary before the rest, so that the folder
+    never holds a finished summary beside files of another run.
+    """
     folder = out / "cells" / result.cell.id
+    (folder / "summary.json").unlink(missing_ok=True)
+    if folder.is_dir():
+        for stale in folder.iterdir():
+            if stale.is_file() and stale.name not in result.files:
+                stale.unlink()
     for name, data in result.files.items():
         write_atomic(folder / name, data)
-    (folder / "crash.txt").unlink(missing_ok=True)
     write_atomic(folder / "summary.json", (json.dumps(result.summary, indent=2) + "\n").encode())
 
 

@@ -232,3 +232,15 @@ def test_workers_report_progress_and_force_redoes_a_finished_cell(tmp_path: Path
         assert seen and all(e[0] == cell.id and e[2] >= 0 for e in seen)
         assert report([cell], tmp_path, client).skipped == (cell.id,)
         assert report([cell], tmp_path, client, force=True).ran == (cell.id,)
+
+
+def test_a_redone_cell_keeps_no_file_of_its_previous_run(tmp_path: Path) -> None:
+    cell = Cell("tv-asymmetric-blf", "paper", "paper-static", ("bounded",), 1, 1)
+    folder = tmp_path / "cells" / cell.id
+    folder.mkdir(parents=True)
+    (folder / "bounded-old.json").write_text("{}")
+    (folder / "crash.txt").write_text("an earlier crash")
+    summary = {"state": "finished", "cell": {"id": cell.id, **cell.axes()}, "properties": {}}
+    campaign._save(tmp_path, campaign.CellResult(cell, summary, {"bounded-new.json": b"{}"}))
+    assert sorted(p.name for p in folder.iterdir()) == ["bounded-new.json", "summary.json"]
+    assert campaign.finished(tmp_path, cell)
