@@ -244,3 +244,10 @@ def test_a_redone_cell_keeps_no_file_of_its_previous_run(tmp_path: Path) -> None
     campaign._save(tmp_path, campaign.CellResult(cell, summary, {"bounded-new.json": b"{}"}))
     assert sorted(p.name for p in folder.iterdir()) == ["bounded-new.json", "summary.json"]
     assert campaign.finished(tmp_path, cell)
+
+
+def test_a_worker_with_other_sources_refuses_the_cell() -> None:
+    cell = Cell("tv-asymmetric-blf", "paper", "paper-static", ("bounded",), 1, 1)
+    assert len(campaign.source_digest()) == 64
+    with pytest.raises(RuntimeError, match="other harness sources"):
+        campaign.run_cell(cell, "0" * 64)
