@@ -538,11 +538,10 @@ def run_check(
             if on_update is not None:
                 on_update(summary())
         if iid:
-            phase[0] = "i.i.d. phase"
 
             def drawing(i: int, n: int) -> None:
                 if progress is not None and (i == n or i % 10 == 0):
-                    margins = {n: t.min_margin for n, t in tallies.items()}
+                    margins = {name: t.min_margin for name, t in tallies.items()}
                     progress(f"i.i.d. phase: {i} of {n} draws", distinct(), margins)
 
             drawn.append(_iid_phase(base, law, iid, seed, tallies, drawing))
