@@ -23,6 +23,7 @@ and equal sources mean each worker loads the compiled kernel from numba's on-dis
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import math
@@ -178,8 +179,13 @@ def load_config(path: Path) -> dict[str, Any]:
     return settings
 
 
+@functools.cache
 def source_digest() -> str:
-    """SHA-256 over the sources of ``controller/`` and ``verification/`` (paths and bytes)."""
+    """SHA-256 over the sources of ``controller/`` and ``verification/`` (paths and bytes).
+
+    Read once per process, when it first runs a cell: what the process imported, not what
+    the files hold after an edit.
+    """
     import controller
     import verification
 
