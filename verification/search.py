@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import hypothesis
 from hypothesis import HealthCheck, Phase, given, settings
@@ -32,9 +32,13 @@ from controller import Scenario
 from verification import counterexample, properties
 from verification._catalog import STATUSES as STATUSES
 from verification._files import write_atomic
+from verification.coverage import coverage
 from verification.properties import SampledStates, Verdict
 from verification.simulation import Trace, simulate
 from verification.strategies import sampled_states, scenarios
+
+if TYPE_CHECKING:
+    from verification.iid import IidResult
 
 #: While the failure of a claim at every instant (:data:`properties.INSTANT_PROPERTIES`) is
 #: shrunk, a candidate runs only up to twice the latest violation time plus ``PREFIX_SLACK``
@@ -112,6 +116,7 @@ class _Tally:
     checked: list[Counterexample] = field(default_factory=list)
     seen: list[tuple[Scenario, SampledStates | None, Verdict]] = field(default_factory=list)
     judged: set[tuple[Scenario, bytes | None]] = field(default_factory=set)
+    violated: int = 0  # judged examples that violate it (``seen`` adds the i.i.d. phase's)
     first_violation: float | None = None
     recorded: float | None = None
 
@@ -129,11 +134,20 @@ class _Tally:
         self.examples += 1
         self.held += verdict.status == "holds"
         self.untestable += verdict.status == "not testable"
-        self.min_margin = min(self.min_margin, verdict.margin)
         if verdict.violated:
-            self.seen.append((scenario, states, replace(verdict, series=None)))
-            if self.first_violation is None:
-                self.first_violation = time.perf_counter()
+            self.violated += 1
+            self.witness(scenario, verdict, states)
+        else:
+            self.min_margin = min(self.min_margin, verdict.margin)
+
+    def witness(
+        self, scenario: Scenario, verdict: Verdict, states: SampledStates | None = None
+    ) -> None:
+        """Keep a violating example for the re-checks, whichever phase saw it."""
+        self.seen.append((scenario, states, replace(verdict, series=None)))
+        self.min_margin = min(self.min_margin, verdict.margin)
+        if self.first_violation is None:
+            self.first_violation = time.perf_counter()
 
 
 @dataclass(frozen=True)
@@ -157,6 +171,7 @@ class PropertyResult:
     inconclusive: int = 0
     first_violation_seconds: float | None = None
     counterexample_seconds: float | None = None
+    iid: dict[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -177,6 +192,8 @@ class CheckSummary:
     seconds: float
     properties: dict[str, PropertyResult] = field(default_factory=dict)
     state: str = "finished"
+    #: Further top-level entries of ``summary.json``: the i.i.d. phase (``iid``), ``coverage``.
+    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def violated(self) -> bool:
@@ -212,9 +229,12 @@ class CheckSummary:
                 "seconds_to_first_violation": _rounded(result.first_violation_seconds),
                 "seconds_to_counterexample": _rounded(result.counterexample_seconds),
             }
+            if result.iid is not None:
+                entry["iid"] = result.iid
             if result.counterexample is not None:
                 entry.update(result.counterexample.to_json())
             out["properties"][name] = entry
+        out.update(self.extra)
         return out
 
 
@@ -427,6 +447,29 @@ def _without_local_constants() -> Iterator[None]:
         providers.CONSTANTS_CACHE.cache.clear()
 
 
+def _iid_phase(
+    base: Scenario,
+    law: str,
+    n: int,
+    seed: int,
+    tallies: dict[str, _Tally],
+    progress: Callable[[int, int], None] | None,
+) -> IidResult:
+    """The i.i.d. phase (:mod:`verification.iid`), its violations fed into the tallies.
+
+    A violation only this phase saw counts for its property like every other one: the
+    property cannot be ``holds``, and the violation is re-checked with the searches' others.
+    """
+    from verification.iid import run_iid
+
+    result = run_iid(base, law, n, seed, tuple(tallies), progress)
+    for name, found in result.violating.items():
+        tally = tallies[name]
+        for scenario, verdict in found:
+            tally.witness(scenario, verdict)
+    return result
+
+
 def run_check(
     base: Scenario,
     *,
@@ -441,6 +484,7 @@ def run_check(
     stop_at_first: bool = False,
     recheck_limit: int = 5,
     on_update: Callable[[CheckSummary], None] | None = None,
+    iid: int = 0,
 ) -> CheckSummary:
     """Search ``examples`` scenarios per property around ``base`` for violations of ``names``.
 
@@ -478,6 +522,10 @@ def run_check(
     on_update
         Called with the summary so far after each property's search, so that a check stopped
         at any moment leaves a summary of what it did.
+    iid
+        Scenarios of the i.i.d. phase (:mod:`verification.iid`), run after the searches with
+        the same seed; 0 skips it. Its figures go into each trace property's ``iid`` entry,
+        its distribution and the coverage of both phases into the summary.
 
     Notes
     -----
@@ -557,7 +605,7 @@ def run_check(
 
     # The region search starts inside the region as stated: (33) also admits starts outside
     # it, where region is not judged, and what it asks is whether the dynamics leave it.
-    drawn = {name: scenarios(base, law, inside_region=name == "region") for name in names}
+    strategy = {name: scenarios(base, law, inside_region=name == "region") for name in names}
 
     def search(name: str) -> None:
         @settings(
@@ -572,7 +620,7 @@ def run_check(
         @hypothesis.seed(seed)
         @given(st.data())
         def body(data: st.DataObject) -> None:
-            scenario = data.draw(drawn[name], label="scenario")
+            scenario = data.draw(strategy[name], label="scenario")
             states = data.draw(sampled_states(scenario), label="states") if state_names else None
             final = current_build_context().is_final
             until = 2.0 * latest[name] + PREFIX_SLACK if name in latest else math.inf
@@ -606,6 +654,7 @@ def run_check(
 
     start = time.perf_counter()
     state = "finished"
+    drawn: list[IidResult] = []
 
     def summary() -> CheckSummary:
         results = {
@@ -618,12 +667,20 @@ def run_check(
                 tally.counterexample,
                 tally.violations,
                 tuple(tally.checked),
-                tally.examples - tally.held - tally.untestable - tally.violations,
+                tally.examples - tally.held - tally.untestable - tally.violated,
                 _since(start, tally.first_violation),
                 _since(start, tally.recorded),
+                drawn[0].properties[name].to_json()
+                if drawn and name in drawn[0].properties
+                else None,
             )
             for name, tally in tallies.items()
         }
+        searched = simulated | {s for s, _ in sampled}
+        extra: dict[str, Any] = {"coverage": {"search": coverage(searched)}}
+        if drawn:
+            extra["iid"] = drawn[0].to_json()
+            extra["coverage"]["iid"] = coverage(drawn[0].scenarios)
         return CheckSummary(
             scenario_name,
             law,
@@ -633,6 +690,7 @@ def run_check(
             time.perf_counter() - start,
             results,
             state,
+            extra,
         )
 
     try:
@@ -643,12 +701,20 @@ def run_check(
                 search(name)
                 if on_update is not None:
                     on_update(summary())
-            # Violations other searches came across, and those the shrunk example did not settle.
-            for name, tally in tallies.items():
-                phase[0] = f"re-checking {name}"
-                if progress is not None and tally.seen:
-                    progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
-                _recheck(tally, name, base, out, recheck_limit, stepping)
+        if iid:
+
+            def drawing(i: int, n: int) -> None:
+                if progress is not None and (i == n or i % 10 == 0):
+                    margins = {name: t.min_margin for name, t in tallies.items()}
+                    progress(f"i.i.d. phase: {i} of {n} draws", distinct(), margins)
+
+            drawn.append(_iid_phase(base, law, iid, seed, tallies, drawing))
+        # Violations other searches came across, and those the shrunk example did not settle.
+        for name, tally in tallies.items():
+            phase[0] = f"re-checking {name}"
+            if progress is not None and tally.seen:
+                progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
+            _recheck(tally, name, base, out, recheck_limit, stepping)
     except KeyboardInterrupt:
         state = "interrupted"
     return summary()
