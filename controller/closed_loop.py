@@ -2,6 +2,8 @@
 
 The state is ``[q1, q2, qdot1, qdot2, theta_hat1, theta_hat2]``: the arm is integrated in joint
 space, eq. (1), and the controller sees only the measured task-space position and velocity.
+The scenario's design (:mod:`controller.designs`) gives the limits, ``V1`` and the coupling ``g``;
+the backstepping of Step 2 is shared.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from controller import blf
 from controller.blf import BarrierLimits
+from controller.designs import design_of
 from controller.robot import matvec
 from controller.scenarios import Scenario
 
@@ -68,9 +71,9 @@ def evaluate(
     law = blf.LAWS[scenario.law]
     if law.mutation:
         raise ValueError(f"law {law.name!r} is a mutant of the harness; only the fast path runs it")
-    robot, gains = scenario.robot, scenario.gains
+    robot, gains, design = scenario.robot, scenario.gains, design_of(scenario)
     reference, constraint = scenario.signals_at(np.asarray(t, dtype=float))
-    limits = blf.barrier_limits(constraint, reference)
+    limits = design.limits(scenario, constraint, reference)
     jac = robot.jacobian(q)
     x = robot.forward_kinematics(q)
     xdot = matvec(jac, qdot)
@@ -79,13 +82,13 @@ def evaluate(
     alpha = blf.stabilising_function(z, limits, reference.xd_dot, gains)
     alpha_dot = blf.stabilising_function_rate(z, z_dot, limits, reference.xd_ddot, gains)
     v = xdot - alpha
-    g = blf.coupling(z, limits)
+    g = design.coupling(z, limits)
     psi = robot.regressor(alpha_dot, alpha, q, qdot)
     f = blf.task_force(v, psi, theta_hat, g, gains)
     tau = matvec(np.swapaxes(jac, -1, -2), f)
     theta_hat_dot = blf.adaptation_rate(law, gains, psi, v)
-    xi = blf.barrier_variable(z, limits)
-    v1 = blf.barrier_energy(z, limits)
+    xi = design.barrier_variable(z, limits)
+    v1 = design.energy(z, limits)
     theta_tilde = theta_hat - robot.theta
     v2 = (
         v1
@@ -117,12 +120,13 @@ def evaluate(
 def vector_field(scenario: Scenario, t: ArrayLike, state: Array) -> Array:
     """Time derivative of the closed-loop state ``[q, qdot, theta_hat]``.
 
-    Outside the barrier's domain (some ``|xi_i| >= 1``) the controller is undefined and every
-    component is ``nan``, so that an integrator rejects a trial step that leaves the domain.
+    Outside the barrier's domain (some ``|xi_i| >= 1``, for a design with a barrier) the
+    controller is undefined and every component is ``nan``, so that an integrator rejects a trial
+    step that leaves the domain.
     """
     q, qdot, theta_hat = state[..., 0:2], state[..., 2:4], state[..., 4:6]
     signals = evaluate(scenario, t, q, qdot, theta_hat)
     qddot = scenario.robot.joint_acceleration(q, qdot, signals.tau)
     out = np.concatenate((qdot, qddot, signals.theta_hat_dot), axis=-1)
-    outside = np.any(np.abs(signals.xi) >= 1.0, axis=-1)
+    outside = ~design_of(scenario).inside(signals.xi)
     return np.where(outside[..., None], np.nan, out)

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from controller.blf import LAWS, Gains
 from controller.constraints import Constraint, ConstraintSample, EllipseConstraint, StaticBox
+from controller.designs import DEFAULT, DESIGNS
 from controller.errors import ScenarioError
 from controller.references import Circle, Reference, ReferenceSample
 from controller.robot import Robot
@@ -49,6 +50,9 @@ class Scenario:
         ``lambda, Gamma, Kv, Kz``.
     law
         Name of the adaptation law, a key of :data:`controller.blf.LAWS`.
+    design
+        Name of the controller design, a key of :data:`controller.designs.DESIGNS`; the default
+        is the paper's. Its own condition on the initial position replaces (33).
     horizon
         Simulated time in s.
     singularity_margin
@@ -70,6 +74,7 @@ class Scenario:
     reference: Reference = field(default_factory=Circle)
     gains: Gains = field(default_factory=Gains)
     law: str = "paper"
+    design: str = DEFAULT
     horizon: float = 30.0
     singularity_margin: float = 0.05
 
@@ -84,15 +89,23 @@ class Scenario:
 
     def time_grid(self) -> Array:
         """The times at which the assumptions that hold over time are checked."""
-        rate = max(self.reference.max_rate(), self.constraint.max_rate(), 1e-9)
-        periods = self.horizon * rate / (2 * math.pi)
-        count = int(min(max(2001, SAMPLES_PER_PERIOD * periods), 200_001))
-        return np.linspace(0.0, self.horizon, count)
+        return time_grid(self.reference, self.constraint, self.horizon)
 
     def signals_at(self, t: Array) -> tuple[ReferenceSample, ConstraintSample]:
         """``xd`` and ``kc`` with their derivatives at ``t``."""
         reference = self.reference.sample(t)
         return reference, self.constraint.limits(t, reference)
+
+
+def time_grid(reference: Reference, constraint: Constraint, horizon: float) -> Array:
+    """:data:`SAMPLES_PER_PERIOD` samples per period of the fastest rate on ``[0, horizon]``.
+
+    At least 2,001 and at most 200,001 samples.
+    """
+    rate = max(reference.max_rate(), constraint.max_rate(), 1e-9)
+    periods = horizon * rate / (2 * math.pi)
+    count = int(min(max(2001, SAMPLES_PER_PERIOD * periods), 200_001))
+    return np.linspace(0.0, horizon, count)
 
 
 def _describe(hint: object) -> str:
@@ -190,6 +203,15 @@ def _check_values(s: Scenario) -> None:
         raise ScenarioError("elbow branch", f"elbow must be +1 or -1, got {s.elbow!r}")
     if s.law not in LAWS:
         raise ScenarioError("adaptation law", f"unknown law {s.law!r}; known: {sorted(LAWS)}")
+    if s.design not in DESIGNS:
+        raise ScenarioError(
+            "controller design", f"unknown design {s.design!r}; known: {', '.join(DESIGNS)}"
+        )
+    if LAWS[s.law].mutation and s.design != DEFAULT:
+        raise ScenarioError(
+            "controller design",
+            f"law {s.law!r} is a mutant of the {DEFAULT} design, not of {s.design!r}",
+        )
 
 
 def _worst(margin: Array) -> tuple[int, int]:
@@ -218,15 +240,7 @@ def _check_assumptions(s: Scenario) -> None:
             f"{abs(reference.xd[k, i]):.6g} >= kc_{i + 1} = {limits.kc[k, i]:.6g}",
         )
     _check_workspace(s)
-    x0 = np.asarray(s.initial_position, dtype=float)
-    kc0 = limits.kc[0]
-    if not np.all(np.abs(x0) < kc0):
-        axis = int(np.argmin(kc0 - np.abs(x0))) + 1
-        raise ScenarioError(
-            "condition (33)",
-            f"|x_{axis}(0)| = {abs(x0[axis - 1]):.6g} is not below "
-            f"kc_{axis}(0) = {kc0[axis - 1]:.6g}",
-        )
+    DESIGNS[s.design].check_start(s)
 
 
 def _check_workspace(s: Scenario) -> None:

@@ -4,6 +4,13 @@ This is a second, independent implementation of the plant and controller of ``co
 written in scalar form for numba. ``tests/verification`` checks it against ``controller`` state
 by state and trajectory by trajectory. A scenario reaches it packed into flat arrays by
 :func:`pack`.
+
+The controller design (:mod:`controller.designs`) is data: an integer code and the design's
+constant limits, packed into ``params``; :func:`_limits`, :func:`_shape` and
+:func:`_shape_slope` branch on it, and the plant and the integrator never see it. A design is
+not passed as a jitted function: numba keys its on-disk cache on the function argument's type,
+which is new in every process, so every process would compile the integrator again (measured
+on a toy integrator: a new cache entry per process and design, against none with a code).
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller import LAWS, BreathingBox, Circle, EllipseConstraint, Lissajous, Scenario, StaticBox
+from controller.designs import DESIGNS
 from verification._catalog import (
     ADAPTATION_FROZEN,
     ALPHA_DOT_DROPPED,
@@ -39,22 +47,33 @@ COMPLETED, BARRIER_REACHED, DIVERGED, BUDGET_EXHAUSTED, STEP_UNDERFLOW = 0, 1, 2
 _OK, _OUTSIDE, _NONFINITE = 0, 1, 2
 _BOX, _ELLIPSE = 0, 1
 
+#: The kernel's code of each design of ``controller.designs.DESIGNS``.
+DESIGN_CODES = {"tv-asymmetric-blf": 0, "constant-barrier": 1, "quadratic": 2}
+_TIME_VARYING, _CONSTANT_BARRIER, _QUADRATIC = 0, 1, 2
+
 
 def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
     """Flatten a scenario into ``(plant and gains, reference, constraint kind, constraint)``.
 
     Both reference families become per-axis sinusoids ``xd_i = c_i + A_i sin(w_i t + phi_i)``;
-    the static box is a breathing box of zero amplitude.
+    the static box is a breathing box of zero amplitude. The design is its code
+    (:data:`DESIGN_CODES`) and its constant limits per axis.
 
     Raises
     ------
     TypeError
-        For a reference or constraint type the fast path does not know.
+        For a reference, constraint or design the fast path does not know.
     """
     r, g = scenario.robot, scenario.gains
     law = LAWS[scenario.law]
+    if scenario.design not in DESIGN_CODES:
+        raise TypeError(f"the fast path has no kernel for design {scenario.design!r}")
+    design = DESIGNS[scenario.design]
     params = np.array(
-        [r.m1, r.m2, r.l1, r.l2, *r.base, g.lam, *g.Gamma, *g.Kv, *g.Kz, law.sign, law.mutation]
+        [
+            *(r.m1, r.m2, r.l1, r.l2, *r.base, g.lam, *g.Gamma, *g.Kv, *g.Kz),
+            *(law.sign, law.mutation, DESIGN_CODES[scenario.design], *design.constants(scenario)),
+        ]
     )
     ref = scenario.reference
     if isinstance(ref, Circle):
@@ -108,6 +127,32 @@ _N_SIGNALS = len(SIGNALS)
 
 
 @numba.njit(cache=True, inline="always")
+def _limits(
+    design: int, kc: float, kcd: float, kcdd: float, r: float, rd: float, rdd: float, k: float
+) -> tuple[float, float, float, float, float, float]:
+    """``(ka, kb, ka_dot, kb_dot, ka_ddot, kb_ddot)``: (12)-(13), or the constant ``k``."""
+    if design == _TIME_VARYING:
+        return kc + r, kc - r, kcd + rd, kcd - rd, kcdd + rdd, kcdd - rdd
+    return k, k, 0.0, 0.0, 0.0, 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _shape(design: int, xi: float) -> float:
+    """One axis' share ``E(xi)`` of ``V1``."""
+    if design == _QUADRATIC:
+        return 0.5 * xi * xi
+    return -0.5 * math.log1p(-xi * xi)
+
+
+@numba.njit(cache=True, inline="always")
+def _shape_slope(design: int, xi: float) -> float:
+    """``E'(xi)``: ``g = -E'(xi) / k``."""
+    if design == _QUADRATIC:
+        return xi
+    return xi / (1.0 - xi * xi)
+
+
+@numba.njit(cache=True, inline="always")
 def _axis(
     x: float,
     xdot: float,
@@ -120,18 +165,18 @@ def _axis(
     lam: float,
     kz: float,
     mutation: int,
+    design: int,
+    constant: float,
 ) -> tuple[bool, float, float, float, float, float, float]:
     """One axis of eqs. (12)-(20), (26), (31): ``(inside, xi, alpha, alpha_dot, g, ka, kb)``."""
-    ka, kb = kc + r, kc - r
-    kad, kbd = kcd + rd, kcd - rd
-    kadd, kbdd = kcdd + rdd, kcdd - rdd
+    ka, kb, kad, kbd, kadd, kbdd = _limits(design, kc, kcd, kcdd, r, rd, rdd, constant)
     z, zd = x - r, xdot - rd
     if (z > 0.0) != (mutation == BARRIER_SIDE):
         k, kd = kb, kbd
     else:
         k, kd = ka, kad
     xi = z / kb if z > 0.0 else z / ka
-    if not (ka > 0.0 and kb > 0.0 and abs(xi) < 1.0):
+    if not (ka > 0.0 and kb > 0.0 and (abs(xi) < 1.0 or design == _QUADRATIC)):
         return False, xi, 0.0, 0.0, 0.0, ka, kb
     ra, rb = kad / ka, kbd / kb
     s = math.sqrt(ra * ra + rb * rb + lam)
@@ -148,8 +193,7 @@ def _axis(
     alpha_dot = 3.0 * cubic * z * z * zd / (k * k) - 2.0 * cubic * z**3 * kd / k**3 + ffd - zd * s
     if mutation != ALPHA_DOT_TERM:
         alpha_dot -= z * sd
-    xi_k = z / k
-    g = -xi_k / (k * (1.0 - xi_k * xi_k))
+    g = -_shape_slope(design, z / k) / k
     if mutation == COUPLING_SIGN:
         g = -g
     elif mutation == COUPLING_DROPPED:
@@ -178,6 +222,7 @@ def evaluate(
     m1, m2, l1, l2, bx, by = params[0], params[1], params[2], params[3], params[4], params[5]
     lam = params[6]
     mutation = int(params[14])
+    design = int(params[15])
     q1, q2, w1, w2, th1, th2 = y[0], y[1], y[2], y[3], y[4], y[5]
     s1, c1 = math.sin(q1), math.cos(q1)
     s2, c2 = math.sin(q2), math.cos(q2)
@@ -203,10 +248,10 @@ def evaluate(
         kc2, kcd2, kcdd2 = _ellipse_limit(constraint[1], constraint[0], r1, rd1, rdd1)
 
     in1, xi1, a1, ad1, g1, ka1, kb1 = _axis(
-        x1, xdot1, kc1, kcd1, kcdd1, r1, rd1, rdd1, lam, params[11], mutation
+        x1, xdot1, kc1, kcd1, kcdd1, r1, rd1, rdd1, lam, params[11], mutation, design, params[16]
     )
     in2, xi2, a2, ad2, g2, ka2, kb2 = _axis(
-        x2, xdot2, kc2, kcd2, kcdd2, r2, rd2, rdd2, lam, params[12], mutation
+        x2, xdot2, kc2, kcd2, kcdd2, r2, rd2, rdd2, lam, params[12], mutation, design, params[17]
     )
     if not (in1 and in2):
         return _OUTSIDE
@@ -259,7 +304,7 @@ def evaluate(
         jv1 = (j22 * v1 - j12 * v2) / det
         jv2 = (j11 * v2 - j21 * v1) / det
         kinetic = 0.5 * (m11 * jv1 * jv1 + 2.0 * m12 * jv1 * jv2 + m22 * jv2 * jv2)
-        v_1 = -0.5 * (math.log1p(-xi1 * xi1) + math.log1p(-xi2 * xi2))
+        v_1 = _shape(design, xi1) + _shape(design, xi2)
         tilde1, tilde2 = th1 - m1, th2 - m2
         adaptive = 0.5 * (tilde1 * tilde1 / params[7] + tilde2 * tilde2 / params[8])
         row = (

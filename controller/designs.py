@@ -1,0 +1,401 @@
+"""Controller designs: the paper's barrier and two baselines, each a unit with one interface.
+
+A :class:`Design` is everything of Section III that changes from one controller to another:
+the limits the barrier variable is measured against, the energy ``V1`` and its slope, the
+coupling ``g = -dV1/dz`` that the control law (29) feeds back, the damping of the stabilising
+function, the condition an initial state must meet for the design's theorem to apply, and the
+properties that apply to it. The backstepping of Step 2 (``v = xdot - alpha``, ``V2`` of (24),
+``f`` of (29), the adaptation law) and the plant are shared. :data:`DESIGNS` is the registry,
+read by :class:`~controller.scenarios.Scenario`, the command line and the reports.
+
+Every design here has the same shape, so one derivation serves them all. Per axis, with an
+*active limit* ``k_i`` (the side ``z_i`` is on) and ``xi_i = z_i / k_i``, the energy is
+``V1 = sum_i E(xi_i)`` for a shape ``E`` with ``E(0) = 0`` and ``xi E'(xi) >= 0``. Then, with
+``z_dot = v + alpha - xd_dot``,
+
+- ``dV1/dz_i = E'(xi_i) / k_i`` and ``dV1/dt|_z = -E'(xi_i) xi_i k_dot_i / k_i``, so
+  ``V1_dot = sum_i E'(xi_i) / k_i (v_i + alpha_i - xd_dot_i - z_i k_dot_i / k_i)``, the form
+  of (19);
+- ``alpha_i = -kappa_z z_i^3 / k_i^2 + xd_dot_i - z_i S_i``, (20), gives
+  ``V1_dot = -sum rho_i - sum xi_i E'(xi_i) (S_i + k_dot_i / k_i) + sum E'(xi_i) v_i / k_i``
+  with ``rho_i = kappa_z xi_i^3 E'(xi_i)``; the middle sum is ``<= 0`` when
+  ``S_i + k_dot_i / k_i >= 0``, (21), which is (22);
+- ``g_i = -dV1/dz_i = -E'(xi_i) / k_i`` cancels the last sum in (27): with the sign-corrected
+  adaptation law, ``V2_dot = -sum rho_i - sum xi_i E'(xi_i) (S_i + k_dot_i / k_i) - v^T Kv v
+  <= -sum rho_i - v^T Kv v``, (32).
+
+The three designs, derived by hand:
+
+``tv-asymmetric-blf`` (the paper's). ``k_a = kc + xd``, ``k_b = kc - xd`` (12)-(13), the
+log barrier ``E(xi) = -1/2 log(1 - xi^2)``, ``E' = xi / (1 - xi^2)``, ``S = sqrt((k_a_dot /
+k_a)^2 + (k_b_dot / k_b)^2 + lambda)``, which makes (21) hold (``S >= |k_dot / k|``).
+``rho_i = kappa_z xi^4 / (1 - xi^2)``, ``g`` is (31). ``V2(t) <= V2(0)`` keeps ``V1`` finite,
+hence ``-k_a < z < k_b``, i.e. ``|x_i| < kc_i``, from every start with ``|x_i(0)| < kc_i(0)``,
+(33).
+
+``constant-barrier`` (the earlier approach, the paper's refs. [11]-[12]). Symmetric, constant
+limits from the worst case over the horizon, ``K_i = min_t (kc_i(t) - |xd_i(t)|)``
+(:func:`worst_case_bound`):
+
+- ``V1 = 1/2 sum_i log(K_i^2 / (K_i^2 - z_i^2))``, ``xi_i = z_i / K_i``, the same log barrier;
+- ``V1_dot = sum_i z_i z_dot_i / (K_i^2 - z_i^2) = sum_i xi_i / (K_i (1 - xi_i^2))
+  (v_i + alpha_i - xd_dot_i)``: ``K_dot = 0``, so (19) without its ``z k_dot / k`` terms;
+- ``alpha_i = -kappa_z z_i^3 / K_i^2 + xd_dot_i - z_i sqrt(lambda)``: no ``k_dot / k`` terms
+  are left to dominate, ``S = sqrt(lambda)`` and (21) reads ``sqrt(lambda) >= 0``;
+- ``V1_dot = -sum kappa_z xi^4 / (1 - xi^2) - sqrt(lambda) sum xi^2 / (1 - xi^2) + sum xi_i
+  v_i / (K_i (1 - xi_i^2))``;
+- ``g_i = -xi_i / (K_i (1 - xi_i^2))``, and ``V2_dot = -sum kappa_z xi^4 / (1 - xi^2) -
+  sqrt(lambda) sum xi^2 / (1 - xi^2) - v^T Kv v``.
+
+``V1`` finite keeps ``|z_i| < K_i``, so ``|x_i| <= |xd_i| + |z_i| < |xd_i| + K_i <= kc_i``: the
+constraint holds, from starts with ``|z_i(0)| < K_i`` only. Its barrier lies up to ``K_i``
+*inside* the constraint (``|z_i| = K_i`` is ``|x_i| < kc_i`` wherever ``|xd_i|`` is below its
+worst case), so a run that stops at this barrier has not reached ``kc``.
+
+``quadratic`` (no barrier). ``V1 = 1/2 sum_i (z_i / s_i)^2`` with the fixed scale
+``s_i = kc_i(0)``: near ``z = 0`` the log barrier on a half-width ``s`` is ``z^2 / (2 s^2) +
+O(z^4)``, so with this scale the design is the barrier design with the barrier taken away,
+not a design with other gains (with ``s = 1`` m the coupling would be ``kc^-2 ~ 44`` times
+weaker on the paper's box, and a comparison would measure that instead):
+
+- ``xi_i = z_i / s_i``, ``E(xi) = xi^2 / 2``, ``E' = xi``;
+- ``V1_dot = sum_i z_i z_dot_i / s_i^2 = sum_i xi_i / s_i (v_i + alpha_i - xd_dot_i)``;
+- ``alpha_i = -kappa_z z_i^3 / s_i^2 + xd_dot_i - z_i sqrt(lambda)``;
+- ``V1_dot = -sum kappa_z xi^4 - sqrt(lambda) sum xi^2 + sum xi_i v_i / s_i``;
+- ``g_i = -z_i / s_i^2``, and ``V2_dot = -sum kappa_z xi^4 - sqrt(lambda) sum xi^2 - v^T Kv v``.
+
+Every signal stays bounded, but nothing keeps ``x`` in the region: ``V2(t) <= V2(0)`` gives only
+``|z_i| <= s_i sqrt(2 V2(0))``, and ``V2(0)`` holds the whole parameter error. Its theorem
+applies from every start in the region, (33); the ``barrier`` property does not apply to it.
+"""
+
+from __future__ import annotations
+
+import abc
+import functools
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controller.blf import BarrierLimits, barrier_limits, damping_rate
+from controller.constraints import Constraint, ConstraintSample
+from controller.errors import ScenarioError
+from controller.references import Reference, ReferenceSample
+
+if TYPE_CHECKING:
+    from controller.scenarios import Scenario
+
+Array = NDArray[np.float64]
+
+DEFAULT = "tv-asymmetric-blf"
+
+
+class Design(abc.ABC):
+    """One controller design: its limits, its energy ``V1`` and the properties that apply.
+
+    Subclasses give :meth:`limits`, :meth:`shape`, :meth:`shape_slope` and :meth:`start_box`;
+    every other signal follows from them as the module docstring derives.
+    """
+
+    #: The name :data:`DESIGNS` and ``Scenario.design`` know it by.
+    name: ClassVar[str]
+    #: One line: what the design is and where it comes from.
+    summary: ClassVar[str]
+    #: The design's condition on the initial position, as a :class:`ScenarioError` names it.
+    condition: ClassVar[str]
+    #: Whether ``V1`` is a barrier: infinite at ``|xi_i| = 1``, outside which it is undefined.
+    has_barrier: ClassVar[bool]
+    #: Whether its barrier ``|xi_i| = 1`` is the constraint ``|x_i| = kc_i`` itself, so that a
+    #: run stopped at the barrier has reached the constraint.
+    barrier_is_constraint: ClassVar[bool]
+    #: Properties of the harness that do not apply to the design.
+    not_applicable: ClassVar[frozenset[str]] = frozenset()
+
+    @abc.abstractmethod
+    def limits(
+        self, scenario: Scenario, constraint: ConstraintSample, reference: ReferenceSample
+    ) -> BarrierLimits:
+        """The limits ``k_a`` (below) and ``k_b`` (above) ``z`` is measured against, with rates."""
+
+    @abc.abstractmethod
+    def shape(self, xi: Array) -> Array:
+        """``E(xi)``: one axis' share of ``V1`` (``inf`` outside a barrier's domain)."""
+
+    @abc.abstractmethod
+    def shape_slope(self, xi: Array) -> Array:
+        """``E'(xi)``."""
+
+    @abc.abstractmethod
+    def start_box(self, scenario: Scenario) -> tuple[Array, Array]:
+        """``(centre, half_width)`` of the open box of initial positions the theorem admits."""
+
+    def constants(self, scenario: Scenario) -> tuple[float, float]:
+        """The design's constant limits per axis, for the fast path (zero when it has none)."""
+        return (0.0, 0.0)
+
+    def barrier_variable(self, z: Array, limits: BarrierLimits) -> Array:
+        """``xi = z / k_b`` if ``z > 0`` else ``z / k_a``, (16)-(17)."""
+        out: Array = np.where(z > 0, z / limits.k_b, z / limits.k_a)
+        return out
+
+    def active_limit(self, z: Array, limits: BarrierLimits) -> tuple[Array, Array]:
+        """The limit on ``z``'s side and its rate: ``k_b``'s if ``z > 0``, else ``k_a``'s."""
+        k = np.where(z > 0, limits.k_b, limits.k_a)
+        k_dot = np.where(z > 0, limits.k_b_dot, limits.k_a_dot)
+        return k, k_dot
+
+    def inside(self, xi: Array) -> NDArray[np.bool_]:
+        """Whether the controller is defined at ``xi`` (every axis inside a barrier's domain)."""
+        inside: NDArray[np.bool_] = np.all(
+            np.abs(xi) < 1.0 if self.has_barrier else np.isfinite(xi), axis=-1
+        )
+        return inside
+
+    def energy(self, z: Array, limits: BarrierLimits) -> Array:
+        """``V1 = sum_i E(xi_i)``, summed over the two axes."""
+        out: Array = np.sum(self.shape(self.barrier_variable(z, limits)), axis=-1)
+        return out
+
+    def slope(self, z: Array, limits: BarrierLimits) -> Array:
+        """``dV1/dz_i = E'(xi_i) / k_i`` at fixed time."""
+        k, _ = self.active_limit(z, limits)
+        out: Array = self.shape_slope(z / k) / k
+        return out
+
+    def coupling(self, z: Array, limits: BarrierLimits) -> Array:
+        """``g = -dV1/dz``, the term of the control law (29); (31) for the paper's design."""
+        return -self.slope(z, limits)
+
+    def damping(self, limits: BarrierLimits, lam: float) -> Array:
+        """``S`` of ``alpha``: ``sqrt((k_a_dot/k_a)^2 + (k_b_dot/k_b)^2 + lambda)``.
+
+        For constant limits the rates vanish and ``S = sqrt(lambda)``.
+        """
+        return damping_rate(limits, lam)
+
+    def dissipation(self, xi: Array, kz: Array) -> Array:
+        """``rho_i = kappa_z xi_i^3 E'(xi_i)``, per axis: what (32) guarantees ``V2`` loses."""
+        out: Array = kz * xi**3 * self.shape_slope(xi)
+        return out
+
+    def check_start(self, scenario: Scenario) -> None:
+        """Refuse an initial position outside :meth:`start_box`.
+
+        Raises
+        ------
+        ScenarioError
+            Naming :attr:`condition`, the axis, its value and the bound.
+        """
+        centre, half = self.start_box(scenario)
+        offset = np.asarray(scenario.initial_position, dtype=float) - centre
+        if np.all(np.abs(offset) < half):
+            return
+        axis = int(np.argmin(half - np.abs(offset)))
+        raise ScenarioError(self.condition, self._refusal(axis, float(offset[axis]), half[axis]))
+
+    def _refusal(self, axis: int, offset: float, half: float) -> str:
+        """The detail of a refused start: axis ``axis`` is ``offset`` from the box's centre."""
+        i = axis + 1
+        return f"|x_{i}(0)| = {abs(offset):.6g} is not below kc_{i}(0) = {half:.6g}"
+
+
+def _log_barrier(xi: Array) -> Array:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = -0.5 * np.log1p(-(xi**2))
+    out: Array = np.where(np.abs(xi) < 1.0, terms, np.inf)
+    return out
+
+
+def _log_barrier_slope(xi: Array) -> Array:
+    out: Array = xi / (1.0 - xi**2)
+    return out
+
+
+def _box_at_start(scenario: Scenario) -> tuple[Array, Array]:
+    """``(0, kc(0))``: the box of (33), ``|x_i(0)| < kc_i(0)``."""
+    kc0 = scenario.signals_at(np.array([0.0]))[1].kc[0]
+    return np.zeros(2), kc0
+
+
+class TimeVaryingAsymmetricBarrier(Design):
+    """The paper's design: the asymmetric time-varying log barrier of (11)-(13), (20), (31)."""
+
+    name = DEFAULT
+    summary = (
+        "the paper's: asymmetric log barrier with time-varying limits k_a = kc + xd, "
+        "k_b = kc - xd (11)-(13), alpha (20), g (31)"
+    )
+    condition = "condition (33)"
+    has_barrier = True
+    barrier_is_constraint = True
+
+    def limits(
+        self, scenario: Scenario, constraint: ConstraintSample, reference: ReferenceSample
+    ) -> BarrierLimits:
+        """``k_a = kc + xd`` (12) and ``k_b = kc - xd`` (13), differentiated twice."""
+        return barrier_limits(constraint, reference)
+
+    def shape(self, xi: Array) -> Array:
+        """``E = -1/2 log(1 - xi^2)``, (18)."""
+        return _log_barrier(xi)
+
+    def shape_slope(self, xi: Array) -> Array:
+        """``E' = xi / (1 - xi^2)``."""
+        return _log_barrier_slope(xi)
+
+    def start_box(self, scenario: Scenario) -> tuple[Array, Array]:
+        """``|x_i(0)| < kc_i(0)``, (33)."""
+        return _box_at_start(scenario)
+
+
+def _constant(k: Array, like: Array) -> BarrierLimits:
+    value = np.broadcast_to(k, like.shape).astype(float)
+    zero = np.zeros_like(value)
+    return BarrierLimits(value, value, zero, zero, zero, zero)
+
+
+@functools.lru_cache(maxsize=256)
+def _worst_case(constraint: Constraint, reference: Reference, horizon: float) -> tuple[float, ...]:
+    from scipy.optimize import minimize_scalar  # only the constant barrier needs it
+
+    from controller.scenarios import time_grid
+
+    def margin(t: Array) -> Array:
+        sample = reference.sample(t)
+        out: Array = constraint.limits(t, sample).kc - np.abs(sample.xd)
+        return out
+
+    t = time_grid(reference, constraint, horizon)
+    grid = margin(t)
+    out = []
+    for axis in (0, 1):
+        k = int(np.argmin(grid[:, axis]))
+        best = float(grid[k, axis])
+        low, high = t[max(k - 1, 0)], t[min(k + 1, t.size - 1)]
+        if high > low:
+            found = minimize_scalar(
+                lambda s, axis=axis: float(margin(np.array([s]))[0, axis]),
+                bounds=(low, high),
+                method="bounded",
+                options={"xatol": 1e-12 * max(1.0, horizon)},
+            )
+            best = min(best, float(found.fun))
+        out.append(best)
+    return tuple(out)
+
+
+def worst_case_bound(scenario: Scenario) -> Array:
+    """``K_i = min_t (kc_i(t) - |xd_i(t)|)`` over ``[0, horizon]``, per axis, in m.
+
+    The minimum on the scenario's time grid (:meth:`Scenario.time_grid`, 400 samples per
+    period of its fastest rate), refined by a bounded scalar minimiser between the grid's
+    neighbours of the smallest sample: exact to the minimiser's tolerance wherever the minimum
+    is a smooth one inside a grid cell, and never above the grid's minimum.
+    """
+    return np.array(_worst_case(scenario.constraint, scenario.reference, scenario.horizon))
+
+
+class ConstantBarrier(Design):
+    """The symmetric log barrier with constant worst-case limits (the paper's refs. [11]-[12])."""
+
+    name = "constant-barrier"
+    summary = (
+        "symmetric log barrier on z with constant limits K_i = min_t (kc_i(t) - |xd_i(t)|), "
+        "the earlier approach the paper improves on"
+    )
+    condition = "constant-barrier condition |z_i(0)| < K_i"
+    has_barrier = True
+    barrier_is_constraint = False
+
+    def limits(
+        self, scenario: Scenario, constraint: ConstraintSample, reference: ReferenceSample
+    ) -> BarrierLimits:
+        """``k_a = k_b = K``, constant: every rate is zero."""
+        return _constant(worst_case_bound(scenario), reference.xd)
+
+    def constants(self, scenario: Scenario) -> tuple[float, float]:
+        """``K`` per axis."""
+        k = worst_case_bound(scenario)
+        return (float(k[0]), float(k[1]))
+
+    def shape(self, xi: Array) -> Array:
+        """``E = -1/2 log(1 - xi^2) = 1/2 log(K^2 / (K^2 - z^2))``."""
+        return _log_barrier(xi)
+
+    def shape_slope(self, xi: Array) -> Array:
+        """``E' = xi / (1 - xi^2)``."""
+        return _log_barrier_slope(xi)
+
+    def start_box(self, scenario: Scenario) -> tuple[Array, Array]:
+        """``|x_i(0) - xd_i(0)| < K_i``."""
+        xd0 = scenario.reference.sample(np.array([0.0])).xd[0]
+        return xd0, worst_case_bound(scenario)
+
+    def _refusal(self, axis: int, offset: float, half: float) -> str:
+        i = axis + 1
+        return (
+            f"|z_{i}(0)| = {abs(offset):.6g} m is not below K_{i} = {half:.6g} m "
+            f"= min_t (kc_{i}(t) - |xd_{i}(t)|)"
+        )
+
+
+class Quadratic(Design):
+    """The same adaptive backstepping with ``V1 = 1/2 sum (z_i / s_i)^2``: no barrier."""
+
+    name = "quadratic"
+    summary = (
+        "quadratic V1 = 1/2 sum (z_i / s_i)^2 with s_i = kc_i(0), no barrier: the same "
+        "backstepping and adaptation"
+    )
+    condition = "condition (33)"
+    has_barrier = False
+    barrier_is_constraint = False
+    not_applicable = frozenset({"barrier"})
+
+    def limits(
+        self, scenario: Scenario, constraint: ConstraintSample, reference: ReferenceSample
+    ) -> BarrierLimits:
+        """``k_a = k_b = s``, the fixed scale ``kc(0)``."""
+        return _constant(np.asarray(self.constants(scenario)), reference.xd)
+
+    def constants(self, scenario: Scenario) -> tuple[float, float]:
+        """The scale ``s_i = kc_i(0)``."""
+        kc0 = _box_at_start(scenario)[1]
+        return (float(kc0[0]), float(kc0[1]))
+
+    def shape(self, xi: Array) -> Array:
+        """``E = xi^2 / 2``."""
+        out: Array = 0.5 * xi**2
+        return out
+
+    def shape_slope(self, xi: Array) -> Array:
+        """``E' = xi``."""
+        return xi
+
+    def start_box(self, scenario: Scenario) -> tuple[Array, Array]:
+        """``|x_i(0)| < kc_i(0)``, (33): the region Assumption 1 covers."""
+        return _box_at_start(scenario)
+
+
+DESIGNS: dict[str, Design] = {
+    d.name: d for d in (TimeVaryingAsymmetricBarrier(), ConstantBarrier(), Quadratic())
+}
+"""Controller designs by name; ``tv-asymmetric-blf`` (the paper's) is the default."""
+
+
+def design_of(scenario: Scenario) -> Design:
+    """The design a scenario runs."""
+    return DESIGNS[scenario.design]
+
+
+__all__ = [
+    "DEFAULT",
+    "DESIGNS",
+    "ConstantBarrier",
+    "Design",
+    "Quadratic",
+    "TimeVaryingAsymmetricBarrier",
+    "design_of",
+    "worst_case_bound",
+]
