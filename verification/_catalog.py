@@ -38,6 +38,7 @@ STATUSES = {
     "inconclusive": "no example could be judged (every run ended early for another reason)",
     "not testable": "no finite run can decide the claim (an asymptotic claim without a rate); "
     "the detail of each example reports the figures",
+    "not applicable": "the design makes no such claim (barrier on a design without a barrier)",
     "interrupted": "its search was stopped before it finished; no example violated it",
     "not searched": "its search did not run (stopped at the first confirmed violation, or "
     "interrupted before), and no other search's example violated it",

@@ -50,6 +50,9 @@ _BOX, _ELLIPSE = 0, 1
 #: The kernel's code of each design of ``controller.designs.DESIGNS``.
 DESIGN_CODES = {"tv-asymmetric-blf": 0, "constant-barrier": 1, "quadratic": 2}
 _TIME_VARYING, _CONSTANT_BARRIER, _QUADRATIC = 0, 1, 2
+#: Where ``params`` holds the law's mutation code and the design's code (its constant limits
+#: follow, one per axis).
+MUTATION_SLOT, DESIGN_SLOT = 14, 15
 
 
 def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
@@ -221,8 +224,8 @@ def evaluate(
     """
     m1, m2, l1, l2, bx, by = params[0], params[1], params[2], params[3], params[4], params[5]
     lam = params[6]
-    mutation = int(params[14])
-    design = int(params[15])
+    mutation = int(params[MUTATION_SLOT])
+    design = int(params[DESIGN_SLOT])
     q1, q2, w1, w2, th1, th2 = y[0], y[1], y[2], y[3], y[4], y[5]
     s1, c1 = math.sin(q1), math.cos(q1)
     s2, c2 = math.sin(q2), math.cos(q2)
@@ -248,10 +251,34 @@ def evaluate(
         kc2, kcd2, kcdd2 = _ellipse_limit(constraint[1], constraint[0], r1, rd1, rdd1)
 
     in1, xi1, a1, ad1, g1, ka1, kb1 = _axis(
-        x1, xdot1, kc1, kcd1, kcdd1, r1, rd1, rdd1, lam, params[11], mutation, design, params[16]
+        x1,
+        xdot1,
+        kc1,
+        kcd1,
+        kcdd1,
+        r1,
+        rd1,
+        rdd1,
+        lam,
+        params[11],
+        mutation,
+        design,
+        params[DESIGN_SLOT + 1],
     )
     in2, xi2, a2, ad2, g2, ka2, kb2 = _axis(
-        x2, xdot2, kc2, kcd2, kcdd2, r2, rd2, rdd2, lam, params[12], mutation, design, params[17]
+        x2,
+        xdot2,
+        kc2,
+        kcd2,
+        kcdd2,
+        r2,
+        rd2,
+        rdd2,
+        lam,
+        params[12],
+        mutation,
+        design,
+        params[DESIGN_SLOT + 2],
     )
     if not (in1 and in2):
         return _OUTSIDE

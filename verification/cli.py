@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING, Any, NoReturn
 import numpy as np
 
 from controller import LAWS, Scenario, ScenarioError, paper_dynamic, paper_static
+from controller.designs import DEFAULT as DEFAULT_DESIGN
+from controller.designs import DESIGNS
 from verification import _catalog as properties
 from verification import mutants
 from verification._catalog import ATOL_RANGE, RTOL_RANGE, STATUSES, check_tolerances
@@ -105,6 +107,29 @@ def _rtol(text: str) -> float:
     return value
 
 
+def _position(text: str) -> tuple[float, float]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not two numbers X,Y: {text!r}") from None
+    if len(values) != 2 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"must be two finite numbers X,Y in m, got {text!r}")
+    return values[0], values[1]
+
+
+def _base(args: argparse.Namespace, name: str, **changes: object) -> Scenario:
+    """The named scenario under ``--law`` and ``--design``, from ``--initial-position`` if given.
+
+    Raises
+    ------
+    ScenarioError
+        If the design cannot start from that position (its condition and the value).
+    """
+    if args.initial_position is not None:
+        changes["initial_position"] = args.initial_position
+    return SCENARIOS[name][0](law=args.law, design=args.design, **changes)
+
+
 def _writable(folder: Path) -> Path:
     try:
         check_writable(folder)
@@ -117,7 +142,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     from verification.report import write_report
     from verification.simulation import simulate
 
-    scenarios = {name: SCENARIOS[name][0](law=args.law) for name in args.scenario or SCENARIOS}
+    scenarios = {name: _base(args, name) for name in args.scenario or SCENARIOS}
     _writable(Path(args.out))
     traces = {}
     for i, (name, scenario) in enumerate(scenarios.items(), 1):
@@ -196,7 +221,7 @@ def _table(summary: CheckSummary) -> str:
 def _check(args: argparse.Namespace) -> int:
     names = _property_names(args.properties)
     changes = {} if args.horizon is None else {"horizon": args.horizon}
-    base = SCENARIOS[args.scenario][0](law=args.law, **changes)
+    base = _base(args, args.scenario, **changes)
     out = _writable(Path(args.out))
     try:
         with exclusive(out):
@@ -212,7 +237,8 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
         write_atomic(summary_path, (json.dumps(summary.to_json(), indent=2) + "\n").encode())
 
     print(
-        f"checking {', '.join(names)} on {args.scenario} under law {args.law}: "
+        f"checking {', '.join(names)} on {args.scenario} under law {args.law}, design "
+        f"{args.design}: "
         f"{args.examples} examples per property's search, seed {args.seed}",
         file=sys.stderr,
     )
@@ -296,6 +322,8 @@ def _replay(args: argparse.Namespace) -> int:
 
     path = Path(args.file)
     record, scenario, states = _load_record(path)
+    if args.design is not None:
+        scenario = scenario.replace(design=args.design)
     name = record["property"]
     recording = None
     if args.viewer:
@@ -390,6 +418,13 @@ def _laws(args: argparse.Namespace) -> int:
     return 0
 
 
+def _designs(args: argparse.Namespace) -> int:
+    for name, design in DESIGNS.items():
+        default = " (default)" if name == DEFAULT_DESIGN else ""
+        print(f"{name}{default}\t{design.summary}")
+    return 0
+
+
 def _scenarios(args: argparse.Namespace) -> int:
     for name, (_, summary) in SCENARIOS.items():
         print(f"{name}\t{summary}")
@@ -398,6 +433,24 @@ def _scenarios(args: argparse.Namespace) -> int:
 
 def _epilog() -> str:
     return "exit status: " + "; ".join(f"{code} {text}" for code, text in EXIT_CODES.items())
+
+
+def _design_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--design",
+        default=DEFAULT_DESIGN,
+        choices=list(DESIGNS),
+        metavar="NAME",
+        help="controller design (see the designs command): " + ", ".join(DESIGNS),
+    )
+    parser.add_argument(
+        "--initial-position",
+        type=_position,
+        default=None,
+        metavar="X,Y",
+        help="start at rest at this end-effector position in m instead of the scenario's; "
+        "the design's own start condition must hold there",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -427,6 +480,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument(
         "--law", default="paper", choices=sorted(LAWS), metavar="LAW", help="adaptation law"
     )
+    _design_options(reproduce)
     reproduce.add_argument(
         "--rtol",
         type=_rtol,
@@ -477,6 +531,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="simulated time per example in s; default: the scenario's (30 s)",
     )
+    _design_options(check)
     check.add_argument("--no-shrink", action="store_true", help="record failures without shrinking")
     check.set_defaults(run=_check)
 
@@ -486,6 +541,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--viewer",
         action="store_true",
         help="open its recording (found beside the .json) in the Rerun viewer, bound to 127.0.0.1",
+    )
+    replay.add_argument(
+        "--design",
+        default=None,
+        choices=list(DESIGNS),
+        metavar="NAME",
+        help="replay under this controller design instead of the file's (see designs)",
     )
     replay.set_defaults(run=_replay)
 
@@ -512,6 +574,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     command("laws", "list the laws --law accepts").set_defaults(run=_laws)
     command("scenarios", "list the scenarios --scenario accepts").set_defaults(run=_scenarios)
+    command("designs", "list the controller designs --design accepts").set_defaults(run=_designs)
     return parser
 
 

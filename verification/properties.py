@@ -39,7 +39,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import Scenario, blf
+from controller import Scenario
+from controller.designs import Design, design_of
 from controller.robot import matvec
 from verification import _kernel
 from verification._catalog import CLAIMS as CLAIMS
@@ -63,8 +64,10 @@ class Verdict:
     """Outcome of one property on one trace or one set of sampled states.
 
     ``status`` is ``holds``, ``violated``, ``inconclusive`` (the trace ended before the
-    horizon for a reason that says nothing about the property) or ``not testable`` (the
-    claim cannot be decided on any finite trace; see :func:`convergence`). ``margin`` is the
+    horizon for a reason that says nothing about the property), ``not testable`` (the
+    claim cannot be decided on any finite trace; see :func:`convergence`) or ``not
+    applicable`` (the scenario's design makes no such claim, e.g. ``barrier`` on a design
+    without a barrier; :func:`not_applicable`). ``margin`` is the
     worst margin (negative when violated), ``time`` when it occurred (``nan`` for state
     properties), and ``series`` the margin at every accepted step, for trace properties.
     """
@@ -80,6 +83,17 @@ class Verdict:
     def violated(self) -> bool:
         """Whether the property failed."""
         return self.status == "violated"
+
+
+def not_applicable(name: str, design: Design) -> Verdict:
+    """The verdict of a property the design makes no claim of: never ``holds``."""
+    return Verdict(
+        name,
+        "not applicable",
+        math.inf,
+        math.nan,
+        f"the {design.name} design makes no such claim ({design.summary})",
+    )
 
 
 def _worst_sample(name: str, candidates: list[tuple[Array, Callable[[int], str]]]) -> Verdict:
@@ -132,17 +146,31 @@ def barrier(trace: Trace) -> Verdict:
     No tolerance: the theorem allows ``|xi|`` arbitrarily close to 1 when ``V2(0)`` is large
     (``V1 <= V2(0)`` only gives ``xi^2 <= 1 - exp(-2 V2(0))``), so only a step at or past the
     barrier, or a run that cannot go on because every smaller step crosses it, violates it.
+    ``not applicable`` on a design without a barrier.
     """
+    design = design_of(trace.scenario)
+    if "barrier" in design.not_applicable:
+        return not_applicable("barrier", design)
     series = 1.0 - np.max(np.abs(trace.xi), axis=1)
     series = _reached(trace, series, float(series[-1]))
     return _verdict("barrier", series, trace.t, "1 - max|xi|", _ended_early(trace))
 
 
 def constraint(trace: Trace) -> Verdict:
-    """Theorem 1 (ii): ``min_i (kc_i - |x_i|)`` in m; negative if the run hit the barrier."""
+    """Theorem 1 (ii): ``min_i (kc_i - |x_i|)`` in m; negative if the run hit the barrier.
+
+    Only where the design's barrier is the constraint itself (the paper's): a design whose
+    barrier lies inside it (``constant-barrier``, up to ``K_i`` inside) stops at its barrier
+    before ``kc``, so such a stop is ``inconclusive`` for the constraint, unless a step before
+    it left the region.
+    """
     series = np.min(trace.kc - np.abs(trace.x), axis=1)
-    series = _reached(trace, series, float(series[-1]))
-    return _verdict("constraint", series, trace.t, "min(kc - |x|) [m]", _ended_early(trace))
+    detail = "min(kc - |x|) [m]"
+    if design_of(trace.scenario).barrier_is_constraint:
+        series = _reached(trace, series, float(series[-1]))
+    elif trace.status.outcome is Outcome.BARRIER_REACHED:
+        detail += f"; the run stopped at the design's barrier, {float(series[-1]):.3g} m inside kc"
+    return _verdict("constraint", series, trace.t, detail, _ended_early(trace))
 
 
 def region(trace: Trace) -> Verdict:
@@ -245,9 +273,10 @@ def _step_tolerance(trace: Trace) -> Array:
 
 
 def _dissipation(trace: Trace) -> Array:
-    """``rho + v^T Kv v`` of (32) at every step, ``rho = sum kappa_z xi^4 / (1 - xi^2)``."""
+    """``rho + v^T Kv v`` of (32) at every step, ``rho`` the design's (``sum kappa_z xi^4 / (1 -
+    xi^2)`` for a log barrier)."""
     kz, kv = np.asarray(trace.scenario.gains.Kz), np.asarray(trace.scenario.gains.Kv)
-    rho = np.sum(kz * trace.xi**4 / (1.0 - trace.xi**2), axis=1)
+    rho = np.sum(design_of(trace.scenario).dissipation(trace.xi, kz), axis=1)
     out: Array = rho + np.sum(kv * trace.v**2, axis=1)
     return out
 
@@ -376,7 +405,12 @@ def check_trace(trace: Trace, names: tuple[str, ...] = TRACE_PROPERTIES) -> dict
         "lyapunov": lambda: lyapunov(trace, tol),
         "convergence": lambda: convergence(trace),
     }
-    return {name: table[name]() for name in names if name in table}
+    design = design_of(trace.scenario)
+    return {
+        name: not_applicable(name, design) if name in design.not_applicable else table[name]()
+        for name in names
+        if name in table
+    }
 
 
 # -- state properties ----------------------------------------------------------------------
@@ -460,6 +494,7 @@ def _flow_rates(
     ``z = 0`` and use the central stencil.
     """
     offsets = range(-4, 5)
+    design = design_of(scenario)
     rows = {
         k: _signals(scenario, states.t + k * step, states.y + k * step * field_) for k in offsets
     }
@@ -471,7 +506,7 @@ def _flow_rates(
     def v1_rate(m: int) -> Array:
         total = np.zeros(len(states.t))
         for axis in ("1", "2"):
-            part = {k: -0.5 * np.log1p(-(rows[k]["xi" + axis] ** 2)) for k in offsets}
+            part = {k: design.shape(rows[k]["xi" + axis]) for k in offsets}
             side = {k: rows[k]["z" + axis] > 0 for k in offsets}
 
             def keeps(span: tuple[int, ...], side: dict[int, NDArray[np.bool_]] = side) -> Array:
@@ -541,7 +576,8 @@ def _proof_checks(
     e1, e2 = errors["V1"], errors["V2"]
 
     reference, limits_ = scenario.signals_at(states.t)
-    limits = blf.barrier_limits(limits_, reference)
+    design = design_of(scenario)
+    limits = design.limits(scenario, limits_, reference)
     z, v, alpha = _pairs(centre, "z"), _pairs(centre, "v"), _pairs(centre, "alpha")
     q, qdot, theta_hat = states.y[:, 0:2], states.y[:, 2:4], states.y[:, 4:6]
     jac = robot.jacobian(q)
@@ -549,7 +585,7 @@ def _proof_checks(
     k = np.where(z > 0, limits.k_b, limits.k_a)
     k_dot = np.where(z > 0, limits.k_b_dot, limits.k_a_dot)
     xi = z / k
-    weight = xi / (k * (1 - xi**2))
+    weight = design.slope(z, limits)
     kz = np.asarray(gains.Kz)
     checks: dict[str, tuple[Array, Array, Array]] = {}
 
@@ -562,9 +598,10 @@ def _proof_checks(
     # (21) as the controller uses it: with alpha of (20) as run, each axis' share of V1_dot
     # without v, w (alpha - xd_dot - z k_dot / k) + kz xi^4 / (1 - xi^2), equals
     # -xi^2 (S + k_dot / k) / (1 - xi^2), which (21) makes non-positive.
-    share = weight * (alpha - reference.xd_dot - z * k_dot / k) + kz * xi**4 / (1 - xi**2)
+    rho_axes = design.dissipation(xi, kz)
+    share = weight * (alpha - reference.xd_dot - z * k_dot / k) + rho_axes
     size = np.abs(weight) * (np.abs(alpha) + np.abs(reference.xd_dot) + np.abs(z * k_dot / k))
-    size += kz * xi**4 / (1 - xi**2)
+    size += rho_axes
     # Rounding: alpha carries ~ROUNDING |xd_dot| (alpha ~ xd_dot near z = 0), and z = x - xd
     # carries ROUNDING position_size, which the weight divides by k^2 as in (19).
     rounding = ROUNDING * (
@@ -576,7 +613,7 @@ def _proof_checks(
     worst = np.argmax(share / (FD_TOLERANCE * size + 2 * rounding + 1e-300), axis=1)
     pick = np.arange(count), worst
     checks["(21)"] = (share[pick], size[pick], rounding[pick])
-    rho = np.sum(kz * xi**4 / (1 - xi**2), axis=1)
+    rho = np.sum(rho_axes, axis=1)
     cross = np.sum(weight * v, axis=1)
     checks["(22)"] = (v1_dot - (-rho + cross), np.abs(v1_dot) + rho + np.abs(cross), e1 + floor)
     theta = np.broadcast_to(robot.theta, q.shape)
@@ -645,4 +682,9 @@ def check_states(
         "alpha_c1": lambda: alpha_c1(scenario, states),
         "proof_steps": lambda: proof_steps(scenario, states, step),
     }
-    return {name: table[name]() for name in names if name in table}
+    design = design_of(scenario)
+    return {
+        name: not_applicable(name, design) if name in design.not_applicable else table[name]()
+        for name in names
+        if name in table
+    }

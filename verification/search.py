@@ -92,6 +92,7 @@ class _Tally:
     examples: int = 0
     held: int = 0
     untestable: int = 0
+    inapplicable: int = 0
     min_margin: float = math.inf
     started: bool = False
     searched: bool = False
@@ -272,6 +273,8 @@ def _status(tally: _Tally) -> str:
         return "interrupted" if tally.started else "not searched"
     if tally.untestable and not tally.held:
         return "not testable"
+    if tally.inapplicable and not tally.held:
+        return "not applicable"
     return "holds" if tally.held else "inconclusive"
 
 
@@ -377,6 +380,7 @@ def run_check(
             t.examples += 1
             t.held += verdict.status == "holds"
             t.untestable += verdict.status == "not testable"
+            t.inapplicable += verdict.status == "not applicable"
             t.min_margin = min(t.min_margin, verdict.margin)
             if verdict.violated:
                 t.seen.append((scenario, states, replace(verdict, series=None)))

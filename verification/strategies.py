@@ -1,4 +1,5 @@
-"""Hypothesis strategies for valid scenarios: Assumptions 1-3 and (33) hold by construction.
+"""Hypothesis strategies for valid scenarios: Assumptions 1-3 and the design's start condition
+((33) for the paper's design) hold by construction.
 
 Every piece shrinks toward the base scenario (one of the paper's): each choice is
 ``just(paper value) | varied values``, and Hypothesis shrinks a ``one_of`` toward its first branch.
@@ -24,6 +25,7 @@ from controller import (
     Scenario,
     StaticBox,
 )
+from controller.designs import design_of
 from verification.properties import SampledStates, stabilising_function
 
 #: Largest ``|cos q2|`` the strategies allow anywhere in the region: ``|sin q2| >= 0.1``, twice
@@ -173,17 +175,17 @@ def scenarios(draw: st.DrawFn, base: Scenario, law: str | None = None) -> Scenar
     """Valid scenarios around ``base``, with the adaptation law ``law`` (default: the base's).
 
     Varies the constraint shape, the reference, the robot and its base, the gains, the initial
-    position anywhere in ``|x_i(0)| < kc_i(0)`` (near its edge included), the initial velocity
-    and the initial estimate ``theta_hat(0)`` near or far from the true masses.
+    position anywhere in the box the base's design admits (:meth:`Design.start_box`: ``|x_i(0)|
+    < kc_i(0)`` for the paper's design; near its edge included; the base's own start, or the
+    box's centre if the base's start lies outside the drawn box), the initial velocity and the
+    initial estimate ``theta_hat(0)`` near or far from the true masses.
     """
     constraint = draw(constraints(base.constraint))
     reference = draw(references(constraint, base.reference))
     robot = draw(robots(constraint, base.robot))
-    kc0 = constraint.limits(0.0, reference.sample(0.0)).kc
     edge = st.sampled_from([0.9, 0.99, 0.999, 0.9999]) | st.floats(-0.9999, 0.9999)
-    fraction = st.just((0.0, 0.0)) | st.tuples(edge, edge)
+    fraction = st.just(None) | st.tuples(edge, edge)
     f = draw(fraction)
-    x0 = (float(f[0] * kc0[0]), float(f[1] * kc0[1]))
     velocity = _pair(base.initial_velocity, -1.0, 1.0)
     factor = st.floats(-0.01, 0.01).map(lambda d: 1 + d) | st.floats(-1.0, 3.0)
     theta = robot.theta
@@ -191,18 +193,28 @@ def scenarios(draw: st.DrawFn, base: Scenario, law: str | None = None) -> Scenar
         st.just(base.theta_hat0)
         | st.tuples(factor, factor).map(lambda k: (k[0] * theta[0], k[1] * theta[1]))
     )
-    return Scenario(
+    # xd(0) lies in every design's box (Assumption 2): a start to measure the box from.
+    xd0 = reference.sample(0.0).xd
+    drawn = Scenario(
         robot=robot,
         theta_hat0=(float(theta_hat0[0]), float(theta_hat0[1])),
-        initial_position=x0,
+        initial_position=(float(xd0[0]), float(xd0[1])),
         initial_velocity=draw(velocity),
         elbow=draw(st.sampled_from([base.elbow, -base.elbow])),
         constraint=constraint,
         reference=reference,
         gains=draw(gains(base.gains)),
         law=law or base.law,
+        design=base.design,
         horizon=base.horizon,
     )
+    centre, half = design_of(drawn).start_box(drawn)
+    if f is None:
+        own = np.asarray(base.initial_position) - centre
+        x0 = np.asarray(base.initial_position) if np.all(np.abs(own) < half) else centre
+    else:
+        x0 = centre + np.asarray(f) * half
+    return drawn.replace(initial_position=(float(x0[0]), float(x0[1])))
 
 
 #: Where the sampled states put each axis' barrier variable ``xi_i``, as a fraction of the way
@@ -229,6 +241,10 @@ def _fraction(band: str, magnitude: float, sign: float) -> float:
 def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> SampledStates:
     """States inside the barrier's domain at times within the horizon, where the proof is tight.
 
+    The barrier is the design's, and never beyond the region ``|x_i| < kc_i`` (for the quadratic
+    design, whose ``|xi_i| = 1`` at its scale may lie outside, the band "near the barrier" is
+    near the constraint).
+
     Each axis' ``xi_i`` falls in one of :data:`XI_BANDS`, drawn for each axis independently
     (so both axes near zero, one near zero and one near the barrier, ...); the velocity error
     ``v = xdot - alpha`` is either drawn freely (joint rates up to 3 rad/s) or placed near
@@ -249,8 +265,12 @@ def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> Sampl
     t = table[:, 0] * scenario.horizon
     reference, limits = scenario.signals_at(t)
     share = table[:, 1:3]
-    ka, kb = limits.kc + reference.xd, limits.kc - reference.xd
-    x = reference.xd + np.where(share > 0, share * kb, share * ka)
+    # The design's limits, within the region Assumption 1 covers (only the quadratic design's
+    # reach past it: its scale kc(0) is not a barrier).
+    barrier = design_of(scenario).limits(scenario, limits, reference)
+    above = np.minimum(barrier.k_b, limits.kc - reference.xd)
+    below = np.minimum(barrier.k_a, limits.kc + reference.xd)
+    x = reference.xd + np.where(share > 0, share * above, share * below)
     robot = scenario.robot
     q = robot.inverse_kinematics(x, scenario.elbow)
     qdot = 3.0 * table[:, 4:6]

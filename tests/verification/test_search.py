@@ -138,7 +138,7 @@ def test_a_defect_of_the_fast_path_alone_is_a_harness_defect_never_spurious(
         params, reference, kind, constraint = real(scenario)
         if scenario.law == law:
             params = params.copy()
-            params[-1] = _kernel.COUPLING_SIGN
+            params[_kernel.MUTATION_SLOT] = _kernel.COUPLING_SIGN
         return params, reference, kind, constraint
 
     monkeypatch.setattr(_kernel, "pack", broken)

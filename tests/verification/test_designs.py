@@ -1,0 +1,279 @@
+"""Every design through the harness: kernel against controller/, paths, properties, search, CLI."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from numpy.testing import assert_allclose
+
+from controller import (
+    EllipseConstraint,
+    Gains,
+    Lissajous,
+    Robot,
+    Scenario,
+    designs,
+    vector_field,
+)
+from controller.designs import DESIGNS
+from verification import _kernel, properties, simulate
+from verification.cli import main
+from verification.search import run_check
+from verification.simulation import position_deviation
+from verification.strategies import sampled_states, scenarios
+
+NAMES = list(DESIGNS)
+
+
+def started(design: str, offset: tuple[float, float] = (-0.004, 0.003), **changes: object):
+    """A scenario of ``design`` at rest at ``xd(0) + offset`` (inside K = 0.01 m)."""
+    from controller import Circle
+
+    reference = changes.get("reference", Circle())
+    xd0 = reference.sample(np.array([0.0])).xd[0]  # type: ignore[attr-defined]
+    x0 = (float(xd0[0] + offset[0]), float(xd0[1] + offset[1]))
+    return Scenario(
+        design=design,
+        law=changes.pop("law", "sign-corrected"),  # type: ignore[arg-type]
+        initial_position=x0,
+        **changes,  # type: ignore[arg-type]
+    )
+
+
+SCENARIOS = {
+    f"{name}-{kind}": started(name, **changes)
+    for name in NAMES
+    for kind, changes in {
+        "static": {},
+        "ellipse": {"constraint": EllipseConstraint(), "law": "paper"},
+        "other": {
+            "robot": Robot(m1=0.7, m2=2.2, l1=0.35, l2=0.28, base=(0.05, -0.33)),
+            "theta_hat0": (1.0, -0.4),
+            "initial_velocity": (0.02, -0.01),
+            "elbow": -1,
+            "reference": Lissajous(amplitude=(0.09, 0.07), rate=(0.7, 1.3), phase=(0.2, 1.0)),
+            "gains": Gains(lam=0.5, Gamma=(2.0, 0.5), Kv=(3.0, 1.5), Kz=(2.0, 6.0)),
+        },
+    }.items()
+}
+
+
+def states_inside(scenario: Scenario, rng: np.random.Generator, count: int) -> list:
+    """Random ``(t, state)`` pairs strictly inside the design's limits."""
+    design = designs.design_of(scenario)
+    out = []
+    for t in rng.uniform(0, scenario.horizon, count):
+        reference, constraint = scenario.signals_at(np.array(t))
+        limits = design.limits(scenario, constraint, reference)
+        fraction = rng.uniform(-0.98, 0.98, 2)
+        above = np.minimum(limits.k_b, constraint.kc - reference.xd)  # within the region
+        below = np.minimum(limits.k_a, constraint.kc + reference.xd)
+        x = reference.xd + np.where(fraction > 0, fraction * above, fraction * below)
+        q = scenario.robot.inverse_kinematics(x, scenario.elbow)
+        out.append((t, np.concatenate((q, rng.normal(0, 1.0, 2), rng.normal(0, 2.0, 2)))))
+    return out
+
+
+@pytest.mark.parametrize("key", list(SCENARIOS))
+def test_kernel_rhs_equals_controller_vector_field_for_every_design(
+    key: str, rng: np.random.Generator
+) -> None:
+    """As tests/verification/test_kernel.py does for the paper's design: 1e-9 relative."""
+    scenario = SCENARIOS[key]
+    packed = _kernel.pack(scenario)
+    dy = np.empty(6)
+    for t, state in states_inside(scenario, rng, 60):
+        assert _kernel.rhs(t, state, *packed, dy) == _kernel._OK
+        expected = vector_field(scenario, t, state)
+        assert_allclose(dy, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("key", list(SCENARIOS))
+def test_kernel_signals_equal_controller_signals_for_every_design(key: str) -> None:
+    from verification.simulation import _controller_signals, _kernel_signals
+
+    scenario = SCENARIOS[key].replace(horizon=3.0)
+    trace = simulate(scenario)
+    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
+    ours, theirs = _kernel_signals(scenario, trace.t, y), _controller_signals(scenario, trace.t, y)
+    for name in ours:
+        scale = max(np.abs(theirs[name]).max(), 1e-12)
+        assert_allclose(ours[name], theirs[name], rtol=1e-9, atol=1e-10 * scale, err_msg=name)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_fast_and_reference_paths_agree_for_every_design(name: str) -> None:
+    """Within 1e-7 m over 8 s at rtol = 1e-10, the bound the paper's design is held to."""
+    scenario = SCENARIOS[f"{name}-static"].replace(horizon=8.0)
+    fast = simulate(scenario, rtol=1e-10, atol=1e-12)
+    reference = simulate(scenario, method="DOP853", rtol=1e-10, atol=1e-12)
+    assert fast.status.completed and reference.status.completed
+    assert position_deviation(fast, reference) < 1e-7
+
+
+def test_the_kernel_refuses_a_design_it_has_no_code_for(monkeypatch: pytest.MonkeyPatch) -> None:
+    class Renamed(designs.Quadratic):
+        name = "renamed"
+
+    monkeypatch.setitem(DESIGNS, "renamed", Renamed())
+    with pytest.raises(TypeError, match="no kernel for design 'renamed'"):
+        _kernel.pack(Scenario(design="renamed"))
+
+
+def test_the_kernel_has_a_code_for_every_registered_design() -> None:
+    assert set(_kernel.DESIGN_CODES) == set(DESIGNS)
+    assert len(set(_kernel.DESIGN_CODES.values())) == len(DESIGNS)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_claim_of_each_design_holds_under_the_corrected_law(name: str) -> None:
+    """Barrier (where it applies), constraint, bounded, lyapunov and the proof steps, for each
+    design's own V1, slope and dissipation."""
+    scenario = SCENARIOS[f"{name}-static"]
+    found = properties.check_trace(simulate(scenario))
+    rng = np.random.default_rng(3)
+    pairs = states_inside(scenario, rng, 16)
+    states = properties.SampledStates(
+        np.array([t for t, _ in pairs]), np.array([y for _, y in pairs])
+    )
+    found.update(properties.check_states(scenario, states))
+    for prop, verdict in found.items():
+        if prop == "convergence":
+            continue
+        expected = "not applicable" if prop in DESIGNS[name].not_applicable else "holds"
+        assert verdict.status == expected, (prop, verdict)
+
+
+def test_the_printed_law_breaks_32_on_every_design() -> None:
+    """(32) reads each design's energy: the printed law breaks it on all three."""
+    for name in NAMES:
+        scenario = SCENARIOS[f"{name}-static"].replace(law="paper")
+        pairs = states_inside(scenario, np.random.default_rng(5), 16)
+        states = properties.SampledStates(
+            np.array([t for t, _ in pairs]), np.array([y for _, y in pairs])
+        )
+        margins = properties.proof_margins(scenario, states)
+        assert margins["(32)"].min() < 0, name
+        for step in ("(19)", "(21)", "(22)", "(27)"):
+            assert margins[step].min() >= 0, (name, step, margins[step].min())
+
+
+def test_barrier_is_not_applicable_on_quadratic_never_holds() -> None:
+    trace = simulate(started("quadratic"))
+    verdict = properties.barrier(trace)
+    assert verdict.status == "not applicable" and "quadratic" in verdict.detail
+    assert not verdict.violated
+    assert properties.check_trace(trace, ("barrier",))["barrier"].status == "not applicable"
+
+
+def test_a_search_of_an_inapplicable_property_says_not_applicable(tmp_path: Path) -> None:
+    summary = run_check(
+        started("quadratic"),
+        scenario_name="paper-static",
+        law="sign-corrected",
+        examples=3,
+        seed=0,
+        out=tmp_path,
+        names=("barrier",),
+    )
+    assert summary.properties["barrier"].status == "not applicable"
+    assert not summary.violated
+
+
+def test_a_stop_at_the_constant_barrier_is_not_reaching_the_constraint() -> None:
+    """Under the printed law with a small ``Kv``, the constant barrier is reached at t = 2.2 s
+    while ``x`` is still 5 mm inside ``kc``: the barrier is violated, the constraint is not."""
+    scenario = started("constant-barrier", offset=(-0.005, 0.005), law="paper")
+    scenario = scenario.replace(gains=Gains(Kv=(1e-3, 1e-3)))
+    trace = simulate(scenario)
+    assert trace.status.outcome.value == "barrier reached"
+    found = properties.check_trace(trace, ("barrier", "constraint"))
+    assert found["barrier"].violated
+    assert found["constraint"].status == "inconclusive"
+    assert found["constraint"].margin > 1e-3 and "design's barrier" in found["constraint"].detail
+    # The paper's design on the same start: a stop at its barrier is the constraint.
+    tv = simulate(scenario.replace(design="tv-asymmetric-blf"))
+    if tv.status.outcome.value == "barrier reached":
+        assert properties.constraint(tv).violated
+
+
+def test_the_quadratic_design_leaves_the_box_from_the_papers_own_start() -> None:
+    trace = simulate(Scenario(design="quadratic", law="sign-corrected"))
+    assert trace.status.completed
+    verdict = properties.constraint(trace)
+    assert verdict.violated and verdict.margin < -0.05
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_strategies_draw_starts_the_design_admits(name: str) -> None:
+    """Every drawn scenario is built (so its start passed the design's condition) and keeps the
+    base's design; the states lie inside the design's limits."""
+    base = SCENARIOS[f"{name}-static"]
+
+    @settings(max_examples=15, database=None)
+    @given(scenarios(base).flatmap(lambda s: sampled_states(s).map(lambda st: (s, st))))
+    def draw(pair: tuple[Scenario, properties.SampledStates]) -> None:
+        scenario, states = pair
+        assert scenario.design == name
+        centre, half = designs.design_of(scenario).start_box(scenario)
+        assert np.all(np.abs(np.asarray(scenario.initial_position) - centre) < half)
+        xi = properties._pairs(properties._signals(scenario, states.t, states.y), "xi")
+        assert np.all(np.abs(xi) < 1.0)
+
+    draw()
+
+
+def test_the_default_design_draws_the_papers_start_first() -> None:
+    from hypothesis import find
+
+    found = find(scenarios(Scenario()), lambda s: True)
+    assert found.initial_position == (0.0, 0.0) and found.design == designs.DEFAULT
+
+
+def test_cli_lists_the_designs(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["designs"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split("\t")[0].split()[0] for line in lines] == NAMES
+    assert "(default)" in lines[0]
+
+
+def test_cli_refuses_a_start_the_design_cannot_take(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status = main(["check", "--design", "constant-barrier", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1
+    assert "constant-barrier condition |z_i(0)| < K_i" in err[0] and "0.14 m" in err[0]
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    "argv", [["--initial-position", "0.1"], ["--initial-position", "a,b"], ["--design", "lqr"]]
+)
+def test_cli_refuses_bad_design_options(argv: list[str], tmp_path: Path) -> None:
+    assert main(["check", *argv, "--out", str(tmp_path)]) == 2
+
+
+def test_cli_checks_the_constant_barrier_from_the_reference(tmp_path: Path) -> None:
+    argv = ["check", "--design", "constant-barrier", "--initial-position", "0.14,0"]
+    argv += ["--law", "sign-corrected", "--properties", "constraint", "--examples", "3"]
+    assert main([*argv, "--horizon", "5", "--out", str(tmp_path)]) == 0
+
+
+def test_replay_takes_another_design(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A constraint counterexample of the quadratic design, replayed under the paper's design,
+    holds there: the barrier is what kept the box."""
+    import json
+
+    from verification.counterexample import scenario_to_json
+
+    scenario = Scenario(design="quadratic", law="sign-corrected", horizon=10.0)
+    path = tmp_path / "record.json"
+    path.write_text(json.dumps({"property": "constraint", "scenario": scenario_to_json(scenario)}))
+    assert main(["replay", str(path)]) == 1
+    assert "violated" in capsys.readouterr().out
+    assert main(["replay", str(path), "--design", "tv-asymmetric-blf"]) == 0
+    assert "constraint: holds" in capsys.readouterr().out
