@@ -418,6 +418,27 @@ def _laws(args: argparse.Namespace) -> int:
     return 0
 
 
+def _feasible(args: argparse.Namespace) -> int:
+    from verification.feasible import write_feasible
+
+    if args.grid < 2:
+        raise _UsageError(f"--grid must be at least 2, got {args.grid}")
+    out = _writable(Path(args.out))
+    scenarios = {name: SCENARIOS[name][0]() for name in args.scenario or SCENARIOS}
+    start = time.perf_counter()
+    files = write_feasible(
+        scenarios,
+        out,
+        grid=args.grid,
+        bisections=args.bisections,
+        progress=lambda what: print(
+            f"[{time.perf_counter() - start:.0f} s] {what} ...", file=sys.stderr, flush=True
+        ),
+    )
+    print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
 def _designs(args: argparse.Namespace) -> int:
     for name, design in DESIGNS.items():
         default = " (default)" if name == DEFAULT_DESIGN else ""
@@ -571,6 +592,22 @@ def build_parser() -> argparse.ArgumentParser:
     claims.add_argument("folder", type=Path, help="folder holding <search>/summary.json")
     claims.add_argument("--out", type=Path, default=Path("reports/claims.md"), help="markdown file")
     claims.set_defaults(run=_claims)
+
+    feasible = command(
+        "feasible",
+        "each design's guaranteed and observed sets of initial positions, as JSON and maps",
+    )
+    feasible.add_argument("--out", type=Path, default=Path("reports"), help="output folder")
+    feasible.add_argument(
+        "--scenario", action="append", choices=sorted(SCENARIOS), help="only these (repeatable)"
+    )
+    feasible.add_argument(
+        "--grid", type=_positive_int, default=41, help="rows, and starts per row, of the grid"
+    )
+    feasible.add_argument(
+        "--bisections", type=_positive_int, default=8, help="halvings across the boundary"
+    )
+    feasible.set_defaults(run=_feasible)
 
     command("laws", "list the laws --law accepts").set_defaults(run=_laws)
     command("scenarios", "list the scenarios --scenario accepts").set_defaults(run=_scenarios)

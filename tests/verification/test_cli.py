@@ -275,7 +275,7 @@ def test_a_harness_defect_exits_3_loudly(
     assert "HARNESS DEFECT" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv", [["laws"], ["scenarios"], ["check", "--help"]])
+@pytest.mark.parametrize("argv", [["laws"], ["scenarios"], ["designs"], ["check", "--help"]])
 def test_listings_and_help_load_no_heavy_module(argv: list[str]) -> None:
     """Start-up: a command that needs no simulation loads no kernel, solver, viewer or plots."""
     import subprocess

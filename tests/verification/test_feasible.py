@@ -1,0 +1,95 @@
+"""The feasible-set estimator: a known area within its stated bound, and the written report."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from controller import paper_static
+from verification.cli import main
+from verification.feasible import feasible, row_area, write_feasible
+
+DISKS = [(0.0, 0.0, 0.1), (0.03, -0.02, 0.07), (0.0, 0.0, 0.1499), (0.1, 0.1, 0.04)]
+
+
+@pytest.mark.parametrize(("cx", "cy", "r"), DISKS)
+def test_row_area_recovers_a_disk_within_its_bound(cx: float, cy: float, r: float) -> None:
+    """A disk meets both assumptions of the bound (convex), so the error must lie within it.
+
+    The bound is what it says it is: a disk's row length ``L(y)`` varies by ``4 r`` in total,
+    so the bound is ``4 r dy`` plus the bisections' brackets, under ``5 r dy``.
+    """
+    estimate = row_area(
+        lambda x, y: (x - cx) ** 2 + (y - cy) ** 2 < r * r,
+        np.array([0.0, 0.0]),
+        np.array([0.15, 0.15]),
+    )
+    exact = math.pi * r * r
+    assert abs(estimate.area - exact) <= estimate.uncertainty
+    assert estimate.uncertainty < 5 * r * (0.3 / 41)
+    assert estimate.boundary.shape[1] == 2 and len(estimate.boundary) >= 4
+
+
+def test_the_bound_is_not_a_formality() -> None:
+    """With one bisection and a coarse grid the error grows, and the bound with it."""
+    fine = row_area(lambda x, y: x * x + y * y < 0.01, np.zeros(2), np.full(2, 0.15))
+    coarse = row_area(lambda x, y: x * x + y * y < 0.01, np.zeros(2), np.full(2, 0.15), 5, 1)
+    assert coarse.uncertainty > 3 * fine.uncertainty
+    assert abs(coarse.area - math.pi * 0.01) <= coarse.uncertainty
+
+
+def test_a_full_box_has_its_area() -> None:
+    estimate = row_area(lambda x, y: True, np.array([0.1, 0.0]), np.array([0.15, 0.1]))
+    assert abs(estimate.area - 0.06) <= estimate.uncertainty < 1e-6
+
+
+@pytest.mark.parametrize("kwargs", [{"grid": 1}, {"bisections": 0}, {"half": np.array([0.1, 0.0])}])
+def test_row_area_refuses_what_it_cannot_estimate(kwargs: dict) -> None:
+    arguments = {"centre": np.zeros(2), "half": np.full(2, 0.1), **kwargs}
+    with pytest.raises(ValueError, match="need grid >= 2"):
+        row_area(lambda x, y: True, **arguments)
+
+
+def test_guaranteed_sets_are_the_designs_boxes() -> None:
+    """Paper-static: (33) gives 0.3 x 0.3 m, the constant barrier 2 K = 0.02 m per side
+    around xd(0) = (0.14, 0), the quadratic design's theorem no constraint at all."""
+    scenario = paper_static()
+    areas = {d: feasible(scenario, d, grid=2, bisections=1) for d in DESIGN_NAMES}
+    assert areas["tv-asymmetric-blf"].guaranteed_area == pytest.approx(0.09, rel=1e-12)
+    assert areas["constant-barrier"].guaranteed_area == pytest.approx(4e-4, rel=1e-9)
+    box = areas["constant-barrier"].guaranteed_box
+    assert box is not None
+    assert np.allclose(box, ((0.14, 0.0), (0.01, 0.01)), rtol=0, atol=1e-15)
+    assert areas["quadratic"].guaranteed_area == 0.0
+    assert areas["quadratic"].guaranteed_box is None
+
+
+DESIGN_NAMES = ("tv-asymmetric-blf", "constant-barrier", "quadratic")
+
+
+def test_write_feasible_writes_the_table_and_a_map(tmp_path: Path) -> None:
+    files = write_feasible({"paper-static": paper_static(horizon=1.0)}, tmp_path, 3, 2)
+    assert [f.name for f in files] == ["feasible-set.json", "feasible-paper-static.png"]
+    document = json.loads(files[0].read_text())
+    entry = document["scenarios"]["paper-static"]
+    assert set(entry) == set(DESIGN_NAMES)
+    baseline = entry["constant-barrier"]
+    assert baseline["guaranteed_ratio_to_constant_barrier"] == 1.0
+    tv = entry["tv-asymmetric-blf"]
+    ratio = tv["guaranteed_area"] / baseline["guaranteed_area"]
+    assert tv["guaranteed_ratio_to_constant_barrier"] == pytest.approx(ratio, rel=1e-15)
+    # Over 1 s, K = (0.15 - 0.14 cos(0), 0.15 - 0.14 sin(0.5)): the box is 0.3 m wide.
+    k = (0.01, 0.15 - 0.14 * math.sin(0.5))
+    assert ratio == pytest.approx(0.09 / (4 * k[0] * k[1]), rel=1e-9)
+    assert tv["observed_area"] > 0 and tv["observed_uncertainty"] >= 0
+    assert files[1].stat().st_size > 1000
+    assert not list(tmp_path.glob(".*")), "temporary files left behind"
+
+
+def test_cli_feasible_refuses_a_grid_of_one(tmp_path: Path) -> None:
+    assert main(["feasible", "--grid", "1", "--out", str(tmp_path)]) == 2
+    assert not list(tmp_path.iterdir())

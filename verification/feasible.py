@@ -1,0 +1,350 @@
+"""Feasible initial positions per design: the set each theorem guarantees and the set observed.
+
+The paper's headline claim is comparative: time-varying asymmetric limits enlarge the set of
+initial positions from which the constraint is kept, compared with constant limits from the
+worst-case bound. For one scenario and one design (:mod:`controller.designs`), at rest and with
+``theta_hat(0)`` as in the scenario:
+
+- the *guaranteed* set is where the design's theorem keeps ``|x_i(t)| < kc_i(t)``: the box
+  :meth:`~controller.designs.Design.start_box` exactly (``|x_i(0)| < kc_i(0)`` for the paper's
+  design, ``|x_i(0) - xd_i(0)| < K_i`` for the constant barrier), and nothing for the quadratic
+  design, whose theorem bounds the signals but not ``x``;
+- the *observed* set is where the simulated closed loop (fast path) completes the horizon with
+  ``|x_i| < kc_i`` at every accepted step, estimated by :func:`row_area` over the box in which
+  the design's controller is defined at ``t = 0`` (its start box).
+
+:func:`write_feasible` writes both areas in m^2, and their ratios to the constant barrier's, as
+JSON, and one map per scenario.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controller import Scenario
+from controller.designs import DESIGNS, design_of
+from verification._files import atomic_target, write_atomic
+from verification.simulation import simulate
+
+Array = NDArray[np.float64]
+
+#: Starts per row and rows of the grid over a design's start box.
+GRID = 41
+#: Halvings of the step between two grid starts that disagree: the boundary is then known to
+#: ``spacing / 2^BISECTIONS``.
+BISECTIONS = 8
+#: How far inside the box's edge, as a share of its half-width, the end rows and columns start:
+#: the edge itself is not an admissible start.
+EDGE = 1e-6
+
+
+@dataclass(frozen=True)
+class AreaEstimate:
+    """The area of a set in a box from rows of starts, with a bound on its error.
+
+    ``rows`` are the ordinates of the rows (the ``GRID`` cell centres and, first and last, the
+    two rows next to the box's edges), ``lengths`` the set's length along each, ``members``
+    the membership of the ``GRID x GRID`` centres (row-major, rows of :attr:`rows` ``[1:-1]``),
+    ``boundary`` the located boundary points ``(x, y)``.
+    """
+
+    area: float
+    uncertainty: float
+    rows: Array
+    lengths: Array
+    members: NDArray[np.bool_]
+    columns: Array
+    boundary: Array
+
+
+def _row(
+    member: Callable[[float, float], bool],
+    y: float,
+    points: Array,
+    bisections: int,
+) -> tuple[float, float, list[bool], list[float]]:
+    """The set's length along one row, its error bound, the memberships and boundary points.
+
+    ``points`` run from just inside one edge to just inside the other; between two adjacent
+    points the set is assumed to change at most once (a narrower excursion is not seen), and
+    where it changes the crossing is bisected.
+    """
+    inside = [member(float(x), y) for x in points]
+    length, error, crossings = 0.0, 0.0, []
+    for a, b, ina, inb in zip(points[:-1], points[1:], inside[:-1], inside[1:], strict=True):
+        if ina and inb:
+            length += b - a
+        elif ina != inb:
+            low, high = (a, b) if ina else (b, a)  # low in, high out
+            for _ in range(bisections):
+                middle = 0.5 * (low + high)
+                if member(float(middle), y):
+                    low = middle
+                else:
+                    high = middle
+            crossing = 0.5 * (low + high)
+            length += abs(crossing - (a if ina else b))
+            error += 0.5 * abs(high - low)
+            crossings.append(float(crossing))
+    return length, error, inside, crossings
+
+
+def row_area(
+    member: Callable[[float, float], bool],
+    centre: Array,
+    half: Array,
+    grid: int = GRID,
+    bisections: int = BISECTIONS,
+) -> AreaEstimate:
+    """The area of ``{p : member(p)}`` in the box ``centre +- half`` from rows of starts.
+
+    Each of ``grid`` rows (cell centres in the second coordinate) is sampled at ``grid`` cell
+    centres and at two points just inside the box's edges; where adjacent samples disagree, the
+    crossing is bisected ``bisections`` times. Two more rows just inside the box's lower and
+    upper edges bound what lies between the first or last row and the edge. The area is the
+    midpoint rule over the rows, ``sum_j L_j dy``.
+
+    The uncertainty bounds the error under two stated assumptions: along a row the set changes
+    at most once between adjacent samples, and the length ``L(y)`` is monotone between adjacent
+    rows (both hold for a convex set, and for every set bounded by a few smooth arcs once the
+    grid resolves them). Then the half-cell between rows ``j`` and ``j + 1`` errs by at most
+    ``|L_{j+1} - L_j| dy / 2``, and each bisected crossing by half its last bracket; the bound is
+    the sum of both, plus the strips of width ``EDGE half`` along the edges.
+
+    Parameters
+    ----------
+    member
+        Whether a point ``(x, y)`` belongs to the set.
+    centre, half
+        The box, ``|p_i - centre_i| < half_i``.
+    grid, bisections
+        Rows and starts per row; halvings of a step across the boundary.
+
+    Raises
+    ------
+    ValueError
+        For ``grid < 2``, ``bisections < 1`` or a box without area.
+    """
+    if grid < 2 or bisections < 1 or not np.all(np.asarray(half) > 0):
+        raise ValueError(
+            f"need grid >= 2, bisections >= 1 and a box with area: grid={grid}, "
+            f"bisections={bisections}, half={tuple(np.asarray(half).tolist())}"
+        )
+    centre, half = np.asarray(centre, dtype=float), np.asarray(half, dtype=float)
+    unit = -1.0 + (2.0 * np.arange(grid) + 1.0) / grid
+    edge = 1.0 - EDGE
+    columns = centre[0] + half[0] * np.concatenate(([-edge], unit, [edge]))
+    rows = centre[1] + half[1] * np.concatenate(([-edge], unit, [edge]))
+    dy = 2.0 * half[1] / grid
+    lengths, errors, members, boundary = [], [], [], []
+    for y in rows:
+        length, error, inside, crossings = _row(member, float(y), columns, bisections)
+        lengths.append(length)
+        errors.append(error)
+        members.append(inside[1:-1])
+        boundary += [(x, float(y)) for x in crossings]
+    lengths_ = np.array(lengths)
+    strips = EDGE * (2.0 * half[0] * 2.0 * half[1]) * 2.0  # both pairs of edge strips
+    inner = lengths_[1:-1]
+    area = float(np.sum(inner) * dy)
+    between = np.sum(np.abs(np.diff(lengths_[1:-1]))) * dy  # two half-cells per pair
+    ends = (abs(lengths_[1] - lengths_[0]) + abs(lengths_[-1] - lengths_[-2])) * dy / 2.0
+    uncertainty = float(np.sum(np.array(errors)[1:-1]) * dy + between + ends + strips)
+    return AreaEstimate(
+        area=area,
+        uncertainty=uncertainty,
+        rows=rows,
+        lengths=lengths_,
+        members=np.array(members[1:-1], dtype=bool),
+        columns=columns[1:-1],
+        boundary=np.array(boundary, dtype=float).reshape(-1, 2),
+    )
+
+
+def kept(scenario: Scenario) -> bool:
+    """Whether the run completes its horizon with ``|x_i| < kc_i`` at every accepted step."""
+    trace = simulate(scenario)
+    return trace.status.completed and bool(np.all(np.abs(trace.x) < trace.kc))
+
+
+@dataclass(frozen=True)
+class Feasible:
+    """One design on one scenario: its guaranteed and observed sets of initial positions."""
+
+    design: str
+    guaranteed_area: float
+    guaranteed_box: tuple[tuple[float, float], tuple[float, float]] | None
+    observed: AreaEstimate
+    start_box: tuple[tuple[float, float], tuple[float, float]]
+
+
+def feasible(
+    scenario: Scenario, design: str, grid: int = GRID, bisections: int = BISECTIONS
+) -> Feasible:
+    """The guaranteed and observed sets of ``design`` on ``scenario`` (law ``sign-corrected``).
+
+    Starts are at rest; everything else is the scenario's.
+    """
+    base = scenario.replace(
+        law="sign-corrected",
+        design=design,
+        initial_velocity=(0.0, 0.0),
+        initial_position=_reference_start(scenario),
+    )
+    unit = design_of(base)
+    centre, half = unit.start_box(base)
+    box = ((float(centre[0]), float(centre[1])), (float(half[0]), float(half[1])))
+
+    def member(x: float, y: float) -> bool:
+        return kept(base.replace(initial_position=(x, y)))
+
+    observed = row_area(member, centre, half, grid, bisections)
+    guarantees = unit.has_barrier  # a barrier's theorem keeps x in the region from its box
+    return Feasible(
+        design=design,
+        guaranteed_area=float(4.0 * half[0] * half[1]) if guarantees else 0.0,
+        guaranteed_box=box if guarantees else None,
+        observed=observed,
+        start_box=box,
+    )
+
+
+def _reference_start(scenario: Scenario) -> tuple[float, float]:
+    """``xd(0)``: a start every design admits (Assumption 2), to build the design's scenario."""
+    xd0 = scenario.reference.sample(np.array([0.0])).xd[0]
+    return float(xd0[0]), float(xd0[1])
+
+
+BASELINE = "constant-barrier"
+
+
+def _ratio(value: float, baseline: float) -> float | None:
+    return value / baseline if baseline > 0 else None
+
+
+def to_json(results: dict[str, dict[str, Feasible]], grid: int, bisections: int) -> dict[str, Any]:
+    """The areas in m^2 and their ratios to :data:`BASELINE`, per scenario and design."""
+    out: dict[str, Any] = {
+        "description": "initial positions at rest from which each design keeps |x_i| < kc_i: "
+        "guaranteed by its theorem (exact box) and observed on the fast path (law "
+        f"sign-corrected, {grid} x {grid} starts over its start box, boundary bisected "
+        f"{bisections} times along rows); areas in m^2",
+        "grid": grid,
+        "bisections": bisections,
+        "scenarios": {},
+    }
+    for name, by_design in results.items():
+        base = by_design.get(BASELINE)
+        entry = {}
+        for design, f in by_design.items():
+            entry[design] = {
+                "guaranteed_area": f.guaranteed_area,
+                "guaranteed_box": f.guaranteed_box,
+                "observed_area": f.observed.area,
+                "observed_uncertainty": f.observed.uncertainty,
+                "start_box": f.start_box,
+                "guaranteed_ratio_to_constant_barrier": _ratio(
+                    f.guaranteed_area, base.guaranteed_area if base else 0.0
+                ),
+                "observed_ratio_to_constant_barrier": _ratio(
+                    f.observed.area, base.observed.area if base else 0.0
+                ),
+            }
+        out["scenarios"][name] = entry
+    return out
+
+
+_COLOURS = {
+    "tv-asymmetric-blf": "tab:blue",
+    "constant-barrier": "tab:red",
+    "quadratic": "tab:green",
+}
+
+
+def draw_map(name: str, scenario: Scenario, by_design: dict[str, Feasible], path: Path) -> None:
+    """One figure: the constraint at ``t = 0``, and each design's guaranteed box and observed
+    starts (dots: kept grid starts; crosses: bisected boundary points)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    kc0 = scenario.signals_at(np.array([0.0]))[1].kc[0]
+    ax.add_patch(
+        Rectangle((-kc0[0], -kc0[1]), 2 * kc0[0], 2 * kc0[1], fill=False, color="k", lw=1.2)
+    )
+    for design, f in by_design.items():
+        colour = _COLOURS.get(design, "tab:gray")
+        xs, ys = np.meshgrid(f.observed.columns, f.observed.rows[1:-1])
+        keep = f.observed.members
+        ax.scatter(xs[keep], ys[keep], s=2, color=colour, alpha=0.35)
+        if f.observed.boundary.size:
+            b = f.observed.boundary
+            ax.scatter(b[:, 0], b[:, 1], s=4, marker="x", color=colour, lw=0.6)
+        if f.guaranteed_box is not None:
+            (cx, cy), (hx, hy) = f.guaranteed_box
+            ax.add_patch(
+                Rectangle((cx - hx, cy - hy), 2 * hx, 2 * hy, fill=False, ls="--", color=colour)
+            )
+        ax.plot(
+            [],
+            [],
+            color=colour,
+            label=f"{design}: guaranteed {f.guaranteed_area * 1e4:.3g} cm², observed "
+            f"{f.observed.area * 1e4:.3g} ± {f.observed.uncertainty * 1e4:.2g} cm²",
+        )
+    t = np.linspace(0, 4 * math.pi, 400)
+    xd = scenario.reference.sample(t).xd
+    ax.plot(xd[:, 0], xd[:, 1], color="k", lw=0.6, ls=":")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x1(0) [m]")
+    ax.set_ylabel("x2(0) [m]")
+    ax.set_title(f"{name}: initial positions at rest that keep |x_i| < kc_i")
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    with atomic_target(path, suffix=".png") as temporary:
+        fig.savefig(temporary, dpi=110)
+    plt.close(fig)
+
+
+def write_feasible(
+    scenarios: dict[str, Scenario],
+    out: Path,
+    grid: int = GRID,
+    bisections: int = BISECTIONS,
+    designs: tuple[str, ...] = tuple(DESIGNS),
+    progress: Callable[[str], None] | None = None,
+) -> list[Path]:
+    """Compute every design's sets on every scenario; write ``feasible-set.json`` and maps.
+
+    Returns
+    -------
+    list of Path
+        ``feasible-set.json`` and ``feasible-<scenario>.png`` per scenario, each written
+        atomically.
+    """
+    results: dict[str, dict[str, Feasible]] = {}
+    files = []
+    for name, scenario in scenarios.items():
+        results[name] = {}
+        for design in designs:
+            if progress:
+                progress(f"{name}: {design}")
+            results[name][design] = feasible(scenario, design, grid, bisections)
+        path = out / f"feasible-{name}.png"
+        draw_map(name, scenario, results[name], path)
+        files.append(path)
+    document = to_json(results, grid, bisections)
+    path = out / "feasible-set.json"
+    write_atomic(path, (json.dumps(document, indent=2) + "\n").encode())
+    return [path, *files]
