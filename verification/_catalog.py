@@ -20,7 +20,8 @@ CLAIMS = {
     "lyapunov": "(32): V2 non-increasing, dissipating at least rho + v^T Kv v",
     "convergence": "Theorem 1 (iv): z(t) -> 0 as t -> infinity (not testable on a finite horizon)",
     "alpha_c1": "(20): alpha and d alpha / dz continuous at z = 0 from both sides",
-    "proof_steps": "(19), (21), (22), (27), (32) at sampled states, against finite differences",
+    "proof_steps": "(19), (21), (22), (27), (31), (32) at sampled states, against finite "
+    "differences",
 }
 
 

@@ -627,7 +627,59 @@ def _proof_checks(
     checks["(27)"] = (np.abs(v2_dot - eq27), scale27 + np.abs(v2_dot), error27)
     damping = np.sum(np.asarray(gains.Kv) * v**2, axis=1)
     checks["(32)"] = (v2_dot + rho + damping, np.abs(v2_dot) + rho + damping, e2)
+    checks["(31)"] = _coupling_check(scenario, states, centre)
     return checks
+
+
+#: Step of the differences of ``V1`` in ``z_i`` for (31), as a share of the room ``z_i`` has on
+#: its side (``k_i - |z_i|``, at most ``k_i``): the stencil ``+-2h`` stays inside the barrier.
+COUPLING_STEP = 1e-4
+
+
+def _coupling_check(
+    scenario: Scenario, states: SampledStates, centre: dict[str, Array]
+) -> tuple[Array, Array, Array]:
+    """(31), ``g_i = -dV1/dz_i``, for the coupling the kernel feeds back, per sample.
+
+    The end-effector is moved along each axis by ``+-h`` and ``+-2h`` at fixed time
+    (``h = COUPLING_STEP (k_i - |z_i|)``), and ``dV1/dz_i`` is the central difference over the
+    ``z_i`` the kernel then sees. Its error is ``|D(h) - D(2h)|`` (truncation, and the kink
+    of ``V1''`` at ``z_i = 0``, which makes ``D`` first-order there) plus the rounding of
+    ``V1`` and of ``z`` (``ROUNDING |V1| / h`` and ``ROUNDING sum_j position_size_j |g_j| / h``:
+    moving one axis through the kinematics moves the other by its rounding) and
+    what ``g`` inherits from the rounding of ``z`` (``ROUNDING position_size |dg/dz|``, which
+    dominates at ``z = 0``, as in (19)). The axis with the larger excess is reported.
+    """
+    robot = scenario.robot
+    x, z = _pairs(centre, "x"), _pairs(centre, "z")
+    k = np.where(z > 0, _pairs(centre, "kb"), _pairs(centre, "ka"))
+    g = _pairs(centre, "g")
+    size = position_size(scenario, _pairs(centre, "xd"))
+    excess, scale, error = (np.zeros_like(z) for _ in range(3))
+    for axis in (0, 1):
+        h = COUPLING_STEP * np.minimum(k[:, axis] - np.abs(z[:, axis]), k[:, axis])
+        values: dict[int, tuple[Array, Array, Array]] = {}
+        for m in (-2, -1, 1, 2):
+            moved = x.copy()
+            moved[:, axis] += m * h
+            q = robot.inverse_kinematics(moved, scenario.elbow)
+            rows = _signals(scenario, states.t, np.column_stack((q, states.y[:, 2:])))
+            values[m] = (rows["V1"], rows[f"z{axis + 1}"], rows[f"g{axis + 1}"])
+
+        fine, coarse = (
+            (values[m][0] - values[-m][0]) / (values[m][1] - values[-m][1]) for m in (1, 2)
+        )
+        # g itself inherits z's rounding through its own slope dg/dz (1/k^2 at z = 0).
+        g_slope = np.abs(values[1][2] - values[-1][2]) / np.abs(values[1][1] - values[-1][1])
+        noise = ROUNDING * (
+            (np.abs(centre["V1"]) + np.sum(size * np.abs(g), axis=1)) / h + size[:, axis] * g_slope
+        )
+        excess[:, axis] = np.abs(g[:, axis] + fine)
+        scale[:, axis] = np.abs(g[:, axis]) + np.abs(fine)
+        error[:, axis] = np.abs(fine - coarse) + noise
+    worst = np.argmax(excess / (FD_TOLERANCE * scale + 2 * error + 1e-300), axis=1)
+    pick = np.arange(len(states.t)), worst
+    return excess[pick], scale[pick], error[pick]
 
 
 def _margins(
@@ -654,7 +706,9 @@ def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP
     ``V1_dot`` and ``V2_dot`` are central differences of ``V1`` and ``V2`` along the closed-loop
     vector field of the law as run; against them: the identity (19), the inequality (21) as the
     controller's ``alpha`` uses it, the bound (22), the identity (27) (with the true rate of
-    ``alpha`` and ``psi theta = Mx alpha_dot + Cx alpha``) and the bound (32). Each allows
+    ``alpha`` and ``psi theta = Mx alpha_dot + Cx alpha``) and the bound (32). And (31): the
+    coupling ``g`` the control law feeds back is ``-dV1/dz`` of the design's own ``V1``
+    (:func:`_coupling_check`), which is what cancels the cross term of (22) in (27). Each allows
     ``FD_TOLERANCE`` of the size of the terms it compares plus twice their estimated error;
     margins are in units of that allowance.
     """

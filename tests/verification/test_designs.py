@@ -277,3 +277,38 @@ def test_replay_takes_another_design(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "violated" in capsys.readouterr().out
     assert main(["replay", str(path), "--design", "tv-asymmetric-blf"]) == 0
     assert "constraint: holds" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("law", "broken"),
+    [
+        ("sign-corrected", False),
+        ("paper", False),
+        ("mutant-coupling-sign", True),
+        ("mutant-coupling-dropped", True),
+        ("mutant-kv-sign", False),
+    ],
+)
+def test_31_reads_the_coupling_the_kernel_feeds_back(law: str, broken: bool) -> None:
+    """(31), ``g = -dV1/dz``, fails exactly for a controller whose ``g`` is not its ``V1``'s."""
+    import verification.mutants  # noqa: F401  (registers the mutant laws)
+
+    scenario = Scenario(law=law)
+    pairs = states_inside(scenario, np.random.default_rng(7), 16)
+    states = properties.SampledStates(
+        np.array([t for t, _ in pairs]), np.array([y for _, y in pairs])
+    )
+    assert (properties.proof_margins(scenario, states)["(31)"].min() < 0) == broken
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_31_holds_for_every_design_where_the_proof_is_tight(name: str) -> None:
+    """Near z = 0, near the barrier and in between (the strategies' bands), at 64 states."""
+    base = SCENARIOS[f"{name}-static"]
+
+    @settings(max_examples=8, database=None)
+    @given(sampled_states(base, 8))
+    def check(states: properties.SampledStates) -> None:
+        assert properties.proof_margins(base, states)["(31)"].min() >= 0
+
+    check()
