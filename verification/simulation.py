@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller import Scenario, evaluate, initial_state
+from controller.designs import design_of
 from verification import _kernel
 from verification._catalog import ATOL_RANGE as ATOL_RANGE
 from verification._catalog import RTOL_RANGE as RTOL_RANGE
@@ -124,7 +125,7 @@ def simulate(
     barrier_tolerance
         A run that stops early with some ``|xi_i| >= 1 - barrier_tolerance`` at its last
         accepted step is reported as ``barrier reached``: the barrier, not the dynamics, stopped
-        the integrator.
+        the integrator (for a design with a barrier only).
     compiled_rhs
         Reference path only: integrate the fast path's compiled right-hand side instead of the
         ``controller`` one, to measure the fast path's integrator against a scipy method alone.
@@ -209,7 +210,8 @@ def simulate(
     )
     local_error = np.maximum(local_error, _kink_error(scenario, t, y, signals))
     last_xi = float(np.max(np.abs(signals["xi"][-1])))
-    if outcome is Outcome.DIVERGED and last_xi >= 1.0 - barrier_tolerance:
+    barrier = design_of(scenario).has_barrier  # without one, |xi| > 1 is no stop
+    if outcome is Outcome.DIVERGED and barrier and last_xi >= 1.0 - barrier_tolerance:
         outcome = Outcome.BARRIER_REACHED
     nonfinite = [name for name, value in signals.items() if not np.all(np.isfinite(value))]
     if nonfinite and outcome is Outcome.COMPLETED:

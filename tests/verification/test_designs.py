@@ -312,3 +312,12 @@ def test_31_holds_for_every_design_where_the_proof_is_tight(name: str) -> None:
         assert properties.proof_margins(base, states)["(31)"].min() >= 0
 
     check()
+
+
+def test_a_diverged_quadratic_run_is_not_a_barrier_stop() -> None:
+    """Without a barrier, ``|xi| >= 1`` at the last step says nothing about why a run ended:
+    from ``x1(0) = -0.14`` m, ``xi_1(0) = -0.28 / 0.15``, stopped by ``max_state`` at once."""
+    scenario = Scenario(design="quadratic", law="sign-corrected", initial_position=(-0.14, 0.0))
+    trace = simulate(scenario, max_state=1e-3)
+    assert float(np.max(np.abs(trace.xi[-1]))) > 1.0
+    assert trace.status.outcome.value == "diverged", trace.status
