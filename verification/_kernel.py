@@ -6,8 +6,8 @@ by state and trajectory by trajectory. A scenario reaches it packed into flat ar
 :func:`pack`.
 
 The controller design (:mod:`controller.designs`) is data: an integer code and the design's
-constant limits, packed into ``params``; :func:`_limits`, :func:`_shape` and
-:func:`_shape_slope` branch on it, and the plant and the integrator never see it. A design is
+constant limits, packed into ``params``; :func:`_limits`, :func:`_energy` and
+:func:`_coupling` branch on it, and the plant and the integrator never see it. A design is
 not passed as a jitted function: numba keys its on-disk cache on the function argument's type,
 which is new in every process, so every process would compile the integrator again (measured
 on a toy integrator: a new cache entry per process and design, against none with a code).
@@ -140,19 +140,19 @@ def _limits(
 
 
 @numba.njit(cache=True, inline="always")
-def _shape(design: int, xi: float) -> float:
-    """One axis' share ``E(xi)`` of ``V1``."""
+def _energy(design: int, xi1: float, xi2: float) -> float:
+    """``V1 = E(xi_1) + E(xi_2)``."""
     if design == _QUADRATIC:
-        return 0.5 * xi * xi
-    return -0.5 * math.log1p(-xi * xi)
+        return 0.5 * (xi1 * xi1 + xi2 * xi2)
+    return -0.5 * (math.log1p(-xi1 * xi1) + math.log1p(-xi2 * xi2))
 
 
 @numba.njit(cache=True, inline="always")
-def _shape_slope(design: int, xi: float) -> float:
-    """``E'(xi)``: ``g = -E'(xi) / k``."""
+def _coupling(design: int, xi: float, k: float) -> float:
+    """``g = -E'(xi) / k`` on the active limit ``k``; (31) for a log barrier."""
     if design == _QUADRATIC:
-        return xi
-    return xi / (1.0 - xi * xi)
+        return -xi / k
+    return -xi / (k * (1.0 - xi * xi))
 
 
 @numba.njit(cache=True, inline="always")
@@ -196,7 +196,7 @@ def _axis(
     alpha_dot = 3.0 * cubic * z * z * zd / (k * k) - 2.0 * cubic * z**3 * kd / k**3 + ffd - zd * s
     if mutation != ALPHA_DOT_TERM:
         alpha_dot -= z * sd
-    g = -_shape_slope(design, z / k) / k
+    g = _coupling(design, z / k, k)
     if mutation == COUPLING_SIGN:
         g = -g
     elif mutation == COUPLING_DROPPED:
@@ -331,7 +331,7 @@ def evaluate(
         jv1 = (j22 * v1 - j12 * v2) / det
         jv2 = (j11 * v2 - j21 * v1) / det
         kinetic = 0.5 * (m11 * jv1 * jv1 + 2.0 * m12 * jv1 * jv2 + m22 * jv2 * jv2)
-        v_1 = _shape(design, xi1) + _shape(design, xi2)
+        v_1 = _energy(design, xi1, xi2)
         tilde1, tilde2 = th1 - m1, th2 - m2
         adaptive = 0.5 * (tilde1 * tilde1 / params[7] + tilde2 * tilde2 / params[8])
         row = (
