@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import Scenario
+from controller import EllipseConstraint, Scenario
 from controller.designs import DESIGNS, design_of
 from verification._files import atomic_target, write_atomic
 from verification.simulation import simulate
@@ -270,19 +270,23 @@ _COLOURS = {
 
 
 def draw_map(name: str, scenario: Scenario, by_design: dict[str, Feasible], path: Path) -> None:
-    """One figure: the constraint at ``t = 0``, and each design's guaranteed box and observed
-    starts (dots: kept grid starts; crosses: bisected boundary points)."""
+    """One figure: the constraint at ``t = 0`` (and the ellipse of (41) as stated), each design's
+    guaranteed box (dashed) and observed starts (dots: kept grid starts; crosses: bisected
+    boundary points), and the reference (dotted)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Ellipse, Rectangle
 
-    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    fig, ax = plt.subplots(figsize=(6.4, 6.4))
     kc0 = scenario.signals_at(np.array([0.0]))[1].kc[0]
     ax.add_patch(
         Rectangle((-kc0[0], -kc0[1]), 2 * kc0[0], 2 * kc0[1], fill=False, color="k", lw=1.2)
     )
+    if isinstance(scenario.constraint, EllipseConstraint):
+        a1, a2 = scenario.constraint.semi_axes
+        ax.add_patch(Ellipse((0.0, 0.0), 2 * a1, 2 * a2, fill=False, color="k", lw=0.8, ls="-."))
     for design, f in by_design.items():
         colour = _COLOURS.get(design, "tab:gray")
         xs, ys = np.meshgrid(f.observed.columns, f.observed.rows[1:-1])
@@ -310,7 +314,7 @@ def draw_map(name: str, scenario: Scenario, by_design: dict[str, Feasible], path
     ax.set_xlabel("x1(0) [m]")
     ax.set_ylabel("x2(0) [m]")
     ax.set_title(f"{name}: initial positions at rest that keep |x_i| < kc_i")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13))
     fig.tight_layout()
     with atomic_target(path, suffix=".png") as temporary:
         fig.savefig(temporary, dpi=110)
