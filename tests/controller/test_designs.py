@@ -151,6 +151,25 @@ def test_unknown_designs_and_mutants_of_other_designs_are_refused() -> None:
         start_for("quadratic").replace(law=mutants.MUTANTS[0].law)
 
 
+@pytest.mark.parametrize("name", NAMES)
+def test_alpha_is_the_derived_one_with_the_designs_damping(
+    name: str, rng: np.random.Generator
+) -> None:
+    """``alpha = -kappa_z z^3 / k^2 + xd_dot - z S`` with ``S`` the design's damping, which is
+    ``sqrt(lambda)`` for constant limits, as the closed loop evaluates it."""
+    scenario = start_for(name, **SETTINGS["lissajous"])  # type: ignore[arg-type]
+    t, y = states_in_domain(scenario, rng, 50)
+    s = closed_loop.evaluate(scenario, t, y[:, 0:2], y[:, 2:4], y[:, 4:6])
+    design = designs.design_of(scenario)
+    k, _ = design.active_limit(s.z, s.limits)
+    damping = design.damping(s.limits, scenario.gains.lam)
+    if name != designs.DEFAULT:
+        assert_allclose(damping, math.sqrt(scenario.gains.lam), rtol=1e-15)
+    kz = np.asarray(scenario.gains.Kz)
+    expected = -kz * s.z**3 / k**2 + s.xd_dot - s.z * damping
+    assert_allclose(s.alpha, expected, rtol=1e-12, atol=1e-15)
+
+
 def closed_loop_rates(
     scenario: Scenario, t: np.ndarray, y: np.ndarray, step: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -178,7 +197,7 @@ def derived_rates(scenario: Scenario, t: np.ndarray, y: np.ndarray) -> dict[str,
     s = closed_loop.evaluate(scenario, t, y[:, 0:2], y[:, 2:4], y[:, 4:6])
     kz, kv = np.asarray(scenario.gains.Kz), np.asarray(scenario.gains.Kv)
     rho = design.dissipation(s.xi, kz)
-    damping = math.sqrt(scenario.gains.lam) * s.xi * design.shape_slope(s.xi)
+    damping = design.damping(s.limits, scenario.gains.lam) * s.xi * design.shape_slope(s.xi)
     slope = design.slope(s.z, s.limits)
     v1_dot = np.sum(-rho - damping + slope * s.v, axis=1)
     v2_dot = np.sum(-rho - damping - kv * s.v**2, axis=1)
