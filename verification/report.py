@@ -23,6 +23,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse, Rectangle
 
 from controller import BreathingBox, EllipseConstraint, StaticBox
+from controller.designs import DEFAULT as DEFAULT_DESIGN
 from verification._files import write_atomic
 from verification.properties import CLAIMS
 from verification.simulation import Trace
@@ -86,7 +87,7 @@ def _error(trace: Trace) -> Figure:
         ax.set_ylabel(f"$z_{i + 1}$ [m]")
         ax.legend(loc="upper right", fontsize=7, ncol=3)
     axes[-1].set_xlabel("t [s]")
-    axes[0].set_title("Tracking error between the time-varying barriers")
+    axes[0].set_title(f"Tracking error between the limits of {trace.scenario.design}")
     return fig
 
 
@@ -126,11 +127,19 @@ PAPER_FIGURES = {
 }
 
 
+def _law(trace: Trace) -> str:
+    """The law, and the design when it is not the paper's."""
+    scenario = trace.scenario
+    if scenario.design == DEFAULT_DESIGN:
+        return scenario.law
+    return f"{scenario.law}, {scenario.design}"
+
+
 def _summary_row(name: str, trace: Trace) -> str:
     limit_margin = np.min(trace.kc - np.abs(trace.x))
     tail = trace.t >= trace.t[-1] - 2 * np.pi / max(trace.scenario.reference.max_rate(), 1e-9)
     return (
-        f"| {name} | {trace.scenario.law} | {trace.status} | {abs(trace.xi[0]).max():.4f} | "
+        f"| {name} | {_law(trace)} | {trace.status} | {abs(trace.xi[0]).max():.4f} | "
         f"{np.max(np.abs(trace.xi[tail])):.4f} | "
         f"{limit_margin * 1e3:.3f} | {np.max(np.abs(trace.z[tail])) * 1e3:.3f} | "
         f"{trace.V2[0]:.4f} → {trace.V2[-1]:.4f} | {np.max(np.abs(trace.tau)):.3f} | "

@@ -321,3 +321,11 @@ def test_a_diverged_quadratic_run_is_not_a_barrier_stop() -> None:
     trace = simulate(scenario, max_state=1e-3)
     assert float(np.max(np.abs(trace.xi[-1]))) > 1.0
     assert trace.status.outcome.value == "diverged", trace.status
+
+
+def test_reproduce_runs_another_design_and_names_it(tmp_path: Path) -> None:
+    argv = ["reproduce", "--design", "quadratic", "--law", "sign-corrected"]
+    assert main([*argv, "--scenario", "paper-static", "--out", str(tmp_path)]) == 0
+    summary = (tmp_path / "README.md").read_text()
+    assert "| paper-static | sign-corrected, quadratic |" in summary
+    assert "| -87." in summary  # min (kc - |x|) in mm: the quadratic design leaves the box
