@@ -294,7 +294,11 @@ def worst_case_bound(scenario: Scenario) -> Array:
     neighbours of the smallest sample: exact to the minimiser's tolerance wherever the minimum
     is a smooth one inside a grid cell, and never above the grid's minimum.
     """
-    return np.array(_worst_case(scenario.constraint, scenario.reference, scenario.horizon))
+    parts = (scenario.constraint, scenario.reference, scenario.horizon)
+    try:
+        return np.array(_worst_case(*parts))
+    except TypeError:  # a shape that cannot be hashed is computed afresh each time
+        return np.array(_worst_case.__wrapped__(*parts))
 
 
 class ConstantBarrier(Design):

@@ -274,3 +274,15 @@ def test_states_outside_a_barrier_are_outside_the_vector_fields_domain(
     y[:, 0:2] = scenario.robot.inverse_kinematics(x, scenario.elbow)
     outside = np.isnan(vector_field(scenario, t, y)).all(axis=1)
     assert outside.all() if DESIGNS[name].has_barrier else not outside.any()
+
+
+def test_worst_case_bound_of_a_shape_that_cannot_be_hashed() -> None:
+    from controller import StaticBox
+
+    class Unhashable(StaticBox):
+        __hash__ = None  # type: ignore[assignment]
+
+    scenario = Scenario(constraint=Unhashable())
+    with pytest.raises(TypeError):
+        hash(scenario.constraint)
+    assert_allclose(worst_case_bound(scenario), [0.01, 0.01], atol=1e-15)
