@@ -93,3 +93,11 @@ def test_write_feasible_writes_the_table_and_a_map(tmp_path: Path) -> None:
 def test_cli_feasible_refuses_a_grid_of_one(tmp_path: Path) -> None:
     assert main(["feasible", "--grid", "1", "--out", str(tmp_path)]) == 2
     assert not list(tmp_path.iterdir())
+
+
+def test_cli_feasible_writes_its_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["feasible", "--grid", "2", "--bisections", "1", "--scenario", "paper-static"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "feasible-set.json").is_file()
+    assert (tmp_path / "feasible-paper-static.png").is_file()
+    assert "feasible-set.json" in capsys.readouterr().out
