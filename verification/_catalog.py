@@ -22,7 +22,8 @@ CLAIMS = {
     "lyapunov": "(32): V2 non-increasing, dissipating at least rho + v^T Kv v",
     "convergence": "Theorem 1 (iv): z(t) -> 0 as t -> infinity (not testable on a finite horizon)",
     "alpha_c1": "(20): alpha and d alpha / dz continuous at z = 0 from both sides",
-    "proof_steps": "(19), (21), (22), (27), (32) at sampled states, against finite differences",
+    "proof_steps": "(19), (21), (22), (27), (31), (32) at sampled states, against finite "
+    "differences",
 }
 
 
@@ -40,6 +41,7 @@ STATUSES = {
     "inconclusive": "no example could be judged (every run ended early for another reason)",
     "not testable": "no finite run can decide the claim (an asymptotic claim without a rate); "
     "the detail of each example reports the figures",
+    "not applicable": "the design makes no such claim (barrier on a design without a barrier)",
     "interrupted": "its search was stopped before it finished; no example violated it",
     "not searched": "its search did not run (stopped at the first confirmed violation, or "
     "interrupted before), and no other search's example violated it",

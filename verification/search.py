@@ -109,6 +109,7 @@ class _Tally:
     examples: int = 0
     held: int = 0
     untestable: int = 0
+    inapplicable: int = 0
     min_margin: float = math.inf
     started: bool = False
     searched: bool = False
@@ -134,6 +135,7 @@ class _Tally:
         self.examples += 1
         self.held += verdict.status == "holds"
         self.untestable += verdict.status == "not testable"
+        self.inapplicable += verdict.status == "not applicable"
         if verdict.violated:
             self.violated += 1
             self.witness(scenario, verdict, states)
@@ -306,7 +308,7 @@ def _record(
         shown_verdict = properties.check_states(scenario, states, (name,))[name]
     panel = Panel(
         claim=properties.CLAIMS[name],
-        design="tv-asymmetric-blf",
+        design=scenario.design,
         law=scenario.law,
         outcome=outcome,
         kind=kind,
@@ -395,6 +397,8 @@ def _status(tally: _Tally) -> str:
         return "interrupted" if tally.started else "not searched"
     if tally.untestable and not tally.held:
         return "not testable"
+    if tally.inapplicable and not tally.held:
+        return "not applicable"
     return "holds" if tally.held else "inconclusive"
 
 
@@ -677,7 +681,10 @@ def run_check(
             for name, tally in tallies.items()
         }
         searched = simulated | {s for s, _ in sampled}
-        extra: dict[str, Any] = {"coverage": {"search": coverage(searched)}}
+        extra: dict[str, Any] = {
+            "design": base.design,
+            "coverage": {"search": coverage(searched)},
+        }
         if drawn:
             extra["iid"] = drawn[0].to_json()
             extra["coverage"]["iid"] = coverage(drawn[0].scenarios)

@@ -1,4 +1,5 @@
-"""Hypothesis strategies for valid scenarios: Assumptions 1-3 and (33) hold by construction.
+"""Hypothesis strategies for valid scenarios: Assumptions 1-3 and the design's start condition
+((33) for the paper's design) hold by construction.
 
 Every piece shrinks toward the base scenario (one of the paper's): each choice is
 ``just(paper value) | varied values``, and Hypothesis shrinks a ``one_of`` toward its first branch.
@@ -12,6 +13,7 @@ import math
 
 import numpy as np
 from hypothesis import strategies as st
+from numpy.typing import NDArray
 
 from controller import (
     BreathingBox,
@@ -25,7 +27,10 @@ from controller import (
     Scenario,
     StaticBox,
 )
+from controller.designs import design_of
 from verification.properties import SampledStates, stabilising_function
+
+Array = NDArray[np.float64]
 
 #: Largest ``|cos q2|`` the strategies allow anywhere in the region: ``|sin q2| >= 0.1``, twice
 #: the scenarios' default singularity margin, so rounding never decides validity.
@@ -195,31 +200,39 @@ def scenarios(
     """Valid scenarios around ``base``, with the adaptation law ``law`` (default: the base's).
 
     Varies the constraint shape, the reference, the robot and its base, the gains, the initial
-    position anywhere in ``|x_i(0)| < kc_i(0)`` (near its edge included; with ``inside_region``
-    only inside the region as stated, see :func:`initial_position`), the initial velocity and
-    the initial estimate ``theta_hat(0)`` near or far from the true masses.
+    position anywhere in the box the base's design admits (:meth:`Design.start_box`: ``|x_i(0)|
+    < kc_i(0)`` for the paper's design; near its edge included; the base's own start, or the
+    box's centre if the base's start lies outside the drawn box; with ``inside_region`` only
+    inside the region as stated, see :func:`initial_position`), the initial velocity and the
+    initial estimate ``theta_hat(0)`` near or far from the true masses.
     """
     constraint = draw(constraints(base.constraint))
     reference = references(draw, constraint, base.reference)
     robot = robots(draw, constraint, base.robot)
-    kc0 = constraint.limits(0.0, reference.sample(0.0)).kc
-    x0 = initial_position(draw, constraint, (float(kc0[0]), float(kc0[1])), inside_region)
     theta = robot.theta
     theta_hat0 = draw(_ESTIMATES)
-    return Scenario(
+    # xd(0) lies in every design's box (Assumption 2): a start to measure the box from.
+    xd0 = reference.sample(0.0).xd
+    drawn = Scenario(
         robot=robot,
         theta_hat0=base.theta_hat0
         if theta_hat0 is None
         else (float(theta_hat0[0] * theta[0]), float(theta_hat0[1] * theta[1])),
-        initial_position=x0,
+        initial_position=(float(xd0[0]), float(xd0[1])),
         initial_velocity=draw(_pair(base.initial_velocity, -1.0, 1.0)),
         elbow=draw(_elbows(base.elbow)),
         constraint=constraint,
         reference=reference,
         gains=draw(gains(base.gains)),
         law=law or base.law,
+        design=base.design,
         horizon=base.horizon,
     )
+    centre, half = design_of(drawn).start_box(drawn)
+    own = np.asarray(base.initial_position)
+    start = own if np.all(np.abs(own - centre) < half) else centre
+    x0 = initial_position(draw, constraint, start, centre, half, inside_region)
+    return drawn.replace(initial_position=x0)
 
 
 #: Fractions of the way to an edge: a few next to it, or anywhere.
@@ -235,34 +248,44 @@ def _elbows(elbow: int) -> st.SearchStrategy[int]:
     return st.sampled_from([elbow, -elbow])
 
 
-#: Where ``x(0)`` is drawn: the paper's start, fractions of the box (33), or, for the limits
-#: (41), fractions of the ellipse's chords.
+#: Where ``x(0)`` is drawn: the base's start, fractions of the design's box, or, for the limits
+#: (41), fractions of the box's chords within the ellipse.
 _STARTS = st.sampled_from(("origin", "box", "inside the ellipse"))
 _STARTS_INSIDE = st.sampled_from(("origin", "inside the ellipse"))
 
 
 def initial_position(
-    draw: st.DrawFn, constraint: Constraint, kc0: tuple[float, float], inside_region: bool = False
+    draw: st.DrawFn,
+    constraint: Constraint,
+    start: Array,
+    centre: Array,
+    half: Array,
+    inside_region: bool = False,
 ) -> tuple[float, float]:
-    """``x(0)`` anywhere in ``|x_i(0)| < kc_i(0)`` (33), near its edges too; for the limits (41)
-    also directly inside the ellipse the region is stated to be, near its edge too.
+    """``x(0)``: ``start``, or anywhere in the design's box ``|x(0) - centre| < half`` (for the
+    paper's design (33), ``|x_i(0)| < kc_i(0)``), near its edges too; for the limits (41) also
+    inside the part of the box within the ellipse the region is stated to be, near its edge too.
 
     (33) admits starts outside the ellipse, where ``region`` is not judged; a search for a
     run that leaves the region must start inside it, which box fractions reach only by chance.
     With ``inside_region``, only starts inside the region as stated (the box is the region for
-    every other constraint). Shrinks toward the origin.
+    every other constraint). Shrinks toward ``start``.
     """
     ellipse = isinstance(constraint, EllipseConstraint)
-    start = draw(_STARTS_INSIDE if inside_region and ellipse else _STARTS)
-    if start == "origin":
-        return 0.0, 0.0
-    f = draw(_EDGES)
-    if start == "box" or not isinstance(constraint, EllipseConstraint):
-        return float(f[0] * kc0[0]), float(f[1] * kc0[1])
+    where = draw(_STARTS_INSIDE if inside_region and ellipse else _STARTS)
+    if where == "origin":
+        return float(start[0]), float(start[1])
+    f = np.asarray(draw(_EDGES))
+    box = centre + f * half
+    if where == "box" or not isinstance(constraint, EllipseConstraint):
+        return float(box[0]), float(box[1])
     a1, a2 = constraint.semi_axes
-    x1 = f[0] * min(kc0[0], a1)
+    x1 = float(box[0])
     chord = a2 * math.sqrt(max(0.0, 1.0 - (x1 / a1) ** 2))
-    return float(x1), float(f[1] * min(kc0[1], chord))
+    low, high = max(centre[1] - half[1], -chord), min(centre[1] + half[1], chord)
+    if not low < high:
+        return float(start[0]), float(start[1])
+    return x1, float((low + high) / 2 + f[1] * (high - low) / 2)
 
 
 #: Where the sampled states put each axis' barrier variable ``xi_i``, as a fraction of the way
@@ -289,6 +312,10 @@ def _fraction(band: str, magnitude: float, sign: float) -> float:
 def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> SampledStates:
     """States inside the barrier's domain at times within the horizon, where the proof is tight.
 
+    The barrier is the design's, and never beyond the region ``|x_i| < kc_i`` (for the quadratic
+    design, whose ``|xi_i| = 1`` at its scale may lie outside, the band "near the barrier" is
+    near the constraint).
+
     Each axis' ``xi_i`` falls in one of :data:`XI_BANDS`, drawn for each axis independently
     (so both axes near zero, one near zero and one near the barrier, ...); the velocity error
     ``v = xdot - alpha`` is either drawn freely (joint rates up to 3 rad/s) or placed near
@@ -309,8 +336,12 @@ def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> Sampl
     t = table[:, 0] * scenario.horizon
     reference, limits = scenario.signals_at(t)
     share = table[:, 1:3]
-    ka, kb = limits.kc + reference.xd, limits.kc - reference.xd
-    x = reference.xd + np.where(share > 0, share * kb, share * ka)
+    # The design's limits, within the region Assumption 1 covers (only the quadratic design's
+    # reach past it: its scale kc(0) is not a barrier).
+    barrier = design_of(scenario).limits(scenario, limits, reference)
+    above = np.minimum(barrier.k_b, limits.kc - reference.xd)
+    below = np.minimum(barrier.k_a, limits.kc + reference.xd)
+    x = reference.xd + np.where(share > 0, share * above, share * below)
     robot = scenario.robot
     q = robot.inverse_kinematics(x, scenario.elbow)
     qdot = 3.0 * table[:, 4:6]
