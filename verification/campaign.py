@@ -39,19 +39,15 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from controller import LAWS, Scenario
+from controller import LAWS, Scenario, ScenarioError
+from controller.designs import DEFAULT, DESIGNS
 from verification._catalog import PROPERTIES
 from verification._files import write_atomic
 from verification.cli import SCENARIOS
 
-#: Controller designs a cell may name. One for now; a registry of designs plugs in here.
-DESIGNS = {
-    "tv-asymmetric-blf": "the paper's adaptive backstepping with an asymmetric, time-varying BLF",
-}
-
-#: The matrix behind ``reports/claims.md``: both paper scenarios under both laws, seed 1.
+#: The matrix behind ``reports/claims.md``: every design, both paper scenarios, both laws, seed 1.
 DEFAULTS: dict[str, Any] = {
-    "designs": ["tv-asymmetric-blf"],
+    "designs": list(DESIGNS),
     "laws": ["paper", "sign-corrected"],
     "scenarios": ["paper-static", "paper-dynamic"],
     "properties": list(PROPERTIES),
@@ -99,11 +95,23 @@ class Cell:
         return out
 
     def base(self) -> Scenario:
-        """The base scenario of the cell, under its law and horizon."""
-        changes: dict[str, Any] = {"law": self.law}
+        """The base scenario of the cell, under its design, law and horizon.
+
+        A design other than the paper's that cannot start from the paper's start (the constant
+        barrier refuses the origin: its limits are the worst-case margin around ``xd``) starts
+        at rest at ``xd(0)``, which every design admits (Assumption 2).
+        """
+        changes: dict[str, Any] = {"law": self.law, "design": self.design}
         if self.horizon is not None:
             changes["horizon"] = self.horizon
-        return SCENARIOS[self.scenario][0](**changes)
+        make = SCENARIOS[self.scenario][0]
+        try:
+            return make(**changes)
+        except ScenarioError:
+            if self.design == DEFAULT:
+                raise
+            xd0 = make(**{**changes, "design": DEFAULT}).reference.sample(0.0).xd
+            return make(**changes, initial_position=(float(xd0[0]), float(xd0[1])))
 
 
 def _names(value: Any, key: str, known: Sequence[str]) -> list[str]:

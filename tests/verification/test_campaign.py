@@ -29,6 +29,8 @@ TINY = [
     "5",
     "--horizon",
     "1",
+    "--designs",
+    "tv-asymmetric-blf",
 ]
 
 
@@ -40,15 +42,24 @@ def _cells(out: Path) -> list[dict[str, object]]:
 
 def test_the_default_matrix_is_the_claims_matrix() -> None:
     cells = matrix({})
-    assert {(c.scenario, c.law, c.seed) for c in cells} == {
-        (s, law, 1)
+    assert {(c.design, c.scenario, c.law, c.seed) for c in cells} == {
+        (design, s, law, 1)
+        for design in ("tv-asymmetric-blf", "constant-barrier", "quadratic")
         for s in ("paper-static", "paper-dynamic")
         for law in ("paper", "sign-corrected")
     }
-    assert all(c.design == "tv-asymmetric-blf" and len(c.properties) == 8 for c in cells)
-    assert len({c.id for c in cells}) == 4
+    assert all(len(c.properties) == 8 for c in cells)
+    assert len({c.id for c in cells}) == 12
+    # The constant barrier cannot start at the paper's origin: its cells start at xd(0).
+    (constant,) = [
+        c for c in cells
+        if (c.design, c.scenario, c.law) == ("constant-barrier", "paper-static", "paper")
+    ]  # fmt: skip
+    assert constant.base().initial_position == (0.14, 0.0)
     sized = matrix({"seeds": 3, "laws": ["paper"], "examples": 7, "iid": 100})
-    assert [c.seed for c in sized if c.scenario == "paper-static"] == [1, 2, 3]
+    assert [
+        c.seed for c in sized if (c.design, c.scenario) == ("tv-asymmetric-blf", "paper-static")
+    ] == [1, 2, 3]
     assert not {c.id for c in sized} & {c.id for c in cells}  # another size, another cell
 
 
@@ -74,7 +85,10 @@ def test_a_config_file_describes_the_matrix_and_bad_input_exits_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     config = tmp_path / "campaign.toml"
-    config.write_text('laws = ["paper"]\nscenarios = ["paper-dynamic"]\nseeds = 2\niid = 10\n')
+    config.write_text(
+        'designs = ["tv-asymmetric-blf"]\nlaws = ["paper"]\nscenarios = ["paper-dynamic"]\n'
+        "seeds = 2\niid = 10\n"
+    )
     cells = matrix(campaign.load_config(config))
     assert [(c.scenario, c.law, c.seed, c.iid) for c in cells] == [
         ("paper-dynamic", "paper", 1, 10),

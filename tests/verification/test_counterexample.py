@@ -145,7 +145,7 @@ def test_field_mismatch_is_rounding_for_the_same_equations_and_large_for_others(
         def broken(s: Scenario, code: int = mutant.code) -> tuple:
             params, reference, kind, constraint = real(s)
             params = params.copy()
-            params[-1] = code
+            params[_kernel.MUTATION_SLOT] = code
             return params, reference, kind, constraint
 
         monkeypatch.setattr(_kernel, "pack", broken)
