@@ -13,6 +13,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import subprocess
 import sys
 import time
@@ -141,6 +142,15 @@ def _base(args: argparse.Namespace, name: str, **changes: object) -> Scenario:
     return SCENARIOS[name][0](law=args.law, design=args.design, **changes)
 
 
+def _workers_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=os.cpu_count() or 1,
+        help="processes that compute the feasible sets' rows (default: the cores)",
+    )
+
+
 def _writable(folder: Path) -> Path:
     try:
         check_writable(folder)
@@ -153,6 +163,8 @@ def _reproduce(args: argparse.Namespace) -> int:
     from verification.report import write_report
     from verification.simulation import simulate
 
+    if args.feasible_grid == 1:
+        raise _UsageError("--feasible-grid must be 0 (skip the sets) or at least 2, got 1")
     scenarios = {name: _base(args, name) for name in args.scenario or SCENARIOS}
     _writable(Path(args.out))
     traces = {}
@@ -164,9 +176,28 @@ def _reproduce(args: argparse.Namespace) -> int:
             f"      {trace.status}; {trace.accepted} steps in {time.perf_counter() - start:.2f} s"
         )
         traces[name] = trace
+    written = []
+    if args.feasible_grid:
+        from verification.feasible import write_feasible
+
+        start = time.perf_counter()
+        print(
+            f"feasible initial positions, {args.feasible_grid} x {args.feasible_grid} starts per "
+            f"design and scenario on {args.workers} processes ...",
+            flush=True,
+        )
+        written = write_feasible(
+            {name: SCENARIOS[name][0]() for name in scenarios},
+            Path(args.out),
+            grid=args.feasible_grid,
+            workers=args.workers,
+            progress=lambda what: print(
+                f"      [{time.perf_counter() - start:.0f} s] {what} ...", flush=True
+            ),
+        )
     print(f"writing figures to {args.out}/ ...", flush=True)
     command = "python -m verification reproduce --out " + str(args.out)
-    files = write_report(traces, Path(args.out), command)
+    files = [*written, *write_report(traces, Path(args.out), command)]
     print(f"wrote {len(files)} files: {', '.join(f.name for f in files)}")
     return 0
 
@@ -525,6 +556,7 @@ def _feasible(args: argparse.Namespace) -> int:
         out,
         grid=args.grid,
         bisections=args.bisections,
+        workers=args.workers,
         progress=lambda what: print(
             f"[{time.perf_counter() - start:.0f} s] {what} ...", file=sys.stderr, flush=True
         ),
@@ -602,6 +634,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=1e-8,
         help=f"relative tolerance, in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}]",
     )
+    reproduce.add_argument(
+        "--feasible-grid",
+        type=_non_negative_int,
+        default=41,
+        help="starts per row and rows of each design's feasible-set grid (0: skip the sets)",
+    )
+    _workers_option(reproduce)
     reproduce.set_defaults(run=_reproduce)
 
     check = command(
@@ -777,6 +816,7 @@ def build_parser() -> argparse.ArgumentParser:
     feasible.add_argument(
         "--bisections", type=_positive_int, default=8, help="halvings across the boundary"
     )
+    _workers_option(feasible)
     feasible.set_defaults(run=_feasible)
 
     command("laws", "list the laws --law accepts").set_defaults(run=_laws)

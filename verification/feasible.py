@@ -19,9 +19,11 @@ JSON, and one map per scenario.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -65,12 +67,15 @@ class AreaEstimate:
     boundary: Array
 
 
+_RowResult = tuple[float, float, list[bool], list[float]]
+
+
 def _row(
     member: Callable[[float, float], bool],
     y: float,
     points: Array,
     bisections: int,
-) -> tuple[float, float, list[bool], list[float]]:
+) -> _RowResult:
     """The set's length along one row, its error bound, the memberships and boundary points.
 
     ``points`` run from just inside one edge to just inside the other; between two adjacent
@@ -103,6 +108,7 @@ def row_area(
     half: Array,
     grid: int = GRID,
     bisections: int = BISECTIONS,
+    map_rows: Callable[..., Iterable[_RowResult]] = map,
 ) -> AreaEstimate:
     """The area of ``{p : member(p)}`` in the box ``centre +- half`` from rows of starts.
 
@@ -127,6 +133,9 @@ def row_area(
         The box, ``|p_i - centre_i| < half_i``.
     grid, bisections
         Rows and starts per row; halvings of a step across the boundary.
+    map_rows
+        How the rows are computed, like the builtin ``map`` (the default); the ``map`` of a
+        process pool computes them in parallel (``member`` must then be picklable).
 
     Raises
     ------
@@ -145,8 +154,10 @@ def row_area(
     rows = centre[1] + half[1] * np.concatenate(([-edge], unit, [edge]))
     dy = 2.0 * half[1] / grid
     lengths, errors, members, boundary = [], [], [], []
-    for y in rows:
-        length, error, inside, crossings = _row(member, float(y), columns, bisections)
+    along = functools.partial(_row, member, points=columns, bisections=bisections)
+    for y, (length, error, inside, crossings) in zip(
+        rows, map_rows(along, rows.tolist()), strict=True
+    ):
         lengths.append(length)
         errors.append(error)
         members.append(inside[1:-1])
@@ -186,12 +197,28 @@ class Feasible:
     start_box: tuple[tuple[float, float], tuple[float, float]]
 
 
+@dataclass(frozen=True)
+class _Kept:
+    """Whether a start at rest at ``(x, y)`` keeps the constraint (:func:`kept`); picklable,
+    so that rows can be computed in other processes."""
+
+    base: Scenario
+
+    def __call__(self, x: float, y: float) -> bool:
+        return kept(self.base.replace(initial_position=(x, y)))
+
+
 def feasible(
-    scenario: Scenario, design: str, grid: int = GRID, bisections: int = BISECTIONS
+    scenario: Scenario,
+    design: str,
+    grid: int = GRID,
+    bisections: int = BISECTIONS,
+    workers: int = 1,
 ) -> Feasible:
     """The guaranteed and observed sets of ``design`` on ``scenario`` (law ``sign-corrected``).
 
-    Starts are at rest; everything else is the scenario's.
+    Starts are at rest; everything else is the scenario's. With ``workers > 1`` the rows are
+    computed by that many processes.
     """
     base = scenario.replace(
         law="sign-corrected",
@@ -202,11 +229,11 @@ def feasible(
     unit = design_of(base)
     centre, half = unit.start_box(base)
     box = ((float(centre[0]), float(centre[1])), (float(half[0]), float(half[1])))
-
-    def member(x: float, y: float) -> bool:
-        return kept(base.replace(initial_position=(x, y)))
-
-    observed = row_area(member, centre, half, grid, bisections)
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            observed = row_area(_Kept(base), centre, half, grid, bisections, pool.map)
+    else:
+        observed = row_area(_Kept(base), centre, half, grid, bisections)
     guarantees = unit.has_barrier  # a barrier's theorem keeps x in the region from its box
     return Feasible(
         design=design,
@@ -328,8 +355,11 @@ def write_feasible(
     bisections: int = BISECTIONS,
     designs: tuple[str, ...] = tuple(DESIGNS),
     progress: Callable[[str], None] | None = None,
+    workers: int = 1,
 ) -> list[Path]:
     """Compute every design's sets on every scenario; write ``feasible-set.json`` and maps.
+
+    ``workers`` processes compute the rows of each set.
 
     Returns
     -------
@@ -344,7 +374,7 @@ def write_feasible(
         for design in designs:
             if progress:
                 progress(f"{name}: {design}")
-            results[name][design] = feasible(scenario, design, grid, bisections)
+            results[name][design] = feasible(scenario, design, grid, bisections, workers)
         path = out / f"feasible-{name}.png"
         draw_map(name, scenario, results[name], path)
         files.append(path)

@@ -148,6 +148,43 @@ def _summary_row(name: str, trace: Trace) -> str:
     )
 
 
+def _feasible_section(out: Path) -> list[str]:
+    """The headline claim's table and maps from ``out/feasible-set.json``, if it is there."""
+    path = out / "feasible-set.json"
+    if not path.is_file():
+        return []
+    document = json.loads(path.read_text(encoding="utf-8"))
+    lines = [
+        "",
+        "## The headline claim: feasible initial positions",
+        "",
+        f"From [feasible-set.json](feasible-set.json): {document['description']}.",
+        "",
+        "| scenario | design | guaranteed [cm²] | observed [cm²] | ratio to constant-barrier "
+        "(guaranteed / observed) |",
+        "|---|---|---|---|---|",
+    ]
+    for scenario, designs in document["scenarios"].items():
+        for design, entry in designs.items():
+            ratios = [
+                f"{entry[key]:.3g}" if entry.get(key) is not None else "-"
+                for key in (
+                    "guaranteed_ratio_to_constant_barrier",
+                    "observed_ratio_to_constant_barrier",
+                )
+            ]
+            lines.append(
+                f"| {scenario} | {design} | {entry['guaranteed_area'] * 1e4:.3g} | "
+                f"{entry['observed_area'] * 1e4:.3g} ± {entry['observed_uncertainty'] * 1e4:.2g}"
+                f" | {' / '.join(ratios)} |"
+            )
+    for scenario in document["scenarios"]:
+        picture = f"feasible-{scenario}.png"
+        if (out / picture).is_file():
+            lines += ["", f"![feasible initial positions, {scenario}]({picture})"]
+    return lines
+
+
 def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path]:
     """Write the figures of every trace and a ``README.md`` into ``out``.
 
@@ -189,6 +226,7 @@ def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path
                 "What the property searches found is in [claims.md](claims.md)"
                 + (" and [ERRATA.md](ERRATA.md)." if (out / "ERRATA.md").exists() else "."),
             ]
+        lines += _feasible_section(out)
         for name, trace in traces.items():
             lines += ["", f"## {name}", ""]
             for plot, (draw, caption) in PLOTS.items():
