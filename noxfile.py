@@ -92,3 +92,20 @@ def campaign_bench(session: nox.Session) -> None:
     """i.i.d. scenarios/s per core, search examples/s (8 properties), 2- vs 1-worker speed-up."""
     session.install("-e", ".")
     session.run("python", "benchmarks/campaign_bench.py", *session.posargs, env=ONE_CORE)
+
+
+@nox.session
+def reports(session: nox.Session) -> None:
+    """Regenerate everything under reports/: the claims matrix as a campaign (every design,
+    both paper scenarios, both laws, 200 examples per search and 2,000 i.i.d. draws, seed 1),
+    the recordings' pictures, the claims table and registry, the figures and feasible sets."""
+    session.install("-e", ".")
+    verify = ("python", "-m", "verification")
+    # Exit 1 says a violation was confirmed: findings, not a failure of the session.
+    session.run(
+        *verify, "campaign", "--out", "reports/campaign", "--iid", "2000",
+        env=ONE_CORE, success_codes=[0, 1],
+    )  # fmt: skip
+    session.run(*verify, "pictures", "reports/campaign/cells")
+    session.run(*verify, "reproduce", "--out", "reports")
+    session.run(*verify, "claims", "reports/campaign/cells", "--out", "reports/claims.md")
