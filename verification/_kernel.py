@@ -125,6 +125,9 @@ SIGNALS = (
     *("x1", "x2", "xdot1", "xdot2", "xd1", "xd2", "z1", "z2", "xi1", "xi2", "ka1", "ka2"),
     *("kb1", "kb2", "kc1", "kc2", "alpha1", "alpha2", "v1", "v2", "tau1", "tau2", "g1", "g2"),
     *("V1", "V2"),
+    # dV2/dqdot = M J^-1 v (the kinetic part, v = J qdot - alpha(t, x)) and dV2/dtheta_hat =
+    # Gamma^-1 theta_tilde: exact, for v2_step_tolerance.
+    *("dV2_dqdot1", "dV2_dqdot2", "dV2_dtheta_hat1", "dV2_dtheta_hat2"),
 )
 _N_SIGNALS = len(SIGNALS)
 
@@ -337,6 +340,8 @@ def evaluate(
         row = (
             x1, x2, xdot1, xdot2, r1, r2, x1 - r1, x2 - r2, xi1, xi2, ka1, ka2, kb1, kb2,
             kc1, kc2, a1, a2, v1, v2, tau1, tau2, g1, g2, v_1, v_1 + kinetic + adaptive,
+            m11 * jv1 + m12 * jv2, m12 * jv1 + m22 * jv2,
+            tilde1 / params[7], tilde2 / params[8],
         )  # fmt: skip
         for i in range(len(row)):
             signals[i] = row[i]
@@ -379,25 +384,29 @@ def v2_step_tolerance(
     """``sum_i |dV2/dy_i| errors[k, i]`` at every state: a state error's first-order effect on V2.
 
     ``errors[k]`` is the local error of the step that ended at state ``k`` (committed or
-    allowed; see :class:`verification.simulation.Trace`). The gradient is taken by forward
-    differences (backward next to the barrier): first-order accurate, which is enough for a
-    tolerance. ``nan`` where ``V2`` or its gradient is undefined: the state, or both of its
-    neighbours along one component, outside the barrier's domain.
+    allowed; see :class:`verification.simulation.Trace`). ``V2`` depends on ``qdot`` and
+    ``theta_hat`` through quadratic forms whose gradients the kernel computes exactly
+    (:data:`SIGNALS`); along ``q`` (through ``x``, ``J`` and ``M``) the gradient is taken by
+    forward differences (backward next to the barrier): first-order accurate, which is enough
+    for a tolerance. ``nan`` where ``V2`` or its gradient is undefined: the state, or both of
+    its neighbours along one angle, outside the barrier's domain.
     """
     n = ys.shape[1]
     out = np.empty(ts.size)
     dy = np.empty(n)
     row = np.empty(_N_SIGNALS)
     y = np.empty(n)
-    last = _N_SIGNALS - 1
+    value = _N_SIGNALS - 5  # V2; the four exact partial derivatives follow it
     for k in range(ts.size):
         y[:] = ys[k]
         if evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True) == _OUTSIDE:
             out[k] = np.nan
             continue
-        centre = row[last]
+        centre = row[value]
         total = 0.0
-        for i in range(n):
+        for i in range(2, n):
+            total += abs(row[value + i - 1]) * errors[k, i]
+        for i in range(2):
             h = 1e-7 * max(1.0, abs(ys[k, i]))
             y[i] = ys[k, i] + h
             status = evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True)
@@ -409,7 +418,7 @@ def v2_step_tolerance(
             if status == _OUTSIDE:
                 total = np.nan
                 break
-            total += abs((row[last] - centre) / h) * errors[k, i]
+            total += abs((row[value] - centre) / h) * errors[k, i]
         out[k] = total
     return out
 

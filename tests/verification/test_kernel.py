@@ -17,6 +17,8 @@ from controller import (
     Robot,
     Scenario,
     initial_state,
+    paper_dynamic,
+    paper_static,
     vector_field,
 )
 from verification import _kernel, simulate
@@ -165,3 +167,37 @@ def test_a_step_across_z_equal_zero_gets_the_kink_bound() -> None:
         bound = trace.local_error[k + 1]
         reference_error = 1e-13 * np.abs(y[k + 1]) + 1e-16  # what the DOP853 run allows itself
         assert np.all(error <= bound + reference_error), (k, error, bound)
+
+
+@pytest.mark.parametrize(
+    "scenario",
+    [
+        paper_static(law="sign-corrected", horizon=6.0),
+        paper_dynamic(law="paper", horizon=6.0),
+        paper_static(theta_hat0=(3.0, -1.0), gains=Gains(Gamma=(0.01, 0.01)), horizon=6.0),
+    ],
+    ids=["static-corrected", "dynamic-printed", "far-estimate-slow-adaptation"],
+)
+def test_v2_step_tolerance_equals_finite_differences_along_every_component(
+    scenario: Scenario,
+) -> None:
+    """The exact gradients along qdot and theta_hat (kinetic and adaptive parts of V2) give
+    the tolerance that forward differences of V2 along all six components give."""
+    trace = simulate(scenario)
+    t = np.ascontiguousarray(trace.t)
+    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
+    packed = _kernel.pack(scenario)
+    column = _kernel.SIGNALS.index("V2")
+    centre = _kernel.signals_along(t, y, *packed)[:, column]
+    expected = np.zeros(len(t))
+    for i in range(6):
+        h = 1e-7 * np.maximum(1.0, np.abs(y[:, i]))
+        moved = y.copy()
+        moved[:, i] += h
+        value = _kernel.signals_along(t, moved, *packed)[:, column]
+        expected += np.abs((value - centre) / h) * trace.local_error[:, i]
+    found = _kernel.v2_step_tolerance(t, y, *packed, np.ascontiguousarray(trace.local_error))
+    judged = expected > 0
+    assert judged.sum() > 100
+    # Forward differences err by h |V2''| / 2: 1e-7 relative steps, a few 1e-4 at most.
+    assert_allclose(found[judged], expected[judged], rtol=1e-3)
