@@ -393,10 +393,10 @@ def _claims(args: argparse.Namespace) -> int:
     from verification.report import write_claims
 
     try:
-        path = write_claims(Path(args.folder), Path(args.out))
+        path = write_claims(Path(args.folder), Path(args.out), args.feasible_set)
     except (OSError, ValueError) as error:
         raise _UsageError(str(error)) from error
-    print(f"wrote {path}")
+    print(f"wrote {path} and {path.with_suffix('.json')}")
     return 0
 
 
@@ -544,9 +544,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     mutants_.set_defaults(run=_mutants)
 
-    claims = command("claims", "the claims table from the summaries of checks")
+    claims = command(
+        "claims",
+        "the claims registry (every claim of the paper, its checks and its status per law) from "
+        "the summaries of checks, the numerical checks and feasible-set.json",
+    )
     claims.add_argument("folder", type=Path, help="folder holding <search>/summary.json")
-    claims.add_argument("--out", type=Path, default=Path("reports/claims.md"), help="markdown file")
+    claims.add_argument(
+        "--out",
+        type=Path,
+        default=Path("reports/claims.md"),
+        help="markdown file; the registry as JSON goes beside it (claims.md -> claims.json)",
+    )
+    claims.add_argument(
+        "--feasible-set",
+        type=Path,
+        default=None,
+        help="feasible-set.json for the headline claim (default: the one beside --out, if any)",
+    )
     claims.set_defaults(run=_claims)
 
     pictures = command(

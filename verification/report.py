@@ -24,6 +24,20 @@ from matplotlib.patches import Ellipse, Rectangle
 
 from controller import BreathingBox, EllipseConstraint, StaticBox
 from verification._files import write_atomic
+from verification.claims import (
+    ANY_LAW,
+    LAWS,
+    PAPER_DESIGN,
+    STATUSES,
+    Cell,
+    Evidence,
+    GalleryItem,
+    Registry,
+    Search,
+    build_registry,
+    gallery,
+    relative,
+)
 from verification.properties import CLAIMS
 from verification.simulation import Trace
 
@@ -200,29 +214,16 @@ def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path
     return [out / file for file in names]
 
 
-def _summary(path: Path) -> dict[str, Any]:
-    """A ``summary.json``, checked for the fields the table reads.
-
-    Raises
-    ------
-    ValueError
-        Naming the file and what is wrong with it.
-    """
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except ValueError as error:
-        raise ValueError(f"{path} is not a summary: {error}") from error
-    if not isinstance(data, dict):
-        raise ValueError(f"{path} is not a summary: a JSON object is expected")
-    for key in ("scenario", "law", "examples", "seconds", "seed"):
-        if key not in data:
-            raise ValueError(f"{path} is not a summary: no {key!r}")
-    entries = data.get("properties")
-    if not isinstance(entries, dict) or not all(
-        isinstance(e, dict) and isinstance(e.get("status"), str) for e in entries.values()
-    ):
-        raise ValueError(f"{path} is not a summary: 'properties' must map names to entries")
-    return data
+def _iid(entry: dict[str, Any] | None) -> str:
+    """A summary's i.i.d. campaign figure, ``"0 of 2,000; p <= 1.5e-3"``, or ``""``."""
+    iid = entry.get("iid") if isinstance(entry, dict) else None
+    if not isinstance(iid, dict):
+        return ""
+    n, violations, upper = iid.get("n"), iid.get("violations"), iid.get("upper_95")
+    if not (isinstance(n, int) and isinstance(violations, int) and isinstance(upper, int | float)):
+        return ""
+    mantissa, exponent = f"{upper:.1e}".split("e")
+    return f"{violations:,} of {n:,}; p <= {mantissa}e{int(exponent)}"
 
 
 def _link(folder: Path, named: str, out: Path) -> str:
@@ -230,60 +231,129 @@ def _link(folder: Path, named: str, out: Path) -> str:
     target = folder / named
     if not target.exists() and Path(named).exists():
         target = Path(named)  # summaries written before paths were relative to their folder
-    return Path(os.path.relpath(target.resolve(), out.parent.resolve())).as_posix()
+    return relative(target, out.parent)
 
 
-def write_claims(check_folder: Path, out: Path) -> Path:
-    """A claims table from every ``summary.json`` under ``check_folder``, written to ``out``.
+def _cell_text(cell: Cell) -> str:
+    return f"**{cell.status}**"
 
-    One row per property any summary checked, one column per (scenario, law) search; a cell
-    holds the status, the smallest margin seen and, for a violation, a link to the
-    counterexample (relative to ``out``), or ``not checked`` where that search did not check
-    the property.
 
-    Raises
-    ------
-    FileNotFoundError
-        If ``check_folder`` holds no ``*/summary.json``.
-    ValueError
-        If one of them is not a summary.
-    """
-    found = sorted(check_folder.glob("*/summary.json"))
-    if not found:
-        raise FileNotFoundError(f"no */summary.json under {check_folder}")
-    summaries = [(path.parent, _summary(path)) for path in found]
-    checked = {name for _, s in summaries for name in s["properties"]}
+def _evidence_text(evidence: Evidence) -> str:
+    where = f"{evidence.check} on {evidence.scenario}"
+    text = f"{where}: {evidence.status}" + ("" if evidence.counts else " (does not count)")
+    figure = _iid({"iid": evidence.iid}) if evidence.status == "holds" else ""
+    text += f" ({figure})" if figure else ""
+    if evidence.counterexample:
+        text += f", [counterexample]({evidence.counterexample})"
+    elif evidence.summary:
+        text += f", [summary]({evidence.summary})"
+    return text
+
+
+def _registry_table(registry: Registry) -> list[str]:
+    columns = " | ".join(f"law `{law}`" for law in LAWS)
+    lines = [
+        "## Registry",
+        "",
+        "Every claim of the paper with the checks that test it and its status under each "
+        f"adaptation law, derived from the evidence ({', '.join(f'`{s}`' for s in STATUSES)}). A "
+        "claim about the paper's design is judged under the law the paper prints, (28) "
+        "`paper`; the `sign-corrected` column shows what the corrected law gives. Claims that "
+        f"do not depend on the law show their one status ({ANY_LAW}) in both columns. "
+        "`run:` checks are the base scenario's own run (what a figure shows); property names "
+        "are the searches of `reports/check`.",
+        "",
+        f"| claim | source | statement | checks | scenarios | {columns} | evidence |",
+        "|---|---|---|---|---|" + "---|" * len(LAWS) + "---|",
+    ]
+    for status in registry.claims:
+        claim = status.claim
+        if claim.space.laws:
+            cells = [
+                _cell_text(status.cells[law]) if law in status.cells else "not claimed"
+                for law in LAWS
+            ]
+        else:
+            cells = [f"{_cell_text(status.cells[ANY_LAW])} ({ANY_LAW})"] * len(LAWS)
+        evidence = "; ".join(
+            (f"`{column}` " if claim.space.laws else "") + _evidence_text(e)
+            for column, cell in status.cells.items()
+            for e in cell.evidence
+        )
+        row = [
+            f"`{claim.id}`",
+            str(claim.source),
+            claim.statement,
+            ", ".join(f"`{c}`" for c in claim.checks),
+            str(claim.space),
+            *cells,
+            evidence,
+        ]
+        lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |")
+    return lines
+
+
+def _gallery_table(items: list[GalleryItem]) -> list[str]:
+    lines = [
+        "## Counterexamples",
+        "",
+        "Every counterexample a summary refers to, with its picture (rendered from its recording "
+        "by `python -m verification pictures FOLDER`).",
+        "",
+    ]
+    if not items:
+        return [*lines, "No summary refers to a counterexample."]
+    lines += [
+        "| picture | search | property | outcome | kind | what happened | t [s] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for item in items:
+        picture = f"![{item.property}]({item.picture})" if item.picture else "no picture"
+        when = f"{item.time:.4g}" if item.time is not None else "-"
+        row = [
+            picture,
+            f"{item.scenario}, law `{item.law}`",
+            f"[`{item.property}`]({item.json})",
+            item.outcome,
+            item.kind or "-",
+            item.what_happened or "-",
+            when,
+        ]
+        lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |")
+    return lines
+
+
+def _search_table(searches: list[Search], out: Path) -> list[str]:
+    """The per-search table: one row per property, one column per (scenario, law, design)."""
+    checked = {name for s in searches for name in s.data["properties"]}
     names = [n for n in CLAIMS if n in checked] + sorted(checked - set(CLAIMS))
     columns = [
-        f"{s['scenario']}, law `{s['law']}`"
-        + ("" if s.get("state", "finished") == "finished" else f" ({s['state']})")
-        for _, s in summaries
+        f"{s.scenario}, law `{s.law}`"
+        + ("" if s.design == PAPER_DESIGN else f", design `{s.design}`")
+        + ("" if s.data.get("state", "finished") == "finished" else f" ({s.data['state']})")
+        for s in searches
     ]
     lines = [
-        "# Claims of the paper, checked",
-        "",
-        "Regenerated by `python -m verification claims "
-        f"{check_folder} --out {out}` from the searches' `summary.json` files. Each search varied "
-        "the scenario around its base (initial state, masses and estimates, constraint shape, "
-        "reference, gains, robot base) and shrank every failure to a minimal example; a "
-        "violation is listed only when an independent integrator confirmed it.",
+        "## Searches",
         "",
         "| property | claim | " + " | ".join(columns) + " |",
         "|---|---|" + "---|" * len(columns),
     ]
     for name in names:
         cells = []
-        for folder, summary in summaries:
-            entry = summary["properties"].get(name)
+        for search in searches:
+            entry = search.data["properties"].get(name)
             if entry is None:
                 cells.append("not checked")
                 continue
             margin = entry.get("min_margin")
             judged = isinstance(margin, int | float) and entry["status"] != "not testable"
             text = f"**{entry['status']}**" + (f" (min margin {margin:.3g})" if judged else "")
+            figure = _iid(entry) if entry["status"] == "holds" else ""
+            text += f"; i.i.d. {figure}" if figure else ""
             if isinstance(entry.get("json"), str):
                 when = f" at t = {entry['time']:.4g} s" if entry.get("time") is not None else ""
-                text += f": [counterexample]({_link(folder, entry['json'], out)}){when}"
+                text += f": [counterexample]({_link(search.folder, entry['json'], out)}){when}"
             cells.append(text)
         claim = str(CLAIMS.get(name, name)).replace("|", "\\|")
         lines.append(f"| `{name}` | {claim} | " + " | ".join(cells) + " |")
@@ -293,8 +363,70 @@ def write_claims(check_folder: Path, out: Path) -> Path:
         "|---|---|---|---|",
     ]
     lines += [
-        f"| {c} | {s['examples']} | {s['seconds']} | {s['seed']} |"
-        for c, (_, s) in zip(columns, summaries, strict=True)
+        f"| {c} | {s.data['examples']} | {s.data['seconds']} | {s.data['seed']} |"
+        for c, s in zip(columns, searches, strict=True)
     ]
+    return lines
+
+
+def write_claims(check_folder: Path, out: Path, feasible_set: Path | None = None) -> Path:
+    """The claims report from every ``summary.json`` under ``check_folder``, written to ``out``.
+
+    Writes ``out`` (markdown) and, beside it, the registry as JSON (``out`` with the suffix
+    ``.json``: ``claims.md`` -> ``claims.json``; see :mod:`verification.claims`). The markdown has
+    the registry table (one row per claim of the paper: source, statement, checks, status per
+    law, evidence links), the per-search table (one row per property, one column per search: the
+    status, the smallest margin, the i.i.d. figure of a ``holds`` when the summary has one, a
+    link to the counterexample, or ``not checked``), and the gallery of every counterexample the
+    summaries refer to, with its picture (the PNG beside its recording) or ``no picture``. Links
+    are relative to ``out``'s folder; both files are written atomically.
+
+    Parameters
+    ----------
+    check_folder
+        Folder holding ``<search>/summary.json``.
+    out
+        The markdown file.
+    feasible_set
+        The headline claim's ``feasible-set.json``; by default the one beside ``out``, if any.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``check_folder`` holds no ``*/summary.json``.
+    ValueError
+        If one of them is not a summary, ``feasible_set`` is malformed, or ``out`` ends in
+        ``.json`` (the registry's own name).
+    """
+    if out.suffix == ".json":
+        raise ValueError(
+            f"{out}: the claims report is markdown; its registry goes beside it as .json"
+        )
+    base = out.parent
+    registry = build_registry(check_folder, base, feasible_set or base / "feasible-set.json")
+    searches = list(registry.searches)
+    items = gallery(searches, base)
+    lines = [
+        "# Claims of the paper, checked",
+        "",
+        "Regenerated by `python -m verification claims "
+        f"{check_folder} --out {out}` from the searches' `summary.json` files, the numerical "
+        f"checks of `verification/claims.py` and, for the headline claim, `feasible-set.json`; "
+        f"the same registry as data: [{out.with_suffix('.json').name}]"
+        f"({out.with_suffix('.json').name}). Each search varied "
+        "the scenario around its base (initial state, masses and estimates, constraint shape, "
+        "reference, gains, robot base) and shrank every failure to a minimal example; a "
+        "violation is listed only when an independent integrator confirmed it.",
+        "",
+        *_registry_table(registry),
+        "",
+        *_search_table(searches, out),
+        "",
+        *_gallery_table(items),
+    ]
+    document = {**registry.to_json(), "gallery": [item.to_json() for item in items]}
+    write_atomic(
+        out.with_suffix(".json"), (json.dumps(document, indent=2, allow_nan=False) + "\n").encode()
+    )
     write_atomic(out, ("\n".join(lines) + "\n").encode())
     return out

@@ -1,0 +1,1124 @@
+"""Claims registry: every claim of the paper as data, with its status derived from evidence.
+
+A :class:`Claim` names its source in the paper (section, equation, figure), states what it says,
+lists the checks that test it and the scenario space they cover. Its status is never typed in:
+:func:`build_registry` derives it, for each adaptation law, from three kinds of evidence:
+
+- the searches' ``summary.json`` files (the harness's properties, searched around a base
+  scenario under one law and design);
+- named numerical checks computed here: Properties 1-3 of Section II over the workspace of each
+  paper region (:func:`property_1`, :func:`property_2`, :func:`property_3`), the steps of the
+  proof at the states of the paper's own runs (``run:(19)`` ...), and the paper's own runs
+  checked against what its figures show (``run:<property>``, ``run:tracking``);
+- ``feasible-set.json`` for the headline claim (an enlarged set of feasible initial positions).
+
+A claim about the paper's design is judged under the law the paper prints, (28) ``paper``: its
+``status`` is that column's, and the ``sign-corrected`` column shows what the corrected law gives.
+Claims that do not depend on the law (Properties 1-3, the headline) have one column,
+:data:`ANY_LAW`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controller import Robot, Scenario
+from controller.robot import inverse2, matvec
+
+Array = NDArray[np.float64]
+
+#: The design the paper proposes; a summary without a ``design`` field is of this design.
+PAPER_DESIGN = "tv-asymmetric-blf"
+#: The laws a claim is judged under: the printed law (28) first, then the sign-corrected one.
+LAWS = ("paper", "sign-corrected")
+#: The one column of a claim that does not depend on the adaptation law.
+ANY_LAW = "any law"
+#: The design the headline claim compares the paper's with (constant limits, refs [11]-[12]).
+CONSTANT_BARRIER = "constant-barrier"
+
+#: A claim's statuses, the worst first: a claim's cell is the worst of the evidence that counts.
+STATUSES = {
+    "violated": "a check found a confirmed violation (for searches: confirmed by an independent "
+    "integrator)",
+    "harness defect": "a search's violation was not reproduced by the independent controller/ "
+    "implementation: a defect of the harness, not of the paper",
+    "unresolved": "violations were seen, none confirmed, not all shown to be artifacts",
+    "inconclusive": "no example could be judged",
+    "interrupted": "a search that bears on it was stopped before it finished",
+    "not searched": "a search that bears on it did not run",
+    "not measured": "no evidence: no summary, run or file covers it",
+    "premise fails": "the claim is an implication whose premise is violated, so it asserts nothing "
+    "on the scenarios searched (Lemma 1 under a law where (10) fails)",
+    "not testable": "no finite run can decide it (an asymptotic claim without a rate)",
+    "spurious-only": "every violation seen was re-checked and shown to be a numerical artifact",
+    "holds": "every check that bears on it found no violation",
+}
+_ORDER = {status: rank for rank, status in enumerate(STATUSES)}
+
+
+def worst(statuses: Iterable[str]) -> str:
+    """The worst of ``statuses`` in the order of :data:`STATUSES`; ``not measured`` if none.
+
+    Raises
+    ------
+    ValueError
+        For a status that is not a key of :data:`STATUSES`.
+    """
+    found = list(statuses)
+    unknown = [s for s in found if s not in _ORDER]
+    if unknown:
+        raise ValueError(f"unknown status {unknown[0]!r}; known: {', '.join(STATUSES)}")
+    return min(found, key=_ORDER.__getitem__) if found else "not measured"
+
+
+# -- the claims ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Source:
+    """Where a claim is made in the paper."""
+
+    section: str
+    equation: str = ""
+    figure: str = ""
+
+    def __str__(self) -> str:
+        return ", ".join(part for part in (self.section, self.equation, self.figure) if part)
+
+
+#: What a claim's checks cover around each base scenario.
+SPACE_KINDS = {
+    "searched": "searched around",
+    "run": "the run of",
+    "workspace": "the workspace (states of the region) of",
+    "feasible set": "the initial positions at rest of",
+}
+
+
+@dataclass(frozen=True)
+class Space:
+    """The scenarios a claim's checks cover.
+
+    ``scenarios`` are base scenarios (names of :data:`verification.cli.SCENARIOS`), ``laws`` the
+    adaptation laws (empty: the claim does not depend on the law), ``designs`` the controller
+    designs. ``kind`` is a key of :data:`SPACE_KINDS`: what around each base is covered.
+    """
+
+    scenarios: tuple[str, ...]
+    laws: tuple[str, ...] = LAWS
+    designs: tuple[str, ...] = (PAPER_DESIGN,)
+    kind: str = "searched"
+
+    def __post_init__(self) -> None:
+        if self.kind not in SPACE_KINDS:
+            raise ValueError(f"unknown space kind {self.kind!r}; known: {', '.join(SPACE_KINDS)}")
+
+    def __str__(self) -> str:
+        how = SPACE_KINDS[self.kind]
+        laws = ", ".join(f"`{law}`" for law in self.laws) if self.laws else ANY_LAW
+        return f"{how} {', '.join(self.scenarios)}; laws {laws}; designs {', '.join(self.designs)}"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper.
+
+    ``checks`` are property names of the harness (read from the summaries) or names of
+    :data:`NUMERICAL_CHECKS`. ``derivation`` says how the status follows from them:
+    ``worst`` (the worst status of the checks), ``lemma`` (Lemma 1: see :func:`lemma_status`) or
+    ``headline`` (from ``feasible-set.json``). ``step`` names the proof step a claim is about
+    (``"(19)"``): a search's ``proof_steps`` violation counts for it only when its
+    counterexample names that step.
+    """
+
+    id: str
+    source: Source
+    statement: str
+    checks: tuple[str, ...]
+    space: Space
+    derivation: str = "worst"
+    step: str = ""
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The columns of its status: one per law, or :data:`ANY_LAW`."""
+        return self.space.laws or (ANY_LAW,)
+
+
+_BOTH = ("paper-static", "paper-dynamic")
+_STATIC, _DYNAMIC = ("paper-static",), ("paper-dynamic",)
+
+#: Every claim of the paper, in the paper's order.
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "property-1",
+        Source("Section II", "Property 1, eq. (4)"),
+        "the task-space inertia Mx = J^-T M J^-1 is symmetric positive definite",
+        ("property-1",),
+        Space(_BOTH, laws=(), kind="workspace"),
+    ),
+    Claim(
+        "property-2",
+        Source("Section II", "Property 2, eq. (4)"),
+        "Mx_dot - 2 Cx is skew-symmetric",
+        ("property-2",),
+        Space(_BOTH, laws=(), kind="workspace"),
+    ),
+    Claim(
+        "property-3",
+        Source("Section II", "Property 3, eq. (5)"),
+        "Mx phi1 + Cx phi2 (+ Gx + Fx, zero here) = psi(phi1, phi2, x, xdot) theta for any "
+        "phi1, phi2",
+        ("property-3",),
+        Space(_BOTH, laws=(), kind="workspace"),
+    ),
+    Claim(
+        "lemma-1",
+        Source("Section II", "Lemma 1, eqs. (7)-(10)"),
+        "if V_dot <= 0 (10) while xi is in Z and xi(0) is in Z, then xi(t) stays in Z",
+        ("lyapunov", "bounded", "barrier"),
+        Space(_BOTH),
+        derivation="lemma",
+    ),
+    Claim(
+        "eq-19",
+        Source("Section III", "eq. (19)"),
+        "the time derivative of V1 is (19)",
+        ("proof_steps", "run:(19)"),
+        Space(_BOTH),
+        step="(19)",
+    ),
+    Claim(
+        "alpha-c1",
+        Source("Section III", "eq. (20)"),
+        "alpha_i and d alpha_i / d z_i are continuous at z_i = 0, so alpha is C1",
+        ("alpha_c1",),
+        Space(_BOTH),
+    ),
+    Claim(
+        "eq-21",
+        Source("Section III", "eq. (21)"),
+        "sqrt((ka_dot/ka)^2 + (kb_dot/kb)^2 + lambda) + p kb_dot/kb + (1-p) ka_dot/ka >= 0, so "
+        "the last term of (20) dominates -z k_dot/k in (19)",
+        ("proof_steps", "run:(21)"),
+        Space(_BOTH),
+        step="(21)",
+    ),
+    Claim(
+        "eq-22",
+        Source("Section III", "eq. (22)"),
+        "with alpha of (20), V1_dot <= -sum kz xi^4 / (1 - xi^2) + the coupling term in v",
+        ("proof_steps", "run:(22)"),
+        Space(_BOTH),
+        step="(22)",
+    ),
+    Claim(
+        "eq-27",
+        Source("Section III", "eq. (27)"),
+        "V2_dot = v^T (-psi(alpha_dot, alpha, x, xdot) theta + f) + theta_tilde^T Gamma^-1 "
+        "theta_hat_dot + V1_dot",
+        ("proof_steps", "run:(27)"),
+        Space(_BOTH),
+        step="(27)",
+    ),
+    Claim(
+        "eq-32",
+        Source("Section III", "eq. (32)"),
+        "under (28)-(31), V2_dot <= -rho - v^T Kv v: V2 never increases",
+        ("lyapunov", "proof_steps", "run:(32)"),
+        Space(_BOTH),
+        step="(32)",
+    ),
+    Claim(
+        "theorem-1-i",
+        Source("Section III", "Theorem 1 (i), eq. (34)"),
+        "from (33), -ka_i(t) < z_i(t) < kb_i(t) for all t > 0",
+        ("barrier",),
+        Space(_BOTH),
+    ),
+    Claim(
+        "theorem-1-ii",
+        Source("Section III", "Theorem 1 (ii)"),
+        "from (33), |x_i(t)| < kc_i(t) for all t > 0: the constraint is never violated",
+        ("constraint",),
+        Space(_BOTH),
+    ),
+    Claim(
+        "theorem-1-iii",
+        Source("Section III", "Theorem 1 (iii)"),
+        "all closed-loop signals are bounded (V2(t) <= V2(0))",
+        ("bounded",),
+        Space(_BOTH),
+    ),
+    Claim(
+        "theorem-1-iv",
+        Source("Section III", "Theorem 1 (iv)"),
+        "z(t) -> 0 as t -> infinity: x(t) -> xd(t)",
+        ("convergence",),
+        Space(_BOTH),
+    ),
+    Claim(
+        "figure-1",
+        Source("Section IV-A", "", "Fig. 1"),
+        "starting from the origin, the end-effector tracks the circle (40) while always "
+        "remaining in the static rectangular region",
+        ("run:constraint", "run:region", "run:tracking"),
+        Space(_STATIC, kind="run"),
+    ),
+    Claim(
+        "figure-2",
+        Source("Section IV-A", "", "Fig. 2"),
+        "|x1(t)| < 0.15 and |x2(t)| < 0.15 for all t > 0",
+        ("run:constraint",),
+        Space(_STATIC, kind="run"),
+    ),
+    Claim(
+        "figure-3",
+        Source("Section IV-A", "", "Fig. 3"),
+        "the tracking errors converge to zero and never transgress the barriers -ka_i < z_i < kb_i",
+        ("run:barrier", "run:tracking"),
+        Space(_STATIC, kind="run"),
+    ),
+    Claim(
+        "figure-4",
+        Source("Section IV-A", "", "Fig. 4"),
+        "the parameter estimates theta_hat and the input torque tau are bounded",
+        ("run:signals",),
+        Space(_STATIC, kind="run"),
+    ),
+    Claim(
+        "section-iv-a-region",
+        Source("Section IV-A", "Section V"),
+        "the end-effector never transgresses the rectangular region, despite the transients of "
+        "online parameter estimation",
+        ("constraint", "region"),
+        Space(_STATIC),
+    ),
+    Claim(
+        "figure-5",
+        Source("Section IV-B", "eq. (41)", "Fig. 5"),
+        "the end-effector converges to the desired trajectory while staying within the elliptic "
+        "region",
+        ("run:region", "run:tracking"),
+        Space(_DYNAMIC, kind="run"),
+    ),
+    Claim(
+        "figure-6",
+        Source("Section IV-B", "eq. (41)", "Fig. 6"),
+        "the tracking errors under the dynamic constraints stay between the barriers and converge",
+        ("run:barrier", "run:tracking"),
+        Space(_DYNAMIC, kind="run"),
+    ),
+    Claim(
+        "section-iv-b-region",
+        Source("Section IV-B", "eq. (41), Section V"),
+        "the end-effector stays within the elliptic region, withstanding any perturbing effects "
+        "of online parameter adaptation",
+        ("constraint", "region"),
+        Space(_DYNAMIC),
+    ),
+    Claim(
+        "headline",
+        Source("Abstract", "Sections I, IV-A and V"),
+        "letting the asymmetric barrier limits vary with the desired trajectory, instead of fixing "
+        "them from a worst-case constant bound, significantly enlarges the set of feasible "
+        "initial positions",
+        ("feasible-set",),
+        Space(_BOTH, laws=(), designs=(PAPER_DESIGN, CONSTANT_BARRIER), kind="feasible set"),
+        derivation="headline",
+    ),
+)
+
+
+# -- evidence ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """One piece of evidence for one column of a claim.
+
+    ``check`` is a property or numerical check; ``summary`` and ``counterexample`` are paths
+    relative to the folder of the registry's JSON file (``None`` for numerical checks);
+    ``counts`` is false when it is shown but does not bear on the claim (a ``proof_steps``
+    violation at another step than the claim's); ``iid`` is a summary's i.i.d. campaign figure
+    ``{"n", "violations", "upper_95"}``, when it has one.
+    """
+
+    check: str
+    scenario: str
+    law: str
+    design: str
+    status: str
+    detail: str = ""
+    summary: str | None = None
+    counterexample: str | None = None
+    min_margin: float | None = None
+    iid: dict[str, Any] | None = None
+    counts: bool = True
+
+    def to_json(self) -> dict[str, Any]:
+        """Its entry in ``claims.json``."""
+        return {
+            "check": self.check,
+            "scenario": self.scenario,
+            "law": self.law,
+            "design": self.design,
+            "status": self.status,
+            "detail": self.detail,
+            "summary": self.summary,
+            "counterexample": self.counterexample,
+            "min_margin": self.min_margin,
+            "iid": self.iid,
+            "counts": self.counts,
+        }
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A claim's status under one law (or :data:`ANY_LAW`), and the evidence it comes from."""
+
+    status: str
+    evidence: tuple[Evidence, ...]
+
+
+@dataclass(frozen=True)
+class ClaimStatus:
+    """A claim with its status in every column."""
+
+    claim: Claim
+    cells: dict[str, Cell]
+
+    @property
+    def status(self) -> str:
+        """The claim's status: under the law the paper prints, or its one column."""
+        return self.cells[self.claim.columns[0]].status
+
+    def to_json(self) -> dict[str, Any]:
+        """Its entry in ``claims.json``."""
+        claim = self.claim
+        return {
+            "id": claim.id,
+            "source": {
+                "section": claim.source.section,
+                "equation": claim.source.equation,
+                "figure": claim.source.figure,
+            },
+            "statement": claim.statement,
+            "checks": list(claim.checks),
+            "space": {
+                "scenarios": list(claim.space.scenarios),
+                "laws": list(claim.space.laws),
+                "designs": list(claim.space.designs),
+                "kind": claim.space.kind,
+            },
+            "derivation": claim.derivation,
+            "status": self.status,
+            "columns": {
+                column: {
+                    "status": cell.status,
+                    "evidence": [e.to_json() for e in cell.evidence],
+                }
+                for column, cell in self.cells.items()
+            },
+        }
+
+
+@dataclass(frozen=True)
+class Search:
+    """One ``summary.json``, read: its folder and content."""
+
+    folder: Path
+    data: dict[str, Any]
+
+    @property
+    def scenario(self) -> str:
+        return str(self.data["scenario"])
+
+    @property
+    def law(self) -> str:
+        return str(self.data["law"])
+
+    @property
+    def design(self) -> str:
+        """The summary's ``design``; summaries written before designs existed are the paper's."""
+        return str(self.data.get("design", PAPER_DESIGN))
+
+
+def read_summary(path: Path) -> dict[str, Any]:
+    """A ``summary.json``, checked for the fields the registry and the tables read.
+
+    Raises
+    ------
+    ValueError
+        Naming the file and what is wrong with it.
+    """
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as error:
+        raise ValueError(f"{path} is not a summary: {error}") from error
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} is not a summary: a JSON object is expected")
+    for key in ("scenario", "law", "examples", "seconds", "seed"):
+        if key not in data:
+            raise ValueError(f"{path} is not a summary: no {key!r}")
+    entries = data.get("properties")
+    if not isinstance(entries, dict) or not all(
+        isinstance(e, dict) and isinstance(e.get("status"), str) for e in entries.values()
+    ):
+        raise ValueError(f"{path} is not a summary: 'properties' must map names to entries")
+    return data
+
+
+def read_searches(check_folder: Path) -> list[Search]:
+    """Every ``*/summary.json`` under ``check_folder``, read and checked.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is none.
+    ValueError
+        If one is not a summary.
+    """
+    found = sorted(check_folder.glob("*/summary.json"))
+    if not found:
+        raise FileNotFoundError(f"no */summary.json under {check_folder}")
+    return [Search(path.parent, read_summary(path)) for path in found]
+
+
+def relative(target: Path, start: Path) -> str:
+    """``target`` as a POSIX path relative to the folder ``start``."""
+    return Path(os.path.relpath(target.resolve(), start.resolve())).as_posix()
+
+
+def _searched(
+    claim: Claim, name: str, law: str, searches: list[Search], base: Path
+) -> list[Evidence]:
+    """The summaries' evidence on property ``name`` for ``claim`` under ``law``.
+
+    A scenario of the claim's space that no summary covers is ``not measured``.
+    """
+    out = []
+    for scenario in claim.space.scenarios:
+        covering = [
+            s
+            for s in searches
+            if s.scenario == scenario
+            and s.law == law
+            and s.design in claim.space.designs
+            and name in s.data["properties"]
+        ]
+        if not covering:
+            out.append(Evidence(name, scenario, law, PAPER_DESIGN, "not measured", "no summary"))
+        for search in covering:
+            entry = search.data["properties"][name]
+            status = str(entry["status"])
+            if status not in _ORDER:
+                raise ValueError(
+                    f"{search.folder / 'summary.json'}: unknown status {status!r} of {name}"
+                )
+            json_name = entry.get("json") if isinstance(entry.get("json"), str) else None
+            detail = str(entry.get("detail") or "")
+            counts = True
+            if claim.step and name == "proof_steps" and status == "violated":
+                counts = detail.startswith(claim.step)
+                if not counts:
+                    detail = f"violated at another step, says nothing on {claim.step}: {detail}"
+            margin = entry.get("min_margin")
+            iid = entry.get("iid")
+            out.append(
+                Evidence(
+                    name,
+                    scenario,
+                    law,
+                    search.design,
+                    status,
+                    detail,
+                    relative(search.folder / "summary.json", base),
+                    relative(search.folder / json_name, base) if json_name else None,
+                    _finite(margin),
+                    dict(iid) if isinstance(iid, dict) else None,
+                    counts,
+                )
+            )
+    return out
+
+
+def lemma_status(premise: list[str], conclusion: str) -> str:
+    """Lemma 1's status on one search, from its premise's and its conclusion's statuses.
+
+    Lemma 1 says: *if* (10) ``V_dot <= 0`` holds while ``xi`` is in ``Z``, *then* ``xi`` stays in
+    ``Z``. In the closed loop ``V`` is ``V2``; the premise is what ``lyapunov`` (32) and
+    ``bounded`` (the parts of ``V2`` stay below ``V2(0)``) check, the conclusion is ``barrier``.
+    The lemma is refuted only by a violated conclusion where its premise holds. Where the
+    premise is violated, it asserts nothing (``premise fails``); where the premise is itself
+    undecided, so is the lemma (the premise's status).
+    """
+    if "violated" in premise:
+        return "premise fails"
+    decided = worst(premise)
+    if decided not in ("holds", "spurious-only"):
+        return decided
+    return conclusion
+
+
+# -- numerical checks ----------------------------------------------------------------------
+
+#: Unit roundoff of double precision.
+UNIT_ROUNDOFF = float(np.finfo(float).eps) / 2
+#: Factor on the rounding bounds of the numerical checks: they are first-order estimates of the
+#: error of a few 2x2 products and inversions, not rigorous bounds.
+SAFETY = 10.0
+#: Positions per axis of the workspace grid, and end-effector speeds per axis (m/s).
+GRID = 15
+SPEEDS = (-0.5, -0.1, 0.0, 0.2, 1.0)
+#: Time step of the central differences of Mx along the motion (Property 2), in s: the
+#: truncation error ~ h^2 |Mx'''| / 6 and the rounding ~ u |Mx| / h are both below 1e-9 |Mx|.
+MX_DOT_STEP = 1e-4
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Joint states covering a region: each grid position at each end-effector velocity."""
+
+    robot: Robot
+    q: Array
+    qdot: Array
+
+
+def workspace(
+    scenario: Scenario, grid: int = GRID, speeds: tuple[float, ...] = SPEEDS
+) -> Workspace:
+    """The states of the box ``|x_i| <= C_i`` (the constraint's bound, which holds every position
+    the limits admit) on a ``grid`` x ``grid`` lattice, each at every velocity ``(s1, s2)`` of
+    ``speeds`` x ``speeds``, on the scenario's elbow branch."""
+    bound = scenario.constraint.bound()
+    axes = [np.linspace(-c, c, grid) for c in bound]
+    x = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 2)
+    xdot = np.stack(np.meshgrid(speeds, speeds, indexing="ij"), -1).reshape(-1, 2)
+    x = np.repeat(x, len(xdot), axis=0)
+    xdot = np.tile(xdot, (grid * grid, 1))
+    robot = scenario.robot
+    q = robot.inverse_kinematics(x, scenario.elbow)
+    qdot = matvec(inverse2(robot.jacobian(q)), xdot)
+    return Workspace(robot, q, qdot)
+
+
+def _norm(matrix: Array) -> Array:
+    """The spectral norm of stacked matrices."""
+    out: Array = np.linalg.norm(matrix, ord=2, axis=(-2, -1))
+    return out
+
+
+def _cond(matrix: Array) -> Array:
+    out: Array = np.linalg.cond(matrix)
+    return out
+
+
+def _inertia_rounding(space: Workspace) -> Array:
+    """A first-order bound on the rounding of ``Mx`` in spectral norm, at each state.
+
+    Each inverse of a 2x2 matrix by Cramer's rule has a relative error of about ``4 u kappa``;
+    ``Mx = J^-T M J^-1`` carries that of ``J^-1`` twice plus ``4 u`` from two products, relative
+    to ``|J^-1|^2 |M|``; its second derivation ``(J M^-1 J^T)^-1`` carries ``4 u kappa(M)``,
+    ``4 u`` and ``4 u kappa(Mx)``. The sum of both, times :data:`SAFETY`, bounds their difference.
+    """
+    robot, q = space.robot, space.q
+    jac, mass = robot.jacobian(q), robot.mass_matrix(q)
+    mx = robot.task_inertia(q)
+    relative_error = 8 * _cond(jac) + 4 * _cond(mass) + 4 * _cond(mx) + 8
+    scale = _norm(inverse2(jac)) ** 2 * _norm(mass)
+    out: Array = SAFETY * UNIT_ROUNDOFF * relative_error * scale
+    return out
+
+
+@dataclass(frozen=True)
+class NumericalResult:
+    """A numerical check's outcome: ``status`` (``holds`` or ``violated``), its worst ``margin``
+    (in units of its tolerance: negative when violated) and a sentence."""
+
+    status: str
+    margin: float
+    detail: str
+
+
+def _result(
+    name: str, margin: Array, states: int, describe: Callable[[int], str]
+) -> NumericalResult:
+    k = int(np.argmin(margin))
+    worst_margin = float(margin[k])
+    status = "holds" if worst_margin >= 0 else "violated"
+    return NumericalResult(status, worst_margin, f"{name} at {states} states; worst: {describe(k)}")
+
+
+def property_1(space: Workspace) -> NumericalResult:
+    """Property 1: ``Mx`` symmetric positive definite at every state of ``space``.
+
+    Three margins, each in units of the rounding bound ``e`` of :func:`_inertia_rounding`:
+    ``|Mx - Mx^T| <= e``; ``|Mx - (J M^-1 J^T)^-1| <= e`` (a second derivation, symmetric by
+    construction); and the least eigenvalue of the symmetric part ``> e`` (Weyl: a rounding of
+    norm ``e`` moves an eigenvalue by at most ``e``).
+    """
+    robot, q = space.robot, space.q
+    mx = robot.task_inertia(q)
+    jac = robot.jacobian(q)
+    second = inverse2(jac @ inverse2(robot.mass_matrix(q)) @ np.swapaxes(jac, -1, -2))
+    bound = _inertia_rounding(space)
+    asymmetry = _norm(mx - np.swapaxes(mx, -1, -2))
+    gap = _norm(mx - second)
+    least = np.linalg.eigvalsh((mx + np.swapaxes(mx, -1, -2)) / 2)[..., 0]
+    margin = np.minimum.reduce(
+        ((bound - asymmetry) / bound, (bound - gap) / bound, least / bound - 1)
+    )
+
+    def describe(k: int) -> str:
+        return (
+            f"|Mx - Mx^T| = {asymmetry[k]:.3g}, |Mx - (J M^-1 J^T)^-1| = {gap[k]:.3g}, "
+            f"least eigenvalue {least[k]:.4g} kg, rounding bound {bound[k]:.3g}"
+        )
+
+    return _result("Property 1", margin, len(q), describe)
+
+
+def property_2(space: Workspace, step: float = MX_DOT_STEP) -> NumericalResult:
+    """Property 2: ``S = Mx_dot - 2 Cx`` skew-symmetric at every state of ``space``.
+
+    ``Mx_dot`` is the central difference of ``Mx(q(t))`` along ``q(t) = q + t qdot`` with step
+    ``h`` (``Mx`` depends on the position only). Allowed for ``|S + S^T|``: twice the
+    difference's error, estimated as ``|D(h) - D(2h)|`` (three times its truncation error) plus
+    the rounding of ``Mx`` over ``h``, plus twice the rounding of ``Cx`` (taken as that of
+    ``Mx`` scaled by ``|Cx| / |Mx|``), times :data:`SAFETY` for the estimate.
+    """
+    robot, q, qdot = space.robot, space.q, space.qdot
+
+    def difference(h: float) -> Array:
+        out: Array = (robot.task_inertia(q + h * qdot) - robot.task_inertia(q - h * qdot)) / (2 * h)
+        return out
+
+    mx_dot, coarse = difference(step), difference(2 * step)
+    cx = robot.task_coriolis(q, qdot)
+    s = mx_dot - 2 * cx
+    excess = _norm(s + np.swapaxes(s, -1, -2))
+    rounding = _inertia_rounding(space)
+    mx_norm = _norm(robot.task_inertia(q))
+    allowed = 2 * (_norm(mx_dot - coarse) + rounding / step) + 2 * rounding * _norm(cx) / mx_norm
+    allowed = SAFETY * allowed + 1e-300
+    margin = (allowed - excess) / allowed
+
+    def describe(k: int) -> str:
+        return f"|S + S^T| = {excess[k]:.3g} against an allowance of {allowed[k]:.3g}"
+
+    return _result("Property 2", margin, len(q), describe)
+
+
+def property_3(space: Workspace, draws: int = 3, seed: int = 0) -> NumericalResult:
+    """Property 3: ``Mx phi1 + Cx phi2 = psi(phi1, phi2, x, xdot) theta`` (5), ``Gx = Fx = 0``.
+
+    At every state of ``space``, for ``draws`` random ``phi1, phi2`` (standard normal) and random
+    ``theta`` (uniform in ``[0.1, 5]`` kg each: (5) holds for any parameters, not only the true
+    ones), the left side from (4) against the regressor's. Allowed: :data:`SAFETY` times the
+    rounding of each side, ``4 u kappa(J)^2`` relative to ``|Mx| |phi1| + |Cx| |phi2|`` (the
+    regressor applies ``J^-1`` twice and ``J^-T`` once, each ``4 u kappa(J)``), plus that of
+    ``Mx`` (:func:`_inertia_rounding`) and of ``Cx`` in proportion.
+    """
+    robot, q, qdot = space.robot, space.q, space.qdot
+    rng = np.random.default_rng(seed)
+    kappa = _cond(robot.jacobian(q))
+    margins = []
+    for _ in range(draws):
+        phi1, phi2 = rng.standard_normal(q.shape), rng.standard_normal(q.shape)
+        theta = rng.uniform(0.1, 5.0, q.shape)
+        mx, cx = robot.task_inertia(q, theta), robot.task_coriolis(q, qdot, theta)
+        left = matvec(mx, phi1) + matvec(cx, phi2)
+        right = matvec(robot.regressor(phi1, phi2, q, qdot), theta)
+        size = _norm(mx) * np.linalg.norm(phi1, axis=-1) + _norm(cx) * np.linalg.norm(phi2, axis=-1)
+        allowed = SAFETY * UNIT_ROUNDOFF * (12 * kappa**2 + 8) * size + 1e-300
+        margins.append((allowed - np.linalg.norm(left - right, axis=-1)) / allowed)
+    margin = np.min(margins, axis=0)
+
+    def describe(k: int) -> str:
+        return f"margin {margin[k]:.3g} of the rounding allowance at q = {q[k].round(4).tolist()}"
+
+    return _result("Property 3", margin, len(q) * draws, describe)
+
+
+WORKSPACE_CHECKS: dict[str, Callable[[Workspace], NumericalResult]] = {
+    "property-1": property_1,
+    "property-2": property_2,
+    "property-3": property_3,
+}
+
+#: Samples of a paper run at which the proof's steps are checked (evenly spread over it).
+RUN_SAMPLES = 120
+
+
+@cache
+def paper_run(scenario: str, law: str) -> Any:
+    """The base scenario's own run under ``law`` on the fast path (a :class:`Trace`)."""
+    from verification.cli import SCENARIOS
+    from verification.simulation import simulate
+
+    return simulate(SCENARIOS[scenario][0](law=law))
+
+
+def tracking(trace: Any) -> NumericalResult:
+    """The tracking error still falling at the end of the run: a finite-horizon consequence of
+    "converges to zero" (Figs. 3, 5, 6).
+
+    ``max |z_i|`` over the last period of the reference must be below that over the period
+    before it, on each axis: if ``z -> 0``, the envelope eventually falls below any positive
+    level, that of the previous period included. A run that ended early, or is shorter than two
+    periods, is ``violated`` / refused.
+    """
+    period = 2 * math.pi / trace.scenario.reference.max_rate()
+    t, z = np.asarray(trace.t), np.abs(np.asarray(trace.z))
+    if t[-1] < 2 * period:
+        raise ValueError(f"a run of {t[-1]:.4g} s is shorter than two periods ({2 * period:.4g} s)")
+    last = z[t >= t[-1] - period].max(axis=0)
+    before = z[(t >= t[-1] - 2 * period) & (t < t[-1] - period)].max(axis=0)
+    ratio = last / before
+    margin = float(np.min(1.0 - ratio))
+    ended = not trace.status.completed
+    status = "violated" if ended or margin <= 0 else "holds"
+    detail = (
+        f"max |z| over the last period {np.round(last * 1e3, 3).tolist()} mm, over the one "
+        f"before {np.round(before * 1e3, 3).tolist()} mm (ratio {np.round(ratio, 3).tolist()})"
+    ) + (f"; the run ended early: {trace.status}" if ended else "")
+    return NumericalResult(status, margin, detail)
+
+
+def signals(trace: Any) -> NumericalResult:
+    """``theta_hat`` and ``tau`` bounded on the run (Fig. 4): on a finite horizon, the run
+    completed (it did not stop at the barrier or diverge) with both finite at every step."""
+    theta_hat, tau = np.asarray(trace.theta_hat), np.asarray(trace.tau)
+    finite = bool(np.all(np.isfinite(theta_hat)) and np.all(np.isfinite(tau)))
+    ok = finite and trace.status.completed
+    detail = (
+        f"max |theta_hat| {np.round(np.max(np.abs(theta_hat), axis=0), 4).tolist()} kg, "
+        f"max |tau| {np.round(np.max(np.abs(tau), axis=0), 4).tolist()} N m; run {trace.status}"
+    )
+    return NumericalResult("holds" if ok else "violated", 1.0 if ok else -1.0, detail)
+
+
+def run_check(check: str, scenario: str, law: str) -> NumericalResult:
+    """A ``run:`` check on the base scenario's own run under ``law``.
+
+    ``run:<trace property>`` is that property's verdict on the run; ``run:tracking`` is
+    :func:`tracking`, ``run:signals`` :func:`signals`; ``run:(19)`` ... ``run:(32)`` are the
+    margins of that step of the proof (:func:`verification.properties.proof_margins`) at
+    :data:`RUN_SAMPLES` states of the run.
+    """
+    from verification import properties
+
+    trace = paper_run(scenario, law)
+    what = check.removeprefix("run:")
+    if what == "tracking":
+        return tracking(trace)
+    if what == "signals":
+        return signals(trace)
+    if what in properties.TRACE_PROPERTIES:
+        verdict = properties.check_trace(trace, (what,))[what]
+        return NumericalResult(verdict.status, verdict.margin, verdict.detail)
+    picks = np.linspace(0, len(trace.t) - 1, RUN_SAMPLES).astype(int)
+    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))[picks]
+    states = properties.SampledStates(np.asarray(trace.t)[picks], y)
+    margins = properties.proof_margins(trace.scenario, states)
+    if what not in margins:
+        raise ValueError(f"unknown check {check!r}: no step {what} among {', '.join(margins)}")
+    margin = margins[what]
+    k = int(np.argmin(margin))
+    status = "holds" if margin[k] >= 0 else "violated"
+    detail = (
+        f"{what} at {RUN_SAMPLES} states of the run; worst margin {margin[k]:.3g} "
+        f"(units of its allowance) at t = {states.t[k]:.4g} s"
+    )
+    return NumericalResult(status, float(margin[k]), detail)
+
+
+def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
+    from verification.cli import SCENARIOS
+
+    out = []
+    for scenario in claim.space.scenarios:
+        if check in WORKSPACE_CHECKS:
+            result = WORKSPACE_CHECKS[check](workspace(SCENARIOS[scenario][0]()))
+        else:
+            result = run_check(check, scenario, column)
+        out.append(
+            Evidence(
+                check,
+                scenario,
+                column,
+                PAPER_DESIGN,
+                result.status,
+                result.detail,
+                min_margin=_finite(result.margin),
+            )
+        )
+    return out
+
+
+def _areas(entry: Any) -> dict[str, dict[str, Any]]:
+    """Per design, its entry of one scenario of ``feasible-set.json`` (``designs`` or direct)."""
+    if isinstance(entry, dict) and isinstance(entry.get("designs"), dict):
+        entry = entry["designs"]
+    if not isinstance(entry, dict):
+        return {}
+    return {k: v for k, v in entry.items() if isinstance(v, dict) and "guaranteed_area" in v}
+
+
+def headline(claim: Claim, feasible_set: Path | None, base: Path) -> list[Evidence]:
+    """The headline claim's evidence from ``feasible-set.json`` (per scenario, per design,
+    ``guaranteed_area`` and ``observed_area`` in m^2), or ``not measured`` without it.
+
+    ``holds`` on a scenario when the paper's design's guaranteed area exceeds the
+    constant-barrier design's; the detail gives both ratios, which say what "significantly"
+    comes to. The ratios are computed here from the areas.
+
+    Raises
+    ------
+    ValueError
+        If the file is not JSON or lacks a scenario's areas.
+    """
+    if feasible_set is None or not feasible_set.is_file():
+        return [
+            Evidence(
+                "feasible-set", s, ANY_LAW, PAPER_DESIGN, "not measured", "no feasible-set.json"
+            )
+            for s in claim.space.scenarios
+        ]
+    try:
+        data = json.loads(feasible_set.read_text(encoding="utf-8"))
+    except ValueError as error:
+        raise ValueError(f"{feasible_set} is not JSON: {error}") from error
+    scenarios = data.get("scenarios", data) if isinstance(data, dict) else {}
+    out = []
+    for scenario in claim.space.scenarios:
+        designs = _areas(scenarios.get(scenario) if isinstance(scenarios, dict) else None)
+        if PAPER_DESIGN not in designs or CONSTANT_BARRIER not in designs:
+            raise ValueError(
+                f"{feasible_set}: no guaranteed_area of {PAPER_DESIGN} and {CONSTANT_BARRIER} "
+                f"for {scenario}"
+            )
+        ours, theirs = designs[PAPER_DESIGN], designs[CONSTANT_BARRIER]
+        ratios = {}
+        for key in ("guaranteed_area", "observed_area"):
+            a, b = ours.get(key), theirs.get(key)
+            if isinstance(a, int | float) and isinstance(b, int | float):
+                ratios[key] = a / b if b > 0 else math.inf
+        ratio = ratios["guaranteed_area"]
+        detail = ", ".join(
+            f"{key.removesuffix('_area')} {ours[key]:.4g} m^2 vs {theirs[key]:.4g} m^2 "
+            f"(ratio {value:.3g})"
+            for key, value in ratios.items()
+        )
+        out.append(
+            Evidence(
+                "feasible-set",
+                scenario,
+                ANY_LAW,
+                PAPER_DESIGN,
+                "holds" if ratio > 1 else "violated",
+                detail,
+                summary=relative(feasible_set, base),
+                min_margin=_finite(ratio - 1),
+            )
+        )
+    return out
+
+
+# -- the gallery ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class GalleryItem:
+    """A counterexample a summary refers to, with its picture if one was rendered.
+
+    ``json`` and ``picture`` are paths relative to the report's folder; ``picture`` is the PNG
+    with the recording's stem beside it (``python -m verification pictures FOLDER``), ``None``
+    when there is none. ``kind`` and ``what_happened`` are the counterexample JSON's (empty in
+    JSON files written before they existed); ``time`` is ``None`` for state properties.
+    """
+
+    json: str
+    picture: str | None
+    scenario: str
+    law: str
+    design: str
+    property: str
+    outcome: str
+    kind: str
+    what_happened: str
+    time: float | None
+
+    def to_json(self) -> dict[str, Any]:
+        """Its entry in ``claims.json``."""
+        return dict(self.__dict__)
+
+
+def _finite(value: Any) -> float | None:
+    return float(value) if isinstance(value, int | float) and math.isfinite(value) else None
+
+
+def gallery(searches: Iterable[Search], base: Path) -> list[GalleryItem]:
+    """Every counterexample JSON the summaries refer to (each property's ``json`` and those of
+    its ``checked`` re-checks), once each, in the summaries' order.
+
+    Raises
+    ------
+    ValueError
+        If a referenced JSON file exists but is not a counterexample.
+    """
+    items, seen = [], set()
+    for search in searches:
+        for name, entry in search.data["properties"].items():
+            named = [entry.get("json")] + [c.get("json") for c in entry.get("checked", [])]
+            for file in named:
+                if not isinstance(file, str) or (search.folder / file) in seen:
+                    continue
+                path = search.folder / file
+                seen.add(path)
+                record: dict[str, Any] = {}
+                if path.is_file():
+                    try:
+                        record = json.loads(path.read_text(encoding="utf-8"))
+                    except ValueError as error:
+                        raise ValueError(f"{path} is not a counterexample: {error}") from error
+                    if not isinstance(record, dict):
+                        raise ValueError(f"{path} is not a counterexample: not a JSON object")
+                recording = record.get("recording")
+                stem = Path(recording).stem if isinstance(recording, str) else path.stem
+                picture = path.parent / f"{stem}.png"
+                items.append(
+                    GalleryItem(
+                        json=relative(path, base),
+                        picture=relative(picture, base) if picture.is_file() else None,
+                        scenario=search.scenario,
+                        law=search.law,
+                        design=search.design,
+                        property=str(record.get("property", name)),
+                        outcome=str(record.get("outcome", "missing file" if not record else "")),
+                        kind=str(record.get("kind", "")),
+                        what_happened=str(record.get("what_happened", "")),
+                        time=_finite(record.get("time")),
+                    )
+                )
+    return items
+
+
+# -- the registry --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Registry:
+    """Every claim with its statuses, and the searches they were derived from."""
+
+    claims: tuple[ClaimStatus, ...]
+    searches: tuple[Search, ...] = field(default=())
+
+    def by_id(self) -> dict[str, ClaimStatus]:
+        """The claims by id."""
+        return {c.claim.id: c for c in self.claims}
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``claims.json`` content (without the gallery, which the report adds)."""
+        return {
+            "laws": list(LAWS),
+            "statuses": STATUSES,
+            "claims": [c.to_json() for c in self.claims],
+        }
+
+
+def _cell(
+    claim: Claim, column: str, searches: list[Search], feasible: Path | None, base: Path
+) -> Cell:
+    if claim.derivation == "headline":
+        evidence = headline(claim, feasible, base)
+        return Cell(worst(e.status for e in evidence), tuple(evidence))
+    evidence = []
+    for check in claim.checks:
+        if check in WORKSPACE_CHECKS or check.startswith("run:"):
+            evidence += _numerical(claim, check, column)
+        else:
+            evidence += _searched(claim, check, column, searches, base)
+    if claim.derivation == "lemma":
+        per_scenario = []
+        for scenario in claim.space.scenarios:
+            mine = [e for e in evidence if e.scenario == scenario]
+            premise = [e.status for e in mine if e.check in ("lyapunov", "bounded")]
+            conclusion = worst(e.status for e in mine if e.check == "barrier")
+            per_scenario.append(lemma_status(premise, conclusion))
+        return Cell(worst(per_scenario), tuple(evidence))
+    return Cell(worst(e.status for e in evidence if e.counts), tuple(evidence))
+
+
+def build_registry(
+    check_folder: Path,
+    base: Path,
+    feasible_set: Path | None = None,
+    claims: tuple[Claim, ...] = CLAIMS,
+) -> Registry:
+    """Derive every claim's status from the summaries under ``check_folder``, the numerical
+    checks and ``feasible_set``.
+
+    Parameters
+    ----------
+    check_folder
+        Folder holding ``<search>/summary.json``.
+    base
+        Folder the evidence's paths are relative to (that of the registry's JSON file).
+    feasible_set
+        ``feasible-set.json``, if any; missing or ``None``: the headline is ``not measured``.
+    claims
+        The claims to derive (all of the paper's by default).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``check_folder`` holds no summary.
+    ValueError
+        If a summary or ``feasible_set`` is malformed.
+    """
+    searches = read_searches(check_folder)
+    statuses = tuple(
+        ClaimStatus(
+            claim,
+            {
+                column: _cell(claim, column, searches, feasible_set, base)
+                for column in claim.columns
+            },
+        )
+        for claim in claims
+    )
+    return Registry(statuses, tuple(searches))
+
+
+def differences(committed: dict[str, Any], derived: Registry) -> list[str]:
+    """Where ``derived`` disagrees with a committed ``claims.json``: one line per claim and
+    column, naming both statuses; a claim or column missing on either side counts too."""
+    rows = {c.get("id"): c for c in committed.get("claims", []) if isinstance(c, dict)}
+    found = []
+    for status in derived.claims:
+        claim = status.claim.id
+        entry = rows.pop(claim, None)
+        if entry is None:
+            found.append(f"claim {claim}: not in the committed registry")
+            continue
+        columns = entry.get("columns", {})
+        for column, cell in status.cells.items():
+            was = columns.get(column, {}).get("status") if isinstance(columns, dict) else None
+            if was != cell.status:
+                found.append(
+                    f"claim {claim}, column {column}: committed {was!r}, re-derived {cell.status!r}"
+                )
+    found += [f"claim {claim}: committed but no longer in the registry" for claim in rows]
+    return found
