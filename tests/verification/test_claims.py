@@ -1,0 +1,459 @@
+"""Tests for verification/claims.py, and the CI check of the committed claims registry.
+
+The CI check re-derives every status of the committed ``reports/claims.json`` from whatever is
+committed under ``reports/`` (never from statuses written here), on a small fixed budget:
+
+- every status must be re-derived identically from the committed summaries, the recomputed
+  numerical checks (Properties 1-3, the paper's own runs) and ``feasible-set.json``;
+- a ``violated`` status is replayed from its committed counterexample JSON and must still be
+  violated on the fast path and confirmed by the independent re-check;
+- a ``holds`` status gets a small search (3 examples per property, a short horizon) that must not
+  confirm a violation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from controller import Robot, paper_static
+from controller.robot import _matrix
+from verification import claims
+from verification.claims import (
+    ANY_LAW,
+    CLAIMS,
+    Claim,
+    Evidence,
+    Source,
+    Space,
+    build_registry,
+    differences,
+    lemma_status,
+    worst,
+)
+from verification.cli import SCENARIOS, main
+from verification.properties import PROPERTIES
+
+#: The committed reports; ``CLAIMS_REPORTS`` points the CI check at another copy of them.
+REPORTS = Path(os.environ.get("CLAIMS_REPORTS", Path(__file__).resolve().parents[2] / "reports"))
+COMMITTED = REPORTS / "claims.json"
+CHECKS = REPORTS / "check"
+#: The small fixed budget of a ``holds`` status's search.
+SMALL_EXAMPLES, SMALL_HORIZON = 3, 2.0
+
+
+# -- the registry as data ------------------------------------------------------------------
+
+
+def test_every_claim_has_a_unique_id_a_source_and_known_checks() -> None:
+    ids = [c.id for c in CLAIMS]
+    assert len(ids) == len(set(ids))
+    numerical = set(claims.WORKSPACE_CHECKS) | {"feasible-set"}
+    for claim in CLAIMS:
+        assert claim.source.section and claim.statement and claim.checks
+        for check in claim.checks:
+            assert check in PROPERTIES or check in numerical or check.startswith("run:"), check
+        assert set(claim.space.scenarios) <= set(SCENARIOS)
+
+
+def test_the_papers_claims_are_all_there() -> None:
+    sources = " ".join(str(c.source) for c in CLAIMS)
+    for part in ("Property 1", "Property 2", "Property 3", "Lemma 1", "eq. (20)", "eq. (21)"):
+        assert part in sources
+    for part in ("Theorem 1 (i)", "Theorem 1 (ii)", "Theorem 1 (iii)", "Theorem 1 (iv)"):
+        assert part in sources
+    assert {f"Fig. {n}" for n in range(1, 7)} <= {c.source.figure for c in CLAIMS}
+    region = [c for c in CLAIMS if "region" in c.checks or "run:region" in c.checks]
+    assert {"paper-static", "paper-dynamic"} <= {s for c in region for s in c.space.scenarios}
+    assert any(c.derivation == "headline" for c in CLAIMS)
+
+
+def test_worst_orders_statuses_and_refuses_unknown_ones() -> None:
+    assert worst(["holds", "violated", "unresolved"]) == "violated"
+    assert worst(["holds", "not testable"]) == "not testable"
+    assert worst(["holds", "holds"]) == "holds"
+    assert worst([]) == "not measured"
+    with pytest.raises(ValueError, match="unknown status 'fine'"):
+        worst(["holds", "fine"])
+
+
+def test_lemma_1_is_refuted_only_where_its_premise_holds() -> None:
+    assert lemma_status(["holds", "holds"], "violated") == "violated"
+    assert lemma_status(["holds", "holds"], "holds") == "holds"
+    assert lemma_status(["violated", "holds"], "violated") == "premise fails"
+    assert lemma_status(["unresolved", "holds"], "violated") == "unresolved"
+
+
+def test_a_space_refuses_an_unknown_kind() -> None:
+    with pytest.raises(ValueError, match="unknown space kind 'everywhere'"):
+        Space(("paper-static",), kind="everywhere")
+
+
+# -- numerical checks: they hold for the paper's arm and fail for a broken one ------------
+
+
+class _SkewlessCoriolis(Robot):
+    """A Coriolis matrix with the same ``C qdot`` as (39) but ``Mdot - 2C`` not skew."""
+
+    def coriolis_basis(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        h = self.l1 * self.l2 * np.sin(q[..., 1])
+        qd1, qd2 = qdot[..., 0], qdot[..., 1]
+        return _matrix(-2 * h * qd2, -h * qd2, h * qd1, np.zeros_like(h))
+
+
+class _SwappedRegressor(Robot):
+    def regressor(
+        self, phi1: np.ndarray, phi2: np.ndarray, q: np.ndarray, qdot: np.ndarray
+    ) -> np.ndarray:
+        return super().regressor(phi1, phi2, q, qdot)[..., ::-1]
+
+
+@pytest.fixture(scope="module")
+def space() -> claims.Workspace:
+    return claims.workspace(paper_static())
+
+
+def test_properties_1_to_3_hold_for_the_arm_of_39(space: claims.Workspace) -> None:
+    for name, check in claims.WORKSPACE_CHECKS.items():
+        result = check(space)
+        assert result.status == "holds", (name, result.detail)
+        assert 0 < result.margin <= 1
+
+
+def test_property_2_fails_for_a_coriolis_matrix_that_is_not_the_skew_one(
+    space: claims.Workspace,
+) -> None:
+    wrong = dataclasses.replace(space, robot=_SkewlessCoriolis())
+    assert np.allclose(  # the same forces: (1) cannot tell the two apart
+        np.einsum("...ij,...j->...i", wrong.robot.coriolis(space.q, space.qdot), space.qdot),
+        np.einsum("...ij,...j->...i", space.robot.coriolis(space.q, space.qdot), space.qdot),
+    )
+    assert claims.property_2(wrong).status == "violated"
+
+
+def test_property_3_fails_for_a_wrong_regressor(space: claims.Workspace) -> None:
+    assert claims.property_3(dataclasses.replace(space, robot=_SwappedRegressor())).status == (
+        "violated"
+    )
+
+
+def test_property_1_fails_for_an_inertia_that_is_not_positive_definite(
+    space: claims.Workspace,
+) -> None:
+    result = claims.property_1(dataclasses.replace(space, robot=Robot(m1=-1.4)))
+    assert result.status == "violated" and "least eigenvalue -" in result.detail
+
+
+def test_tracking_compares_the_last_two_periods() -> None:
+    from verification.simulation import simulate
+
+    trace = simulate(paper_static(law="sign-corrected", horizon=30.0))
+    result = claims.tracking(trace)
+    period = 4 * np.pi
+    t, z = trace.t, np.abs(trace.z)
+    last = z[t >= t[-1] - period].max(axis=0)
+    before = z[(t >= t[-1] - 2 * period) & (t < t[-1] - period)].max(axis=0)
+    assert result.margin == pytest.approx(float(np.min(1 - last / before)))
+    assert result.status == ("holds" if np.all(last < before) else "violated")
+    with pytest.raises(ValueError, match="shorter than two periods"):
+        claims.tracking(simulate(paper_static(law="sign-corrected", horizon=5.0)))
+
+
+# -- derivation from summaries, feasible-set.json, the report -----------------------------
+
+
+def _write_summary(
+    folder: Path, scenario: str, law: str, entries: dict[str, Any], **more: str
+) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    summary = {
+        **more,
+        "scenario": scenario,
+        "law": law,
+        "seed": 0,
+        "examples": 3,
+        "seconds": 1.0,
+        "properties": entries,
+    }
+    (folder / "summary.json").write_text(json.dumps(summary))
+
+
+_BARRIER = Claim(
+    "test-barrier", Source("Section III"), "xi stays in Z", ("barrier",), Space(("paper-static",))
+)
+
+
+def test_a_claim_is_violated_under_the_law_that_has_a_confirmed_counterexample(
+    tmp_path: Path,
+) -> None:
+    _write_summary(
+        tmp_path / "a",
+        "paper-static",
+        "paper",
+        {"barrier": {"status": "violated", "json": "barrier-1.json", "min_margin": -1.0}},
+    )
+    _write_summary(
+        tmp_path / "b", "paper-static", "sign-corrected", {"barrier": {"status": "holds"}}
+    )
+    _write_summary(
+        tmp_path / "c",
+        "paper-static",
+        "sign-corrected",
+        {"barrier": {"status": "violated"}},
+        design="quadratic",
+    )
+    status = build_registry(tmp_path, tmp_path, claims=(_BARRIER,)).claims[0]
+    assert status.status == "violated"  # the printed law's column
+    assert status.cells["paper"].evidence[0].counterexample == "a/barrier-1.json"
+    # Another design's summary does not bear on the paper's design.
+    assert status.cells["sign-corrected"].status == "holds"
+
+
+def test_a_scenario_no_summary_covers_is_not_measured(tmp_path: Path) -> None:
+    _write_summary(tmp_path / "a", "paper-dynamic", "paper", {"barrier": {"status": "holds"}})
+    status = build_registry(tmp_path, tmp_path, claims=(_BARRIER,)).claims[0]
+    assert status.status == "not measured"
+
+
+def test_a_proof_steps_violation_counts_only_for_the_step_it_names(tmp_path: Path) -> None:
+    entry = {"status": "violated", "detail": "(32) at sample 0 (t = 0): excess 1", "json": "p.json"}
+    _write_summary(tmp_path / "a", "paper-static", "paper", {"proof_steps": entry})
+    picked = tuple(
+        dataclasses.replace(c, space=Space(("paper-static",)), checks=("proof_steps",))
+        for c in CLAIMS
+        if c.id in ("eq-19", "eq-32")
+    )
+    by_id = build_registry(tmp_path, tmp_path, claims=picked).by_id()
+    assert by_id["eq-32"].cells["paper"].status == "violated"
+    assert by_id["eq-19"].cells["paper"].status == "not measured"
+    assert not by_id["eq-19"].cells["paper"].evidence[0].counts
+
+
+def _feasible(tmp_path: Path, ours: float, theirs: float) -> Path:
+    entry = {
+        "designs": {
+            "tv-asymmetric-blf": {"guaranteed_area": ours, "observed_area": ours},
+            "constant-barrier": {"guaranteed_area": theirs, "observed_area": theirs},
+        }
+    }
+    path = tmp_path / "feasible-set.json"
+    path.write_text(json.dumps({"scenarios": {"paper-static": entry, "paper-dynamic": entry}}))
+    return path
+
+
+def test_the_headline_claim_reads_feasible_set_json(tmp_path: Path) -> None:
+    headline = next(c for c in CLAIMS if c.derivation == "headline")
+    _write_summary(tmp_path / "a", "paper-static", "paper", {"barrier": {"status": "holds"}})
+
+    def status(feasible: Path | None) -> claims.ClaimStatus:
+        return build_registry(tmp_path, tmp_path, feasible, claims=(headline,)).claims[0]
+
+    assert status(None).status == "not measured"
+    enlarged = status(_feasible(tmp_path, 0.06, 0.02))
+    assert enlarged.status == "holds" and "ratio 3" in enlarged.cells[ANY_LAW].evidence[0].detail
+    assert status(_feasible(tmp_path, 0.01, 0.02)).status == "violated"
+    (tmp_path / "feasible-set.json").write_text('{"scenarios": {}}')
+    with pytest.raises(ValueError, match="no guaranteed_area"):
+        status(tmp_path / "feasible-set.json")
+
+
+def test_the_report_has_the_registry_the_iid_figure_and_the_gallery(tmp_path: Path) -> None:
+    checks = tmp_path / "checks"
+    iid = {"n": 2000, "violations": 0, "upper_95": 1.4967e-3}
+    _write_summary(
+        checks / "a",
+        "paper-static",
+        "paper",
+        {
+            "barrier": {"status": "holds", "min_margin": 0.5, "iid": iid},
+            "region": {
+                "status": "violated",
+                "json": "region-1.json",
+                "time": 0.04,
+                "checked": [{"json": "region-1.json"}, {"json": "region-2.json"}],
+            },
+        },
+    )
+    record = {"property": "region", "outcome": "confirmed", "kind": "crossed", "time": 0.04}
+    record |= {"what_happened": "an accepted step lies past the bound", "recording": "region-1.rrd"}
+    (checks / "a" / "region-1.json").write_text(json.dumps(record))
+    (checks / "a" / "region-1.png").write_bytes(b"\x89PNG")
+    (checks / "a" / "region-2.json").write_text(json.dumps({**record, "recording": "region-2.rrd"}))
+    out = tmp_path / "reports" / "claims.md"
+    assert main(["claims", str(checks), "--out", str(out)]) == 0
+    text = out.read_text()
+    assert "0 of 2,000; p <= 1.5e-3" in text
+    registry = json.loads(out.with_suffix(".json").read_text())
+    assert [c["id"] for c in registry["claims"]] == [c.id for c in CLAIMS]
+    for claim in CLAIMS:
+        row = next(line for line in text.splitlines() if line.startswith(f"| `{claim.id}` |"))
+        assert str(claim.source) in row
+    gallery = registry["gallery"]
+    assert [g["json"] for g in gallery] == [
+        "../checks/a/region-1.json",
+        "../checks/a/region-2.json",
+    ]
+    assert gallery[0]["picture"] == "../checks/a/region-1.png" and gallery[1]["picture"] is None
+    assert "![region](../checks/a/region-1.png)" in text and "| no picture |" in text
+    assert "| crossed | an accepted step lies past the bound | 0.04 |" in text
+
+
+def test_claims_refuses_a_json_out_and_a_malformed_feasible_set(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _write_summary(tmp_path / "c" / "a", "paper-static", "paper", {"barrier": {"status": "holds"}})
+    assert main(["claims", str(tmp_path / "c"), "--out", str(tmp_path / "claims.json")]) == 2
+    assert "is markdown" in capsys.readouterr().err
+    (tmp_path / "f.json").write_text("{")
+    argv = ["claims", str(tmp_path / "c"), "--out", str(tmp_path / "c.md")]
+    assert main([*argv, "--feasible-set", str(tmp_path / "f.json")]) == 2
+    assert "is not JSON" in capsys.readouterr().err
+
+
+def test_differences_name_the_claim_and_the_column(tmp_path: Path) -> None:
+    _write_summary(tmp_path / "a", "paper-static", "paper", {"barrier": {"status": "violated"}})
+    _write_summary(
+        tmp_path / "b", "paper-static", "sign-corrected", {"barrier": {"status": "holds"}}
+    )
+    derived = build_registry(tmp_path, tmp_path, claims=(_BARRIER,))
+    committed = derived.to_json()
+    assert differences(committed, derived) == []
+    edited = json.loads(json.dumps(committed))
+    edited["claims"][0]["columns"]["sign-corrected"]["status"] = "violated"
+    assert differences(edited, derived) == [
+        "claim test-barrier, column sign-corrected: committed 'violated', re-derived 'holds'"
+    ]
+    assert differences({"claims": []}, derived) == [
+        "claim test-barrier: not in the committed registry"
+    ]
+
+
+# -- the CI check of the committed registry ------------------------------------------------
+
+
+def _committed() -> dict[str, Any]:
+    if not COMMITTED.is_file():
+        pytest.skip(
+            f"{COMMITTED} is not committed: regenerate it with "
+            "python -m verification claims reports/check --out reports/claims.md"
+        )
+    data: dict[str, Any] = json.loads(COMMITTED.read_text(encoding="utf-8"))
+    return data
+
+
+@pytest.fixture(scope="module")
+def derived() -> claims.Registry:
+    return build_registry(CHECKS, REPORTS, REPORTS / "feasible-set.json")
+
+
+def _evidence(registry: dict[str, Any], status: str) -> list[tuple[str, str, Evidence]]:
+    """``(claim, column, evidence)`` of every counting evidence of ``status`` in cells of that
+    status, from a ``claims.json`` document."""
+    out = []
+    for claim in registry["claims"]:
+        for column, cell in claim["columns"].items():
+            if cell["status"] != status:
+                continue
+            for entry in cell["evidence"]:
+                if entry["counts"] and entry["status"] == status:
+                    out.append((claim["id"], column, Evidence(**entry)))
+    return out
+
+
+def _document(derived: claims.Registry) -> dict[str, Any]:
+    """The committed registry if there is one, else the one derived from the committed files."""
+    return json.loads(COMMITTED.read_text()) if COMMITTED.is_file() else derived.to_json()
+
+
+def test_every_committed_status_is_rederived(derived: claims.Registry) -> None:
+    found = differences(_committed(), derived)
+    assert not found, "re-derived statuses differ from reports/claims.json:\n" + "\n".join(found)
+
+
+def test_every_violated_status_replays_from_its_committed_counterexample(
+    derived: claims.Registry,
+) -> None:
+    replays: dict[Path, claims.Replay] = {}
+    failures = []
+    for claim, column, evidence in _evidence(_document(derived), "violated"):
+        if evidence.counterexample is None:  # a numerical check: recomputed by the test above
+            continue
+        path = REPORTS / evidence.counterexample
+        if path not in replays:
+            replays[path] = claims.replay(path)
+        if not replays[path].confirmed:
+            failures.append(f"claim {claim}, column {column}: {path.name}: {replays[path].detail}")
+    assert not failures, "\n".join(failures)
+
+
+def test_every_holds_status_survives_a_small_search(
+    derived: claims.Registry, tmp_path: Path
+) -> None:
+    from verification.search import run_check
+
+    wanted: dict[tuple[str, str], set[str]] = {}
+    owners: dict[tuple[str, str, str], list[str]] = {}
+    for claim, column, evidence in _evidence(_document(derived), "holds"):
+        if evidence.check in PROPERTIES and column != ANY_LAW:
+            wanted.setdefault((evidence.scenario, column), set()).add(evidence.check)
+            owners.setdefault((evidence.scenario, column, evidence.check), []).append(claim)
+    failures = []
+    for (scenario, law), names in sorted(wanted.items()):
+        base = SCENARIOS[scenario][0](law=law, horizon=SMALL_HORIZON)
+        out = tmp_path / f"{scenario}-{law}"
+        out.mkdir()
+        summary = run_check(
+            base,
+            scenario_name=scenario,
+            law=law,
+            examples=SMALL_EXAMPLES,
+            seed=0,
+            out=out,
+            names=tuple(n for n in PROPERTIES if n in names),
+            shrink=False,
+        )
+        for name, result in summary.properties.items():
+            if result.status == "violated":
+                for claim in owners[(scenario, law, name)]:
+                    failures.append(f"claim {claim}, column {law}: {name} violated on {scenario}")
+    assert not failures, "\n".join(failures)
+
+
+def test_the_ci_check_runs_on_a_copy_of_generated_reports(tmp_path: Path) -> None:
+    """The registry of a copy of the committed summaries, written and read back, agrees with
+    itself; edited, it names the claim and column."""
+    copy = tmp_path / "reports"
+    shutil.copytree(CHECKS, copy / "check", ignore=shutil.ignore_patterns("*.rrd", "*.png"))
+    assert main(["claims", str(copy / "check"), "--out", str(copy / "claims.md")]) == 0
+    document = json.loads((copy / "claims.json").read_text())
+    rederived = build_registry(copy / "check", copy, copy / "feasible-set.json")
+    assert differences(document, rederived) == []
+    lemma = next(c for c in document["claims"] if c["id"] == "lemma-1")
+    edited = "holds" if lemma["columns"]["paper"]["status"] != "holds" else "violated"
+    lemma["columns"]["paper"]["status"] = edited
+    (copy / "claims.json").write_text(json.dumps(document))
+    found = differences(json.loads((copy / "claims.json").read_text()), rederived)
+    assert found == [
+        f"claim lemma-1, column paper: committed {edited!r}, "
+        f"re-derived {rederived.by_id()['lemma-1'].cells['paper'].status!r}"
+    ]
+
+
+def test_a_replay_that_no_longer_violates_is_not_confirmed(tmp_path: Path) -> None:
+    from verification.counterexample import scenario_to_json
+
+    scenario = paper_static(law="sign-corrected", horizon=4.0)
+    path = tmp_path / "barrier-1.json"
+    path.write_text(json.dumps({"property": "barrier", "scenario": scenario_to_json(scenario)}))
+    again = claims.replay(path)
+    assert not again.violated and not again.confirmed and again.name == "barrier"
+    path.write_text(json.dumps({"property": "proof_steps", "scenario": scenario_to_json(scenario)}))
+    with pytest.raises(ValueError, match="needs its 'states'"):
+        claims.replay(path)
