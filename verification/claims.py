@@ -60,6 +60,7 @@ STATUSES = {
     "premise fails": "the claim is an implication whose premise is violated, so it asserts nothing "
     "on the scenarios searched (Lemma 1 under a law where (10) fails)",
     "not testable": "no finite run can decide it (an asymptotic claim without a rate)",
+    "not applicable": "the property does not apply to the design searched",
     "spurious-only": "every violation seen was re-checked and shown to be a numerical artifact",
     "holds": "every check that bears on it found no violation",
 }
@@ -996,8 +997,8 @@ def gallery(searches: Iterable[Search], base: Path) -> list[GalleryItem]:
                     if not isinstance(record, dict):
                         raise ValueError(f"{path} is not a counterexample: not a JSON object")
                 recording = record.get("recording")
-                stem = Path(recording).stem if isinstance(recording, str) else path.stem
-                picture = path.parent / f"{stem}.png"
+                shown = path.parent / recording if isinstance(recording, str) else path
+                picture = shown.with_suffix(".png")
                 items.append(
                     GalleryItem(
                         json=relative(path, base),
