@@ -869,17 +869,16 @@ def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
 
 
 def _areas(entry: Any) -> dict[str, dict[str, Any]]:
-    """Per design, its entry of one scenario of ``feasible-set.json`` (``designs`` or direct)."""
-    if isinstance(entry, dict) and isinstance(entry.get("designs"), dict):
-        entry = entry["designs"]
+    """Per design, its entry of one scenario of ``feasible-set.json``."""
     if not isinstance(entry, dict):
         return {}
     return {k: v for k, v in entry.items() if isinstance(v, dict) and "guaranteed_area" in v}
 
 
 def headline(claim: Claim, feasible_set: Path | None, base: Path) -> list[Evidence]:
-    """The headline claim's evidence from ``feasible-set.json`` (per scenario, per design,
-    ``guaranteed_area`` and ``observed_area`` in m^2), or ``not measured`` without it.
+    """The headline claim's evidence from ``feasible-set.json`` (``{"scenarios": {scenario:
+    {design: {"guaranteed_area", "observed_area", ...}}}}``, areas in m^2, as
+    ``verification.feasible`` writes it), or ``not measured`` without it.
 
     ``holds`` on a scenario when the paper's design's guaranteed area exceeds the
     constant-barrier design's; the detail gives both ratios, which say what "significantly"
@@ -901,7 +900,7 @@ def headline(claim: Claim, feasible_set: Path | None, base: Path) -> list[Eviden
         data = json.loads(feasible_set.read_text(encoding="utf-8"))
     except ValueError as error:
         raise ValueError(f"{feasible_set} is not JSON: {error}") from error
-    scenarios = data.get("scenarios", data) if isinstance(data, dict) else {}
+    scenarios = data.get("scenarios") if isinstance(data, dict) else None
     out = []
     for scenario in claim.space.scenarios:
         designs = _areas(scenarios.get(scenario) if isinstance(scenarios, dict) else None)

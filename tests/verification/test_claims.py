@@ -237,11 +237,10 @@ def test_a_proof_steps_violation_counts_only_for_the_step_it_names(tmp_path: Pat
 
 
 def _feasible(tmp_path: Path, ours: float, theirs: float) -> Path:
+    """A ``feasible-set.json`` as ``verification.feasible`` writes it: designs by scenario."""
     entry = {
-        "designs": {
-            "tv-asymmetric-blf": {"guaranteed_area": ours, "observed_area": ours},
-            "constant-barrier": {"guaranteed_area": theirs, "observed_area": theirs},
-        }
+        "tv-asymmetric-blf": {"guaranteed_area": ours, "observed_area": ours},
+        "constant-barrier": {"guaranteed_area": theirs, "observed_area": theirs},
     }
     path = tmp_path / "feasible-set.json"
     path.write_text(json.dumps({"scenarios": {"paper-static": entry, "paper-dynamic": entry}}))
