@@ -16,6 +16,20 @@ A claim about the paper's design is judged under the law the paper prints, (28) 
 ``status`` is that column's, and the ``sign-corrected`` column shows what the corrected law gives.
 Claims that do not depend on the law (Properties 1-3, the headline) have one column,
 :data:`ANY_LAW`.
+
+``claims.json`` (written by :func:`verification.report.write_claims` beside ``claims.md``)::
+
+    {"laws": ["paper", "sign-corrected"], "statuses": {status: meaning},
+     "claims": [{"id", "source": {"section", "equation", "figure"}, "statement", "checks",
+                 "space": {"scenarios", "laws", "designs", "kind"}, "derivation", "status",
+                 "columns": {column: {"status", "evidence": [
+                     {"check", "scenario", "law", "design", "status", "detail", "summary",
+                      "counterexample", "min_margin", "iid", "counts"}]}}}],
+     "gallery": [{"json", "picture", "scenario", "law", "design", "property", "outcome",
+                  "kind", "what_happened", "time"}]}
+
+Paths (``summary``, ``counterexample``, ``json``, ``picture``) are relative to the folder of
+``claims.json``; ``status`` is the first column's (the printed law's, or :data:`ANY_LAW`'s).
 """
 
 from __future__ import annotations

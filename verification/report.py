@@ -275,7 +275,7 @@ def _registry_table(registry: Registry) -> list[str]:
             ]
         else:
             cells = [f"{_cell_text(status.cells[ANY_LAW])} ({ANY_LAW})"] * len(LAWS)
-        evidence = "; ".join(
+        evidence = "<br>".join(
             (f"`{column}` " if claim.space.laws else "") + _evidence_text(e)
             for column, cell in status.cells.items()
             for e in cell.evidence
