@@ -772,6 +772,25 @@ WORKSPACE_CHECKS: dict[str, Callable[[Workspace], NumericalResult]] = {
     "property-3": property_3,
 }
 
+#: The numerical checks a claim may name, and what each computes. ``run:<property>`` takes any
+#: trace property of :data:`verification.properties.TRACE_PROPERTIES`.
+NUMERICAL_CHECKS = {
+    "property-1": "Mx symmetric, equal to (J M^-1 J^T)^-1 and positive definite, within "
+    "rounding, at a grid of states of the region (positions x velocities)",
+    "property-2": "Mx_dot (central differences along the motion) - 2 Cx skew-symmetric, at the "
+    "same states",
+    "property-3": "Mx phi1 + Cx phi2 = psi(phi1, phi2, x, xdot) theta for random phi1, phi2, "
+    "theta, at the same states",
+    "run:<property>": "that trace property on the base scenario's own run",
+    "run:tracking": "max |z_i| over the last period of the reference below that over the period "
+    "before (the error still falling)",
+    "run:signals": "the run completes with theta_hat and tau finite at every step",
+    "run:(19) ... run:(32)": "that step of the proof at 120 states of the base scenario's run, "
+    "against finite differences",
+    "feasible-set": "guaranteed area of the paper's design over that of the constant-barrier "
+    "design, from feasible-set.json",
+}
+
 #: Samples of a paper run at which the proof's steps are checked (evenly spread over it).
 RUN_SAMPLES = 120
 

@@ -27,6 +27,7 @@ from verification._files import write_atomic
 from verification.claims import (
     ANY_LAW,
     LAWS,
+    NUMERICAL_CHECKS,
     PAPER_DESIGN,
     STATUSES,
     Cell,
@@ -265,7 +266,15 @@ def _registry_table(registry: Registry) -> list[str]:
         "",
         f"| claim | source | statement | checks | scenarios | {columns} | evidence |",
         "|---|---|---|---|---|" + "---|" * len(LAWS) + "---|",
+        *_registry_rows(registry),
     ]
+    lines += ["", "Numerical checks:", ""]
+    lines += [f"- `{name}`: {what}" for name, what in NUMERICAL_CHECKS.items()]
+    return lines
+
+
+def _registry_rows(registry: Registry) -> list[str]:
+    lines = []
     for status in registry.claims:
         claim = status.claim
         if claim.space.laws:
