@@ -41,13 +41,16 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from controller import Robot, Scenario
 from controller.robot import inverse2, matvec
+
+if TYPE_CHECKING:
+    from verification.simulation import Trace
 
 Array = NDArray[np.float64]
 
@@ -740,10 +743,11 @@ def property_3(space: Workspace, draws: int = 3, seed: int = 0) -> NumericalResu
 
     At every state of ``space``, for ``draws`` random ``phi1, phi2`` (standard normal) and random
     ``theta`` (uniform in ``[0.1, 5]`` kg each: (5) holds for any parameters, not only the true
-    ones), the left side from (4) against the regressor's. Allowed: :data:`SAFETY` times the
-    rounding of each side, ``4 u kappa(J)^2`` relative to ``|Mx| |phi1| + |Cx| |phi2|`` (the
-    regressor applies ``J^-1`` twice and ``J^-T`` once, each ``4 u kappa(J)``), plus that of
-    ``Mx`` (:func:`_inertia_rounding`) and of ``Cx`` in proportion.
+    ones), the left side from (4) against the regressor's. Allowed: :data:`SAFETY` times
+    ``(12 kappa(J)^2 + 8) u`` relative to ``|Mx| |phi1| + |Cx| |phi2|``: each side solves or
+    inverts ``J`` three times (the regressor ``J^-1`` twice, nested, and ``J^-T`` once; (4)
+    ``J^-1`` and ``J^-T``), each with a relative error of ``4 u kappa(J)``, which the nesting
+    compounds to at most ``12 u kappa(J)^2``; the products add ``8 u``.
     """
     robot, q, qdot = space.robot, space.q, space.qdot
     rng = np.random.default_rng(seed)
@@ -796,15 +800,15 @@ RUN_SAMPLES = 120
 
 
 @cache
-def paper_run(scenario: str, law: str) -> Any:
-    """The base scenario's own run under ``law`` on the fast path (a :class:`Trace`)."""
+def paper_run(scenario: str, law: str) -> Trace:
+    """The base scenario's own run under ``law`` on the fast path."""
     from verification.cli import SCENARIOS
     from verification.simulation import simulate
 
     return simulate(SCENARIOS[scenario][0](law=law))
 
 
-def tracking(trace: Any) -> NumericalResult:
+def tracking(trace: Trace) -> NumericalResult:
     """The tracking error still falling at the end of the run: a finite-horizon consequence of
     "converges to zero" (Figs. 3, 5, 6).
 
@@ -830,7 +834,7 @@ def tracking(trace: Any) -> NumericalResult:
     return NumericalResult(status, margin, detail)
 
 
-def signals(trace: Any) -> NumericalResult:
+def signals(trace: Trace) -> NumericalResult:
     """``theta_hat`` and ``tau`` bounded on the run (Fig. 4): on a finite horizon, the run
     completed (it did not stop at the barrier or diverge) with both finite at every step."""
     theta_hat, tau = np.asarray(trace.theta_hat), np.asarray(trace.tau)
