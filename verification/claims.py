@@ -143,8 +143,8 @@ class Space:
 
     def __str__(self) -> str:
         how = SPACE_KINDS[self.kind]
-        laws = ", ".join(f"`{law}`" for law in self.laws) if self.laws else ANY_LAW
-        return f"{how} {', '.join(self.scenarios)}; laws {laws}; designs {', '.join(self.designs)}"
+        laws = f"laws {', '.join(f'`{law}`' for law in self.laws)}" if self.laws else ANY_LAW
+        return f"{how} {', '.join(self.scenarios)}; {laws}; design {', '.join(self.designs)}"
 
 
 @dataclass(frozen=True)
@@ -865,7 +865,10 @@ def run_check(check: str, scenario: str, law: str) -> NumericalResult:
         return signals(trace)
     if what in properties.TRACE_PROPERTIES:
         verdict = properties.check_trace(trace, (what,))[what]
-        return NumericalResult(verdict.status, verdict.margin, verdict.detail)
+        detail = f"{verdict.detail}: margin {verdict.margin:.3g}" + (
+            f" at t = {verdict.time:.4g} s" if math.isfinite(verdict.time) else ""
+        )
+        return NumericalResult(verdict.status, verdict.margin, detail)
     picks = np.linspace(0, len(trace.t) - 1, RUN_SAMPLES).astype(int)
     y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))[picks]
     states = properties.SampledStates(np.asarray(trace.t)[picks], y)

@@ -248,6 +248,8 @@ def _evidence_text(evidence: Evidence) -> str:
         text += f", [counterexample]({evidence.counterexample})"
     elif evidence.summary:
         text += f", [summary]({evidence.summary})"
+    if evidence.summary is None and evidence.detail:  # a numerical check: say what it found
+        text += f" ({evidence.detail})"
     return text
 
 
