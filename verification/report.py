@@ -39,7 +39,7 @@ from verification.claims import (
     gallery,
     relative,
 )
-from verification.properties import CLAIMS
+from verification.properties import CLAIMS, PROPERTIES
 from verification.simulation import Trace
 
 
@@ -248,7 +248,7 @@ def _evidence_text(evidence: Evidence) -> str:
         text += f", [counterexample]({evidence.counterexample})"
     elif evidence.summary:
         text += f", [summary]({evidence.summary})"
-    if evidence.summary is None and evidence.detail:  # a numerical check: say what it found
+    if evidence.check not in PROPERTIES and evidence.detail:  # not a search: say what it found
         text += f" ({evidence.detail})"
     return text
 
@@ -335,12 +335,14 @@ def _gallery_table(items: list[GalleryItem]) -> list[str]:
 
 
 def _search_table(searches: list[Search], out: Path) -> list[str]:
-    """The per-search table: one row per property, one column per (scenario, law, design)."""
+    """The per-search table: one row per property, one column per (scenario, law, design)
+    search, and seed when they differ."""
     checked = {name for s in searches for name in s.data["properties"]}
     names = [n for n in CLAIMS if n in checked] + sorted(checked - set(CLAIMS))
     columns = [
         f"{s.scenario}, law `{s.law}`"
         + ("" if s.design == PAPER_DESIGN else f", design `{s.design}`")
+        + (f", seed {s.data['seed']}" if len({t.data["seed"] for t in searches}) > 1 else "")
         + ("" if s.data.get("state", "finished") == "finished" else f" ({s.data['state']})")
         for s in searches
     ]

@@ -456,3 +456,28 @@ def test_a_replay_that_no_longer_violates_is_not_confirmed(tmp_path: Path) -> No
     path.write_text(json.dumps({"property": "proof_steps", "scenario": scenario_to_json(scenario)}))
     with pytest.raises(ValueError, match="needs its 'states'"):
         claims.replay(path)
+
+
+def test_search_columns_name_the_design_and_the_seed_when_they_differ(tmp_path: Path) -> None:
+    checks = tmp_path / "checks"
+    _write_summary(checks / "a", "paper-static", "paper", {"barrier": {"status": "holds"}})
+    _write_summary(
+        checks / "b",
+        "paper-static",
+        "paper",
+        {"barrier": {"status": "not applicable"}},
+        design="quadratic",
+    )
+    (checks / "b" / "summary.json").write_text(
+        (checks / "b" / "summary.json").read_text().replace('"seed": 0', '"seed": 7')
+    )
+    out = tmp_path / "claims.md"
+    assert main(["claims", str(checks), "--out", str(out)]) == 0
+    header = next(line for line in out.read_text().splitlines() if line.startswith("| property |"))
+    assert "paper-static, law `paper`, seed 0" in header
+    assert "paper-static, law `paper`, design `quadratic`, seed 7" in header
+    registry = json.loads((tmp_path / "claims.json").read_text())
+    theorem = next(c for c in registry["claims"] if c["id"] == "theorem-1-i")
+    # The quadratic design's summary is shown, but does not bear on the paper's design.
+    summaries = [e["summary"] for e in theorem["columns"]["paper"]["evidence"]]
+    assert summaries == ["checks/a/summary.json", None]  # paper-dynamic: no summary
