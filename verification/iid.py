@@ -491,4 +491,5 @@ def describe(figure: dict[str, Any]) -> str:
     n, k, bound = figure.get("n"), figure.get("violations"), figure.get("upper_95")
     if not isinstance(n, int) or not n or not isinstance(bound, int | float):
         return "no i.i.d. draw judged"
-    return f"{k:,} of {n:,}; p ≤ {bound:.1e}"
+    mantissa, exponent = f"{bound:.1e}".split("e")
+    return f"{k:,} of {n:,}; p ≤ {mantissa}e{int(exponent)}"

@@ -121,7 +121,7 @@ def test_a_tiny_campaign_runs_on_two_local_workers_and_resumes(
     corrected = next(c for c in cells if c["law"] == "sign-corrected")
     assert corrected["properties"]["bounded"]["status"] == "holds"  # type: ignore[index]
     claims = (out / "claims.md").read_text()
-    assert "i.i.d.: 0 of 5; p ≤ 4.5e-01" in claims
+    assert "i.i.d. 0 of 5; p ≤ 4.5e-1" in claims
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("cells/*/summary.json")}
     # A second run of the same campaign runs no finished cell.
     assert main(["campaign", "--out", str(out), "--workers", "2", *TINY]) == 1
