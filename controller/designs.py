@@ -73,7 +73,7 @@ from __future__ import annotations
 
 import abc
 import functools
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -89,6 +89,21 @@ if TYPE_CHECKING:
 Array = NDArray[np.float64]
 
 DEFAULT = "tv-asymmetric-blf"
+
+
+class Setting(Protocol):
+    """What a design's start box depends on: the region, the reference and the horizon (a
+    :class:`~controller.Scenario` is one; so is anything with these three, before the
+    scenario it will be part of is built)."""
+
+    @property
+    def constraint(self) -> Constraint: ...
+
+    @property
+    def reference(self) -> Reference: ...
+
+    @property
+    def horizon(self) -> float: ...
 
 
 class Design(abc.ABC):
@@ -127,7 +142,7 @@ class Design(abc.ABC):
         """``E'(xi)``."""
 
     @abc.abstractmethod
-    def start_box(self, scenario: Scenario) -> tuple[Array, Array]:
+    def start_box(self, setting: Setting) -> tuple[Array, Array]:
         """``(centre, half_width)`` of the open box of initial positions the theorem admits."""
 
     def constants(self, scenario: Scenario) -> tuple[float, float]:
@@ -213,9 +228,10 @@ def _log_barrier_slope(xi: Array) -> Array:
     return out
 
 
-def _box_at_start(scenario: Scenario) -> tuple[Array, Array]:
+def _box_at_start(setting: Setting) -> tuple[Array, Array]:
     """``(0, kc(0))``: the box of (33), ``|x_i(0)| < kc_i(0)``."""
-    kc0 = scenario.signals_at(np.array([0.0]))[1].kc[0]
+    t = np.array([0.0])
+    kc0 = setting.constraint.limits(t, setting.reference.sample(t)).kc[0]
     return np.zeros(2), kc0
 
 
@@ -245,9 +261,9 @@ class TimeVaryingAsymmetricBarrier(Design):
         """``E' = xi / (1 - xi^2)``."""
         return _log_barrier_slope(xi)
 
-    def start_box(self, scenario: Scenario) -> tuple[Array, Array]:
+    def start_box(self, setting: Setting) -> tuple[Array, Array]:
         """``|x_i(0)| < kc_i(0)``, (33)."""
-        return _box_at_start(scenario)
+        return _box_at_start(setting)
 
 
 def _constant(k: Array, like: Array) -> BarrierLimits:
@@ -286,7 +302,7 @@ def _worst_case(constraint: Constraint, reference: Reference, horizon: float) ->
     return tuple(out)
 
 
-def worst_case_bound(scenario: Scenario) -> Array:
+def worst_case_bound(scenario: Setting) -> Array:
     """``K_i = min_t (kc_i(t) - |xd_i(t)|)`` over ``[0, horizon]``, per axis, in m.
 
     The minimum on the scenario's time grid (:meth:`Scenario.time_grid`, 400 samples per
@@ -332,10 +348,10 @@ class ConstantBarrier(Design):
         """``E' = xi / (1 - xi^2)``."""
         return _log_barrier_slope(xi)
 
-    def start_box(self, scenario: Scenario) -> tuple[Array, Array]:
+    def start_box(self, setting: Setting) -> tuple[Array, Array]:
         """``|x_i(0) - xd_i(0)| < K_i``."""
-        xd0 = scenario.reference.sample(np.array([0.0])).xd[0]
-        return xd0, worst_case_bound(scenario)
+        xd0 = setting.reference.sample(np.array([0.0])).xd[0]
+        return xd0, worst_case_bound(setting)
 
     def _refusal(self, axis: int, offset: float, half: float) -> str:
         i = axis + 1
@@ -378,9 +394,9 @@ class Quadratic(Design):
         """``E' = xi``."""
         return xi
 
-    def start_box(self, scenario: Scenario) -> tuple[Array, Array]:
+    def start_box(self, setting: Setting) -> tuple[Array, Array]:
         """``|x_i(0)| < kc_i(0)``, (33): the region Assumption 1 covers."""
-        return _box_at_start(scenario)
+        return _box_at_start(setting)
 
 
 DESIGNS: dict[str, Design] = {

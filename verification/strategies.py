@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 from hypothesis import strategies as st
@@ -27,7 +28,7 @@ from controller import (
     Scenario,
     StaticBox,
 )
-from controller.designs import design_of
+from controller.designs import DESIGNS, design_of
 from verification.properties import SampledStates, stabilising_function
 
 Array = NDArray[np.float64]
@@ -211,32 +212,41 @@ def scenarios(
     robot = robots(draw, constraint, base.robot)
     theta = robot.theta
     theta_hat0 = draw(_ESTIMATES)
-    # xd(0) lies in every design's box (Assumption 2): a start to measure the box from.
-    xd0 = reference.sample(0.0).xd
-    drawn = Scenario(
+    velocity = draw(_pair(base.initial_velocity, -1.0, 1.0))
+    elbow = draw(_elbows(base.elbow))
+    drawn_gains = draw(gains(base.gains))
+    centre, half = DESIGNS[base.design].start_box(_Setting(constraint, reference, base.horizon))
+    own = np.asarray(base.initial_position)
+    start = own if np.all(np.abs(own - centre) < half) else centre
+    return Scenario(
         robot=robot,
         theta_hat0=base.theta_hat0
         if theta_hat0 is None
         else (float(theta_hat0[0] * theta[0]), float(theta_hat0[1] * theta[1])),
-        initial_position=(float(xd0[0]), float(xd0[1])),
-        initial_velocity=draw(_pair(base.initial_velocity, -1.0, 1.0)),
-        elbow=draw(_elbows(base.elbow)),
+        initial_position=initial_position(draw, constraint, start, centre, half, inside_region),
+        initial_velocity=velocity,
+        elbow=elbow,
         constraint=constraint,
         reference=reference,
-        gains=draw(gains(base.gains)),
+        gains=drawn_gains,
         law=law or base.law,
         design=base.design,
         horizon=base.horizon,
     )
-    centre, half = design_of(drawn).start_box(drawn)
-    own = np.asarray(base.initial_position)
-    start = own if np.all(np.abs(own - centre) < half) else centre
-    x0 = initial_position(draw, constraint, start, centre, half, inside_region)
-    return drawn.replace(initial_position=x0)
+
+
+class _Setting(NamedTuple):
+    """The parts a design's start box depends on, before the scenario is built."""
+
+    constraint: Constraint
+    reference: Reference
+    horizon: float
 
 
 #: Fractions of the way to an edge: a few next to it, or anywhere.
-_EDGE = st.sampled_from([0.9, 0.99, 0.999, 0.9999]) | st.floats(-0.9999, 0.9999)
+_EDGE = st.sampled_from([0.9, 0.99, 0.999, 0.9999, -0.9, -0.99, -0.999, -0.9999]) | st.floats(
+    -0.9999, 0.9999
+)
 _EDGES = st.tuples(_EDGE, _EDGE)
 #: ``theta_hat(0)`` as multiples of the true masses: within 1 % of them, or far from them.
 _FACTOR = st.floats(-0.01, 0.01).map(lambda d: 1 + d) | st.floats(-1.0, 3.0)

@@ -340,10 +340,7 @@ def test_differences_name_the_claim_and_the_column(tmp_path: Path) -> None:
 
 def _committed() -> dict[str, Any]:
     if not COMMITTED.is_file():
-        pytest.skip(
-            f"{COMMITTED} is not committed: regenerate it with "
-            "nox -s reports"
-        )
+        pytest.skip(f"{COMMITTED} is not committed: regenerate it with nox -s reports")
     data: dict[str, Any] = json.loads(COMMITTED.read_text(encoding="utf-8"))
     return data
 
