@@ -51,7 +51,9 @@ def main() -> None:
     y0 = initial_state(scenario)
 
     def kernel_only() -> object:
-        return _kernel.integrate(y0, scenario.horizon, *packed, 1e-8, 1e-10, 1_000_000, 1e6)
+        return _kernel.integrate(
+            y0, scenario.horizon, *packed, 1e-8, 1e-10, 1_000_000, 1e6, scenario.horizon
+        )
 
     simulate(scenario)  # compile (or load the cached compilation) before timing
     print(

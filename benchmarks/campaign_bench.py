@@ -63,7 +63,9 @@ def iid_throughput(n: int) -> None:
         trace, seconds = _timed(lambda s=scenario: simulate(s))
 
         def integrate(s: Any = scenario) -> object:
-            return _kernel.integrate(initial_state(s), s.horizon, *_kernel.pack(s), *BUDGET)
+            return _kernel.integrate(
+                initial_state(s), s.horizon, *_kernel.pack(s), *BUDGET, s.horizon
+            )
 
         alone = _timed(integrate)[1]
         parts["integrator"].append(alone)

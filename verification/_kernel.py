@@ -599,8 +599,13 @@ def integrate(
     atol: float,
     max_steps: int,
     max_state: float,
+    stop: float,
 ) -> tuple[int, Array, Array, Array, int, int, int]:
     """Integrate the closed loop on ``[0, horizon]`` and keep every accepted step.
+
+    The run ends (``COMPLETED``) at the first accepted step at or past ``stop`` when
+    ``stop < horizon``: its steps are the first steps of the whole run, not those of a run
+    whose horizon is ``stop``.
 
     A trial step is rejected when its error estimate exceeds the tolerance or when any stage
     leaves the barrier's domain; the step is then cut. A run ends early when the step size
@@ -643,7 +648,7 @@ def integrate(
     rejected = 0
     status = COMPLETED
     last_failure = _OK
-    while t < horizon:
+    while t < horizon and t < stop:
         if accepted + rejected >= max_steps:
             status = BUDGET_EXHAUSTED
             break

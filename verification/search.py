@@ -541,7 +541,7 @@ def run_check(
     state_names = tuple(n for n in names if n in properties.STATE_PROPERTIES)
     # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
     traced: dict[Scenario, dict[str, Verdict]] = {}
-    prefixed: dict[tuple[Scenario, float], Verdict] = {}
+    prefixed: dict[tuple[Scenario, str], tuple[float, Verdict]] = {}
     simulated: set[Scenario] = set()  # on the whole horizon or on a prefix
     # The latest violation time of each instant-wise property's search: its shrink target.
     latest: dict[str, float] = {}
@@ -561,17 +561,21 @@ def run_check(
         return {n: replace(v, series=None) for n, v in verdicts.items()}
 
     def on_prefix(scenario: Scenario, name: str, until: float) -> Verdict:
-        """``name``'s verdict on the run up to ``until`` only; a violation there is one of the
-        whole run (``name`` is a claim at every instant), a prefix that holds decides nothing."""
-        key = (scenario, until)
-        if key not in prefixed:
-            trace = simulate(replace(scenario, horizon=until))
-            simulated.add(scenario)
-            verdict = properties.check_trace(trace, (name,))[name]
-            if verdict.violated:
-                tallies[name].judge(scenario, None, verdict)
-            prefixed[key] = replace(verdict, series=None)
-        return prefixed[key]
+        """``name``'s verdict on the run's first steps, up to ``until``; a violation there is
+        one of the whole run (``name`` is a claim at every instant, and the steps are the whole
+        run's), a prefix that holds decides nothing. A prefix already run is reused when it
+        reached as far or was violated, so one example never gets two verdicts."""
+        key = (scenario, name)
+        known = prefixed.get(key)
+        if known is not None and (known[1].violated or known[0] >= until):
+            return known[1]
+        trace = simulate(scenario, until=until)
+        simulated.add(scenario)
+        verdict = properties.check_trace(trace, (name,))[name]
+        if verdict.violated:
+            tallies[name].judge(scenario, None, verdict)
+        prefixed[key] = (until, replace(verdict, series=None))
+        return prefixed[key][1]
 
     def evaluate(
         scenario: Scenario, states: SampledStates | None

@@ -105,6 +105,7 @@ def simulate(
     barrier_tolerance: float = 1e-6,
     compiled_rhs: bool = False,
     on_step: Callable[[float], None] | None = None,
+    until: float | None = None,
 ) -> Trace:
     """Simulate the closed loop of a scenario over its horizon.
 
@@ -132,6 +133,10 @@ def simulate(
         ``controller`` one, to measure the fast path's integrator against a scipy method alone.
     on_step
         Reference path only: called with the time of every accepted step, for progress.
+    until
+        Fast path only: end at the first accepted step at or past ``until`` (status
+        ``completed``, with that reason). The steps are the first steps of the whole run, so a
+        violation this prefix shows is one the whole run shows, at the same step.
 
     Returns
     -------
@@ -152,6 +157,9 @@ def simulate(
             f"budgets must be positive: max_steps={max_steps}, max_state={max_state}, "
             f"and 0 < barrier_tolerance < 1: {barrier_tolerance}"
         )
+    if until is not None and not (method == "fast" and until > 0):
+        raise ValueError(f"until must be positive and on the fast path: {until!r}, {method!r}")
+    stop = scenario.horizon if until is None else min(until, scenario.horizon)
     if method == "fast":
         params, reference, kind, constraint = _kernel.pack(scenario)
         code, t, y, local_error, accepted, rejected, evaluations = _kernel.integrate(
@@ -165,9 +173,11 @@ def simulate(
             atol,
             max_steps,
             max_state,
+            stop,
         )
+        ended = "" if stop == scenario.horizon else f"the prefix up to t >= {stop:.6g} s"
         outcome, reason = {
-            _kernel.COMPLETED: (Outcome.COMPLETED, ""),
+            _kernel.COMPLETED: (Outcome.COMPLETED, ended),
             _kernel.BARRIER_REACHED: (
                 Outcome.BARRIER_REACHED,
                 "the step size underflowed: every smaller trial step left the barrier's domain",

@@ -283,7 +283,8 @@ def test_a_counterexample_shrunk_on_prefixes_is_judged_over_the_whole_horizon(
     real = search.simulate
 
     def recorded(scenario: Scenario, **kwargs: object) -> Trace:
-        horizons.append(scenario.horizon)
+        until = kwargs.get("until")
+        horizons.append(scenario.horizon if until is None else until)  # type: ignore[arg-type]
         return real(scenario, **kwargs)  # type: ignore[arg-type]
 
     monkeypatch.setattr(search, "simulate", recorded)

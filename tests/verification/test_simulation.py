@@ -246,3 +246,18 @@ def test_a_state_past_max_state_is_divergence() -> None:
 def test_bad_solver_settings_are_refused(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         simulate(paper_static(), **kwargs)
+
+
+def test_a_prefix_is_the_first_steps_of_the_whole_run() -> None:
+    """A run stopped early takes the whole run's steps (not those of a shorter horizon), so
+    what a prefix shows the whole run shows at the same step."""
+    scenario = paper_dynamic(law="sign-corrected", horizon=6.0)
+    whole = simulate(scenario)
+    prefix = simulate(scenario, until=1.234)
+    assert prefix.status.completed and "prefix" in prefix.status.reason
+    count = len(prefix.t)
+    assert prefix.t[-2] < 1.234 <= prefix.t[-1] < whole.t[-1]
+    np.testing.assert_array_equal(prefix.t, whole.t[:count])
+    np.testing.assert_array_equal(prefix.x, whole.x[:count])
+    with pytest.raises(ValueError, match="until"):
+        simulate(scenario, until=1.0, method="DOP853")
