@@ -73,7 +73,7 @@ from __future__ import annotations
 
 import abc
 import functools
-from typing import TYPE_CHECKING, ClassVar, Protocol
+from typing import TYPE_CHECKING, ClassVar, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -104,6 +104,14 @@ class Setting(Protocol):
 
     @property
     def horizon(self) -> float: ...
+
+
+class Parts(NamedTuple):
+    """A :class:`Setting` from its three parts, before the scenario they go into is built."""
+
+    constraint: Constraint
+    reference: Reference
+    horizon: float
 
 
 class Design(abc.ABC):

@@ -53,6 +53,7 @@ from controller import (
     ScenarioError,
     StaticBox,
 )
+from controller.designs import DESIGNS, Parts
 from verification import properties
 from verification.properties import Verdict
 from verification.simulation import simulate
@@ -105,10 +106,12 @@ DISTRIBUTION: dict[str, Any] = {
     },
     "initial_position": {
         "choices": {"origin": 0.5, "per axis": 0.5},
+        "origin": "the base's start, or the start box's centre if the base's start is outside it",
         "per_axis": {"choices": {"edge": 0.5, "anywhere": 0.5}},
         "edge": {"values": [0.9, 0.99, 0.999, 0.9999], "sign": "+ or - with 0.5 each"},
         "anywhere": {"law": "uniform", "low": -0.9999, "high": 0.9999},
-        "unit": "fraction of kc_i(0)",
+        "unit": "fraction of the design's start box half-width from its centre (for the paper's "
+        "design (33): kc_i(0) around 0)",
     },
     "initial_velocity": {"keep": 0.5, "law": "uniform", "low": -1.0, "high": 1.0, "unit": "m/s"},
     "theta_hat0": {
@@ -270,10 +273,11 @@ def _robot(draw: _Sampler, constraint: Constraint, base: Robot) -> Robot:
     return Robot(m1, m2, 0.3 * scale, 0.3 * scale, (0.0, -0.35 * scale))
 
 
-def _position_fraction(draw: _Sampler) -> tuple[float, float]:
+def _position_fraction(draw: _Sampler) -> tuple[float, float] | None:
+    """Fractions of the start box's half-widths, or ``None`` for the base's own start."""
     spec = DISTRIBUTION["initial_position"]
     if draw.choice("initial_position", spec["choices"]) == "origin":
-        return 0.0, 0.0
+        return None
     out = []
     for _ in range(2):
         if draw.choice("initial_position.axis", spec["per_axis"]["choices"]) == "edge":
@@ -309,8 +313,13 @@ def propose(base: Scenario, law: str, draw: _Sampler) -> Scenario:
     constraint = _constraint(draw, base.constraint)
     reference = _reference(draw, constraint, base.reference)
     robot = _robot(draw, constraint, base.robot)
-    kc0 = constraint.limits(0.0, reference.sample(0.0)).kc
+    centre, half = DESIGNS[base.design].start_box(Parts(constraint, reference, base.horizon))
     f = _position_fraction(draw)
+    own = np.asarray(base.initial_position)
+    if f is None:
+        x0 = own if np.all(np.abs(own - centre) < half) else centre
+    else:
+        x0 = centre + np.asarray(f) * half
     velocity = base.initial_velocity
     spec = DISTRIBUTION["initial_velocity"]
     if not draw.keep("initial_velocity.keep", spec["keep"]):
@@ -325,13 +334,14 @@ def propose(base: Scenario, law: str, draw: _Sampler) -> Scenario:
     return Scenario(
         robot=robot,
         theta_hat0=(float(theta_hat0[0]), float(theta_hat0[1])),
-        initial_position=(float(f[0] * kc0[0]), float(f[1] * kc0[1])),
+        initial_position=(float(x0[0]), float(x0[1])),
         initial_velocity=(float(velocity[0]), float(velocity[1])),
         elbow=-base.elbow if flipped else base.elbow,
         constraint=constraint,
         reference=reference,
         gains=_gains(draw, base.gains),
         law=law,
+        design=base.design,
         horizon=base.horizon,
     )
 
@@ -366,7 +376,8 @@ class IidProperty:
     """One property over the i.i.d. draws: ``violations`` of ``n`` judged, and the bound.
 
     ``inconclusive`` counts the draws it could not judge (left out of ``n``), ``not_testable``
-    those no finite run decides; ``upper_95`` is ``None`` when nothing was judged.
+    those no finite run decides, ``not_applicable`` those whose design makes no such claim;
+    ``upper_95`` is ``None`` when nothing was judged.
     """
 
     n: int
@@ -374,14 +385,17 @@ class IidProperty:
     inconclusive: int
     not_testable: int
     upper_95: float | None
+    not_applicable: int = 0
 
     def to_json(self) -> dict[str, Any]:
-        """The entry ``{"n", "violations", "inconclusive", "not_testable", "upper_95"}``."""
+        """The entry ``{"n", "violations", "inconclusive", "not_testable", "not_applicable",
+        "upper_95"}``."""
         return {
             "n": self.n,
             "violations": self.violations,
             "inconclusive": self.inconclusive,
             "not_testable": self.not_testable,
+            "not_applicable": self.not_applicable,
             "upper_95": self.upper_95,
         }
 
@@ -458,7 +472,8 @@ def run_iid(
     judged = tuple(p for p in names if p in properties.TRACE_PROPERTIES)
     start = time.perf_counter()
     drawn, refused, _ = draw_scenarios(base, law, n, seed)
-    counts = {p: {"holds": 0, "violated": 0, "inconclusive": 0, "not testable": 0} for p in judged}
+    kinds = ("holds", "violated", "inconclusive", "not testable", "not applicable")
+    counts = {p: dict.fromkeys(kinds, 0) for p in judged}
     violating: dict[str, list[tuple[Scenario, Verdict]]] = {p: [] for p in judged}
     for i, scenario in enumerate(drawn, 1):
         verdicts = properties.check_trace(simulate(scenario), judged)
@@ -473,7 +488,12 @@ def run_iid(
         judged_n = c["holds"] + c["violated"]
         bound = clopper_pearson_upper(c["violated"], judged_n) if judged_n else None
         figures[name] = IidProperty(
-            judged_n, c["violated"], c["inconclusive"], c["not testable"], bound
+            judged_n,
+            c["violated"],
+            c["inconclusive"],
+            c["not testable"],
+            bound,
+            c["not applicable"],
         )
     return IidResult(
         seed,

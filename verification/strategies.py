@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import NamedTuple
 
 import numpy as np
 from hypothesis import strategies as st
@@ -28,7 +27,7 @@ from controller import (
     Scenario,
     StaticBox,
 )
-from controller.designs import DESIGNS, design_of
+from controller.designs import DESIGNS, Parts, design_of
 from verification.properties import SampledStates, stabilising_function
 
 Array = NDArray[np.float64]
@@ -215,7 +214,7 @@ def scenarios(
     velocity = draw(_pair(base.initial_velocity, -1.0, 1.0))
     elbow = draw(_elbows(base.elbow))
     drawn_gains = draw(gains(base.gains))
-    centre, half = DESIGNS[base.design].start_box(_Setting(constraint, reference, base.horizon))
+    centre, half = DESIGNS[base.design].start_box(Parts(constraint, reference, base.horizon))
     own = np.asarray(base.initial_position)
     start = own if np.all(np.abs(own - centre) < half) else centre
     return Scenario(
@@ -233,14 +232,6 @@ def scenarios(
         design=base.design,
         horizon=base.horizon,
     )
-
-
-class _Setting(NamedTuple):
-    """The parts a design's start box depends on, before the scenario is built."""
-
-    constraint: Constraint
-    reference: Reference
-    horizon: float
 
 
 #: Fractions of the way to an edge: a few next to it, or anywhere.

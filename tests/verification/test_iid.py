@@ -177,3 +177,24 @@ def test_check_iid_writes_the_figures_the_distribution_and_the_coverage(tmp_path
     assert summary["iid"]["drawn"] == 3 and summary["iid"]["distribution"] == DISTRIBUTION
     assert summary["coverage"]["search"]["scenarios"] >= 2
     assert main([*argv[:-4], "--iid", "-2", "--out", str(tmp_path)]) == 2
+
+
+@pytest.mark.parametrize("design", ["constant-barrier", "quadratic"])
+def test_draws_run_the_base_design_from_its_own_start_box(design: str) -> None:
+    """A campaign cell of another design draws scenarios of that design, started inside the
+    box its own condition admits; a property it makes no claim of is never judged."""
+    from controller.designs import DESIGNS
+
+    xd0 = paper_static().reference.sample(0.0).xd
+    base = paper_static(design=design, initial_position=(float(xd0[0]), float(xd0[1])))
+    drawn, _, _ = draw_scenarios(base, "sign-corrected", 40, seed=4)
+    assert {s.design for s in drawn} == {design}
+    for scenario in drawn:
+        centre, half = DESIGNS[design].start_box(scenario)
+        assert np.all(np.abs(np.asarray(scenario.initial_position) - centre) < half)
+    result = run_iid(base.replace(horizon=2.0), "sign-corrected", 5, seed=4)
+    barrier = result.properties["barrier"]
+    if design == "quadratic":
+        assert barrier.not_applicable == 5 and barrier.n == 0 and barrier.upper_95 is None
+    else:
+        assert barrier.not_applicable == 0
