@@ -416,6 +416,11 @@ def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple
     """
     if trace is None:
         return "", "violated at sampled states of the vector field, not along a run"
+    if not verdict.violated:
+        return "", (
+            f"the re-check does not show the violation ({outcome}; {verdict.name} "
+            f"{verdict.status}, margin {verdict.margin:.3g}): nothing to say what the run did"
+        )
     t = np.asarray(trace.t)
     when = verdict.time
     if math.isfinite(when) and when <= t[0]:

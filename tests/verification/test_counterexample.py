@@ -186,6 +186,10 @@ def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
     at_start = Verdict("region", "violated", -0.01, 0.0, "planted at t = 0")
     assert violation_kind(crossing, at_start, "confirmed")[0] == "at the initial condition"
     assert violation_kind(None, at_start, "confirmed")[0] == ""
+    # A re-check that does not violate the property names no kind.
+    holding = Verdict("region", "inconclusive", 1.5e-10, 0.5, "the re-check ran out")
+    kind, happened = violation_kind(crossing, holding, "inconclusive")
+    assert kind == "" and "does not show the violation (inconclusive" in happened
     assert set(KINDS) == {
         "at the initial condition",
         "crossed",
