@@ -350,13 +350,18 @@ def bounded(trace: Trace, tolerance: Array | None = None) -> Verdict:
     ``v^T Mx v / 2`` (hence ``v``) and ``theta_tilde^T Gamma^-1 theta_tilde / 2``; the tolerance
     is the accumulated per-step tolerance of :func:`lyapunov`.
     """
-    if trace.status.outcome is Outcome.DIVERGED:
-        return Verdict("bounded", "violated", -1.0, trace.status.time, str(trace.status))
     tol = _step_tolerance(trace) if tolerance is None else tolerance
     steps = np.where(np.isfinite(tol[1:]), tol[1:], 0.0)
     allowed = trace.V2[0] + np.concatenate(([0.0], np.cumsum(steps)))
-    largest = np.max(np.column_stack(_energy_parts(trace)), axis=1)
-    series = 1.0 - largest / allowed
+    with np.errstate(invalid="ignore", over="ignore"):
+        largest = np.max(np.column_stack(_energy_parts(trace)), axis=1)
+        series = 1.0 - largest / allowed
+    if trace.status.outcome is Outcome.DIVERGED:
+        # A run that diverged has signals that are not bounded: violated at its end, whatever
+        # the parts of V2 did before (their margins are kept for the recording).
+        series = np.where(np.isfinite(series), series, -1.0)
+        series[-1] = min(float(series[-1]), -1.0)
+        return Verdict("bounded", "violated", -1.0, trace.status.time, str(trace.status), series)
     # After a step whose tolerance is undefined, the accumulated allowance is unknown.
     unjudged = np.cumsum(~np.isfinite(tol)) > 0
     return _verdict(

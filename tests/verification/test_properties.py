@@ -94,6 +94,8 @@ def test_a_diverged_run_holds_nothing() -> None:
     assert trace.status.outcome.value == "diverged"
     found = properties.check_trace(trace)
     assert found["bounded"].violated
+    series = found["bounded"].series  # kept for the recording's margin view
+    assert series is not None and len(series) == len(trace.t) and series[-1] <= -1.0
     for name in ("barrier", "constraint", "region", "lyapunov", "convergence"):
         assert found[name].status != "holds", (name, found[name])
 
