@@ -401,3 +401,34 @@ def test_pictures_renders_each_recording_beside_it(
     assert main(["pictures", str(tmp_path)]) == 0
     assert "up to date" in capsys.readouterr().out
     assert shutil.which("xvfb-run")
+
+
+COMMITTED = sorted((Path(__file__).parents[2] / "reports" / "campaign" / "cells").glob("*/*.rrd"))
+
+
+def test_the_reports_hold_recordings() -> None:
+    assert COMMITTED, "no committed recording under reports/campaign/cells"
+
+
+@pytest.mark.parametrize("path", COMMITTED, ids=lambda p: f"{p.parent.name[:40]}/{p.stem}")
+def test_every_committed_recording_reads_back_with_its_verdict_and_picture(path: Path) -> None:
+    """The committed counterexamples: the panel says what their JSON says, y is up, the
+    violation is marked, the margin view is filled, and each has its picture."""
+    import json
+
+    from verification.recording import HEADLINES
+
+    record = json.loads(path.with_suffix(".json").read_text())
+    found = components(path)
+    timelines = {t for chunks in found.values() for c in chunks for t in c["timelines"]}
+    assert timelines == {"sim_time", "step"}
+    text = only(static(found, "/verdict"), "TextDocument:text")
+    assert text.startswith(f"# {HEADLINES[record['outcome']]}")
+    if record.get("kind"):
+        assert f"**{record['kind']}**" in text
+    assert only(static(found, "/world"), "Transform3D:scale") == [1.0, -1.0, 1.0]
+    assert "/margin/violation" in found
+    if record["property"] in properties.TRACE_PROPERTIES:  # a state property has no run
+        assert "/world/violation" in found
+    assert [p for p in found if p.startswith("/margin/") and p != "/margin/violation"]
+    assert path.with_suffix(".png").is_file(), "no picture: run python -m verification pictures"
