@@ -133,8 +133,11 @@ def search_throughput(examples: int) -> None:
 
 
 def scaling(iid: int, examples: int) -> None:
+    # The paper's design alone: cells of similar length, so the ratio measures the workers,
+    # not the makespan of one slow cell (a constant-barrier cell runs ~8 times longer).
     cells = campaign.matrix(
         {
+            "designs": ["tv-asymmetric-blf"],
             "laws": ["sign-corrected"],
             "seeds": 2,
             "examples": examples,
