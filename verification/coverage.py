@@ -79,7 +79,9 @@ def coverage(scenarios: Iterable[Scenario]) -> dict[str, Any]:
         array = np.asarray(values[path])
         low, high = float(array.min()), float(array.max())
         varied = high > low
-        counts, edges = np.histogram(array, bins=BINS if varied else 1, range=(low, high))
+        # Ten bins need ten representable widths: values a few ulps apart get one bin.
+        resolvable = high - low > BINS * 4 * np.spacing(max(abs(low), abs(high)))
+        counts, edges = np.histogram(array, bins=BINS if resolvable else 1, range=(low, high))
         numbers[path] = {
             "count": int(array.size),
             "min": low,

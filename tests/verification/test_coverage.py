@@ -36,3 +36,15 @@ def test_no_scenario_gives_an_empty_coverage() -> None:
         "numbers": {},
         "choices": {"constraint type": {}, "reference type": {}, "law": {}, "elbow": {}},
     }
+
+
+def test_values_a_few_ulps_apart_get_one_bin() -> None:
+    """A number that varied only by rounding (seen in a mutant search) cannot be cut into ten
+    finite bins; it gets one, and is still reported as varied."""
+    m1 = 1.5
+    scenarios = [
+        paper_static(robot=paper_static().robot.__class__(m1=value))
+        for value in (m1, float(np.nextafter(m1, 2.0)), float(np.nextafter(m1, 0.0)))
+    ]
+    found = coverage(scenarios)["numbers"]["robot.m1"]
+    assert found["varied"] and found["histogram"] == [3]
