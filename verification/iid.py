@@ -24,6 +24,13 @@ redrawn, and the refusals are counted and reported with the acceptance rate: the
 the bound is about is the **conditional** one, the proposal above given that the scenario is
 valid. Nothing is dropped silently.
 
+The state properties (``alpha_c1``, ``proof_steps``) judge the vector field at sampled states,
+not a run. For them each accepted scenario also gets one state, drawn from
+:data:`STATE_DISTRIBUTION` on a stream of its own (so the scenarios are the same with or
+without them): the same bands as :func:`verification.strategies.sampled_states`, which put
+``xi_i`` near 0, at 0 and near the barrier as often as anywhere, since that is where the
+proof's inequalities are tight. Their bound is about a (scenario, state) pair drawn so.
+
 An example the property cannot judge (``inconclusive``: the run ended early for a reason that
 says nothing about it, or ``region`` from a start outside the stated region; ``not testable``:
 ``convergence``) is counted apart and left out of ``n``: the bound is about the judged ones.
@@ -55,9 +62,17 @@ from controller import (
 )
 from controller.designs import DESIGNS, Parts
 from verification import properties
-from verification.properties import Verdict
+from verification.properties import SampledStates, Verdict
 from verification.simulation import simulate
-from verification.strategies import _COS_LIMIT, _fits, _reachable, _room
+from verification.strategies import (
+    _COS_LIMIT,
+    XI_BANDS,
+    _fits,
+    _reachable,
+    _room,
+    states_from_units,
+    xi_fraction,
+)
 
 #: Confidence of the one-sided upper bound.
 CONFIDENCE = 0.95
@@ -127,6 +142,30 @@ DISTRIBUTION: dict[str, Any] = {
         "Kv": {"law": "log-uniform", "low": 1e-3, "high": 20.0},
         "Kz": {"law": "log-uniform", "low": 0.1, "high": 20.0},
     },
+}
+
+
+#: The distribution of the one state each draw gets for the state properties, as data (what
+#: :func:`draw_states` reads): the unit table of :func:`verification.strategies.states_from_units`.
+STATE_DISTRIBUTION: dict[str, Any] = {
+    "per_scenario": "one state per accepted scenario, from a stream of its own",
+    "t": {"law": "uniform", "low": 0.0, "high": 1.0, "unit": "share of the horizon"},
+    "xi_band": {
+        "choices": dict.fromkeys(XI_BANDS, 1 / len(XI_BANDS)),
+        "each_axis": "independently",
+        "fraction": "of the way to the design's barrier on the side of the sign (never past "
+        "the region): uniform 0.98 m; near zero 10^(-8 + 6.3 m); zero 0; near the barrier "
+        "1 - 10^(-4 + 2.3 m)",
+    },
+    "band_magnitude": {"law": "uniform", "low": 0.0, "high": 1.0, "symbol": "m"},
+    "band_sign": {"choices": {"+": 0.5, "-": 0.5}},
+    "near_v": {
+        "probability": 0.5,
+        "then": "v = xdot - alpha placed at sign(u) 10^(-8 + 6 |u|) m/s per axis, u the rate",
+        "else": "joint rates 3 u rad/s",
+    },
+    "rate": {"law": "uniform", "low": -1.0, "high": 1.0, "symbol": "u"},
+    "estimate": {"law": "uniform", "low": -0.25, "high": 1.0, "unit": "8 kg (theta_hat)"},
 }
 
 
@@ -371,6 +410,32 @@ def draw_scenarios(
     return out, refused, draw.drawn
 
 
+def _state(draw: _Sampler, scenario: Scenario) -> SampledStates:
+    """One state for ``scenario`` by :data:`STATE_DISTRIBUTION`."""
+    spec = STATE_DISTRIBUTION
+    row = [draw.number("state.t", spec["t"])]
+    for _ in range(2):
+        band = draw.choice("state.xi_band", spec["xi_band"]["choices"])
+        magnitude = draw.number("state.band_magnitude", spec["band_magnitude"])
+        sign = draw.choice("state.band_sign", spec["band_sign"]["choices"])
+        row.append(xi_fraction(band, magnitude, 1.0 if sign == "+" else -1.0))
+    row.append(float(draw.keep("state.near_v", spec["near_v"]["probability"])))
+    row += [*draw.pair("state.rate", spec["rate"]), *draw.pair("state.estimate", spec["estimate"])]
+    return states_from_units(scenario, np.array([row]))
+
+
+def draw_states(
+    scenarios: list[Scenario], seed: int
+) -> tuple[list[SampledStates], dict[str, list[float]]]:
+    """One state per scenario by :data:`STATE_DISTRIBUTION`, and every raw draw.
+
+    The stream is spawned from ``seed`` apart from that of :func:`draw_scenarios`.
+    """
+    stream = np.random.SeedSequence(seed).spawn(1)[0]
+    draw = _Sampler(np.random.default_rng(stream))
+    return [_state(draw, scenario) for scenario in scenarios], draw.drawn
+
+
 @dataclass(frozen=True)
 class IidProperty:
     """One property over the i.i.d. draws: ``violations`` of ``n`` judged, and the bound.
@@ -404,8 +469,9 @@ class IidProperty:
 class IidResult:
     """What the i.i.d. phase found: per property figures, and the violating draws.
 
-    ``violating`` maps a property to its violating ``(scenario, verdict)`` pairs, for the
-    search to re-check; ``scenarios`` are all the accepted draws (for coverage).
+    ``violating`` maps a property to its violating ``(scenario, states, verdict)`` triples
+    (``states`` ``None`` for a trace property), for the search to re-check; ``scenarios`` are
+    all the accepted draws (for coverage).
     """
 
     seed: int
@@ -413,7 +479,9 @@ class IidResult:
     refused: int
     seconds: float
     properties: dict[str, IidProperty]
-    violating: dict[str, tuple[tuple[Scenario, Verdict], ...]] = field(repr=False)
+    violating: dict[str, tuple[tuple[Scenario, SampledStates | None, Verdict], ...]] = field(
+        repr=False
+    )
     scenarios: tuple[Scenario, ...] = field(repr=False, default=())
 
     @property
@@ -432,6 +500,7 @@ class IidResult:
             "scenarios_per_second": round(self.drawn / self.seconds, 2) if self.seconds else None,
             "confidence": CONFIDENCE,
             "distribution": DISTRIBUTION,
+            "state_distribution": STATE_DISTRIBUTION,
             "properties": {n: p.to_json() for n, p in self.properties.items()},
         }
 
@@ -457,8 +526,8 @@ def run_iid(
     seed
         Seed of numpy's ``Generator``: the same seed gives the same draws.
     names
-        Properties to judge; state properties among them are ignored (they sample the vector
-        field, not a run).
+        Properties to judge: trace properties on each draw's run, state properties at the
+        draw's one state (:func:`draw_states`).
     progress
         Called with the draws judged so far and ``n``.
 
@@ -469,18 +538,24 @@ def run_iid(
     """
     if n < 1:
         raise ValueError(f"the i.i.d. phase needs at least 1 draw, got {n}")
-    judged = tuple(p for p in names if p in properties.TRACE_PROPERTIES)
+    traced = tuple(p for p in names if p in properties.TRACE_PROPERTIES)
+    stated = tuple(p for p in names if p in properties.STATE_PROPERTIES)
     start = time.perf_counter()
     drawn, refused, _ = draw_scenarios(base, law, n, seed)
+    states = draw_states(drawn, seed)[0] if stated else [None] * len(drawn)
     kinds = ("holds", "violated", "inconclusive", "not testable", "not applicable")
-    counts = {p: dict.fromkeys(kinds, 0) for p in judged}
-    violating: dict[str, list[tuple[Scenario, Verdict]]] = {p: [] for p in judged}
-    for i, scenario in enumerate(drawn, 1):
-        verdicts = properties.check_trace(simulate(scenario), judged)
-        for name, verdict in verdicts.items():
+    counts = {p: dict.fromkeys(kinds, 0) for p in (*traced, *stated)}
+    violating: dict[str, list[tuple[Scenario, SampledStates | None, Verdict]]] = {
+        p: [] for p in counts
+    }
+    for i, (scenario, state) in enumerate(zip(drawn, states, strict=True), 1):
+        verdicts = properties.check_trace(simulate(scenario), traced) if traced else {}
+        found = properties.check_states(scenario, state, stated) if state is not None else {}
+        for name, verdict in (*verdicts.items(), *found.items()):
             counts[name][verdict.status] += 1
             if verdict.violated:
-                violating[name].append((scenario, replace(verdict, series=None)))
+                own = state if name in stated else None
+                violating[name].append((scenario, own, replace(verdict, series=None)))
         if progress is not None:
             progress(i, n)
     figures = {}

@@ -469,8 +469,8 @@ def _iid_phase(
     result = run_iid(base, law, n, seed, tuple(tallies), progress)
     for name, found in result.violating.items():
         tally = tallies[name]
-        for scenario, verdict in found:
-            tally.witness(scenario, verdict)
+        for scenario, states, verdict in found:
+            tally.witness(scenario, verdict, states)
     return result
 
 
@@ -528,8 +528,8 @@ def run_check(
         at any moment leaves a summary of what it did.
     iid
         Scenarios of the i.i.d. phase (:mod:`verification.iid`), run after the searches with
-        the same seed; 0 skips it. Its figures go into each trace property's ``iid`` entry,
-        its distribution and the coverage of both phases into the summary.
+        the same seed; 0 skips it. Its figures go into each property's ``iid`` entry, its
+        distributions and the coverage of both phases into the summary.
 
     Notes
     -----

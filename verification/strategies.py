@@ -299,7 +299,28 @@ def initial_position(
 XI_BANDS = ("uniform", "near zero", "zero", "near the barrier")
 
 
-def _fraction(band: str, magnitude: float, sign: float) -> float:
+#: Columns of the unit table :func:`states_from_units` maps to states: ``t`` as a share of the
+#: horizon, each axis' ``xi_i`` band fraction (see :func:`xi_fraction`), whether ``v`` is placed
+#: near 0, the joint rates (or the signs and decades of ``v``) and ``theta_hat``, in ``[-1, 1]``
+#: and ``[-0.25, 1]`` units of :data:`STATE_SCALES`.
+STATE_UNITS = (
+    "t",
+    "fraction_1",
+    "fraction_2",
+    "near_v",
+    "rate_1",
+    "rate_2",
+    "estimate_1",
+    "estimate_2",
+)
+
+#: Joint rate (rad/s) and ``theta_hat`` (kg) per unit of the table.
+STATE_SCALES = {"rate": 3.0, "estimate": 8.0}
+
+
+def xi_fraction(band: str, magnitude: float, sign: float) -> float:
+    """The fraction of the way to the barrier that ``band`` (:data:`XI_BANDS`) puts ``xi_i`` at,
+    for a ``magnitude`` in ``[0, 1]`` and a ``sign`` of +-1."""
     if band == "zero":
         return 0.0
     if band == "near zero":
@@ -309,31 +330,15 @@ def _fraction(band: str, magnitude: float, sign: float) -> float:
     return sign * 0.98 * magnitude
 
 
-@st.composite
-def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> SampledStates:
-    """States inside the barrier's domain at times within the horizon, where the proof is tight.
+def states_from_units(scenario: Scenario, table: Array) -> SampledStates:
+    """The states a unit table (rows by :data:`STATE_UNITS`) describes for ``scenario``.
 
     The barrier is the design's, and never beyond the region ``|x_i| < kc_i`` (for the quadratic
     design, whose ``|xi_i| = 1`` at its scale may lie outside, the band "near the barrier" is
-    near the constraint).
-
-    Each axis' ``xi_i`` falls in one of :data:`XI_BANDS`, drawn for each axis independently
-    (so both axes near zero, one near zero and one near the barrier, ...); the velocity error
-    ``v = xdot - alpha`` is either drawn freely (joint rates up to 3 rad/s) or placed near
-    ``v = 0`` (``|v_i|`` from 1e-8 to 1e-2 m/s), where the coupling and damping terms vanish;
-    ``theta_hat`` spans ``[-2, 8]`` kg.
+    near the constraint). With ``near_v`` set, the velocity error ``v = xdot - alpha`` is placed
+    at ``|v_i|`` from 1e-8 to 1e-2 m/s, where the coupling and damping terms vanish, the rate
+    columns giving its signs and decades; else the joint rates are drawn freely.
     """
-    unit = st.floats(0.0, 1.0)
-    sign = st.sampled_from([1.0, -1.0])
-    rows = []
-    for _ in range(count):
-        bands = (draw(st.sampled_from(XI_BANDS)), draw(st.sampled_from(XI_BANDS)))
-        fraction = [_fraction(b, draw(unit), draw(sign)) for b in bands]
-        small_v = draw(st.booleans())
-        velocity = [draw(st.floats(-1.0, 1.0)) for _ in range(2)]
-        estimate = [draw(st.floats(-0.25, 1.0)) for _ in range(2)]
-        rows.append([draw(unit), *fraction, float(small_v), *velocity, *estimate])
-    table = np.array(rows)
     t = table[:, 0] * scenario.horizon
     reference, limits = scenario.signals_at(t)
     share = table[:, 1:3]
@@ -345,8 +350,8 @@ def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> Sampl
     x = reference.xd + np.where(share > 0, share * above, share * below)
     robot = scenario.robot
     q = robot.inverse_kinematics(x, scenario.elbow)
-    qdot = 3.0 * table[:, 4:6]
-    theta_hat = 8.0 * table[:, 6:8]
+    qdot = STATE_SCALES["rate"] * table[:, 4:6]
+    theta_hat = STATE_SCALES["estimate"] * table[:, 6:8]
     near = table[:, 3] > 0
     if near.any():
         # alpha depends on (t, x) alone: read it at the sampled position, then aim xdot at it.
@@ -355,3 +360,25 @@ def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> Sampl
         wanted = np.linalg.solve(robot.jacobian(q), (alpha + v)[..., None])[..., 0]
         qdot = np.where(near[:, None], wanted, qdot)
     return SampledStates(t, np.column_stack((q, qdot, theta_hat)))
+
+
+@st.composite
+def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> SampledStates:
+    """States inside the barrier's domain at times within the horizon, where the proof is tight.
+
+    Each axis' ``xi_i`` falls in one of :data:`XI_BANDS`, drawn for each axis independently
+    (so both axes near zero, one near zero and one near the barrier, ...); ``v`` is placed near
+    0 or the joint rates drawn freely (up to 3 rad/s) with even odds; ``theta_hat`` spans
+    ``[-2, 8]`` kg (:func:`states_from_units`).
+    """
+    unit = st.floats(0.0, 1.0)
+    sign = st.sampled_from([1.0, -1.0])
+    rows = []
+    for _ in range(count):
+        bands = (draw(st.sampled_from(XI_BANDS)), draw(st.sampled_from(XI_BANDS)))
+        fraction = [xi_fraction(b, draw(unit), draw(sign)) for b in bands]
+        small_v = draw(st.booleans())
+        velocity = [draw(st.floats(-1.0, 1.0)) for _ in range(2)]
+        estimate = [draw(st.floats(-0.25, 1.0)) for _ in range(2)]
+        rows.append([draw(unit), *fraction, float(small_v), *velocity, *estimate])
+    return states_from_units(scenario, np.array(rows))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -11,7 +12,14 @@ from scipy import stats
 
 from controller import Scenario, paper_dynamic, paper_static
 from verification import Trace, iid, properties
-from verification.iid import DISTRIBUTION, clopper_pearson_upper, draw_scenarios, run_iid
+from verification.iid import (
+    DISTRIBUTION,
+    STATE_DISTRIBUTION,
+    clopper_pearson_upper,
+    draw_scenarios,
+    draw_states,
+    run_iid,
+)
 from verification.properties import Verdict
 from verification.search import run_check
 
@@ -79,6 +87,100 @@ def test_the_sampler_draws_its_stated_marginals() -> None:
             assert stats.binomtest(hits, picks.size, p).pvalue > floor, (name, k)
     keeps = np.asarray(drawn["initial_velocity.keep"])
     assert stats.binomtest(int(keeps.sum()), keeps.size, 0.5).pvalue > floor
+
+
+def test_the_state_sampler_draws_its_stated_marginals() -> None:
+    """The one state per draw of the state properties: Kolmogorov-Smirnov per continuous
+    number, binomial tests per choice, as for the scenarios; and the states it builds put
+    ``xi`` where the bands say (a zero band at ``z = 0``, the barrier band beyond 0.98)."""
+    scenarios, _, _ = draw_scenarios(paper_static(), "sign-corrected", 1200, seed=5)
+    states, drawn = draw_states(scenarios, seed=5)
+    floor = 1e-4
+    for name, spec in (
+        ("state.t", STATE_DISTRIBUTION["t"]),
+        ("state.band_magnitude", STATE_DISTRIBUTION["band_magnitude"]),
+        ("state.rate", STATE_DISTRIBUTION["rate"]),
+        ("state.estimate", STATE_DISTRIBUTION["estimate"]),
+    ):
+        low, high = float(spec["low"]), float(spec["high"])
+        assert _ks(drawn[name], stats.uniform(low, high - low).cdf) > floor, name
+    for name, choices in (
+        ("state.xi_band", STATE_DISTRIBUTION["xi_band"]["choices"]),
+        ("state.band_sign", STATE_DISTRIBUTION["band_sign"]["choices"]),
+    ):
+        picks = np.asarray(drawn[name], dtype=int)
+        assert picks.size == 2 * len(scenarios), name
+        for k, p in enumerate(choices.values()):
+            assert stats.binomtest(int(np.sum(picks == k)), picks.size, p).pvalue > floor, name
+    near = np.asarray(drawn["state.near_v"])
+    assert stats.binomtest(int(near.sum()), near.size, 0.5).pvalue > floor
+    bands = np.asarray(drawn["state.xi_band"], dtype=int).reshape(-1, 2)
+    xi = np.array(
+        [properties._pairs(properties._signals(s, st.t, st.y), "xi")[0] for s, st in
+         zip(scenarios, states, strict=True)]
+    )  # fmt: skip
+    names = list(STATE_DISTRIBUTION["xi_band"]["choices"])
+    assert np.all(np.abs(xi[bands == names.index("zero")]) < 1e-9)
+    assert np.all(np.abs(xi[bands == names.index("near the barrier")]) > 0.98 - 1e-9)
+    assert np.all(np.abs(xi) < 1.0)
+
+
+def test_state_draws_leave_the_scenario_draws_unchanged() -> None:
+    """The states come from a stream of their own: judging the state properties too does not
+    change which scenarios the trace properties' figures are about."""
+    base = paper_static(horizon=1.0)
+    alone = run_iid(base, "sign-corrected", 4, seed=6, names=("bounded",))
+    both = run_iid(base, "sign-corrected", 4, seed=6, names=("bounded", "alpha_c1"))
+    assert alone.scenarios == both.scenarios
+    assert both.properties["alpha_c1"].n == 4 and "alpha_c1" not in alone.properties
+
+
+def test_a_state_violation_seen_only_by_the_iid_phase_is_re_checked_at_its_state(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A planted ``alpha_c1`` violation at the first i.i.d. state: the property is never
+    ``holds``, and the re-check (other offsets, at that very state) finds no defect there."""
+    real_check, real_run = properties.check_states, iid.run_iid
+    inside: list[int] = []
+
+    def plant(scenario: Scenario, states: object, names: tuple[str, ...], *args: object) -> dict:
+        found = real_check(scenario, states, names, *args)  # type: ignore[arg-type]
+        if inside and "alpha_c1" in found:
+            inside[0] += 1
+            if inside[0] == 1:
+                found["alpha_c1"] = Verdict("alpha_c1", "violated", -0.5, 0.0, "planted")
+        return found
+
+    def phase(*args: object, **kwargs: object) -> iid.IidResult:
+        inside.append(0)
+        try:
+            return real_run(*args, **kwargs)  # type: ignore[arg-type]
+        finally:
+            inside.clear()
+
+    monkeypatch.setattr(properties, "check_states", plant)
+    monkeypatch.setattr(iid, "run_iid", phase)
+    base = paper_static(law="sign-corrected", horizon=1.0)
+    settings = dict(
+        scenario_name="paper-static", law="sign-corrected", examples=3, seed=0, out=tmp_path
+    )
+    clean = run_check(base, names=("alpha_c1",), **settings)  # type: ignore[arg-type]
+    assert clean.properties["alpha_c1"].status == "holds"
+    summary = run_check(base, names=("alpha_c1",), iid=4, **settings)  # type: ignore[arg-type]
+    alpha = summary.properties["alpha_c1"]
+    assert alpha.iid is not None and alpha.iid["violations"] == 1 and alpha.iid["n"] == 4
+    assert alpha.status == "spurious-only" and len(alpha.checked) == 1
+    recorded = json.loads((tmp_path / alpha.checked[0].json).read_text())
+    assert len(recorded["states"]["t"]) == 1  # the i.i.d. draw's own state
+
+
+def test_the_printed_law_breaks_a_proof_step_at_iid_states() -> None:
+    """The state phase can fail: under (28) as printed, (32) fails at a share of the states."""
+    result = run_iid(paper_static(), "paper", 60, seed=1, names=("proof_steps", "alpha_c1"))
+    assert result.properties["proof_steps"].violations > 0
+    assert result.properties["alpha_c1"].violations == 0
+    corrected = run_iid(paper_static(), "sign-corrected", 60, seed=1, names=("proof_steps",))
+    assert corrected.properties["proof_steps"].violations == 0
 
 
 def test_draws_are_valid_reproducible_and_around_the_base() -> None:
@@ -173,7 +275,8 @@ def test_check_iid_writes_the_figures_the_distribution_and_the_coverage(tmp_path
     assert main(argv) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["properties"]["bounded"]["iid"]["n"] == 3
-    assert "iid" not in summary["properties"]["alpha_c1"]  # a state property: not drawn
+    assert summary["properties"]["alpha_c1"]["iid"]["n"] == 3  # at one state per draw
+    assert summary["iid"]["state_distribution"] == iid.STATE_DISTRIBUTION
     assert summary["iid"]["drawn"] == 3 and summary["iid"]["distribution"] == DISTRIBUTION
     assert summary["coverage"]["search"]["scenarios"] >= 2
     assert main([*argv[:-4], "--iid", "-2", "--out", str(tmp_path)]) == 2
