@@ -48,6 +48,7 @@ from numpy.typing import NDArray
 
 from controller import Robot, Scenario
 from controller.robot import inverse2, matvec
+from verification._catalog import PROPERTIES
 
 if TYPE_CHECKING:
     from verification.simulation import Trace
@@ -408,6 +409,44 @@ class Cell:
     status: str
     evidence: tuple[Evidence, ...]
 
+    @property
+    def confidence(self) -> str | None:
+        """How much evidence a ``holds`` rests on, in one line (``None`` for other statuses).
+
+        Where i.i.d. draws bear on it, the weakest of their Clopper-Pearson bounds ("0 of
+        1,992; p <= 1.5e-3 (bounded on paper-static, the weakest of 4)"); a search without an
+        i.i.d. phase is named as carrying none. Where only the base runs or exact areas bear on
+        it, the claim is about those runs (a figure of the paper) and is said to be
+        deterministic: checked on the runs themselves, under two integrators.
+        """
+        if self.status != "holds":
+            return None
+        from verification.iid import describe
+
+        counted = [e for e in self.evidence if e.counts and e.status == "holds"]
+        # A proof_steps search violated at another step bears on a step's claim by its figure
+        # for that step.
+        other_step = [e for e in self.evidence if not e.counts]
+        drawn = [e for e in counted + other_step if isinstance(e.iid, dict) and e.iid.get("n")]
+        bare = [e for e in counted if e.check in PROPERTIES and e not in drawn]
+        parts = []
+        if drawn:
+            weakest = max(drawn, key=lambda e: float(e.iid["upper_95"]))  # type: ignore[index]
+            among = f", the weakest of {len(drawn)}" if len(drawn) > 1 else ""
+            where = f"{weakest.check} on {weakest.scenario}{among}"
+            parts.append(f"{describe(weakest.iid or {})} ({where})")
+        parts += [f"no i.i.d. figure for {e.check} on {e.scenario}" for e in bare]
+        if not parts:  # a claim about the base runs, or the headline's exact areas
+            runs = sorted({e.check for e in counted if e.check.startswith("run:")})
+            integrated = [r for r in runs if not r.startswith("run:(")]
+            twice = "; each agrees under the fast path and DOP853" if integrated else ""
+            parts.append(
+                f"deterministic: the base runs themselves ({', '.join(runs)}{twice})"
+                if runs
+                else "deterministic: exact areas of the designs' start boxes"
+            )
+        return "; ".join(parts)
+
 
 @dataclass(frozen=True)
 class ClaimStatus:
@@ -444,6 +483,7 @@ class ClaimStatus:
             "columns": {
                 column: {
                     "status": cell.status,
+                    "confidence": cell.confidence,
                     "evidence": [e.to_json() for e in cell.evidence],
                 }
                 for column, cell in self.cells.items()
@@ -547,12 +587,25 @@ def _searched(
             json_name = entry.get("json") if isinstance(entry.get("json"), str) else None
             detail = str(entry.get("detail") or "")
             counts = True
+            iid = entry.get("iid")
+            # A claim about one step of the proof reads the i.i.d. figure of that step, when the
+            # phase counted the steps apart.
+            own: Any = None
+            if claim.step and name == "proof_steps" and isinstance(iid, dict):
+                own = iid.get("steps", {}).get(claim.step)
             if claim.step and name == "proof_steps" and status == "violated":
                 counts = detail.startswith(claim.step)
-                if not counts:
+                if not counts and isinstance(own, dict) and own.get("violations"):
+                    # Seen at this step by the i.i.d. draws, confirmed only at another one.
+                    counts, status = True, "unresolved"
+                    detail = (
+                        f"{own['violations']} i.i.d. draws violated {claim.step}, not re-checked "
+                        f"(the counterexample is at another step): {detail}"
+                    )
+                elif not counts:
                     detail = f"violated at another step, says nothing on {claim.step}: {detail}"
+            iid = own if isinstance(own, dict) else iid
             margin = entry.get("min_margin")
-            iid = entry.get("iid")
             out.append(
                 Evidence(
                     name,
@@ -631,6 +684,24 @@ def workspace(
     return Workspace(robot, q, qdot)
 
 
+#: States the workspace checks draw i.i.d. besides the grid, and their speed range (m/s).
+WORKSPACE_DRAWS = 10_000
+WORKSPACE_SPEED = 1.0
+
+
+def random_workspace(scenario: Scenario, n: int = WORKSPACE_DRAWS, seed: int = 0) -> Workspace:
+    """``n`` states drawn independently: the end-effector uniform on the box ``|x_i| <= C_i``
+    of :func:`workspace`, its velocity uniform on ``[-WORKSPACE_SPEED, WORKSPACE_SPEED]^2`` m/s,
+    on the scenario's elbow branch (the distribution a workspace check's bound is about)."""
+    rng = np.random.default_rng(seed)
+    bound = np.asarray(scenario.constraint.bound())
+    x = rng.uniform(-bound, bound, (n, 2))
+    xdot = rng.uniform(-WORKSPACE_SPEED, WORKSPACE_SPEED, (n, 2))
+    robot = scenario.robot
+    q = robot.inverse_kinematics(x, scenario.elbow)
+    return Workspace(robot, q, matvec(inverse2(robot.jacobian(q)), xdot))
+
+
 def _norm(matrix: Array) -> Array:
     """The spectral norm of stacked matrices."""
     out: Array = np.linalg.norm(matrix, ord=2, axis=(-2, -1))
@@ -667,6 +738,10 @@ class NumericalResult:
     status: str
     margin: float
     detail: str
+    #: The margin at each state (workspace checks), to count violations among i.i.d. states.
+    margins: Array | None = field(default=None, repr=False)
+    #: ``{"n", "violations", "upper_95"}`` over i.i.d. states, when the check drew some.
+    iid: dict[str, Any] | None = None
 
 
 def _result(
@@ -675,7 +750,8 @@ def _result(
     k = int(np.argmin(margin))
     worst_margin = float(margin[k])
     status = "holds" if worst_margin >= 0 else "violated"
-    return NumericalResult(status, worst_margin, f"{name} at {states} states; worst: {describe(k)}")
+    detail = f"{name} at {states} states; worst: {describe(k)}"
+    return NumericalResult(status, worst_margin, detail, margin)
 
 
 def property_1(space: Workspace) -> NumericalResult:
@@ -780,12 +856,14 @@ WORKSPACE_CHECKS: dict[str, Callable[[Workspace], NumericalResult]] = {
 #: trace property of :data:`verification.properties.TRACE_PROPERTIES`.
 NUMERICAL_CHECKS = {
     "property-1": "Mx symmetric, equal to (J M^-1 J^T)^-1 and positive definite, within "
-    "rounding, at a grid of states of the region (positions x velocities)",
+    "rounding, at a grid of states of the region (positions x velocities) and at 10,000 i.i.d. "
+    "states (positions uniform on the region's box, velocities uniform on [-1, 1]^2 m/s)",
     "property-2": "Mx_dot (central differences along the motion) - 2 Cx skew-symmetric, at the "
     "same states",
     "property-3": "Mx phi1 + Cx phi2 = psi(phi1, phi2, x, xdot) theta for random phi1, phi2, "
     "theta, at the same states",
-    "run:<property>": "that trace property on the base scenario's own run",
+    "run:<property>": "that trace property on the base scenario's own run, integrated by the "
+    "fast path and by DOP853 at rtol 1e-10 (unresolved if they disagree)",
     "run:tracking": "max |z_i| over the last period of the reference below that over the period "
     "before (the error still falling)",
     "run:signals": "the run completes with theta_hat and tau finite at every step",
@@ -800,12 +878,15 @@ RUN_SAMPLES = 120
 
 
 @cache
-def paper_run(scenario: str, law: str) -> Trace:
-    """The base scenario's own run under ``law`` on the fast path."""
+def paper_run(scenario: str, law: str, independent: bool = False) -> Trace:
+    """The base scenario's own run under ``law``: on the fast path, or with ``independent`` by
+    DOP853 at the confirming tolerances (:func:`verification.counterexample.confirming_trace`)."""
     from verification.cli import SCENARIOS
+    from verification.counterexample import confirming_trace
     from verification.simulation import simulate
 
-    return simulate(SCENARIOS[scenario][0](law=law))
+    base = SCENARIOS[scenario][0](law=law)
+    return confirming_trace(base) if independent else simulate(base)
 
 
 def tracking(trace: Trace) -> NumericalResult:
@@ -847,28 +928,47 @@ def signals(trace: Trace) -> NumericalResult:
     return NumericalResult("holds" if ok else "violated", 1.0 if ok else -1.0, detail)
 
 
-def run_check(check: str, scenario: str, law: str) -> NumericalResult:
-    """A ``run:`` check on the base scenario's own run under ``law``.
-
-    ``run:<trace property>`` is that property's verdict on the run; ``run:tracking`` is
-    :func:`tracking`, ``run:signals`` :func:`signals`; ``run:(19)`` ... ``run:(32)`` are the
-    margins of that step of the proof (:func:`verification.properties.proof_margins`) at
-    :data:`RUN_SAMPLES` states of the run.
-    """
+def _on_run(what: str, trace: Trace) -> NumericalResult:
+    """``tracking``, ``signals`` or a trace property's verdict on one run."""
     from verification import properties
 
-    trace = paper_run(scenario, law)
-    what = check.removeprefix("run:")
     if what == "tracking":
         return tracking(trace)
     if what == "signals":
         return signals(trace)
-    if what in properties.TRACE_PROPERTIES:
-        verdict = properties.check_trace(trace, (what,))[what]
-        detail = f"{verdict.detail}: margin {verdict.margin:.3g}" + (
-            f" at t = {verdict.time:.4g} s" if math.isfinite(verdict.time) else ""
+    verdict = properties.check_trace(trace, (what,))[what]
+    detail = f"{verdict.detail}: margin {verdict.margin:.3g}" + (
+        f" at t = {verdict.time:.4g} s" if math.isfinite(verdict.time) else ""
+    )
+    return NumericalResult(verdict.status, verdict.margin, detail)
+
+
+def run_check(check: str, scenario: str, law: str) -> NumericalResult:
+    """A ``run:`` check on the base scenario's own run under ``law``.
+
+    ``run:<trace property>`` is that property's verdict on the run; ``run:tracking`` is
+    :func:`tracking`, ``run:signals`` :func:`signals`. These judge the run as integrated by the
+    fast path and by DOP853 at the confirming tolerances; ``unresolved`` when the two disagree.
+    ``run:(19)`` ... ``run:(32)`` are the margins of that step of the proof
+    (:func:`verification.properties.proof_margins`) at :data:`RUN_SAMPLES` states of the
+    fast path's run.
+    """
+    from verification import properties
+    from verification.counterexample import CONFIRM_RTOL
+
+    what = check.removeprefix("run:")
+    if what in ("tracking", "signals") or what in properties.TRACE_PROPERTIES:
+        # A statement about one run: the run is integrated twice, and both must agree.
+        fast, dop853 = (_on_run(what, paper_run(scenario, law, i)) for i in (False, True))
+        agreed = fast.status == dop853.status
+        return NumericalResult(
+            fast.status if agreed else "unresolved",
+            min(fast.margin, dop853.margin),
+            f"{fast.detail}; DOP853 rtol={CONFIRM_RTOL:g}: "
+            + ("the same" if fast.detail == dop853.detail else dop853.detail)
+            + ("" if agreed else f" ({dop853.status}: the integrators disagree)"),
         )
-        return NumericalResult(verdict.status, verdict.margin, detail)
+    trace = paper_run(scenario, law)
     picks = np.linspace(0, len(trace.t) - 1, RUN_SAMPLES).astype(int)
     y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))[picks]
     states = properties.SampledStates(np.asarray(trace.t)[picks], y)
@@ -891,7 +991,7 @@ def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
     out = []
     for scenario in claim.space.scenarios:
         if check in WORKSPACE_CHECKS:
-            result = WORKSPACE_CHECKS[check](workspace(SCENARIOS[scenario][0]()))
+            result = workspace_check(check, SCENARIOS[scenario][0]())
         else:
             result = run_check(check, scenario, column)
         out.append(
@@ -903,9 +1003,29 @@ def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
                 result.status,
                 result.detail,
                 min_margin=_finite(result.margin),
+                iid=result.iid,
             )
         )
     return out
+
+
+def workspace_check(
+    check: str, scenario: Scenario, draws: int = WORKSPACE_DRAWS
+) -> NumericalResult:
+    """A workspace check on the grid of :func:`workspace` and on ``draws`` i.i.d. states of
+    :func:`random_workspace`: ``violated`` if any state of either violates it; the i.i.d.
+    states' count and Clopper-Pearson bound go into ``iid``."""
+    from verification.iid import clopper_pearson_upper
+
+    run = WORKSPACE_CHECKS[check]
+    grid, drawn = run(workspace(scenario)), run(random_workspace(scenario, draws))
+    assert drawn.margins is not None
+    k = int(np.sum(drawn.margins < 0))
+    figure = {"n": draws, "violations": k, "upper_95": clopper_pearson_upper(k, draws)}
+    worst = grid if grid.margin <= drawn.margin else drawn
+    status = "holds" if grid.status == drawn.status == "holds" else "violated"
+    detail = f"grid: {grid.detail}; {draws:,} i.i.d. states: {k:,} violate it, worst {drawn.detail}"
+    return NumericalResult(status, worst.margin, detail, None, figure)
 
 
 def _areas(entry: Any) -> dict[str, dict[str, Any]]:
@@ -1155,11 +1275,14 @@ def differences(committed: dict[str, Any], derived: Registry) -> list[str]:
             continue
         columns = entry.get("columns", {})
         for column, cell in status.cells.items():
-            was = columns.get(column, {}).get("status") if isinstance(columns, dict) else None
-            if was != cell.status:
-                found.append(
-                    f"claim {claim}, column {column}: committed {was!r}, re-derived {cell.status!r}"
-                )
+            committed_cell = columns.get(column, {}) if isinstance(columns, dict) else {}
+            for key, now in (("status", cell.status), ("confidence", cell.confidence)):
+                was = committed_cell.get(key)
+                if was != now:
+                    found.append(
+                        f"claim {claim}, column {column}: committed {key} {was!r}, "
+                        f"re-derived {now!r}"
+                    )
     found += [f"claim {claim}: committed but no longer in the registry" for claim in rows]
     return found
 

@@ -451,11 +451,14 @@ class IidProperty:
     not_testable: int
     upper_95: float | None
     not_applicable: int = 0
+    #: For ``proof_steps``: ``{"n", "violations", "upper_95"}`` of each step of the proof
+    #: (``"(19)"``, ...) over the same judged draws, for a claim about one step.
+    steps: dict[str, dict[str, Any]] | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The entry ``{"n", "violations", "inconclusive", "not_testable", "not_applicable",
-        "upper_95"}``."""
-        return {
+        "upper_95"}``, and ``"steps"`` when it has them."""
+        out: dict[str, Any] = {
             "n": self.n,
             "violations": self.violations,
             "inconclusive": self.inconclusive,
@@ -463,6 +466,9 @@ class IidProperty:
             "not_applicable": self.not_applicable,
             "upper_95": self.upper_95,
         }
+        if self.steps is not None:
+            out["steps"] = self.steps
+        return out
 
 
 @dataclass(frozen=True)
@@ -548,6 +554,7 @@ def run_iid(
     violating: dict[str, list[tuple[Scenario, SampledStates | None, Verdict]]] = {
         p: [] for p in counts
     }
+    steps: dict[str, list[int]] = {}  # proof_steps: per step, [judged, violated]
     for i, (scenario, state) in enumerate(zip(drawn, states, strict=True), 1):
         verdicts = properties.check_trace(simulate(scenario), traced) if traced else {}
         found = properties.check_states(scenario, state, stated) if state is not None else {}
@@ -556,6 +563,12 @@ def run_iid(
             if verdict.violated:
                 own = state if name in stated else None
                 violating[name].append((scenario, own, replace(verdict, series=None)))
+        judged_steps = found.get("proof_steps")
+        if state is not None and judged_steps and judged_steps.status in ("holds", "violated"):
+            for step, margin in properties.proof_margins(scenario, state).items():
+                tally = steps.setdefault(step, [0, 0])
+                tally[0] += 1
+                tally[1] += bool(np.any(margin < 0))
         if progress is not None:
             progress(i, n)
     figures = {}
@@ -569,6 +582,7 @@ def run_iid(
             c["not testable"],
             bound,
             c["not applicable"],
+            _step_figures(steps) if name == "proof_steps" and steps else None,
         )
     return IidResult(
         seed,
@@ -579,6 +593,13 @@ def run_iid(
         {p: tuple(v) for p, v in violating.items()},
         tuple(drawn),
     )
+
+
+def _step_figures(steps: dict[str, list[int]]) -> dict[str, dict[str, Any]]:
+    return {
+        step: {"n": n, "violations": k, "upper_95": clopper_pearson_upper(k, n)}
+        for step, (n, k) in steps.items()
+    }
 
 
 def describe(figure: dict[str, Any]) -> str:

@@ -271,7 +271,8 @@ def _link(folder: Path, named: str, out: Path) -> str:
 
 
 def _cell_text(cell: Cell) -> str:
-    return f"**{cell.status}**"
+    confidence = cell.confidence
+    return f"**{cell.status}**" + (f"<br>{confidence}" if confidence else "")
 
 
 def _evidence_text(evidence: Evidence) -> str:
@@ -298,7 +299,12 @@ def _registry_table(registry: Registry) -> list[str]:
         "`paper`; the `sign-corrected` column shows what the corrected law gives. Claims that "
         f"do not depend on the law show their one status ({ANY_LAW}) in both columns. "
         "`run:` checks are the base scenario's own run (what a figure shows); property names "
-        "are the searches of `reports/check`.",
+        "are the searches of `reports/check`. Under each `holds` stands what it rests on: "
+        "where i.i.d. draws bear on the claim, the weakest Clopper-Pearson 95 % upper bound on "
+        "the violation probability among them (`k of n; p ≤ bound`, about the stated "
+        "distribution: `iid.DISTRIBUTION`, `iid.STATE_DISTRIBUTION`, or uniform states of the "
+        "region for Properties 1-3); a claim about the paper's own runs (its figures) is "
+        "deterministic, checked on those runs under two integrators.",
         "",
         f"| claim | source | statement | checks | scenarios | {columns} | evidence |",
         "|---|---|---|---|---|" + "---|" * len(LAWS) + "---|",
@@ -319,7 +325,10 @@ def _registry_rows(registry: Registry) -> list[str]:
                 for law in LAWS
             ]
         else:
-            cells = [f"{_cell_text(status.cells[ANY_LAW])} ({ANY_LAW})"] * len(LAWS)
+            only = status.cells[ANY_LAW]
+            text = f"**{only.status}** ({ANY_LAW})"
+            text += f"<br>{only.confidence}" if only.confidence else ""
+            cells = [text] * len(LAWS)
         evidence = "<br>".join(
             (f"`{column}` " if claim.space.laws else "") + _evidence_text(e)
             for column, cell in status.cells.items()

@@ -328,11 +328,90 @@ def test_differences_name_the_claim_and_the_column(tmp_path: Path) -> None:
     edited = json.loads(json.dumps(committed))
     edited["claims"][0]["columns"]["sign-corrected"]["status"] = "violated"
     assert differences(edited, derived) == [
-        "claim test-barrier, column sign-corrected: committed 'violated', re-derived 'holds'"
+        "claim test-barrier, column sign-corrected: committed status 'violated', re-derived 'holds'"
+    ]
+    edited = json.loads(json.dumps(committed))
+    edited["claims"][0]["columns"]["sign-corrected"]["confidence"] = "0 of 10,000; p ≤ 3.0e-4"
+    assert differences(edited, derived) == [
+        "claim test-barrier, column sign-corrected: committed confidence '0 of 10,000; p ≤ "
+        "3.0e-4', re-derived 'no i.i.d. figure for barrier on paper-static'"
     ]
     assert differences({"claims": []}, derived) == [
         "claim test-barrier: not in the committed registry"
     ]
+
+
+def test_every_holds_says_what_it_rests_on(tmp_path: Path) -> None:
+    """A searched ``holds`` carries the weakest i.i.d. bound among its evidence, or says it has
+    none; a claim about the base runs says it is deterministic; other statuses carry nothing."""
+    from verification.iid import clopper_pearson_upper
+
+    def figure(k: int, n: int) -> dict[str, Any]:
+        return {"n": n, "violations": k, "upper_95": clopper_pearson_upper(k, n)}
+
+    entry = {"status": "holds", "iid": figure(0, 1000)}
+    _write_summary(tmp_path / "a", "paper-static", "sign-corrected", {"barrier": entry})
+    _write_summary(tmp_path / "b", "paper-static", "paper", {"barrier": {"status": "holds"}})
+    registry = build_registry(tmp_path, tmp_path, claims=(_BARRIER,))
+    cells = registry.claims[0].cells
+    assert cells["sign-corrected"].confidence == "0 of 1,000; p ≤ 3.0e-3 (barrier on paper-static)"
+    assert cells["paper"].confidence == "no i.i.d. figure for barrier on paper-static"
+    weaker = {"status": "holds", "iid": figure(0, 100)}
+    _write_summary(tmp_path / "c", "paper-static", "sign-corrected", {"barrier": weaker})
+    registry = build_registry(tmp_path, tmp_path, claims=(_BARRIER,))
+    assert registry.claims[0].cells["sign-corrected"].confidence == (
+        "0 of 100; p ≤ 3.0e-2 (barrier on paper-static, the weakest of 2)"
+    )
+    figure_2 = next(c for c in claims.CLAIMS if c.id == "figure-2")
+    ran = build_registry(tmp_path, tmp_path, claims=(figure_2,)).claims[0].cells["paper"]
+    assert ran.status == "holds" and ran.confidence == (
+        "deterministic: the base runs themselves (run:constraint; each agrees under the fast "
+        "path and DOP853)"
+    )
+    _write_summary(tmp_path / "d", "paper-static", "paper", {"barrier": {"status": "violated"}})
+    registry = build_registry(tmp_path, tmp_path, claims=(_BARRIER,))
+    assert registry.claims[0].cells["paper"].confidence is None
+
+
+def test_a_claim_about_one_step_of_the_proof_carries_that_steps_figure(tmp_path: Path) -> None:
+    from verification.iid import clopper_pearson_upper
+
+    steps = {
+        "(19)": {"n": 500, "violations": 0, "upper_95": clopper_pearson_upper(0, 500)},
+        "(32)": {"n": 500, "violations": 60, "upper_95": clopper_pearson_upper(60, 500)},
+    }
+    entry = {
+        "status": "violated",
+        "detail": "(32) at sample 0 (t = 1): excess 1, scale 1",
+        "iid": {"n": 500, "violations": 60, "upper_95": steps["(32)"]["upper_95"], "steps": steps},
+    }
+    for scenario in ("paper-static", "paper-dynamic"):
+        _write_summary(tmp_path / scenario, scenario, "paper", {"proof_steps": entry})
+    eq_19 = next(c for c in claims.CLAIMS if c.id == "eq-19")
+    cell = build_registry(tmp_path, tmp_path, claims=(eq_19,)).claims[0].cells["paper"]
+    assert cell.status == "holds"
+    assert cell.confidence == "0 of 500; p ≤ 6.0e-3 (proof_steps on paper-static, the weakest of 2)"
+    # Draws that broke (19) itself, though the shrunk counterexample is at (32): never holds.
+    steps["(19)"] = {"n": 500, "violations": 2, "upper_95": clopper_pearson_upper(2, 500)}
+    _write_summary(tmp_path / "paper-static", "paper-static", "paper", {"proof_steps": entry})
+    cell = build_registry(tmp_path, tmp_path, claims=(eq_19,)).claims[0].cells["paper"]
+    assert cell.status == "unresolved" and cell.confidence is None
+
+
+def test_workspace_checks_add_iid_states_and_their_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    result = claims.workspace_check("property-1", paper_static(), draws=500)
+    assert result.status == "holds" and result.iid is not None
+    assert result.iid["n"] == 500 and result.iid["violations"] == 0
+    assert result.iid["upper_95"] == pytest.approx(1 - 0.05 ** (1 / 500))
+    real = claims.random_workspace
+
+    def negative_mass(*args: Any, **kwargs: Any) -> claims.Workspace:
+        return dataclasses.replace(real(*args, **kwargs), robot=Robot(m1=-1.4))
+
+    monkeypatch.setattr(claims, "random_workspace", negative_mass)  # the grid stays right
+    broken = claims.workspace_check("property-1", paper_static(), draws=500)
+    assert broken.status == "violated" and broken.iid is not None
+    assert 0 < broken.iid["violations"] <= 500 and "i.i.d. states: " in broken.detail
 
 
 # -- the CI check of the committed registry ------------------------------------------------
@@ -438,7 +517,7 @@ def test_the_ci_check_runs_on_a_copy_of_generated_reports(tmp_path: Path) -> Non
     (copy / "claims.json").write_text(json.dumps(document))
     found = differences(json.loads((copy / "claims.json").read_text()), rederived)
     assert found == [
-        f"claim lemma-1, column paper: committed {edited!r}, "
+        f"claim lemma-1, column paper: committed status {edited!r}, "
         f"re-derived {rederived.by_id()['lemma-1'].cells['paper'].status!r}"
     ]
 

@@ -177,8 +177,15 @@ def test_a_state_violation_seen_only_by_the_iid_phase_is_re_checked_at_its_state
 def test_the_printed_law_breaks_a_proof_step_at_iid_states() -> None:
     """The state phase can fail: under (28) as printed, (32) fails at a share of the states."""
     result = run_iid(paper_static(), "paper", 60, seed=1, names=("proof_steps", "alpha_c1"))
-    assert result.properties["proof_steps"].violations > 0
-    assert result.properties["alpha_c1"].violations == 0
+    steps = result.properties["proof_steps"]
+    assert steps.violations > 0 and result.properties["alpha_c1"].violations == 0
+    # Counted per step too: (32) is the one the printed law breaks, (19) only restates V1.
+    assert steps.steps is not None and steps.steps["(32)"]["violations"] == steps.violations
+    assert steps.steps["(19)"] == {
+        "n": 60,
+        "violations": 0,
+        "upper_95": clopper_pearson_upper(0, 60),
+    }
     corrected = run_iid(paper_static(), "sign-corrected", 60, seed=1, names=("proof_steps",))
     assert corrected.properties["proof_steps"].violations == 0
 
