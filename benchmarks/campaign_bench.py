@@ -10,13 +10,16 @@ Prints, all measured in this one run (``nox -s campaign-bench``):
   save;
 - the targeted search with all eight properties: distinct examples per second, the time of
   the re-checks of violations left out (it is reported beside);
-- the same campaign on a local cluster of 1 and of 2 workers, and the ratio of wall times
-  (cluster start-up excluded: it is paid once per campaign, not per cell).
+- the same campaign (8 cells of the paper's design, a few seconds each) on a local cluster of
+  1 and of 2 workers, and the ratio of wall times; the cluster's and each worker's start-up
+  (imports, the compiled kernel loaded from its cache) are timed apart: they are paid once per
+  campaign, not per cell.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import tempfile
@@ -132,33 +135,55 @@ def search_throughput(examples: int) -> None:
     )
 
 
-def scaling(iid: int, examples: int) -> None:
+def scaling(iid: int, examples: int, seeds: int, repeats: int) -> None:
+    """The same campaign on 1 and on 2 workers, ``repeats`` times alternately; the median ratio.
+
+    Beside the wall times it prints where a ratio below 2 comes from: the cells' own seconds
+    summed (on 2 workers each cell runs while the other core is busy too, which on a shared
+    machine slows the cell itself), and the machinery's efficiency, the ideal makespan (the sum
+    over the workers) over the wall time.
+    """
     # The paper's design alone: cells of similar length, so the ratio measures the workers,
     # not the makespan of one slow cell (a constant-barrier cell runs ~8 times longer).
     cells = campaign.matrix(
         {
             "designs": ["tv-asymmetric-blf"],
             "laws": ["sign-corrected"],
-            "seeds": 2,
+            "seeds": seeds,
             "examples": examples,
             "iid": iid,
             "properties": ["bounded", "lyapunov", "convergence"],
         }
     )
-    walls = {}
-    for workers in (1, 2):
-        with (
-            tempfile.TemporaryDirectory() as out,
-            campaign.connect(None, workers) as client,
-        ):
-            outcome = campaign.run_campaign(cells, Path(out), client)
-            assert not outcome.crashed, outcome.crashed
+    ratios = []
+    for repeat in range(1, repeats + 1):
+        walls = {}
+        for workers in (1, 2):
+            with (
+                tempfile.TemporaryDirectory() as out,
+                campaign.connect(None, workers) as client,
+            ):
+                # A worker's start-up (imports, the kernel from its cache) is paid once per
+                # campaign, like the cluster's: timed apart, so that the ratio is about cells.
+                warm = client.run(campaign.warm_up)
+                outcome = campaign.run_campaign(cells, Path(out), client)
+                assert not outcome.crashed, outcome.crashed
+                merged = json.loads((Path(out) / "campaign.json").read_text())
             walls[workers] = outcome.seconds
-        print(f"  campaign of {len(cells)} cells on {workers} worker(s): {walls[workers]:.1f} s")
+            busy = sum(float(c["seconds"]) for c in merged["cells"])
+            started = ", ".join(f"{v:.2f}" for v in warm.values())
+            print(
+                f"  run {repeat}: {len(cells)} cells on {workers} worker(s): "
+                f"{walls[workers]:.1f} s; cells' own seconds {busy:.1f} s, machinery efficiency "
+                f"{busy / workers / walls[workers]:.2f} (worker start-up before: {started} s)"
+            )
+        ratios.append(walls[1] / walls[2])
+        print(f"  run {repeat}: 2 workers / 1 worker speed-up {ratios[-1]:.2f} x")
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
     print(
-        f"  2 workers / 1 worker speed-up: {walls[1] / walls[2]:.2f} x (target >= 1.8); load "
-        f"average {load} on {os.cpu_count()} cores (other processes share them)"
+        f"  2 workers / 1 worker speed-up, median of {repeats}: {statistics.median(ratios):.2f} x "
+        f"(target >= 1.8); load average {load} on {os.cpu_count()} cores (other processes "
+        "share them)"
     )
 
 
@@ -166,12 +191,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--iid", type=int, default=300, help="draws of the i.i.d. measurement")
     parser.add_argument("--examples", type=int, default=100, help="examples of the search")
-    parser.add_argument("--cell-iid", type=int, default=100, help="i.i.d. draws per cell")
-    parser.add_argument("--cell-examples", type=int, default=10, help="examples per cell")
+    parser.add_argument("--cell-iid", type=int, default=300, help="i.i.d. draws per cell")
+    parser.add_argument("--cell-examples", type=int, default=40, help="examples per cell")
+    parser.add_argument("--cell-seeds", type=int, default=4, help="seeds (cells: 2 per seed)")
+    parser.add_argument("--repeats", type=int, default=3, help="alternate 1- and 2-worker runs")
     args = parser.parse_args()
     iid_throughput(args.iid)
     search_throughput(args.examples)
-    scaling(args.cell_iid, args.cell_examples)
+    scaling(args.cell_iid, args.cell_examples, args.cell_seeds, args.repeats)
 
 
 if __name__ == "__main__":

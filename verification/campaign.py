@@ -284,6 +284,24 @@ def run_cell(cell: Cell, digest: str) -> CellResult:
     return CellResult(cell, document, files)
 
 
+def warm_up() -> float:
+    """Load what every cell needs (Hypothesis, the compiled kernel from its on-disk cache,
+    Rerun) into this process; return the seconds it took.
+
+    Run once per worker (``client.run(warm_up)``) before the cells, it is a worker's start-up
+    cost, paid once per campaign, which then falls on no cell.
+    """
+    start = time.perf_counter()
+    import rerun  # noqa: F401  (recordings of counterexamples)
+
+    from controller import paper_static
+    from verification import search  # noqa: F401  (Hypothesis, the strategies)
+    from verification.simulation import simulate
+
+    simulate(paper_static(horizon=0.01))
+    return time.perf_counter() - start
+
+
 def finished(out: Path, cell: Cell) -> bool:
     """Whether ``out`` holds the finished summary of ``cell``."""
     try:
@@ -447,10 +465,14 @@ def connect(
     address uses ``security`` (a :class:`distributed.Security`), by default Dask's own
     configuration (``distributed.comm.tls.*``).
     """
+    import dask
     from distributed import Client, LocalCluster, Security
 
     if scheduler is None:
         with (
+            # The worker's statistical profiler samples the running thread's stack every
+            # 10 ms for a dashboard this cluster does not serve.
+            dask.config.set({"distributed.worker.profile.enabled": False}),
             LocalCluster(  # type: ignore[no-untyped-call]
                 n_workers=workers,
                 threads_per_worker=1,

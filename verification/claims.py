@@ -943,6 +943,7 @@ def _on_run(what: str, trace: Trace) -> NumericalResult:
     return NumericalResult(verdict.status, verdict.margin, detail)
 
 
+@cache
 def run_check(check: str, scenario: str, law: str) -> NumericalResult:
     """A ``run:`` check on the base scenario's own run under ``law``.
 
@@ -951,7 +952,7 @@ def run_check(check: str, scenario: str, law: str) -> NumericalResult:
     fast path and by DOP853 at the confirming tolerances; ``unresolved`` when the two disagree.
     ``run:(19)`` ... ``run:(32)`` are the margins of that step of the proof
     (:func:`verification.properties.proof_margins`) at :data:`RUN_SAMPLES` states of the
-    fast path's run.
+    fast path's run. Computed once per process (it depends on no search).
     """
     from verification import properties
     from verification.counterexample import CONFIRM_RTOL
@@ -986,12 +987,10 @@ def run_check(check: str, scenario: str, law: str) -> NumericalResult:
 
 
 def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
-    from verification.cli import SCENARIOS
-
     out = []
     for scenario in claim.space.scenarios:
         if check in WORKSPACE_CHECKS:
-            result = workspace_check(check, SCENARIOS[scenario][0]())
+            result = _workspace_check_of(check, scenario)
         else:
             result = run_check(check, scenario, column)
         out.append(
@@ -1007,6 +1006,15 @@ def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
             )
         )
     return out
+
+
+@cache
+def _workspace_check_of(check: str, scenario: str) -> NumericalResult:
+    """:func:`workspace_check` on a named base scenario, once per process: a campaign rebuilds
+    the registry as each cell ends, and these checks depend on no cell."""
+    from verification.cli import SCENARIOS
+
+    return workspace_check(check, SCENARIOS[scenario][0]())
 
 
 def workspace_check(
