@@ -13,13 +13,15 @@ Prints, all measured in this one run (``nox -s campaign-bench``):
 - the same campaign (8 cells of the paper's design, a few seconds each) on a local cluster of
   1 and of 2 workers, and the ratio of wall times; the cluster's and each worker's start-up
   (imports, the compiled kernel loaded from its cache) are timed apart: they are paid once per
-  campaign, not per cell.
+  campaign, not per cell; and, beside it, what two busy processes gain over one on this machine
+  (a plain loop), the ceiling of any 2-worker ratio here.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import statistics
 import tempfile
@@ -135,6 +137,35 @@ def search_throughput(examples: int) -> None:
     )
 
 
+def _spin(_: object = None) -> float:
+    """A fixed pure-Python loop (about 2 s here): the seconds it took in this process."""
+    start = time.perf_counter()
+    total = 0
+    for i in range(40_000_000):
+        total += i * i % 7
+    return time.perf_counter() - start
+
+
+def machine_ceiling(repeats: int) -> float:
+    """What two processes get from this machine's cores: a loop alone, then two at once.
+
+    On a shared or virtual machine two busy cores run slower each than one (frequency, a
+    sibling hardware thread, a neighbour's load); ``2 alone / slowest of both`` is the most a
+    2-worker campaign can gain over 1, whatever the campaign does. Median of ``repeats``.
+    """
+    ceilings = []
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        pool.map(_spin, [0, 1])  # both processes started and warm
+        for _ in range(repeats):
+            alone = pool.apply(_spin)
+            both = pool.map(_spin, [0, 1])
+            ceilings.append(2 * alone / max(both))
+    ceiling = statistics.median(ceilings)
+    shown = ", ".join(f"{c:.2f}" for c in ceilings)
+    print(f"  machine: two busy processes gain {ceiling:.2f} x over one (median of {shown})")
+    return ceiling
+
+
 def scaling(iid: int, examples: int, seeds: int, repeats: int) -> None:
     """The same campaign on 1 and on 2 workers, ``repeats`` times alternately; the median ratio.
 
@@ -179,11 +210,13 @@ def scaling(iid: int, examples: int, seeds: int, repeats: int) -> None:
             )
         ratios.append(walls[1] / walls[2])
         print(f"  run {repeat}: 2 workers / 1 worker speed-up {ratios[-1]:.2f} x")
+    ceiling = machine_ceiling(repeats)
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
+    ratio = statistics.median(ratios)
     print(
-        f"  2 workers / 1 worker speed-up, median of {repeats}: {statistics.median(ratios):.2f} x "
-        f"(target >= 1.8); load average {load} on {os.cpu_count()} cores (other processes "
-        "share them)"
+        f"  2 workers / 1 worker speed-up, median of {repeats}: {ratio:.2f} x (target >= 1.8), "
+        f"{ratio / ceiling:.2f} of what this machine gives two processes; load average {load} "
+        f"on {os.cpu_count()} cores"
     )
 
 

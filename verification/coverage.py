@@ -6,6 +6,10 @@ lengths, base, gains, initial state, estimates, the constraint's and the referen
 parameters, horizon) its range and a 10-bin histogram over that range, and counts per
 discrete choice (constraint type, reference type, law, elbow branch).
 
+For the state properties, :func:`state_coverage` does the same for the states they were judged
+at: the time as a share of the horizon, each axis' barrier variable ``xi_i``, the decade of
+the velocity error ``|v_i|`` and the estimates ``theta_hat_i``.
+
 A number is named by its path in :func:`verification.counterexample.scenario_to_json`, with
 the shape's type for the constraint's and the reference's fields (their fields differ by
 type) and ``[i]`` for a component: ``constraint.StaticBox.half_width[0]``, ``gains.Kv[1]``.
@@ -21,6 +25,7 @@ import numpy as np
 
 from controller import Scenario
 from verification.counterexample import scenario_to_json
+from verification.properties import SampledStates, state_signals
 
 #: Bins of each histogram.
 BINS = 10
@@ -74,6 +79,37 @@ def coverage(scenarios: Iterable[Scenario]) -> dict[str, Any]:
         _numbers(described, "", found)
         for path, number in found.items():
             values.setdefault(path, []).append(number)
+    return {
+        "scenarios": total,
+        "numbers": _summarise(values),
+        "choices": {name: dict(sorted(c.items())) for name, c in choices.items()},
+    }
+
+
+def state_coverage(pairs: Iterable[tuple[Scenario, SampledStates]]) -> dict[str, Any]:
+    """The visited part of the state properties' space: ``{"states": n, "numbers": ...}``.
+
+    The numbers (each as in :func:`coverage`) are ``t / horizon``, ``xi[i]``,
+    ``log10 |v[i]| [m/s]`` (the decade of the velocity error; the sampled states put it from
+    1e-8 m/s up) and ``theta_hat[i] [kg]``.
+    """
+    values: dict[str, list[float]] = {}
+    total = 0
+    for scenario, states in pairs:
+        total += len(states.t)
+        signals = state_signals(scenario, states)
+        columns = {"t / horizon": np.asarray(states.t) / scenario.horizon}
+        for i in (0, 1):
+            columns[f"xi[{i}]"] = signals[f"xi{i + 1}"]
+            columns[f"log10 |v[{i}]| [m/s]"] = np.log10(np.abs(signals[f"v{i + 1}"]) + 1e-300)
+            columns[f"theta_hat[{i}] [kg]"] = np.asarray(states.y)[:, 4 + i]
+        for name, column in columns.items():
+            values.setdefault(name, []).extend(float(c) for c in column)
+    return {"states": total, "numbers": _summarise(values)}
+
+
+def _summarise(values: dict[str, list[float]]) -> dict[str, Any]:
+    """Per number: how many held it, its range, whether it varied, a histogram over the range."""
     numbers: dict[str, Any] = {}
     for path in sorted(values):
         array = np.asarray(values[path])
@@ -90,8 +126,4 @@ def coverage(scenarios: Iterable[Scenario]) -> dict[str, Any]:
             "edges": [float(e) for e in edges],
             "histogram": [int(c) for c in counts],
         }
-    return {
-        "scenarios": total,
-        "numbers": numbers,
-        "choices": {name: dict(sorted(c.items())) for name, c in choices.items()},
-    }
+    return numbers

@@ -477,7 +477,7 @@ class IidResult:
 
     ``violating`` maps a property to its violating ``(scenario, states, verdict)`` triples
     (``states`` ``None`` for a trace property), for the search to re-check; ``scenarios`` are
-    all the accepted draws (for coverage).
+    all the accepted draws and ``states`` their states, if any (for coverage).
     """
 
     seed: int
@@ -489,6 +489,8 @@ class IidResult:
         repr=False
     )
     scenarios: tuple[Scenario, ...] = field(repr=False, default=())
+    #: The state of each draw, when state properties were judged (for coverage).
+    states: tuple[SampledStates, ...] = field(repr=False, default=())
 
     @property
     def acceptance(self) -> float:
@@ -592,6 +594,7 @@ def run_iid(
         figures,
         {p: tuple(v) for p, v in violating.items()},
         tuple(drawn),
+        tuple(st for st in states if st is not None),
     )
 
 

@@ -447,6 +447,12 @@ def _signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
     return {name: rows[:, i] for i, name in enumerate(_kernel.SIGNALS)}
 
 
+def state_signals(scenario: Scenario, states: SampledStates) -> dict[str, Array]:
+    """Every closed-loop signal of the kernel (``xi1``, ``v1``, ``V2``, ... of
+    ``_kernel.SIGNALS``) at each sampled state."""
+    return _signals(scenario, states.t, states.y)
+
+
 def stabilising_function(scenario: Scenario, t: Array, y: Array) -> Array:
     """``alpha`` of (20) as the compiled kernel computes it for the law as run, shape ``(n, 2)``."""
     return _pairs(_signals(scenario, t, y), "alpha")

@@ -32,7 +32,7 @@ from controller import Scenario
 from verification import counterexample, properties
 from verification._catalog import STATUSES as STATUSES
 from verification._files import write_atomic
-from verification.coverage import coverage
+from verification.coverage import coverage, state_coverage
 from verification.properties import SampledStates, Verdict
 from verification.simulation import Trace, simulate
 from verification.strategies import sampled_states, scenarios
@@ -546,6 +546,7 @@ def run_check(
     # The latest violation time of each instant-wise property's search: its shrink target.
     latest: dict[str, float] = {}
     sampled: dict[tuple[Scenario, bytes], dict[str, Verdict]] = {}
+    visited: list[tuple[Scenario, SampledStates]] = []  # the states judged, for coverage
     phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target]
     phases += [Phase.shrink] if shrink else []
     phase = ["searching"]
@@ -595,6 +596,7 @@ def run_check(
                 new = True
                 found = properties.check_states(scenario, states, state_names)
                 sampled[key] = count(found, scenario, states)
+                visited.append((scenario, states))
             verdicts.update(sampled[key])
         if new and progress is not None:
             progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
@@ -689,9 +691,14 @@ def run_check(
             "design": base.design,
             "coverage": {"search": coverage(searched)},
         }
+        if visited:
+            extra["coverage"]["search_states"] = state_coverage(visited)
         if drawn:
             extra["iid"] = drawn[0].to_json()
             extra["coverage"]["iid"] = coverage(drawn[0].scenarios)
+            if drawn[0].states:
+                pairs = zip(drawn[0].scenarios, drawn[0].states, strict=True)
+                extra["coverage"]["iid_states"] = state_coverage(pairs)
         return CheckSummary(
             scenario_name,
             law,

@@ -48,3 +48,24 @@ def test_values_a_few_ulps_apart_get_one_bin() -> None:
     ]
     found = coverage(scenarios)["numbers"]["robot.m1"]
     assert found["varied"] and found["histogram"] == [3]
+
+
+def test_state_coverage_reads_each_states_barrier_variable_and_velocity_error() -> None:
+    """Against the strategies' own mapping: a state built at ``xi = (0.5, -0.25)`` with ``v``
+    placed at 1e-5 m/s is reported there, at the time share it was drawn at."""
+    from verification.coverage import state_coverage
+    from verification.strategies import states_from_units
+
+    scenario = paper_static(law="sign-corrected")
+    # t share, xi fractions, v near 0, v = +-10^(-8 + 6 |u|) with |u| = 0.5, theta_hat.
+    row = [0.25, 0.5, -0.25, 1.0, 0.5, -0.5, 0.1, 0.2]
+    states = states_from_units(scenario, np.array([row, row]))
+    found = state_coverage([(scenario, states)])
+    assert found["states"] == 2
+    numbers = found["numbers"]
+    assert numbers["t / horizon"]["min"] == numbers["t / horizon"]["max"] == 0.25
+    assert np.isclose(numbers["xi[0]"]["min"], 0.5) and np.isclose(numbers["xi[1]"]["max"], -0.25)
+    for axis in (0, 1):
+        assert np.isclose(numbers[f"log10 |v[{axis}]| [m/s]"]["min"], -5.0, atol=1e-6)
+    assert np.isclose(numbers["theta_hat[1] [kg]"]["max"], 1.6)
+    assert numbers["xi[0]"]["varied"] is False and numbers["xi[0]"]["histogram"] == [2]

@@ -284,6 +284,9 @@ def test_check_iid_writes_the_figures_the_distribution_and_the_coverage(tmp_path
     assert summary["properties"]["bounded"]["iid"]["n"] == 3
     assert summary["properties"]["alpha_c1"]["iid"]["n"] == 3  # at one state per draw
     assert summary["iid"]["state_distribution"] == iid.STATE_DISTRIBUTION
+    states = summary["coverage"]["iid_states"]
+    assert states["states"] == 3 and states["numbers"]["xi[0]"]["count"] == 3
+    assert summary["coverage"]["search_states"]["states"] >= 4  # 4 states per search example
     assert summary["iid"]["drawn"] == 3 and summary["iid"]["distribution"] == DISTRIBUTION
     assert summary["coverage"]["search"]["scenarios"] >= 2
     assert main([*argv[:-4], "--iid", "-2", "--out", str(tmp_path)]) == 2
