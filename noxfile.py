@@ -102,8 +102,9 @@ def reports(session: nox.Session) -> None:
     session.install("-e", ".")
     verify = ("python", "-m", "verification")
     # Exit 1 says a violation was confirmed: findings, not a failure of the session.
+    # Finished cells are kept (the campaign resumes): `nox -s reports -- --force` redoes them.
     session.run(
-        *verify, "campaign", "--out", "reports/campaign", "--iid", "2000",
+        *verify, "campaign", "--out", "reports/campaign", "--iid", "2000", *session.posargs,
         env=ONE_CORE, success_codes=[0, 1],
     )  # fmt: skip
     session.run(*verify, "pictures", "reports/campaign/cells")

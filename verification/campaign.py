@@ -311,6 +311,29 @@ def finished(out: Path, cell: Cell) -> bool:
     return isinstance(document, dict) and document.get("state") == "finished"
 
 
+def measured_seconds(out: Path, cell: Cell) -> float | None:
+    """How long ``cell`` took when it last ran under ``out``, if its summary says."""
+    try:
+        document = json.loads((out / "cells" / cell.id / "summary.json").read_text("utf-8"))
+        return float(document["seconds"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def submission_order(cells: Sequence[Cell], out: Path) -> list[Cell]:
+    """The cells longest first, by the seconds each took when it last ran under ``out``.
+
+    A campaign's makespan is set by its longest cells: started last, one of them runs alone
+    while the other workers idle (a quadratic cell under the corrected law takes ~10 times a
+    paper-design cell). Cells never run keep their order, before the measured ones, since
+    nothing says they are short.
+    """
+    seconds = {c.id: measured_seconds(out, c) for c in cells}
+    unknown = [c for c in cells if seconds[c.id] is None]
+    known = [c for c in cells if seconds[c.id] is not None]
+    return unknown + sorted(known, key=lambda c: -(seconds[c.id] or 0.0))
+
+
 def _save(out: Path, result: CellResult) -> None:
     """The cell's files, each atomically, ``summary.json`` last (it marks the cell finished).
 
@@ -420,7 +443,14 @@ def run_campaign(
             shown(str(message["cell"]), str(message["phase"]), int(message["examples"]))
 
         client.subscribe_topic(PROGRESS_TOPIC, relay)
-    futures = {client.submit(run_cell, c, digest, pure=False, key=f"cell-{c.id}"): c for c in todo}
+    # Dask runs higher priorities first: the order of submission_order.
+    ordered = submission_order(todo, out)
+    futures = {
+        client.submit(
+            run_cell, c, digest, pure=False, key=f"cell-{c.id}", priority=len(ordered) - i
+        ): c
+        for i, c in enumerate(ordered)
+    }
     ran: list[str] = []
     crashed: dict[str, str] = {}
     interrupted = False

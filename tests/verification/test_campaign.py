@@ -265,3 +265,17 @@ def test_a_worker_with_other_sources_refuses_the_cell() -> None:
     assert len(campaign.source_digest()) == 64
     with pytest.raises(RuntimeError, match="other harness sources"):
         campaign.run_cell(cell, "0" * 64)
+
+
+def test_cells_are_submitted_longest_first_by_their_last_measured_seconds(tmp_path: Path) -> None:
+    """A cell never run comes first (nothing says it is short), then the measured ones from
+    the longest down: the makespan's tail is not one long cell started last."""
+    cells = matrix({"designs": ["tv-asymmetric-blf", "quadratic"], "laws": ["sign-corrected"]})
+    assert len(cells) == 4
+    for cell, seconds in zip(cells[1:], (40.0, 410.0, 90.0), strict=True):
+        folder = tmp_path / "cells" / cell.id
+        folder.mkdir(parents=True)
+        (folder / "summary.json").write_text(json.dumps({"state": "finished", "seconds": seconds}))
+    ordered = campaign.submission_order(cells, tmp_path)
+    assert ordered == [cells[0], cells[2], cells[3], cells[1]]
+    assert campaign.measured_seconds(tmp_path, cells[0]) is None
