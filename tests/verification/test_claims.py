@@ -558,3 +558,25 @@ def test_search_columns_name_the_design_and_the_seed_when_they_differ(tmp_path: 
     # The quadratic design's summary is shown, but does not bear on the paper's design.
     summaries = [e["summary"] for e in theorem["columns"]["paper"]["evidence"]]
     assert summaries == ["checks/a/summary.json", None]  # paper-dynamic: no summary
+
+
+def test_a_run_check_the_two_integrators_disagree_on_is_unresolved(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Figures' claims are judged on the base run under both integrators; planted here, a
+    DOP853 run that leaves the region makes the check ``unresolved``, never ``holds``."""
+    from verification.simulation import simulate
+
+    real = claims.paper_run
+    outside = simulate(paper_static(design="quadratic", law="sign-corrected", horizon=2.0))
+
+    def planted(scenario: str, law: str, independent: bool = False) -> Any:
+        return outside if independent else real(scenario, law)
+
+    monkeypatch.setattr(claims, "paper_run", planted)
+    claims.run_check.cache_clear()
+    try:
+        result = claims.run_check("run:constraint", "paper-static", "sign-corrected")
+    finally:
+        claims.run_check.cache_clear()
+    assert result.status == "unresolved" and "the integrators disagree" in result.detail
