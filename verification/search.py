@@ -240,6 +240,18 @@ class CheckSummary:
         return out
 
 
+def versions() -> dict[str, str]:
+    """Python's and the numerical packages' versions: a seed gives the same examples under
+    the same Hypothesis (its generation changes between releases) and the same numbers."""
+    import platform
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for package in ("hypothesis", "numpy", "scipy", "numba"):
+        out[package] = metadata.version(package)
+    return out
+
+
 def _rounded(seconds: float | None) -> float | None:
     return None if seconds is None else round(seconds, 3)
 
@@ -689,6 +701,7 @@ def run_check(
         searched = simulated | {s for s, _ in sampled}
         extra: dict[str, Any] = {
             "design": base.design,
+            "versions": versions(),
             "coverage": {"search": coverage(searched)},
         }
         if visited:

@@ -288,6 +288,9 @@ def test_check_iid_writes_the_figures_the_distribution_and_the_coverage(tmp_path
     assert states["states"] == 3 and states["numbers"]["xi[0]"]["count"] == 3
     assert summary["coverage"]["search_states"]["states"] >= 4  # 4 states per search example
     assert summary["iid"]["drawn"] == 3 and summary["iid"]["distribution"] == DISTRIBUTION
+    import hypothesis
+
+    assert summary["versions"]["hypothesis"] == hypothesis.__version__
     assert summary["coverage"]["search"]["scenarios"] >= 2
     assert main([*argv[:-4], "--iid", "-2", "--out", str(tmp_path)]) == 2
 
