@@ -5,13 +5,14 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from scipy import stats
 
 from controller import Scenario, paper_dynamic, paper_static
-from verification import Trace, iid, properties
+from verification import iid, properties
 from verification.iid import (
     DISTRIBUTION,
     STATE_DISTRIBUTION,
@@ -21,7 +22,7 @@ from verification.iid import (
     run_iid,
 )
 from verification.properties import Verdict
-from verification.search import run_check
+from verification.search import CheckSummary, run_check
 
 
 @pytest.mark.parametrize("n", [1, 2, 5, 30, 1000, 10_000])
@@ -135,38 +136,48 @@ def test_state_draws_leave_the_scenario_draws_unchanged() -> None:
     assert both.properties["alpha_c1"].n == 4 and "alpha_c1" not in alone.properties
 
 
+def _planted_on_the_first_iid_draw(
+    monkeypatch: pytest.MonkeyPatch, out: Path, name: str
+) -> tuple[CheckSummary, CheckSummary]:
+    """Checks of ``name`` alone without and with an i.i.d. phase of 4 draws, the first draw's
+    verdict on ``name`` planted as violated (only inside the phase: no search example shows
+    it). The property's check (trace or state) is patched where the phase calls it."""
+    checker = "check_states" if name in properties.STATE_PROPERTIES else "check_trace"
+    real_check, real_run = getattr(properties, checker), iid.run_iid
+    inside: list[int] = []
+
+    def plant(*args: Any, **kwargs: Any) -> dict[str, Verdict]:
+        found: dict[str, Verdict] = real_check(*args, **kwargs)
+        if inside and name in found:
+            inside[0] += 1
+            if inside[0] == 1:
+                found[name] = Verdict(name, "violated", -0.5, 0.0, "planted")
+        return found
+
+    def phase(*args: Any, **kwargs: Any) -> iid.IidResult:
+        inside.append(0)
+        try:
+            return real_run(*args, **kwargs)
+        finally:
+            inside.clear()
+
+    monkeypatch.setattr(properties, checker, plant)
+    monkeypatch.setattr(iid, "run_iid", phase)
+    base = paper_static(law="sign-corrected", horizon=1.0)
+    settings: dict[str, Any] = dict(
+        scenario_name="paper-static", law="sign-corrected", examples=3, seed=0, out=out
+    )
+    clean = run_check(base, names=(name,), **settings)
+    return clean, run_check(base, names=(name,), iid=4, **settings)
+
+
 def test_a_state_violation_seen_only_by_the_iid_phase_is_re_checked_at_its_state(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A planted ``alpha_c1`` violation at the first i.i.d. state: the property is never
     ``holds``, and the re-check (other offsets, at that very state) finds no defect there."""
-    real_check, real_run = properties.check_states, iid.run_iid
-    inside: list[int] = []
-
-    def plant(scenario: Scenario, states: object, names: tuple[str, ...], *args: object) -> dict:
-        found = real_check(scenario, states, names, *args)  # type: ignore[arg-type]
-        if inside and "alpha_c1" in found:
-            inside[0] += 1
-            if inside[0] == 1:
-                found["alpha_c1"] = Verdict("alpha_c1", "violated", -0.5, 0.0, "planted")
-        return found
-
-    def phase(*args: object, **kwargs: object) -> iid.IidResult:
-        inside.append(0)
-        try:
-            return real_run(*args, **kwargs)  # type: ignore[arg-type]
-        finally:
-            inside.clear()
-
-    monkeypatch.setattr(properties, "check_states", plant)
-    monkeypatch.setattr(iid, "run_iid", phase)
-    base = paper_static(law="sign-corrected", horizon=1.0)
-    settings = dict(
-        scenario_name="paper-static", law="sign-corrected", examples=3, seed=0, out=tmp_path
-    )
-    clean = run_check(base, names=("alpha_c1",), **settings)  # type: ignore[arg-type]
+    clean, summary = _planted_on_the_first_iid_draw(monkeypatch, tmp_path, "alpha_c1")
     assert clean.properties["alpha_c1"].status == "holds"
-    summary = run_check(base, names=("alpha_c1",), iid=4, **settings)  # type: ignore[arg-type]
     alpha = summary.properties["alpha_c1"]
     assert alpha.iid is not None and alpha.iid["violations"] == 1 and alpha.iid["n"] == 4
     assert alpha.status == "spurious-only" and len(alpha.checked) == 1
@@ -232,33 +243,8 @@ def test_a_violation_seen_only_by_the_iid_phase_is_never_holds(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A planted violation on the first i.i.d. draw, that no search example ever shows."""
-    real_check, real_run = properties.check_trace, iid.run_iid
-    inside: list[int] = []
-
-    def plant(trace: Trace, names: tuple[str, ...] = properties.TRACE_PROPERTIES) -> dict:
-        found = real_check(trace, names)
-        if inside and trace.method == "fast":
-            inside[0] += 1
-            if inside[0] == 1:
-                found["bounded"] = Verdict("bounded", "violated", -0.5, 0.0, "planted")
-        return found
-
-    def phase(*args: object, **kwargs: object) -> iid.IidResult:
-        inside.append(0)
-        try:
-            return real_run(*args, **kwargs)  # type: ignore[arg-type]
-        finally:
-            inside.clear()
-
-    monkeypatch.setattr(properties, "check_trace", plant)
-    monkeypatch.setattr(iid, "run_iid", phase)
-    base = paper_static(law="sign-corrected", horizon=1.0)
-    settings = dict(
-        scenario_name="paper-static", law="sign-corrected", examples=3, seed=0, out=tmp_path
-    )
-    clean = run_check(base, names=("bounded",), **settings)  # type: ignore[arg-type]
+    clean, summary = _planted_on_the_first_iid_draw(monkeypatch, tmp_path, "bounded")
     assert clean.properties["bounded"].status == "holds"
-    summary = run_check(base, names=("bounded",), iid=4, **settings)  # type: ignore[arg-type]
     bounded = summary.properties["bounded"]
     assert bounded.iid is not None and bounded.iid["violations"] == 1 and bounded.iid["n"] == 4
     assert bounded.violations == 1 and bounded.status != "holds"
