@@ -28,7 +28,10 @@ from verification._catalog import (
     ALPHA_DOT_DROPPED,
     ALPHA_DOT_TERM,
     BARRIER_SIDE,
+    COUPLING_CAP,
+    COUPLING_CAPPED,
     COUPLING_DROPPED,
+    COUPLING_SHAPE,
     COUPLING_SIGN,
     CUBIC_SIGN,
     DAMPING_DROPPED,
@@ -36,7 +39,14 @@ from verification._catalog import (
     DAMPING_ONE_SIDED,
     DAMPING_RATE_SIGN,
     FEEDFORWARD_DROPPED,
+    GAMMA_SLOT,
     KV_SIGN,
+    KZ_AXIS,
+    LIMIT_RATE,
+    LIMITS_NAN,
+    PLANT_CORIOLIS,
+    REFERENCE_ACCELERATION,
+    REFERENCE_PHASE,
     REGRESSOR_CORIOLIS,
     REGRESSOR_SWAP,
 )
@@ -51,8 +61,18 @@ _BOX, _ELLIPSE = 0, 1
 DESIGN_CODES = {"tv-asymmetric-blf": 0, "constant-barrier": 1, "quadratic": 2}
 _TIME_VARYING, _CONSTANT_BARRIER, _QUADRATIC = 0, 1, 2
 #: Where ``params`` holds the law's mutation code and the design's code (its constant limits
-#: follow, one per axis).
-MUTATION_SLOT, DESIGN_SLOT = 14, 15
+#: follow, one per axis), and the elbow branch (for the inverse kinematics of the gap
+#: coordinates).
+MUTATION_SLOT, DESIGN_SLOT, ELBOW_SLOT = 14, 15, 18
+#: The coordinates of the position part of a state: the joint angles ``q`` (the fast path and
+#: the plant's own), or the gap coordinates ``u`` (:func:`evaluate`), which carry the distance
+#: to the barrier with full relative precision.
+JOINT, GAP = 0, 1
+
+
+#: A defect of the fast path alone, planted by :func:`verification.mutants.planted` for the
+#: harness's own tests (``verification.mutants.HARNESS_DEFECTS``); 0 in every real check.
+PLANTED = [0]
 
 
 def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
@@ -75,7 +95,9 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
     params = np.array(
         [
             *(r.m1, r.m2, r.l1, r.l2, *r.base, g.lam, *g.Gamma, *g.Kv, *g.Kz),
-            *(law.sign, law.mutation, DESIGN_CODES[scenario.design], *design.constants(scenario)),
+            *(law.sign, law.mutation or PLANTED[0], DESIGN_CODES[scenario.design]),
+            *design.constants(scenario),
+            float(scenario.elbow),
         ]
     )
     ref = scenario.reference
@@ -124,12 +146,23 @@ def _ellipse_limit(
 SIGNALS = (
     *("x1", "x2", "xdot1", "xdot2", "xd1", "xd2", "z1", "z2", "xi1", "xi2", "ka1", "ka2"),
     *("kb1", "kb2", "kc1", "kc2", "alpha1", "alpha2", "v1", "v2", "tau1", "tau2", "g1", "g2"),
+    # 1 - |xi_i| and kc_i - |x_i|: the barrier's and the constraint's margins, exact to the
+    # last bit in the gap coordinates (where xi itself may round to +-1; a distance below the
+    # smallest double reads as that, 5e-324), as computed in the joint coordinates otherwise.
+    *("gap1", "gap2", "room1", "room2"),
+    # The size of the terms each component of the field sums in its last operations (the
+    # forces f = -Kv v + psi theta_hat + g, tau = J^T f, M qddot = tau - C qdot and
+    # theta_hat_dot = -Gamma psi^T v): what the rounding of those sums scales with, however
+    # much they cancel (field_rounding).
+    *("size1", "size2", "size3", "size4", "size5", "size6"),
     *("V1", "V2"),
     # dV2/dqdot = M J^-1 v (the kinetic part, v = J qdot - alpha(t, x)) and dV2/dtheta_hat =
     # Gamma^-1 theta_tilde: exact, for v2_step_tolerance.
     *("dV2_dqdot1", "dV2_dqdot2", "dV2_dtheta_hat1", "dV2_dtheta_hat2"),
 )
 _N_SIGNALS = len(SIGNALS)
+_V2 = SIGNALS.index("V2")
+_SIZES = SIGNALS.index("size1")
 
 
 @numba.njit(cache=True, inline="always")
@@ -143,47 +176,128 @@ def _limits(
 
 
 @numba.njit(cache=True, inline="always")
-def _energy(design: int, xi1: float, xi2: float) -> float:
-    """``V1 = E(xi_1) + E(xi_2)``."""
+def _frame(
+    t: float, params: Array, reference: Array, kind: int, constraint: Array
+) -> tuple[
+    tuple[float, float, float, float, float, float, float, float, float, float],
+    tuple[float, float, float, float, float, float, float, float, float, float],
+]:
+    """Per axis at time ``t``: ``(xd, xd_dot, xd_ddot, kc, ka, kb, ka_dot, kb_dot, ka_ddot,
+    kb_ddot)``, the reference and the design's limits."""
+    design = int(params[DESIGN_SLOT])
+    mutation = int(params[MUTATION_SLOT])
+    phase1, phase2 = reference[6], reference[7]
+    if mutation == REFERENCE_PHASE:
+        phase1, phase2 = -phase1, -phase2
+    r1, rd1, rdd1 = _sinusoid(t, reference[0], reference[2], reference[4], phase1)
+    r2, rd2, rdd2 = _sinusoid(t, reference[1], reference[3], reference[5], phase2)
+    if kind == _BOX:
+        kc1, kcd1, kcdd1 = _sinusoid(t, constraint[0], constraint[2], constraint[4], constraint[6])
+        kc2, kcd2, kcdd2 = _sinusoid(t, constraint[1], constraint[3], constraint[5], constraint[7])
+    else:
+        kc1, kcd1, kcdd1 = _ellipse_limit(constraint[0], constraint[1], r2, rd2, rdd2)
+        kc2, kcd2, kcdd2 = _ellipse_limit(constraint[1], constraint[0], r1, rd1, rdd1)
+    if mutation == LIMIT_RATE:
+        kcd1, kcd2 = -kcd1, -kcd2
+    elif mutation == LIMITS_NAN:
+        kc1 = math.nan
+    ka1, kb1, kad1, kbd1, kadd1, kbdd1 = _limits(
+        design, kc1, kcd1, kcdd1, r1, rd1, rdd1, params[DESIGN_SLOT + 1]
+    )
+    ka2, kb2, kad2, kbd2, kadd2, kbdd2 = _limits(
+        design, kc2, kcd2, kcdd2, r2, rd2, rdd2, params[DESIGN_SLOT + 2]
+    )
+    return (
+        (r1, rd1, rdd1, kc1, ka1, kb1, kad1, kbd1, kadd1, kbdd1),
+        (r2, rd2, rdd2, kc2, ka2, kb2, kad2, kbd2, kadd2, kbdd2),
+    )
+
+
+#: The smallest positive double: a distance to the barrier below it reads as it.
+TINY = 5e-324
+
+
+@numba.njit(cache=True, inline="always")
+def _log1pexp(a: float) -> float:
+    """``log(1 + e^a)`` without overflow."""
+    return a + math.log1p(math.exp(-a)) if a > 0.0 else math.log1p(math.exp(a))
+
+
+@numba.njit(cache=True, inline="always")
+def _log_rooms(u: float, half: float) -> tuple[float, float]:
+    """``(log(k_a + z), log(k_b - z))`` for ``z = c + half tanh(u)``, without cancellation or
+    underflow: ``k_b - z = half (1 - tanh u) = 2 half / (1 + e^(2u))`` and ``k_a + z = half (1
+    + tanh u) = 2 half / (1 + e^(-2u))``, so every bit of the distance is kept however small it
+    is (its logarithm, where the distance itself would underflow)."""
+    log_twice = math.log(2.0 * half)
+    return log_twice - _log1pexp(-2.0 * u), log_twice - _log1pexp(2.0 * u)
+
+
+@numba.njit(cache=True, inline="always")
+def _energy(
+    design: int, xi1: float, xi2: float, log_om1: float, log_om2: float, gap: bool
+) -> float:
+    """``V1 = E(xi_1) + E(xi_2)``; ``log_om_i = log(1 - xi_i^2)`` where the gap coordinates
+    carry it."""
     if design == _QUADRATIC:
         return 0.5 * (xi1 * xi1 + xi2 * xi2)
+    if gap:
+        return -0.5 * (log_om1 + log_om2)
     return -0.5 * (math.log1p(-xi1 * xi1) + math.log1p(-xi2 * xi2))
 
 
 @numba.njit(cache=True, inline="always")
-def _coupling(design: int, xi: float, k: float) -> float:
-    """``g = -E'(xi) / k`` on the active limit ``k``; (31) for a log barrier."""
+def _coupling(design: int, xi: float, k: float, om: float) -> float:
+    """``g = -E'(xi) / k`` on the active limit ``k``, ``om = 1 - xi^2``; (31) for a log
+    barrier."""
     if design == _QUADRATIC:
         return -xi / k
-    return -xi / (k * (1.0 - xi * xi))
+    return -xi / (k * om)
 
 
 @numba.njit(cache=True, inline="always")
 def _axis(
-    x: float,
-    xdot: float,
-    kc: float,
-    kcd: float,
-    kcdd: float,
-    r: float,
+    z: float,
+    zd: float,
     rd: float,
     rdd: float,
+    ka: float,
+    kb: float,
+    kad: float,
+    kbd: float,
+    kadd: float,
+    kbdd: float,
     lam: float,
     kz: float,
     mutation: int,
     design: int,
-    constant: float,
+    log_gap: float,
+    log_sigma: float,
+    gap_coordinates: bool,
 ) -> tuple[bool, float, float, float, float, float, float]:
-    """One axis of eqs. (12)-(20), (26), (31): ``(inside, xi, alpha, alpha_dot, g, ka, kb)``."""
-    ka, kb, kad, kbd, kadd, kbdd = _limits(design, kc, kcd, kcdd, r, rd, rdd, constant)
-    z, zd = x - r, xdot - rd
+    """One axis of eqs. (16)-(20), (26), (31): ``(inside, xi, gap, log_om, alpha, alpha_dot,
+    g)``, ``gap = 1 - |xi|``, ``log_om = log(1 - xi^2)``.
+
+    In the gap coordinates ``log_gap`` gives ``log(1 - |xi|)`` exactly, and ``g`` is returned
+    times ``sigma = e^log_sigma`` (the rescaling of :func:`rescaled`): ``sigma / (1 - xi^2)``
+    is formed from logarithms, and stays finite and exact however close the barrier is. In the
+    joint coordinates both are ignored.
+    """
     if (z > 0.0) != (mutation == BARRIER_SIDE):
         k, kd = kb, kbd
     else:
         k, kd = ka, kad
     xi = z / kb if z > 0.0 else z / ka
-    if not (ka > 0.0 and kb > 0.0 and (abs(xi) < 1.0 or design == _QUADRATIC)):
-        return False, xi, 0.0, 0.0, 0.0, ka, kb
+    if gap_coordinates:
+        gap = max(math.exp(log_gap), TINY)
+        log_om = log_gap + math.log(2.0 - gap)
+        inside = True
+    else:
+        gap = 1.0 - abs(xi)
+        log_om = 0.0
+        inside = abs(xi) < 1.0
+    if not (ka > 0.0 and kb > 0.0 and (inside or design == _QUADRATIC)):
+        return False, xi, gap, log_om, 0.0, 0.0, 0.0
     ra, rb = kad / ka, kbd / kb
     s = math.sqrt(ra * ra + rb * rb + lam)
     sd = (ra * (kadd / ka - ra * ra) + rb * (kbdd / kb - rb * rb)) / s
@@ -195,16 +309,51 @@ def _axis(
         s, sd = math.sqrt(lam), 0.0
     cubic = -kz if mutation != CUBIC_SIGN else kz
     ff, ffd = (rd, rdd) if mutation != FEEDFORWARD_DROPPED else (0.0, 0.0)
+    if mutation == REFERENCE_ACCELERATION:
+        ffd = 0.0
     alpha = cubic * z**3 / (k * k) + ff - z * s
     alpha_dot = 3.0 * cubic * z * z * zd / (k * k) - 2.0 * cubic * z**3 * kd / k**3 + ffd - zd * s
     if mutation != ALPHA_DOT_TERM:
         alpha_dot -= z * sd
-    g = _coupling(design, z / k, k)
+    ratio = z / k  # xi on the active side
+    if gap_coordinates and mutation != BARRIER_SIDE:
+        shape = log_gap if mutation == COUPLING_SHAPE else log_om
+        g = -ratio / k * math.exp(log_sigma - shape)
+    else:
+        om = 1.0 - abs(ratio) if mutation == COUPLING_SHAPE else 1.0 - ratio * ratio
+        g = _coupling(design, ratio, k, om)
+        if gap_coordinates:
+            g *= math.exp(log_sigma)
     if mutation == COUPLING_SIGN:
         g = -g
     elif mutation == COUPLING_DROPPED:
         g = 0.0
-    return True, xi, alpha, alpha_dot, g, ka, kb
+    elif mutation == COUPLING_CAPPED:
+        cap = COUPLING_CAP * (math.exp(log_sigma) if gap_coordinates else 1.0)
+        g = max(-cap, min(cap, g))
+    return True, xi, gap, log_om, alpha, alpha_dot, g
+
+
+@numba.njit(cache=True, inline="always")
+def _unscaled(value: float, sigma: float) -> float:
+    """``value / sigma``: a rescaled quantity at the state itself (``+-inf`` for ``sigma = 0``)."""
+    if sigma > 0.0:
+        return value / sigma
+    return math.copysign(math.inf, value) if value != 0.0 else 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _inverse_kinematics(
+    x1: float, x2: float, l1: float, l2: float, bx: float, by: float, elbow: float
+) -> tuple[float, float]:
+    """Joint angles on the branch ``sign(q2) = elbow`` with ``Omega(q) = x``, as
+    ``Robot.inverse_kinematics``; ``nan`` out of reach."""
+    r1, r2 = x1 - bx, x2 - by
+    c2 = (r1 * r1 + r2 * r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    if not abs(c2) <= 1.0:
+        return math.nan, math.nan
+    q2 = elbow * math.acos(c2)
+    return math.atan2(r2, r1) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2)), q2
 
 
 @numba.njit(cache=True)
@@ -218,8 +367,21 @@ def evaluate(
     dy: Array,
     signals: Array,
     want_signals: bool,
+    coordinates: int,
 ) -> int:
-    """Closed-loop derivative of ``y = [q, qdot, theta_hat]`` into ``dy``; returns a status.
+    """Closed-loop derivative of the state into ``dy``; returns a status.
+
+    In the joint coordinates (:data:`JOINT`) the state is ``y = [q, qdot, theta_hat]`` and
+    ``dy`` its derivative. In the gap coordinates (:data:`GAP`) it is ``[u, qdot, theta_hat]``
+    with, per axis, ``z_i = c_i + h_i tanh(u_i)``, ``c = (k_b - k_a) / 2``, ``h = (k_a + k_b) /
+    2``: ``u`` runs over the real line while ``z`` runs over the barrier's interval ``-k_a < z <
+    k_b`` (for the paper's limits ``u = atanh(x / kc)``), and the distance to either barrier,
+    ``k_b - z = h (1 - tanh u)``, keeps its relative precision however small it gets, where
+    ``q`` and ``x`` cannot resolve it below about ``1e-16`` m. The joint angles are ``q =
+    Omega^-1(xd + z)`` on the scenario's elbow branch, and ``dy = [u_dot, qddot,
+    theta_hat_dot]`` with ``u_dot = (z_dot - c_dot - h_dot tanh u) h / ((k_a + z)(k_b - z))``.
+    ``xi``, ``1 - xi^2``, ``V1`` and the coupling ``g`` are computed from the exact distance;
+    everything else, smooth in ``x``, from the rounded ``x``.
 
     ``_OUTSIDE`` when some ``|xi_i| >= 1`` (the controller is undefined there), ``_NONFINITE``
     when a derivative is not finite, else ``_OK``. With ``want_signals``, the row of
@@ -229,13 +391,41 @@ def evaluate(
     lam = params[6]
     mutation = int(params[MUTATION_SLOT])
     design = int(params[DESIGN_SLOT])
-    q1, q2, w1, w2, th1, th2 = y[0], y[1], y[2], y[3], y[4], y[5]
+    gap_coordinates = coordinates == GAP
+    w1, w2, th1, th2 = y[2], y[3], y[4], y[5]
+    (
+        (r1, rd1, rdd1, kc1, ka1, kb1, kad1, kbd1, kadd1, kbdd1),
+        (r2, rd2, rdd2, kc2, ka2, kb2, kad2, kbd2, kadd2, kbdd2),
+    ) = _frame(t, params, reference, kind, constraint)
+
+    log_gap1, log_gap2, log_sigma, sigma = 0.0, 0.0, 0.0, 1.0
+    lb1, la1, lb2, la2 = 0.0, 0.0, 0.0, 0.0
+    if gap_coordinates:
+        half1, half2 = 0.5 * (ka1 + kb1), 0.5 * (ka2 + kb2)
+        tanh1, tanh2 = math.tanh(y[0]), math.tanh(y[1])
+        z1 = 0.5 * (kb1 - ka1) + half1 * tanh1
+        z2 = 0.5 * (kb2 - ka2) + half2 * tanh2
+        lb1, la1 = _log_rooms(y[0], half1)
+        lb2, la2 = _log_rooms(y[1], half2)
+        log_gap1 = la1 - math.log(kb1) if z1 > 0.0 else lb1 - math.log(ka1)
+        log_gap2 = la2 - math.log(kb2) if z2 > 0.0 else lb2 - math.log(ka2)
+        # sigma = sech^2(u1) sech^2(u2), and sech^2(u) = (k_a + z)(k_b - z) / h^2.
+        log_sigma = lb1 + la1 - 2.0 * math.log(half1) + lb2 + la2 - 2.0 * math.log(half2)
+        sigma = math.exp(log_sigma)
+        x1, x2 = r1 + z1, r2 + z2
+        q1, q2 = _inverse_kinematics(x1, x2, l1, l2, bx, by, params[ELBOW_SLOT])
+        if not (math.isfinite(q1) and math.isfinite(q2)):
+            return _OUTSIDE
+    else:
+        q1, q2 = y[0], y[1]
     s1, c1 = math.sin(q1), math.cos(q1)
     s2, c2 = math.sin(q2), math.cos(q2)
     s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
     w12 = w1 + w2
-    x1 = bx + l1 * c1 + l2 * c12
-    x2 = by + l1 * s1 + l2 * s12
+    if not gap_coordinates:
+        x1 = bx + l1 * c1 + l2 * c12
+        x2 = by + l1 * s1 + l2 * s12
+        z1, z2 = x1 - r1, x2 - r2
     j11, j12 = -l1 * s1 - l2 * s12, -l2 * s12
     j21, j22 = l1 * c1 + l2 * c12, l2 * c12
     jd11, jd12 = -l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12
@@ -243,46 +433,22 @@ def evaluate(
     det = j11 * j22 - j12 * j21
     xdot1 = j11 * w1 + j12 * w2
     xdot2 = j21 * w1 + j22 * w2
+    zd1, zd2 = xdot1 - rd1, xdot2 - rd2
 
-    r1, rd1, rdd1 = _sinusoid(t, reference[0], reference[2], reference[4], reference[6])
-    r2, rd2, rdd2 = _sinusoid(t, reference[1], reference[3], reference[5], reference[7])
-    if kind == _BOX:
-        kc1, kcd1, kcdd1 = _sinusoid(t, constraint[0], constraint[2], constraint[4], constraint[6])
-        kc2, kcd2, kcdd2 = _sinusoid(t, constraint[1], constraint[3], constraint[5], constraint[7])
-    else:
-        kc1, kcd1, kcdd1 = _ellipse_limit(constraint[0], constraint[1], r2, rd2, rdd2)
-        kc2, kcd2, kcdd2 = _ellipse_limit(constraint[1], constraint[0], r1, rd1, rdd1)
-
-    in1, xi1, a1, ad1, g1, ka1, kb1 = _axis(
-        x1,
-        xdot1,
-        kc1,
-        kcd1,
-        kcdd1,
-        r1,
-        rd1,
-        rdd1,
-        lam,
-        params[11],
-        mutation,
-        design,
-        params[DESIGN_SLOT + 1],
+    # In the gap coordinates g comes times sigma, and so does everything below: the field
+    # against the rescaled time (sigma = 1 in the joint coordinates, a multiplication that
+    # changes no bit).
+    # fmt: off
+    in1, xi1, gap1, log_om1, a1, ad1, g1 = _axis(
+        z1, zd1, rd1, rdd1, ka1, kb1, kad1, kbd1, kadd1, kbdd1, lam, params[11], mutation,
+        design, log_gap1, log_sigma, gap_coordinates,
     )
-    in2, xi2, a2, ad2, g2, ka2, kb2 = _axis(
-        x2,
-        xdot2,
-        kc2,
-        kcd2,
-        kcdd2,
-        r2,
-        rd2,
-        rdd2,
-        lam,
-        params[12],
-        mutation,
-        design,
-        params[DESIGN_SLOT + 2],
+    in2, xi2, gap2, log_om2, a2, ad2, g2 = _axis(
+        z2, zd2, rd2, rdd2, ka2, kb2, kad2, kbd2, kadd2, kbdd2, lam,
+        params[11] if mutation == KZ_AXIS else params[12], mutation,
+        design, log_gap2, log_sigma, gap_coordinates,
     )
+    # fmt: on
     if not (in1 and in2):
         return _OUTSIDE
     v1, v2 = xdot1 - a1, xdot2 - a2
@@ -310,8 +476,8 @@ def evaluate(
         psi11, psi21, psi12, psi22 = psi12, psi22, psi11, psi21
 
     kv1, kv2 = (params[9], params[10]) if mutation != KV_SIGN else (-params[9], -params[10])
-    f1 = -kv1 * v1 + psi11 * th1 + psi12 * th2 + g1
-    f2 = -kv2 * v2 + psi21 * th1 + psi22 * th2 + g2
+    f1 = (-kv1 * v1 + psi11 * th1 + psi12 * th2) * sigma + g1
+    f2 = (-kv2 * v2 + psi21 * th1 + psi22 * th2) * sigma + g2
     tau1 = j11 * f1 + j21 * f2
     tau2 = j12 * f1 + j22 * f2
 
@@ -319,27 +485,72 @@ def evaluate(
     m11 = m1 * l1 * l1 + m2 * b11
     m12 = m2 * b12
     m22 = m2 * b22
-    rhs1 = tau1 - m2 * h * (-w2 * w1 - w12 * w2)
-    rhs2 = tau2 - m2 * h * w1 * w1
+    rhs1 = tau1 - m2 * h * (-w2 * w1 - w12 * w2) * sigma
+    rhs2 = tau2 - m2 * h * w1 * w1 * sigma
+    if mutation == PLANT_CORIOLIS:
+        rhs1 = tau1 + m2 * h * (-w2 * w1 - w12 * w2) * sigma
+        rhs2 = tau2 + m2 * h * w1 * w1 * sigma
     mdet = m11 * m22 - m12 * m12
-    dy[0] = w1
-    dy[1] = w2
+    if gap_coordinates:
+        # sigma u_dot = (z_dot - c_dot - h_dot tanh u) h sigma / ((k_a + z)(k_b - z)).
+        dy[0] = (
+            (zd1 - 0.5 * (kbd1 - kad1) - 0.5 * (kad1 + kbd1) * tanh1)
+            * half1
+            * math.exp(log_sigma - lb1 - la1)
+        )
+        dy[1] = (
+            (zd2 - 0.5 * (kbd2 - kad2) - 0.5 * (kad2 + kbd2) * tanh2)
+            * half2
+            * math.exp(log_sigma - lb2 - la2)
+        )
+    else:
+        dy[0] = w1
+        dy[1] = w2
     dy[2] = (m22 * rhs1 - m12 * rhs2) / mdet
     dy[3] = (m11 * rhs2 - m12 * rhs1) / mdet
     sign = params[13] if mutation != ADAPTATION_FROZEN else 0.0
-    dy[4] = sign * params[7] * (psi11 * v1 + psi21 * v2)
-    dy[5] = sign * params[8] * (psi12 * v1 + psi22 * v2)
+    dy[4] = sign * params[7] * (psi11 * v1 + psi21 * v2) * sigma
+    dy[5] = sign * params[7 if mutation == GAMMA_SLOT else 8] * (psi12 * v1 + psi22 * v2) * sigma
     if want_signals:
         # V2 of eq. (24) with the true masses: v^T Mx v = (J^-1 v)^T M (J^-1 v).
         jv1 = (j22 * v1 - j12 * v2) / det
         jv2 = (j11 * v2 - j21 * v1) / det
         kinetic = 0.5 * (m11 * jv1 * jv1 + 2.0 * m12 * jv1 * jv2 + m22 * jv2 * jv2)
-        v_1 = _energy(design, xi1, xi2)
+        v_1 = _energy(design, xi1, xi2, log_om1, log_om2, gap_coordinates)
         tilde1, tilde2 = th1 - m1, th2 - m2
         adaptive = 0.5 * (tilde1 * tilde1 / params[7] + tilde2 * tilde2 / params[8])
+        if gap_coordinates:
+            # The signals at the state, not against the rescaled time: g and tau without sigma
+            # (infinite where sigma underflows), the distances to the barrier exact.
+            g1, g2 = _unscaled(g1, sigma), _unscaled(g2, sigma)
+            tau1, tau2 = _unscaled(tau1, sigma), _unscaled(tau2, sigma)
+            room1 = (
+                (kc1 - r1 - kb1) + max(math.exp(la1), TINY)
+                if x1 >= 0.0
+                else (kc1 + r1 - ka1) + max(math.exp(lb1), TINY)
+            )
+            room2 = (
+                (kc2 - r2 - kb2) + max(math.exp(la2), TINY)
+                if x2 >= 0.0
+                else (kc2 + r2 - ka2) + max(math.exp(lb2), TINY)
+            )
+        else:
+            room1, room2 = kc1 - abs(x1), kc2 - abs(x2)
+        fs1 = abs(kv1 * v1) + abs(psi11 * th1) + abs(psi12 * th2) + abs(g1)
+        fs2 = abs(kv2 * v2) + abs(psi21 * th1) + abs(psi22 * th2) + abs(g2)
+        rs1 = abs(j11) * fs1 + abs(j21) * fs2 + m2 * abs(h) * (abs(w2 * w1) + abs(w12 * w2))
+        rs2 = abs(j12) * fs1 + abs(j22) * fs2 + m2 * abs(h) * w1 * w1
+        gain = abs(sign)
         row = (
-            x1, x2, xdot1, xdot2, r1, r2, x1 - r1, x2 - r2, xi1, xi2, ka1, ka2, kb1, kb2,
-            kc1, kc2, a1, a2, v1, v2, tau1, tau2, g1, g2, v_1, v_1 + kinetic + adaptive,
+            x1, x2, xdot1, xdot2, r1, r2, z1, z2, xi1, xi2, ka1, ka2, kb1, kb2,
+            kc1, kc2, a1, a2, v1, v2, tau1, tau2, g1, g2,
+            gap1, gap2, room1, room2,
+            abs(dy[0]), abs(dy[1]),
+            (abs(m22) * rs1 + abs(m12) * rs2) / abs(mdet),
+            (abs(m11) * rs2 + abs(m12) * rs1) / abs(mdet),
+            gain * params[7] * (abs(psi11 * v1) + abs(psi21 * v2)),
+            gain * params[8] * (abs(psi12 * v1) + abs(psi22 * v2)),
+            v_1, v_1 + kinetic + adaptive,
             m11 * jv1 + m12 * jv2, m12 * jv1 + m22 * jv2,
             tilde1 / params[7], tilde2 / params[8],
         )  # fmt: skip
@@ -355,19 +566,42 @@ def evaluate(
 def rhs(
     t: float, y: Array, params: Array, reference: Array, kind: int, constraint: Array, dy: Array
 ) -> int:
-    """:func:`evaluate` without the signal row: the integrators' right-hand side."""
-    return evaluate(t, y, params, reference, kind, constraint, dy, dy, False)
+    """:func:`evaluate` in the joint coordinates, without the signal row: the integrators'
+    right-hand side."""
+    return evaluate(t, y, params, reference, kind, constraint, dy, dy, False, JOINT)
 
 
 @numba.njit(cache=True)
 def signals_along(
-    ts: Array, ys: Array, params: Array, reference: Array, kind: int, constraint: Array
+    ts: Array,
+    ys: Array,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+    coordinates: int = JOINT,
 ) -> Array:
     """Rows of :data:`SIGNALS` at every ``(ts[k], ys[k])``; ``nan`` rows outside the domain."""
     out = np.full((ts.size, _N_SIGNALS), np.nan)
     dy = np.empty(ys.shape[1])
     for k in range(ts.size):
-        evaluate(ts[k], ys[k], params, reference, kind, constraint, dy, out[k], True)
+        evaluate(ts[k], ys[k], params, reference, kind, constraint, dy, out[k], True, coordinates)
+    return out
+
+
+@numba.njit(cache=True)
+def joint_states(
+    ts: Array, ys: Array, params: Array, reference: Array, kind: int, constraint: Array
+) -> Array:
+    """The states ``[q, qdot, theta_hat]`` of states ``[u, qdot, theta_hat]`` in the gap
+    coordinates (``q`` rounded: it cannot carry the distance to the barrier that ``u`` does)."""
+    out = ys.copy()
+    dy = np.empty(ys.shape[1])
+    row = np.empty(_N_SIGNALS)
+    l1, l2, bx, by, elbow = params[2], params[3], params[4], params[5], params[ELBOW_SLOT]
+    for k in range(ts.size):
+        evaluate(ts[k], ys[k], params, reference, kind, constraint, dy, row, True, GAP)
+        out[k, 0], out[k, 1] = _inverse_kinematics(row[0], row[1], l1, l2, bx, by, elbow)
     return out
 
 
@@ -380,26 +614,30 @@ def v2_step_tolerance(
     kind: int,
     constraint: Array,
     errors: Array,
+    in_gap: NDArray[np.bool_],
 ) -> Array:
     """``sum_i |dV2/dy_i| errors[k, i]`` at every state: a state error's first-order effect on V2.
 
-    ``errors[k]`` is the local error of the step that ended at state ``k`` (committed or
-    allowed; see :class:`verification.simulation.Trace`). ``V2`` depends on ``qdot`` and
-    ``theta_hat`` through quadratic forms whose gradients the kernel computes exactly
-    (:data:`SIGNALS`); along ``q`` (through ``x``, ``J`` and ``M``) the gradient is taken by
-    forward differences (backward next to the barrier): first-order accurate, which is enough
-    for a tolerance. ``nan`` where ``V2`` or its gradient is undefined: the state, or both of
-    its neighbours along one angle, outside the barrier's domain.
+    ``ys[k]`` is the state in the coordinates it was integrated in, the gap coordinates where
+    ``in_gap[k]``, and ``errors[k]`` the local error of the step that ended there (committed
+    or allowed; see :class:`verification.simulation.Trace`), in the same coordinates. ``V2``
+    depends on ``qdot`` and ``theta_hat`` through quadratic forms whose gradients the kernel
+    computes exactly (:data:`SIGNALS`); along the position (``q``, or ``u``: through ``x``,
+    ``J`` and ``M``) the gradient is taken by forward differences (backward next to the
+    barrier): first-order accurate, which is enough for a tolerance. ``nan`` where ``V2`` or its
+    gradient is undefined: the state, or both of its neighbours along one coordinate, outside
+    the barrier's domain.
     """
     n = ys.shape[1]
     out = np.empty(ts.size)
     dy = np.empty(n)
     row = np.empty(_N_SIGNALS)
     y = np.empty(n)
-    value = _N_SIGNALS - 5  # V2; the four exact partial derivatives follow it
+    value = _V2  # the four exact partial derivatives follow it
     for k in range(ts.size):
         y[:] = ys[k]
-        if evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True) == _OUTSIDE:
+        mode = GAP if in_gap[k] else JOINT
+        if evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True, mode) == _OUTSIDE:
             out[k] = np.nan
             continue
         centre = row[value]
@@ -409,11 +647,13 @@ def v2_step_tolerance(
         for i in range(2):
             h = 1e-7 * max(1.0, abs(ys[k, i]))
             y[i] = ys[k, i] + h
-            status = evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True)
+            status = evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True, mode)
             if status == _OUTSIDE:
                 h = -h
                 y[i] = ys[k, i] + h
-                status = evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True)
+                status = evaluate(
+                    ts[k], y, params, reference, kind, constraint, dy, row, True, mode
+                )
             y[i] = ys[k, i]
             if status == _OUTSIDE:
                 total = np.nan
@@ -475,9 +715,14 @@ def field_rounding(
     to ``eps |input|`` before the first operation that can amplify it (``z = x - xd`` is such
     a cancellation, ``g ~ 1 / (1 - xi^2)`` such an amplification), so the outputs of two
     orderings of the same arithmetic differ by about the field's change under a move of each
-    input by ``ulps`` units in its last place, plus ``ulps`` rounding of the output itself:
+    input by ``ulps`` units in its last place, plus ``ulps`` rounding of the sums that form
+    the output, which scales with the size of their terms, not with the result (``theta_hat_dot
+    = -Gamma psi^T v`` can be the difference of two terms 200 times larger, measured in a
+    blow-up):
 
-        bound_i = ulps eps (sum_j |df_i/dy_j| max(1, |y_j|) + |df_i/dt| max(1, t) + |f_i|).
+        bound_i = ulps eps (sum_j |df_i/dy_j| max(1, |y_j|) + |df_i/dt| max(1, t) + size_i)
+
+    with ``size_i`` the ``size`` signal of :data:`SIGNALS` (at least ``|f_i|``).
 
     ``max(1, |y_j|)`` also covers inputs near zero whose rounding enters through a term of
     unit size (``q1 + q2``, ``w t + phi``). The partial derivatives are difference quotients
@@ -494,11 +739,12 @@ def field_rounding(
     coarse = np.empty(n)
     fine = np.empty(n)
     total = np.empty(n)
+    row = np.empty(_N_SIGNALS)
     eps = 2.220446049250313e-16
     for k in range(count):
         y = ys[k].copy()
         t = ts[k]
-        if rhs(t, y, params, reference, kind, constraint, centre) != _OK:
+        if evaluate(t, y, params, reference, kind, constraint, centre, row, True, JOINT) != _OK:
             continue
         total[:] = 0.0
         defined = True
@@ -528,7 +774,7 @@ def field_rounding(
             continue
         for i in range(n):
             field[k, i] = centre[i]
-            bound[k, i] = ulps * eps * (total[i] + abs(centre[i]))
+            bound[k, i] = ulps * eps * (total[i] + max(abs(centre[i]), row[_SIZES + i]))
     return field, bound
 
 
@@ -549,16 +795,87 @@ def _tracking_error(t: float, y: Array, params: Array, reference: Array) -> tupl
     return x1 - r1, x2 - r2
 
 
+@numba.njit(cache=True, inline="always")
+def _gap_tracking_error(
+    t: float, u1: float, u2: float, params: Array, reference: Array, kind: int, constraint: Array
+) -> tuple[float, float]:
+    """``z = c + h tanh(u)`` at ``t``, per axis, in the gap coordinates."""
+    a, b = _frame(t, params, reference, kind, constraint)
+    z1 = 0.5 * (a[5] - a[4]) + 0.5 * (a[4] + a[5]) * math.tanh(u1)
+    z2 = 0.5 * (b[5] - b[4]) + 0.5 * (b[4] + b[5]) * math.tanh(u2)
+    return z1, z2
+
+
 @numba.njit(cache=True)
-def _crossing(t: float, h: float, y: Array, y_new: Array, params: Array, reference: Array) -> float:
-    """The fraction of a step at which some ``z_i`` first changes sign (linear), else 1."""
-    a1, a2 = _tracking_error(t, y, params, reference)
-    b1, b2 = _tracking_error(t + h, y_new, params, reference)
+def _crossing(
+    gap: bool,
+    t: float,
+    h: float,
+    y: Array,
+    y_new: Array,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+) -> float:
+    """The fraction of a step at which some ``z_i`` first changes sign (linear), else 1.
+
+    ``y`` and ``y_new`` are the integrator's states ``[t, position, qdot, theta_hat]``; in
+    the joint coordinates the step runs from ``t`` to ``t + h``, in the gap coordinates from
+    ``y[0]`` to ``y_new[0]``.
+    """
+    if gap:
+        a1, a2 = _gap_tracking_error(y[0], y[1], y[2], params, reference, kind, constraint)
+        b1, b2 = _gap_tracking_error(
+            y_new[0], y_new[1], y_new[2], params, reference, kind, constraint
+        )
+    else:
+        a1, a2 = _tracking_error(t, y[1:], params, reference)
+        b1, b2 = _tracking_error(t + h, y_new[1:], params, reference)
     fraction = 1.0
     for a, b in ((a1, b1), (a2, b2)):
         if (a > 0.0) != (b > 0.0) and a != b:
             fraction = min(fraction, a / (a - b))
     return fraction
+
+
+@numba.njit(cache=True)
+def rescaled(
+    y: Array, params: Array, reference: Array, kind: int, constraint: Array, dy: Array
+) -> int:
+    """The closed loop in the gap coordinates against a rescaled time ``s``: ``y = [t, u, qdot,
+    theta_hat]``, ``dt/ds = sigma = sech^2(u_1) sech^2(u_2)`` and ``dy/ds = sigma dy/dt``.
+
+    Near a barrier the closed loop is fast on the scale of the distance to it: the coupling
+    ``g`` grows like ``1 / (1 - xi^2)``, and so do ``qddot`` and ``u_dot``. ``sigma`` shrinks
+    like ``1 - xi^2`` (``sech^2(u) = (k_a + z)(k_b - z) / h^2``), so against ``s`` the field stays
+    of the size it has far from the barrier (:func:`evaluate` forms ``sigma g`` and ``sigma
+    u_dot`` from logarithms), and an approach is resolved however close it comes, where steps
+    in ``t`` could not get shorter than ``t``'s own spacing (``2e-18`` s at ``t = 0.01`` s). A
+    bounce is a smooth turn of ``u``; a crossing is ``u`` growing without bound while ``t``
+    converges: a finite-time blow-up of ``u``. Returns :func:`evaluate`'s status.
+    """
+    status = evaluate(y[0], y[1:], params, reference, kind, constraint, dy[1:], dy[1:], False, GAP)
+    log_sigma = 0.0
+    for u in (y[1], y[2]):
+        log_sigma += math.log(4.0) - _log1pexp(2.0 * u) - _log1pexp(-2.0 * u)
+    dy[0] = math.exp(log_sigma)
+    return status
+
+
+@numba.njit(cache=True)
+def to_gap(
+    t: float, y: Array, params: Array, reference: Array, kind: int, constraint: Array, out: Array
+) -> None:
+    """``out = [t, u, qdot, theta_hat]`` for the state ``y = [q, qdot, theta_hat]`` at ``t``:
+    ``u_i = 1/2 log((k_a + z_i) / (k_b - z_i))``, which inverts ``z = c + h tanh(u)``."""
+    a, b = _frame(t, params, reference, kind, constraint)
+    z1, z2 = _tracking_error(t, y, params, reference)
+    out[0] = t
+    out[1] = 0.5 * math.log((a[4] + z1) / (a[5] - z1))
+    out[2] = 0.5 * math.log((b[4] + z2) / (b[5] - z2))
+    for i in range(2, y.size):
+        out[i + 1] = y[i]
 
 
 # Dormand-Prince 5(4) tableau (Hairer, Norsett & Wanner, Table II.5.2).
@@ -579,12 +896,37 @@ _E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525,
 
 
 @numba.njit(cache=True)
-def _error_norm(err: Array, y: Array, y_new: Array, rtol: float, atol: float) -> float:
+def _switch(
+    t: float,
+    h: float,
+    y: Array,
+    work: Array,
+    k: Array,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+) -> tuple[bool, float, float]:
+    """Turn the integrator's state ``y = [., q, qdot, theta_hat]`` at ``t`` into ``[t, u, qdot,
+    theta_hat]`` and ``k[0]`` into its rescaled field (:func:`rescaled`); the step ``h`` in
+    ``t`` becomes the step in ``s`` that covers the same time. Returns ``(switched, s, h)``;
+    nothing changes if the field is not defined there."""
+    to_gap(t, y[1:], params, reference, kind, constraint, work)
+    if rescaled(work, params, reference, kind, constraint, k[0]) != _OK:
+        rhs(t, y[1:], params, reference, kind, constraint, k[0, 1:])
+        return False, 0.0, h
+    y[:] = work
+    return True, t, h / max(k[0, 0], TINY)
+
+
+@numba.njit(cache=True)
+def _error_norm(err: Array, y: Array, y_new: Array, rtol: float, atol: float, lo: int) -> float:
+    """The RMS of ``err / (atol + rtol max(|y|, |y_new|))`` over the components from ``lo``."""
     total = 0.0
-    for i in range(y.size):
+    for i in range(lo, y.size):
         scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
         total += (err[i] / scale) ** 2
-    return math.sqrt(total / y.size)
+    return math.sqrt(total / (y.size - lo))
 
 
 @numba.njit(cache=True)
@@ -600,7 +942,7 @@ def integrate(
     max_steps: int,
     max_state: float,
     stop: float,
-) -> tuple[int, Array, Array, Array, int, int, int]:
+) -> tuple[int, Array, Array, Array, int, int, int, int]:
     """Integrate the closed loop on ``[0, horizon]`` and keep every accepted step.
 
     The run ends (``COMPLETED``) at the first accepted step at or past ``stop`` when
@@ -608,18 +950,26 @@ def integrate(
     whose horizon is ``stop``.
 
     A trial step is rejected when its error estimate exceeds the tolerance or when any stage
-    leaves the barrier's domain; the step is then cut. A run ends early when the step size
+    leaves the barrier's domain; the step is then cut. The run starts in the joint coordinates
+    ``[q, qdot, theta_hat]`` against ``t``. The first time a stage leaves the barrier's domain
+    (the run is then within a step of a barrier) it goes on from its last accepted state in the
+    gap coordinates against the rescaled time of :func:`rescaled`, in which ``q`` no longer
+    limits how close to the barrier it can follow the solution; ``t`` is then a component of
+    the state, and the last step is aimed at the horizon. A run ends early when the step size
     underflows (``BARRIER_REACHED`` if the last failure was the barrier, else
     ``STEP_UNDERFLOW``), when the state exceeds ``max_state`` or turns non-finite
     (``DIVERGED``), or after ``max_steps`` trial steps (``BUDGET_EXHAUSTED``).
 
     Returns
     -------
-    status, t, y, errors, accepted, rejected, evaluations
-        ``errors[k]`` is the magnitude of the embedded local error estimate of the step that
-        ended at ``t[k]``, per component (zero at ``t[0]``).
+    status, t, y, errors, accepted, rejected, evaluations, switched
+        ``y[k]`` is the state at ``t[k]`` in the coordinates it was integrated in: ``[q,
+        qdot, theta_hat]`` before row ``switched``, ``[u, qdot, theta_hat]`` from it on
+        (``switched = -1``: never). ``errors[k]`` is the magnitude of the embedded local error
+        estimate of the step that ended at ``t[k]``, per component (zero at ``t[0]``).
     """
     n = y0.size
+    m = n + 1
     capacity = 1024
     ts = np.empty(capacity)
     ys = np.empty((capacity, n))
@@ -627,21 +977,29 @@ def integrate(
     ts[0] = 0.0
     ys[0] = y0
     count = 1
-    k = np.zeros((7, n))
-    y = y0.copy()
-    y_stage = np.empty(n)
-    y_new = np.empty(n)
-    err = np.empty(n)
+    # The integrator's state is [t, position, qdot, theta_hat]: t is the independent variable
+    # in the joint coordinates (y[0] unused, lo = 1), a component in the gap coordinates.
+    k = np.zeros((7, m))
+    y = np.zeros(m)
+    y[1:] = y0
+    y_stage = np.zeros(m)
+    y_new = np.zeros(m)
+    err = np.zeros(m)
     t = 0.0
+    s = 0.0
+    gap = False
+    lo = 1
+    switched = -1
+    barrier = int(params[DESIGN_SLOT]) != _QUADRATIC
     evaluations = 1
-    first = rhs(t, y, params, reference, kind, constraint, k[0])
+    first = rhs(t, y[1:], params, reference, kind, constraint, k[0, 1:])
     if first != _OK:
         code = BARRIER_REACHED if first == _OUTSIDE else DIVERGED
-        return code, ts[:1], ys[:1], es[:1], 0, 0, 1
+        return code, ts[:1], ys[:1], es[:1], 0, 0, 1, switched
 
     # Initial step from the size of the derivative (Hairer, Norsett & Wanner, II.4).
-    d0 = _error_norm(y, y, y, rtol, atol)
-    d1 = _error_norm(k[0], y, y, rtol, atol)
+    d0 = _error_norm(y, y, y, rtol, atol, lo)
+    d1 = _error_norm(k[0], y, y, rtol, atol, lo)
     h = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
     h = min(h, horizon)
     accepted = 0
@@ -653,34 +1011,57 @@ def integrate(
             status = BUDGET_EXHAUSTED
             break
         # Underflow only when rejections cut the step, not when the horizon is just close.
-        if h < 1e-14 * max(1.0, t) and h < horizon - t:
+        underflow = h < 1e-14 * max(1.0, s if gap else t) and (gap or h < horizon - t)
+        if underflow and barrier and not gap:
+            # The joint coordinates cannot follow the run any closer to the barrier: go on in
+            # the gap coordinates from the last accepted state, at the same step in time.
+            gap, s, h = _switch(t, h, y, y_new, k, params, reference, kind, constraint)
+            evaluations += 1
+            if gap:
+                lo, switched = 0, count
+                continue
+        if underflow:
             status = BARRIER_REACHED if last_failure == _OUTSIDE else STEP_UNDERFLOW
             break
-        if t + h > horizon:
+        if not gap and t + h > horizon:
             h = horizon - t
         stage_status = _OK
-        for s in range(1, 7):
-            for i in range(n):
+        for stage in range(1, 7):
+            for i in range(lo, m):
                 acc = 0.0
-                for j in range(s):
-                    acc += _A[s, j] * k[j, i]
+                for j in range(stage):
+                    acc += _A[stage, j] * k[j, i]
                 y_stage[i] = y[i] + h * acc
-            stage_status = rhs(t + _C[s] * h, y_stage, params, reference, kind, constraint, k[s])
+            if gap:
+                stage_status = rescaled(y_stage, params, reference, kind, constraint, k[stage])
+            else:
+                stage_status = rhs(
+                    t + _C[stage] * h, y_stage[1:], params, reference, kind, constraint,
+                    k[stage, 1:],
+                )  # fmt: skip
             evaluations += 1
             if stage_status != _OK:
                 break
+        if stage_status == _OUTSIDE and barrier and not gap:
+            # Within a step of the barrier: go on in the gap coordinates from here.
+            gap, s, h = _switch(t, 0.25 * h, y, y_new, k, params, reference, kind, constraint)
+            evaluations += 1
+            if gap:
+                lo, switched = 0, count
+                rejected += 1
+                continue
         if stage_status != _OK:
             last_failure = stage_status
             rejected += 1
             h *= 0.25
             continue
-        for i in range(n):
+        for i in range(lo, m):
             y_new[i] = y_stage[i]
             acc = 0.0
             for j in range(7):
                 acc += _E[j] * k[j, i]
             err[i] = h * acc
-        norm = _error_norm(err, y, y_new, rtol, atol)
+        norm = _error_norm(err, y, y_new, rtol, atol, lo)
         if not norm <= 1.0:
             last_failure = _OK
             rejected += 1
@@ -690,14 +1071,26 @@ def integrate(
         # across it is cut to end just past the crossing, so that every step integrates a
         # smooth field but for a sliver of at most KINK_SLIVER of itself (or KINK_STEP), whose
         # kink error J (sliver)^2 / 2 is ~1e-12 of an uncut step's.
-        fraction = _crossing(t, h, y, y_new, params, reference)
+        fraction = _crossing(gap, t, h, y, y_new, params, reference, kind, constraint)
         sliver = max(KINK_SLIVER * h, KINK_STEP * max(1.0, t))
         if (1.0 - fraction) * h > sliver:
             rejected += 1
             h = max(h * fraction * (1.0 + KINK_SLIVER), sliver)
             continue
-        t = t + h
-        y[:] = y_new
+        if gap and y_new[0] > horizon:
+            # Aim the last step at the horizon: t is nearly linear in s over one step.
+            if y_new[0] - horizon > 1e-12 * max(1.0, horizon):
+                rejected += 1
+                h *= min(0.999, max(0.1, (horizon - y[0]) / (y_new[0] - y[0])))
+                continue
+            y_new[0] = horizon
+        if gap:
+            s = s + h
+            y[:] = y_new
+            t = y[0]
+        else:
+            t = t + h
+            y[1:] = y_new[1:]
         k[0] = k[6]
         accepted += 1
         if count == capacity:
@@ -710,11 +1103,11 @@ def integrate(
             grown_e[:count] = es[:count]
             ts, ys, es = grown_t, grown_y, grown_e
         ts[count] = t
-        ys[count] = y
-        es[count] = np.abs(err)
+        ys[count] = y[1:]
+        es[count] = np.abs(err[1:])
         count += 1
-        if np.max(np.abs(y)) > max_state:
+        if np.max(np.abs(y[1:])) > max_state:
             status = DIVERGED
             break
         h *= min(10.0, 0.9 * norm**-0.2) if norm > 0.0 else 10.0
-    return status, ts[:count], ys[:count], es[:count], accepted, rejected, evaluations
+    return status, ts[:count], ys[:count], es[:count], accepted, rejected, evaluations, switched

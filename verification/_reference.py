@@ -42,7 +42,10 @@ class ReferenceRun:
     accepted: int
 
 
-def _compiled_field(scenario: Scenario) -> Callable[[float, Array], Array]:
+def _compiled_field(scenario: Scenario, gap: bool = False) -> Callable[[float, Array], Array]:
+    """The kernel's field, ``nan`` outside the barrier's domain: against ``t`` in the joint
+    coordinates, or against the rescaled time ``s`` in the gap coordinates, on ``[t, u, qdot,
+    theta_hat]`` (:func:`verification._kernel.rescaled`)."""
     params, reference, kind, constraint = _kernel.pack(scenario)
 
     def field(t: float, y: Array) -> Array:
@@ -51,7 +54,29 @@ def _compiled_field(scenario: Scenario) -> Callable[[float, Array], Array]:
             dy[:] = np.nan
         return dy
 
-    return field
+    def rescaled(s: float, y: Array) -> Array:
+        dy = np.empty(7)
+        if _kernel.rescaled(y, params, reference, kind, constraint, dy) != _kernel._OK:
+            dy[:] = np.nan
+        return dy
+
+    return rescaled if gap else field
+
+
+def gap_state(scenario: Scenario, y: Array) -> Array:
+    """The initial state ``[q, qdot, theta_hat]`` in the gap coordinates ``[u, qdot,
+    theta_hat]`` of :func:`verification._kernel.evaluate`: ``u_i = atanh((z_i - c_i) / h_i)``."""
+    from controller.designs import design_of
+
+    t = np.array([0.0])
+    reference, constraint = scenario.signals_at(t)
+    limits = design_of(scenario).limits(scenario, constraint, reference)
+    z = np.asarray(scenario.initial_position, float) - reference.xd[0]
+    centre = 0.5 * (limits.k_b[0] - limits.k_a[0])
+    half = 0.5 * (limits.k_a[0] + limits.k_b[0])
+    out = np.array(y, dtype=float)
+    out[0:2] = np.arctanh((z - centre) / half)
+    return out
 
 
 def integrate(
@@ -62,22 +87,29 @@ def integrate(
     atol: float,
     max_evaluations: int,
     compiled: bool = False,
+    gap: bool = False,
+    max_state: float = np.inf,
     on_step: Callable[[float], None] | None = None,
 ) -> ReferenceRun:
     """Step a ``scipy.integrate`` solver over the horizon and keep every accepted step.
 
     With ``compiled``, the right-hand side is the fast path's kernel instead of ``controller``:
-    a quick tight reference for the fast path's integrator alone. ``on_step`` is called with
-    the time of every accepted step (for progress).
+    a quick tight reference for the fast path's integrator alone; with ``gap`` too, the kernel
+    in the gap coordinates (states ``[u, qdot, theta_hat]``, see
+    :func:`verification._kernel.evaluate`). ``on_step`` is called with the time of every
+    accepted step (for progress).
 
     The right-hand side is ``nan`` outside the barrier's domain, which makes the solver reject
     the trial step (its error estimate is not finite) and cut the step size. The outcome is
     ``completed``, ``barrier`` (the solver gave up with the last trial outside the domain),
-    ``diverged`` or ``budget``; in every case the steps accepted until then are kept.
+    ``diverged`` (it gave up otherwise, or a state component passed ``max_state`` in
+    magnitude) or ``budget``; in every case the steps accepted until then are kept.
     """
     evaluations = 0
     outside_last = False
-    field = _compiled_field(scenario) if compiled else partial(vector_field, scenario)
+    if gap and not compiled:
+        raise ValueError("the gap coordinates exist on the compiled right-hand side only")
+    field = _compiled_field(scenario, gap) if compiled else partial(vector_field, scenario)
 
     def fun(t: float, y: Array) -> Array:
         nonlocal evaluations, outside_last
@@ -89,8 +121,14 @@ def integrate(
         return dy
 
     y0 = initial_state(scenario)
-    times, states = [0.0], [y0]
-    solver = SOLVERS[method](fun, 0.0, y0, scenario.horizon, rtol=rtol, atol=atol)
+    horizon = scenario.horizon
+    if gap:
+        # Against s, with t the first component: the run ends where t reaches the horizon.
+        y0 = np.concatenate(([0.0], gap_state(scenario, y0)))
+        solver = SOLVERS[method](fun, 0.0, y0, np.inf, rtol=rtol, atol=atol)
+    else:
+        solver = SOLVERS[method](fun, 0.0, y0, horizon, rtol=rtol, atol=atol)
+    times, states = [0.0], [y0[1:] if gap else y0]
     outcome, reason = "completed", ""
     try:
         while solver.status == "running":
@@ -101,13 +139,39 @@ def integrate(
                 else:
                     outcome, reason = "diverged", f"solver stopped: {message}"
                 break
-            times.append(float(solver.t))
-            states.append(np.array(solver.y))
+            y = np.array(solver.y)
+            if gap and y[0] >= horizon:
+                y = _at_horizon(solver, horizon)
+                solver.status = "finished"
+            times.append(float(y[0]) if gap else float(solver.t))
+            states.append(y[1:] if gap else y)
             if on_step is not None:
-                on_step(float(solver.t))
+                on_step(times[-1])
+            if np.max(np.abs(states[-1])) > max_state:
+                outcome = "diverged"
+                reason = f"the state left |y| <= max_state = {max_state:g}"
+                break
     except _BudgetSpent:
         outcome = "budget"
         reason = f"{max_evaluations} evaluations spent (reached t = {times[-1]:.6g} s)"
     return ReferenceRun(
         np.asarray(times), np.asarray(states), outcome, reason, evaluations, len(times) - 1
     )
+
+
+def _at_horizon(solver: OdeSolver, horizon: float) -> Array:
+    """The state ``[t, ...]`` of the last step of a run against ``s`` where ``t = horizon``,
+    from the step's dense output (``t`` is monotone in ``s``: bisection, to ``t``'s spacing)."""
+    dense = solver.dense_output()
+    low, high = float(solver.t_old), float(solver.t)
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        if not low < middle < high:
+            break
+        if dense(middle)[0] < horizon:
+            low = middle
+        else:
+            high = middle
+    out: Array = dense(high)
+    out[0] = horizon
+    return out

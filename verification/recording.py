@@ -194,7 +194,16 @@ def _kept(count: int, worst: int, limit: int) -> NDArray[np.intp]:
 
 
 def _worst_step(trace: Trace, verdict: Verdict) -> int:
-    return int(np.searchsorted(trace.t, _violation_time(trace, verdict)))
+    """The step of the violation: the first at its time, or, where several steps share that
+    time (a run in the gap coordinates can take many at one time in a bounce or the last
+    approach), the one of them with the least margin."""
+    moment = _violation_time(trace, verdict)
+    low = int(np.searchsorted(trace.t, moment, side="left"))
+    high = int(np.searchsorted(trace.t, moment, side="right"))
+    series = verdict.series
+    if high - low > 1 and series is not None and len(series) == len(trace.t):
+        return low + int(np.argmin(series[low:high]))
+    return min(low, len(trace.t) - 1)
 
 
 def _thin(trace: Trace, verdict: Verdict, keep: NDArray[np.intp]) -> tuple[Trace, Verdict]:
@@ -332,7 +341,7 @@ def _blueprint(
 def _verdict_text(trace: Trace, verdict: Verdict, panel: Panel, at: tuple[float, int]) -> str:
     """The Markdown of the verdict panel; ``at`` is the violation's time and step number."""
     moment, step = at
-    k = min(int(np.searchsorted(trace.t, moment)), len(trace.t) - 1)
+    k = _worst_step(trace, verdict)
     robot = trace.scenario.robot
     unit = MARGIN_UNITS.get(verdict.name, "1")
     state = verdict.name in STATE_PROPERTIES
@@ -493,7 +502,7 @@ def _write(
     moment = _violation_time(trace, verdict)
     window = violation_window(trace, moment)
     state = verdict.name in STATE_PROPERTIES
-    k = min(int(np.searchsorted(trace.t, moment)), len(trace.t) - 1)
+    k = _worst_step(trace, verdict)
 
     rec = rr.RecordingStream("blf-harness", recording_id=str(uuid.uuid4()))
     rec.save(path)

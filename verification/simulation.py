@@ -55,13 +55,21 @@ class Trace:
     """A closed-loop run: the scenario, how it ended, and every signal at every accepted step.
 
     Arrays are read-only, indexed by time first; vectors have shape ``(len(t), 2)``.
-    ``V2`` uses the true parameters (eq. 24). ``local_error[k]`` bounds, per component of the
-    state ``[q, qdot, theta_hat]``, the local error of the step that ended at ``t[k]``: on the
-    fast path what that step committed (``local_error_kind = "committed"``: see
-    :func:`_committed_error`); on the reference path, whose solver does not expose it, what the
-    error control allows, ``sqrt(n) (atol + rtol |y|)`` (``"allowed"``); on a step where some
-    ``z_i`` changes sign, at least the kink bound of :func:`_kink_error`. Solver statistics:
-    ``accepted``, ``rejected`` steps and right-hand-side ``evaluations``.
+    ``V2`` uses the true parameters (eq. 24). ``u`` holds the gap coordinates of the rows the
+    run integrated in them (:func:`verification._kernel.evaluate`: once a run comes within a
+    step of a barrier it goes on in them), ``nan`` on the rows integrated in the joint angles;
+    ``q`` is always the joint angles (recovered from ``u``, rounded, on those rows). ``gap`` is
+    ``1 - |xi_i|`` and ``room`` is ``kc_i - |x_i|`` in m, per axis: the barrier's and the
+    constraint's margins, exact to the last bit on the rows in the gap coordinates, where ``xi``
+    and ``x`` round to the barrier once the distance is below their resolution.
+    ``local_error[k]`` bounds, per component of the state as integrated (``[q, qdot,
+    theta_hat]``, or ``[u, qdot, theta_hat]`` on a row in the gap coordinates), the local error
+    of the step that ended at ``t[k]``: on the fast path what that step committed
+    (``local_error_kind = "committed"``: see :func:`_committed_error`); on the reference path,
+    whose solver does not expose it, what the error control allows, ``sqrt(n) (atol + rtol
+    |y|)`` (``"allowed"``); on a step where some ``z_i`` changes sign, at least the kink bound
+    of :func:`_kink_error`. Solver statistics: ``accepted``, ``rejected`` steps and
+    right-hand-side ``evaluations``.
     """
 
     scenario: Scenario
@@ -87,6 +95,9 @@ class Trace:
     tau: Array
     V1: Array
     V2: Array
+    gap: Array
+    room: Array
+    u: Array
     local_error: Array
     local_error_kind: str
     accepted: int
@@ -106,6 +117,7 @@ def simulate(
     compiled_rhs: bool = False,
     on_step: Callable[[float], None] | None = None,
     until: float | None = None,
+    coordinates: str = "joint",
 ) -> Trace:
     """Simulate the closed loop of a scenario over its horizon.
 
@@ -122,8 +134,8 @@ def simulate(
     max_steps
         Budget of trial steps (fast path) or of right-hand-side evaluations (reference path).
     max_state
-        A state component larger than this in magnitude ends the run as diverged (fast path;
-        the reference path stops on non-finite values).
+        A state component larger than this in magnitude ends the run as diverged (on the
+        reference path, in the gap coordinates only; it stops on non-finite values too).
     barrier_tolerance
         A run that stops early with some ``|xi_i| >= 1 - barrier_tolerance`` at its last
         accepted step is reported as ``barrier reached``: the barrier, not the dynamics, stopped
@@ -137,6 +149,13 @@ def simulate(
         Fast path only: end at the first accepted step at or past ``until`` (status
         ``completed``, with that reason). The steps are the first steps of the whole run, so a
         violation this prefix shows is one the whole run shows, at the same step.
+    coordinates
+        ``"joint"``: integrate the state ``[q, qdot, theta_hat]``. ``"gap"`` (reference path on
+        the compiled right-hand side, designs with a barrier only): integrate ``[u, qdot,
+        theta_hat]``, whose ``u`` carries the distance to the barrier with full relative
+        precision (:func:`verification._kernel.evaluate`), so that an approach closer than
+        ``x`` can resolve is still followed. The trace's ``q`` is then recovered from ``u``
+        (rounded), its ``gap`` and ``room`` exact.
 
     Returns
     -------
@@ -159,10 +178,19 @@ def simulate(
         )
     if until is not None and not (method == "fast" and until > 0):
         raise ValueError(f"until must be positive and on the fast path: {until!r}, {method!r}")
+    gap = coordinates == "gap"
+    if coordinates not in ("joint", "gap") or (
+        gap and (method == "fast" or not compiled_rhs or not design_of(scenario).has_barrier)
+    ):
+        raise ValueError(
+            f"coordinates must be 'joint' or 'gap', and 'gap' needs a reference method on the "
+            f"compiled right-hand side and a design with a barrier: {coordinates!r}, "
+            f"{method!r}, compiled_rhs={compiled_rhs}, design {scenario.design!r}"
+        )
     stop = scenario.horizon if until is None else min(until, scenario.horizon)
     if method == "fast":
         params, reference, kind, constraint = _kernel.pack(scenario)
-        code, t, y, local_error, accepted, rejected, evaluations = _kernel.integrate(
+        code, t, y, local_error, accepted, rejected, evaluations, switched = _kernel.integrate(
             initial_state(scenario),
             scenario.horizon,
             params,
@@ -191,6 +219,7 @@ def simulate(
         }[code]
         local_error = _committed_error(local_error, y, rtol, atol)
         error_kind = "committed"
+        in_gap = np.arange(len(t)) >= (switched if switched >= 0 else len(t))
     else:
         from verification import _reference  # scipy.integrate loads only for this path
 
@@ -201,6 +230,8 @@ def simulate(
             atol=atol,
             max_evaluations=max_steps,
             compiled=compiled_rhs,
+            gap=gap,
+            max_state=max_state if gap else np.inf,
             on_step=on_step,
         )
         t, y, evaluations, accepted = run.t, run.y, run.evaluations, run.accepted
@@ -214,21 +245,27 @@ def simulate(
         reason = run.reason
         local_error = np.sqrt(y.shape[1]) * (atol + rtol * np.abs(y))
         error_kind = "allowed"
-    signals = (
-        _controller_signals(scenario, t, y)
-        if method != "fast" and not compiled_rhs
-        else _kernel_signals(scenario, t, y)
-    )
-    local_error = np.maximum(local_error, _kink_error(scenario, t, y, signals))
+        in_gap = np.full(len(t), gap)
+    if method != "fast" and not compiled_rhs:
+        signals = _controller_signals(scenario, t, y)
+    else:
+        signals = _kernel_signals(scenario, t, y, in_gap)
+    u = np.where(in_gap[:, None], y[:, 0:2], np.nan)
+    y = np.column_stack((signals["q"], y[:, 2:]))
+    kink = _kink_error(scenario, t, y, signals)
+    kink[in_gap, 0:2] = _position_error_in_gap(scenario, signals, kink)[in_gap]
+    local_error = np.maximum(local_error, kink)
     last_xi = float(np.max(np.abs(signals["xi"][-1])))
+    last_gap = float(np.min(signals["gap"][-1]))
     barrier = design_of(scenario).has_barrier  # without one, |xi| > 1 is no stop
-    if outcome is Outcome.DIVERGED and barrier and last_xi >= 1.0 - barrier_tolerance:
+    if outcome is Outcome.DIVERGED and barrier and last_gap <= barrier_tolerance:
         outcome = Outcome.BARRIER_REACHED
     nonfinite = [name for name, value in signals.items() if not np.all(np.isfinite(value))]
     if nonfinite and outcome is Outcome.COMPLETED:
         outcome, reason = Outcome.DIVERGED, f"non-finite values in {', '.join(nonfinite)}"
     if outcome is not Outcome.COMPLETED:
-        reason += f" (max |xi| at the last accepted step: {last_xi:.9f})"
+        reason += f" (max |xi| at the last accepted step: {last_xi:.9f}"
+        reason += f", 1 - |xi| = {last_gap:.3g})" if in_gap[-1] else ")"
     signals = {name: _frozen(value) for name, value in signals.items()}
     return Trace(
         scenario=scenario,
@@ -238,6 +275,7 @@ def simulate(
         atol=atol,
         local_error=_frozen(local_error),
         local_error_kind=error_kind,
+        u=_frozen(u),
         accepted=accepted,
         rejected=rejected,
         evaluations=evaluations,
@@ -298,6 +336,22 @@ def _kink_error(scenario: Scenario, t: Array, y: Array, signals: dict[str, Array
     return out
 
 
+def _position_error_in_gap(scenario: Scenario, signals: dict[str, Array], error: Array) -> Array:
+    """A position error of the joint angles ``q`` as one of the gap coordinates ``u``.
+
+    ``x_i = xd_i + c_i + h_i tanh(u_i)`` moves by ``h_i (1 - tanh^2 u_i) = (k_a + z)(k_b - z) /
+    h_i`` per unit of ``u_i``, and by ``J`` of a move of ``q``.
+    """
+    ka, kb, z = signals["ka"], signals["kb"], signals["z"]
+    half = 0.5 * (ka + kb)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per_u = (ka + z) * (kb - z) / half
+        jac = np.abs(scenario.robot.jacobian(signals["q"]))
+        dx = np.einsum("kij,kj->ki", jac, np.abs(error[:, 0:2]))
+        out: Array = np.where(dx > 0, dx / per_u, 0.0)
+    return out
+
+
 def _frozen(value: Array) -> Array:
     out = np.ascontiguousarray(value, dtype=float)
     out.flags.writeable = False
@@ -327,22 +381,36 @@ def _controller_signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Arr
         "tau": s.tau,
         "V1": s.V1,
         "V2": s.V2,
+        "gap": 1.0 - np.abs(s.xi),
+        "room": s.kc - np.abs(s.x),
     }
 
 
-def _kernel_signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
-    """The trace's signals computed by the compiled kernel (which also runs the mutants)."""
-    rows = _kernel.signals_along(
-        np.ascontiguousarray(t), np.ascontiguousarray(y), *_kernel.pack(scenario)
-    )
+def _kernel_signals(
+    scenario: Scenario, t: Array, y: Array, in_gap: NDArray[np.bool_] | None = None
+) -> dict[str, Array]:
+    """The trace's signals computed by the compiled kernel (which also runs the mutants), at
+    states in the joint coordinates, or in the gap coordinates on the rows ``in_gap``."""
+    packed = _kernel.pack(scenario)
+    t, y = np.ascontiguousarray(t), np.ascontiguousarray(y)
+    in_gap = np.zeros(len(t), bool) if in_gap is None else in_gap
+    rows = _kernel.signals_along(t, y, *packed, _kernel.JOINT)
+    q = y[:, 0:2].copy()
+    if in_gap.any():
+        gap_t, gap_y = np.ascontiguousarray(t[in_gap]), np.ascontiguousarray(y[in_gap])
+        rows[in_gap] = _kernel.signals_along(gap_t, gap_y, *packed, _kernel.GAP)
+        q[in_gap] = _kernel.joint_states(gap_t, gap_y, *packed)[:, 0:2]
     column = {name: rows[:, i] for i, name in enumerate(_kernel.SIGNALS)}
     pairs = {
         name: np.column_stack((column[f"{name}1"], column[f"{name}2"]))
-        for name in ("x", "xdot", "xd", "z", "xi", "ka", "kb", "kc", "alpha", "v", "tau", "g")
+        for name in (
+            *("x", "xdot", "xd", "z", "xi", "ka", "kb", "kc", "alpha", "v", "tau", "g"),
+            *("gap", "room"),
+        )
     }
     return {
         "t": t,
-        "q": y[:, 0:2],
+        "q": q,
         "qdot": y[:, 2:4],
         **pairs,
         "theta_hat": y[:, 4:6],

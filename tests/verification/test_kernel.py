@@ -16,6 +16,7 @@ from controller import (
     ReferenceSample,
     Robot,
     Scenario,
+    StaticBox,
     initial_state,
     paper_dynamic,
     paper_static,
@@ -133,8 +134,11 @@ def test_v2_step_tolerance_never_reads_a_row_nothing_wrote() -> None:
     other[2:4] = (0.3, -0.2)
     errors = np.full((2, 6), 1e-9)
     packed = _kernel.pack(scenario)
+    joint = np.zeros(2, bool)
     results = [
-        _kernel.v2_step_tolerance(np.array([0.0, 1.0]), np.array([first, outside]), *packed, errors)
+        _kernel.v2_step_tolerance(
+            np.array([0.0, 1.0]), np.array([first, outside]), *packed, errors, joint
+        )
         for first in (inside, other)
     ]
     for tolerance in results:
@@ -169,35 +173,164 @@ def test_a_step_across_z_equal_zero_gets_the_kink_bound() -> None:
         assert np.all(error <= bound + reference_error), (k, error, bound)
 
 
+#: A corrected-law run that comes within 1e-12 of the barrier: the fast path goes on in the
+#: gap coordinates there (the start at 0.999 kc_2 moving along the edge, V2(0) = 204).
+APPROACH = Scenario(
+    theta_hat0=(1.5, -1.0),
+    initial_position=(0.13270046775299787, 0.09307421581618258),
+    initial_velocity=(-0.865697009638696, 1e-08),
+    elbow=-1,
+    constraint=StaticBox(half_width=(0.14744496416999764, 0.09316738319938196)),
+    reference=Lissajous(
+        amplitude=(0.0074276225612318015, 0.04295028394229375),
+        rate=(0.3507579502162552, 0.3507579502162552),
+        phase=(-0.2153447237179833, 0.0),
+        center=(0.0, 0.0015703839848019388),
+    ),
+    gains=Gains(Gamma=(0.01, 0.01)),
+    law="sign-corrected",
+    horizon=3.0,
+)
+
+
 @pytest.mark.parametrize(
     "scenario",
     [
         paper_static(law="sign-corrected", horizon=6.0),
         paper_dynamic(law="paper", horizon=6.0),
         paper_static(theta_hat0=(3.0, -1.0), gains=Gains(Gamma=(0.01, 0.01)), horizon=6.0),
+        APPROACH,
     ],
-    ids=["static-corrected", "dynamic-printed", "far-estimate-slow-adaptation"],
+    ids=["static-corrected", "dynamic-printed", "far-estimate-slow-adaptation", "approach"],
 )
 def test_v2_step_tolerance_equals_finite_differences_along_every_component(
     scenario: Scenario,
 ) -> None:
     """The exact gradients along qdot and theta_hat (kinetic and adaptive parts of V2) give
-    the tolerance that forward differences of V2 along all six components give."""
+    the tolerance that forward differences of V2 along all six components give, in the
+    coordinates each row was integrated in (the gap coordinates after an approach)."""
     trace = simulate(scenario)
     t = np.ascontiguousarray(trace.t)
-    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
+    in_gap = np.isfinite(trace.u[:, 0])
+    assert in_gap.any() or scenario is not APPROACH
+    y = np.column_stack((np.where(in_gap[:, None], trace.u, trace.q), trace.qdot, trace.theta_hat))
     packed = _kernel.pack(scenario)
     column = _kernel.SIGNALS.index("V2")
-    centre = _kernel.signals_along(t, y, *packed)[:, column]
+
+    def v2(states: np.ndarray) -> np.ndarray:
+        out = _kernel.signals_along(t, states, *packed)[:, column]
+        gap_rows = _kernel.signals_along(t, states, *packed, _kernel.GAP)[:, column]
+        return np.where(in_gap, gap_rows, out)
+
+    centre = v2(y)
     expected = np.zeros(len(t))
     for i in range(6):
         h = 1e-7 * np.maximum(1.0, np.abs(y[:, i]))
         moved = y.copy()
         moved[:, i] += h
-        value = _kernel.signals_along(t, moved, *packed)[:, column]
-        expected += np.abs((value - centre) / h) * trace.local_error[:, i]
-    found = _kernel.v2_step_tolerance(t, y, *packed, np.ascontiguousarray(trace.local_error))
-    judged = expected > 0
-    assert judged.sum() > 100
+        expected += np.abs((v2(moved) - centre) / h) * trace.local_error[:, i]
+    found = _kernel.v2_step_tolerance(
+        t, y, *packed, np.ascontiguousarray(trace.local_error), in_gap
+    )
+    judged = (expected > 0) & np.isfinite(expected)
+    assert judged.sum() > 100 and judged[in_gap].sum() == in_gap.sum()
     # Forward differences err by h |V2''| / 2: 1e-7 relative steps, a few 1e-4 at most.
     assert_allclose(found[judged], expected[judged], rtol=1e-3)
+
+
+def _gap_state(scenario: Scenario, t: float, state: np.ndarray) -> np.ndarray:
+    out = np.empty(7)
+    _kernel.to_gap(t, np.ascontiguousarray(state), *_kernel.pack(scenario), out)
+    return out
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS[:4], ids=range(4))
+def test_the_gap_field_is_the_joint_field_in_other_coordinates(
+    scenario: Scenario, rng: np.random.Generator
+) -> None:
+    """Against the rescaled time, dt/ds = sech^2(u1) sech^2(u2), d(qdot, theta_hat)/ds =
+    sigma times the joint field, and du/ds = sigma times the rate of u = atanh((z - c) / h)
+    along the joint flow, taken here by central differences of u over the flow."""
+    packed = _kernel.pack(scenario)
+    joint, rescaled = np.empty(6), np.empty(7)
+    for t, state in states_inside(scenario, rng, 30):
+        gap = _gap_state(scenario, t, state)
+        assert _kernel.rescaled(gap, *packed, rescaled) == _kernel._OK
+        assert _kernel.rhs(t, state, *packed, joint) == _kernel._OK
+        sigma = np.prod(1.0 / np.cosh(gap[1:3]) ** 2)
+        assert rescaled[0] == pytest.approx(sigma, rel=1e-12)
+        assert_allclose(rescaled[3:] / sigma, joint[2:], rtol=1e-9, atol=1e-12)
+        h = 1e-6
+        ahead = _gap_state(scenario, t + h, state + h * joint)
+        behind = _gap_state(scenario, t - h, state - h * joint)
+        rate = (ahead[1:3] - behind[1:3]) / (2 * h)
+        assert_allclose(rescaled[1:3] / sigma, rate, rtol=1e-6, atol=1e-9)
+
+
+def test_the_joint_angles_come_back_from_the_gap_coordinates(rng: np.random.Generator) -> None:
+    scenario = SCENARIOS[3]  # elbow -1, a base off the axis
+    packed = _kernel.pack(scenario)
+    for t, state in states_inside(scenario, rng, 30):
+        gap = _gap_state(scenario, t, state)
+        back = _kernel.joint_states(np.array([t]), gap[None, 1:].copy(), *packed)[0]
+        assert_allclose(back, state, atol=1e-13)
+
+
+def test_the_gap_coordinates_keep_the_distance_where_the_joint_angles_round_it() -> None:
+    """At |u| = 40 and 300 (1 - |xi| ~ 1e-35 and 1e-261, far below what x resolves) the gap, V1
+    and sigma g, formed from logarithms, equal a 400-digit evaluation of their definitions from
+    the same u. sigma g is read off the field itself: M J^-1 of the change of sigma qddot when
+    the coupling is dropped."""
+    import mpmath
+
+    from verification._catalog import COUPLING_DROPPED
+
+    mpmath.mp.dps = 400  # 1 - xi ~ 1e-261 at u = 300
+    scenario = Scenario(law="sign-corrected")
+    packed = _kernel.pack(scenario)
+    dropped = (packed[0].copy(), *packed[1:])
+    dropped[0][_kernel.MUTATION_SLOT] = COUPLING_DROPPED
+    t = 0.7
+    reference, limits = scenario.signals_at(np.array([t]))
+    ka, kb = limits.kc[0] + reference.xd[0], limits.kc[0] - reference.xd[0]
+    for u in ((40.0, 0.2), (-40.0, 0.3), (300.0, -0.1), (0.4, -300.0)):
+        y = np.array([*u, 0.1, -0.2, 1.0, 0.5])
+        row = _kernel.signals_along(np.array([t]), y[None, :], *packed, _kernel.GAP)[0]
+        column = {name: row[i] for i, name in enumerate(_kernel.SIGNALS)}
+        full, without = np.empty(7), np.empty(7)
+        state = np.concatenate(([t], y))
+        assert _kernel.rescaled(state, *packed, full) == _kernel._OK
+        assert _kernel.rescaled(state, *dropped, without) == _kernel._OK
+        q = _kernel.joint_states(np.array([t]), y[None, :], *packed)[0, :2]
+        robot = scenario.robot
+        change = robot.mass_matrix(q) @ (full - without)[3:5]
+        scaled_g = np.linalg.solve(robot.jacobian(q).T, change)
+        sigma = 1 / (mpmath.cosh(u[0]) ** 2 * mpmath.cosh(u[1]) ** 2)
+        energy = mpmath.mpf(0)
+        for axis in (0, 1):
+            a, b = mpmath.mpf(ka[axis]), mpmath.mpf(kb[axis])
+            z = (b - a) / 2 + (a + b) / 2 * mpmath.tanh(u[axis])
+            k = b if z > 0 else a
+            xi = z / k
+            energy += -mpmath.log(1 - xi**2) / 2
+            assert column[f"gap{axis + 1}"] == pytest.approx(float(1 - abs(xi)), rel=1e-12)
+            expected = float(-xi / (k * (1 - xi**2)) * sigma)
+            assert scaled_g[axis] == pytest.approx(expected, rel=1e-9, abs=1e-12), (u, axis)
+        assert column["V1"] == pytest.approx(float(energy), rel=1e-12)
+
+
+@pytest.mark.parametrize("make", [paper_static, paper_dynamic], ids=["static", "dynamic"])
+def test_the_gap_and_the_joint_coordinates_give_one_run(make) -> None:
+    """DOP853 on the same equations in both coordinate systems, against t and against the
+    rescaled time, ends at the same state at the horizon: within what the two runs' local
+    errors allow (each step's allowed error in q, kink bounds included, summed over the run and
+    taken to x by |J| <= l1 + l2; the loop amplifies a change of state by ~1 over a second)."""
+    scenario = make(law="sign-corrected", horizon=1.0)
+    options = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "compiled_rhs": True}
+    joint = simulate(scenario, **options)
+    gap = simulate(scenario, coordinates="gap", **options)
+    assert joint.status.completed and gap.status.completed
+    assert gap.t[-1] == joint.t[-1] == scenario.horizon and np.isfinite(gap.u).all()
+    reach = scenario.robot.l1 + scenario.robot.l2
+    allowed = 2 * reach * float(np.sum(np.max(joint.local_error[:, 0:2], axis=1)))
+    assert np.max(np.abs(gap.x[-1] - joint.x[-1])) < allowed, allowed

@@ -21,6 +21,7 @@ from verification.recording import (
     MAX_STEPS,
     Panel,
     scenario_changes,
+    thinned,
     violation_window,
     write_recording,
 )
@@ -159,7 +160,7 @@ def test_a_recording_reads_back_with_its_verdict_marks_and_layout(
     assert properties.CLAIMS["barrier"] in text and "`tv-asymmetric-blf`" in text
     assert "**crossed**" in text and "tau and theta_hat grew" in text
     assert f"{verdict.margin:.4g}" in text and f"t = {verdict.time:.10g} s" in text
-    k = int(np.searchsorted(trace.t, verdict.time))
+    k = int(np.argmin(verdict.series))  # the run stops at the barrier: its last step
     assert "| true mass m_i [kg] | 1.5 | 1 |" in text
     assert (
         f"| theta_hat_i [kg] | {trace.theta_hat[k, 0]:.4g} | {trace.theta_hat[k, 1]:.4g} |" in text
@@ -278,7 +279,7 @@ def test_a_trace_verdict_without_its_series_still_fills_the_margin_view(
     path = write_recording(tmp_path / "b.rrd", trace, bare, {}, panel_for(trace, "barrier"))
     values = [v[0] for v in temporal(components(path), "/margin/barrier")["Scalars:scalars"]]
     assert verdict.series is not None
-    np.testing.assert_array_equal(values, verdict.series)
+    np.testing.assert_array_equal(values, thinned(trace, verdict)[1].series)
 
 
 def test_a_spurious_result_does_not_read_like_a_confirmed_one(

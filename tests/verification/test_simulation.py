@@ -209,14 +209,26 @@ def test_trace_is_complete_finite_and_read_only() -> None:
     assert_allclose(trace.x[0], [0.0, 0.0], atol=1e-15)
 
 
-@pytest.mark.parametrize("method", ["fast", "DOP853"])
-def test_a_run_that_reaches_the_barrier_says_so(method: str) -> None:
-    """Under (28) as printed with Kv = 1e-3 I, the end-effector reaches the barrier at 2.617 s."""
-    trace = simulate(paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=4.0), method=method)
-    assert trace.status.outcome is Outcome.BARRIER_REACHED
-    assert trace.status.time == pytest.approx(2.6172, abs=1e-3)
-    assert "max |xi|" in trace.status.reason
-    assert np.all(np.isfinite(trace.x))
+SMALL_KV = paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=4.0)
+
+
+def test_the_joint_angles_stop_at_a_bounce_the_gap_coordinates_follow() -> None:
+    """Under (28) as printed with Kv = 1e-3 I the end-effector comes within 1e-19 of the barrier
+    at t = 2.6172 s and bounces. In the joint angles (the reference path on controller/) the
+    integrator cannot follow it there and stops; the fast path goes on in the gap coordinates,
+    through the bounce and more, to the blow-up of the energy at 2.6285 s."""
+    joint = simulate(SMALL_KV, method="DOP853")
+    assert joint.status.outcome is Outcome.BARRIER_REACHED
+    assert joint.status.time == pytest.approx(2.6172, abs=1e-3)
+    assert "max |xi|" in joint.status.reason and np.all(np.isfinite(joint.x))
+    fast = simulate(SMALL_KV)
+    in_gap = np.isfinite(fast.u[:, 0])
+    assert fast.t[in_gap][0] == pytest.approx(2.6172, abs=1e-3)
+    after = fast.t > joint.status.time + 1e-4
+    assert after.any() and np.min(fast.gap[after]) > 0  # inside the barrier past the stop
+    assert fast.status.outcome is Outcome.BARRIER_REACHED
+    assert fast.status.time == pytest.approx(2.6285, abs=1e-3)
+    assert fast.V2[-1] > 1e4 * fast.V2[0] and "1 - |xi|" in fast.status.reason
 
 
 @pytest.mark.parametrize("method", ["fast", "DOP853"])
