@@ -29,7 +29,8 @@ CLAIMS = {
 
 #: What a property's status means, for summaries, tables and ``--help``.
 STATUSES = {
-    "holds": "no example of any search violated it",
+    "holds": "no example of any search violated it, and at least half of the examples and "
+    "of the i.i.d. draws were judged",
     "violated": "a violation was confirmed by an independent integrator (and, for trace "
     "properties, by the independent controller/ implementation)",
     "harness defect": "the fast path's violation was confirmed on its own equations but not by "
@@ -38,7 +39,8 @@ STATUSES = {
     "unresolved": "violations were seen and none was confirmed, but not every one was shown to "
     "be an artifact: some were not re-checked, or their re-check was unresolvable or "
     "inconclusive (see 'checked')",
-    "inconclusive": "no example could be judged (every run ended early for another reason)",
+    "inconclusive": "no violation, but fewer than half of the examples (or of the i.i.d. "
+    "draws) could be judged: their runs ended early for another reason",
     "not testable": "no finite run can decide the claim (an asymptotic claim without a rate); "
     "the detail of each example reports the figures",
     "not applicable": "the design makes no such claim (barrier on a design without a barrier)",
@@ -48,12 +50,53 @@ STATUSES = {
 }
 
 
+#: Statuses that decide nothing: a property with one of them neither holds nor is violated,
+#: and a check whose properties include one exits with :data:`UNDECIDED`. ``not testable``
+#: and ``not applicable`` are by design (no finite run, or no such claim) and do not count.
+UNDECIDED_STATUSES = ("unresolved", "inconclusive", "interrupted", "not searched")
+
+#: The exit status of a check with an undecided property and no confirmed violation.
+UNDECIDED = 5
+
+#: Exit statuses of the command line, for every command.
+EXIT_CODES = {
+    0: "every checked property holds (or every violation the fast path saw was shown to be an "
+    "artifact), or the command succeeded",
+    1: "a violation was confirmed by an independent re-check",
+    2: "bad usage or refused input (a scenario that breaks an assumption, a malformed file)",
+    3: "internal error or defect of the harness (a traceback, or the fast path and controller/ "
+    "disagreeing)",
+    4: "mutants: a deliberately broken controller survived every property; pictures: the "
+    "display tools (xvfb-run, a Vulkan driver) are missing",
+    UNDECIDED: "undecided: no violation was confirmed, but some checked property is "
+    + ", ".join(UNDECIDED_STATUSES)
+    + " (its violations could not be shown to be artifacts, or it could not be judged)",
+    130: "interrupted (Ctrl-C or SIGTERM); a check leaves a summary of what it did",
+}
+
+
+def verdict_exit(statuses: list[str], interrupted: bool = False) -> int:
+    """The exit status of a check (or campaign) whose properties have ``statuses``.
+
+    3 for a harness defect, else 130 if interrupted, else 1 for a confirmed violation, else
+    :data:`UNDECIDED` if some property is undecided (:data:`UNDECIDED_STATUSES`), else 0.
+    """
+    if "harness defect" in statuses:
+        return 3
+    if interrupted:
+        return 130
+    if "violated" in statuses:
+        return 1
+    return UNDECIDED if any(s in UNDECIDED_STATUSES for s in statuses) else 0
+
+
 #: Outcomes of a re-check, and what each means.
 OUTCOMES = {
     "confirmed": "the independent re-check violates the property too",
     "spurious": "the independent re-check does not violate it: a numerical artifact",
-    "unresolvable": "barrier or constraint only: the re-check stopped at the barrier while the "
-    "proof's premise still held; neither a crossing nor an artifact can be shown",
+    "unresolvable": "barrier or constraint only: the re-check, in the gap coordinates, stopped "
+    "at the barrier with no signal growing: the approach went deeper than those coordinates "
+    "follow, and neither a crossing nor an artifact is shown",
     "inconclusive": "the re-check ended early for a reason that says nothing about the property",
 }
 
@@ -86,3 +129,11 @@ COUPLING_SIGN, COUPLING_DROPPED, BARRIER_SIDE, DAMPING_DROPPED = 1, 2, 3, 4
 ALPHA_DOT_DROPPED, ALPHA_DOT_TERM, REGRESSOR_CORIOLIS, REGRESSOR_SWAP = 5, 6, 7, 8
 KV_SIGN, CUBIC_SIGN, FEEDFORWARD_DROPPED, ADAPTATION_FROZEN = 9, 10, 11, 12
 DAMPING_ONE_SIDED, DAMPING_RATE_SIGN, DAMPING_LAMBDA_ONLY = 14, 15, 16
+COUPLING_CAPPED = 17
+# Defects of the fast path alone (verification.mutants.HARNESS_DEFECTS): planted under a law
+# controller/ runs as written, so that the two implementations differ.
+REFERENCE_PHASE, PLANT_CORIOLIS, GAMMA_SLOT, KZ_AXIS = 20, 21, 22, 23
+LIMIT_RATE, COUPLING_SHAPE, REFERENCE_ACCELERATION, LIMITS_NAN = 24, 25, 26, 27
+#: The bound ``|g| <= COUPLING_CAP`` (1/m) of the ``coupling-capped`` mutant: a barrier force
+#: that saturates, so that the barrier can be crossed.
+COUPLING_CAP = 30.0

@@ -5,13 +5,17 @@ artifact?* It is re-simulated on the same compiled right-hand side at a tighter 
 within a budget proportionate to the horizon, by scipy's DOP853 (:func:`confirm`); the outcome
 is one of :data:`OUTCOMES`: ``confirmed`` when it is still violated, ``spurious`` (a numerical
 artifact) when not, ``inconclusive`` when the re-check ended early, and, for ``barrier`` and
-``constraint`` only, ``unresolvable`` when the re-check stopped at the barrier while the proof's
-premise still held. State properties are re-checked with a different finite-difference step
-(:data:`STATE_RECHECK`). *Is the fast path faithful?* A confirmed violation of a trace property
-is re-run on the independent ``controller/`` implementation (:func:`check_faithful`); if that
-does not violate it, the two implementations disagree: a defect of the harness. Scenarios are
-written as JSON that :func:`scenario_from_json` turns back into the identical scenario (floats
-round-trip exactly).
+``constraint`` only, ``unresolvable`` when the re-check stopped at the barrier with nothing
+growing, closer than its coordinates follow (:func:`_unresolvable`). For a design with a
+barrier the re-check integrates the gap coordinates, which carry the distance to the barrier
+with full relative precision, against a time rescaled by ``1 - xi^2``
+(:func:`verification._kernel.rescaled`): an approach is followed however close it comes, a
+bounce is integrated through, and a crossing is a finite-time blow-up. State properties are
+re-checked with a different finite-difference step (:data:`STATE_RECHECK`). *Is the fast path
+faithful?* A confirmed violation of a trace property is re-run on the independent
+``controller/`` implementation (:func:`check_faithful`); if that does not violate it, the two
+implementations disagree: a defect of the harness. Scenarios are written as JSON that
+:func:`scenario_from_json` turns back into the identical scenario (floats round-trip exactly).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from controller import (
     LAWS,
@@ -37,10 +42,13 @@ from controller import (
     StaticBox,
     vector_field,
 )
+from controller.designs import design_of
 from verification import _kernel, properties
 from verification._catalog import OUTCOMES as OUTCOMES
 from verification.properties import SampledStates, Verdict
 from verification.simulation import Outcome, Trace, simulate, with_controller_signals
+
+Array = NDArray[np.float64]
 
 #: Tolerances of the confirming run.
 CONFIRM_RTOL, CONFIRM_ATOL = 1e-10, 1e-12
@@ -143,10 +151,13 @@ def confirming_trace(
     """The scenario under scipy's DOP853 at the confirming tolerances and budget.
 
     By default on the fast path's compiled right-hand side (the artifact question: the same
-    equations under an independent, tighter integrator); with ``independent``, on the
-    ``controller/`` implementation (the faithfulness question).
+    equations under an independent, tighter integrator), for a design with a barrier in the
+    gap coordinates against the rescaled time (:func:`verification._kernel.rescaled`), which
+    follow an approach to the barrier however close it comes; with ``independent``, on the
+    ``controller/`` implementation in the joint coordinates (the faithfulness question).
     """
     budget = max(CONFIRM_FLOOR, int(CONFIRM_EVALUATIONS_PER_SECOND * scenario.horizon))
+    gap = not independent and design_of(scenario).has_barrier
     return simulate(
         scenario,
         method="DOP853",
@@ -155,6 +166,7 @@ def confirming_trace(
         max_steps=budget,
         compiled_rhs=not independent,
         on_step=on_step,
+        coordinates="gap" if gap else "joint",
     )
 
 
@@ -251,25 +263,29 @@ def check_faithful(
     *,
     independent: bool = False,
     on_step: Callable[[float], None] | None = None,
+    states: SampledStates | None = None,
 ) -> Faithfulness:
     """Is the fast path faithful to ``controller/`` on a confirmed violation of ``name``?
 
-    Answered along the confirming run when one is given (:func:`along_the_run`): if the two
-    implementations' fields agree to rounding at every state it visited and ``controller/``'s
-    own signals violate the property there too, they agree. Otherwise, or with
-    ``independent``, the scenario is re-simulated on ``controller/`` (DOP853 at the
-    confirming tolerances) and that run decides: ``disagrees`` is a defect of the harness.
+    A state property is re-evaluated at the same ``states`` on ``controller/``'s own ``alpha``,
+    ``g``, ``V1``, ``V2`` and field (:data:`verification.properties.CONTROLLER`): if it holds
+    there, the two implementations disagree. A trace property is answered along the
+    confirming run when one is given (:func:`along_the_run`): if the two implementations'
+    fields agree to rounding at every state it visited and ``controller/``'s own signals
+    violate the property there too, they agree. Otherwise, or with ``independent``, the
+    scenario is re-simulated on ``controller/`` (DOP853 at the confirming tolerances) and that
+    run decides: ``disagrees`` is a defect of the harness.
     """
     if not confirmation.confirmed:
         return Faithfulness("not checked", "", f"the violation was {confirmation.outcome}")
-    if name in properties.STATE_PROPERTIES:
-        return Faithfulness(
-            "not checked", "", "state properties read the compiled kernel's signals only"
-        )
     if _mutant(scenario):
         return Faithfulness(
             "not checked", "", f"{scenario.law} is planted in the fast path only, on purpose"
         )
+    if name in properties.STATE_PROPERTIES:
+        if states is None:
+            raise ValueError(f"{name} needs the sampled states of the violation")
+        return _faithful_at_states(scenario, name, states)
     if confirming is not None and not independent:
         along = along_the_run(confirming, name)
         if along.verdict == "agrees":
@@ -288,28 +304,51 @@ def check_faithful(
     )
 
 
+def _faithful_at_states(scenario: Scenario, name: str, states: SampledStates) -> Faithfulness:
+    """A state property's violation re-evaluated on ``controller/`` at the same states."""
+    method = f"{name} on controller/'s alpha, g, V1, V2 and field at the same states"
+    verdict = properties.check_states(
+        scenario, states, (name,), implementation=properties.CONTROLLER
+    )[name]
+    return Faithfulness(
+        "agrees" if verdict.violated else "disagrees",
+        method,
+        f"controller/ {verdict.status}, margin {verdict.margin:.4g}: {verdict.detail}",
+    )
+
+
 def field_mismatch(trace: Trace) -> tuple[float, int, int]:
     """How far ``controller/``'s field is from the kernel's along a run, in rounding bounds.
 
     Both fields are evaluated at every accepted state and at the midpoint of every step
-    (linear in the state: any state of the domain is a fair comparison point). Returns the
-    largest ``|f_controller - f_kernel|_i / bound_i`` (:func:`verification._kernel.field_rounding`),
-    the number of states compared, and the number that could not be (a field or a rounding
-    bound undefined: within ``1e-10`` of the barrier, or one implementation outside its domain
-    where the other is not, which counts as an infinite mismatch).
+    (linear in the state: any state of the domain is a fair comparison point); see
+    :func:`field_mismatch_at`.
     """
     t = np.asarray(trace.t)
     y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
     t = np.concatenate((t, (t[1:] + t[:-1]) / 2))
     y = np.concatenate((y, (y[1:] + y[:-1]) / 2))
+    return field_mismatch_at(trace.scenario, t, y)
+
+
+def field_mismatch_at(scenario: Scenario, t: Array, y: Array) -> tuple[float, int, int]:
+    """How far ``controller/``'s field is from the kernel's at states ``y = [q, qdot,
+    theta_hat]`` and times ``t``, in rounding bounds.
+
+    Returns the largest ``|f_controller - f_kernel|_i / bound_i``
+    (:func:`verification._kernel.field_rounding`), the number of states compared, and the
+    number that could not be (a field or a rounding bound undefined: within ``1e-10`` of the
+    barrier, or one implementation outside its domain where the other is not, which counts as
+    an infinite mismatch).
+    """
     kernel, bound = _kernel.field_rounding(
-        np.ascontiguousarray(t),
-        np.ascontiguousarray(y),
-        *_kernel.pack(trace.scenario),
+        np.ascontiguousarray(t, dtype=float),
+        np.ascontiguousarray(y, dtype=float),
+        *_kernel.pack(scenario),
         _kernel.FIELD_ULPS,
     )
-    with np.errstate(invalid="ignore"):
-        independent = vector_field(trace.scenario, t, y)
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        independent = vector_field(scenario, np.asarray(t, dtype=float), np.asarray(y, float))
     kernel_defined = np.all(np.isfinite(kernel), axis=1)
     independent_defined = np.all(np.isfinite(independent), axis=1)
     if np.any(kernel_defined != independent_defined):
@@ -352,28 +391,26 @@ def along_the_run(confirming: Trace, name: str) -> Faithfulness:
 def _unresolvable(trace: Trace, verdict: Verdict) -> str:
     """Why a run that stopped at the barrier shows neither a crossing nor an artifact, or ``""``.
 
-    Only when no accepted step is past the bound (the violation is the stop alone) and the
-    proof's premise held up to the stop: every part of ``V2`` stayed below ``V2(0)`` plus the
-    run's accumulated error allowance (the ``bounded`` property). The proof then still
-    guarantees ``1 - xi^2 >= exp(-2 V2(0))``, so the exact solution has not reached the barrier,
-    yet the integrator could not follow it (the coupling ``g`` grows like ``1 / (1 - |xi|)``).
-    If ``V2`` rose, the premise broke and the approach is a confirmed violation.
+    Decided on what the run showed, and nothing else. A stop at the barrier is a crossing when
+    an accepted step lies past the bound, or when the run blew up into it: the energy ``V2`` or
+    an estimate grew ``BLOW_UP_GROWTH``-fold over the last ``BLOW_UP_WINDOW`` of the run
+    (:func:`_blew_up`; a crossing in the gap coordinates is ``u`` growing without bound, and
+    ``V1 ~ |u|`` with it). In the gap coordinates an approach is followed to any depth, so a
+    stop there with no energy growing is an approach deeper than ``|u| = max_state`` (``1 -
+    |xi| < e^-2e6``) at an energy that already allowed it, or a step that underflowed:
+    undecided, never excused by the theorem under test.
     """
     if trace.status.outcome is not Outcome.BARRIER_REACHED:
         return ""
     series = verdict.series
-    if series is None or len(series) < 2 or float(np.min(series[:-1])) < 0:
+    if series is None or len(series) < 2 or float(np.min(series[:-1])) < 0 or _blew_up(trace):
         return ""
-    premise = properties.bounded(trace)
-    if premise.violated:
-        return ""
-    gap = 1.0 - float(np.max(np.abs(trace.xi[-1])))
-    floor = math.exp(-2.0 * float(trace.V2[0]))
+    gap = float(np.min(trace.gap[-1]))
     return (
-        f"unresolvable: the re-check stopped at t = {trace.status.time:.6g} s with "
-        f"1 - |xi| = {gap:.2e}; V2 never rose above V2(0) = {float(trace.V2[0]):.4g} beyond "
-        f"its error allowance (bounded margin {premise.margin:.3g}), so the proof still "
-        f"guarantees 1 - xi^2 >= {floor:.2e}: the integrator, not the solution, stopped"
+        f"unresolvable: the re-check stopped at t = {trace.status.time:.6g} s, 1 - |xi| = "
+        f"{gap:.3g} ({trace.status.reason}), with neither the energy V2 nor an estimate growing "
+        f"{BLOW_UP_GROWTH:g}-fold in its last {BLOW_UP_WINDOW:.0%}: neither a crossing nor an "
+        "artifact is shown"
     )
 
 
@@ -381,7 +418,8 @@ def _unresolvable(trace: Trace, verdict: Verdict) -> str:
 KINDS = {
     "at the initial condition": "violated at t = 0: the start itself, not the closed loop",
     "crossed": "an accepted step of the run lies past the bound",
-    "finite-time blow-up": "the run stopped at the violation while signals grew without bound",
+    "finite-time blow-up": "the run stopped at the violation while its energy V2 or the "
+    "estimates grew without bound",
     "reached within round-off": "the run stopped at the bound, within round-off of it, with no "
     "signal growing: the integrator could not take a smaller step that stays inside",
 }
@@ -392,27 +430,49 @@ BLOW_UP_GROWTH, BLOW_UP_WINDOW = 10.0, 0.01
 
 def _growth(trace: Trace) -> list[tuple[str, float, float]]:
     """Signals that grew ``BLOW_UP_GROWTH``-fold over the last ``BLOW_UP_WINDOW`` of the run:
-    ``(name, at the window's start, at the end)``, the largest growth first."""
+    ``(name, at the window's start, at the end)``, the energy ``V2`` and the estimates
+    ``theta_hat`` first (:data:`ENERGY_SIGNALS`), then the largest growth first."""
     t = np.asarray(trace.t)
     start = int(np.searchsorted(t, t[-1] * (1.0 - BLOW_UP_WINDOW)))
     if start >= len(t) - 1:
         return []
     found = []
-    for name, unit in (("tau", "N m"), ("theta_hat", "kg"), ("qdot", "rad/s"), ("g", "")):
+    signals = (
+        *(("V2", ""), ("theta_hat", "kg"), ("u", "gap coordinate")),
+        *(("tau", "N m"), ("qdot", "rad/s"), ("g", "")),
+    )
+    for name, unit in signals:
         values = np.abs(np.asarray(getattr(trace, name)))
-        for i in (0, 1):
-            before, after = float(values[start, i]), float(values[-1, i])
+        for i in (0, 1) if values.ndim == 2 else (None,):
+            column = values if i is None else values[:, i]
+            before, after = float(column[start]), float(column[-1])
             if after > BLOW_UP_GROWTH * max(before, 1e-12):
-                found.append((f"{name}_{i + 1}" + (f" [{unit}]" if unit else ""), before, after))
-    return sorted(found, key=lambda item: -item[2] / max(item[1], 1e-12))
+                label = name if i is None else f"{name}_{i + 1}"
+                found.append((label + (f" [{unit}]" if unit else ""), before, after))
+    return sorted(
+        found,
+        key=lambda item: (not item[0].startswith(ENERGY_SIGNALS), -item[2] / max(item[1], 1e-12)),
+    )
+
+
+#: The signals whose growth makes a stop at the barrier a finite-time blow-up: the energy and
+#: the estimates, which are no function of the distance to the barrier. The coupling ``g``,
+#: ``tau`` and ``qdot`` grow at every close approach, a bounce included.
+ENERGY_SIGNALS = ("V2", "theta_hat")
+
+
+def _blew_up(trace: Trace) -> bool:
+    """Whether an energy signal (:data:`ENERGY_SIGNALS`) grew ``BLOW_UP_GROWTH``-fold over
+    the last ``BLOW_UP_WINDOW`` of the run."""
+    return any(name.startswith(ENERGY_SIGNALS) for name, _, _ in _growth(trace))
 
 
 def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple[str, str]:
     """What happened at a violation of a trace property: a key of :data:`KINDS` and a sentence.
 
     Read on the run that is shown (the re-check's when there is one). A state property has no
-    run: ``("", ...)``. An ``unresolvable`` approach, which the proof still bounds, is never
-    called a blow-up.
+    run: ``("", ...)``. An ``unresolvable`` approach, where nothing grew, is never called a
+    blow-up.
     """
     if trace is None:
         return "", "violated at sampled states of the vector field, not along a run"
@@ -434,7 +494,7 @@ def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple
             f"an accepted step at t = {when:.6g} s lies past the bound by {-verdict.margin:.3g} "
             f"({verdict.detail})"
         )
-    grown = [] if outcome == "unresolvable" else _growth(trace)
+    grown = _growth(trace) if outcome != "unresolvable" and _blew_up(trace) else []
     if grown:
         listed = ", ".join(f"{n} {a:.3g} -> {b:.3g}" for n, a, b in grown[:4])
         return "finite-time blow-up", (
@@ -442,14 +502,15 @@ def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple
             f"{BLOW_UP_WINDOW:.0%} {listed}"
         )
     why = (
-        "the proof still bounds the gap, so the integrator, not the solution, stopped"
+        "the run came closer than its coordinates can follow, and neither a crossing nor an "
+        "artifact is shown"
         if outcome == "unresolvable"
         else "every smaller step left the domain, so the stop is the violation"
     )
     return "reached within round-off", (
         f"the run stopped at t = {when:.6g} s with margin {verdict.margin:.3g}, within round-off "
-        f"of the bound and no signal growing {BLOW_UP_GROWTH:g}-fold in its last "
-        f"{BLOW_UP_WINDOW:.0%}: {why}"
+        f"of the bound, with neither the energy V2 nor an estimate growing "
+        f"{BLOW_UP_GROWTH:g}-fold in its last {BLOW_UP_WINDOW:.0%}: {why}"
     )
 
 

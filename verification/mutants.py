@@ -1,12 +1,20 @@
-"""Deliberately broken controllers: the harness must catch every one of them.
+"""Deliberately broken controllers and a deliberately broken harness: each must be caught.
 
-Each mutant is one defect planted in the ``sign-corrected`` controller (the one that satisfies
-the proof), registered as a law named ``mutant-<name>`` so that scenarios, ``check`` and
-``replay`` accept it. Only the fast path implements them (``verification/codes.py``).
+Each *mutant* is one defect planted in the ``sign-corrected`` controller (the one that
+satisfies the proof), registered as a law named ``mutant-<name>`` so that scenarios, ``check``
+and ``replay`` accept it: a controller that breaks the paper's claims, which the properties
+must find ``violated``. Only the fast path implements them (``verification._catalog``).
+
+Each *harness defect* (:data:`HARNESS_DEFECTS`) is one defect planted in the fast path alone
+(:func:`planted`), under a law that ``controller/`` runs as written: a bug of the harness, which
+must come out ``harness defect`` (exit 3), never ``violated`` (a finding about the paper for a
+bug of the harness) and never ``holds`` (a verdict resting on a wrong fast path).
 """
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 from controller import LAWS, AdaptationLaw
@@ -57,6 +65,11 @@ MUTANTS: tuple[Mutant, ...] = (
         "+z dS/dt instead of -z dS/dt in alpha_dot (26)",
     ),
     Mutant(
+        "coupling-capped",
+        codes.COUPLING_CAPPED,
+        f"g of (31) saturated at |g| <= {codes.COUPLING_CAP:g} 1/m: a barrier that can be crossed",
+    ),
+    Mutant(
         "damping-lambda-only",
         codes.DAMPING_LAMBDA_ONLY,
         "S = sqrt(lambda) in (20): the (k_dot / k)^2 terms left out",
@@ -78,3 +91,44 @@ for _mutant in MUTANTS:
             mutation=_mutant.code,
         ),
     )
+
+
+@dataclass(frozen=True)
+class HarnessDefect:
+    """A defect of the fast path alone: its name, the kernel's code, and what it changes."""
+
+    name: str
+    code: int
+    defect: str
+
+
+HARNESS_DEFECTS: tuple[HarnessDefect, ...] = (
+    HarnessDefect("reference-phase", codes.REFERENCE_PHASE, "xd(t) with its phases mirrored"),
+    HarnessDefect("plant-coriolis", codes.PLANT_CORIOLIS, "the plant's C qdot with the wrong sign"),
+    HarnessDefect("gamma-slot", codes.GAMMA_SLOT, "theta_hat_2's rate reads Gamma_1"),
+    HarnessDefect("kz-axis", codes.KZ_AXIS, "axis 2 of (20) reads kappa_z1"),
+    HarnessDefect("limit-rate", codes.LIMIT_RATE, "kc_dot with the wrong sign in k_a_dot, k_b_dot"),
+    HarnessDefect("coupling-shape", codes.COUPLING_SHAPE, "g = -xi / (k (1 - |xi|)), not (31)"),
+    HarnessDefect(
+        "reference-acceleration", codes.REFERENCE_ACCELERATION, "xd_ddot left out of alpha_dot"
+    ),
+    HarnessDefect("limits-nan", codes.LIMITS_NAN, "kc_1 computed as nan"),
+)
+"""The planted defects of the fast path; ``mutants`` expects ``harness defect`` of each."""
+
+
+@contextlib.contextmanager
+def planted(defect: HarnessDefect) -> Iterator[None]:
+    """Plant ``defect`` in the fast path of this process for the duration of the block.
+
+    For the harness's own tests and ``mutants``: every scenario the kernel packs meanwhile
+    carries the defect (unless its law is a mutant, whose own code wins).
+    """
+    from verification import _kernel
+
+    before = _kernel.PLANTED[0]
+    _kernel.PLANTED[0] = defect.code
+    try:
+        yield
+    finally:
+        _kernel.PLANTED[0] = before

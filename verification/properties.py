@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import Scenario
+from controller import Scenario, evaluate, vector_field
 from controller.designs import Design, design_of
 from controller.robot import matvec
 from verification import _kernel
@@ -162,7 +162,7 @@ def barrier(trace: Trace) -> Verdict:
     design = design_of(trace.scenario)
     if "barrier" in design.not_applicable:
         return not_applicable("barrier", design)
-    series = 1.0 - np.max(np.abs(trace.xi), axis=1)
+    series = np.min(trace.gap, axis=1)  # 1 - max|xi|, exact on a run in the gap coordinates
     series = _reached(trace, series, float(series[-1]))
     return _verdict("barrier", series, trace.t, "1 - max|xi|", _ended_early(trace))
 
@@ -175,7 +175,7 @@ def constraint(trace: Trace) -> Verdict:
     before ``kc``, so such a stop is ``inconclusive`` for the constraint, unless a step before
     it left the region.
     """
-    series = np.min(trace.kc - np.abs(trace.x), axis=1)
+    series = np.min(trace.room, axis=1)  # kc - |x|, exact on a run in the gap coordinates
     detail = "min(kc - |x|) [m]"
     if design_of(trace.scenario).barrier_is_constraint:
         series = _reached(trace, series, float(series[-1]))
@@ -272,12 +272,15 @@ def _step_tolerance(trace: Trace) -> Array:
     ``SAFETY`` times the local error's effect on ``V2`` (``nan`` where undefined), plus twice
     :func:`v2_rounding`: both ends of a difference of ``V2`` carry its rounding.
     """
-    y = np.ascontiguousarray(np.column_stack((trace.q, trace.qdot, trace.theta_hat)))
+    in_gap = np.isfinite(trace.u[:, 0])
+    position = np.where(in_gap[:, None], trace.u, trace.q)
+    y = np.ascontiguousarray(np.column_stack((position, trace.qdot, trace.theta_hat)))
     tol = _kernel.v2_step_tolerance(
         np.ascontiguousarray(trace.t),
         y,
         *_kernel.pack(trace.scenario),
         np.ascontiguousarray(trace.local_error),
+        in_gap,
     )
     out: Array = SAFETY * np.asarray(tol) + 2.0 * v2_rounding(trace)
     return out
@@ -440,11 +443,57 @@ class SampledStates:
     y: Array
 
 
-def _signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
+def _kernel_rows(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
     rows = _kernel.signals_along(
         np.ascontiguousarray(t, float), np.ascontiguousarray(y, float), *_kernel.pack(scenario)
     )
     return {name: rows[:, i] for i, name in enumerate(_kernel.SIGNALS)}
+
+
+def _kernel_field(scenario: Scenario, t: Array, y: Array) -> Array:
+    packed = _kernel.pack(scenario)
+    out = np.full((len(t), 6), np.nan)
+    for j in range(len(t)):
+        _kernel.rhs(float(t[j]), np.ascontiguousarray(y[j], dtype=float), *packed, out[j])
+    return out
+
+
+def _controller_rows(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
+    """The signals the state properties read, by the kernel's names, from ``controller/``."""
+    with np.errstate(all="ignore"):
+        s = evaluate(scenario, np.asarray(t, float), y[:, 0:2], y[:, 2:4], y[:, 4:6])
+    pairs = {
+        "x": s.x, "xdot": s.xdot, "xd": s.xd, "z": s.z, "xi": s.xi, "ka": s.limits.k_a,
+        "kb": s.limits.k_b, "kc": s.kc, "alpha": s.alpha, "v": s.v, "tau": s.tau, "g": s.g,
+    }  # fmt: skip
+    out = {f"{name}{i + 1}": value[:, i] for name, value in pairs.items() for i in (0, 1)}
+    return {**out, "V1": s.V1, "V2": s.V2}
+
+
+def _controller_field(scenario: Scenario, t: Array, y: Array) -> Array:
+    with np.errstate(all="ignore"):
+        out: Array = vector_field(scenario, np.asarray(t, float), np.asarray(y, float))
+    return out
+
+
+@dataclass(frozen=True)
+class Implementation:
+    """Where the state properties read the closed loop: its signals (by the names of
+    ``_kernel.SIGNALS``) and its field, at times ``t`` and states ``y``."""
+
+    name: str
+    signals: Callable[[Scenario, Array, Array], dict[str, Array]]
+    field: Callable[[Scenario, Array, Array], Array]
+
+
+#: The compiled kernel, which every search reads, and ``controller/``, which a state property's
+#: violation is re-evaluated on (:func:`verification.counterexample.check_faithful`).
+KERNEL = Implementation("the compiled kernel", _kernel_rows, _kernel_field)
+CONTROLLER = Implementation("controller/", _controller_rows, _controller_field)
+
+
+def _signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
+    return KERNEL.signals(scenario, t, y)
 
 
 def state_signals(scenario: Scenario, states: SampledStates) -> dict[str, Array]:
@@ -462,7 +511,12 @@ def _pairs(signals: dict[str, Array], name: str) -> Array:
     return np.column_stack((signals[f"{name}1"], signals[f"{name}2"]))
 
 
-def alpha_c1(scenario: Scenario, states: SampledStates, offset: float = C1_OFFSET) -> Verdict:
+def alpha_c1(
+    scenario: Scenario,
+    states: SampledStates,
+    offset: float = C1_OFFSET,
+    implementation: Implementation = KERNEL,
+) -> Verdict:
     """``alpha_i`` and ``d alpha_i / d z_i`` continuous at ``z_i = 0`` (20), for the law as run.
 
     At each sampled time and axis, the end-effector is placed at ``z_i = 0`` and at
@@ -472,7 +526,8 @@ def alpha_c1(scenario: Scenario, states: SampledStates, offset: float = C1_OFFSE
     of the damping term (``>= sqrt(lambda)``) exceeds it by orders of magnitude.
     """
     robot = scenario.robot
-    base = _signals(scenario, states.t, states.y)
+    signals = implementation.signals
+    base = signals(scenario, states.t, states.y)
     candidates: list[tuple[Array, Callable[[int], str]]] = []
     for axis in (0, 1):
         x = _pairs(base, "x").copy()
@@ -482,7 +537,7 @@ def alpha_c1(scenario: Scenario, states: SampledStates, offset: float = C1_OFFSE
         for shift in (-offset * k, 0.0 * k, offset * k):
             x[:, axis] = xd[:, axis] + shift
             q = robot.inverse_kinematics(x, scenario.elbow)
-            moved = _signals(scenario, states.t, np.column_stack((q, states.y[:, 2:])))
+            moved = signals(scenario, states.t, np.column_stack((q, states.y[:, 2:])))
             alphas.append(_pairs(moved, "alpha")[:, axis])
             zs.append(_pairs(moved, "z")[:, axis])
         (a_minus, a_zero, a_plus), (z_minus, z_zero, z_plus) = alphas, zs
@@ -502,7 +557,11 @@ def alpha_c1(scenario: Scenario, states: SampledStates, offset: float = C1_OFFSE
 
 
 def _flow_rates(
-    scenario: Scenario, states: SampledStates, field_: Array, step: float
+    scenario: Scenario,
+    states: SampledStates,
+    field_: Array,
+    step: float,
+    implementation: Implementation,
 ) -> tuple[dict[str, Array], dict[str, Array]]:
     """``V1_dot``, ``V2_dot`` and ``alpha_dot`` along the flow, and their estimated errors.
 
@@ -518,7 +577,8 @@ def _flow_rates(
     offsets = range(-4, 5)
     design = design_of(scenario)
     rows = {
-        k: _signals(scenario, states.t + k * step, states.y + k * step * field_) for k in offsets
+        k: implementation.signals(scenario, states.t + k * step, states.y + k * step * field_)
+        for k in offsets
     }
 
     def central(values: dict[int, Array], m: int) -> Array:
@@ -583,17 +643,14 @@ def _flow_rates(
 
 
 def _proof_checks(
-    scenario: Scenario, states: SampledStates, step: float
+    scenario: Scenario, states: SampledStates, step: float, implementation: Implementation
 ) -> dict[str, tuple[Array, Array, Array]]:
     """Each step of the proof at each sample: ``(excess, scale, error)`` (see proof_steps)."""
     robot, gains = scenario.robot, scenario.gains
-    packed = _kernel.pack(scenario)
     count = len(states.t)
-    field_ = np.empty((count, 6))
-    for j in range(count):
-        _kernel.rhs(float(states.t[j]), np.ascontiguousarray(states.y[j]), *packed, field_[j])
-    centre = _signals(scenario, states.t, states.y)
-    rates, errors = _flow_rates(scenario, states, field_, step)
+    field_ = implementation.field(scenario, states.t, states.y)
+    centre = implementation.signals(scenario, states.t, states.y)
+    rates, errors = _flow_rates(scenario, states, field_, step, implementation)
     v1_dot, v2_dot, alpha_dot = rates["V1"], rates["V2"], rates["alpha"]
     e1, e2 = errors["V1"], errors["V2"]
 
@@ -649,7 +706,7 @@ def _proof_checks(
     checks["(27)"] = (np.abs(v2_dot - eq27), scale27 + np.abs(v2_dot), error27)
     damping = np.sum(np.asarray(gains.Kv) * v**2, axis=1)
     checks["(32)"] = (v2_dot + rho + damping, np.abs(v2_dot) + rho + damping, e2)
-    checks["(31)"] = _coupling_check(scenario, states, centre)
+    checks["(31)"] = _coupling_check(scenario, states, centre, implementation)
     return checks
 
 
@@ -659,7 +716,10 @@ COUPLING_STEP = 1e-4
 
 
 def _coupling_check(
-    scenario: Scenario, states: SampledStates, centre: dict[str, Array]
+    scenario: Scenario,
+    states: SampledStates,
+    centre: dict[str, Array],
+    implementation: Implementation,
 ) -> tuple[Array, Array, Array]:
     """(31), ``g_i = -dV1/dz_i``, for the coupling the kernel feeds back, per sample.
 
@@ -685,7 +745,7 @@ def _coupling_check(
             moved = x.copy()
             moved[:, axis] += m * h
             q = robot.inverse_kinematics(moved, scenario.elbow)
-            rows = _signals(scenario, states.t, np.column_stack((q, states.y[:, 2:])))
+            rows = implementation.signals(scenario, states.t, np.column_stack((q, states.y[:, 2:])))
             values[m] = (rows["V1"], rows[f"z{axis + 1}"], rows[f"g{axis + 1}"])
 
         fine, coarse = (
@@ -705,24 +765,34 @@ def _coupling_check(
 
 
 def _margins(
-    scenario: Scenario, states: SampledStates, step: float
+    scenario: Scenario, states: SampledStates, step: float, implementation: Implementation
 ) -> dict[str, tuple[Array, Array, Array]]:
     """``(margin, excess, scale)`` of each step of the proof at each sample."""
     out = {}
-    for name, (excess, scale, error) in _proof_checks(scenario, states, step).items():
+    checks = _proof_checks(scenario, states, step, implementation)
+    for name, (excess, scale, error) in checks.items():
         tolerance = FD_TOLERANCE * scale + 2 * error + 1e-300
         out[name] = (np.maximum((tolerance - excess) / tolerance, -1e6), excess, scale)
     return out
 
 
 def proof_margins(
-    scenario: Scenario, states: SampledStates, step: float = FD_STEP
+    scenario: Scenario,
+    states: SampledStates,
+    step: float = FD_STEP,
+    implementation: Implementation = KERNEL,
 ) -> dict[str, Array]:
     """The margin of each step of the proof (``"(19)"``, ``"(21)"``, ...) at each sample."""
-    return {name: margin for name, (margin, _, _) in _margins(scenario, states, step).items()}
+    found = _margins(scenario, states, step, implementation)
+    return {name: margin for name, (margin, _, _) in found.items()}
 
 
-def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP) -> Verdict:
+def proof_steps(
+    scenario: Scenario,
+    states: SampledStates,
+    step: float = FD_STEP,
+    implementation: Implementation = KERNEL,
+) -> Verdict:
     """The derivation of Section III at sampled states, against finite differences along the flow.
 
     ``V1_dot`` and ``V2_dot`` are central differences of ``V1`` and ``V2`` along the closed-loop
@@ -735,7 +805,7 @@ def proof_steps(scenario: Scenario, states: SampledStates, step: float = FD_STEP
     margins are in units of that allowance.
     """
     candidates: list[tuple[Array, Callable[[int], str]]] = []
-    for name, (margin, excess, scale) in _margins(scenario, states, step).items():
+    for name, (margin, excess, scale) in _margins(scenario, states, step, implementation).items():
 
         def describe(j: int, name: str = name, excess: Array = excess, scale: Array = scale) -> str:
             return (
@@ -752,11 +822,13 @@ def check_states(
     states: SampledStates,
     names: tuple[str, ...] = STATE_PROPERTIES,
     step: float = FD_STEP,
+    implementation: Implementation = KERNEL,
 ) -> dict[str, Verdict]:
-    """The state properties among ``names``, by name; ``step`` is the finite-difference step."""
+    """The state properties among ``names``, by name; ``step`` is the finite-difference step,
+    ``implementation`` the closed loop they read (the compiled kernel, or ``controller/``)."""
     table = {
-        "alpha_c1": lambda: alpha_c1(scenario, states),
-        "proof_steps": lambda: proof_steps(scenario, states, step),
+        "alpha_c1": lambda: alpha_c1(scenario, states, implementation=implementation),
+        "proof_steps": lambda: proof_steps(scenario, states, step, implementation),
     }
     design = design_of(scenario)
     return {

@@ -11,6 +11,7 @@ from hypothesis import given
 
 from controller import Gains, Scenario, paper_dynamic, paper_static
 from verification import Trace, _kernel, properties
+from verification._catalog import COUPLING_CAP
 from verification._files import write_atomic
 from verification.counterexample import (
     KINDS,
@@ -52,9 +53,9 @@ def test_confirmation_on_the_reference_path() -> None:
     assert not holding.confirmed
 
 
-#: A corrected-law run that stops at the barrier: theta_hat(0) = (theta_1, -theta_2) with
-#: Gamma = 0.01 gives V2(0) = 204, so the proof allows 1 - xi^2 down to exp(-408), and the start
-#: at 0.999 kc_2 with the velocity along the edge drives xi to within 2e-10 of 1 at t = 0.80 s.
+#: A corrected-law run that comes within 1e-12 of the barrier: theta_hat(0) = (theta_1,
+#: -theta_2) with Gamma = 0.01 gives V2(0) = 204, and the start at 0.999 kc_2 with the velocity
+#: along the edge drives xi to within 7e-13 of 1 at t = 0.92 s.
 APPROACH = {
     "robot": {"m1": 1.5, "m2": 1.0, "l1": 0.3, "l2": 0.3, "base": [0.0, -0.35]},
     "theta_hat0": [1.5, -1.0],
@@ -75,18 +76,58 @@ APPROACH = {
 }
 
 
-def test_an_unresolvable_approach_is_its_own_label_for_barrier_and_constraint_only() -> None:
+def test_an_approach_the_joint_angles_cannot_follow_is_decided_in_the_gap_coordinates() -> None:
+    """In the joint angles DOP853 at rtol 1e-10 stops at the barrier (the approach is closer
+    than q resolves it); in the gap coordinates the same equations are integrated through the
+    bounce, and the fast path's stop is shown an artifact with the run's own margin."""
+    from verification import simulate
+
     scenario = scenario_from_json(APPROACH)
+    joint = simulate(scenario, method="DOP853", rtol=1e-10, atol=1e-12, compiled_rhs=True)
+    assert joint.status.outcome.value == "barrier reached"
     found, trace = confirm(scenario, "barrier")
-    assert found.outcome == "unresolvable" and not found.confirmed
+    assert found.outcome == "spurious" and 0 < found.margin < 1e-11, found
+    assert trace is not None and trace.status.completed and np.isfinite(trace.u).all()
+    assert found.margin == float(np.min(trace.gap))
+
+
+#: A bounce deeper than the gap coordinates follow: 3000 m/s outward from 1 mm inside the box
+#: (V2(0) = 6.0e6) takes |u| past max_state = 1e6, i.e. 1 - |xi| below e^-2e6, at an energy
+#: that allows it.
+DEEP = paper_static(
+    law="sign-corrected", initial_position=(0.149, 0.0), initial_velocity=(3000.0, 0.0), horizon=1.0
+)
+
+
+def test_an_approach_deeper_than_the_coordinates_follow_is_unresolvable_never_excused() -> None:
+    """The outcome rests on what the run showed (it stopped with no energy growing), never on
+    the theorem's bound: no V2(0), no floor of 1 - xi^2 in the reason."""
+    found, trace = confirm(DEEP, "barrier")
+    assert found.outcome == "unresolvable" and not found.confirmed, found
     assert trace is not None and trace.status.outcome.value == "barrier reached"
-    gap = 1 - float(abs(trace.xi[-1]).max())
-    # The reason states the data: where the run stopped, V2(0), and the proof's floor.
-    assert f"1 - |xi| = {gap:.2e}" in found.detail and "V2(0) = 204.1" in found.detail
-    assert "1 - xi^2 >= " in found.detail and "the integrator, not the solution" in found.detail
+    assert np.nanmax(np.abs(trace.u)) > 1e6
+    assert "neither the energy V2 nor an estimate growing" in found.detail
+    assert "V2(0)" not in found.detail and "xi^2 >=" not in found.detail
     for name in ("region", "lyapunov", "bounded"):
-        other, _ = confirm(scenario, name)
+        other, _ = confirm(DEEP, name)
         assert other.outcome != "unresolvable", (name, other)
+
+
+def test_a_barrier_that_can_be_crossed_is_a_confirmed_crossing() -> None:
+    """A coupling capped at 30 1/m cannot hold the arm: from 1.5 mm inside the box at 1 m/s
+    outward it reaches the barrier at t = 1.53 ms, u and V1 ~ |u| growing without bound. The
+    re-check must confirm it, never excuse it as unresolvable."""
+    scenario = paper_static(
+        law="mutant-coupling-capped",
+        initial_position=(0.1485, 0.0),
+        initial_velocity=(1.0, 0.0),
+        horizon=0.1,
+    )
+    found, trace = confirm(scenario, "barrier")
+    assert found.confirmed, found
+    assert trace is not None and trace.status.time == pytest.approx(1.5307e-3, rel=1e-3)
+    kind, happened = violation_kind(trace, properties.barrier(trace), found.outcome)
+    assert kind == "finite-time blow-up" and "V2 " in happened and "u_1" in happened, happened
 
 
 def test_state_properties_are_rechecked_with_another_step_not_the_same_differences() -> None:
@@ -137,10 +178,15 @@ def test_field_mismatch_is_rounding_for_the_same_equations_and_large_for_others(
     _, trace = confirm(scenario, "barrier")
     assert trace is not None
     share, compared, skipped = field_mismatch(trace)
-    assert compared > 100 and skipped == 0
+    # Only states closer to the barrier than the joint angles resolve go uncompared.
+    near = int(np.sum(np.min(trace.gap, axis=1) < 1e-10))
+    assert compared > 100 and skipped <= 2 * near, (skipped, near)
     assert share <= 1.0, share
     real = _kernel.pack
+    capped = np.max(np.abs(trace.g), where=np.isfinite(trace.g), initial=0) > COUPLING_CAP
     for mutant in MUTANTS:
+        if mutant.name == "coupling-capped" and not capped:
+            continue  # the same field wherever |g| stays below the cap
 
         def broken(s: Scenario, code: int = mutant.code) -> tuple:
             params, reference, kind, constraint = real(s)
@@ -166,15 +212,15 @@ def test_faithfulness_is_answered_along_the_confirming_run() -> None:
 
 def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
     """Blow-up into the barrier, a crossing of the region, the start itself, and an approach
-    the proof still bounds (never called a blow-up)."""
+    that could not be decided (never called a blow-up)."""
     into = paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=4.0)
     confirmation, trace = confirm(into, "barrier")
     assert trace is not None
     verdict = properties.barrier(trace)
     kind, happened = violation_kind(trace, verdict, confirmation.outcome)
-    assert kind == "finite-time blow-up" and "tau_" in happened, happened
+    assert kind == "finite-time blow-up" and "V2 " in happened and "theta_hat_" in happened
     kind, happened = violation_kind(trace, verdict, "unresolvable")
-    assert kind == "reached within round-off" and "proof still bounds" in happened
+    assert kind == "reached within round-off" and "closer than its coordinates" in happened
     exit_ = scenario_from_json(
         json.loads((CORPUS / "paper-dynamic-sign-corrected-region.json").read_text())["scenario"]
     )
@@ -196,3 +242,29 @@ def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
         "finite-time blow-up",
         "reached within round-off",
     }
+
+
+def test_a_state_property_violation_is_re_evaluated_on_controller() -> None:
+    """The printed law's violation of (32) at its committed states is one of controller/ too;
+    a kernel-only defect's violation of (31) is not: the two implementations disagree."""
+    from verification.counterexample import Confirmation
+    from verification.mutants import HARNESS_DEFECTS, planted
+    from verification.properties import SampledStates
+
+    record = json.loads((CORPUS / "paper-static-paper-proof-steps.json").read_text())
+    scenario = scenario_from_json(record["scenario"])
+    states = SampledStates(np.asarray(record["states"]["t"]), np.asarray(record["states"]["y"]))
+    confirmed = Confirmation("confirmed", -1.0, float("nan"), "planted", "")
+    faithful = check_faithful(scenario, "proof_steps", confirmed, states=states)
+    assert faithful.verdict == "agrees" and "controller/" in faithful.method, faithful
+    shape = next(d for d in HARNESS_DEFECTS if d.name == "coupling-shape")
+    corrected = scenario.replace(law="sign-corrected")
+    t = np.array([0.5, 3.0, 7.0])
+    reference, limits = corrected.signals_at(t)
+    x = reference.xd + 0.6 * (limits.kc - reference.xd)  # xi = 0.6 on both axes
+    q = corrected.robot.inverse_kinematics(x, corrected.elbow)
+    states = SampledStates(t, np.column_stack((q, np.full((3, 2), 0.3), np.ones((3, 2)))))
+    with planted(shape):
+        assert properties.check_states(corrected, states, ("proof_steps",))["proof_steps"].violated
+        faithful = check_faithful(corrected, "proof_steps", confirmed, states=states)
+    assert faithful.verdict == "disagrees" and "controller/ holds" in faithful.detail, faithful

@@ -101,9 +101,11 @@ def test_a_diverged_run_holds_nothing() -> None:
 
 
 def test_the_printed_law_reaches_the_barrier_with_a_small_kv() -> None:
+    """A bounce at 2.6172 s, then the energy blows up into the barrier at 2.6285 s."""
     found = properties.check_trace(simulate(paper_static(gains=Gains(Kv=(1e-3, 1e-3)))))
     assert found["barrier"].violated and found["constraint"].violated
-    assert found["barrier"].time == pytest.approx(2.6172, abs=1e-3)
+    assert found["barrier"].time == pytest.approx(2.6285, abs=1e-3)
+    assert found["bounded"].violated
 
 
 def test_a_start_outside_the_ellipse_is_not_a_region_violation_of_the_loop() -> None:
@@ -146,6 +148,7 @@ KILLS = {
     "adaptation-frozen": "lyapunov",
     "damping-rate-sign": "lyapunov",
     "damping-lambda-only": "proof_steps",
+    "coupling-capped": "proof_steps",
 }
 
 
