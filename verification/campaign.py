@@ -41,7 +41,7 @@ from typing import Any
 
 from controller import LAWS, Scenario, ScenarioError
 from controller.designs import DEFAULT, DESIGNS
-from verification._catalog import PROPERTIES
+from verification._catalog import PROPERTIES, verdict_exit
 from verification._files import write_atomic
 from verification.cli import SCENARIOS
 
@@ -520,17 +520,15 @@ def connect(
 
 
 def exit_status(cells: Sequence[Cell], out: Path, outcome: CampaignOutcome) -> int:
-    """The exit status of a campaign, as ``check``'s (see :data:`verification.cli.EXIT_CODES`).
+    """The exit status of a campaign, as ``check``'s (:data:`verification._catalog.EXIT_CODES`).
 
     3 if a cell crashed or some property is a ``harness defect``, else 130 if interrupted,
-    else 1 if some cell has a confirmed violation, else 0.
+    else 1 if some cell has a confirmed violation, else 5 if some property is undecided, else 0.
     """
     statuses = [status for cell in cells for status in _statuses(out, cell).values()]
-    if outcome.crashed or "harness defect" in statuses:
+    if outcome.crashed:
         return 3
-    if outcome.interrupted:
-        return 130
-    return 1 if "violated" in statuses else 0
+    return verdict_exit(statuses, outcome.interrupted)
 
 
 def _statuses(out: Path, cell: Cell) -> dict[str, str]:

@@ -3,8 +3,9 @@
 Exit status (:data:`EXIT_CODES`): 0 when every checked property holds or the command succeeded,
 1 when a violation is confirmed (and only then), 2 for bad usage or refused input (one line on
 stderr, before any work starts), 3 for an internal error (with its traceback) or a defect of the
-harness (the fast path and ``controller/`` disagree on a violation), 4 when
-``mutants`` finds a deliberately broken controller that survived, 130 when interrupted.
+harness (the fast path and ``controller/`` disagree), 4 when ``mutants`` finds a deliberately
+broken controller that survived, 5 when nothing was confirmed but some property is undecided
+(``unresolved``, ``inconclusive``, ...), 130 when interrupted.
 """
 
 from __future__ import annotations
@@ -29,7 +30,16 @@ from controller.designs import DEFAULT as DEFAULT_DESIGN
 from controller.designs import DESIGNS
 from verification import _catalog as properties
 from verification import mutants
-from verification._catalog import ATOL_RANGE, RTOL_RANGE, STATUSES, check_tolerances
+from verification._catalog import (
+    ATOL_RANGE,
+    EXIT_CODES,
+    RTOL_RANGE,
+    STATUSES,
+    UNDECIDED,
+    UNDECIDED_STATUSES,
+    check_tolerances,
+    verdict_exit,
+)
 from verification._files import FolderBusy, check_writable, exclusive, write_atomic
 
 if TYPE_CHECKING:
@@ -38,17 +48,6 @@ if TYPE_CHECKING:
 
 # The compiled kernel, scipy, Hypothesis, rerun and matplotlib load inside the commands that
 # use them (a listing or --help needs none of them).
-
-EXIT_CODES = {
-    0: "every checked property holds, or the command succeeded",
-    1: "a violation was confirmed by an independent re-check",
-    2: "bad usage or refused input (a scenario that breaks an assumption, a malformed file)",
-    3: "internal error or defect of the harness (a traceback, or the fast path and controller/ "
-    "disagreeing on a violation)",
-    4: "mutants: a deliberately broken controller survived every property; pictures: the "
-    "display tools (xvfb-run, a Vulkan driver) are missing",
-    130: "interrupted (Ctrl-C or SIGTERM); a check leaves a summary of what it did",
-}
 
 SCENARIOS: dict[str, tuple[Callable[..., Scenario], str]] = {
     "paper-static": (paper_static, "Section IV-A: the circle (40) in the box |x_i| < 0.15 m"),
@@ -130,7 +129,8 @@ def _position(text: str) -> tuple[float, float]:
 
 
 def _base(args: argparse.Namespace, name: str, **changes: object) -> Scenario:
-    """The named scenario under ``--law`` and ``--design``, from ``--initial-position`` if given.
+    """The named scenario under ``--law`` and ``--design``, from ``--initial-position`` and
+    ``--initial-velocity`` if given.
 
     Raises
     ------
@@ -139,6 +139,8 @@ def _base(args: argparse.Namespace, name: str, **changes: object) -> Scenario:
     """
     if args.initial_position is not None:
         changes["initial_position"] = args.initial_position
+    if args.initial_velocity is not None:
+        changes["initial_velocity"] = args.initial_velocity
     return SCENARIOS[name][0](law=args.law, design=args.design, **changes)
 
 
@@ -247,15 +249,17 @@ def _progress() -> Callable[[str, int, dict[str, float]], None]:
 
 def _table(summary: CheckSummary) -> str:
     lines = [
-        f"{'property':<13} {'status':<14} {'examples':>8} {'violations':>10} {'checked':>7} "
-        f"{'min margin':>11}  counterexample"
+        f"{'property':<13} {'status':<14} {'examples':>8} {'judged':>7} {'violations':>10} "
+        f"{'checked':>7} {'min margin':>11}  counterexample"
     ]
     for name, result in summary.properties.items():
         margin = f"{result.min_margin:.3g}" if math.isfinite(result.min_margin) else "-"
         where = result.counterexample.json if result.counterexample else ""
+        judged = result.examples - result.inconclusive
+        share = f"{judged / result.examples:.0%}" if result.examples else "-"
         lines.append(
-            f"{name:<13} {result.status:<14} {result.examples:>8} {result.violations:>10} "
-            f"{len(result.checked):>7} {margin:>11}  {where}"
+            f"{name:<13} {result.status:<14} {result.examples:>8} {share:>7} "
+            f"{result.violations:>10} {len(result.checked):>7} {margin:>11}  {where}"
         )
     return "\n".join(lines)
 
@@ -274,8 +278,10 @@ def _check(args: argparse.Namespace) -> int:
 
 def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...], out: Path) -> int:
     summary_path = out / "summary.json"
+    latest: list[CheckSummary] = []
 
     def save(summary: CheckSummary) -> None:
+        latest[:] = [summary]
         write_atomic(summary_path, (json.dumps(summary.to_json(), indent=2) + "\n").encode())
 
     print(
@@ -284,19 +290,26 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
         f"{args.examples} examples per property's search, seed {args.seed}",
         file=sys.stderr,
     )
-    summary = run_check(
-        base,
-        scenario_name=args.scenario,
-        law=args.law,
-        examples=args.examples,
-        seed=args.seed,
-        out=out,
-        names=names,
-        progress=_progress(),
-        shrink=not args.no_shrink,
-        on_update=lambda partial: save(dataclasses.replace(partial, state="running")),
-        iid=args.iid,
-    )
+    try:
+        summary = run_check(
+            base,
+            scenario_name=args.scenario,
+            law=args.law,
+            examples=args.examples,
+            seed=args.seed,
+            out=out,
+            names=names,
+            progress=_progress(),
+            shrink=not args.no_shrink,
+            on_update=lambda partial: save(dataclasses.replace(partial, state="running")),
+            iid=args.iid,
+        )
+    except Exception:
+        # Whatever failed, what was found until then stays, with the failure.
+        if latest:
+            extra = {**latest[0].extra, "crash": traceback.format_exc()}
+            save(dataclasses.replace(latest[0], state="crashed", extra=extra))
+        raise
     print(file=sys.stderr)
     save(summary)
     print(_table(summary))
@@ -309,17 +322,19 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
         f"summary: {summary_path} ({summary.examples} distinct examples in "
         f"{summary.seconds:.1f} s; state: {summary.state})"
     )
-    defects = [n for n, r in summary.properties.items() if r.status == "harness defect"]
-    if defects:
+    statuses = {n: r.status for n, r in summary.properties.items()}
+    code = verdict_exit(list(statuses.values()), summary.state == "interrupted")
+    if code == 3:
+        defects = [n for n, status in statuses.items() if status == "harness defect"]
         print(
             f"HARNESS DEFECT: the fast path and controller/ disagree on {', '.join(defects)}; "
             "this is a bug of the harness, not a finding about the paper (exit 3)",
             file=sys.stderr,
         )
-        return 3
-    if summary.state == "interrupted":
-        return 130
-    return 1 if summary.violated else 0
+    elif code == UNDECIDED:
+        undecided = [f"{n} {s}" for n, s in statuses.items() if s in UNDECIDED_STATUSES]
+        print(f"UNDECIDED: {', '.join(undecided)} (exit {UNDECIDED})", file=sys.stderr)
+    return code
 
 
 def _campaign(args: argparse.Namespace) -> int:
@@ -451,7 +466,7 @@ def _replay(args: argparse.Namespace) -> int:
         print(f"what happened: {kind or 'not violated'}" if shown.violated else "what happened:")
         print(f"  {happened if shown.violated else 'the re-check does not violate ' + name}")
     faithful = check_faithful(
-        scenario, name, confirmation, confirming, independent=args.independent
+        scenario, name, confirmation, confirming, independent=args.independent, states=states
     )
     print(f"is the fast path faithful? {faithful.verdict} {faithful.method}".rstrip())
     print(f"  {faithful.detail}")
@@ -464,7 +479,11 @@ def _replay(args: argparse.Namespace) -> int:
         subprocess.run(
             [sys.executable, "-m", "rerun", "--bind", "127.0.0.1", str(recording)], check=False
         )
-    return 1 if verdict.violated and confirmation.confirmed else 0
+    if not verdict.violated:
+        return 0
+    if confirmation.confirmed:
+        return 1
+    return UNDECIDED if confirmation.outcome in ("unresolvable", "inconclusive") else 0
 
 
 def _mutants(args: argparse.Namespace) -> int:
@@ -474,36 +493,56 @@ def _mutants(args: argparse.Namespace) -> int:
     out = _writable(Path(args.out))
     rows, killed = [], 0
     start = time.perf_counter()
+    total = len(mutants.MUTANTS) + len(mutants.HARNESS_DEFECTS)
+
+    def search(scenario: str, law: str, folder: Path) -> CheckSummary:
+        return run_check(
+            SCENARIOS[scenario][0](law=law),
+            scenario_name=scenario,
+            law=law,
+            examples=args.examples,
+            seed=args.seed,
+            out=folder,
+            names=names,
+            shrink=False,
+            stop_at_first=True,
+        )
+
+    # A mutant of the controller must be found violated by some property.
     for i, mutant in enumerate(mutants.MUTANTS, 1):
         caught = ""
         for scenario in args.scenario or list(SCENARIOS):
-            summary = run_check(
-                SCENARIOS[scenario][0](law=mutant.law),
-                scenario_name=scenario,
-                law=mutant.law,
-                examples=args.examples,
-                seed=args.seed,
-                out=out / mutant.name,
-                names=names,
-                shrink=False,
-                stop_at_first=True,
-            )
+            summary = search(scenario, mutant.law, out / mutant.name)
             found = [n for n, r in summary.properties.items() if r.status == "violated"]
             if found:
                 caught = f"{', '.join(found)} on {scenario} ({summary.examples} examples)"
                 break
         killed += bool(caught)
-        rows.append((mutant.name, caught or "SURVIVED", mutant.defect))
-        print(
-            f"[{i}/{len(mutants.MUTANTS)}] {mutant.name}: {caught or 'survived'}", file=sys.stderr
+        rows.append((mutant.name, "violated", caught or "SURVIVED", mutant.defect))
+        print(f"[{i}/{total}] {mutant.name}: {caught or 'survived'}", file=sys.stderr)
+    # A defect of the fast path alone must be a harness defect: never violated, never holds.
+    for i, defect in enumerate(mutants.HARNESS_DEFECTS, len(mutants.MUTANTS) + 1):
+        scenario = (args.scenario or list(SCENARIOS))[0]
+        with mutants.planted(defect):
+            summary = search(scenario, mutants.BASE_LAW, out / f"harness-{defect.name}")
+        statuses = {n: r.status for n, r in summary.properties.items()}
+        wrong = [f"{n} {s}" for n, s in statuses.items() if s in ("violated", "holds")]
+        defects = [n for n, s in statuses.items() if s == "harness defect"]
+        ok = bool(defects) and not wrong
+        caught = (
+            f"{len(defects)} of {len(statuses)} on {scenario} ({summary.examples} examples)"
+            if ok
+            else "MISSED: " + (", ".join(wrong) or "no harness defect")
         )
-    print(f"{'mutant':<22} {'caught by':<48} defect")
-    for name, caught, defect in rows:
-        print(f"{name:<22} {caught:<48} {defect}")
-    total = len(mutants.MUTANTS)
+        killed += ok
+        rows.append((f"harness: {defect.name}", "harness defect", caught, defect.defect))
+        print(f"[{i}/{total}] {defect.name}: {caught}", file=sys.stderr)
+    print(f"{'planted defect':<32} {'expected':<15} {'found':<48} defect")
+    for name, expected, caught, what in rows:
+        print(f"{name:<32} {expected:<15} {caught:<48} {what}")
     print(
         f"kill rate: {killed}/{total} = {100 * killed / total:.0f} % "
-        f"({args.examples} examples per mutant and scenario, seed {args.seed}, "
+        f"({args.examples} examples per search, seed {args.seed}, "
         f"{time.perf_counter() - start:.0f} s)"
     )
     return 0 if killed == total else 4
@@ -595,8 +634,15 @@ def _design_options(parser: argparse.ArgumentParser) -> None:
         type=_position,
         default=None,
         metavar="X,Y",
-        help="start at rest at this end-effector position in m instead of the scenario's; "
+        help="start at this end-effector position in m instead of the scenario's; "
         "the design's own start condition must hold there",
+    )
+    parser.add_argument(
+        "--initial-velocity",
+        type=_position,
+        default=None,
+        metavar="VX,VY",
+        help="start at this end-effector velocity in m/s instead of the scenario's (at rest)",
     )
 
 

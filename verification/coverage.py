@@ -109,17 +109,27 @@ def state_coverage(pairs: Iterable[tuple[Scenario, SampledStates]]) -> dict[str,
 
 
 def _summarise(values: dict[str, list[float]]) -> dict[str, Any]:
-    """Per number: how many held it, its range, whether it varied, a histogram over the range."""
+    """Per number: how many held it, its range, whether it varied, a histogram over the range.
+
+    Values that are not finite (a signal undefined at a state) are counted apart
+    (``nonfinite``) and left out of the range and the histogram.
+    """
     numbers: dict[str, Any] = {}
     for path in sorted(values):
-        array = np.asarray(values[path])
+        every = np.asarray(values[path])
+        array = every[np.isfinite(every)]
+        nonfinite = int(every.size - array.size)
+        if not array.size:
+            numbers[path] = {"count": int(every.size), "nonfinite": nonfinite}
+            continue
         low, high = float(array.min()), float(array.max())
         varied = high > low
         # Ten bins need ten representable widths: values a few ulps apart get one bin.
         resolvable = high - low > BINS * 4 * np.spacing(max(abs(low), abs(high)))
         counts, edges = np.histogram(array, bins=BINS if resolvable else 1, range=(low, high))
         numbers[path] = {
-            "count": int(array.size),
+            "count": int(every.size),
+            "nonfinite": nonfinite,
             "min": low,
             "max": high,
             "varied": varied,

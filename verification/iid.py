@@ -62,6 +62,7 @@ from controller import (
 )
 from controller.designs import DESIGNS, Parts
 from verification import properties
+from verification.audit import Audit, run_states
 from verification.properties import SampledStates, Verdict
 from verification.simulation import simulate
 from verification.strategies import (
@@ -520,6 +521,7 @@ def run_iid(
     seed: int,
     names: tuple[str, ...] = properties.TRACE_PROPERTIES,
     progress: Callable[[int, int], None] | None = None,
+    audit: Audit | None = None,
 ) -> IidResult:
     """Draw ``n`` scenarios around ``base`` under ``law``, simulate and judge each.
 
@@ -538,6 +540,8 @@ def run_iid(
         draw's one state (:func:`draw_states`).
     progress
         Called with the draws judged so far and ``n``.
+    audit
+        Where each draw's run and state are audited (:mod:`verification.audit`), if given.
 
     Raises
     ------
@@ -558,8 +562,17 @@ def run_iid(
     }
     steps: dict[str, list[int]] = {}  # proof_steps: per step, [judged, violated]
     for i, (scenario, state) in enumerate(zip(drawn, states, strict=True), 1):
-        verdicts = properties.check_trace(simulate(scenario), traced) if traced else {}
-        found = properties.check_states(scenario, state, stated) if state is not None else {}
+        verdicts = {}
+        if traced:
+            trace = simulate(scenario)
+            verdicts = properties.check_trace(trace, traced)
+            if audit is not None:
+                audit.add(scenario, *run_states(trace.t, trace.q, trace.qdot, trace.theta_hat))
+        found = {}
+        if state is not None:
+            found = properties.check_states(scenario, state, stated)
+            if audit is not None:
+                audit.add(scenario, state.t, state.y)
         for name, verdict in (*verdicts.items(), *found.items()):
             counts[name][verdict.status] += 1
             if verdict.violated:
@@ -606,9 +619,20 @@ def _step_figures(steps: dict[str, list[int]]) -> dict[str, dict[str, Any]]:
 
 
 def describe(figure: dict[str, Any]) -> str:
-    """``0 of 10,000; p <= 3.0e-4`` for a property's i.i.d. entry (as in ``summary.json``)."""
+    """``0 of 10,000; p <= 3.0e-4`` for a property's i.i.d. entry (as in ``summary.json``).
+
+    Where draws could not be judged, the figure says so and what it is conditional on:
+    ``0 of 1,120 judged (56.0% of 2,000 draws); p <= 2.7e-3 given judged``.
+    """
     n, k, bound = figure.get("n"), figure.get("violations"), figure.get("upper_95")
+    unjudged = figure.get("inconclusive") or 0
     if not isinstance(n, int) or not n or not isinstance(bound, int | float):
-        return "no i.i.d. draw judged"
+        return "no i.i.d. draw judged" + (f" ({unjudged:,} could not be)" if unjudged else "")
     mantissa, exponent = f"{bound:.1e}".split("e")
-    return f"{k:,} of {n:,}; p ≤ {mantissa}e{int(exponent)}"
+    if not unjudged:
+        return f"{k:,} of {n:,}; p ≤ {mantissa}e{int(exponent)}"
+    share = n / (n + unjudged)
+    return (
+        f"{k:,} of {n:,} judged ({share:.1%} of {n + unjudged:,} draws); "
+        f"p ≤ {mantissa}e{int(exponent)} given judged"
+    )

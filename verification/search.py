@@ -32,6 +32,7 @@ from controller import Scenario
 from verification import counterexample, properties
 from verification._catalog import STATUSES as STATUSES
 from verification._files import write_atomic
+from verification.audit import Audit, run_states
 from verification.coverage import coverage, state_coverage
 from verification.properties import SampledStates, Verdict
 from verification.simulation import Trace, simulate
@@ -274,10 +275,13 @@ def _record(
     out: Path,
     shrunk: bool,
     on_step: Callable[[str, float], None] | None = None,
+    audit: Audit | None = None,
 ) -> Counterexample:
     """Re-check one violation and write its recording and JSON; return where they went.
 
-    ``on_step`` is told which re-check runs and how far it got in simulated time.
+    ``on_step`` is told which re-check runs and how far it got in simulated time. Where the
+    ``audit`` already found the fast path unfaithful, that answers the faithfulness question
+    and ``controller/`` is not run again.
     """
 
     def stepping(label: str) -> Callable[[float], None] | None:
@@ -292,13 +296,17 @@ def _record(
         stepping(f"is {name}'s violation an artifact? DOP853"),
         until=2.0 * verdict.time + PREFIX_SLACK,
     )
-    faithful = counterexample.check_faithful(
-        scenario,
-        name,
-        confirmation,
-        confirming,
-        on_step=stepping(f"is the fast path faithful? controller/ on {name}"),
-    )
+    if audit is not None and audit.disagrees:
+        faithful = counterexample.Faithfulness("disagrees", "the search's audit", audit.describe())
+    else:
+        faithful = counterexample.check_faithful(
+            scenario,
+            name,
+            confirmation,
+            confirming,
+            on_step=stepping(f"is the fast path faithful? controller/ on {name}"),
+            states=states,
+        )
     outcome = counterexample.outcome_of(confirmation, faithful)
     described = counterexample.scenario_to_json(scenario)
     stem = _stem(name, scenario, states)
@@ -387,6 +395,15 @@ def amend(record_path: Path, faithful: counterexample.Faithfulness) -> None:
             return
 
 
+def _guarded(describe: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    """A part of the summary that must not take the summary down with it: what ``describe``
+    returns, or the error it raised (a summary is written whatever failed after a finding)."""
+    try:
+        return describe()
+    except Exception as error:  # any failure is reported in its place
+        return {"error": f"{type(error).__name__}: {error}"}
+
+
 def _since(start: float, moment: float | None) -> float | None:
     return None if moment is None else moment - start
 
@@ -412,6 +429,48 @@ def _status(tally: _Tally) -> str:
     if tally.inapplicable and not tally.held:
         return "not applicable"
     return "holds" if tally.held else "inconclusive"
+
+
+#: The least share of its examples (and of its i.i.d. draws) a property must have judged for
+#: a ``holds``: what was not looked at cannot be said to hold, and a majority not looked at
+#: leaves the claim open.
+JUDGED_SHARE = 0.5
+
+
+def judged_shares(tally: _Tally, iid: dict[str, Any] | None) -> tuple[float, float | None]:
+    """The shares of a property's search examples and of its i.i.d. draws that were judged
+    (``holds`` or ``violated``), of those it applies to (``not testable`` and ``not
+    applicable`` by design are left out); 1 where there were none."""
+    applicable = tally.examples - tally.untestable - tally.inapplicable
+    search = (tally.held + tally.violated) / applicable if applicable > 0 else 1.0
+    if iid is None:
+        return search, None
+    drawn = int(iid.get("n", 0)) + int(iid.get("inconclusive", 0))
+    return search, (int(iid.get("n", 0)) / drawn if drawn else 1.0)
+
+
+def _judged_enough(status: str, tally: _Tally, iid: dict[str, Any] | None) -> str:
+    """``inconclusive`` for a ``holds`` that rests on fewer than :data:`JUDGED_SHARE` of its
+    examples or of its i.i.d. draws; the status itself otherwise."""
+    if status != "holds":
+        return status
+    search, drawn = judged_shares(tally, iid)
+    enough = search >= JUDGED_SHARE and (drawn is None or drawn >= JUDGED_SHARE)
+    return status if enough else "inconclusive"
+
+
+#: Statuses that rest on the fast path alone, which an audit that found it unfaithful undoes
+#: (``violated`` is confirmed on controller/ too; ``not testable`` and ``not applicable`` hold
+#: of any implementation).
+_KERNEL_ONLY = (
+    "holds", "spurious-only", "unresolved", "inconclusive", "interrupted", "not searched"
+)  # fmt: skip
+
+
+def _audited(status: str, audit: Audit) -> str:
+    """``harness defect`` for a status that rests on the kernel alone when the audit found the
+    kernel's field to differ from ``controller/``'s; the status itself otherwise."""
+    return "harness defect" if audit.disagrees and status in _KERNEL_ONLY else status
 
 
 def _recheck(
@@ -470,6 +529,7 @@ def _iid_phase(
     seed: int,
     tallies: dict[str, _Tally],
     progress: Callable[[int, int], None] | None,
+    audit: Audit,
 ) -> IidResult:
     """The i.i.d. phase (:mod:`verification.iid`), its violations fed into the tallies.
 
@@ -478,7 +538,7 @@ def _iid_phase(
     """
     from verification.iid import run_iid
 
-    result = run_iid(base, law, n, seed, tuple(tallies), progress)
+    result = run_iid(base, law, n, seed, tuple(tallies), progress, audit)
     for name, found in result.violating.items():
         tally = tallies[name]
         for scenario, states, verdict in found:
@@ -530,8 +590,9 @@ def run_check(
     shrink
         Whether to shrink failing examples before recording them.
     stop_at_first
-        Skip the remaining properties' searches once one has a confirmed counterexample; the
-        skipped ones are ``not searched`` unless an example of another search violated them.
+        Skip the remaining properties' searches once one has a confirmed counterexample, or
+        once the audit (:mod:`verification.audit`) found the fast path unfaithful; the skipped
+        ones are ``not searched`` unless an example of another search violated them.
     recheck_limit
         Most re-checks per property. A property whose violations were not all re-checked, none
         confirmed, is ``unresolved``, not ``spurious-only``.
@@ -549,6 +610,7 @@ def run_check(
     ``state = "interrupted"`` and holds what was found until then.
     """
     tallies = {name: _Tally() for name in names}
+    audit = Audit()
     trace_names = tuple(n for n in names if n in properties.TRACE_PROPERTIES)
     state_names = tuple(n for n in names if n in properties.STATE_PROPERTIES)
     # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
@@ -584,6 +646,7 @@ def run_check(
             return known[1]
         trace = simulate(scenario, until=until)
         simulated.add(scenario)
+        audit.add(scenario, *run_states(trace.t, trace.q, trace.qdot, trace.theta_hat))
         verdict = properties.check_trace(trace, (name,))[name]
         if verdict.violated:
             tallies[name].judge(scenario, None, verdict)
@@ -600,12 +663,14 @@ def run_check(
             if scenario not in traced:
                 trace, new = simulate(scenario), True
                 simulated.add(scenario)
+                audit.add(scenario, *run_states(trace.t, trace.q, trace.qdot, trace.theta_hat))
                 traced[scenario] = count(properties.check_trace(trace, trace_names), scenario, None)
             verdicts.update(traced[scenario])
         if states is not None:
             key = (scenario, states.t.tobytes() + states.y.tobytes())
             if key not in sampled:
                 new = True
+                audit.add(scenario, states.t, states.y)
                 found = properties.check_states(scenario, states, state_names)
                 sampled[key] = count(found, scenario, states)
                 visited.append((scenario, states))
@@ -660,7 +725,9 @@ def run_check(
             if final:
                 phase[0] = f"re-checking {name}"
                 own = states if name in properties.STATE_PROPERTIES else None
-                found = _record(name, base, scenario, verdict, trace, own, out, shrink, stepping)
+                found = _record(
+                    name, base, scenario, verdict, trace, own, out, shrink, stepping, audit
+                )
                 tallies[name].counterexample = found
                 tallies[name].checked.append(found)
                 tallies[name].recorded = time.perf_counter()
@@ -679,11 +746,12 @@ def run_check(
     drawn: list[IidResult] = []
 
     def summary() -> CheckSummary:
+        figures = {n: p.to_json() for n, p in drawn[0].properties.items()} if drawn else {}
         results = {
             name: PropertyResult(
                 name,
                 properties.CLAIMS[name],
-                _status(tally),
+                _audited(_judged_enough(_status(tally), tally, figures.get(name)), audit),
                 tally.examples,
                 tally.min_margin,
                 tally.counterexample,
@@ -692,9 +760,7 @@ def run_check(
                 tally.examples - tally.held - tally.untestable - tally.violated,
                 _since(start, tally.first_violation),
                 _since(start, tally.recorded),
-                drawn[0].properties[name].to_json()
-                if drawn and name in drawn[0].properties
-                else None,
+                figures.get(name),
             )
             for name, tally in tallies.items()
         }
@@ -702,16 +768,17 @@ def run_check(
         extra: dict[str, Any] = {
             "design": base.design,
             "versions": versions(),
-            "coverage": {"search": coverage(searched)},
+            "audit": audit.to_json(),
+            "coverage": {"search": _guarded(lambda: coverage(searched))},
         }
         if visited:
-            extra["coverage"]["search_states"] = state_coverage(visited)
+            extra["coverage"]["search_states"] = _guarded(lambda: state_coverage(visited))
         if drawn:
             extra["iid"] = drawn[0].to_json()
-            extra["coverage"]["iid"] = coverage(drawn[0].scenarios)
+            extra["coverage"]["iid"] = _guarded(lambda: coverage(drawn[0].scenarios))
             if drawn[0].states:
                 pairs = zip(drawn[0].scenarios, drawn[0].states, strict=True)
-                extra["coverage"]["iid_states"] = state_coverage(pairs)
+                extra["coverage"]["iid_states"] = _guarded(lambda: state_coverage(pairs))
         return CheckSummary(
             scenario_name,
             law,
@@ -727,7 +794,8 @@ def run_check(
     try:
         with _without_local_constants():
             for name in names:
-                if stop_at_first and any(c.confirmed for t in tallies.values() for c in t.checked):
+                confirmed = any(c.confirmed for t in tallies.values() for c in t.checked)
+                if stop_at_first and (confirmed or audit.disagrees):
                     break
                 search(name)
                 if on_update is not None:
@@ -739,9 +807,11 @@ def run_check(
                     margins = {name: t.min_margin for name, t in tallies.items()}
                     progress(f"i.i.d. phase: {i} of {n} draws", distinct(), margins)
 
-            drawn.append(_iid_phase(base, law, iid, seed, tallies, drawing))
-        # Violations other searches came across, and those the shrunk example did not settle.
-        for name, tally in tallies.items():
+            drawn.append(_iid_phase(base, law, iid, seed, tallies, drawing, audit))
+        # Violations other searches came across, and those the shrunk example did not settle:
+        # none once the audit found the fast path unfaithful, when every status that rests on
+        # it is a harness defect whatever a re-check says.
+        for name, tally in tallies.items() if not audit.disagrees else ():
             phase[0] = f"re-checking {name}"
             if progress is not None and tally.seen:
                 progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})

@@ -328,3 +328,48 @@ def test_a_later_disagreement_reaches_the_summary(
     entry = json.loads((out / "summary.json").read_text())["properties"]["barrier"]
     assert entry["status"] == "harness defect" and entry["outcome"] == "disagreement"
     assert entry["checked"][0]["outcome"] == "disagreement"
+
+
+def test_an_undecided_property_exits_with_its_own_status(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A bounce deeper than the gap coordinates follow (3000 m/s outward, V2(0) = 6e6) is
+    neither shown a crossing nor an artifact: unresolved, and the check exits 5, not 0 (every
+    property holds) and not 1 (a confirmed violation)."""
+    start = ["--initial-position", "0.149,0", "--initial-velocity", "3000,0", "--horizon", "1"]
+    argv = ["check", "--law", "sign-corrected", "--properties", "barrier", "--examples", "2"]
+    assert main([*argv, *start, "--out", str(tmp_path)]) == cli.UNDECIDED == 5
+    assert "UNDECIDED: barrier unresolved (exit 5)" in capsys.readouterr().err
+    entry = json.loads((tmp_path / "summary.json").read_text())["properties"]["barrier"]
+    assert entry["status"] == "unresolved" and entry["outcome"] == "unresolvable"
+    assert main(["replay", str(tmp_path / entry["json"])]) == 5
+
+
+def test_a_finding_and_its_summary_stay_whatever_fails_after_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A kernel whose limits are nan: the barrier is found violated at once, the audit finds
+    the fast path unfaithful (exit 3), and the coverage of undefined signals is reported, not
+    a crash. A later failure leaves the summary of what was found, marked crashed."""
+    from verification.mutants import HARNESS_DEFECTS, planted
+
+    nan = next(d for d in HARNESS_DEFECTS if d.name == "limits-nan")
+    argv = ["check", "--law", "sign-corrected", *FAST, "--iid", "3"]
+    with planted(nan):
+        assert main([*argv, "--out", str(tmp_path / "nan")]) == 3
+    summary = json.loads((tmp_path / "nan" / "summary.json").read_text())
+    assert summary["state"] == "finished" and summary["audit"]["verdict"] == "disagrees"
+    assert summary["properties"]["barrier"]["status"] == "harness defect"
+    assert (tmp_path / "nan" / summary["properties"]["barrier"]["json"]).is_file()
+
+    def broken(*args: object, **kwargs: object) -> None:
+        raise RuntimeError("a bug after the searches")
+
+    monkeypatch.setattr(verification.search, "_iid_phase", broken)
+    assert main(["check", "--law", "mutant-coupling-dropped", *FAST, "--iid", "3",
+                 "--out", str(tmp_path / "late")]) == 3  # fmt: skip
+    summary = json.loads((tmp_path / "late" / "summary.json").read_text())
+    assert summary["state"] == "crashed" and "a bug after the searches" in summary["crash"]
+    barrier = summary["properties"]["barrier"]
+    assert barrier["status"] == "violated" and (tmp_path / "late" / barrier["json"]).is_file()
+    assert "Traceback" in capsys.readouterr().err

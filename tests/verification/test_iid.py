@@ -90,6 +90,57 @@ def test_the_sampler_draws_its_stated_marginals() -> None:
     assert stats.binomtest(int(keeps.sum()), keeps.size, 0.5).pvalue > floor
 
 
+def test_the_built_scenarios_carry_the_stated_marginals(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The scenarios themselves, not the sampler's log of what it drew: for every number that
+    no assumption conditions (velocities, masses, gains, estimates), the share kept at the
+    base's value and the law of the others, as stated. A sampler that draws a velocity and
+    builds the scenario without it fails."""
+    base = paper_static()
+    _built_marginals(base, draw_scenarios(base, "sign-corrected", 1500, seed=4)[0])
+    real = iid.propose
+
+    def forgetful(base: Scenario, law: str, draw: Any) -> Scenario:
+        return real(base, law, draw).replace(initial_velocity=base.initial_velocity)
+
+    monkeypatch.setattr(iid, "propose", forgetful)
+    with pytest.raises(AssertionError, match="velocity"):
+        _built_marginals(base, draw_scenarios(base, "sign-corrected", 1500, seed=4)[0])
+
+
+def _built_marginals(base: Scenario, scenarios: list[Scenario]) -> None:
+    floor = 1e-4
+
+    def check(values: np.ndarray, kept: np.ndarray, keep: float, cdf: object, name: str) -> None:
+        assert stats.binomtest(int(kept.sum()), kept.size, keep).pvalue > floor, name
+        assert _ks(list(values[~kept].ravel()), cdf) > floor, name
+
+    velocity = np.array([s.initial_velocity for s in scenarios])
+    spec = DISTRIBUTION["initial_velocity"]
+    uniform = stats.uniform(spec["low"], spec["high"] - spec["low"]).cdf
+    check(velocity, np.all(velocity == base.initial_velocity, axis=1), 0.5, uniform, "velocity")
+    masses = np.array([(s.robot.m1, s.robot.m2) for s in scenarios])
+    spec = DISTRIBUTION["robot"]["masses"]
+    uniform = stats.uniform(spec["low"], spec["high"] - spec["low"]).cdf
+    kept = np.all(masses == (base.robot.m1, base.robot.m2), axis=1)
+    check(masses, kept, spec["keep"], uniform, "masses")
+    for gain in ("Gamma", "Kv", "Kz"):
+        spec = DISTRIBUTION["gains"][gain]
+        values = np.log(np.array([getattr(s.gains, gain) for s in scenarios]))
+        low, high = math.log(spec["low"]), math.log(spec["high"])
+        kept = np.all(values == np.log(getattr(base.gains, gain)), axis=1)
+        check(values, kept, DISTRIBUTION["gains"]["keep"], stats.uniform(low, high - low).cdf, gain)
+    ratio = np.array([np.divide(s.theta_hat0, s.robot.theta) for s in scenarios])
+    spec = DISTRIBUTION["theta_hat0"]
+    near, far = spec["near"], spec["far"]
+
+    def mixture(x: np.ndarray) -> np.ndarray:
+        out: np.ndarray = 0.5 * stats.uniform(near["low"], near["high"] - near["low"]).cdf(x)
+        return out + 0.5 * stats.uniform(far["low"], far["high"] - far["low"]).cdf(x)
+
+    kept = np.all(np.array([s.theta_hat0 for s in scenarios]) == base.theta_hat0, axis=1)
+    check(ratio, kept, spec["choices"]["base"], mixture, "theta_hat0")
+
+
 def test_the_state_sampler_draws_its_stated_marginals() -> None:
     """The one state per draw of the state properties: Kolmogorov-Smirnov per continuous
     number, binomial tests per choice, as for the scenarios; and the states it builds put

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-import verification.mutants  # noqa: F401  (registers the mutant laws)
+import verification.mutants  # registers the mutant laws
 from controller import LAWS, AdaptationLaw, Scenario, paper_dynamic, paper_static
 from verification import Trace, _kernel, properties
 from verification.counterexample import scenario_from_json
@@ -309,3 +309,61 @@ def test_a_counterexample_shrunk_on_prefixes_is_judged_over_the_whole_horizon(
     # Re-checked on the prefix first, which a violation at t < T / 2 confirms.
     assert f"over [0, {2 * found.time + 0.1:.4g}] s" in record["confirmation"]["method"]
     assert record["outcome"] == "confirmed"
+
+
+@pytest.mark.parametrize("defect", verification.mutants.HARNESS_DEFECTS, ids=lambda d: d.name)
+def test_every_defect_of_the_fast_path_alone_is_a_harness_defect(
+    defect: verification.mutants.HarnessDefect, tmp_path: Path
+) -> None:
+    """Planted in the kernel only, under a law controller/ runs as written: never violated (a
+    finding about the paper for a bug of the harness), never holds (a verdict resting on a
+    wrong fast path). The audit of the fields at the examples' states is what catches the
+    defects that move the loop without breaking a claim (a mirrored reference phase)."""
+    with verification.mutants.planted(defect):
+        summary = run_check(
+            paper_static(law="sign-corrected", horizon=5.0),
+            scenario_name="paper-static",
+            law="sign-corrected",
+            examples=3,
+            seed=0,
+            out=tmp_path,
+            names=("barrier", "constraint", "bounded", "lyapunov", "alpha_c1", "proof_steps"),
+            shrink=False,
+            stop_at_first=True,
+        )
+    statuses = {name: result.status for name, result in summary.properties.items()}
+    assert set(statuses.values()) == {"harness defect"}, statuses
+    audit = summary.extra["audit"]
+    assert audit["verdict"] == "disagrees" and audit["worst_example"] is not None
+
+
+def test_the_audit_compares_every_example_and_agrees_on_the_kernel_as_written(
+    tmp_path: Path,
+) -> None:
+    summary = run_check(
+        paper_dynamic(law="sign-corrected", horizon=5.0),
+        scenario_name="paper-dynamic",
+        law="sign-corrected",
+        examples=6,
+        seed=2,
+        out=tmp_path,
+        names=("barrier", "proof_steps"),
+        iid=5,
+    )
+    audit = summary.extra["audit"]
+    assert audit["verdict"] == "agrees" and 0 <= float(audit["worst"]) <= 1.0, audit
+    # Every simulated example (search and i.i.d.) at up to four states, and each judged state.
+    assert audit["examples"] >= summary.examples and audit["states"] >= 2 * audit["examples"]
+    assert {r.status for r in summary.properties.values()} == {"holds"}
+
+
+def test_a_holds_that_most_examples_could_not_judge_is_inconclusive() -> None:
+    from verification.search import _judged_enough, _Tally
+
+    tally = _Tally(examples=10, held=4)
+    assert _judged_enough("holds", tally, None) == "inconclusive"
+    tally = _Tally(examples=10, held=5)
+    assert _judged_enough("holds", tally, None) == "holds"
+    draws = {"n": 900, "inconclusive": 1100, "violations": 0}
+    assert _judged_enough("holds", tally, draws) == "inconclusive"
+    assert _judged_enough("violated", _Tally(examples=10, held=1), None) == "violated"
