@@ -289,9 +289,16 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "figure-1",
         Source("Section IV-A", "", "Fig. 1"),
-        "starting from the origin, the end-effector tracks the circle (40) while always "
-        "remaining in the static rectangular region",
-        ("run:constraint", "run:region", "run:tracking"),
+        "starting from the origin, the end-effector always remains in the static rectangular "
+        "region",
+        ("run:constraint", "run:region"),
+        Space(_STATIC, kind="run"),
+    ),
+    Claim(
+        "figure-1-tracking",
+        Source("Section IV-A", "", "Fig. 1"),
+        "starting from the origin, the end-effector tracks the circle (40)",
+        ("run:tracking",),
         Space(_STATIC, kind="run"),
     ),
     Claim(
@@ -304,8 +311,15 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "figure-3",
         Source("Section IV-A", "", "Fig. 3"),
-        "the tracking errors converge to zero and never transgress the barriers -ka_i < z_i < kb_i",
-        ("run:barrier", "run:tracking"),
+        "the tracking errors never transgress the barriers -ka_i < z_i < kb_i",
+        ("run:barrier",),
+        Space(_STATIC, kind="run"),
+    ),
+    Claim(
+        "figure-3-tracking",
+        Source("Section IV-A", "", "Fig. 3"),
+        "the tracking errors converge to zero",
+        ("run:tracking",),
         Space(_STATIC, kind="run"),
     ),
     Claim(
@@ -326,16 +340,29 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "figure-5",
         Source("Section IV-B", "eq. (41)", "Fig. 5"),
-        "the end-effector converges to the desired trajectory while staying within the elliptic "
-        "region",
-        ("run:region", "run:tracking"),
+        "the end-effector stays within the elliptic region",
+        ("run:region",),
+        Space(_DYNAMIC, kind="run"),
+    ),
+    Claim(
+        "figure-5-tracking",
+        Source("Section IV-B", "eq. (41)", "Fig. 5"),
+        "the end-effector converges to the desired trajectory",
+        ("run:tracking",),
         Space(_DYNAMIC, kind="run"),
     ),
     Claim(
         "figure-6",
         Source("Section IV-B", "eq. (41)", "Fig. 6"),
-        "the tracking errors under the dynamic constraints stay between the barriers and converge",
-        ("run:barrier", "run:tracking"),
+        "the tracking errors under the dynamic constraints stay between the barriers",
+        ("run:barrier",),
+        Space(_DYNAMIC, kind="run"),
+    ),
+    Claim(
+        "figure-6-tracking",
+        Source("Section IV-B", "eq. (41)", "Fig. 6"),
+        "the tracking errors under the dynamic constraints converge",
+        ("run:tracking",),
         Space(_DYNAMIC, kind="run"),
     ),
     Claim(
@@ -864,8 +891,8 @@ NUMERICAL_CHECKS = {
     "theta, at the same states",
     "run:<property>": "that trace property on the base scenario's own run, integrated by the "
     "fast path and by DOP853 at rtol 1e-10 (unresolved if they disagree)",
-    "run:tracking": "max |z_i| over the last period of the reference below that over the period "
-    "before (the error still falling)",
+    "run:tracking": "not testable: the envelopes of |z_i| over the last two periods of the "
+    "reference, which fall for loops that do not converge too; violated if the run ended early",
     "run:signals": "the run completes with theta_hat and tau finite at every step",
     "run:(19) ... run:(32)": "that step of the proof at 120 states of the base scenario's run, "
     "against finite differences",
@@ -890,29 +917,37 @@ def paper_run(scenario: str, law: str, independent: bool = False) -> Trace:
 
 
 def tracking(trace: Trace) -> NumericalResult:
-    """The tracking error still falling at the end of the run: a finite-horizon consequence of
-    "converges to zero" (Figs. 3, 5, 6).
+    """ "The tracking error converges" (Figs. 1, 3, 5, 6) on the paper's run: ``not testable``,
+    with the figures that show why.
 
-    ``max |z_i|`` over the last period of the reference must be below that over the period
-    before it, on each axis: if ``z -> 0``, the envelope eventually falls below any positive
-    level, that of the previous period included. A run that ended early, or is shorter than two
-    periods, is ``violated`` / refused.
+    The finite-horizon consequence within reach, ``max |z_i|`` over the last period of the
+    reference below that over the period before, does not tell converging loops from others:
+    at 30 s it holds for loops that do not converge (frozen adaptation, no feed-forward, the
+    printed law: ratios 0.22-0.54), and at 60 s the corrected law passes it by 0.3 %, since its
+    error decays on the timescale of its adaptation (see :func:`verification.properties.
+    convergence`, which says the same of Theorem 1 (iv)). A check that holds for loops that
+    break the claim decides nothing, so the run's envelopes are reported and the claim is
+    ``not testable``. A run that ended early, which shows the error not converging, is
+    ``violated``; one shorter than two periods is refused.
     """
     period = 2 * math.pi / trace.scenario.reference.max_rate()
+    horizon = trace.scenario.horizon
+    if horizon < 2 * period:
+        raise ValueError(
+            f"a run of {horizon:.4g} s is shorter than two periods ({2 * period:.4g} s)"
+        )
+    if not trace.status.completed:
+        return NumericalResult("violated", -1.0, f"the run ended early: {trace.status}")
     t, z = np.asarray(trace.t), np.abs(np.asarray(trace.z))
-    if t[-1] < 2 * period:
-        raise ValueError(f"a run of {t[-1]:.4g} s is shorter than two periods ({2 * period:.4g} s)")
     last = z[t >= t[-1] - period].max(axis=0)
     before = z[(t >= t[-1] - 2 * period) & (t < t[-1] - period)].max(axis=0)
-    ratio = last / before
-    margin = float(np.min(1.0 - ratio))
-    ended = not trace.status.completed
-    status = "violated" if ended or margin <= 0 else "holds"
     detail = (
         f"max |z| over the last period {np.round(last * 1e3, 3).tolist()} mm, over the one "
-        f"before {np.round(before * 1e3, 3).tolist()} mm (ratio {np.round(ratio, 3).tolist()})"
-    ) + (f"; the run ended early: {trace.status}" if ended else "")
-    return NumericalResult(status, margin, detail)
+        f"before {np.round(before * 1e3, 3).tolist()} mm (ratio "
+        f"{np.round(last / before, 3).tolist()}); loops that do not converge show the same fall "
+        "on this horizon"
+    )
+    return NumericalResult("not testable", 0.0, detail)
 
 
 def signals(trace: Trace) -> NumericalResult:

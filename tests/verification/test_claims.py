@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from controller import Robot, paper_static
+from controller import Gains, Robot, paper_static
 from controller.robot import _matrix
 from verification import claims
 from verification.claims import (
@@ -152,17 +152,24 @@ def test_property_1_fails_for_an_inertia_that_is_not_positive_definite(
     assert result.status == "violated" and "least eigenvalue -" in result.detail
 
 
-def test_tracking_compares_the_last_two_periods() -> None:
+def test_tracking_reports_the_envelopes_and_decides_nothing_it_cannot() -> None:
+    """The envelope falls from one period to the next for a loop that does not converge (the
+    adaptation frozen) as for the corrected law: such a check cannot be ``holds``."""
+    import verification.mutants  # noqa: F401  (registers the mutant laws)
     from verification.simulation import simulate
 
-    trace = simulate(paper_static(law="sign-corrected", horizon=30.0))
-    result = claims.tracking(trace)
     period = 4 * np.pi
-    t, z = trace.t, np.abs(trace.z)
-    last = z[t >= t[-1] - period].max(axis=0)
-    before = z[(t >= t[-1] - 2 * period) & (t < t[-1] - period)].max(axis=0)
-    assert result.margin == pytest.approx(float(np.min(1 - last / before)))
-    assert result.status == ("holds" if np.all(last < before) else "violated")
+    for law in ("sign-corrected", "mutant-adaptation-frozen"):
+        trace = simulate(paper_static(law=law, horizon=30.0))
+        t, z = trace.t, np.abs(trace.z)
+        last = z[t >= t[-1] - period].max(axis=0)
+        before = z[(t >= t[-1] - 2 * period) & (t < t[-1] - period)].max(axis=0)
+        assert np.all(last < before), law  # the old check's "holds", for both
+        result = claims.tracking(trace)
+        assert result.status == "not testable", law
+        assert f"{np.round(last * 1e3, 3).tolist()} mm" in result.detail
+    ended = simulate(paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=30.0))
+    assert claims.tracking(ended).status == "violated"
     with pytest.raises(ValueError, match="shorter than two periods"):
         claims.tracking(simulate(paper_static(law="sign-corrected", horizon=5.0)))
 
@@ -496,9 +503,11 @@ def test_every_holds_status_survives_a_small_search(
             shrink=False,
         )
         for name, result in summary.properties.items():
-            if result.status == "violated":
+            if result.status in ("violated", "harness defect", "unresolved"):
                 for claim in owners[(scenario, law, name)]:
-                    failures.append(f"claim {claim}, column {law}: {name} violated on {scenario}")
+                    failures.append(
+                        f"claim {claim}, column {law}: {name} {result.status} on {scenario}"
+                    )
     assert not failures, "\n".join(failures)
 
 
