@@ -97,7 +97,9 @@ def integrate(
     a quick tight reference for the fast path's integrator alone; with ``gap`` too, the kernel
     in the gap coordinates (states ``[u, qdot, theta_hat]``, see
     :func:`verification._kernel.evaluate`). ``on_step`` is called with the time of every
-    accepted step (for progress).
+    accepted step (for progress). DOP853 in the gap coordinates is the compiled one of
+    :mod:`verification._dop853` (the same method, scipy's coefficients and step control), which
+    reports no progress: it takes ~10 us a step where scipy's loop takes ~0.3 ms.
 
     The right-hand side is ``nan`` outside the barrier's domain, which makes the solver reject
     the trial step (its error estimate is not finite) and cut the step size. The outcome is
@@ -109,6 +111,8 @@ def integrate(
     outside_last = False
     if gap and not compiled:
         raise ValueError("the gap coordinates exist on the compiled right-hand side only")
+    if gap and method == "DOP853":
+        return _compiled_dop853(scenario, rtol, atol, max_evaluations, max_state)
     field = _compiled_field(scenario, gap) if compiled else partial(vector_field, scenario)
 
     def fun(t: float, y: Array) -> Array:
@@ -175,3 +179,25 @@ def _at_horizon(solver: OdeSolver, horizon: float) -> Array:
     out: Array = dense(high)
     out[0] = horizon
     return out
+
+
+def _compiled_dop853(
+    scenario: Scenario, rtol: float, atol: float, max_evaluations: int, max_state: float
+) -> ReferenceRun:
+    """The run of :func:`verification._dop853.integrate` from the scenario's initial state."""
+    from verification import _dop853
+
+    y0 = np.concatenate(([0.0], gap_state(scenario, initial_state(scenario))))
+    code, t, y, accepted, evaluations = _dop853.integrate(
+        y0, scenario.horizon, *_kernel.pack(scenario), rtol, atol, max_evaluations, max_state
+    )
+    outcome, reason = {
+        _kernel.COMPLETED: ("completed", ""),
+        _kernel.STEP_UNDERFLOW: ("diverged", "the step fell below ten spacings of the time s"),
+        _kernel.DIVERGED: ("diverged", f"the state left |y| <= max_state = {max_state:g}"),
+        _kernel.BUDGET_EXHAUSTED: (
+            "budget",
+            f"{max_evaluations} evaluations spent (reached t = {t[-1]:.6g} s)",
+        ),
+    }[code]
+    return ReferenceRun(t, y, outcome, reason, evaluations, accepted)
