@@ -8,12 +8,15 @@ nox.options.sessions = ["tests", "lint", "typecheck"]
 nox.options.reuse_existing_virtualenvs = True
 
 ONE_CORE = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+#: The versions the committed reports were made with: the claims CI re-derives them.
+PINNED = ("-c", "constraints.txt")
 
 
 @nox.session
 def tests(session: nox.Session) -> None:
-    """The test suite (Hypothesis loads the ``ci`` profile when CI is set)."""
-    session.install("-e", ".[test]")
+    """The test suite (Hypothesis loads the ``ci`` profile when CI is set), under the versions
+    the committed reports were made with."""
+    session.install(*PINNED, "-e", ".[test]")
     session.run("pytest", "-n", "2", *session.posargs)
 
 
@@ -98,15 +101,18 @@ def campaign_bench(session: nox.Session) -> None:
 def reports(session: nox.Session) -> None:
     """Regenerate everything under reports/: the claims matrix as a campaign (every design,
     both paper scenarios, both laws, 200 examples per search and 2,000 i.i.d. draws, seed 1),
-    the recordings' pictures, the claims table and registry, the figures and feasible sets."""
-    session.install("-e", ".")
+    the claims table and registry, the figures and feasible sets, under the pinned versions
+    (constraints.txt). The counterexamples' recordings are written beside their JSON and stay
+    out of git (``replay FILE.json`` rebuilds one; ``python -m verification pictures
+    reports/campaign/cells`` renders them)."""
+    session.install(*PINNED, "-e", ".")
     verify = ("python", "-m", "verification")
-    # Exit 1 says a violation was confirmed: findings, not a failure of the session.
+    # Exit 1 (a violation confirmed) and 5 (some property undecided) are findings, which the
+    # claims table reports, not failures of the session.
     # Finished cells are kept (the campaign resumes): `nox -s reports -- --force` redoes them.
     session.run(
         *verify, "campaign", "--out", "reports/campaign", "--iid", "2000", *session.posargs,
-        env=ONE_CORE, success_codes=[0, 1],
+        env=ONE_CORE, success_codes=[0, 1, 5],
     )  # fmt: skip
-    session.run(*verify, "pictures", "reports/campaign/cells")
     session.run(*verify, "reproduce", "--out", "reports")
     session.run(*verify, "claims", "reports/campaign/cells", "--out", "reports/claims.md")

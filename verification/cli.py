@@ -428,10 +428,21 @@ def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | 
     return record, scenario, states
 
 
+def _search_base(path: Path, scenario: Scenario) -> Scenario:
+    """The scenario a counterexample's search varied, from the ``summary.json`` beside it: the
+    named paper scenario under its law and design (the counterexample itself when there is no
+    summary, or the design refuses that scenario's start)."""
+    try:
+        summary = json.loads((path.parent / "summary.json").read_text(encoding="utf-8"))
+        return SCENARIOS[summary["scenario"]][0](law=scenario.law, design=scenario.design)
+    except (OSError, ValueError, KeyError, TypeError, ScenarioError):
+        return scenario
+
+
 def _replay(args: argparse.Namespace) -> int:
     from verification import properties as checks
     from verification.counterexample import check_faithful, confirm, violation_kind
-    from verification.search import amend
+    from verification.search import Shown, amend, write_shown
     from verification.simulation import simulate
 
     path = Path(args.file)
@@ -439,12 +450,8 @@ def _replay(args: argparse.Namespace) -> int:
     if args.design is not None:
         scenario = scenario.replace(design=args.design)
     name = record["property"]
-    recording = None
-    if args.viewer:
-        named = record.get("recording")
-        recording = path.parent / named if isinstance(named, str) else None
-        if recording is None or not recording.is_file():
-            raise _UsageError(f"no recording beside {path} (looked for {recording})")
+    named = record.get("recording")
+    recording = path.parent / (named if isinstance(named, str) else f"{path.stem}.rrd")
     if states is not None:
         verdict = checks.check_states(scenario, states, (name,))[name]
     else:
@@ -472,10 +479,17 @@ def _replay(args: argparse.Namespace) -> int:
     print(f"  {faithful.detail}")
     if args.independent:
         amend(path, faithful)
+    if not recording.is_file() and (verdict.violated or confirmation.confirmed):
+        # Recordings are rebuilt from the JSON, which is what a report keeps.
+        again = Shown(name, scenario, verdict, None, states, confirmation, confirming, faithful)
+        write_shown(recording, again, _search_base(path, scenario))
+        print(f"recording written: {recording}")
     if faithful.verdict == "disagrees":
         print("HARNESS DEFECT: the two implementations disagree (exit 3)", file=sys.stderr)
         return 3
-    if recording is not None:
+    if args.viewer:
+        if not recording.is_file():
+            raise _UsageError(f"no recording beside {path}: the violation is not reproduced")
         subprocess.run(
             [sys.executable, "-m", "rerun", "--bind", "127.0.0.1", str(recording)], check=False
         )
@@ -793,7 +807,8 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument(
         "--viewer",
         action="store_true",
-        help="open its recording (found beside the .json) in the Rerun viewer, bound to 127.0.0.1",
+        help="open its recording (beside the .json; rebuilt from it when missing) in the Rerun "
+        "viewer, bound to 127.0.0.1",
     )
     replay.add_argument(
         "--independent",

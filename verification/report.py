@@ -351,8 +351,9 @@ def _gallery_table(items: list[GalleryItem]) -> list[str]:
     lines = [
         "## Counterexamples",
         "",
-        "Every counterexample a summary refers to, with its picture (rendered from its recording "
-        "by `python -m verification pictures FOLDER`).",
+        "Every counterexample a summary refers to, with its picture where one was rendered. "
+        "Git holds the JSON: `python -m verification replay FILE.json` rebuilds a recording, "
+        "`python -m verification pictures FOLDER` the pictures of a folder's recordings.",
         "",
     ]
     if not items:

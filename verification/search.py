@@ -14,6 +14,7 @@ from __future__ import annotations
 import builtins
 import contextlib
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -310,39 +311,21 @@ def _record(
     outcome = counterexample.outcome_of(confirmation, faithful)
     described = counterexample.scenario_to_json(scenario)
     stem = _stem(name, scenario, states)
-    if confirming is not None:
-        shown, shown_verdict = confirming, properties.check_trace(confirming, (name,))[name]
-    else:
-        shown, shown_verdict = trace if trace is not None else simulate(scenario), verdict
-    kind, happened = counterexample.violation_kind(confirming, shown_verdict, confirmation.outcome)
-    from verification.recording import Panel, scenario_changes, write_recording  # loads rerun
-
-    confirmed_text = (
-        f"{confirmation.method}: margin {confirmation.margin:.4g}; "
-        f"{confirmation.outcome}: {confirmation.detail}"
-    )
-    faithful_text = f"{faithful.verdict}" + (
-        f" ({faithful.method}): {faithful.detail}" if faithful.method else f": {faithful.detail}"
-    )
-    if states is not None:  # the margin of every sampled state, which the search strips
-        shown_verdict = properties.check_states(scenario, states, (name,))[name]
-    panel = Panel(
-        claim=properties.CLAIMS[name],
-        design=scenario.design,
-        law=scenario.law,
-        outcome=outcome,
-        kind=kind,
-        what_happened=happened,
-        confirmation=confirmed_text,
-        faithfulness=faithful_text,
-        changes=scenario_changes(counterexample.scenario_to_json(base), described),
-    )
-    recording = write_recording(out / f"{stem}.rrd", shown, shown_verdict, described, panel)
+    shown = Shown(name, scenario, verdict, trace, states, confirmation, confirming, faithful)
+    recording = write_shown(out / f"{stem}.rrd", shown, base)
     json_path = out / f"{stem}.json"
     write_atomic(
         json_path,
         counterexample.counterexample_json(
-            name, scenario, verdict, confirmation, faithful, states, recording.name, kind, happened
+            name,
+            scenario,
+            verdict,
+            confirmation,
+            faithful,
+            states,
+            recording.name,
+            shown.kind,
+            shown.happened,
         ),
     )
     return Counterexample(
@@ -352,14 +335,91 @@ def _record(
         time=verdict.time,
         detail=verdict.detail,
         outcome=outcome,
-        confirmation=confirmed_text,
-        faithfulness=faithful_text,
+        confirmation=shown.confirmation_text,
+        faithfulness=shown.faithfulness_text,
         recording=recording.name,
         json=json_path.name,
         shrunk=shrunk,
-        kind=kind,
-        what_happened=happened,
+        kind=shown.kind,
+        what_happened=shown.happened,
     )
+
+
+@dataclass(frozen=True)
+class Shown:
+    """A re-checked violation, as its recording shows it: the run (the re-check's, when there is
+    one), what happened, and both re-checks in words."""
+
+    name: str
+    scenario: Scenario
+    verdict: Verdict
+    trace: Trace | None
+    states: SampledStates | None
+    confirmation: counterexample.Confirmation
+    confirming: Trace | None
+    faithful: counterexample.Faithfulness
+
+    @functools.cached_property
+    def run(self) -> tuple[Trace, Verdict]:
+        """The run the recording shows and the verdict on it (every sampled state's margin for
+        a state property)."""
+        if self.confirming is not None:
+            verdict = properties.check_trace(self.confirming, (self.name,))[self.name]
+            return self.confirming, verdict
+        trace = self.trace if self.trace is not None else simulate(self.scenario)
+        if self.states is not None:
+            return trace, properties.check_states(self.scenario, self.states, (self.name,))[
+                self.name
+            ]
+        return trace, self.verdict
+
+    @functools.cached_property
+    def _what(self) -> tuple[str, str]:
+        shown = self.run[1] if self.confirming is not None else self.verdict
+        return counterexample.violation_kind(self.confirming, shown, self.confirmation.outcome)
+
+    @property
+    def kind(self) -> str:
+        """What the run did (:data:`verification.counterexample.KINDS`)."""
+        return self._what[0]
+
+    @property
+    def happened(self) -> str:
+        """What the run did, in a sentence."""
+        return self._what[1]
+
+    @property
+    def confirmation_text(self) -> str:
+        """The artifact re-check in words."""
+        c = self.confirmation
+        return f"{c.method}: margin {c.margin:.4g}; {c.outcome}: {c.detail}"
+
+    @property
+    def faithfulness_text(self) -> str:
+        """The faithfulness re-check in words."""
+        f = self.faithful
+        return f"{f.verdict}" + (f" ({f.method}): {f.detail}" if f.method else f": {f.detail}")
+
+
+def write_shown(path: Path, shown: Shown, base: Scenario) -> Path:
+    """Write the recording of a re-checked violation to ``path`` (atomically); ``base`` is the
+    scenario the search varied, whose changes the verdict panel lists."""
+    from verification.recording import Panel, scenario_changes, write_recording  # loads rerun
+
+    described = counterexample.scenario_to_json(shown.scenario)
+    panel = Panel(
+        claim=properties.CLAIMS[shown.name],
+        design=shown.scenario.design,
+        law=shown.scenario.law,
+        outcome=counterexample.outcome_of(shown.confirmation, shown.faithful),
+        kind=shown.kind,
+        what_happened=shown.happened,
+        confirmation=shown.confirmation_text,
+        faithfulness=shown.faithfulness_text,
+        changes=scenario_changes(counterexample.scenario_to_json(base), described),
+    )
+    trace, verdict = shown.run
+    return write_recording(path, trace, verdict, described, panel)
 
 
 def amend(record_path: Path, faithful: counterexample.Faithfulness) -> None:

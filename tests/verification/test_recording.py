@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import shutil
 from pathlib import Path
 from typing import Any
@@ -404,23 +405,36 @@ def test_pictures_renders_each_recording_beside_it(
     assert shutil.which("xvfb-run")
 
 
-COMMITTED = sorted((Path(__file__).parents[2] / "reports" / "campaign" / "cells").glob("*/*.rrd"))
+CELLS = Path(__file__).parents[2] / "reports" / "campaign" / "cells"
 
 
-def test_the_reports_hold_recordings() -> None:
-    assert COMMITTED, "no committed recording under reports/campaign/cells"
+def _committed(name: str) -> Path:
+    """The first committed counterexample of ``name`` whose violation the re-checks confirmed."""
+    for path in sorted(CELLS.glob(f"*/{name}-*.json")):
+        if json.loads(path.read_text()).get("outcome") == "confirmed":
+            return path
+    raise AssertionError(f"no confirmed {name} counterexample under {CELLS}")
 
 
-@pytest.mark.parametrize("path", COMMITTED, ids=lambda p: f"{p.parent.name[:40]}/{p.stem}")
-def test_every_committed_recording_reads_back_with_its_verdict_and_picture(path: Path) -> None:
-    """The committed counterexamples: the panel says what their JSON says, y is up, the
-    violation is marked, the margin view is filled, and each has its picture."""
-    import json
-
+@pytest.mark.parametrize("name", ["barrier", "region", "proof_steps"])
+def test_a_committed_counterexample_rebuilds_its_recording(
+    name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Git holds the JSON, not the rendering: replay writes the missing recording, whose panel
+    says what the JSON says, y up, the violation marked and the margin view filled."""
+    from verification.cli import main
     from verification.recording import HEADLINES
 
-    record = json.loads(path.with_suffix(".json").read_text())
-    found = components(path)
+    source = _committed(name)
+    shutil.copy(source, tmp_path / source.name)
+    shutil.copy(source.parent / "summary.json", tmp_path / "summary.json")
+    path = tmp_path / source.name
+    record = json.loads(path.read_text())
+    recording = tmp_path / record["recording"]
+    assert not recording.exists()
+    assert main(["replay", str(path)]) == 1
+    assert f"recording written: {recording}" in capsys.readouterr().out
+    found = components(recording)
     timelines = {t for chunks in found.values() for c in chunks for t in c["timelines"]}
     assert timelines == {"sim_time", "step"}
     text = only(static(found, "/verdict"), "TextDocument:text")
@@ -432,4 +446,3 @@ def test_every_committed_recording_reads_back_with_its_verdict_and_picture(path:
     if record["property"] in properties.TRACE_PROPERTIES:  # a state property has no run
         assert "/world/violation" in found
     assert [p for p in found if p.startswith("/margin/") and p != "/margin/violation"]
-    assert path.with_suffix(".png").is_file(), "no picture: run python -m verification pictures"
