@@ -3,8 +3,9 @@
 Prints the fast path (whole ``simulate`` call, and the compiled integrator alone), the reference
 path (scipy's DOP853 on ``controller``) and the numpy + ``solve_ivp`` baseline of
 ``baseline.py``, then the ratios, all measured in this one run; then the examples per second of
-the property search, and the time to a minimal, confirmed, recorded counterexample on the two
-searches users run first. Run with ``nox -s bench``.
+the property search, the time to a minimal, confirmed, recorded counterexample on the two
+searches users run first, and the barrier: each re-check of an approach to it decided (in the
+gap coordinates) and how fast the corrected-law barrier search runs. Run with ``nox -s bench``.
 """
 
 from __future__ import annotations
@@ -24,9 +25,20 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 import baseline
+import numpy as np
 
-from controller import initial_state, paper_static
+import verification.mutants
+from controller import (
+    Gains,
+    Lissajous,
+    Scenario,
+    StaticBox,
+    initial_state,
+    paper_dynamic,
+    paper_static,
+)
 from verification import _kernel, properties, simulate
+from verification.counterexample import confirm
 from verification.search import run_check
 
 
@@ -90,6 +102,8 @@ def main() -> None:
     print(f"  command line start-up (laws)           {startup * 1e3:10.2f} ms (target < 1 s)")
     throughput(args.examples)
     counterexamples(args.seeds)
+    barrier_rechecks()
+    barrier_search(args.examples)
 
 
 #: The searches a user runs first: the printed law into the barrier, a dynamic exit from the
@@ -151,6 +165,98 @@ def throughput(examples: int) -> None:
         f"{summary.examples / summary.seconds:.1f} distinct examples/s (target >= 30)"
         + (f"; not holding: {others}" if others else "")
     )
+
+
+def _approaches() -> dict[str, Scenario]:
+    """Barrier approaches of every kind the re-check must decide: bounces of each design with a
+    barrier, 1e-10 to 1e-60 deep (the fast path had stopped at such bounces), a bounce deeper
+    than the coordinates follow, and a barrier that is truly crossed."""
+    static = paper_static(law="sign-corrected")
+    xd0 = static.signals_at(np.array([0.0]))[0].xd[0]
+    out = {
+        f"paper-static, 0.999 kc at {v:g} m/s outward": static.replace(
+            initial_position=(0.14985, -0.1485), initial_velocity=(v, -v)
+        )
+        for v in (0.5, 1.0, 2.0)
+    }
+    out |= {
+        f"paper-dynamic, near the edge at {v:g} m/s": paper_dynamic(
+            law="sign-corrected", initial_position=(0.0, 0.1069), initial_velocity=(v, v)
+        )
+        for v in (1.0, 3.0)
+    }
+    out |= {
+        f"constant-barrier, 0.99 K at {v:g} m/s": static.replace(
+            design="constant-barrier",
+            initial_position=(float(xd0[0]) + 0.0099, 0.0),
+            initial_velocity=(v, 0.0),
+        )
+        for v in (1.0, 3.0)
+    }
+    out["an approach along the edge (V2(0) = 204)"] = Scenario(
+        theta_hat0=(1.5, -1.0),
+        initial_position=(0.13270046775299787, 0.09307421581618258),
+        initial_velocity=(-0.865697009638696, 1e-08),
+        elbow=-1,
+        constraint=StaticBox(half_width=(0.14744496416999764, 0.09316738319938196)),
+        reference=Lissajous(
+            amplitude=(0.0074276225612318015, 0.04295028394229375),
+            rate=(0.3507579502162552, 0.3507579502162552),
+            phase=(-0.2153447237179833, 0.0),
+            center=(0.0, 0.0015703839848019388),
+        ),
+        gains=Gains(Gamma=(0.01, 0.01)),
+        law="sign-corrected",
+    )
+    out["deeper than the coordinates follow (3000 m/s)"] = static.replace(
+        initial_position=(0.149, 0.0), initial_velocity=(3000.0, 0.0), horizon=1.0
+    )
+    out["a capped coupling that crosses"] = static.replace(
+        law="mutant-coupling-capped", initial_position=(0.1485, 0.0), initial_velocity=(1.0, 0.0)
+    )
+    return out
+
+
+def barrier_rechecks() -> None:
+    """Each barrier re-check decided in <= 5 s: the whole-horizon DOP853 re-check at rtol 1e-10
+    in the gap coordinates, its outcome and the closest approach."""
+    assert verification.mutants.MUTANTS  # registers the mutant laws
+    print("barrier re-checks (DOP853 rtol 1e-10 in the gap coordinates, the whole horizon):")
+    seconds = []
+    for name, scenario in _approaches().items():
+        start = time.perf_counter()
+        found, trace = confirm(scenario, "barrier")
+        seconds.append(time.perf_counter() - start)
+        gap = float(np.min(trace.gap)) if trace is not None else math.nan
+        print(f"  {name:<48} {seconds[-1]:6.2f} s  {found.outcome:<13} least 1 - |xi| {gap:.2e}")
+    print(
+        f"  median {statistics.median(seconds):.2f} s, slowest {max(seconds):.2f} s "
+        "(target: each <= 5 s)"
+    )
+
+
+def barrier_search(examples: int) -> None:
+    """Examples per second of the barrier search under the corrected law, re-checks included."""
+    for name, base in (
+        ("paper-static", paper_static(law="sign-corrected")),
+        ("paper-dynamic", paper_dynamic(law="sign-corrected")),
+    ):
+        with tempfile.TemporaryDirectory() as out:
+            summary = run_check(
+                base,
+                scenario_name=name,
+                law="sign-corrected",
+                examples=examples,
+                seed=1,
+                out=Path(out),
+                names=("barrier",),
+            )
+        result = summary.properties["barrier"]
+        print(
+            f"barrier search around {name}, law sign-corrected: {summary.examples} examples in "
+            f"{summary.seconds:.1f} s = {summary.examples / summary.seconds:.1f} examples/s "
+            f"(target >= 30), status {result.status}, {result.violations} violations"
+        )
 
 
 if __name__ == "__main__":
