@@ -197,10 +197,20 @@ class Design(abc.ABC):
         """
         return damping_rate(limits, lam)
 
-    def dissipation(self, xi: Array, kz: Array) -> Array:
-        """``rho_i = kappa_z xi_i^3 E'(xi_i)``, per axis: what (32) guarantees ``V2`` loses."""
-        out: Array = kz * xi**3 * self.shape_slope(xi)
+    def dissipation(self, xi: Array, kz: Array, gap: Array | None = None) -> Array:
+        """``rho_i = kappa_z xi_i^3 E'(xi_i)``, per axis: what (32) guarantees ``V2`` loses.
+
+        ``gap = 1 - |xi|`` where it is known more exactly than ``xi`` can hold it (next to the
+        barrier, where ``E'`` of a barrier grows like ``1 / (1 - xi^2)``).
+        """
+        slope = self.shape_slope(xi) if gap is None else self.shape_slope_at(xi, gap)
+        out: Array = kz * xi**3 * slope
         return out
+
+    def shape_slope_at(self, xi: Array, gap: Array) -> Array:
+        """``E'(xi)`` with ``gap = 1 - |xi|`` known more exactly than ``xi``; as
+        :meth:`shape_slope` for a shape without a barrier."""
+        return self.shape_slope(xi)
 
     def check_start(self, scenario: Scenario) -> None:
         """Refuse an initial position outside :meth:`start_box`.
@@ -236,6 +246,13 @@ def _log_barrier_slope(xi: Array) -> Array:
     return out
 
 
+def _log_barrier_slope_at(xi: Array, gap: Array) -> Array:
+    """``xi / (1 - xi^2)`` with ``1 - xi^2 = gap (2 - gap)``, exact however small ``gap`` is."""
+    with np.errstate(divide="ignore"):
+        out: Array = xi / (gap * (2.0 - gap))
+    return out
+
+
 def _box_at_start(setting: Setting) -> tuple[Array, Array]:
     """``(0, kc(0))``: the box of (33), ``|x_i(0)| < kc_i(0)``."""
     t = np.array([0.0])
@@ -268,6 +285,10 @@ class TimeVaryingAsymmetricBarrier(Design):
     def shape_slope(self, xi: Array) -> Array:
         """``E' = xi / (1 - xi^2)``."""
         return _log_barrier_slope(xi)
+
+    def shape_slope_at(self, xi: Array, gap: Array) -> Array:
+        """``E' = xi / (gap (2 - gap))``, ``gap = 1 - |xi|``."""
+        return _log_barrier_slope_at(xi, gap)
 
     def start_box(self, setting: Setting) -> tuple[Array, Array]:
         """``|x_i(0)| < kc_i(0)``, (33)."""
@@ -355,6 +376,10 @@ class ConstantBarrier(Design):
     def shape_slope(self, xi: Array) -> Array:
         """``E' = xi / (1 - xi^2)``."""
         return _log_barrier_slope(xi)
+
+    def shape_slope_at(self, xi: Array, gap: Array) -> Array:
+        """``E' = xi / (gap (2 - gap))``, ``gap = 1 - |xi|``."""
+        return _log_barrier_slope_at(xi, gap)
 
     def start_box(self, setting: Setting) -> tuple[Array, Array]:
         """``|x_i(0) - xd_i(0)| < K_i``."""

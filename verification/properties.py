@@ -19,7 +19,10 @@ Tolerances, and why:
   twice the rounding of ``V2`` (:func:`v2_rounding`), for the two values a step compares.
 - the dissipation ``d = rho + v^T Kv v`` of (32) over a step is integrated by the trapezoid
   rule, less its error bound ``h^3 / 12 max|d''|`` (``d''`` from second divided differences of
-  ``d`` over neighbouring steps, times ``SAFETY``): a lower bound of the integral.
+  ``d`` over neighbouring steps, times ``SAFETY``): a lower bound of the integral, on steps
+  that resolve ``d`` (it changes by at most a factor of 2 over the step, and ``t`` resolves
+  the step and its neighbours); on the others (through a bounce, ``rho ~ 1 / (1 - xi^2)``)
+  the lower bound ``0`` of the integral of ``d >= 0``.
 - ``convergence``: none; Theorem 1 (iv) is not testable on a finite horizon (see
   :func:`convergence`), and the property says so instead of holding.
 - state properties: second-order differences in time along the flow with ``h = 1e-6`` s; each
@@ -288,9 +291,9 @@ def _step_tolerance(trace: Trace) -> Array:
 
 def _dissipation(trace: Trace) -> Array:
     """``rho + v^T Kv v`` of (32) at every step, ``rho`` the design's (``sum kappa_z xi^4 / (1 -
-    xi^2)`` for a log barrier)."""
+    xi^2)`` for a log barrier, with ``1 - xi^2`` from the run's exact ``1 - |xi|``)."""
     kz, kv = np.asarray(trace.scenario.gains.Kz), np.asarray(trace.scenario.gains.Kv)
-    rho = np.sum(design_of(trace.scenario).dissipation(trace.xi, kz), axis=1)
+    rho = np.sum(design_of(trace.scenario).dissipation(trace.xi, kz, trace.gap), axis=1)
     out: Array = rho + np.sum(kv * trace.v**2, axis=1)
     return out
 
@@ -310,8 +313,12 @@ def _quadrature_error(t: Array, d: Array) -> Array:
     h = np.diff(t)
     curvature = np.zeros(len(t))
     if len(t) >= 3:
-        slopes = np.diff(d) / h
-        curvature[1:-1] = np.abs(2.0 * np.diff(slopes) / (h[:-1] + h[1:]))
+        with np.errstate(invalid="ignore", over="ignore"):
+            slopes = np.divide(np.diff(d), h, out=np.zeros_like(h), where=h > 0)
+            span = h[:-1] + h[1:]
+            curvature[1:-1] = np.abs(
+                np.divide(2.0 * np.diff(slopes), span, out=np.zeros_like(span), where=span > 0)
+            )
         curvature[0], curvature[-1] = curvature[1], curvature[-2]
     out: Array = SAFETY * h**3 / 12.0 * np.maximum(curvature[:-1], curvature[1:])
     return out
@@ -329,7 +336,18 @@ def lyapunov(trace: Trace, tolerance: Array | None = None) -> Verdict:
         return Verdict("lyapunov", "inconclusive", 0.0, float(trace.t[0]), "no step taken")
     d = _dissipation(trace)
     h = np.diff(trace.t)
-    dissipated = 0.5 * h * (d[:-1] + d[1:]) - _quadrature_error(trace.t, d)
+    with np.errstate(invalid="ignore", over="ignore"):
+        dissipated = 0.5 * h * (d[:-1] + d[1:]) - _quadrature_error(trace.t, d)
+    # The trapezoid's error bound rests on the step resolving d: its second divided differences
+    # over neighbouring steps stand for d'' on the step. Where d changes by more than its own
+    # size over one step (more than a factor of 2: rho ~ 1 / (1 - xi^2) through a bounce), where
+    # t does not resolve the step or a neighbour (it stalls in the gap coordinates) or where d
+    # is not finite, that model does not hold, and 0 bounds the integral of d >= 0 from below.
+    low, high = np.minimum(d[:-1], d[1:]), np.maximum(d[:-1], d[1:])
+    blind = (h <= 0) | ~(high <= 2.0 * low)
+    blind[1:] |= h[:-1] <= 0
+    blind[:-1] |= h[1:] <= 0
+    dissipated = np.where(blind | ~np.isfinite(dissipated), 0.0, dissipated)
     excess = np.diff(trace.V2) + dissipated - tol[1:]
     scale = max(float(trace.V2[0]), 1e-12)
     series = np.concatenate(([0.0], -excess / scale))

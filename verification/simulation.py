@@ -260,7 +260,15 @@ def simulate(
     barrier = design_of(scenario).has_barrier  # without one, |xi| > 1 is no stop
     if outcome is Outcome.DIVERGED and barrier and last_gap <= barrier_tolerance:
         outcome = Outcome.BARRIER_REACHED
-    nonfinite = [name for name, value in signals.items() if not np.all(np.isfinite(value))]
+    # In the gap coordinates the coupling g, and tau with it, exceed the double range where the
+    # barrier is closer than about 1e-308 of its limit: finite, but not representable. The
+    # state, V1 and V2 stay finite there, and decide whether the run diverged.
+    beyond = {"g", "tau"}
+    nonfinite = [
+        name
+        for name, value in signals.items()
+        if not np.all(np.isfinite(value[~in_gap] if name in beyond else value))
+    ]
     if nonfinite and outcome is Outcome.COMPLETED:
         outcome, reason = Outcome.DIVERGED, f"non-finite values in {', '.join(nonfinite)}"
     if outcome is not Outcome.COMPLETED:

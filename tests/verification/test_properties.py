@@ -183,3 +183,23 @@ def test_no_false_alarm_where_a_component_error_hides_from_its_estimate() -> Non
         gains=Gains(Gamma=(0.01, 3.0832343213134825), Kz=(6.29895993126636, 0.156715100140263)),
     )
     assert properties.lyapunov(simulate(scenario)).status == "holds"
+
+
+@pytest.mark.parametrize("speed", [2.0, 5.0, 30.0])
+def test_a_bounce_the_gap_coordinates_follow_breaks_no_claim_of_the_corrected_law(
+    speed: float,
+) -> None:
+    """From 0.999 kc outward at 2, 5 and 30 m/s the corrected law bounces 1e-15, 1e-76 and below
+    1e-308 from the barrier. Through it rho ~ 1 / (1 - xi^2) changes 13-fold in one step, which
+    the trapezoid's error bound does not cover (a false lyapunov violation of 1 % of V2(0)), t
+    stalls (a step of no duration) and g and tau pass the double range: none of it is a
+    violation, and none a divergence."""
+    scenario = paper_static(
+        law="sign-corrected", initial_position=(0.14985, -0.1485), initial_velocity=(speed, -speed)
+    )
+    trace = simulate(scenario)
+    assert trace.status.completed, trace.status
+    assert np.isfinite(trace.u).any() and float(np.min(trace.gap)) < 1e-14
+    with np.errstate(all="ignore"):
+        found = properties.check_trace(trace, ("barrier", "constraint", "bounded", "lyapunov"))
+    assert {v.status for v in found.values()} == {"holds"}, found
