@@ -29,7 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller import LAWS, Scenario
-from verification.counterexample import field_mismatch_at, scenario_to_json
+from verification.counterexample import NEAR_BARRIER, field_mismatch_at, scenario_to_json
+from verification.simulation import Trace
 
 Array = NDArray[np.float64]
 
@@ -37,11 +38,16 @@ Array = NDArray[np.float64]
 AUDIT_STATES = 4
 
 
-def run_states(t: Array, q: Array, qdot: Array, theta_hat: Array) -> tuple[Array, Array]:
-    """:data:`AUDIT_STATES` of a run's accepted states, evenly spaced by step, as ``(t, y)``."""
-    picks = np.unique(np.linspace(0, len(t) - 1, AUDIT_STATES).round().astype(int))
-    y = np.column_stack((q, qdot, theta_hat))[picks]
-    return np.asarray(t, dtype=float)[picks], y
+def run_states(trace: Trace) -> tuple[Array, Array]:
+    """:data:`AUDIT_STATES` of a run's accepted states, evenly spaced by step among those not
+    within reach of the barrier's rounding (:data:`verification.counterexample.NEAR_BARRIER`),
+    as ``(t, y)``."""
+    far = np.flatnonzero(~(np.min(trace.gap, axis=1) < NEAR_BARRIER))  # nan is compared
+    if not far.size:
+        return np.empty(0), np.empty((0, 6))
+    picks = far[np.unique(np.linspace(0, far.size - 1, AUDIT_STATES).round().astype(int))]
+    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))[picks]
+    return np.asarray(trace.t, dtype=float)[picks], y
 
 
 @dataclass

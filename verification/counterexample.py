@@ -317,30 +317,47 @@ def _faithful_at_states(scenario: Scenario, name: str, states: SampledStates) ->
     )
 
 
+#: States closer to a barrier than this (``1 - |xi|``) are not compared: the joint angles
+#: carry ``x`` to about ``4 ulp(q) |dx/dq| ~ 5e-16`` m, which is ``5e-13`` of the smallest limit
+#: a scenario has (``~1e-3`` m), so there the two implementations may put one rounded state on
+#: either side of the barrier.
+NEAR_BARRIER = 1e-12
+
+
 def field_mismatch(trace: Trace) -> tuple[float, int, int]:
     """How far ``controller/``'s field is from the kernel's along a run, in rounding bounds.
 
     Both fields are evaluated at every accepted state and at the midpoint of every step
-    (linear in the state: any state of the domain is a fair comparison point); see
-    :func:`field_mismatch_at`.
+    (linear in the state: any state of the domain is a fair comparison point), but for those
+    within :data:`NEAR_BARRIER` of a barrier; see :func:`field_mismatch_at`.
     """
     t = np.asarray(trace.t)
     y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
+    gap = np.min(trace.gap, axis=1)
     t = np.concatenate((t, (t[1:] + t[:-1]) / 2))
     y = np.concatenate((y, (y[1:] + y[:-1]) / 2))
-    return field_mismatch_at(trace.scenario, t, y)
+    gap = np.concatenate((gap, np.minimum(gap[1:], gap[:-1])))
+    near = gap < NEAR_BARRIER if design_of(trace.scenario).has_barrier else None  # nan: not
+    return field_mismatch_at(trace.scenario, t, y, near)
 
 
-def field_mismatch_at(scenario: Scenario, t: Array, y: Array) -> tuple[float, int, int]:
+def field_mismatch_at(
+    scenario: Scenario, t: Array, y: Array, near: NDArray[np.bool_] | None = None
+) -> tuple[float, int, int]:
     """How far ``controller/``'s field is from the kernel's at states ``y = [q, qdot,
     theta_hat]`` and times ``t``, in rounding bounds.
 
     Returns the largest ``|f_controller - f_kernel|_i / bound_i``
     (:func:`verification._kernel.field_rounding`), the number of states compared, and the
-    number that could not be (a field or a rounding bound undefined: within ``1e-10`` of the
-    barrier, or one implementation outside its domain where the other is not, which counts as
-    an infinite mismatch).
+    number that could not be: those marked ``near`` the barrier (within reach of its rounding,
+    :data:`NEAR_BARRIER`), and those where a field or a rounding bound is undefined. One
+    implementation outside its domain where the other is not counts as an infinite mismatch.
     """
+    if near is not None and near.any():
+        share, compared, skipped = field_mismatch_at(scenario, t[~near], y[~near])
+        return share, compared, skipped + int(near.sum())
+    if not len(t):
+        return 0.0, 0, 0
     kernel, bound = _kernel.field_rounding(
         np.ascontiguousarray(t, dtype=float),
         np.ascontiguousarray(y, dtype=float),
@@ -357,8 +374,8 @@ def field_mismatch_at(scenario: Scenario, t: Array, y: Array) -> tuple[float, in
     if not both.any():
         return math.inf, 0, len(t)
     gap = np.abs(independent[both] - kernel[both])
-    share = np.where(gap > 0, gap / np.where(bound[both] > 0, bound[both], math.inf), 0.0)
-    worst = float(np.max(np.where(bound[both] > 0, share, np.where(gap > 0, math.inf, 0.0))))
+    shares = np.where(gap > 0, gap / np.where(bound[both] > 0, bound[both], math.inf), 0.0)
+    worst = float(np.max(np.where(bound[both] > 0, shares, np.where(gap > 0, math.inf, 0.0))))
     return worst, int(both.sum()), int(len(t) - both.sum())
 
 
@@ -367,7 +384,7 @@ def along_the_run(confirming: Trace, name: str) -> Faithfulness:
     :func:`check_faithful`): ``agrees``, or ``undecided`` with the reason."""
     share, compared, skipped = field_mismatch(confirming)
     method = "controller/ field and signals along the DOP853 re-check"
-    if not share <= 1.0:
+    if not share <= 1.0 or not compared:
         return Faithfulness(
             "undecided",
             method,

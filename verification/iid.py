@@ -567,7 +567,7 @@ def run_iid(
             trace = simulate(scenario)
             verdicts = properties.check_trace(trace, traced)
             if audit is not None:
-                audit.add(scenario, *run_states(trace.t, trace.q, trace.qdot, trace.theta_hat))
+                audit.add(scenario, *run_states(trace))
         found = {}
         if state is not None:
             found = properties.check_states(scenario, state, stated)

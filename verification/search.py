@@ -706,7 +706,7 @@ def run_check(
             return known[1]
         trace = simulate(scenario, until=until)
         simulated.add(scenario)
-        audit.add(scenario, *run_states(trace.t, trace.q, trace.qdot, trace.theta_hat))
+        audit.add(scenario, *run_states(trace))
         verdict = properties.check_trace(trace, (name,))[name]
         if verdict.violated:
             tallies[name].judge(scenario, None, verdict)
@@ -723,7 +723,7 @@ def run_check(
             if scenario not in traced:
                 trace, new = simulate(scenario), True
                 simulated.add(scenario)
-                audit.add(scenario, *run_states(trace.t, trace.q, trace.qdot, trace.theta_hat))
+                audit.add(scenario, *run_states(trace))
                 traced[scenario] = count(properties.check_trace(trace, trace_names), scenario, None)
             verdicts.update(traced[scenario])
         if states is not None:
