@@ -204,7 +204,8 @@ class Design(abc.ABC):
         barrier, where ``E'`` of a barrier grows like ``1 / (1 - xi^2)``).
         """
         slope = self.shape_slope(xi) if gap is None else self.shape_slope_at(xi, gap)
-        out: Array = kz * xi**3 * slope
+        with np.errstate(over="ignore", invalid="ignore"):  # past the double range: inf
+            out: Array = kz * xi**3 * slope
         return out
 
     def shape_slope_at(self, xi: Array, gap: Array) -> Array:
@@ -248,7 +249,7 @@ def _log_barrier_slope(xi: Array) -> Array:
 
 def _log_barrier_slope_at(xi: Array, gap: Array) -> Array:
     """``xi / (1 - xi^2)`` with ``1 - xi^2 = gap (2 - gap)``, exact however small ``gap`` is."""
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):
         out: Array = xi / (gap * (2.0 - gap))
     return out
 

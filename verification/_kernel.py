@@ -150,10 +150,11 @@ SIGNALS = (
     # last bit in the gap coordinates (where xi itself may round to +-1; a distance below the
     # smallest double reads as that, 5e-324), as computed in the joint coordinates otherwise.
     *("gap1", "gap2", "room1", "room2"),
-    # The size of the terms each component of the field sums in its last operations (the
-    # forces f = -Kv v + psi theta_hat + g, tau = J^T f, M qddot = tau - C qdot and
-    # theta_hat_dot = -Gamma psi^T v): what the rounding of those sums scales with, however
-    # much they cancel (field_rounding).
+    # The absolute evaluation of each component of the field: every term of every sum on the
+    # way from the state (alpha, v, the regressor psi, the forces f = -Kv v + psi theta_hat +
+    # g, tau = J^T f, M qddot = tau - C qdot, theta_hat_dot = -Gamma psi^T v) taken by its
+    # size, divisions by J's and M's determinants with their condition: what the rounding of
+    # the operations scales with, however much the sums cancel (field_rounding).
     *("size1", "size2", "size3", "size4", "size5", "size6"),
     *("V1", "V2"),
     # dV2/dqdot = M J^-1 v (the kinetic part, v = J qdot - alpha(t, x)) and dV2/dtheta_hat =
@@ -274,9 +275,10 @@ def _axis(
     log_gap: float,
     log_sigma: float,
     gap_coordinates: bool,
-) -> tuple[bool, float, float, float, float, float, float]:
+) -> tuple[bool, float, float, float, float, float, float, float, float]:
     """One axis of eqs. (16)-(20), (26), (31): ``(inside, xi, gap, log_om, alpha, alpha_dot,
-    g)``, ``gap = 1 - |xi|``, ``log_om = log(1 - xi^2)``.
+    g, alpha_size, alpha_dot_size)``, ``gap = 1 - |xi|``, ``log_om = log(1 - xi^2)``, and the
+    sizes of the terms ``alpha`` and ``alpha_dot`` sum.
 
     In the gap coordinates ``log_gap`` gives ``log(1 - |xi|)`` exactly, and ``g`` is returned
     times ``sigma = e^log_sigma`` (the rescaling of :func:`rescaled`): ``sigma / (1 - xi^2)``
@@ -297,7 +299,7 @@ def _axis(
         log_om = 0.0
         inside = abs(xi) < 1.0
     if not (ka > 0.0 and kb > 0.0 and (inside or design == _QUADRATIC)):
-        return False, xi, gap, log_om, 0.0, 0.0, 0.0
+        return False, xi, gap, log_om, 0.0, 0.0, 0.0, 0.0, 0.0
     ra, rb = kad / ka, kbd / kb
     s = math.sqrt(ra * ra + rb * rb + lam)
     sd = (ra * (kadd / ka - ra * ra) + rb * (kbdd / kb - rb * rb)) / s
@@ -315,6 +317,10 @@ def _axis(
     alpha_dot = 3.0 * cubic * z * z * zd / (k * k) - 2.0 * cubic * z**3 * kd / k**3 + ffd - zd * s
     if mutation != ALPHA_DOT_TERM:
         alpha_dot -= z * sd
+    # The size of the terms each sums (for the field's rounding bound, field_rounding).
+    alpha_size = abs(cubic * z**3 / (k * k)) + abs(ff) + abs(z * s)
+    alpha_dot_size = abs(3.0 * cubic * z * z * zd / (k * k)) + abs(2.0 * cubic * z**3 * kd / k**3)
+    alpha_dot_size += abs(ffd) + abs(zd * s) + abs(z * sd)
     ratio = z / k  # xi on the active side
     if gap_coordinates and mutation != BARRIER_SIDE:
         shape = log_gap if mutation == COUPLING_SHAPE else log_om
@@ -331,7 +337,7 @@ def _axis(
     elif mutation == COUPLING_CAPPED:
         cap = COUPLING_CAP * (math.exp(log_sigma) if gap_coordinates else 1.0)
         g = max(-cap, min(cap, g))
-    return True, xi, gap, log_om, alpha, alpha_dot, g
+    return True, xi, gap, log_om, alpha, alpha_dot, g, alpha_size, alpha_dot_size
 
 
 @numba.njit(cache=True, inline="always")
@@ -439,11 +445,11 @@ def evaluate(
     # against the rescaled time (sigma = 1 in the joint coordinates, a multiplication that
     # changes no bit).
     # fmt: off
-    in1, xi1, gap1, log_om1, a1, ad1, g1 = _axis(
+    in1, xi1, gap1, log_om1, a1, ad1, g1, as1, ads1 = _axis(
         z1, zd1, rd1, rdd1, ka1, kb1, kad1, kbd1, kadd1, kbdd1, lam, params[11], mutation,
         design, log_gap1, log_sigma, gap_coordinates,
     )
-    in2, xi2, gap2, log_om2, a2, ad2, g2 = _axis(
+    in2, xi2, gap2, log_om2, a2, ad2, g2, as2, ads2 = _axis(
         z2, zd2, rd2, rdd2, ka2, kb2, kad2, kbd2, kadd2, kbdd2, lam,
         params[11] if mutation == KZ_AXIS else params[12], mutation,
         design, log_gap2, log_sigma, gap_coordinates,
@@ -536,20 +542,39 @@ def evaluate(
             )
         else:
             room1, room2 = kc1 - abs(x1), kc2 - abs(x2)
-        fs1 = abs(kv1 * v1) + abs(psi11 * th1) + abs(psi12 * th2) + abs(g1)
-        fs2 = abs(kv2 * v2) + abs(psi21 * th1) + abs(psi22 * th2) + abs(g2)
+        # The field's absolute evaluation: every term of every sum taken by its size, through
+        # v, the regressor and the forces, each division by a determinant with its condition
+        # (the rounding of the sums that form it, over its size). It bounds what the rounding
+        # of the operations themselves can change in the field (field_rounding).
+        inv = (abs(j11 * j22) + abs(j12 * j21)) / (det * det)
+        vs1 = abs(j11 * w1) + abs(j12 * w2) + as1
+        vs2 = abs(j21 * w1) + abs(j22 * w2) + as2
+        was1 = (abs(j22) * as1 + abs(j12) * as2) * inv
+        was2 = (abs(j11) * as2 + abs(j21) * as1) * inv
+        es1 = ads1 + abs(jd11) * was1 + abs(jd12) * was2
+        es2 = ads2 + abs(jd21) * was1 + abs(jd22) * was2
+        us1 = (abs(j22) * es1 + abs(j12) * es2) * inv
+        us2 = (abs(j11) * es2 + abs(j21) * es1) * inv
+        ns1 = abs(b11) * us1 + abs(b12) * us2 + abs(h) * (abs(w2) * was1 + abs(w12) * was2)
+        ns2 = abs(b12) * us1 + abs(b22) * us2 + abs(h) * abs(w1) * was1
+        ps11, ps21 = abs(j22) * l1 * l1 * us1 * inv, abs(j12) * l1 * l1 * us1 * inv
+        ps12 = (abs(j22) * ns1 + abs(j21) * ns2) * inv
+        ps22 = (abs(j11) * ns2 + abs(j12) * ns1) * inv
+        fs1 = abs(kv1) * vs1 + ps11 * abs(th1) + ps12 * abs(th2) + abs(g1)
+        fs2 = abs(kv2) * vs2 + ps21 * abs(th1) + ps22 * abs(th2) + abs(g2)
         rs1 = abs(j11) * fs1 + abs(j21) * fs2 + m2 * abs(h) * (abs(w2 * w1) + abs(w12 * w2))
         rs2 = abs(j12) * fs1 + abs(j22) * fs2 + m2 * abs(h) * w1 * w1
+        mass = (abs(m11 * m22) + m12 * m12) / (mdet * mdet)
         gain = abs(sign)
         row = (
             x1, x2, xdot1, xdot2, r1, r2, z1, z2, xi1, xi2, ka1, ka2, kb1, kb2,
             kc1, kc2, a1, a2, v1, v2, tau1, tau2, g1, g2,
             gap1, gap2, room1, room2,
             abs(dy[0]), abs(dy[1]),
-            (abs(m22) * rs1 + abs(m12) * rs2) / abs(mdet),
-            (abs(m11) * rs2 + abs(m12) * rs1) / abs(mdet),
-            gain * params[7] * (abs(psi11 * v1) + abs(psi21 * v2)),
-            gain * params[8] * (abs(psi12 * v1) + abs(psi22 * v2)),
+            (abs(m22) * rs1 + abs(m12) * rs2) * mass,
+            (abs(m11) * rs2 + abs(m12) * rs1) * mass,
+            gain * params[7] * (ps11 * vs1 + ps21 * vs2),
+            gain * params[8] * (ps12 * vs1 + ps22 * vs2),
             v_1, v_1 + kinetic + adaptive,
             m11 * jv1 + m12 * jv2, m12 * jv1 + m22 * jv2,
             tilde1 / params[7], tilde2 / params[8],
@@ -665,6 +690,12 @@ def v2_step_tolerance(
 
 #: Units in the last place by which :func:`field_rounding` moves each input.
 FIELD_ULPS = 4.0
+#: The longest chain of floating-point operations from the state to a component of the field:
+#: 28 for ``theta_hat_dot`` (sines and cosines, J, its determinant, J^-1 alpha, e, u, n, psi,
+#: psi^T v, Gamma), rounded up. Each rounds by at most ``eps`` of its result, so the field's
+#: own rounding is at most ``FIELD_DEPTH eps`` of its absolute evaluation (Higham, Accuracy and
+#: Stability of Numerical Algorithms, 3.1).
+FIELD_DEPTH = 32.0
 
 
 @numba.njit(cache=True)
@@ -715,14 +746,14 @@ def field_rounding(
     to ``eps |input|`` before the first operation that can amplify it (``z = x - xd`` is such
     a cancellation, ``g ~ 1 / (1 - xi^2)`` such an amplification), so the outputs of two
     orderings of the same arithmetic differ by about the field's change under a move of each
-    input by ``ulps`` units in its last place, plus ``ulps`` rounding of the sums that form
-    the output, which scales with the size of their terms, not with the result (``theta_hat_dot
+    input by ``ulps`` units in its last place, plus the rounding of the operations themselves,
+    which scales with the size of the terms their sums add, not with the result (``theta_hat_dot
     = -Gamma psi^T v`` can be the difference of two terms 200 times larger, measured in a
-    blow-up):
+    blow-up, and psi's own sums cancel too): at most ``FIELD_DEPTH eps`` of the absolute
+    evaluation ``size_i`` (the ``size`` signals of :data:`SIGNALS`, at least ``|f_i|``):
 
-        bound_i = ulps eps (sum_j |df_i/dy_j| max(1, |y_j|) + |df_i/dt| max(1, t) + size_i)
-
-    with ``size_i`` the ``size`` signal of :data:`SIGNALS` (at least ``|f_i|``).
+        bound_i = ulps eps (sum_j |df_i/dy_j| max(1, |y_j|) + |df_i/dt| max(1, t))
+                  + FIELD_DEPTH eps size_i.
 
     ``max(1, |y_j|)`` also covers inputs near zero whose rounding enters through a term of
     unit size (``q1 + q2``, ``w t + phi``). The partial derivatives are difference quotients
@@ -774,7 +805,8 @@ def field_rounding(
             continue
         for i in range(n):
             field[k, i] = centre[i]
-            bound[k, i] = ulps * eps * (total[i] + max(abs(centre[i]), row[_SIZES + i]))
+            size = max(abs(centre[i]), row[_SIZES + i])
+            bound[k, i] = ulps * eps * total[i] + FIELD_DEPTH * eps * size
     return field, bound
 
 

@@ -344,7 +344,8 @@ def lyapunov(trace: Trace, tolerance: Array | None = None) -> Verdict:
     # t does not resolve the step or a neighbour (it stalls in the gap coordinates) or where d
     # is not finite, that model does not hold, and 0 bounds the integral of d >= 0 from below.
     low, high = np.minimum(d[:-1], d[1:]), np.maximum(d[:-1], d[1:])
-    blind = (h <= 0) | ~(high <= 2.0 * low)
+    with np.errstate(over="ignore", invalid="ignore"):
+        blind = (h <= 0) | ~(high <= 2.0 * low)
     blind[1:] |= h[:-1] <= 0
     blind[:-1] |= h[1:] <= 0
     dissipated = np.where(blind | ~np.isfinite(dissipated), 0.0, dissipated)
