@@ -710,12 +710,14 @@ def _difference(
     constraint: Array,
     centre: Array,
     out: Array,
+    first: float = 1.0,
 ) -> bool:
     """``(f(input_j + h) - f) / h`` into ``out`` (``j = len(y)``: the time), or backward when
-    the forward neighbour leaves the barrier's domain; ``False`` when both do."""
+    the forward neighbour leaves the barrier's domain (``first = -1``: backward first);
+    ``False`` when both do."""
     n = y.size
     shifted = np.empty(n)
-    for sign in (1.0, -1.0):
+    for sign in (first, -first):
         moved = y.copy()
         when = t
         if j < n:
@@ -760,7 +762,9 @@ def field_rounding(
     (backward next to the barrier) from a step of ``1e-7`` relative, cut by 4 until two
     successive quotients agree within a quarter, at most eight times: next to the barrier the
     field varies on the scale of the distance to it, and a longer step would see its secant,
-    not its slope. ``nan`` rows where the field or a partial derivative is undefined.
+    not its slope. The larger of that quotient and the backward one at the final step is
+    taken: at ``z_i = 0`` the field has a kink, and a rounded input may fall on either side.
+    ``nan`` rows where the field or a partial derivative is undefined.
     """
     n = ys.shape[1]
     count = ts.size
@@ -799,6 +803,11 @@ def field_rounding(
                 coarse[:] = fine
             if not defined:
                 break
+            # At a kink (z_i = 0, where g's slope jumps from 1/k_a^2 to 1/k_b^2) a rounding of
+            # the input may move it to either side: the larger one-sided slope bounds both.
+            if _difference(t, y, j, h, params, reference, kind, constraint, centre, fine, -1.0):
+                for i in range(n):
+                    coarse[i] = max(abs(coarse[i]), abs(fine[i]))
             for i in range(n):
                 total[i] += abs(coarse[i]) * scale
         if not defined:
