@@ -268,3 +268,27 @@ def test_a_state_property_violation_is_re_evaluated_on_controller() -> None:
         assert properties.check_states(corrected, states, ("proof_steps",))["proof_steps"].violated
         faithful = check_faithful(corrected, "proof_steps", confirmed, states=states)
     assert faithful.verdict == "disagrees" and "controller/ holds" in faithful.detail, faithful
+
+
+def test_the_rounding_bound_covers_either_side_of_the_kink() -> None:
+    """At z_1 = 0 with k_b = 0.0066 m and k_a = 0.093 m (a reference near the edge) the slope
+    of g jumps 200-fold, and z = x - xd rounds to either side: controller/ and the kernel
+    stay within the bound at states a few ulps on each side (3.9 times past it when only the
+    forward slope was taken)."""
+    from controller import Circle, StaticBox
+    from verification.counterexample import field_mismatch_at
+
+    scenario = paper_static(
+        law="sign-corrected",
+        constraint=StaticBox(half_width=(0.049673164025949366, 0.13478460964937758)),
+        reference=Circle(radius=0.040388957215933836, rate=-0.5475627080813028,
+                         phase=-2.6213196156777236, center=(0.005758419241141569, 0.0)),
+        gains=Gains(lam=3.7321743272115584),
+    )  # fmt: skip
+    t = np.full(13, 17.443815364301535)
+    xd = scenario.signals_at(t)[0].xd
+    x = xd + np.outer(np.arange(-6, 7) * 1e-17, [1.0, 1.0])
+    q = scenario.robot.inverse_kinematics(x, scenario.elbow)
+    rest = np.tile([-0.0873085845, 0.0663106565, 1.1503098, 0.0], (len(t), 1))
+    share, compared, _ = field_mismatch_at(scenario, t, np.column_stack((q, rest)))
+    assert compared == len(t) and share <= 1.0, share
