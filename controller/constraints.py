@@ -8,14 +8,18 @@ region as a user states it. The two need not coincide: the ellipse-derived limit
 from __future__ import annotations
 
 import abc
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from controller.references import ReferenceSample, sinusoids
+from controller.references import Reference, ReferenceSample, sinusoids
 
 Array = NDArray[np.float64]
+
+#: Samples per period of the fastest rate in a scenario when its assumptions are checked over time.
+SAMPLES_PER_PERIOD = 400
 
 
 @dataclass(frozen=True)
@@ -136,3 +140,14 @@ class BreathingBox(Constraint):
 
     def max_rate(self) -> float:
         return float(np.max(np.abs(self.rate)))
+
+
+def time_grid(reference: Reference, constraint: Constraint, horizon: float) -> Array:
+    """:data:`SAMPLES_PER_PERIOD` samples per period of the fastest rate on ``[0, horizon]``.
+
+    At least 2,001 and at most 200,001 samples.
+    """
+    rate = max(reference.max_rate(), constraint.max_rate(), 1e-9)
+    periods = horizon * rate / (2 * math.pi)
+    count = int(min(max(2001, SAMPLES_PER_PERIOD * periods), 200_001))
+    return np.linspace(0.0, horizon, count)

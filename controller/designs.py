@@ -73,18 +73,15 @@ from __future__ import annotations
 
 import abc
 import functools
-from typing import TYPE_CHECKING, ClassVar, NamedTuple, Protocol
+from typing import ClassVar, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from controller.blf import BarrierLimits, barrier_limits, damping_rate
-from controller.constraints import Constraint, ConstraintSample
+from controller.constraints import Constraint, ConstraintSample, time_grid
 from controller.errors import ScenarioError
 from controller.references import Reference, ReferenceSample
-
-if TYPE_CHECKING:
-    from controller.scenarios import Scenario
 
 Array = NDArray[np.float64]
 
@@ -104,6 +101,20 @@ class Setting(Protocol):
 
     @property
     def horizon(self) -> float: ...
+
+
+class Placed(Setting, Protocol):
+    """A :class:`Setting` with the initial position a design's start box is checked against."""
+
+    @property
+    def initial_position(self) -> tuple[float, float]: ...
+
+
+class Named(Protocol):
+    """Anything that names its design, as ``Scenario.design`` does."""
+
+    @property
+    def design(self) -> str: ...
 
 
 class Parts(NamedTuple):
@@ -137,7 +148,7 @@ class Design(abc.ABC):
 
     @abc.abstractmethod
     def limits(
-        self, scenario: Scenario, constraint: ConstraintSample, reference: ReferenceSample
+        self, scenario: Setting, constraint: ConstraintSample, reference: ReferenceSample
     ) -> BarrierLimits:
         """The limits ``k_a`` (below) and ``k_b`` (above) ``z`` is measured against, with rates."""
 
@@ -153,7 +164,7 @@ class Design(abc.ABC):
     def start_box(self, setting: Setting) -> tuple[Array, Array]:
         """``(centre, half_width)`` of the open box of initial positions the theorem admits."""
 
-    def constants(self, scenario: Scenario) -> tuple[float, float]:
+    def constants(self, scenario: Setting) -> tuple[float, float]:
         """The design's constant limits per axis, for the fast path (zero when it has none)."""
         return (0.0, 0.0)
 
@@ -213,7 +224,7 @@ class Design(abc.ABC):
         :meth:`shape_slope` for a shape without a barrier."""
         return self.shape_slope(xi)
 
-    def check_start(self, scenario: Scenario) -> None:
+    def check_start(self, scenario: Placed) -> None:
         """Refuse an initial position outside :meth:`start_box`.
 
         Raises
@@ -274,7 +285,7 @@ class TimeVaryingAsymmetricBarrier(Design):
     barrier_is_constraint = True
 
     def limits(
-        self, scenario: Scenario, constraint: ConstraintSample, reference: ReferenceSample
+        self, scenario: Setting, constraint: ConstraintSample, reference: ReferenceSample
     ) -> BarrierLimits:
         """``k_a = kc + xd`` (12) and ``k_b = kc - xd`` (13), differentiated twice."""
         return barrier_limits(constraint, reference)
@@ -305,8 +316,6 @@ def _constant(k: Array, like: Array) -> BarrierLimits:
 @functools.lru_cache(maxsize=256)
 def _worst_case(constraint: Constraint, reference: Reference, horizon: float) -> tuple[float, ...]:
     from scipy.optimize import minimize_scalar  # only the constant barrier needs it
-
-    from controller.scenarios import time_grid
 
     def margin(t: Array) -> Array:
         sample = reference.sample(t)
@@ -360,12 +369,12 @@ class ConstantBarrier(Design):
     barrier_is_constraint = False
 
     def limits(
-        self, scenario: Scenario, constraint: ConstraintSample, reference: ReferenceSample
+        self, scenario: Setting, constraint: ConstraintSample, reference: ReferenceSample
     ) -> BarrierLimits:
         """``k_a = k_b = K``, constant: every rate is zero."""
         return _constant(worst_case_bound(scenario), reference.xd)
 
-    def constants(self, scenario: Scenario) -> tuple[float, float]:
+    def constants(self, scenario: Setting) -> tuple[float, float]:
         """``K`` per axis."""
         k = worst_case_bound(scenario)
         return (float(k[0]), float(k[1]))
@@ -409,12 +418,12 @@ class Quadratic(Design):
     not_applicable = frozenset({"barrier"})
 
     def limits(
-        self, scenario: Scenario, constraint: ConstraintSample, reference: ReferenceSample
+        self, scenario: Setting, constraint: ConstraintSample, reference: ReferenceSample
     ) -> BarrierLimits:
         """``k_a = k_b = s``, the fixed scale ``kc(0)``."""
         return _constant(np.asarray(self.constants(scenario)), reference.xd)
 
-    def constants(self, scenario: Scenario) -> tuple[float, float]:
+    def constants(self, scenario: Setting) -> tuple[float, float]:
         """The scale ``s_i = kc_i(0)``."""
         kc0 = _box_at_start(scenario)[1]
         return (float(kc0[0]), float(kc0[1]))
@@ -439,7 +448,7 @@ DESIGNS: dict[str, Design] = {
 """Controller designs by name; ``tv-asymmetric-blf`` (the paper's) is the default."""
 
 
-def design_of(scenario: Scenario) -> Design:
+def design_of(scenario: Named) -> Design:
     """The design a scenario runs."""
     return DESIGNS[scenario.design]
 

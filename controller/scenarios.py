@@ -18,16 +18,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller.blf import LAWS, Gains
-from controller.constraints import Constraint, ConstraintSample, EllipseConstraint, StaticBox
+from controller.constraints import (
+    Constraint,
+    ConstraintSample,
+    EllipseConstraint,
+    StaticBox,
+    time_grid,
+)
 from controller.designs import DEFAULT, DESIGNS
 from controller.errors import ScenarioError
 from controller.references import Circle, Reference, ReferenceSample
 from controller.robot import Robot
 
 Array = NDArray[np.float64]
-
-#: Samples per period of the fastest rate in a scenario when its assumptions are checked over time.
-SAMPLES_PER_PERIOD = 400
 
 
 @dataclass(frozen=True)
@@ -96,17 +99,6 @@ class Scenario:
         """``xd`` and ``kc`` with their derivatives at ``t``."""
         reference = self.reference.sample(t)
         return reference, self.constraint.limits(t, reference)
-
-
-def time_grid(reference: Reference, constraint: Constraint, horizon: float) -> Array:
-    """:data:`SAMPLES_PER_PERIOD` samples per period of the fastest rate on ``[0, horizon]``.
-
-    At least 2,001 and at most 200,001 samples.
-    """
-    rate = max(reference.max_rate(), constraint.max_rate(), 1e-9)
-    periods = horizon * rate / (2 * math.pi)
-    count = int(min(max(2001, SAMPLES_PER_PERIOD * periods), 200_001))
-    return np.linspace(0.0, horizon, count)
 
 
 def _describe(hint: object) -> str:
