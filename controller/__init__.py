@@ -15,10 +15,11 @@ from controller.constraints import (
 from controller.errors import BlfHarnessError, ScenarioError
 from controller.references import Circle, Lissajous, Reference, ReferenceSample
 from controller.robot import Robot
-from controller.scenarios import Scenario, paper_dynamic, paper_static
+from controller.scenarios import SCENARIOS, Scenario, paper_dynamic, paper_static
 
 __all__ = [
     "LAWS",
+    "SCENARIOS",
     "AdaptationLaw",
     "BarrierLimits",
     "BlfHarnessError",

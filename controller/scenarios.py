@@ -11,8 +11,9 @@ import dataclasses
 import math
 import numbers
 import typing
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -295,3 +296,19 @@ def paper_dynamic(**changes: object) -> Scenario:
     The choices left open by the paper are those of :func:`paper_static`.
     """
     return Scenario(**{"constraint": EllipseConstraint(), **changes})  # type: ignore[arg-type]
+
+
+class Base(NamedTuple):
+    """A base scenario, as the command line, the campaign and the claims know it by name."""
+
+    #: Builds it; keyword arguments change fields (``law=``, ``design=``, ...).
+    make: Callable[..., Scenario]
+    #: One line: which section of the paper it is.
+    summary: str
+
+
+SCENARIOS: dict[str, Base] = {
+    "paper-static": Base(paper_static, "Section IV-A: the circle (40) in the box |x_i| < 0.15 m"),
+    "paper-dynamic": Base(paper_dynamic, "Section IV-B: the circle (40) under the limits (41)"),
+}
+"""The base scenarios by name: the paper's two."""

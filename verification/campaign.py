@@ -11,8 +11,8 @@ A worker checks into a private temporary folder and returns the cell's files as 
 workers need no shared file system; the client writes them under ``DIR/cells/<cell-id>/``,
 each atomically and ``summary.json`` last: a cell is finished when its ``summary.json`` says
 ``state: finished``. A second run therefore does only the cells not finished (``force``
-redoes them). After every cell ``DIR/campaign.json`` and ``DIR/claims.md`` are regenerated
-from what ``DIR/cells/`` holds.
+redoes them). After every cell ``DIR/campaign.json`` is regenerated from what ``DIR/cells/``
+holds, and the command line (``on_merged``) renders ``DIR/claims.md`` from it.
 
 A worker refuses a cell when its copy of ``controller/`` and ``verification/`` differs from the
 client's (:func:`source_digest`): results from another version of the harness must not mix,
@@ -39,11 +39,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from controller import LAWS, Scenario, ScenarioError
+from controller import LAWS, SCENARIOS, Scenario, ScenarioError
 from controller.designs import DEFAULT, DESIGNS
 from verification._catalog import PROPERTIES, verdict_exit
 from verification._files import write_atomic
-from verification.cli import SCENARIOS
 
 #: The matrix behind ``reports/claims.md``: every design, both paper scenarios, both laws, seed 1.
 DEFAULTS: dict[str, Any] = {
@@ -104,7 +103,7 @@ class Cell:
         changes: dict[str, Any] = {"law": self.law, "design": self.design}
         if self.horizon is not None:
             changes["horizon"] = self.horizon
-        make = SCENARIOS[self.scenario][0]
+        make = SCENARIOS[self.scenario].make
         try:
             return make(**changes)
         except ScenarioError:
@@ -375,16 +374,22 @@ def _entry(folder: Path) -> dict[str, Any] | None:
 
 
 def write_merged(out: Path) -> Path:
-    """``DIR/campaign.json`` and ``DIR/claims.md`` from what ``DIR/cells/`` holds now."""
-    from verification.report import write_claims
-
+    """``DIR/campaign.json`` from what ``DIR/cells/`` holds now."""
     folders = sorted(p for p in (out / "cells").glob("*") if p.is_dir())
     entries = [e for e in (_entry(p) for p in folders) if e is not None]
     path = out / "campaign.json"
     write_atomic(path, (json.dumps({"cells": entries}, indent=2) + "\n").encode())
+    return path
+
+
+def write_claims_table(out: Path) -> None:
+    """``DIR/claims.md`` (and ``claims.json``) from the finished cells under ``DIR/cells/``,
+    if there is one: what :func:`run_and_show` passes as ``on_merged``."""
+    from verification.report import write_claims
+
+    entries = json.loads((out / "campaign.json").read_text("utf-8"))["cells"]
     if any(e.get("state") == "finished" for e in entries):
         write_claims(out / "cells", out / "claims.md")
-    return path
 
 
 @dataclass(frozen=True)
@@ -406,6 +411,7 @@ def run_campaign(
     force: bool = False,
     on_cell: Callable[[Cell, CellResult | None, str | None], None] | None = None,
     on_progress: Callable[[str, str, int], None] | None = None,
+    on_merged: Callable[[Path], None] | None = None,
 ) -> CampaignOutcome:
     """Run the cells not finished under ``out`` on the workers of ``client``.
 
@@ -424,6 +430,9 @@ def run_campaign(
     on_progress
         Called (in the client's event-loop thread) with a running cell's id, its phase and the
         distinct examples it has simulated so far, as its worker reports them.
+    on_merged
+        Called with ``out`` each time ``out/campaign.json`` has been rewritten (after each cell
+        and at the end): the place to render tables from what the cells hold.
 
     Notes
     -----
@@ -435,6 +444,12 @@ def run_campaign(
     todo = [c for c in cells if force or not finished(out, c)]
     skipped = tuple(c.id for c in cells if c not in todo)
     digest = source_digest()
+
+    def merged(out: Path) -> None:
+        write_merged(out)
+        if on_merged is not None:
+            on_merged(out)
+
     if on_progress is not None:
         shown = on_progress
 
@@ -463,13 +478,13 @@ def run_campaign(
                 text = "".join(traceback.format_exception(error))
                 crashed[cell.id] = text
                 write_atomic(out / "cells" / cell.id / "crash.txt", text.encode())
-                write_merged(out)
+                merged(out)
                 if on_cell is not None:
                     on_cell(cell, None, text)
                 continue
             _save(out, result)
             ran.append(cell.id)
-            write_merged(out)
+            merged(out)
             if on_cell is not None:
                 on_cell(cell, result, None)
     except KeyboardInterrupt:
@@ -478,7 +493,7 @@ def run_campaign(
     finally:
         if on_progress is not None:
             client.unsubscribe_topic(PROGRESS_TOPIC)
-    write_merged(out)
+    merged(out)
     return CampaignOutcome(tuple(ran), skipped, crashed, interrupted, time.perf_counter() - start)
 
 
@@ -607,7 +622,10 @@ def run_and_show(
                     progress.remove_task(running.pop(cell.id))
             progress.advance(task)
 
-        outcome = run_campaign(cells, out, client, force=force, on_cell=ended, on_progress=examples)
+        outcome = run_campaign(
+            cells, out, client, force=force, on_cell=ended, on_progress=examples,
+            on_merged=write_claims_table,
+        )  # fmt: skip
     table = Table(title=f"campaign {out}")
     for column in ("scenario", "law", "seed", "properties"):
         table.add_column(column)

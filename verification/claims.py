@@ -46,7 +46,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import Robot, Scenario
+from controller import SCENARIOS, Robot, Scenario
 from controller.robot import inverse2, matvec
 from verification._catalog import PROPERTIES
 
@@ -128,7 +128,7 @@ SPACE_KINDS = {
 class Space:
     """The scenarios a claim's checks cover.
 
-    ``scenarios`` are base scenarios (names of :data:`verification.cli.SCENARIOS`), ``laws`` the
+    ``scenarios`` are base scenarios (names of :data:`controller.SCENARIOS`), ``laws`` the
     adaptation laws (empty: the claim does not depend on the law), ``designs`` the controller
     designs. ``kind`` is a key of :data:`SPACE_KINDS`: what around each base is covered.
     """
@@ -908,11 +908,10 @@ RUN_SAMPLES = 120
 def paper_run(scenario: str, law: str, independent: bool = False) -> Trace:
     """The base scenario's own run under ``law``: on the fast path, or with ``independent`` by
     DOP853 at the confirming tolerances (:func:`verification.counterexample.confirming_trace`)."""
-    from verification.cli import SCENARIOS
     from verification.counterexample import confirming_trace
     from verification.simulation import simulate
 
-    base = SCENARIOS[scenario][0](law=law)
+    base = SCENARIOS[scenario].make(law=law)
     return confirming_trace(base) if independent else simulate(base)
 
 
@@ -1047,9 +1046,7 @@ def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
 def _workspace_check_of(check: str, scenario: str) -> NumericalResult:
     """:func:`workspace_check` on a named base scenario, once per process: a campaign rebuilds
     the registry as each cell ends, and these checks depend on no cell."""
-    from verification.cli import SCENARIOS
-
-    return workspace_check(check, SCENARIOS[scenario][0]())
+    return workspace_check(check, SCENARIOS[scenario].make())
 
 
 def workspace_check(

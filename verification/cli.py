@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
-from controller import LAWS, Scenario, ScenarioError, paper_dynamic, paper_static
+from controller import LAWS, SCENARIOS, Scenario, ScenarioError
 from controller.designs import DEFAULT as DEFAULT_DESIGN
 from controller.designs import DESIGNS
 from verification import _catalog as properties
@@ -48,11 +48,6 @@ if TYPE_CHECKING:
 
 # The compiled kernel, scipy, Hypothesis, rerun and matplotlib load inside the commands that
 # use them (a listing or --help needs none of them).
-
-SCENARIOS: dict[str, tuple[Callable[..., Scenario], str]] = {
-    "paper-static": (paper_static, "Section IV-A: the circle (40) in the box |x_i| < 0.15 m"),
-    "paper-dynamic": (paper_dynamic, "Section IV-B: the circle (40) under the limits (41)"),
-}
 
 assert mutants.MUTANTS  # registering the mutants' laws is what makes --law accept them
 
@@ -141,7 +136,7 @@ def _base(args: argparse.Namespace, name: str, **changes: object) -> Scenario:
         changes["initial_position"] = args.initial_position
     if args.initial_velocity is not None:
         changes["initial_velocity"] = args.initial_velocity
-    return SCENARIOS[name][0](law=args.law, design=args.design, **changes)
+    return SCENARIOS[name].make(law=args.law, design=args.design, **changes)
 
 
 def _workers_option(parser: argparse.ArgumentParser) -> None:
@@ -189,7 +184,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             flush=True,
         )
         written = write_feasible(
-            {name: SCENARIOS[name][0]() for name in scenarios},
+            {name: SCENARIOS[name].make() for name in scenarios},
             Path(args.out),
             grid=args.feasible_grid,
             workers=args.workers,
@@ -434,7 +429,7 @@ def _search_base(path: Path, scenario: Scenario) -> Scenario:
     summary, or the design refuses that scenario's start)."""
     try:
         summary = json.loads((path.parent / "summary.json").read_text(encoding="utf-8"))
-        return SCENARIOS[summary["scenario"]][0](law=scenario.law, design=scenario.design)
+        return SCENARIOS[summary["scenario"]].make(law=scenario.law, design=scenario.design)
     except (OSError, ValueError, KeyError, TypeError, ScenarioError):
         return scenario
 
@@ -511,7 +506,7 @@ def _mutants(args: argparse.Namespace) -> int:
 
     def search(scenario: str, law: str, folder: Path) -> CheckSummary:
         return run_check(
-            SCENARIOS[scenario][0](law=law),
+            SCENARIOS[scenario].make(law=law),
             scenario_name=scenario,
             law=law,
             examples=args.examples,
@@ -602,7 +597,7 @@ def _feasible(args: argparse.Namespace) -> int:
     if args.grid < 2:
         raise _UsageError(f"--grid must be at least 2, got {args.grid}")
     out = _writable(Path(args.out))
-    scenarios = {name: SCENARIOS[name][0]() for name in args.scenario or SCENARIOS}
+    scenarios = {name: SCENARIOS[name].make() for name in args.scenario or SCENARIOS}
     start = time.perf_counter()
     files = write_feasible(
         scenarios,

@@ -1,0 +1,126 @@
+"""The packages' import graph has no circle, and no library module imports the command line.
+
+Every ``import`` and ``from ... import`` statement in ``controller/`` and ``verification/``
+counts, wherever it stands: at the top, inside a function (a deferred import is still a
+dependency) or under ``TYPE_CHECKING`` (a type that cannot be named without the other
+module is one too).
+"""
+
+from __future__ import annotations
+
+import ast
+import functools
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("controller", "verification")
+#: Modules that exist to be run, not imported: they may import anything.
+ENTRY_POINTS = frozenset({"verification.__main__", "verification.cli"})
+
+
+def modules() -> dict[str, Path]:
+    found = {}
+    for package in PACKAGES:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            found[".".join(parts)] = path
+    return found
+
+
+def imported(name: str, path: Path, known: set[str]) -> set[str]:
+    """The project modules that module ``name`` (at ``path``) imports, resolved to modules."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    targets: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            candidates = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                stem = ".".join(base + ([node.module] if node.module else []))
+            else:
+                stem = node.module or ""
+            # `from verification import cli` imports the module `verification.cli`;
+            # `from controller import Scenario`, the package that re-exports the name.
+            candidates = [
+                f"{stem}.{alias.name}" if f"{stem}.{alias.name}" in known else stem
+                for alias in node.names
+            ]
+        else:
+            continue
+        for candidate in candidates:
+            while candidate and candidate not in known:
+                candidate = candidate.rpartition(".")[0]
+            # Importing a module runs its packages' __init__ first anyway: a module that
+            # names its own package adds no edge of its own.
+            if candidate and candidate != name and not name.startswith(candidate + "."):
+                targets.add(candidate)
+    return targets
+
+
+@functools.cache
+def graph() -> dict[str, set[str]]:
+    found = modules()
+    known = set(found)
+    return {name: imported(name, path, known) for name, path in found.items()}
+
+
+def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components of more than one module (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(edges[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_the_walker_sees_a_circle_and_a_deferred_import(tmp_path: Path) -> None:
+    (tmp_path / "a.py").write_text("from pkg import b\n")
+    (tmp_path / "b.py").write_text("def f():\n    from pkg.a import thing\n")
+    (tmp_path / "c.py").write_text("from . import a\nfrom pkg import name\n")
+    known = {"pkg", "pkg.a", "pkg.b", "pkg.c"}
+    edges = {f"pkg.{m}": imported(f"pkg.{m}", tmp_path / f"{m}.py", known) for m in "abc"}
+    assert edges == {"pkg.a": {"pkg.b"}, "pkg.b": {"pkg.a"}, "pkg.c": {"pkg.a"}}
+    assert cycles(edges) == [["pkg.a", "pkg.b"]]
+
+
+def test_the_packages_have_no_import_circle() -> None:
+    edges = graph()
+    assert len(edges) > 20, "the walker found too few modules to mean anything"
+    assert cycles(edges) == []
+
+
+@pytest.mark.parametrize("name", sorted(set(modules()) - ENTRY_POINTS))
+def test_no_library_module_imports_the_command_line(name: str) -> None:
+    assert "verification.cli" not in graph()[name]
