@@ -450,11 +450,7 @@ class Cell:
             return None
         from verification.iid import describe
 
-        counted = [e for e in self.evidence if e.counts and e.status == "holds"]
-        # A proof_steps search violated at another step bears on a step's claim by its figure
-        # for that step.
-        other_step = [e for e in self.evidence if not e.counts]
-        drawn = [e for e in counted + other_step if isinstance(e.iid, dict) and e.iid.get("n")]
+        counted, drawn = self._drawn()
         bare = [e for e in counted if e.check in PROPERTIES and e not in drawn]
         parts = []
         if drawn:
@@ -473,6 +469,51 @@ class Cell:
                 else "deterministic: exact areas of the designs' start boxes"
             )
         return "; ".join(parts)
+
+    def _drawn(self) -> tuple[list[Evidence], list[Evidence]]:
+        """The evidence a ``holds`` counts, and those of it (and of other proof steps) with an
+        i.i.d. figure."""
+        counted = [e for e in self.evidence if e.counts and e.status == "holds"]
+        # A proof_steps search violated at another step bears on a step's claim by its figure
+        # for that step.
+        other_step = [e for e in self.evidence if not e.counts]
+        drawn = [e for e in counted + other_step if isinstance(e.iid, dict) and e.iid.get("n")]
+        return counted, drawn
+
+    @property
+    def figure(self) -> str:
+        """The cell's figure in a few characters, for the one-screen matrix.
+
+        A ``holds``: the weakest i.i.d. bound ("p ≤ 1.5e-3", with the judged share where not
+        every draw was judged), "no i.i.d." if a search bearing on it drew none, or what a
+        deterministic claim rests on. A ``violated``: the largest i.i.d. share of violations
+        among its searches ("870 of 1,982"), or "confirmed". Other statuses: nothing.
+        """
+        if self.status == "violated":
+            seen = [
+                e.iid
+                for e in self.evidence
+                if e.status == "violated" and isinstance(e.iid, dict) and e.iid.get("n")
+            ]
+            if not seen:
+                return "confirmed"
+            most = max(seen, key=lambda f: f["violations"] / f["n"])
+            return f"{most['violations']:,} of {most['n']:,}"
+        if self.status != "holds":
+            return ""
+        counted, drawn = self._drawn()
+        if drawn:
+            weakest = max(drawn, key=lambda e: float(e.iid["upper_95"]))  # type: ignore[index]
+            iid = weakest.iid or {}
+            mantissa, exponent = f"{float(iid['upper_95']):.1e}".split("e")
+            text = f"p ≤ {mantissa}e{int(exponent)}"
+            unjudged = iid.get("inconclusive") or 0
+            if unjudged:
+                text += f", {iid['n'] / (iid['n'] + unjudged):.0%} judged"
+            return text
+        if any(e.check in PROPERTIES for e in counted):
+            return "no i.i.d."
+        return "paper's runs" if any(e.check.startswith("run:") for e in counted) else "exact"
 
 
 @dataclass(frozen=True)

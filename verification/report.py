@@ -30,14 +30,15 @@ from verification.claims import (
     NUMERICAL_CHECKS,
     PAPER_DESIGN,
     STATUSES,
-    Cell,
     Evidence,
     GalleryItem,
     Registry,
     Search,
+    Source,
     build_registry,
     gallery,
     relative,
+    worst,
 )
 from verification.iid import describe
 from verification.properties import CLAIMS, PROPERTIES
@@ -270,11 +271,6 @@ def _link(folder: Path, named: str, out: Path) -> str:
     return relative(target, out.parent)
 
 
-def _cell_text(cell: Cell) -> str:
-    confidence = cell.confidence
-    return f"**{cell.status}**" + (f"<br>{confidence}" if confidence else "")
-
-
 def _evidence_text(evidence: Evidence) -> str:
     where = f"{evidence.check} on {evidence.scenario}"
     text = f"{where}: {evidence.status}" + ("" if evidence.counts else " (does not count)")
@@ -288,62 +284,109 @@ def _evidence_text(evidence: Evidence) -> str:
     return text
 
 
-def _registry_table(registry: Registry) -> list[str]:
+def _where(source: Source) -> str:
+    """The shortest place a claim is made: its figure, else its equation, else its section."""
+    return source.figure or source.equation or source.section
+
+
+def _glance(registry: Registry) -> list[str]:
+    """The one-screen matrix: one row per claim, one status word and figure per law."""
     columns = " | ".join(f"law `{law}`" for law in LAWS)
     lines = [
-        "## Registry",
+        "## At a glance",
         "",
-        "Every claim of the paper with the checks that test it and its status under each "
-        f"adaptation law, derived from the evidence ({', '.join(f'`{s}`' for s in STATUSES)}). A "
-        "claim about the paper's design is judged under the law the paper prints, (28) "
-        "`paper`; the `sign-corrected` column shows what the corrected law gives. Claims that "
-        f"do not depend on the law show their one status ({ANY_LAW}) in both columns. "
-        "`run:` checks are the base scenario's own run (what a figure shows); property names "
-        "are the searches of `reports/check`. Under each `holds` stands what it rests on: "
-        "where i.i.d. draws bear on the claim, the weakest Clopper-Pearson 95 % upper bound on "
-        "the violation probability among them (`k of n; p ≤ bound`, about the stated "
-        "distribution: `iid.DISTRIBUTION`, `iid.STATE_DISTRIBUTION`, or uniform states of the "
-        "region for Properties 1-3); a claim about the paper's own runs (its figures) is "
-        "deterministic, checked on those runs under two integrators.",
+        "The paper's design (`tv-asymmetric-blf`), each claim under the law the paper prints, "
+        "(28) `paper`, and under the corrected law. Beside `holds`: the weakest Clopper-Pearson "
+        "95 % bound on the violation probability of the i.i.d. draws that bear on it (with the "
+        "share judged where not all were), or what a deterministic claim rests on; beside "
+        "`violated`: the most i.i.d. draws any of its searches saw violate it. "
+        "[Details](#claims-in-detail) per claim below; the data in [claims.json](claims.json).",
         "",
-        f"| claim | source | statement | checks | scenarios | {columns} | evidence |",
-        "|---|---|---|---|---|" + "---|" * len(LAWS) + "---|",
-        *_registry_rows(registry),
+        f"| claim | where | {columns} |",
+        "|---|---|" + "---|" * len(LAWS),
     ]
-    lines += ["", "Numerical checks:", ""]
-    lines += [f"- `{name}`: {what}" for name, what in NUMERICAL_CHECKS.items()]
+    for status in registry.claims:
+        claim = status.claim
+        cells = []
+        for law in LAWS:
+            column = law if claim.space.laws else ANY_LAW
+            cell = status.cells.get(column)
+            if cell is None:
+                cells.append("not claimed")
+                continue
+            figure = cell.figure
+            cells.append(f"**{cell.status}**" + (f" {figure}" if figure else ""))
+        row = [f"[{claim.id}](#{claim.id})", _where(claim.source), *cells]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in row) + " |")
     return lines
 
 
-def _registry_rows(registry: Registry) -> list[str]:
-    lines = []
+def _designs(searches: list[Search]) -> list[str]:
+    """Each searched property per design and law, the worst status over the base scenarios."""
+    designs = sorted({s.design for s in searches}, key=lambda d: (d != PAPER_DESIGN, d))
+    laws = [law for law in LAWS if any(s.law == law for s in searches)]
+    laws += sorted({s.law for s in searches} - set(laws))
+    pairs = [(d, law) for d in designs for law in laws if any(
+        s.design == d and s.law == law for s in searches
+    )]  # fmt: skip
+    checked = {name for s in searches for name in s.data["properties"]}
+    names = [n for n in CLAIMS if n in checked] + sorted(checked - set(CLAIMS))
+    lines = [
+        "## Designs compared",
+        "",
+        "Each property the searches check, per design and law: the worst status over the base "
+        "scenarios searched (figures and counterexamples in [Searches](#searches)).",
+        "",
+        "| property | " + " | ".join(f"`{d}`, `{law}`" for d, law in pairs) + " |",
+        "|---|" + "---|" * len(pairs),
+    ]
+    for name in names:
+        cells = []
+        for design, law in pairs:
+            found = [
+                str(s.data["properties"][name]["status"])
+                for s in searches
+                if s.design == design and s.law == law and name in s.data["properties"]
+            ]
+            cells.append(worst(found) if found else "not checked")
+        lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _details(registry: Registry) -> list[str]:
+    """Per claim: where, what, which checks on which scenarios, and each column's evidence."""
+    lines = [
+        "## Claims in detail",
+        "",
+        "Every claim of the paper with the checks that test it and its status under each "
+        f"adaptation law, derived from the evidence ({', '.join(f'`{s}`' for s in STATUSES)}). "
+        "A claim about the paper's design is judged under the law the paper prints, (28) "
+        f"`paper`; claims that do not depend on the law have one status ({ANY_LAW}). `run:` "
+        "checks are the base scenario's own run (what a figure shows); property names are the "
+        "searches. Under each `holds` stands what it rests on: where i.i.d. draws bear on the "
+        "claim, the weakest Clopper-Pearson 95 % upper bound on the violation probability among "
+        "them (`k of n; p ≤ bound`, about the stated distribution: `iid.DISTRIBUTION`, "
+        "`iid.STATE_DISTRIBUTION`, or uniform states of the region for Properties 1-3); a claim "
+        "about the paper's own runs (its figures) is deterministic, checked on those runs under "
+        "two integrators.",
+    ]
     for status in registry.claims:
         claim = status.claim
-        if claim.space.laws:
-            cells = [
-                _cell_text(status.cells[law]) if law in status.cells else "not claimed"
-                for law in LAWS
-            ]
-        else:
-            only = status.cells[ANY_LAW]
-            text = f"**{only.status}** ({ANY_LAW})"
-            text += f"<br>{only.confidence}" if only.confidence else ""
-            cells = [text] * len(LAWS)
-        evidence = "<br>".join(
-            (f"`{column}` " if claim.space.laws else "") + _evidence_text(e)
-            for column, cell in status.cells.items()
-            for e in cell.evidence
-        )
-        row = [
-            f"`{claim.id}`",
-            str(claim.source),
-            claim.statement,
-            ", ".join(f"`{c}`" for c in claim.checks),
-            str(claim.space),
-            *cells,
-            evidence,
+        lines += [
+            "",
+            f"### {claim.id}",
+            "",
+            f"{claim.source}: {claim.statement}. Checks {', '.join(f'`{c}`' for c in claim.checks)}"
+            f" on {claim.space}.",
+            "",
         ]
-        lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |")
+        for column, cell in status.cells.items():
+            heading = f"law `{column}`" if claim.space.laws else column
+            confidence = f": {cell.confidence}" if cell.confidence else ""
+            lines.append(f"- {heading}: **{cell.status}**{confidence}")
+            lines += [f"  - {_evidence_text(e)}" for e in cell.evidence]
+    lines += ["", "Numerical checks:", ""]
+    lines += [f"- `{name}`: {what}" for name, what in NUMERICAL_CHECKS.items()]
     return lines
 
 
@@ -475,7 +518,11 @@ def write_claims(check_folder: Path, out: Path, feasible_set: Path | None = None
         "reference, gains, robot base) and shrank every failure to a minimal example; a "
         "violation is listed only when an independent integrator confirmed it.",
         "",
-        *_registry_table(registry),
+        *_glance(registry),
+        "",
+        *_designs(searches),
+        "",
+        *_details(registry),
         "",
         *_search_table(searches, out),
         "",

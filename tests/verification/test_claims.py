@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 import shutil
 from pathlib import Path
 from typing import Any
@@ -23,12 +24,14 @@ from typing import Any
 import numpy as np
 import pytest
 
-from controller import Gains, Robot, paper_static
+from controller import SCENARIOS, Gains, Robot, paper_static
 from controller.robot import _matrix
 from verification import claims
 from verification.claims import (
     ANY_LAW,
     CLAIMS,
+    LAWS,
+    PAPER_DESIGN,
     Claim,
     Evidence,
     Source,
@@ -38,7 +41,7 @@ from verification.claims import (
     lemma_status,
     worst,
 )
-from verification.cli import SCENARIOS, main
+from verification.cli import main
 from verification.properties import PROPERTIES
 
 #: The committed reports; ``CLAIMS_REPORTS`` points the CI check at another copy of them.
@@ -299,9 +302,25 @@ def test_the_report_has_the_registry_the_iid_figure_and_the_gallery(tmp_path: Pa
     assert "0 of 2,000; p ≤ 1.5e-3" in text
     registry = json.loads(out.with_suffix(".json").read_text())
     assert [c["id"] for c in registry["claims"]] == [c.id for c in CLAIMS]
+    lines = text.splitlines()
     for claim in CLAIMS:
-        row = next(line for line in text.splitlines() if line.startswith(f"| `{claim.id}` |"))
-        assert str(claim.source) in row
+        row = next(line for line in lines if line.startswith(f"| [{claim.id}](#{claim.id}) |"))
+        assert row.split(" | ")[1] == (
+            claim.source.figure or claim.source.equation or claim.source.section
+        )
+        detail = lines.index(f"### {claim.id}")
+        assert lines[detail + 2].startswith(f"{claim.source}: {claim.statement}.")
+    # The matrix opens the report and fits a laptop screen: one row per claim, each short
+    # once rendered (links and emphasis drop their markup).
+    glance = lines[lines.index("## At a glance") : lines.index("## Designs compared")]
+    rows = [line for line in glance if line.startswith("| [")]
+    assert len(rows) == len(CLAIMS) and len(glance) <= len(CLAIMS) + 8
+    rendered = [re.sub(r"\[([^]]*)\]\([^)]*\)", r"\1", row).replace("**", "") for row in rows]
+    assert max(map(len, rendered)) <= 100
+    for row, entry in zip(rows, registry["claims"], strict=True):
+        shown = [cell.split("**")[1] for cell in row.strip("| ").split(" | ")[2:]]
+        columns = entry["columns"]
+        assert shown == [columns[law if law in columns else ANY_LAW]["status"] for law in LAWS]
     gallery = registry["gallery"]
     assert [g["json"] for g in gallery] == [
         "../checks/a/region-1.json",
@@ -310,6 +329,29 @@ def test_the_report_has_the_registry_the_iid_figure_and_the_gallery(tmp_path: Pa
     assert gallery[0]["picture"] == "../checks/a/region-1.png" and gallery[1]["picture"] is None
     assert "![region](../checks/a/region-1.png)" in text and "| no picture |" in text
     assert "| crossed | an accepted step lies past the bound | 0.04 |" in text
+
+
+def _piece(status: str, iid: dict[str, Any] | None, check: str = "barrier") -> Evidence:
+    return Evidence(check, "paper-static", "paper", PAPER_DESIGN, status, iid=iid)
+
+
+def test_a_cells_figure_is_its_weakest_bound_or_its_largest_violated_share() -> None:
+    def cell(status: str, *evidence: Evidence) -> claims.Cell:
+        return claims.Cell(status, evidence)
+
+    judged = {"n": 1120, "violations": 0, "upper_95": 2.67e-3, "inconclusive": 880}
+    every = {"n": 2000, "violations": 0, "upper_95": 1.4967e-3}
+    held = cell("holds", _piece("holds", every), _piece("holds", judged))
+    assert held.figure == "p ≤ 2.7e-3, 56% judged"
+    assert cell("holds", _piece("holds", every)).figure == "p ≤ 1.5e-3"
+    assert cell("holds", _piece("holds", None)).figure == "no i.i.d."
+    assert cell("holds", _piece("holds", None, "run:region")).figure == "paper's runs"
+    few = {"n": 1982, "violations": 870, "upper_95": 0.46}
+    many = {"n": 2000, "violations": 1990, "upper_95": 1.0}
+    broken = cell("violated", _piece("violated", few), _piece("violated", many))
+    assert broken.figure == "1,990 of 2,000"
+    assert cell("violated", _piece("violated", None)).figure == "confirmed"
+    assert cell("unresolved", _piece("unresolved", few)).figure == ""
 
 
 def test_claims_refuses_a_json_out_and_a_malformed_feasible_set(
@@ -559,7 +601,9 @@ def test_search_columns_name_the_design_and_the_seed_when_they_differ(tmp_path: 
     )
     out = tmp_path / "claims.md"
     assert main(["claims", str(checks), "--out", str(out)]) == 0
-    header = next(line for line in out.read_text().splitlines() if line.startswith("| property |"))
+    lines = out.read_text().splitlines()
+    searches = lines[lines.index("## Searches") :]
+    header = next(line for line in searches if line.startswith("| property |"))
     assert "paper-static, law `paper`, seed 0" in header
     assert "paper-static, law `paper`, design `quadratic`, seed 7" in header
     registry = json.loads((tmp_path / "claims.json").read_text())

@@ -202,9 +202,13 @@ def test_claims_merges_summaries_of_different_properties(tmp_path: Path) -> None
     (tmp_path / "checks" / "b" / "region-1.json").write_text("{}")
     out = tmp_path / "reports" / "claims.md"
     assert main(["claims", str(tmp_path / "checks"), "--out", str(out)]) == 0
-    text = out.read_text()
-    barrier = next(line for line in text.splitlines() if line.startswith("| `barrier`"))
-    region = next(line for line in text.splitlines() if line.startswith("| `region`"))
+    lines = out.read_text().splitlines()
+    searches = lines[lines.index("## Searches") :]
+    barrier = next(line for line in searches if line.startswith("| `barrier`"))
+    region = next(line for line in searches if line.startswith("| `region`"))
+    # The designs' matrix merges the two searches: one holds, the other did not check it.
+    compared = lines[lines.index("## Designs compared") : lines.index("## Searches")]
+    assert next(line for line in compared if line.startswith("| `barrier`")).count("holds") == 1
     assert "**holds**" in barrier and barrier.endswith("not checked |")
     assert "not checked" in region and "(../checks/b/region-1.json)" in region
 
