@@ -44,6 +44,9 @@ from verification.iid import describe
 from verification.properties import CLAIMS, PROPERTIES
 from verification.simulation import Trace
 
+#: The hand-written errata, relative to the reports folder: apart from the generated files.
+ERRATA = "errata/ERRATA.md"
+
 
 def _path(trace: Trace) -> Figure:
     fig, ax = plt.subplots(figsize=(5.2, 4.8))
@@ -239,7 +242,7 @@ def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path
             lines += [
                 "",
                 "What the property searches found is in [claims.md](claims.md)"
-                + (" and [ERRATA.md](ERRATA.md)." if (out / "ERRATA.md").exists() else "."),
+                + (f" and [ERRATA.md]({ERRATA})." if (out / ERRATA).exists() else "."),
             ]
         lines += _feasible_section(out)
         for name, trace in traces.items():
