@@ -124,3 +124,33 @@ def test_the_packages_have_no_import_circle() -> None:
 @pytest.mark.parametrize("name", sorted(set(modules()) - ENTRY_POINTS))
 def test_no_library_module_imports_the_command_line(name: str) -> None:
     assert "verification.cli" not in graph()[name]
+
+
+#: Public names two modules define on purpose: the array alias, and the fast path's mirrors of
+#: controller/'s API (``evaluate``: the field's signals; ``integrate``: one integrator each),
+#: always called through their module.
+SHARED_NAMES = frozenset({"Array", "evaluate", "integrate"})
+
+
+def definitions() -> dict[str, list[str]]:
+    """Public module-level names (functions, classes, assigned constants) -> defining modules."""
+    found: dict[str, list[str]] = {}
+    for name, path in modules().items():
+        for node in ast.parse(path.read_text(), str(path)).body:
+            if isinstance(node, ast.FunctionDef | ast.ClassDef):
+                names = [node.name]
+            elif isinstance(node, ast.Assign):
+                names = [t.id for t in node.targets if isinstance(t, ast.Name)]
+            elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                names = [node.target.id]
+            else:
+                names = []
+            for defined in names:
+                if not defined.startswith("_"):
+                    found.setdefault(defined, []).append(name)
+    return found
+
+
+def test_no_two_modules_give_one_name_two_meanings() -> None:
+    twice = {n: m for n, m in definitions().items() if len(m) > 1 and n not in SHARED_NAMES}
+    assert twice == {}

@@ -58,14 +58,14 @@ Array = NDArray[np.float64]
 #: The design the paper proposes; a summary without a ``design`` field is of this design.
 PAPER_DESIGN = "tv-asymmetric-blf"
 #: The laws a claim is judged under: the printed law (28) first, then the sign-corrected one.
-LAWS = ("paper", "sign-corrected")
+JUDGED_LAWS = ("paper", "sign-corrected")
 #: The one column of a claim that does not depend on the adaptation law.
 ANY_LAW = "any law"
 #: The design the headline claim compares the paper's with (constant limits, refs [11]-[12]).
 CONSTANT_BARRIER = "constant-barrier"
 
 #: A claim's statuses, the worst first: a claim's cell is the worst of the evidence that counts.
-STATUSES = {
+CLAIM_STATUSES = {
     "violated": "a check found a confirmed violation (for searches: confirmed by an independent "
     "integrator)",
     "harness defect": "a search's violation was not reproduced by the independent controller/ "
@@ -82,21 +82,21 @@ STATUSES = {
     "spurious-only": "every violation seen was re-checked and shown to be a numerical artifact",
     "holds": "every check that bears on it found no violation",
 }
-_ORDER = {status: rank for rank, status in enumerate(STATUSES)}
+_ORDER = {status: rank for rank, status in enumerate(CLAIM_STATUSES)}
 
 
 def worst(statuses: Iterable[str]) -> str:
-    """The worst of ``statuses`` in the order of :data:`STATUSES`; ``not measured`` if none.
+    """The worst of ``statuses`` in the order of :data:`CLAIM_STATUSES`; ``not measured`` if none.
 
     Raises
     ------
     ValueError
-        For a status that is not a key of :data:`STATUSES`.
+        For a status that is not a key of :data:`CLAIM_STATUSES`.
     """
     found = list(statuses)
     unknown = [s for s in found if s not in _ORDER]
     if unknown:
-        raise ValueError(f"unknown status {unknown[0]!r}; known: {', '.join(STATUSES)}")
+        raise ValueError(f"unknown status {unknown[0]!r}; known: {', '.join(CLAIM_STATUSES)}")
     return min(found, key=_ORDER.__getitem__) if found else "not measured"
 
 
@@ -134,7 +134,7 @@ class Space:
     """
 
     scenarios: tuple[str, ...]
-    laws: tuple[str, ...] = LAWS
+    laws: tuple[str, ...] = JUDGED_LAWS
     designs: tuple[str, ...] = (PAPER_DESIGN,)
     kind: str = "searched"
 
@@ -178,7 +178,7 @@ _BOTH = ("paper-static", "paper-dynamic")
 _STATIC, _DYNAMIC = ("paper-static",), ("paper-dynamic",)
 
 #: Every claim of the paper, in the paper's order.
-CLAIMS: tuple[Claim, ...] = (
+PAPER_CLAIMS: tuple[Claim, ...] = (
     Claim(
         "property-1",
         Source("Section II", "Property 1, eq. (4)"),
@@ -430,7 +430,7 @@ class Evidence:
 
 
 @dataclass(frozen=True)
-class Cell:
+class ClaimCell:
     """A claim's status under one law (or :data:`ANY_LAW`), and the evidence it comes from."""
 
     status: str
@@ -521,7 +521,7 @@ class ClaimStatus:
     """A claim with its status in every column."""
 
     claim: Claim
-    cells: dict[str, Cell]
+    cells: dict[str, ClaimCell]
 
     @property
     def status(self) -> str:
@@ -716,9 +716,9 @@ def lemma_status(premise: list[str], conclusion: str) -> str:
 UNIT_ROUNDOFF = float(np.finfo(float).eps) / 2
 #: Factor on the rounding bounds of the numerical checks: they are first-order estimates of the
 #: error of a few 2x2 products and inversions, not rigorous bounds.
-SAFETY = 10.0
+ROUNDING_SAFETY = 10.0
 #: Positions per axis of the workspace grid, and end-effector speeds per axis (m/s).
-GRID = 15
+WORKSPACE_GRID = 15
 SPEEDS = (-0.5, -0.1, 0.0, 0.2, 1.0)
 #: Time step of the central differences of Mx along the motion (Property 2), in s: the
 #: truncation error ~ h^2 |Mx'''| / 6 and the rounding ~ u |Mx| / h are both below 1e-9 |Mx|.
@@ -735,7 +735,7 @@ class Workspace:
 
 
 def workspace(
-    scenario: Scenario, grid: int = GRID, speeds: tuple[float, ...] = SPEEDS
+    scenario: Scenario, grid: int = WORKSPACE_GRID, speeds: tuple[float, ...] = SPEEDS
 ) -> Workspace:
     """The states of the box ``|x_i| <= C_i`` (the constraint's bound, which holds every position
     the limits admit) on a ``grid`` x ``grid`` lattice, each at every velocity ``(s1, s2)`` of
@@ -787,14 +787,15 @@ def _inertia_rounding(space: Workspace) -> Array:
     Each inverse of a 2x2 matrix by Cramer's rule has a relative error of about ``4 u kappa``;
     ``Mx = J^-T M J^-1`` carries that of ``J^-1`` twice plus ``4 u`` from two products, relative
     to ``|J^-1|^2 |M|``; its second derivation ``(J M^-1 J^T)^-1`` carries ``4 u kappa(M)``,
-    ``4 u`` and ``4 u kappa(Mx)``. The sum of both, times :data:`SAFETY`, bounds their difference.
+    ``4 u`` and ``4 u kappa(Mx)``. The sum of both, times :data:`ROUNDING_SAFETY`, bounds
+    their difference.
     """
     robot, q = space.robot, space.q
     jac, mass = robot.jacobian(q), robot.mass_matrix(q)
     mx = robot.task_inertia(q)
     relative_error = 8 * _cond(jac) + 4 * _cond(mass) + 4 * _cond(mx) + 8
     scale = _norm(inverse2(jac)) ** 2 * _norm(mass)
-    out: Array = SAFETY * UNIT_ROUNDOFF * relative_error * scale
+    out: Array = ROUNDING_SAFETY * UNIT_ROUNDOFF * relative_error * scale
     return out
 
 
@@ -858,7 +859,7 @@ def property_2(space: Workspace, step: float = MX_DOT_STEP) -> NumericalResult:
     ``h`` (``Mx`` depends on the position only). Allowed for ``|S + S^T|``: twice the
     difference's error, estimated as ``|D(h) - D(2h)|`` (three times its truncation error) plus
     the rounding of ``Mx`` over ``h``, plus twice the rounding of ``Cx`` (taken as that of
-    ``Mx`` scaled by ``|Cx| / |Mx|``), times :data:`SAFETY` for the estimate.
+    ``Mx`` scaled by ``|Cx| / |Mx|``), times :data:`ROUNDING_SAFETY` for the estimate.
     """
     robot, q, qdot = space.robot, space.q, space.qdot
 
@@ -873,7 +874,7 @@ def property_2(space: Workspace, step: float = MX_DOT_STEP) -> NumericalResult:
     rounding = _inertia_rounding(space)
     mx_norm = _norm(robot.task_inertia(q))
     allowed = 2 * (_norm(mx_dot - coarse) + rounding / step) + 2 * rounding * _norm(cx) / mx_norm
-    allowed = SAFETY * allowed + 1e-300
+    allowed = ROUNDING_SAFETY * allowed + 1e-300
     margin = (allowed - excess) / allowed
 
     def describe(k: int) -> str:
@@ -887,7 +888,7 @@ def property_3(space: Workspace, draws: int = 3, seed: int = 0) -> NumericalResu
 
     At every state of ``space``, for ``draws`` random ``phi1, phi2`` (standard normal) and random
     ``theta`` (uniform in ``[0.1, 5]`` kg each: (5) holds for any parameters, not only the true
-    ones), the left side from (4) against the regressor's. Allowed: :data:`SAFETY` times
+    ones), the left side from (4) against the regressor's. Allowed: :data:`ROUNDING_SAFETY` times
     ``(12 kappa(J)^2 + 8) u`` relative to ``|Mx| |phi1| + |Cx| |phi2|``: each side solves or
     inverts ``J`` three times (the regressor ``J^-1`` twice, nested, and ``J^-T`` once; (4)
     ``J^-1`` and ``J^-T``), each with a relative error of ``4 u kappa(J)``, which the nesting
@@ -904,7 +905,7 @@ def property_3(space: Workspace, draws: int = 3, seed: int = 0) -> NumericalResu
         left = matvec(mx, phi1) + matvec(cx, phi2)
         right = matvec(robot.regressor(phi1, phi2, q, qdot), theta)
         size = _norm(mx) * np.linalg.norm(phi1, axis=-1) + _norm(cx) * np.linalg.norm(phi2, axis=-1)
-        allowed = SAFETY * UNIT_ROUNDOFF * (12 * kappa**2 + 8) * size + 1e-300
+        allowed = ROUNDING_SAFETY * UNIT_ROUNDOFF * (12 * kappa**2 + 8) * size + 1e-300
         margins.append((allowed - np.linalg.norm(left - right, axis=-1)) / allowed)
     margin = np.min(margins, axis=0)
 
@@ -1019,7 +1020,7 @@ def _on_run(what: str, trace: Trace) -> NumericalResult:
 
 
 @cache
-def run_check(check: str, scenario: str, law: str) -> NumericalResult:
+def numerical_check(check: str, scenario: str, law: str) -> NumericalResult:
     """A ``run:`` check on the base scenario's own run under ``law``.
 
     ``run:<trace property>`` is that property's verdict on the run; ``run:tracking`` is
@@ -1067,7 +1068,7 @@ def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
         if check in WORKSPACE_CHECKS:
             result = _workspace_check_of(check, scenario)
         else:
-            result = run_check(check, scenario, column)
+            result = numerical_check(check, scenario, column)
         out.append(
             Evidence(
                 check,
@@ -1273,18 +1274,18 @@ class Registry:
     def to_json(self) -> dict[str, Any]:
         """The ``claims.json`` content (without the gallery, which the report adds)."""
         return {
-            "laws": list(LAWS),
-            "statuses": STATUSES,
+            "laws": list(JUDGED_LAWS),
+            "statuses": CLAIM_STATUSES,
             "claims": [c.to_json() for c in self.claims],
         }
 
 
 def _cell(
     claim: Claim, column: str, searches: list[Search], feasible: Path | None, base: Path
-) -> Cell:
+) -> ClaimCell:
     if claim.derivation == "headline":
         evidence = headline(claim, feasible, base)
-        return Cell(worst(e.status for e in evidence), tuple(evidence))
+        return ClaimCell(worst(e.status for e in evidence), tuple(evidence))
     evidence = []
     for check in claim.checks:
         if check in WORKSPACE_CHECKS or check.startswith("run:"):
@@ -1298,15 +1299,15 @@ def _cell(
             premise = [e.status for e in mine if e.check in ("lyapunov", "bounded")]
             conclusion = worst(e.status for e in mine if e.check == "barrier")
             per_scenario.append(lemma_status(premise, conclusion))
-        return Cell(worst(per_scenario), tuple(evidence))
-    return Cell(worst(e.status for e in evidence if e.counts), tuple(evidence))
+        return ClaimCell(worst(per_scenario), tuple(evidence))
+    return ClaimCell(worst(e.status for e in evidence if e.counts), tuple(evidence))
 
 
 def build_registry(
     check_folder: Path,
     base: Path,
     feasible_set: Path | None = None,
-    claims: tuple[Claim, ...] = CLAIMS,
+    claims: tuple[Claim, ...] = PAPER_CLAIMS,
 ) -> Registry:
     """Derive every claim's status from the summaries under ``check_folder``, the numerical
     checks and ``feasible_set``.

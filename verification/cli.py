@@ -59,7 +59,7 @@ class _UsageError(Exception):
     pass
 
 
-def run_check(*args: Any, **kwargs: Any) -> CheckSummary:
+def run_search(*args: Any, **kwargs: Any) -> CheckSummary:
     """:func:`verification.search.run_check`, loaded (with Hypothesis) on first use."""
     from verification.search import run_check as search
 
@@ -286,7 +286,7 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
         file=sys.stderr,
     )
     try:
-        summary = run_check(
+        summary = run_search(
             base,
             scenario_name=args.scenario,
             law=args.law,
@@ -505,7 +505,7 @@ def _mutants(args: argparse.Namespace) -> int:
     total = len(mutants.MUTANTS) + len(mutants.HARNESS_DEFECTS)
 
     def search(scenario: str, law: str, folder: Path) -> CheckSummary:
-        return run_check(
+        return run_search(
             SCENARIOS[scenario].make(law=law),
             scenario_name=scenario,
             law=law,

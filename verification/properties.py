@@ -521,7 +521,7 @@ def state_signals(scenario: Scenario, states: SampledStates) -> dict[str, Array]
     return _signals(scenario, states.t, states.y)
 
 
-def stabilising_function(scenario: Scenario, t: Array, y: Array) -> Array:
+def kernel_alpha(scenario: Scenario, t: Array, y: Array) -> Array:
     """``alpha`` of (20) as the compiled kernel computes it for the law as run, shape ``(n, 2)``."""
     return _pairs(_signals(scenario, t, y), "alpha")
 

@@ -26,10 +26,10 @@ from controller.designs import DEFAULT as DEFAULT_DESIGN
 from verification._files import write_atomic
 from verification.claims import (
     ANY_LAW,
-    LAWS,
+    CLAIM_STATUSES,
+    JUDGED_LAWS,
     NUMERICAL_CHECKS,
     PAPER_DESIGN,
-    STATUSES,
     Evidence,
     GalleryItem,
     Registry,
@@ -294,7 +294,7 @@ def _where(source: Source) -> str:
 
 def _glance(registry: Registry) -> list[str]:
     """The one-screen matrix: one row per claim, one status word and figure per law."""
-    columns = " | ".join(f"law `{law}`" for law in LAWS)
+    columns = " | ".join(f"law `{law}`" for law in JUDGED_LAWS)
     lines = [
         "## At a glance",
         "",
@@ -306,12 +306,12 @@ def _glance(registry: Registry) -> list[str]:
         "[Details](#claims-in-detail) per claim below; the data in [claims.json](claims.json).",
         "",
         f"| claim | where | {columns} |",
-        "|---|---|" + "---|" * len(LAWS),
+        "|---|---|" + "---|" * len(JUDGED_LAWS),
     ]
     for status in registry.claims:
         claim = status.claim
         cells = []
-        for law in LAWS:
+        for law in JUDGED_LAWS:
             column = law if claim.space.laws else ANY_LAW
             cell = status.cells.get(column)
             if cell is None:
@@ -327,7 +327,7 @@ def _glance(registry: Registry) -> list[str]:
 def _designs(searches: list[Search]) -> list[str]:
     """Each searched property per design and law, the worst status over the base scenarios."""
     designs = sorted({s.design for s in searches}, key=lambda d: (d != PAPER_DESIGN, d))
-    laws = [law for law in LAWS if any(s.law == law for s in searches)]
+    laws = [law for law in JUDGED_LAWS if any(s.law == law for s in searches)]
     laws += sorted({s.law for s in searches} - set(laws))
     pairs = [(d, law) for d in designs for law in laws if any(
         s.design == d and s.law == law for s in searches
@@ -362,7 +362,8 @@ def _details(registry: Registry) -> list[str]:
         "## Claims in detail",
         "",
         "Every claim of the paper with the checks that test it and its status under each "
-        f"adaptation law, derived from the evidence ({', '.join(f'`{s}`' for s in STATUSES)}). "
+        "adaptation law, derived from the evidence "
+        f"({', '.join(f'`{s}`' for s in CLAIM_STATUSES)}). "
         "A claim about the paper's design is judged under the law the paper prints, (28) "
         f"`paper`; claims that do not depend on the law have one status ({ANY_LAW}). `run:` "
         "checks are the base scenario's own run (what a figure shows); property names are the "

@@ -28,7 +28,7 @@ from controller import (
     StaticBox,
 )
 from controller.designs import DESIGNS, Parts, design_of
-from verification.properties import SampledStates, stabilising_function
+from verification.properties import SampledStates, kernel_alpha
 
 Array = NDArray[np.float64]
 
@@ -355,7 +355,7 @@ def states_from_units(scenario: Scenario, table: Array) -> SampledStates:
     near = table[:, 3] > 0
     if near.any():
         # alpha depends on (t, x) alone: read it at the sampled position, then aim xdot at it.
-        alpha = stabilising_function(scenario, t, np.column_stack((q, qdot, theta_hat)))
+        alpha = kernel_alpha(scenario, t, np.column_stack((q, qdot, theta_hat)))
         v = np.sign(table[:, 4:6]) * 10.0 ** (-8.0 + 6.0 * np.abs(table[:, 4:6]))
         wanted = np.linalg.solve(robot.jacobian(q), (alpha + v)[..., None])[..., 0]
         qdot = np.where(near[:, None], wanted, qdot)

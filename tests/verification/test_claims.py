@@ -29,8 +29,8 @@ from controller.robot import _matrix
 from verification import claims
 from verification.claims import (
     ANY_LAW,
-    CLAIMS,
-    LAWS,
+    JUDGED_LAWS,
+    PAPER_CLAIMS,
     PAPER_DESIGN,
     Claim,
     Evidence,
@@ -57,10 +57,10 @@ SMALL_EXAMPLES, SMALL_HORIZON = 3, 2.0
 
 
 def test_every_claim_has_a_unique_id_a_source_and_known_checks() -> None:
-    ids = [c.id for c in CLAIMS]
+    ids = [c.id for c in PAPER_CLAIMS]
     assert len(ids) == len(set(ids))
     numerical = set(claims.WORKSPACE_CHECKS) | {"feasible-set"}
-    for claim in CLAIMS:
+    for claim in PAPER_CLAIMS:
         assert claim.source.section and claim.statement and claim.checks
         for check in claim.checks:
             assert check in PROPERTIES or check in numerical or check.startswith("run:"), check
@@ -68,15 +68,15 @@ def test_every_claim_has_a_unique_id_a_source_and_known_checks() -> None:
 
 
 def test_the_papers_claims_are_all_there() -> None:
-    sources = " ".join(str(c.source) for c in CLAIMS)
+    sources = " ".join(str(c.source) for c in PAPER_CLAIMS)
     for part in ("Property 1", "Property 2", "Property 3", "Lemma 1", "eq. (20)", "eq. (21)"):
         assert part in sources
     for part in ("Theorem 1 (i)", "Theorem 1 (ii)", "Theorem 1 (iii)", "Theorem 1 (iv)"):
         assert part in sources
-    assert {f"Fig. {n}" for n in range(1, 7)} <= {c.source.figure for c in CLAIMS}
-    region = [c for c in CLAIMS if "region" in c.checks or "run:region" in c.checks]
+    assert {f"Fig. {n}" for n in range(1, 7)} <= {c.source.figure for c in PAPER_CLAIMS}
+    region = [c for c in PAPER_CLAIMS if "region" in c.checks or "run:region" in c.checks]
     assert {"paper-static", "paper-dynamic"} <= {s for c in region for s in c.space.scenarios}
-    assert any(c.derivation == "headline" for c in CLAIMS)
+    assert any(c.derivation == "headline" for c in PAPER_CLAIMS)
 
 
 def test_worst_orders_statuses_and_refuses_unknown_ones() -> None:
@@ -238,7 +238,7 @@ def test_a_proof_steps_violation_counts_only_for_the_step_it_names(tmp_path: Pat
     _write_summary(tmp_path / "a", "paper-static", "paper", {"proof_steps": entry})
     picked = tuple(
         dataclasses.replace(c, space=Space(("paper-static",)), checks=("proof_steps",))
-        for c in CLAIMS
+        for c in PAPER_CLAIMS
         if c.id in ("eq-19", "eq-32")
     )
     by_id = build_registry(tmp_path, tmp_path, claims=picked).by_id()
@@ -259,7 +259,7 @@ def _feasible(tmp_path: Path, ours: float, theirs: float) -> Path:
 
 
 def test_the_headline_claim_reads_feasible_set_json(tmp_path: Path) -> None:
-    headline = next(c for c in CLAIMS if c.derivation == "headline")
+    headline = next(c for c in PAPER_CLAIMS if c.derivation == "headline")
     _write_summary(tmp_path / "a", "paper-static", "paper", {"barrier": {"status": "holds"}})
 
     def status(feasible: Path | None) -> claims.ClaimStatus:
@@ -301,9 +301,9 @@ def test_the_report_has_the_registry_the_iid_figure_and_the_gallery(tmp_path: Pa
     text = out.read_text()
     assert "0 of 2,000; p ≤ 1.5e-3" in text
     registry = json.loads(out.with_suffix(".json").read_text())
-    assert [c["id"] for c in registry["claims"]] == [c.id for c in CLAIMS]
+    assert [c["id"] for c in registry["claims"]] == [c.id for c in PAPER_CLAIMS]
     lines = text.splitlines()
-    for claim in CLAIMS:
+    for claim in PAPER_CLAIMS:
         row = next(line for line in lines if line.startswith(f"| [{claim.id}](#{claim.id}) |"))
         assert row.split(" | ")[1] == (
             claim.source.figure or claim.source.equation or claim.source.section
@@ -314,13 +314,14 @@ def test_the_report_has_the_registry_the_iid_figure_and_the_gallery(tmp_path: Pa
     # once rendered (links and emphasis drop their markup).
     glance = lines[lines.index("## At a glance") : lines.index("## Designs compared")]
     rows = [line for line in glance if line.startswith("| [")]
-    assert len(rows) == len(CLAIMS) and len(glance) <= len(CLAIMS) + 8
+    assert len(rows) == len(PAPER_CLAIMS) and len(glance) <= len(PAPER_CLAIMS) + 8
     rendered = [re.sub(r"\[([^]]*)\]\([^)]*\)", r"\1", row).replace("**", "") for row in rows]
     assert max(map(len, rendered)) <= 100
     for row, entry in zip(rows, registry["claims"], strict=True):
         shown = [cell.split("**")[1] for cell in row.strip("| ").split(" | ")[2:]]
         columns = entry["columns"]
-        assert shown == [columns[law if law in columns else ANY_LAW]["status"] for law in LAWS]
+        expected = [columns[law if law in columns else ANY_LAW]["status"] for law in JUDGED_LAWS]
+        assert shown == expected
     gallery = registry["gallery"]
     assert [g["json"] for g in gallery] == [
         "../checks/a/region-1.json",
@@ -336,8 +337,8 @@ def _piece(status: str, iid: dict[str, Any] | None, check: str = "barrier") -> E
 
 
 def test_a_cells_figure_is_its_weakest_bound_or_its_largest_violated_share() -> None:
-    def cell(status: str, *evidence: Evidence) -> claims.Cell:
-        return claims.Cell(status, evidence)
+    def cell(status: str, *evidence: Evidence) -> claims.ClaimCell:
+        return claims.ClaimCell(status, evidence)
 
     judged = {"n": 1120, "violations": 0, "upper_95": 2.67e-3, "inconclusive": 880}
     every = {"n": 2000, "violations": 0, "upper_95": 1.4967e-3}
@@ -411,7 +412,7 @@ def test_every_holds_says_what_it_rests_on(tmp_path: Path) -> None:
     assert registry.claims[0].cells["sign-corrected"].confidence == (
         "0 of 100; p ≤ 3.0e-2 (barrier on paper-static, the weakest of 2)"
     )
-    figure_2 = next(c for c in claims.CLAIMS if c.id == "figure-2")
+    figure_2 = next(c for c in claims.PAPER_CLAIMS if c.id == "figure-2")
     ran = build_registry(tmp_path, tmp_path, claims=(figure_2,)).claims[0].cells["paper"]
     assert ran.status == "holds" and ran.confidence == (
         "deterministic: the base runs themselves (run:constraint; each agrees under the fast "
@@ -436,7 +437,7 @@ def test_a_claim_about_one_step_of_the_proof_carries_that_steps_figure(tmp_path:
     }
     for scenario in ("paper-static", "paper-dynamic"):
         _write_summary(tmp_path / scenario, scenario, "paper", {"proof_steps": entry})
-    eq_19 = next(c for c in claims.CLAIMS if c.id == "eq-19")
+    eq_19 = next(c for c in claims.PAPER_CLAIMS if c.id == "eq-19")
     cell = build_registry(tmp_path, tmp_path, claims=(eq_19,)).claims[0].cells["paper"]
     assert cell.status == "holds"
     assert cell.confidence == "0 of 500; p ≤ 6.0e-3 (proof_steps on paper-static, the weakest of 2)"
@@ -627,9 +628,9 @@ def test_a_run_check_the_two_integrators_disagree_on_is_unresolved(
         return outside if independent else real(scenario, law)
 
     monkeypatch.setattr(claims, "paper_run", planted)
-    claims.run_check.cache_clear()
+    claims.numerical_check.cache_clear()
     try:
-        result = claims.run_check("run:constraint", "paper-static", "sign-corrected")
+        result = claims.numerical_check("run:constraint", "paper-static", "sign-corrected")
     finally:
-        claims.run_check.cache_clear()
+        claims.numerical_check.cache_clear()
     assert result.status == "unresolved" and "the integrators disagree" in result.detail

@@ -111,7 +111,7 @@ def test_an_unwritable_out_is_refused_before_the_search(
     blocker = tmp_path / "blocker"
     blocker.write_text("")
     out = blocker if where == "a file" else blocker / "out"
-    monkeypatch.setattr(verification.cli, "run_check", pytest.fail)  # no search may start
+    monkeypatch.setattr(verification.cli, "run_search", pytest.fail)  # no search may start
     assert main(["check", "--out", str(out)]) == 2
     assert "cannot write to --out" in one_error_line(capsys)
 
@@ -219,7 +219,7 @@ def test_an_internal_error_exits_3_with_its_traceback(
     def broken(*args: object, **kwargs: object) -> None:
         raise RuntimeError("a bug in the harness")
 
-    monkeypatch.setattr(verification.cli, "run_check", broken)
+    monkeypatch.setattr(verification.cli, "run_search", broken)
     assert main(["check", "--out", str(tmp_path)]) == 3
     err = capsys.readouterr().err
     assert "Traceback" in err and "a bug in the harness" in err and "exit 3" in err
@@ -275,7 +275,7 @@ def test_a_harness_defect_exits_3_loudly(
         result = PropertyResult("barrier", "claim", "harness defect", 3, -1.0, None, 1)
         return CheckSummary("paper-static", "paper", 0, 3, 3, 0.1, {"barrier": result})
 
-    monkeypatch.setattr(verification.cli, "run_check", defect)
+    monkeypatch.setattr(verification.cli, "run_search", defect)
     assert main(["check", "--out", str(tmp_path)]) == 3
     assert "HARNESS DEFECT" in capsys.readouterr().err
 
