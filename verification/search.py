@@ -567,6 +567,10 @@ def _without_local_constants() -> Iterator[None]:
     what the process happened to import (the Python API and the command line differ, and so
     does a session that imported ``matplotlib.pyplot``), and so, for one seed, would the
     examples. The searches run with that set empty; Hypothesis's own constants stay.
+
+    Hypothesis offers no public setting for this (the hook belongs to its own provider), so
+    its private ``_get_local_constants`` is swapped; ``tests/verification/test_hypothesis_hook.py``
+    fails, naming the hook, when a release moves it.
     """
     from hypothesis.internal.conjecture import providers
     from hypothesis.internal.constants_ast import Constants
