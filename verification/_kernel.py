@@ -60,10 +60,14 @@ _BOX, _ELLIPSE = 0, 1
 #: The kernel's code of each design of ``controller.designs.DESIGNS``.
 DESIGN_CODES = {"tv-asymmetric-blf": 0, "constant-barrier": 1, "quadratic": 2}
 _TIME_VARYING, _CONSTANT_BARRIER, _QUADRATIC = 0, 1, 2
-#: Where ``params`` holds the law's mutation code and the design's code (its constant limits
-#: follow, one per axis), and the elbow branch (for the inverse kinematics of the gap
-#: coordinates).
-MUTATION_SLOT, DESIGN_SLOT, ELBOW_SLOT = 14, 15, 18
+#: The slots of ``params`` (:func:`pack`), by name: the plant (masses, link lengths, base
+#: position), the gains (lambda, Gamma, Kv, Kz per axis), the law's sign and mutation code, the
+#: design's code and its constant limits per axis, and the elbow branch (for the inverse
+#: kinematics of the gap coordinates).
+M1, M2, L1, L2, BASE_X, BASE_Y = 0, 1, 2, 3, 4, 5
+LAMBDA, GAMMA_1, GAMMA_2, KV_1, KV_2, KZ_1, KZ_2 = 6, 7, 8, 9, 10, 11, 12
+LAW_SIGN, MUTATION_SLOT, DESIGN_SLOT, CONSTANT_1, CONSTANT_2, ELBOW_SLOT = 13, 14, 15, 16, 17, 18
+PARAM_SLOTS = 19
 #: The coordinates of the position part of a state: the joint angles ``q`` (the fast path and
 #: the plant's own), or the gap coordinates ``u`` (:func:`evaluate`), which carry the distance
 #: to the barrier with full relative precision.
@@ -92,14 +96,15 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
     if scenario.design not in DESIGN_CODES:
         raise TypeError(f"the fast path has no kernel for design {scenario.design!r}")
     design = DESIGNS[scenario.design]
-    params = np.array(
-        [
-            *(r.m1, r.m2, r.l1, r.l2, *r.base, g.lam, *g.Gamma, *g.Kv, *g.Kz),
-            *(law.sign, law.mutation or PLANTED[0], DESIGN_CODES[scenario.design]),
-            *design.constants(scenario),
-            float(scenario.elbow),
-        ]
+    params = np.full(PARAM_SLOTS, np.nan)
+    params[[M1, M2, L1, L2, BASE_X, BASE_Y]] = (r.m1, r.m2, r.l1, r.l2, *r.base)
+    params[[LAMBDA, GAMMA_1, GAMMA_2, KV_1, KV_2, KZ_1, KZ_2]] = (g.lam, *g.Gamma, *g.Kv, *g.Kz)
+    params[[LAW_SIGN, MUTATION_SLOT]] = (law.sign, law.mutation or PLANTED[0])
+    params[[DESIGN_SLOT, CONSTANT_1, CONSTANT_2]] = (
+        DESIGN_CODES[scenario.design],
+        *design.constants(scenario),
     )
+    params[ELBOW_SLOT] = float(scenario.elbow)
     ref = scenario.reference
     if isinstance(ref, Circle):
         phase = ref.phase + math.pi / 2
@@ -203,10 +208,10 @@ def _frame(
     elif mutation == LIMITS_NAN:
         kc1 = math.nan
     ka1, kb1, kad1, kbd1, kadd1, kbdd1 = _limits(
-        design, kc1, kcd1, kcdd1, r1, rd1, rdd1, params[DESIGN_SLOT + 1]
+        design, kc1, kcd1, kcdd1, r1, rd1, rdd1, params[CONSTANT_1]
     )
     ka2, kb2, kad2, kbd2, kadd2, kbdd2 = _limits(
-        design, kc2, kcd2, kcdd2, r2, rd2, rdd2, params[DESIGN_SLOT + 2]
+        design, kc2, kcd2, kcdd2, r2, rd2, rdd2, params[CONSTANT_2]
     )
     return (
         (r1, rd1, rdd1, kc1, ka1, kb1, kad1, kbd1, kadd1, kbdd1),
@@ -393,8 +398,8 @@ def evaluate(
     when a derivative is not finite, else ``_OK``. With ``want_signals``, the row of
     :data:`SIGNALS` at this state is written into ``signals``.
     """
-    m1, m2, l1, l2, bx, by = params[0], params[1], params[2], params[3], params[4], params[5]
-    lam = params[6]
+    m1, m2, l1, l2 = params[M1], params[M2], params[L1], params[L2]
+    bx, by, lam = params[BASE_X], params[BASE_Y], params[LAMBDA]
     mutation = int(params[MUTATION_SLOT])
     design = int(params[DESIGN_SLOT])
     gap_coordinates = coordinates == GAP
@@ -446,12 +451,12 @@ def evaluate(
     # changes no bit).
     # fmt: off
     in1, xi1, gap1, log_om1, a1, ad1, g1, as1, ads1 = _axis(
-        z1, zd1, rd1, rdd1, ka1, kb1, kad1, kbd1, kadd1, kbdd1, lam, params[11], mutation,
+        z1, zd1, rd1, rdd1, ka1, kb1, kad1, kbd1, kadd1, kbdd1, lam, params[KZ_1], mutation,
         design, log_gap1, log_sigma, gap_coordinates,
     )
     in2, xi2, gap2, log_om2, a2, ad2, g2, as2, ads2 = _axis(
         z2, zd2, rd2, rdd2, ka2, kb2, kad2, kbd2, kadd2, kbdd2, lam,
-        params[11] if mutation == KZ_AXIS else params[12], mutation,
+        params[KZ_1] if mutation == KZ_AXIS else params[KZ_2], mutation,
         design, log_gap2, log_sigma, gap_coordinates,
     )
     # fmt: on
@@ -481,7 +486,9 @@ def evaluate(
     if mutation == REGRESSOR_SWAP:
         psi11, psi21, psi12, psi22 = psi12, psi22, psi11, psi21
 
-    kv1, kv2 = (params[9], params[10]) if mutation != KV_SIGN else (-params[9], -params[10])
+    kv1, kv2 = params[KV_1], params[KV_2]
+    if mutation == KV_SIGN:
+        kv1, kv2 = -kv1, -kv2
     f1 = (-kv1 * v1 + psi11 * th1 + psi12 * th2) * sigma + g1
     f2 = (-kv2 * v2 + psi21 * th1 + psi22 * th2) * sigma + g2
     tau1 = j11 * f1 + j21 * f2
@@ -514,9 +521,10 @@ def evaluate(
         dy[1] = w2
     dy[2] = (m22 * rhs1 - m12 * rhs2) / mdet
     dy[3] = (m11 * rhs2 - m12 * rhs1) / mdet
-    sign = params[13] if mutation != ADAPTATION_FROZEN else 0.0
-    dy[4] = sign * params[7] * (psi11 * v1 + psi21 * v2) * sigma
-    dy[5] = sign * params[7 if mutation == GAMMA_SLOT else 8] * (psi12 * v1 + psi22 * v2) * sigma
+    sign = params[LAW_SIGN] if mutation != ADAPTATION_FROZEN else 0.0
+    dy[4] = sign * params[GAMMA_1] * (psi11 * v1 + psi21 * v2) * sigma
+    gamma2 = params[GAMMA_1 if mutation == GAMMA_SLOT else GAMMA_2]
+    dy[5] = sign * gamma2 * (psi12 * v1 + psi22 * v2) * sigma
     if want_signals:
         # V2 of eq. (24) with the true masses: v^T Mx v = (J^-1 v)^T M (J^-1 v).
         jv1 = (j22 * v1 - j12 * v2) / det
@@ -524,7 +532,7 @@ def evaluate(
         kinetic = 0.5 * (m11 * jv1 * jv1 + 2.0 * m12 * jv1 * jv2 + m22 * jv2 * jv2)
         v_1 = _energy(design, xi1, xi2, log_om1, log_om2, gap_coordinates)
         tilde1, tilde2 = th1 - m1, th2 - m2
-        adaptive = 0.5 * (tilde1 * tilde1 / params[7] + tilde2 * tilde2 / params[8])
+        adaptive = 0.5 * (tilde1 * tilde1 / params[GAMMA_1] + tilde2 * tilde2 / params[GAMMA_2])
         if gap_coordinates:
             # The signals at the state, not against the rescaled time: g and tau without sigma
             # (infinite where sigma underflows), the distances to the barrier exact.
@@ -573,11 +581,11 @@ def evaluate(
             abs(dy[0]), abs(dy[1]),
             (abs(m22) * rs1 + abs(m12) * rs2) * mass,
             (abs(m11) * rs2 + abs(m12) * rs1) * mass,
-            gain * params[7] * (ps11 * vs1 + ps21 * vs2),
-            gain * params[8] * (ps12 * vs1 + ps22 * vs2),
+            gain * params[GAMMA_1] * (ps11 * vs1 + ps21 * vs2),
+            gain * params[GAMMA_2] * (ps12 * vs1 + ps22 * vs2),
             v_1, v_1 + kinetic + adaptive,
             m11 * jv1 + m12 * jv2, m12 * jv1 + m22 * jv2,
-            tilde1 / params[7], tilde2 / params[8],
+            tilde1 / params[GAMMA_1], tilde2 / params[GAMMA_2],
         )  # fmt: skip
         for i in range(len(row)):
             signals[i] = row[i]
@@ -623,7 +631,8 @@ def joint_states(
     out = ys.copy()
     dy = np.empty(ys.shape[1])
     row = np.empty(_N_SIGNALS)
-    l1, l2, bx, by, elbow = params[2], params[3], params[4], params[5], params[ELBOW_SLOT]
+    l1, l2, bx, by = params[L1], params[L2], params[BASE_X], params[BASE_Y]
+    elbow = params[ELBOW_SLOT]
     for k in range(ts.size):
         evaluate(ts[k], ys[k], params, reference, kind, constraint, dy, row, True, GAP)
         out[k, 0], out[k, 1] = _inverse_kinematics(row[0], row[1], l1, l2, bx, by, elbow)
@@ -828,7 +837,7 @@ KINK_STEP = 1e-9
 @numba.njit(cache=True, inline="always")
 def _tracking_error(t: float, y: Array, params: Array, reference: Array) -> tuple[float, float]:
     """``z = x - xd`` at ``(t, y)``: forward kinematics of (39) less the reference."""
-    l1, l2, bx, by = params[2], params[3], params[4], params[5]
+    l1, l2, bx, by = params[L1], params[L2], params[BASE_X], params[BASE_Y]
     x1 = bx + l1 * math.cos(y[0]) + l2 * math.cos(y[0] + y[1])
     x2 = by + l1 * math.sin(y[0]) + l2 * math.sin(y[0] + y[1])
     r1, _, _ = _sinusoid(t, reference[0], reference[2], reference[4], reference[6])
