@@ -6,25 +6,79 @@ The command line builds its help from these, so that ``python -m verification la
 
 from __future__ import annotations
 
-TRACE_PROPERTIES = ("barrier", "constraint", "region", "bounded", "lyapunov", "convergence")
-STATE_PROPERTIES = ("alpha_c1", "proof_steps")
+from dataclasses import dataclass
+from typing import Literal
+
+
+@dataclass(frozen=True)
+class Property:
+    """One property the harness checks, as every table, help text and recording shows it.
+
+    ``kind`` says what a check reads: a simulated run (``"trace"``) or sampled states of the
+    closed loop (``"state"``). ``instant`` marks a claim at every instant, so that a violation
+    on a prefix of the horizon is a violation of the run. ``unit`` is that of its margin (a
+    recording's series names). The check is :mod:`verification.properties`' function of the
+    same name.
+    """
+
+    name: str
+    claim: str
+    kind: Literal["trace", "state"]
+    unit: str
+    instant: bool = False
+
+
+#: Every property, in the order tables show them: adding one is a line here and its check in
+#: :mod:`verification.properties`.
+CATALOG: tuple[Property, ...] = (
+    Property(
+        "barrier", "Theorem 1 (i): |xi_i(t)| < 1, i.e. -ka_i < z_i < kb_i", "trace", "1", True
+    ),
+    Property("constraint", "Theorem 1 (ii): |x_i(t)| < kc_i(t)", "trace", "m", True),
+    Property(
+        "region",
+        "a run that starts inside the region as stated (the box; the ellipse for (41)) stays in it",
+        "trace",
+        "m",
+        True,
+    ),
+    Property(
+        "bounded",
+        "Theorem 1 (iii): signals finite, V1, v^T Mx v / 2, theta_tilde part <= V2(0)",
+        "trace",
+        "V2(0)",
+    ),
+    Property(
+        "lyapunov", "(32): V2 non-increasing, dissipating at least rho + v^T Kv v", "trace", "V2(0)"
+    ),
+    Property(
+        "convergence",
+        "Theorem 1 (iv): z(t) -> 0 as t -> infinity (not testable on a finite horizon)",
+        "trace",
+        "1",
+    ),
+    Property(
+        "alpha_c1",
+        "(20): alpha and d alpha / dz continuous at z = 0 from both sides",
+        "state",
+        "tolerance",
+    ),
+    Property(
+        "proof_steps",
+        "(19), (21), (22), (27), (31), (32) at sampled states, against finite differences",
+        "state",
+        "allowance",
+    ),
+)
+#: :data:`CATALOG` by name.
+BY_NAME = {p.name: p for p in CATALOG}
+TRACE_PROPERTIES = tuple(p.name for p in CATALOG if p.kind == "trace")
+STATE_PROPERTIES = tuple(p.name for p in CATALOG if p.kind == "state")
 PROPERTIES = TRACE_PROPERTIES + STATE_PROPERTIES
 #: Claims at every instant: a violation on a prefix of the horizon is a violation of the run.
-INSTANT_PROPERTIES = ("barrier", "constraint", "region")
-
+INSTANT_PROPERTIES = tuple(p.name for p in CATALOG if p.instant)
 #: What each property checks, for tables and help texts.
-CLAIMS = {
-    "barrier": "Theorem 1 (i): |xi_i(t)| < 1, i.e. -ka_i < z_i < kb_i",
-    "constraint": "Theorem 1 (ii): |x_i(t)| < kc_i(t)",
-    "region": "a run that starts inside the region as stated (the box; the ellipse for (41)) "
-    "stays in it",
-    "bounded": "Theorem 1 (iii): signals finite, V1, v^T Mx v / 2, theta_tilde part <= V2(0)",
-    "lyapunov": "(32): V2 non-increasing, dissipating at least rho + v^T Kv v",
-    "convergence": "Theorem 1 (iv): z(t) -> 0 as t -> infinity (not testable on a finite horizon)",
-    "alpha_c1": "(20): alpha and d alpha / dz continuous at z = 0 from both sides",
-    "proof_steps": "(19), (21), (22), (27), (31), (32) at sampled states, against finite "
-    "differences",
-}
+CLAIMS = {p.name: p.claim for p in CATALOG}
 
 
 #: What a property's status means, for summaries, tables and ``--help``.

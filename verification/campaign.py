@@ -48,7 +48,7 @@ from verification._files import write_atomic
 DEFAULTS: dict[str, Any] = {
     "designs": list(DESIGNS),
     "laws": ["paper", "sign-corrected"],
-    "scenarios": ["paper-static", "paper-dynamic"],
+    "scenarios": list(SCENARIOS),
     "properties": list(PROPERTIES),
     "seeds": 1,
     "examples": 200,

@@ -170,13 +170,8 @@ def confirming_trace(
     )
 
 
-#: How the state properties are re-checked: with a different finite-difference step, so that
-#: an artifact of rounding (which scales like 1/step) or of truncation (like step^2) changes
-#: while a real defect does not. ``alpha_c1``: offsets 100 times larger (rounding 100 times
-#: smaller; the cubic term's share of the slope, 3 kz eps^2, stays below 1e-6 of it).
-#: ``proof_steps``: a step 10 times larger (rounding allowance 10 times smaller; the
-#: truncation error is estimated by the differences themselves).
-STATE_RECHECK = {"alpha_c1": ("offset", 1e-4), "proof_steps": ("step", properties.FD_STEP * 10)}
+#: How the state properties are re-checked (:data:`verification.properties.STATE_RECHECK`).
+STATE_RECHECK = properties.STATE_RECHECK
 
 
 def confirm(
@@ -198,12 +193,7 @@ def confirm(
     if name in properties.STATE_PROPERTIES:
         if states is None:
             raise ValueError(f"{name} needs the sampled states of the violation")
-        what, value = STATE_RECHECK[name]
-        if name == "alpha_c1":
-            verdict = properties.alpha_c1(scenario, states, offset=value)
-        else:
-            verdict = properties.proof_steps(scenario, states, step=value)
-        method = f"finite differences, {what} {value:g}"
+        method, verdict = properties.recheck_states(scenario, states, name)
         outcome = "confirmed" if verdict.violated else "spurious"
         return Confirmation(outcome, verdict.margin, verdict.time, method, verdict.detail), None
     if until is not None and name in properties.INSTANT_PROPERTIES and until < scenario.horizon:

@@ -443,12 +443,7 @@ def check_trace(trace: Trace, names: tuple[str, ...] = TRACE_PROPERTIES) -> dict
         "lyapunov": lambda: lyapunov(trace, tol),
         "convergence": lambda: convergence(trace),
     }
-    design = design_of(trace.scenario)
-    return {
-        name: not_applicable(name, design) if name in design.not_applicable else table[name]()
-        for name in names
-        if name in table
-    }
+    return _dispatch(table, names, design_of(trace.scenario), "trace")
 
 
 # -- state properties ----------------------------------------------------------------------
@@ -849,9 +844,43 @@ def check_states(
         "alpha_c1": lambda: alpha_c1(scenario, states, implementation=implementation),
         "proof_steps": lambda: proof_steps(scenario, states, step, implementation),
     }
-    design = design_of(scenario)
+    return _dispatch(table, names, design_of(scenario), "state")
+
+
+def _dispatch(
+    table: dict[str, Callable[[], Verdict]], names: tuple[str, ...], design: Design, kind: str
+) -> dict[str, Verdict]:
+    """Each of ``names`` checked by ``table``, or not applicable to ``design``.
+
+    Raises
+    ------
+    ValueError
+        For a name that is no property of ``kind``: a catalogued property without its check
+        here, or a name of the other kind.
+    """
+    unknown = [name for name in names if name not in table]
+    if unknown:
+        raise ValueError(f"no {kind} property {unknown[0]!r}; {kind} properties: {list(table)}")
     return {
         name: not_applicable(name, design) if name in design.not_applicable else table[name]()
         for name in names
-        if name in table
     }
+
+
+#: How the state properties are re-checked: with a different finite-difference step, so that
+#: an artifact of rounding (which scales like 1/step) or of truncation (like step^2) changes
+#: while a real defect does not. ``alpha_c1``: offsets 100 times larger (rounding 100 times
+#: smaller; the cubic term's share of the slope, 3 kz eps^2, stays below 1e-6 of it).
+#: ``proof_steps``: a step 10 times larger (rounding allowance 10 times smaller; the
+#: truncation error is estimated by the differences themselves).
+STATE_RECHECK = {"alpha_c1": ("offset", 1e-4), "proof_steps": ("step", FD_STEP * 10)}
+
+
+def recheck_states(scenario: Scenario, states: SampledStates, name: str) -> tuple[str, Verdict]:
+    """State property ``name`` again with its :data:`STATE_RECHECK` step: how, and the verdict."""
+    what, value = STATE_RECHECK[name]
+    checks: dict[str, Callable[[], Verdict]] = {
+        "alpha_c1": lambda: alpha_c1(scenario, states, offset=value),
+        "proof_steps": lambda: proof_steps(scenario, states, step=value),
+    }
+    return f"finite differences, {what} {value:g}", checks[name]()

@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from controller import EllipseConstraint
 from verification import properties
+from verification._catalog import CATALOG
 from verification._files import atomic_target
 from verification.properties import STATE_PROPERTIES, TRACE_PROPERTIES, Verdict
 from verification.simulation import Trace
@@ -52,16 +53,7 @@ HEADLINES = {
 }
 
 #: Units of each property's margin, for the names of its series.
-MARGIN_UNITS = {
-    "barrier": "1",
-    "constraint": "m",
-    "region": "m",
-    "bounded": "V2(0)",
-    "lyapunov": "V2(0)",
-    "convergence": "1",
-    "alpha_c1": "tolerance",
-    "proof_steps": "allowance",
-}
+MARGIN_UNITS = {p.name: p.unit for p in CATALOG}
 
 #: Most accepted steps a recording holds. A run that crawls toward the barrier can take 1e5
 #: steps within microseconds, and each recorded step costs about 0.6 KB of the file (a row id

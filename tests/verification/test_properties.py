@@ -12,7 +12,7 @@ from verification import properties, simulate
 from verification.properties import SampledStates
 from verification.strategies import sampled_states, scenarios
 
-HOLDING = tuple(p for p in properties.PROPERTIES if p != "region")
+HOLDING = tuple(p for p in properties.TRACE_PROPERTIES if p != "region")
 
 
 def states_of(scenario, count: int = 16, seed: int = 0) -> SampledStates:
