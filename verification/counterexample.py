@@ -45,6 +45,7 @@ from controller import (
 from controller.designs import design_of
 from verification import _kernel, properties
 from verification._catalog import OUTCOMES as OUTCOMES
+from verification.properties import STATE_RECHECK as STATE_RECHECK
 from verification.properties import SampledStates, Verdict
 from verification.simulation import Outcome, Trace, simulate, with_controller_signals
 
@@ -168,10 +169,6 @@ def confirming_trace(
         on_step=on_step,
         coordinates="gap" if gap else "joint",
     )
-
-
-#: How the state properties are re-checked (:data:`verification.properties.STATE_RECHECK`).
-STATE_RECHECK = properties.STATE_RECHECK
 
 
 def confirm(
