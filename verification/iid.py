@@ -7,9 +7,9 @@ fast path and judged by every trace property; for ``k`` violations among the ``n
 exact Clopper-Pearson one-sided 95 % upper bound on the violation probability *under that
 distribution* is reported (:func:`clopper_pearson_upper`).
 
-The distribution covers the scenario space of :mod:`verification.strategies` (the same ranges
-and the same construction, drawn with numpy's ``Generator`` instead of Hypothesis), around a
-base scenario:
+The distribution covers the scenario space of :mod:`verification.space`, which the strategies
+of the searches read too (the same ranges and the same construction, drawn with numpy's
+``Generator`` instead of Hypothesis), around a base scenario:
 
 - each ``just(paper value) | varied values`` choice of the strategies keeps the base's value
   with probability ``keep`` (0.5) and otherwise draws the varied value;
@@ -65,15 +65,16 @@ from verification import properties
 from verification.audit import Audit, run_states
 from verification.properties import SampledStates, Verdict
 from verification.simulation import simulate
-from verification.strategies import (
-    _COS_LIMIT,
-    XI_BANDS,
-    _fits,
-    _reachable,
-    _room,
+from verification.space import (
+    COS_LIMIT,
+    fits,
+    reachable,
+    reference_room,
     states_from_units,
     xi_fraction,
 )
+from verification.space import DISTRIBUTION as DISTRIBUTION
+from verification.space import STATE_DISTRIBUTION as STATE_DISTRIBUTION
 
 #: Confidence of the one-sided upper bound.
 CONFIDENCE = 0.95
@@ -81,93 +82,6 @@ CONFIDENCE = 0.95
 #: Most redraws of one scenario before the phase gives up (a base whose neighbourhood is
 #: almost all invalid is a defect of the sampler, not something to wait out).
 MAX_REDRAWS = 1000
-
-_PI = math.pi
-
-#: The proposal distribution, as data: what :func:`draw_scenario` reads, and what a summary
-#: states. ``uniform`` and ``log-uniform`` are on ``[low, high]``; ``keep`` is the probability of
-#: keeping the base's value; ``choices`` map an option to its probability.
-DISTRIBUTION: dict[str, Any] = {
-    "conditioned_on": "the scenario is valid (Assumptions 1-3 and (33)); refused draws are "
-    "redrawn and counted",
-    "constraint": {
-        "choices": {
-            "base": 0.25,
-            "StaticBox": 0.25,
-            "EllipseConstraint": 0.25,
-            "BreathingBox": 0.25,
-        },
-        "size": {"law": "uniform", "low": 0.04, "high": 0.25, "unit": "m"},
-        "breathing_amplitude_fraction": {"law": "uniform", "low": 0.0, "high": 0.3},
-        "breathing_rate": {"law": "uniform", "low": 0.0, "high": 2.0, "unit": "rad/s"},
-        "breathing_phase": {"law": "uniform", "low": -_PI, "high": _PI, "unit": "rad"},
-    },
-    "reference": {
-        "keep": 0.5,
-        "keep_applies": "only when the base's circle fits the drawn region",
-        "choices": {"Circle": 0.5, "Lissajous": 0.5},
-        "fill": {"law": "uniform", "low": 0.05, "high": 0.98},
-        "rate": {"law": "uniform", "low": -2.0, "high": 2.0, "unit": "rad/s", "excluded": 1e-3},
-        "phase": {"law": "uniform", "low": -_PI, "high": _PI, "unit": "rad"},
-        "circle_share": {"law": "uniform", "low": 0.2, "high": 1.0},
-        "lissajous_share": {"law": "uniform", "low": 0.1, "high": 1.0},
-        "lissajous_center": {"law": "uniform", "low": -1.0, "high": 1.0},
-    },
-    "robot": {
-        "masses": {"keep": 0.5, "law": "uniform", "low": 0.2, "high": 5.0, "unit": "kg"},
-        "lengths": {"keep": 0.5, "law": "uniform", "low": 0.2, "high": 0.45, "unit": "m"},
-        "base": {"keep": 0.5, "keep_applies": "only when the region is reachable from it"},
-        "base_x_fraction": {"law": "uniform", "low": -0.5, "high": 0.5},
-        "base_depth": {"law": "uniform", "low": "1.01 r_low", "high": "0.99 d_high"},
-    },
-    "initial_position": {
-        "choices": {"origin": 0.5, "per axis": 0.5},
-        "origin": "the base's start, or the start box's centre if the base's start is outside it",
-        "per_axis": {"choices": {"edge": 0.5, "anywhere": 0.5}},
-        "edge": {"values": [0.9, 0.99, 0.999, 0.9999], "sign": "+ or - with 0.5 each"},
-        "anywhere": {"law": "uniform", "low": -0.9999, "high": 0.9999},
-        "unit": "fraction of the design's start box half-width from its centre (for the paper's "
-        "design (33): kc_i(0) around 0)",
-    },
-    "initial_velocity": {"keep": 0.5, "law": "uniform", "low": -1.0, "high": 1.0, "unit": "m/s"},
-    "theta_hat0": {
-        "choices": {"base": 1 / 3, "near": 1 / 3, "far": 1 / 3},
-        "near": {"law": "uniform", "low": 0.99, "high": 1.01, "unit": "factor of the true mass"},
-        "far": {"law": "uniform", "low": -1.0, "high": 3.0, "unit": "factor of the true mass"},
-    },
-    "elbow": {"choices": {"base": 0.5, "flipped": 0.5}},
-    "gains": {
-        "keep": 0.5,
-        "lam": {"law": "log-uniform", "low": 0.05, "high": 20.0},
-        "Gamma": {"law": "log-uniform", "low": 0.01, "high": 20.0},
-        "Kv": {"law": "log-uniform", "low": 1e-3, "high": 20.0},
-        "Kz": {"law": "log-uniform", "low": 0.1, "high": 20.0},
-    },
-}
-
-
-#: The distribution of the one state each draw gets for the state properties, as data (what
-#: :func:`draw_states` reads): the unit table of :func:`verification.strategies.states_from_units`.
-STATE_DISTRIBUTION: dict[str, Any] = {
-    "per_scenario": "one state per accepted scenario, from a stream of its own",
-    "t": {"law": "uniform", "low": 0.0, "high": 1.0, "unit": "share of the horizon"},
-    "xi_band": {
-        "choices": dict.fromkeys(XI_BANDS, 1 / len(XI_BANDS)),
-        "each_axis": "independently",
-        "fraction": "of the way to the design's barrier on the side of the sign (never past "
-        "the region): uniform 0.98 m; near zero 10^(-8 + 6.3 m); zero 0; near the barrier "
-        "1 - 10^(-4 + 2.3 m)",
-    },
-    "band_magnitude": {"law": "uniform", "low": 0.0, "high": 1.0, "symbol": "m"},
-    "band_sign": {"choices": {"+": 0.5, "-": 0.5}},
-    "near_v": {
-        "probability": 0.5,
-        "then": "v = xdot - alpha placed at sign(u) 10^(-8 + 6 |u|) m/s per axis, u the rate",
-        "else": "joint rates 3 u rad/s",
-    },
-    "rate": {"law": "uniform", "low": -1.0, "high": 1.0, "symbol": "u"},
-    "estimate": {"law": "uniform", "low": -0.25, "high": 1.0, "unit": "8 kg (theta_hat)"},
-}
 
 
 def clopper_pearson_upper(violations: int, n: int, confidence: float = CONFIDENCE) -> float:
@@ -250,8 +164,8 @@ def _constraint(draw: _Sampler, base: Constraint) -> Constraint:
 def _reference(draw: _Sampler, constraint: Constraint, base: Reference) -> Reference:
     """As :func:`verification.strategies.references`: strictly inside the region."""
     spec = DISTRIBUTION["reference"]
-    r1, r2, ellipse = _room(constraint)
-    if _fits(base, r1, r2) and draw.keep("reference.keep", spec["keep"]):
+    r1, r2, ellipse = reference_room(constraint)
+    if fits(base, r1, r2) and draw.keep("reference.keep", spec["keep"]):
         return base
     fill = draw.number("reference.fill", spec["fill"])
     if draw.choice("reference", spec["choices"]) == "Circle":
@@ -297,12 +211,10 @@ def _robot(draw: _Sampler, constraint: Constraint, base: Robot) -> Robot:
     if not draw.keep("robot.lengths.keep", lengths["keep"]):
         l1, l2 = draw.pair("robot.lengths", lengths)
     bound = constraint.bound()
-    r_low = math.sqrt(max(l1**2 + l2**2 - 2 * l1 * l2 * _COS_LIMIT, 0.0))
-    r_high = math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * _COS_LIMIT)
+    r_low = math.sqrt(max(l1**2 + l2**2 - 2 * l1 * l2 * COS_LIMIT, 0.0))
+    r_high = math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * COS_LIMIT)
     kept = Robot(m1, m2, l1, l2, base.base)
-    if _reachable(kept, bound, r_low, r_high) and draw.keep(
-        "robot.base.keep", spec["base"]["keep"]
-    ):
+    if reachable(kept, bound, r_low, r_high) and draw.keep("robot.base.keep", spec["base"]["keep"]):
         return kept
     bx = draw.number("robot.base_x_fraction", spec["base_x_fraction"]) * float(bound[0])
     d_high = math.sqrt(max(r_high**2 - (bound[0] + abs(bx)) ** 2, 0.0)) - 2 * bound[1]

@@ -27,14 +27,25 @@ from controller import (
     Scenario,
     StaticBox,
 )
-from controller.designs import DESIGNS, Parts, design_of
-from verification.properties import SampledStates, kernel_alpha
+from controller.designs import DESIGNS, Parts
+from verification.properties import SampledStates
+from verification.space import (
+    COS_LIMIT,
+    DISTRIBUTION,
+    NEAR_ESTIMATE,
+    STATE_DISTRIBUTION,
+    fits,
+    reachable,
+    reference_room,
+    span,
+)
+from verification.space import STATE_SCALES as STATE_SCALES
+from verification.space import STATE_UNITS as STATE_UNITS
+from verification.space import XI_BANDS as XI_BANDS
+from verification.space import states_from_units as states_from_units
+from verification.space import xi_fraction as xi_fraction
 
 Array = NDArray[np.float64]
-
-#: Largest ``|cos q2|`` the strategies allow anywhere in the region: ``|sin q2| >= 0.1``, twice
-#: the scenarios' default singularity margin, so rounding never decides validity.
-_COS_LIMIT = math.sqrt(1 - 0.1**2)
 
 
 @functools.lru_cache(maxsize=256)
@@ -54,28 +65,35 @@ def _pair(
     return st.just(paper) | st.tuples(_floats(low, high), _floats(low, high))
 
 
+_GAINS = DISTRIBUTION["gains"]
+
+
 @functools.lru_cache(maxsize=16)
 def gains(base: Gains) -> st.SearchStrategy[Gains]:
     """``lambda, Gamma, Kv, Kz`` from the paper's values to two decades around them."""
     return st.builds(
         Gains,
-        lam=_vary(base.lam, 0.05, 20.0),
-        Gamma=_pair(base.Gamma, 0.01, 20.0),
-        Kv=_pair(base.Kv, 1e-3, 20.0),
-        Kz=_pair(base.Kz, 0.1, 20.0),
+        lam=_vary(base.lam, *span(_GAINS["lam"])),
+        Gamma=_pair(base.Gamma, *span(_GAINS["Gamma"])),
+        Kv=_pair(base.Kv, *span(_GAINS["Kv"])),
+        Kz=_pair(base.Kz, *span(_GAINS["Kz"])),
     )
 
 
 @functools.lru_cache(maxsize=16)
 def constraints(base: Constraint) -> st.SearchStrategy[Constraint]:
     """Boxes of varied size, the ellipse-derived limits (41) with varied axes, breathing boxes."""
-    size = st.floats(0.04, 0.25)
+    spec = DISTRIBUTION["constraint"]
+    size = st.floats(*span(spec["size"]))
+    share = st.floats(*span(spec["breathing_amplitude_fraction"]))
+    rate = st.floats(*span(spec["breathing_rate"]))
+    phase = st.floats(*span(spec["breathing_phase"]))
     breathing = st.builds(
         BreathingBox,
         mean=st.tuples(size, size),
-        amplitude=st.tuples(st.floats(0.0, 0.3), st.floats(0.0, 0.3)),
-        rate=st.tuples(st.floats(0.0, 2.0), st.floats(0.0, 2.0)),
-        phase=st.tuples(st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi)),
+        amplitude=st.tuples(share, share),
+        rate=st.tuples(rate, rate),
+        phase=st.tuples(phase, phase),
     ).map(_amplitude_as_fraction)
     return (
         st.just(base)
@@ -91,27 +109,18 @@ def _amplitude_as_fraction(box: BreathingBox) -> BreathingBox:
     return BreathingBox(box.mean, amplitude, box.rate, box.phase)
 
 
-def _room(constraint: Constraint) -> tuple[float, float, bool]:
-    """Half-widths a reference centred at the origin may use, and whether they are an ellipse's."""
-    if isinstance(constraint, EllipseConstraint):
-        a = constraint.semi_axes
-        return a[0], a[1], True
-    if isinstance(constraint, BreathingBox):
-        low = np.asarray(constraint.mean) - np.abs(constraint.amplitude)
-        return float(low[0]), float(low[1]), False
-    c = constraint.bound()
-    return float(c[0]), float(c[1]), False
-
-
 # Built once: Hypothesis validates a strategy object the first time it draws from it, which
 # costs more than a simulation when the objects are made anew for every example.
 _BOOLEANS = st.booleans()
-_FILL = st.floats(0.05, 0.98)
-_RATE = st.floats(-2.0, 2.0).filter(lambda w: abs(w) > 1e-3)
-_PHASE = st.floats(-math.pi, math.pi)
-_CIRCLE_SHARE = st.floats(0.2, 1.0)
-_CURVE_SHARE = st.floats(0.1, 1.0)
-_SIGNED_UNIT = st.floats(-1.0, 1.0)
+_REFERENCE = DISTRIBUTION["reference"]
+_FILL = st.floats(*span(_REFERENCE["fill"]))
+_RATE = st.floats(*span(_REFERENCE["rate"])).filter(
+    lambda w: abs(w) > _REFERENCE["rate"]["excluded"]
+)
+_PHASE = st.floats(*span(_REFERENCE["phase"]))
+_CIRCLE_SHARE = st.floats(*span(_REFERENCE["circle_share"]))
+_CURVE_SHARE = st.floats(*span(_REFERENCE["lissajous_share"]))
+_SIGNED_UNIT = st.floats(*span(_REFERENCE["lissajous_center"]))
 
 
 def references(draw: st.DrawFn, constraint: Constraint, paper: Reference) -> Reference:
@@ -122,8 +131,8 @@ def references(draw: st.DrawFn, constraint: Constraint, paper: Reference) -> Ref
     ``|c| + R <= f min(a)`` and a Lissajous curve ``|c_i| + A_i <= f a_i / sqrt(2)``, with the
     fill fraction ``f < 0.98``, so a margin of at least 2 % remains.
     """
-    r1, r2, ellipse = _room(constraint)
-    if _fits(paper, r1, r2) and not draw(_BOOLEANS):
+    r1, r2, ellipse = reference_room(constraint)
+    if fits(paper, r1, r2) and not draw(_BOOLEANS):
         return paper
     fill = draw(_FILL)
     rate, phase = _RATE, _PHASE
@@ -152,30 +161,24 @@ def references(draw: st.DrawFn, constraint: Constraint, paper: Reference) -> Ref
     )
 
 
-def _fits(reference: Reference, r1: float, r2: float) -> bool:
-    if not isinstance(reference, Circle):
-        return False
-    reach = math.hypot(*reference.center) + abs(reference.radius)
-    return reach <= 0.98 * min(r1, r2)
-
-
 def robots(draw: st.DrawFn, constraint: Constraint, paper: Robot) -> Robot:
     """Masses and lengths, and a base below the region from which all of it is reachable,
     drawn with ``draw`` (a part of :func:`scenarios`).
 
     With the base at ``(b_x, -(C_2 + d))``, ``|b_x| <= C_1``, the nearest point of the box
     ``|x_i| <= C_i`` is at distance ``d`` and the farthest corner at
-    ``sqrt((C_1 + |b_x|)^2 + (2 C_2 + d)^2)``; both must give ``|cos q2| <= _COS_LIMIT``.
+    ``sqrt((C_1 + |b_x|)^2 + (2 C_2 + d)^2)``; both must give ``|cos q2| <= COS_LIMIT``.
     """
-    m1, m2 = draw(_pair((paper.m1, paper.m2), 0.2, 5.0))
-    l1, l2 = draw(_pair((paper.l1, paper.l2), 0.2, 0.45))
+    spec = DISTRIBUTION["robot"]
+    m1, m2 = draw(_pair((paper.m1, paper.m2), *span(spec["masses"])))
+    l1, l2 = draw(_pair((paper.l1, paper.l2), *span(spec["lengths"])))
     bound = constraint.bound()
-    r_low = math.sqrt(max(l1**2 + l2**2 - 2 * l1 * l2 * _COS_LIMIT, 0.0))
-    r_high = math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * _COS_LIMIT)
+    r_low = math.sqrt(max(l1**2 + l2**2 - 2 * l1 * l2 * COS_LIMIT, 0.0))
+    r_high = math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * COS_LIMIT)
     kept = Robot(m1, m2, l1, l2, paper.base)
-    if _reachable(kept, bound, r_low, r_high) and not draw(_BOOLEANS):
+    if reachable(kept, bound, r_low, r_high) and not draw(_BOOLEANS):
         return kept
-    bx = draw(_floats(-0.5, 0.5)) * bound[0]
+    bx = draw(_floats(*span(spec["base_x_fraction"]))) * bound[0]
     d_high = math.sqrt(max(r_high**2 - (bound[0] + abs(bx)) ** 2, 0.0)) - 2 * bound[1]
     if d_high > 1.02 * r_low:
         d = draw(_floats(1.01 * r_low, 0.99 * d_high))
@@ -183,14 +186,6 @@ def robots(draw: st.DrawFn, constraint: Constraint, paper: Robot) -> Robot:
     # These links cannot reach the whole region: scale the paper's arm and base to it.
     scale = max(1.0, 1.6 * float(np.max(bound)) / 0.15)
     return Robot(m1, m2, 0.3 * scale, 0.3 * scale, (0.0, -0.35 * scale))
-
-
-def _reachable(robot: Robot, bound: np.ndarray, r_low: float, r_high: float) -> bool:
-    base = np.asarray(robot.base)
-    nearest = np.clip(base, -bound, bound)
-    corners = np.array([[sx * bound[0], sy * bound[1]] for sx in (-1, 1) for sy in (-1, 1)])
-    far = float(np.max(np.linalg.norm(corners - base, axis=1)))
-    return r_low < float(np.linalg.norm(nearest - base)) and far < r_high
 
 
 @st.composite
@@ -211,7 +206,7 @@ def scenarios(
     robot = robots(draw, constraint, base.robot)
     theta = robot.theta
     theta_hat0 = draw(_ESTIMATES)
-    velocity = draw(_pair(base.initial_velocity, -1.0, 1.0))
+    velocity = draw(_pair(base.initial_velocity, *span(DISTRIBUTION["initial_velocity"])))
     elbow = draw(_elbows(base.elbow))
     drawn_gains = draw(gains(base.gains))
     centre, half = DESIGNS[base.design].start_box(Parts(constraint, reference, base.horizon))
@@ -235,12 +230,15 @@ def scenarios(
 
 
 #: Fractions of the way to an edge: a few next to it, or anywhere.
-_EDGE = st.sampled_from([0.9, 0.99, 0.999, 0.9999, -0.9, -0.99, -0.999, -0.9999]) | st.floats(
-    -0.9999, 0.9999
-)
+_START = DISTRIBUTION["initial_position"]
+_EDGE = st.sampled_from(
+    [*_START["edge"]["values"], *(-v for v in _START["edge"]["values"])]
+) | st.floats(*span(_START["anywhere"]))
 _EDGES = st.tuples(_EDGE, _EDGE)
 #: ``theta_hat(0)`` as multiples of the true masses: within 1 % of them, or far from them.
-_FACTOR = st.floats(-0.01, 0.01).map(lambda d: 1 + d) | st.floats(-1.0, 3.0)
+_FACTOR = st.floats(-NEAR_ESTIMATE, NEAR_ESTIMATE).map(lambda d: 1 + d) | st.floats(
+    *span(DISTRIBUTION["theta_hat0"]["far"])
+)
 _ESTIMATES = st.just(None) | st.tuples(_FACTOR, _FACTOR)
 
 
@@ -289,79 +287,6 @@ def initial_position(
     return x1, float((low + high) / 2 + f[1] * (high - low) / 2)
 
 
-#: Where the sampled states put each axis' barrier variable ``xi_i``, as a fraction of the way
-#: to the barrier on its side. The proof's inequalities are tight, and a wrong term shows,
-#: in bands a uniform draw almost never hits: near ``z_i = 0`` (``rho`` and the damping share
-#: fall like ``xi^4`` and ``xi^2`` while an error in ``alpha`` or ``alpha_dot`` falls only like
-#: ``xi``: a defect shows only where both ``|xi_i| < ~0.02``), and near the barrier (``g`` and
-#: ``V1`` grow like ``1 / (1 - |xi|)``). The finite differences of ``proof_steps`` need room
-#: along the flow, so the barrier band stops at ``|xi| = 1 - 1e-4``.
-XI_BANDS = ("uniform", "near zero", "zero", "near the barrier")
-
-
-#: Columns of the unit table :func:`states_from_units` maps to states: ``t`` as a share of the
-#: horizon, each axis' ``xi_i`` band fraction (see :func:`xi_fraction`), whether ``v`` is placed
-#: near 0, the joint rates (or the signs and decades of ``v``) and ``theta_hat``, in ``[-1, 1]``
-#: and ``[-0.25, 1]`` units of :data:`STATE_SCALES`.
-STATE_UNITS = (
-    "t",
-    "fraction_1",
-    "fraction_2",
-    "near_v",
-    "rate_1",
-    "rate_2",
-    "estimate_1",
-    "estimate_2",
-)
-
-#: Joint rate (rad/s) and ``theta_hat`` (kg) per unit of the table.
-STATE_SCALES = {"rate": 3.0, "estimate": 8.0}
-
-
-def xi_fraction(band: str, magnitude: float, sign: float) -> float:
-    """The fraction of the way to the barrier that ``band`` (:data:`XI_BANDS`) puts ``xi_i`` at,
-    for a ``magnitude`` in ``[0, 1]`` and a ``sign`` of +-1."""
-    if band == "zero":
-        return 0.0
-    if band == "near zero":
-        return sign * float(10.0 ** (-8.0 + 6.3 * magnitude))  # 1e-8 ... 0.02
-    if band == "near the barrier":
-        return sign * (1.0 - float(10.0 ** (-4.0 + 2.3 * magnitude)))  # 0.98 ... 0.9999
-    return sign * 0.98 * magnitude
-
-
-def states_from_units(scenario: Scenario, table: Array) -> SampledStates:
-    """The states a unit table (rows by :data:`STATE_UNITS`) describes for ``scenario``.
-
-    The barrier is the design's, and never beyond the region ``|x_i| < kc_i`` (for the quadratic
-    design, whose ``|xi_i| = 1`` at its scale may lie outside, the band "near the barrier" is
-    near the constraint). With ``near_v`` set, the velocity error ``v = xdot - alpha`` is placed
-    at ``|v_i|`` from 1e-8 to 1e-2 m/s, where the coupling and damping terms vanish, the rate
-    columns giving its signs and decades; else the joint rates are drawn freely.
-    """
-    t = table[:, 0] * scenario.horizon
-    reference, limits = scenario.signals_at(t)
-    share = table[:, 1:3]
-    # The design's limits, within the region Assumption 1 covers (only the quadratic design's
-    # reach past it: its scale kc(0) is not a barrier).
-    barrier = design_of(scenario).limits(scenario, limits, reference)
-    above = np.minimum(barrier.k_b, limits.kc - reference.xd)
-    below = np.minimum(barrier.k_a, limits.kc + reference.xd)
-    x = reference.xd + np.where(share > 0, share * above, share * below)
-    robot = scenario.robot
-    q = robot.inverse_kinematics(x, scenario.elbow)
-    qdot = STATE_SCALES["rate"] * table[:, 4:6]
-    theta_hat = STATE_SCALES["estimate"] * table[:, 6:8]
-    near = table[:, 3] > 0
-    if near.any():
-        # alpha depends on (t, x) alone: read it at the sampled position, then aim xdot at it.
-        alpha = kernel_alpha(scenario, t, np.column_stack((q, qdot, theta_hat)))
-        v = np.sign(table[:, 4:6]) * 10.0 ** (-8.0 + 6.0 * np.abs(table[:, 4:6]))
-        wanted = np.linalg.solve(robot.jacobian(q), (alpha + v)[..., None])[..., 0]
-        qdot = np.where(near[:, None], wanted, qdot)
-    return SampledStates(t, np.column_stack((q, qdot, theta_hat)))
-
-
 @st.composite
 def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> SampledStates:
     """States inside the barrier's domain at times within the horizon, where the proof is tight.
@@ -371,14 +296,17 @@ def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> Sampl
     0 or the joint rates drawn freely (up to 3 rad/s) with even odds; ``theta_hat`` spans
     ``[-2, 8]`` kg (:func:`states_from_units`).
     """
-    unit = st.floats(0.0, 1.0)
+    unit = st.floats(*span(STATE_DISTRIBUTION["t"]))
+    magnitude = st.floats(*span(STATE_DISTRIBUTION["band_magnitude"]))
+    rate = st.floats(*span(STATE_DISTRIBUTION["rate"]))
+    estimates = st.floats(*span(STATE_DISTRIBUTION["estimate"]))
     sign = st.sampled_from([1.0, -1.0])
     rows = []
     for _ in range(count):
         bands = (draw(st.sampled_from(XI_BANDS)), draw(st.sampled_from(XI_BANDS)))
-        fraction = [xi_fraction(b, draw(unit), draw(sign)) for b in bands]
+        fraction = [xi_fraction(b, draw(magnitude), draw(sign)) for b in bands]
         small_v = draw(st.booleans())
-        velocity = [draw(st.floats(-1.0, 1.0)) for _ in range(2)]
-        estimate = [draw(st.floats(-0.25, 1.0)) for _ in range(2)]
+        velocity = [draw(rate) for _ in range(2)]
+        estimate = [draw(estimates) for _ in range(2)]
         rows.append([draw(unit), *fraction, float(small_v), *velocity, *estimate])
     return states_from_units(scenario, np.array(rows))
