@@ -7,6 +7,7 @@ from :data:`LAWS`; ``paper`` is eq. (28) exactly as printed.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,8 +55,9 @@ class AdaptationLaw:
         One line saying what the law is and where it comes from.
     mutation
         Zero for a controller as written. Non-zero only for the deliberately broken controllers
-        that ``verification.mutants`` registers to test the harness; only the fast path
-        implements them, and :func:`controller.closed_loop.evaluate` refuses them.
+        that ``verification.mutants`` adds (through :data:`LAW_PLUGINS`) to test the harness;
+        only the fast path implements them, and :func:`controller.closed_loop.evaluate`
+        refuses them.
     """
 
     name: str
@@ -77,6 +79,25 @@ LAWS: dict[str, AdaptationLaw] = {
 becomes ``V2_dot = V1_dot + v^T g - v^T Kv v + v^T psi theta_tilde + theta_tilde^T Gamma^-1
 theta_hat_dot``; the last two terms cancel only for ``theta_hat_dot = -Gamma psi^T v``. As printed,
 (28) doubles them instead."""
+
+#: The entry-point group through which an installed package adds adaptation laws: each entry
+#: names a callable that returns :class:`AdaptationLaw` s (the harness's own mutants are one,
+#: ``verification.mutants:mutant_laws``).
+LAW_PLUGINS = "blf_harness.laws"
+
+
+@functools.cache
+def _plugin_laws() -> tuple[AdaptationLaw, ...]:
+    from importlib.metadata import entry_points
+
+    return tuple(law for entry in entry_points(group=LAW_PLUGINS) for law in entry.load()())
+
+
+def laws() -> dict[str, AdaptationLaw]:
+    """Every law a scenario may name: :data:`LAWS`, then those of the installed plug-ins
+    (:data:`LAW_PLUGINS`; a plug-in cannot replace a law of :data:`LAWS`)."""
+    added = {law.name: law for law in _plugin_laws() if law.name not in LAWS}
+    return {**LAWS, **added}
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from controller.blf import LAWS, Gains
+from controller.blf import Gains, laws
 from controller.constraints import (
     Constraint,
     ConstraintSample,
@@ -54,7 +54,7 @@ class Scenario:
     gains
         ``lambda, Gamma, Kv, Kz``.
     law
-        Name of the adaptation law, a key of :data:`controller.blf.LAWS`.
+        Name of the adaptation law, a key of :func:`controller.blf.laws`.
     design
         Name of the controller design, a key of :data:`controller.designs.DESIGNS`; the default
         is the paper's. Its own condition on the initial position replaces (33).
@@ -205,13 +205,14 @@ def _check_values(s: Scenario) -> None:
             raise ScenarioError("positive masses, lengths, gains and horizon", f"{name} = {number}")
     if s.elbow not in (1, -1):
         raise ScenarioError("elbow branch", f"elbow must be +1 or -1, got {s.elbow!r}")
-    if s.law not in LAWS:
-        raise ScenarioError("adaptation law", f"unknown law {s.law!r}; known: {sorted(LAWS)}")
+    known = laws()
+    if s.law not in known:
+        raise ScenarioError("adaptation law", f"unknown law {s.law!r}; known: {sorted(known)}")
     if s.design not in DESIGNS:
         raise ScenarioError(
             "controller design", f"unknown design {s.design!r}; known: {', '.join(DESIGNS)}"
         )
-    if LAWS[s.law].mutation and s.design != DEFAULT:
+    if known[s.law].mutation and s.design != DEFAULT:
         raise ScenarioError(
             "controller design",
             f"law {s.law!r} is a mutant of the {DEFAULT} design, not of {s.design!r}",

@@ -21,7 +21,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import LAWS, BreathingBox, Circle, EllipseConstraint, Lissajous, Scenario, StaticBox
+from controller import BreathingBox, Circle, EllipseConstraint, Lissajous, Scenario, StaticBox, laws
 from controller.designs import DESIGNS
 from verification._catalog import (
     ADAPTATION_FROZEN,
@@ -92,7 +92,7 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
         For a reference, constraint or design the fast path does not know.
     """
     r, g = scenario.robot, scenario.gains
-    law = LAWS[scenario.law]
+    law = laws()[scenario.law]
     if scenario.design not in DESIGN_CODES:
         raise TypeError(f"the fast path has no kernel for design {scenario.design!r}")
     design = DESIGNS[scenario.design]

@@ -39,7 +39,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from controller import LAWS, SCENARIOS, Scenario, ScenarioError
+from controller import SCENARIOS, Scenario, ScenarioError
+from controller import laws as known_laws
 from controller.designs import DEFAULT, DESIGNS
 from verification._catalog import PROPERTIES, verdict_exit
 from verification._files import write_atomic
@@ -145,7 +146,7 @@ def matrix(settings: dict[str, Any]) -> list[Cell]:
         raise CampaignError(f"unknown campaign keys {unknown}; known: {', '.join(CONFIG_KEYS)}")
     given = {**DEFAULTS, **{k: v for k, v in settings.items() if v is not None}}
     designs = _names(given["designs"], "designs", list(DESIGNS))
-    laws = _names(given["laws"], "laws", list(LAWS))
+    laws = _names(given["laws"], "laws", list(known_laws()))
     scenarios = _names(given["scenarios"], "scenarios", list(SCENARIOS))
     chosen = set(_names(given["properties"], "properties", PROPERTIES))
     names = tuple(p for p in PROPERTIES if p in chosen)

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
-from controller import LAWS, SCENARIOS, Scenario, ScenarioError
+from controller import SCENARIOS, Scenario, ScenarioError, laws
 from controller.designs import DEFAULT as DEFAULT_DESIGN
 from controller.designs import DESIGNS
 from verification import _catalog as properties
@@ -48,9 +48,6 @@ if TYPE_CHECKING:
 
 # The compiled kernel, scipy, Hypothesis, rerun and matplotlib load inside the commands that
 # use them (a listing or --help needs none of them).
-
-assert mutants.MUTANTS  # registering the mutants' laws is what makes --law accept them
-
 
 MUTANT_PROPERTIES = tuple(p for p in properties.PROPERTIES if p != "region")
 
@@ -586,7 +583,7 @@ def _pictures(args: argparse.Namespace) -> int:
 
 
 def _laws(args: argparse.Namespace) -> int:
-    for name, law in LAWS.items():
+    for name, law in laws().items():
         print(f"{name}\t{law.summary}")
     return 0
 
@@ -680,7 +677,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--scenario", action="append", choices=sorted(SCENARIOS), help="only these (repeatable)"
     )
     reproduce.add_argument(
-        "--law", default="paper", choices=sorted(LAWS), metavar="LAW", help="adaptation law"
+        "--law", default="paper", choices=sorted(laws()), metavar="LAW", help="adaptation law"
     )
     _design_options(reproduce)
     reproduce.add_argument(
@@ -716,7 +713,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--scenario", default="paper-static", choices=sorted(SCENARIOS), help="base scenario"
     )
     check.add_argument(
-        "--law", default="paper", choices=sorted(LAWS), metavar="LAW", help="see the laws command"
+        "--law", default="paper", choices=sorted(laws()), metavar="LAW", help="see the laws command"
     )
     check.add_argument(
         "--examples",

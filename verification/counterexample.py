@@ -31,7 +31,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller import (
-    LAWS,
     BreathingBox,
     Circle,
     EllipseConstraint,
@@ -40,6 +39,7 @@ from controller import (
     Robot,
     Scenario,
     StaticBox,
+    laws,
     vector_field,
 )
 from controller.designs import design_of
@@ -140,7 +140,7 @@ class Confirmation:
 
 
 def _mutant(scenario: Scenario) -> bool:
-    return LAWS[scenario.law].mutation != 0
+    return laws()[scenario.law].mutation != 0
 
 
 def confirming_trace(

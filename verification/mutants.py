@@ -1,7 +1,8 @@
 """Deliberately broken controllers and a deliberately broken harness: each must be caught.
 
 Each *mutant* is one defect planted in the ``sign-corrected`` controller (the one that
-satisfies the proof), registered as a law named ``mutant-<name>`` so that scenarios, ``check``
+satisfies the proof), a law named ``mutant-<name>`` (the project's own entry point in the group
+``blf_harness.laws`` adds them to :func:`controller.laws`) so that scenarios, ``check``
 and ``replay`` accept it: a controller that breaks the paper's claims, which the properties
 must find ``violated``. Only the fast path implements them (``verification._catalog``).
 
@@ -31,7 +32,7 @@ class Mutant:
 
     @property
     def law(self) -> str:
-        """The name under which the mutant is registered in ``controller.LAWS``."""
+        """The name under which the mutant is a law (:func:`controller.laws`)."""
         return f"mutant-{self.name}"
 
 
@@ -81,15 +82,16 @@ headline finding as a planted defect."""
 
 BASE_LAW = "sign-corrected"
 
-for _mutant in MUTANTS:
-    LAWS.setdefault(
-        _mutant.law,
+
+def mutant_laws() -> tuple[AdaptationLaw, ...]:
+    """The mutants as adaptation laws, ``mutant-<name>`` on :data:`BASE_LAW`'s sign: what the
+    entry point ``blf_harness.laws`` (:data:`controller.blf.LAW_PLUGINS`) adds to the laws
+    every scenario, process and worker knows, with no import of this module needed."""
+    return tuple(
         AdaptationLaw(
-            _mutant.law,
-            LAWS[BASE_LAW].sign,
-            f"mutant of {BASE_LAW}: {_mutant.defect}",
-            mutation=_mutant.code,
-        ),
+            m.law, LAWS[BASE_LAW].sign, f"mutant of {BASE_LAW}: {m.defect}", mutation=m.code
+        )
+        for m in MUTANTS
     )
 
 
