@@ -673,112 +673,171 @@ def run_check(
     A ``KeyboardInterrupt`` during the searches ends them: the summary returned then has
     ``state = "interrupted"`` and holds what was found until then.
     """
-    tallies = {name: _Tally() for name in names}
-    audit = Audit()
-    trace_names = tuple(n for n in names if n in properties.TRACE_PROPERTIES)
-    state_names = tuple(n for n in names if n in properties.STATE_PROPERTIES)
-    # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
-    traced: dict[Scenario, dict[str, Verdict]] = {}
-    prefixed: dict[tuple[Scenario, str], tuple[float, Verdict]] = {}
-    simulated: set[Scenario] = set()  # on the whole horizon or on a prefix
-    # The latest violation time of each instant-wise property's search: its shrink target.
-    latest: dict[str, float] = {}
-    sampled: dict[tuple[Scenario, bytes], dict[str, Verdict]] = {}
-    visited: list[tuple[Scenario, SampledStates]] = []  # the states judged, for coverage
-    phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target]
-    phases += [Phase.shrink] if shrink else []
-    phase = ["searching"]
+    return Check(
+        base,
+        scenario_name=scenario_name,
+        law=law,
+        examples=examples,
+        seed=seed,
+        out=out,
+        names=names,
+        progress=progress,
+        shrink=shrink,
+        stop_at_first=stop_at_first,
+        recheck_limit=recheck_limit,
+        on_update=on_update,
+        iid=iid,
+    ).run()
 
-    def distinct() -> int:
-        return max(len(simulated), len(sampled))
+
+class Check:
+    """One check in progress (:func:`run_check`): a Hypothesis search per property around one
+    base, the verdicts they share (every example judged once, on every property), the tallies
+    and the audit, then the i.i.d. phase and the re-checks of what was left unconfirmed."""
+
+    def __init__(
+        self,
+        base: Scenario,
+        *,
+        scenario_name: str,
+        law: str,
+        examples: int,
+        seed: int,
+        out: Path,
+        names: tuple[str, ...],
+        progress: Callable[[str, int, dict[str, float]], None] | None,
+        shrink: bool,
+        stop_at_first: bool,
+        recheck_limit: int,
+        on_update: Callable[[CheckSummary], None] | None,
+        iid: int,
+    ) -> None:
+        self.base, self.scenario_name, self.law = base, scenario_name, law
+        self.examples, self.seed, self.out, self.names = examples, seed, out, names
+        self.progress, self.shrink, self.stop_at_first = progress, shrink, stop_at_first
+        self.recheck_limit, self.on_update, self.iid = recheck_limit, on_update, iid
+        self.tallies = {name: _Tally() for name in names}
+        self.audit = Audit()
+        self.trace_names = tuple(n for n in names if n in properties.TRACE_PROPERTIES)
+        self.state_names = tuple(n for n in names if n in properties.STATE_PROPERTIES)
+        # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
+        self.traced: dict[Scenario, dict[str, Verdict]] = {}
+        self.prefixed: dict[tuple[Scenario, str], tuple[float, Verdict]] = {}
+        self.simulated: set[Scenario] = set()  # on the whole horizon or on a prefix
+        # The latest violation time of each instant-wise property's search: its shrink target.
+        self.latest: dict[str, float] = {}
+        self.sampled: dict[tuple[Scenario, bytes], dict[str, Verdict]] = {}
+        self.visited: list[tuple[Scenario, SampledStates]] = []  # the states judged, for coverage
+        self.phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target]
+        self.phases += [Phase.shrink] if shrink else []
+        self.phase = "searching"
+        self.shown = 0.0  # when a re-check's progress was last shown
+        # The region search starts inside the region as stated: (33) also admits starts
+        # outside it, where region is not judged, and what it asks is whether the dynamics
+        # leave it.
+        self.strategy = {
+            name: scenarios(base, law, inside_region=name == "region") for name in names
+        }
+        self.start = time.perf_counter()
+        self.state = "finished"
+        self.drawn: IidResult | None = None
+
+    def distinct(self) -> int:
+        """Distinct examples judged so far: simulated scenarios, or sampled (scenario, states)."""
+        return max(len(self.simulated), len(self.sampled))
+
+    def _margins(self) -> dict[str, float]:
+        return {n: t.min_margin for n, t in self.tallies.items()}
 
     def count(
-        verdicts: dict[str, Verdict], scenario: Scenario, states: SampledStates | None
+        self, verdicts: dict[str, Verdict], scenario: Scenario, states: SampledStates | None
     ) -> dict[str, Verdict]:
+        """Tally one example's verdicts; what is kept of them (without their series)."""
         for name, verdict in verdicts.items():
-            tallies[name].judge(scenario, states, verdict)
+            self.tallies[name].judge(scenario, states, verdict)
         return {n: replace(v, series=None) for n, v in verdicts.items()}
 
-    def on_prefix(scenario: Scenario, name: str, until: float) -> Verdict:
+    def on_prefix(self, scenario: Scenario, name: str, until: float) -> Verdict:
         """``name``'s verdict on the run's first steps, up to ``until``; a violation there is
         one of the whole run (``name`` is a claim at every instant, and the steps are the whole
         run's), a prefix that holds decides nothing. A prefix already run is reused when it
         reached as far or was violated, so one example never gets two verdicts."""
         key = (scenario, name)
-        known = prefixed.get(key)
+        known = self.prefixed.get(key)
         if known is not None and (known[1].violated or known[0] >= until):
             return known[1]
         trace = simulate(scenario, until=until)
-        simulated.add(scenario)
-        audit.add(scenario, *run_states(trace))
+        self.simulated.add(scenario)
+        self.audit.add(scenario, *run_states(trace))
         verdict = properties.check_trace(trace, (name,))[name]
         if verdict.violated:
-            tallies[name].judge(scenario, None, verdict)
-        prefixed[key] = (until, replace(verdict, series=None))
-        return prefixed[key][1]
+            self.tallies[name].judge(scenario, None, verdict)
+        self.prefixed[key] = (until, replace(verdict, series=None))
+        return self.prefixed[key][1]
 
     def evaluate(
-        scenario: Scenario, states: SampledStates | None
+        self, scenario: Scenario, states: SampledStates | None
     ) -> tuple[dict[str, Verdict], Trace | None]:
+        """Every property's verdict on an example (cached), and its trace if it was run now."""
         verdicts: dict[str, Verdict] = {}
         trace = None
         new = False
-        if trace_names:
-            if scenario not in traced:
+        if self.trace_names:
+            if scenario not in self.traced:
                 trace, new = simulate(scenario), True
-                simulated.add(scenario)
-                audit.add(scenario, *run_states(trace))
-                traced[scenario] = count(properties.check_trace(trace, trace_names), scenario, None)
-            verdicts.update(traced[scenario])
+                self.simulated.add(scenario)
+                self.audit.add(scenario, *run_states(trace))
+                found = properties.check_trace(trace, self.trace_names)
+                self.traced[scenario] = self.count(found, scenario, None)
+            verdicts.update(self.traced[scenario])
         if states is not None:
             key = (scenario, states.t.tobytes() + states.y.tobytes())
-            if key not in sampled:
+            if key not in self.sampled:
                 new = True
-                audit.add(scenario, states.t, states.y)
-                found = properties.check_states(scenario, states, state_names)
-                sampled[key] = count(found, scenario, states)
-                visited.append((scenario, states))
-            verdicts.update(sampled[key])
-        if new and progress is not None:
-            progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
+                self.audit.add(scenario, states.t, states.y)
+                found = properties.check_states(scenario, states, self.state_names)
+                self.sampled[key] = self.count(found, scenario, states)
+                self.visited.append((scenario, states))
+            verdicts.update(self.sampled[key])
+        if new and self.progress is not None:
+            self.progress(self.phase, self.distinct(), self._margins())
         return verdicts, trace
 
-    shown = [0.0]
-
-    def stepping(label: str, t: float) -> None:
+    def stepping(self, label: str, t: float) -> None:
         """Progress of a re-check, at most once a second."""
         now = time.perf_counter()
-        if progress is None or now - shown[0] < 1.0:
+        if self.progress is None or now - self.shown < 1.0:
             return
-        shown[0] = now
-        margins = {n: t.min_margin for n, t in tallies.items()}
-        progress(f"{label} at t = {t:.4g} of {base.horizon:g} s", distinct(), margins)
+        self.shown = now
+        what = f"{label} at t = {t:.4g} of {self.base.horizon:g} s"
+        self.progress(what, self.distinct(), self._margins())
 
-    # The region search starts inside the region as stated: (33) also admits starts outside
-    # it, where region is not judged, and what it asks is whether the dynamics leave it.
-    strategy = {name: scenarios(base, law, inside_region=name == "region") for name in names}
+    def search(self, name: str) -> None:
+        """``name``'s Hypothesis search: target small margins, shrink and record a violation."""
 
-    def search(name: str) -> None:
         @settings(
-            max_examples=examples,
+            max_examples=self.examples,
             database=None,
             deadline=None,
             report_multiple_bugs=False,
-            phases=phases,
+            phases=self.phases,
             suppress_health_check=list(HealthCheck),
             print_blob=False,
         )
-        @hypothesis.seed(seed)
+        @hypothesis.seed(self.seed)
         @given(st.data())
         def body(data: st.DataObject) -> None:
-            scenario = data.draw(strategy[name], label="scenario")
-            states = data.draw(sampled_states(scenario), label="states") if state_names else None
+            scenario = data.draw(self.strategy[name], label="scenario")
+            states = (
+                data.draw(sampled_states(scenario), label="states") if self.state_names else None
+            )
             final = current_build_context().is_final
+            latest = self.latest
             until = 2.0 * latest[name] + PREFIX_SLACK if name in latest else math.inf
-            if not final and until < scenario.horizon and scenario not in traced:
-                verdict, trace = on_prefix(scenario, name, until), None
+            if not final and until < scenario.horizon and scenario not in self.traced:
+                verdict, trace = self.on_prefix(scenario, name, until), None
             else:
-                verdicts, trace = evaluate(scenario, states)
+                verdicts, trace = self.evaluate(scenario, states)
                 verdict = verdicts[name]
             # Hypothesis maximises a target: steer toward small margins, i.e. near-violations.
             hypothesis.target(_clip(-verdict.margin), label=name)
@@ -787,99 +846,112 @@ def run_check(
             if name in properties.INSTANT_PROPERTIES and math.isfinite(verdict.time):
                 latest[name] = verdict.time
             if final:
-                phase[0] = f"re-checking {name}"
+                self.phase = f"re-checking {name}"
                 own = states if name in properties.STATE_PROPERTIES else None
                 found = _record(
-                    name, base, scenario, verdict, trace, own, out, shrink, stepping, audit
+                    name,
+                    self.base,
+                    scenario,
+                    verdict,
+                    trace,
+                    own,
+                    self.out,
+                    self.shrink,
+                    self.stepping,
+                    self.audit,
                 )
-                tallies[name].counterexample = found
-                tallies[name].checked.append(found)
-                tallies[name].recorded = time.perf_counter()
+                tally = self.tallies[name]
+                tally.counterexample = found
+                tally.checked.append(found)
+                tally.recorded = time.perf_counter()
                 raise Violation(f"{name} violated; counterexample {found.json}, {found.recording}")
-            phase[0] = f"shrinking {name}" if shrink else phase[0]
+            self.phase = f"shrinking {name}" if self.shrink else self.phase
             raise Violation(f"{name} violated")
 
-        phase[0] = f"searching {name}"
-        tallies[name].started = True
+        self.phase = f"searching {name}"
+        self.tallies[name].started = True
         with contextlib.suppress(Violation):
             body()
-        tallies[name].searched = True
+        self.tallies[name].searched = True
 
-    start = time.perf_counter()
-    state = "finished"
-    drawn: list[IidResult] = []
-
-    def summary() -> CheckSummary:
-        figures = {n: p.to_json() for n, p in drawn[0].properties.items()} if drawn else {}
+    def summary(self) -> CheckSummary:
+        """What the check has found so far."""
+        drawn = self.drawn
+        figures = {n: p.to_json() for n, p in drawn.properties.items()} if drawn else {}
         results = {
             name: PropertyResult(
                 name,
                 properties.CLAIMS[name],
-                _audited(_judged_enough(_status(tally), tally, figures.get(name)), audit),
+                _audited(_judged_enough(_status(tally), tally, figures.get(name)), self.audit),
                 tally.examples,
                 tally.min_margin,
                 tally.counterexample,
                 tally.violations,
                 tuple(tally.checked),
                 tally.examples - tally.held - tally.untestable - tally.violated,
-                _since(start, tally.first_violation),
-                _since(start, tally.recorded),
+                _since(self.start, tally.first_violation),
+                _since(self.start, tally.recorded),
                 figures.get(name),
             )
-            for name, tally in tallies.items()
+            for name, tally in self.tallies.items()
         }
-        searched = simulated | {s for s, _ in sampled}
+        searched = self.simulated | {s for s, _ in self.sampled}
         extra: dict[str, Any] = {
-            "design": base.design,
+            "design": self.base.design,
             "versions": versions(),
-            "audit": audit.to_json(),
+            "audit": self.audit.to_json(),
             "coverage": {"search": _guarded(lambda: coverage(searched))},
         }
+        visited = self.visited
         if visited:
             extra["coverage"]["search_states"] = _guarded(lambda: state_coverage(visited))
         if drawn:
-            extra["iid"] = drawn[0].to_json()
-            extra["coverage"]["iid"] = _guarded(lambda: coverage(drawn[0].scenarios))
-            if drawn[0].states:
-                pairs = zip(drawn[0].scenarios, drawn[0].states, strict=True)
+            extra["iid"] = drawn.to_json()
+            extra["coverage"]["iid"] = _guarded(lambda: coverage(drawn.scenarios))
+            if drawn.states:
+                pairs = zip(drawn.scenarios, drawn.states, strict=True)
                 extra["coverage"]["iid_states"] = _guarded(lambda: state_coverage(pairs))
         return CheckSummary(
-            scenario_name,
-            law,
-            seed,
-            distinct(),
-            examples,
-            time.perf_counter() - start,
+            self.scenario_name,
+            self.law,
+            self.seed,
+            self.distinct(),
+            self.examples,
+            time.perf_counter() - self.start,
             results,
-            state,
+            self.state,
             extra,
         )
 
-    try:
-        with _without_local_constants():
-            for name in names:
-                confirmed = any(c.confirmed for t in tallies.values() for c in t.checked)
-                if stop_at_first and (confirmed or audit.disagrees):
-                    break
-                search(name)
-                if on_update is not None:
-                    on_update(summary())
-        if iid:
+    def _drawing(self, i: int, n: int) -> None:
+        if self.progress is not None and (i == n or i % 10 == 0):
+            self.progress(f"i.i.d. phase: {i} of {n} draws", self.distinct(), self._margins())
 
-            def drawing(i: int, n: int) -> None:
-                if progress is not None and (i == n or i % 10 == 0):
-                    margins = {name: t.min_margin for name, t in tallies.items()}
-                    progress(f"i.i.d. phase: {i} of {n} draws", distinct(), margins)
-
-            drawn.append(_iid_phase(base, law, iid, seed, tallies, drawing, audit))
-        # Violations other searches came across, and those the shrunk example did not settle:
-        # none once the audit found the fast path unfaithful, when every status that rests on
-        # it is a harness defect whatever a re-check says.
-        for name, tally in tallies.items() if not audit.disagrees else ():
-            phase[0] = f"re-checking {name}"
-            if progress is not None and tally.seen:
-                progress(phase[0], distinct(), {n: t.min_margin for n, t in tallies.items()})
-            _recheck(tally, name, base, out, recheck_limit, stepping)
-    except KeyboardInterrupt:
-        state = "interrupted"
-    return summary()
+    def run(self) -> CheckSummary:
+        """The searches, the i.i.d. phase, the re-checks; the summary (see :func:`run_check`)."""
+        self.start = time.perf_counter()
+        tallies = self.tallies
+        try:
+            with _without_local_constants():
+                for name in self.names:
+                    confirmed = any(c.confirmed for t in tallies.values() for c in t.checked)
+                    if self.stop_at_first and (confirmed or self.audit.disagrees):
+                        break
+                    self.search(name)
+                    if self.on_update is not None:
+                        self.on_update(self.summary())
+            if self.iid:
+                self.drawn = _iid_phase(
+                    self.base, self.law, self.iid, self.seed, tallies, self._drawing, self.audit
+                )
+            # Violations other searches came across, and those the shrunk example did not
+            # settle: none once the audit found the fast path unfaithful, when every status that
+            # rests on it is a harness defect whatever a re-check says.
+            for name, tally in tallies.items() if not self.audit.disagrees else ():
+                self.phase = f"re-checking {name}"
+                if self.progress is not None and tally.seen:
+                    self.progress(self.phase, self.distinct(), self._margins())
+                _recheck(tally, name, self.base, self.out, self.recheck_limit, self.stepping)
+        except KeyboardInterrupt:
+            self.state = "interrupted"
+        return self.summary()
