@@ -44,6 +44,7 @@ from controller import laws as known_laws
 from controller.designs import DEFAULT, DESIGNS
 from verification._catalog import PROPERTIES, verdict_exit
 from verification._files import write_atomic
+from verification.summary import Summary
 
 #: The matrix behind ``reports/claims.md``: every design, both paper scenarios, both laws, seed 1.
 DEFAULTS: dict[str, Any] = {
@@ -302,22 +303,24 @@ def warm_up() -> float:
     return time.perf_counter() - start
 
 
+def _summary(folder: Path) -> Summary | None:
+    """The summary in ``folder``, ``None`` if there is none or it is not one."""
+    try:
+        return Summary.read(folder / "summary.json")
+    except (OSError, ValueError):
+        return None
+
+
 def finished(out: Path, cell: Cell) -> bool:
     """Whether ``out`` holds the finished summary of ``cell``."""
-    try:
-        document = json.loads((out / "cells" / cell.id / "summary.json").read_text("utf-8"))
-    except (OSError, ValueError):
-        return False
-    return isinstance(document, dict) and document.get("state") == "finished"
+    summary = _summary(out / "cells" / cell.id)
+    return summary is not None and summary.finished
 
 
 def measured_seconds(out: Path, cell: Cell) -> float | None:
     """How long ``cell`` took when it last ran under ``out``, if its summary says."""
-    try:
-        document = json.loads((out / "cells" / cell.id / "summary.json").read_text("utf-8"))
-        return float(document["seconds"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
+    summary = _summary(out / "cells" / cell.id)
+    return None if summary is None else summary.seconds
 
 
 def submission_order(cells: Sequence[Cell], out: Path) -> list[Cell]:
@@ -354,19 +357,16 @@ def _save(out: Path, result: CellResult) -> None:
 def _entry(folder: Path) -> dict[str, Any] | None:
     """A cell's entry of ``campaign.json`` from its folder, ``None`` if it holds no cell."""
     crash = folder / "crash.txt"
-    try:
-        document = json.loads((folder / "summary.json").read_text("utf-8"))
-    except (OSError, ValueError):
-        document = None
-    if isinstance(document, dict) and isinstance(document.get("cell"), dict):
+    summary = _summary(folder)
+    if summary is not None and summary.cell is not None:
         return {
-            **document["cell"],
-            "state": document.get("state"),
-            "seconds": document.get("seconds"),
-            "examples_simulated": document.get("examples"),
+            **summary.cell,
+            "state": summary.state,
+            "seconds": summary.raw["seconds"],
+            "examples_simulated": summary.raw["examples"],
             "properties": {
-                name: {"status": entry.get("status"), "iid": entry.get("iid")}
-                for name, entry in document.get("properties", {}).items()
+                name: {"status": entry.status, "iid": entry.iid}
+                for name, entry in summary.properties.items()
             },
         }
     if crash.is_file():
@@ -548,27 +548,22 @@ def exit_status(cells: Sequence[Cell], out: Path, outcome: CampaignOutcome) -> i
 
 
 def _statuses(out: Path, cell: Cell) -> dict[str, str]:
-    try:
-        document = json.loads((out / "cells" / cell.id / "summary.json").read_text("utf-8"))
-    except (OSError, ValueError):
-        return {}
-    entries = document.get("properties", {}) if isinstance(document, dict) else {}
-    return {name: str(entry.get("status")) for name, entry in entries.items()}
+    summary = _summary(out / "cells" / cell.id)
+    return {} if summary is None else summary.statuses()
 
 
 def _shown(cell: Cell, out: Path) -> list[str]:
     """One row of the final table: the cell's axes, and per property status and i.i.d. figure."""
     from verification.iid import describe
 
-    try:
-        document = json.loads((out / "cells" / cell.id / "summary.json").read_text("utf-8"))
-    except (OSError, ValueError):
+    summary = _summary(out / "cells" / cell.id)
+    if summary is None:
         return [cell.scenario, cell.law, str(cell.seed), "not finished"]
     parts = []
-    for name, entry in document.get("properties", {}).items():
-        text = f"{name}: {entry.get('status')}"
-        if isinstance(entry.get("iid"), dict) and entry["iid"].get("n"):
-            text += f" ({describe(entry['iid'])})"
+    for name, entry in summary.properties.items():
+        text = f"{name}: {entry.status}"
+        if entry.iid is not None and entry.iid.get("n"):
+            text += f" ({describe(entry.iid)})"
         parts.append(text)
     return [cell.scenario, cell.law, str(cell.seed), "\n".join(parts)]
 

@@ -49,14 +49,14 @@ from numpy.typing import NDArray
 from controller import SCENARIOS, Robot, Scenario
 from controller.robot import inverse2, matvec
 from verification._catalog import PROPERTIES
+from verification.summary import PAPER_DESIGN as PAPER_DESIGN
+from verification.summary import Summary
 
 if TYPE_CHECKING:
     from verification.simulation import Trace
 
 Array = NDArray[np.float64]
 
-#: The design the paper proposes; a summary without a ``design`` field is of this design.
-PAPER_DESIGN = "tv-asymmetric-blf"
 #: The laws a claim is judged under: the printed law (28) first, then the sign-corrected one.
 JUDGED_LAWS = ("paper", "sign-corrected")
 #: The one column of a claim that does not depend on the adaptation law.
@@ -561,48 +561,34 @@ class ClaimStatus:
 
 @dataclass(frozen=True)
 class Search:
-    """One ``summary.json``, read: its folder and content."""
+    """One ``summary.json``, read: its folder and its typed content."""
 
     folder: Path
-    data: dict[str, Any]
+    summary: Summary
 
     @property
     def scenario(self) -> str:
-        return str(self.data["scenario"])
+        return self.summary.scenario
 
     @property
     def law(self) -> str:
-        return str(self.data["law"])
+        return self.summary.law
 
     @property
     def design(self) -> str:
         """The summary's ``design``; summaries written before designs existed are the paper's."""
-        return str(self.data.get("design", PAPER_DESIGN))
+        return self.summary.design
 
 
-def read_summary(path: Path) -> dict[str, Any]:
+def read_summary(path: Path) -> Summary:
     """A ``summary.json``, checked for the fields the registry and the tables read.
 
     Raises
     ------
     ValueError
-        Naming the file and what is wrong with it.
+        Naming the file and what is wrong with it (a :class:`SummaryError`).
     """
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except ValueError as error:
-        raise ValueError(f"{path} is not a summary: {error}") from error
-    if not isinstance(data, dict):
-        raise ValueError(f"{path} is not a summary: a JSON object is expected")
-    for key in ("scenario", "law", "examples", "seconds", "seed"):
-        if key not in data:
-            raise ValueError(f"{path} is not a summary: no {key!r}")
-    entries = data.get("properties")
-    if not isinstance(entries, dict) or not all(
-        isinstance(e, dict) and isinstance(e.get("status"), str) for e in entries.values()
-    ):
-        raise ValueError(f"{path} is not a summary: 'properties' must map names to entries")
-    return data
+    return Summary.read(path)
 
 
 def read_searches(check_folder: Path) -> list[Search]:
@@ -641,21 +627,21 @@ def _searched(
             if s.scenario == scenario
             and s.law == law
             and s.design in claim.space.designs
-            and name in s.data["properties"]
+            and name in s.summary.properties
         ]
         if not covering:
             out.append(Evidence(name, scenario, law, PAPER_DESIGN, "not measured", "no summary"))
         for search in covering:
-            entry = search.data["properties"][name]
-            status = str(entry["status"])
+            entry = search.summary.properties[name]
+            status = entry.status
             if status not in _ORDER:
                 raise ValueError(
                     f"{search.folder / 'summary.json'}: unknown status {status!r} of {name}"
                 )
-            json_name = entry.get("json") if isinstance(entry.get("json"), str) else None
-            detail = str(entry.get("detail") or "")
+            json_name = entry.counterexample
+            detail = entry.detail
             counts = True
-            iid = entry.get("iid")
+            iid: Any = entry.iid
             # A claim about one step of the proof reads the i.i.d. figure of that step, when the
             # phase counted the steps apart.
             own: Any = None
@@ -673,7 +659,7 @@ def _searched(
                 elif not counts:
                     detail = f"violated at another step, says nothing on {claim.step}: {detail}"
             iid = own if isinstance(own, dict) else iid
-            margin = entry.get("min_margin")
+            margin = entry.min_margin
             out.append(
                 Evidence(
                     name,
@@ -1222,10 +1208,9 @@ def gallery(searches: Iterable[Search], base: Path) -> list[GalleryItem]:
     """
     items, seen = [], set()
     for search in searches:
-        for name, entry in search.data["properties"].items():
-            named = [entry.get("json")] + [c.get("json") for c in entry.get("checked", [])]
-            for file in named:
-                if not isinstance(file, str) or (search.folder / file) in seen:
+        for name, entry in search.summary.properties.items():
+            for file in entry.files:
+                if (search.folder / file) in seen:
                     continue
                 path = search.folder / file
                 seen.add(path)

@@ -424,10 +424,12 @@ def _search_base(path: Path, scenario: Scenario) -> Scenario:
     """The scenario a counterexample's search varied, from the ``summary.json`` beside it: the
     named paper scenario under its law and design (the counterexample itself when there is no
     summary, or the design refuses that scenario's start)."""
+    from verification.summary import Summary
+
     try:
-        summary = json.loads((path.parent / "summary.json").read_text(encoding="utf-8"))
-        return SCENARIOS[summary["scenario"]].make(law=scenario.law, design=scenario.design)
-    except (OSError, ValueError, KeyError, TypeError, ScenarioError):
+        summary = Summary.read(path.parent / "summary.json")
+        return SCENARIOS[summary.scenario].make(law=scenario.law, design=scenario.design)
+    except (OSError, ValueError, KeyError, ScenarioError):
         return scenario
 
 

@@ -332,7 +332,7 @@ def _designs(searches: list[Search]) -> list[str]:
     pairs = [(d, law) for d in designs for law in laws if any(
         s.design == d and s.law == law for s in searches
     )]  # fmt: skip
-    checked = {name for s in searches for name in s.data["properties"]}
+    checked = {name for s in searches for name in s.summary.properties}
     names = [n for n in CLAIMS if n in checked] + sorted(checked - set(CLAIMS))
     lines = [
         "## Designs compared",
@@ -347,9 +347,9 @@ def _designs(searches: list[Search]) -> list[str]:
         cells = []
         for design, law in pairs:
             found = [
-                str(s.data["properties"][name]["status"])
+                s.summary.properties[name].status
                 for s in searches
-                if s.design == design and s.law == law and name in s.data["properties"]
+                if s.design == design and s.law == law and name in s.summary.properties
             ]
             cells.append(worst(found) if found else "not checked")
         lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
@@ -428,13 +428,13 @@ def _gallery_table(items: list[GalleryItem]) -> list[str]:
 def _search_table(searches: list[Search], out: Path) -> list[str]:
     """The per-search table: one row per property, one column per (scenario, law, design)
     search, and seed when they differ."""
-    checked = {name for s in searches for name in s.data["properties"]}
+    checked = {name for s in searches for name in s.summary.properties}
     names = [n for n in CLAIMS if n in checked] + sorted(checked - set(CLAIMS))
     columns = [
         f"{s.scenario}, law `{s.law}`"
         + ("" if s.design == PAPER_DESIGN else f", design `{s.design}`")
-        + (f", seed {s.data['seed']}" if len({t.data["seed"] for t in searches}) > 1 else "")
-        + ("" if s.data.get("state", "finished") == "finished" else f" ({s.data['state']})")
+        + (f", seed {s.summary.seed}" if len({t.summary.seed for t in searches}) > 1 else "")
+        + ("" if s.summary.finished else f" ({s.summary.state})")
         for s in searches
     ]
     lines = [
@@ -446,18 +446,19 @@ def _search_table(searches: list[Search], out: Path) -> list[str]:
     for name in names:
         cells = []
         for search in searches:
-            entry = search.data["properties"].get(name)
+            entry = search.summary.properties.get(name)
             if entry is None:
                 cells.append("not checked")
                 continue
-            margin = entry.get("min_margin")
-            judged = isinstance(margin, int | float) and entry["status"] != "not testable"
-            text = f"**{entry['status']}**" + (f" (min margin {margin:.3g})" if judged else "")
-            if isinstance(entry.get("iid"), dict):
-                text += f"; i.i.d. {describe(entry['iid'])}"
-            if isinstance(entry.get("json"), str):
-                when = f" at t = {entry['time']:.4g} s" if entry.get("time") is not None else ""
-                text += f": [counterexample]({_link(search.folder, entry['json'], out)}){when}"
+            margin = entry.min_margin
+            judged = margin is not None and entry.status != "not testable"
+            text = f"**{entry.status}**" + (f" (min margin {margin:.3g})" if judged else "")
+            if entry.iid is not None:
+                text += f"; i.i.d. {describe(entry.iid)}"
+            if entry.counterexample is not None:
+                when = f" at t = {entry.time:.4g} s" if entry.time is not None else ""
+                link = _link(search.folder, entry.counterexample, out)
+                text += f": [counterexample]({link}){when}"
             cells.append(text)
         claim = str(CLAIMS.get(name, name)).replace("|", "\\|")
         lines.append(f"| `{name}` | {claim} | " + " | ".join(cells) + " |")
@@ -467,7 +468,7 @@ def _search_table(searches: list[Search], out: Path) -> list[str]:
         "|---|---|---|---|",
     ]
     lines += [
-        f"| {c} | {s.data['examples']} | {s.data['seconds']} | {s.data['seed']} |"
+        f"| {c} | {s.summary.examples} | {s.summary.raw['seconds']} | {s.summary.seed} |"
         for c, s in zip(columns, searches, strict=True)
     ]
     return lines

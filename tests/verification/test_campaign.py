@@ -254,7 +254,10 @@ def test_a_redone_cell_keeps_no_file_of_its_previous_run(tmp_path: Path) -> None
     folder.mkdir(parents=True)
     (folder / "bounded-old.json").write_text("{}")
     (folder / "crash.txt").write_text("an earlier crash")
-    summary = {"state": "finished", "cell": {"id": cell.id, **cell.axes()}, "properties": {}}
+    summary = {
+        **{"scenario": cell.scenario, "law": cell.law, "seed": 1, "examples": 1, "seconds": 0.1},
+        **{"state": "finished", "cell": {"id": cell.id, **cell.axes()}, "properties": {}},
+    }
     campaign._save(tmp_path, campaign.CellResult(cell, summary, {"bounded-new.json": b"{}"}))
     assert sorted(p.name for p in folder.iterdir()) == ["bounded-new.json", "summary.json"]
     assert campaign.finished(tmp_path, cell)
@@ -275,7 +278,9 @@ def test_cells_are_submitted_longest_first_by_their_last_measured_seconds(tmp_pa
     for cell, seconds in zip(cells[1:], (40.0, 410.0, 90.0), strict=True):
         folder = tmp_path / "cells" / cell.id
         folder.mkdir(parents=True)
-        (folder / "summary.json").write_text(json.dumps({"state": "finished", "seconds": seconds}))
+        axes = {"scenario": cell.scenario, "law": cell.law, "seed": 1, "examples": 1}
+        summary = {**axes, "state": "finished", "seconds": seconds, "properties": {}}
+        (folder / "summary.json").write_text(json.dumps(summary))
     ordered = campaign.submission_order(cells, tmp_path)
     assert ordered == [cells[0], cells[2], cells[3], cells[1]]
     assert campaign.measured_seconds(tmp_path, cells[0]) is None
