@@ -20,6 +20,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -654,26 +655,10 @@ def _design_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``python -m verification``."""
-    formatter = argparse.ArgumentDefaultsHelpFormatter
-    parser = _Parser(
-        prog="python -m verification",
-        description="Verification harness for the adaptive BLF controller of a two-link arm: "
-        "reproduce the paper's simulations, search for scenarios that break Theorem 1's claims, "
-        "replay counterexamples.",
-        epilog=_epilog(),
-        formatter_class=formatter,
-    )
-    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+# -- the commands' arguments ------------------------------------------------------------
 
-    def command(name: str, help_: str, **kwargs: Any) -> argparse.ArgumentParser:
-        sub: argparse.ArgumentParser = commands.add_parser(
-            name, help=help_, formatter_class=formatter, epilog=_epilog(), **kwargs
-        )
-        return sub
 
-    reproduce = command("reproduce", "regenerate the paper's Figures 1-6 into a folder")
+def _reproduce_arguments(reproduce: argparse.ArgumentParser) -> None:
     reproduce.add_argument("--out", type=Path, default=Path("reports"), help="output folder")
     reproduce.add_argument(
         "--scenario", action="append", choices=sorted(SCENARIOS), help="only these (repeatable)"
@@ -695,22 +680,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="starts per row and rows of each design's feasible-set grid (0: skip the sets)",
     )
     _workers_option(reproduce)
-    reproduce.set_defaults(run=_reproduce)
 
-    check = command(
-        "check",
-        "search scenarios around a base for violations of the paper's claims",
-        description="Hypothesis varies the base scenario (initial state, masses, estimates, "
-        "constraint shape, reference, gains, robot base), simulates each example, checks the "
-        "properties, shrinks every failure to a minimal one, re-checks it with an independent "
-        "integrator and writes <property>-<hash>.rrd and .json into --out, with summary.json "
-        "(rewritten after each property's search, so an interrupted check leaves one). "
-        "Properties: "
-        + "; ".join(f"{k}: {v}" for k, v in properties.CLAIMS.items())
-        + ". Statuses: "
-        + "; ".join(f"{k}: {v}" for k, v in STATUSES.items())
-        + ".",
-    )
+
+def _check_arguments(check: argparse.ArgumentParser) -> None:
     check.add_argument(
         "--scenario", default="paper-static", choices=sorted(SCENARIOS), help="base scenario"
     )
@@ -749,21 +721,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="after the searches, N scenarios drawn independently (verification.iid): per trace "
         "property k violations of n and the Clopper-Pearson 95 %% upper bound; 0 skips it",
     )
-    check.set_defaults(run=_check)
 
-    campaign = command(
-        "campaign",
-        "run the matrix of checks (design x law x scenario x seed) on Dask, resumably",
-        description="Each cell is one check (searches, then the i.i.d. phase) of one design, "
-        "law, base scenario, property set and seed, run as a Dask task: locally on a "
-        "LocalCluster of single-threaded workers bound to 127.0.0.1, or on the workers of "
-        "--scheduler. Each finished cell is written to OUT/cells/<cell-id>/ (summary.json "
-        "last); OUT/campaign.json and OUT/claims.md are regenerated from what is there. A "
-        "second run does only the cells not finished. Default: the matrix behind "
-        "reports/claims.md (both paper scenarios, laws paper and sign-corrected, all "
-        "properties, seed 1). Exit status 1 only if some cell has a confirmed violation, 3 if "
-        "a cell crashed or found a harness defect.",
-    )
+
+def _campaign_arguments(campaign: argparse.ArgumentParser) -> None:
     campaign.add_argument("--out", type=Path, required=True, help="folder of the campaign")
     campaign.add_argument("--config", type=Path, help="a TOML file with any of the keys below")
     campaign.add_argument("--designs", help="comma-separated designs; default tv-asymmetric-blf")
@@ -794,9 +754,9 @@ def build_parser() -> argparse.ArgumentParser:
     campaign.add_argument("--tls-cert", type=Path, help="TLS: this client's certificate")
     campaign.add_argument("--tls-key", type=Path, help="TLS: this client's private key")
     campaign.add_argument("--force", action="store_true", help="redo finished cells too")
-    campaign.set_defaults(run=_campaign)
 
-    replay = command("replay", "re-simulate and re-check a counterexample")
+
+def _replay_arguments(replay: argparse.ArgumentParser) -> None:
     replay.add_argument("file", type=Path, help="a counterexample .json written by check")
     replay.add_argument(
         "--viewer",
@@ -817,9 +777,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME",
         help="replay under this controller design instead of the file's (see designs)",
     )
-    replay.set_defaults(run=_replay)
 
-    mutants_ = command("mutants", "run the search on every mutant and print the kill rate")
+
+def _mutants_arguments(mutants_: argparse.ArgumentParser) -> None:
     mutants_.add_argument(
         "--examples", type=_positive_int, default=100, help="budget per mutant and scenario"
     )
@@ -833,13 +793,9 @@ def build_parser() -> argparse.ArgumentParser:
     mutants_.add_argument(
         "--out", type=Path, default=Path("out/mutants"), help="folder for the results"
     )
-    mutants_.set_defaults(run=_mutants)
 
-    claims = command(
-        "claims",
-        "the claims registry (every claim of the paper, its checks and its status per law) from "
-        "the summaries of checks, the numerical checks and feasible-set.json",
-    )
+
+def _claims_arguments(claims: argparse.ArgumentParser) -> None:
     claims.add_argument("folder", type=Path, help="folder holding <search>/summary.json")
     claims.add_argument(
         "--out",
@@ -853,16 +809,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="feasible-set.json for the headline claim (default: the one beside --out, if any)",
     )
-    claims.set_defaults(run=_claims)
 
-    pictures = command(
-        "pictures",
-        "render each recording (.rrd) under a folder to a PNG beside it, as the viewer lays it "
-        "out, with the time cursor on the violation",
-        description="Runs rerun-sdk's viewer headless under xvfb-run (bound to 127.0.0.1) with "
-        "Mesa's software Vulkan driver; exit 4 if either is missing, 3 if a recording could not "
-        "be rendered (the others are still tried).",
-    )
+
+def _pictures_arguments(pictures: argparse.ArgumentParser) -> None:
     pictures.add_argument("folder", type=Path, help="folder searched for .rrd files")
     pictures.add_argument(
         "--force", action="store_true", help="redraw pictures newer than their recordings"
@@ -870,12 +819,9 @@ def build_parser() -> argparse.ArgumentParser:
     pictures.add_argument(
         "--timeout", type=_horizon, default=90.0, help="seconds allowed per recording"
     )
-    pictures.set_defaults(run=_pictures)
 
-    feasible = command(
-        "feasible",
-        "each design's guaranteed and observed sets of initial positions, as JSON and maps",
-    )
+
+def _feasible_arguments(feasible: argparse.ArgumentParser) -> None:
     feasible.add_argument("--out", type=Path, default=Path("reports"), help="output folder")
     feasible.add_argument(
         "--scenario", action="append", choices=sorted(SCENARIOS), help="only these (repeatable)"
@@ -887,11 +833,123 @@ def build_parser() -> argparse.ArgumentParser:
         "--bisections", type=_positive_int, default=8, help="halvings across the boundary"
     )
     _workers_option(feasible)
-    feasible.set_defaults(run=_feasible)
 
-    command("laws", "list the laws --law accepts").set_defaults(run=_laws)
-    command("scenarios", "list the scenarios --scenario accepts").set_defaults(run=_scenarios)
-    command("designs", "list the controller designs --design accepts").set_defaults(run=_designs)
+
+@dataclass(frozen=True)
+class Command:
+    """One command of ``python -m verification``: its name, its help, how it reads its
+    arguments and what it runs (returning the exit status)."""
+
+    name: str
+    help: str
+    description: str | None = None
+    arguments: Callable[[argparse.ArgumentParser], None] = lambda parser: None
+    run: Callable[[argparse.Namespace], int] = lambda args: 0
+
+
+COMMANDS: tuple[Command, ...] = (
+    Command(
+        "reproduce",
+        "regenerate the paper's Figures 1-6 into a folder",
+        arguments=_reproduce_arguments,
+        run=_reproduce,
+    ),
+    Command(
+        "check",
+        "search scenarios around a base for violations of the paper's claims",
+        description="Hypothesis varies the base scenario (initial state, masses, estimates, "
+        "constraint shape, reference, gains, robot base), simulates each example, checks the "
+        "properties, shrinks every failure to a minimal one, re-checks it with an independent "
+        "integrator and writes <property>-<hash>.rrd and .json into --out, with summary.json "
+        "(rewritten after each property's search, so an interrupted check leaves one). "
+        "Properties: "
+        + "; ".join(f"{k}: {v}" for k, v in properties.CLAIMS.items())
+        + ". Statuses: "
+        + "; ".join(f"{k}: {v}" for k, v in STATUSES.items())
+        + ".",
+        arguments=_check_arguments,
+        run=_check,
+    ),
+    Command(
+        "campaign",
+        "run the matrix of checks (design x law x scenario x seed) on Dask, resumably",
+        description="Each cell is one check (searches, then the i.i.d. phase) of one design, "
+        "law, base scenario, property set and seed, run as a Dask task: locally on a "
+        "LocalCluster of single-threaded workers bound to 127.0.0.1, or on the workers of "
+        "--scheduler. Each finished cell is written to OUT/cells/<cell-id>/ (summary.json "
+        "last); OUT/campaign.json and OUT/claims.md are regenerated from what is there. A "
+        "second run does only the cells not finished. Default: the matrix behind "
+        "reports/claims.md (both paper scenarios, laws paper and sign-corrected, all "
+        "properties, seed 1). Exit status 1 only if some cell has a confirmed violation, 3 if "
+        "a cell crashed or found a harness defect.",
+        arguments=_campaign_arguments,
+        run=_campaign,
+    ),
+    Command(
+        "replay",
+        "re-simulate and re-check a counterexample",
+        arguments=_replay_arguments,
+        run=_replay,
+    ),
+    Command(
+        "mutants",
+        "run the search on every mutant and print the kill rate",
+        arguments=_mutants_arguments,
+        run=_mutants,
+    ),
+    Command(
+        "claims",
+        "the claims registry (every claim of the paper, its checks and its status per law) from "
+        "the summaries of checks, the numerical checks and feasible-set.json",
+        arguments=_claims_arguments,
+        run=_claims,
+    ),
+    Command(
+        "pictures",
+        "render each recording (.rrd) under a folder to a PNG beside it, as the viewer lays it "
+        "out, with the time cursor on the violation",
+        description="Runs rerun-sdk's viewer headless under xvfb-run (bound to 127.0.0.1) with "
+        "Mesa's software Vulkan driver; exit 4 if either is missing, 3 if a recording could not "
+        "be rendered (the others are still tried).",
+        arguments=_pictures_arguments,
+        run=_pictures,
+    ),
+    Command(
+        "feasible",
+        "each design's guaranteed and observed sets of initial positions, as JSON and maps",
+        arguments=_feasible_arguments,
+        run=_feasible,
+    ),
+    Command("laws", "list the laws --law accepts", run=_laws),
+    Command("scenarios", "list the scenarios --scenario accepts", run=_scenarios),
+    Command("designs", "list the controller designs --design accepts", run=_designs),
+)
+"""The commands, in the order ``--help`` lists them: each is its arguments and its run."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m verification``."""
+    formatter = argparse.ArgumentDefaultsHelpFormatter
+    parser = _Parser(
+        prog="python -m verification",
+        description="Verification harness for the adaptive BLF controller of a two-link arm: "
+        "reproduce the paper's simulations, search for scenarios that break Theorem 1's claims, "
+        "replay counterexamples.",
+        epilog=_epilog(),
+        formatter_class=formatter,
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def command(name: str, help_: str, **kwargs: Any) -> argparse.ArgumentParser:
+        sub: argparse.ArgumentParser = commands.add_parser(
+            name, help=help_, formatter_class=formatter, epilog=_epilog(), **kwargs
+        )
+        return sub
+
+    for c in COMMANDS:
+        sub = command(c.name, c.help, description=c.description)
+        c.arguments(sub)
+        sub.set_defaults(run=c.run)
     return parser
 
 
