@@ -16,6 +16,8 @@ on a toy integrator: a new cache entry per process and design, against none with
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numba
 import numpy as np
@@ -105,26 +107,49 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
         *design.constants(scenario),
     )
     params[ELBOW_SLOT] = float(scenario.elbow)
-    ref = scenario.reference
-    if isinstance(ref, Circle):
-        phase = ref.phase + math.pi / 2
-        reference = np.array(
-            [*ref.center, ref.radius, ref.radius, ref.rate, ref.rate, phase, ref.phase]
-        )
-    elif isinstance(ref, Lissajous):
-        reference = np.array([*ref.center, *ref.amplitude, *ref.rate, *ref.phase])
-    else:
+    ref, con = scenario.reference, scenario.constraint
+    pack_reference = REFERENCE_PACKERS.get(type(ref))
+    if pack_reference is None:
         raise TypeError(f"the fast path has no kernel for reference {type(ref).__name__}")
-    con = scenario.constraint
-    if isinstance(con, StaticBox):
-        kind, constraint = _BOX, np.array([*con.half_width, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    elif isinstance(con, BreathingBox):
-        kind, constraint = _BOX, np.array([*con.mean, *con.amplitude, *con.rate, *con.phase])
-    elif isinstance(con, EllipseConstraint):
-        kind, constraint = _ELLIPSE, np.array(con.semi_axes, dtype=float)
-    else:
+    pack_constraint = CONSTRAINT_PACKERS.get(type(con))
+    if pack_constraint is None:
         raise TypeError(f"the fast path has no kernel for constraint {type(con).__name__}")
-    return params, reference, kind, constraint
+    kind, constraint = pack_constraint(con)
+    return params, pack_reference(ref), kind, constraint
+
+
+def _circle(ref: Circle) -> Array:
+    # A circle is the sinusoids xd_i = c_i + R sin(w t + phi_i), phi_1 = phase + pi/2.
+    phase = ref.phase + math.pi / 2
+    return np.array([*ref.center, ref.radius, ref.radius, ref.rate, ref.rate, phase, ref.phase])
+
+
+def _lissajous(ref: Lissajous) -> Array:
+    return np.array([*ref.center, *ref.amplitude, *ref.rate, *ref.phase])
+
+
+def _static_box(con: StaticBox) -> tuple[int, Array]:
+    # A breathing box of zero amplitude.
+    return _BOX, np.array([*con.half_width, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def _breathing_box(con: BreathingBox) -> tuple[int, Array]:
+    return _BOX, np.array([*con.mean, *con.amplitude, *con.rate, *con.phase])
+
+
+def _ellipse(con: EllipseConstraint) -> tuple[int, Array]:
+    return _ELLIPSE, np.array(con.semi_axes, dtype=float)
+
+
+#: How each reference shape the fast path knows is packed: per-axis sinusoids
+#: ``(c_1, c_2, A_1, A_2, w_1, w_2, phi_1, phi_2)``. A shape is one entry here.
+REFERENCE_PACKERS: dict[type, Callable[[Any], Array]] = {Circle: _circle, Lissajous: _lissajous}
+#: How each constraint shape is packed: the compiled shape's kind and its numbers.
+CONSTRAINT_PACKERS: dict[type, Callable[[Any], tuple[int, Array]]] = {
+    StaticBox: _static_box,
+    BreathingBox: _breathing_box,
+    EllipseConstraint: _ellipse,
+}
 
 
 @numba.njit(cache=True, inline="always")
