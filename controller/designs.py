@@ -448,9 +448,135 @@ DESIGNS: dict[str, Design] = {
 """Controller designs by name; ``tv-asymmetric-blf`` (the paper's) is the default."""
 
 
+#: The entry-point group through which an installed package adds a design: each entry
+#: (``NAME = "module:attr"``) names a :class:`Design` subclass or instance, which must meet
+#: the conditions of :func:`check_design` to be offered.
+DESIGN_PLUGINS = "blf_harness.designs"
+
+#: Where :func:`check_design` evaluates a shape: ``|xi| <= 0.999`` for a barrier, ``|xi| <= 3``
+#: without one, 2,001 points each.
+CHECK_POINTS = 2001
+#: The finite-difference step of the slope check, relative to ``max(1, |xi|)``: the central
+#: difference's truncation error (``h^2 |E^(3)| / 6``) and its rounding (``~ eps |E| / h``)
+#: balance near ``h ~ eps^(1/3) ~ 6e-6``.
+SLOPE_STEP = 6e-6
+#: How much a barrier's shape must grow between ``|xi| = 0.9`` and ``1 - 1e-12`` (the log
+#: barrier grows 16-fold; a shape bounded at the barrier, such as ``xi^2 / 2``, 1.2-fold).
+BARRIER_GROWTH = 10.0
+
+
+def check_design(design: Design) -> None:
+    """Refuse a design that the derivation of this module does not cover, naming the condition.
+
+    Every design is checked on :data:`CHECK_POINTS` values of ``xi`` for: ``E(0) = 0``;
+    ``E(xi) > 0`` for ``xi != 0``; ``xi E'(xi) >= 0`` (so that ``rho`` of (32) is
+    dissipated); ``E'`` the derivative of ``E``, against central differences of step
+    :data:`SLOPE_STEP` whose error is estimated by the differences at twice the step (a
+    design whose coupling ``g = -E'/k`` is not ``-dV1/dz`` does not cancel the term of (27));
+    and, if it claims a barrier, a shape that grows :data:`BARRIER_GROWTH`-fold toward it.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the design, the condition, the ``xi`` and the values that break it.
+    """
+    name = getattr(design, "name", None)
+    if not isinstance(name, str) or not name or any(c.isspace() for c in name):
+        raise ScenarioError("design name", f"{name!r} is not a name (one word, no spaces)")
+    where = f"design {name!r}"
+    edge = 0.999 if design.has_barrier else 3.0
+    xi = np.linspace(-edge, edge, CHECK_POINTS)
+    with np.errstate(all="ignore"):
+        shape = np.asarray(design.shape(xi), dtype=float)
+        slope = np.asarray(design.shape_slope(xi), dtype=float)
+        zero = float(np.asarray(design.shape(np.zeros(1)), dtype=float)[0])
+    if shape.shape != xi.shape or slope.shape != xi.shape:
+        raise ScenarioError("design shape", f"{where}: E and E' must map an array to its shape")
+    bad = ~(np.isfinite(shape) & np.isfinite(slope))
+    if bad.any():
+        at = float(xi[np.argmax(bad)])
+        raise ScenarioError("design shape", f"{where}: E or E' is not finite at xi = {at:.6g}")
+    if abs(zero) > 1e-12:
+        raise ScenarioError("design condition E(0) = 0", f"{where}: E(0) = {zero:.6g}")
+    positive = (shape > 0) | (xi == 0)
+    if not positive.all():
+        k = int(np.argmin(positive))
+        raise ScenarioError(
+            "design condition E(xi) > 0 for xi != 0", f"{where}: E({xi[k]:.6g}) = {shape[k]:.6g}"
+        )
+    if np.any(xi * slope < 0):
+        k = int(np.argmax(xi * slope < 0))
+        raise ScenarioError(
+            "design condition xi E'(xi) >= 0", f"{where}: E'({xi[k]:.6g}) = {slope[k]:.6g}"
+        )
+    inner = np.abs(xi) <= edge - 4 * SLOPE_STEP * max(1.0, edge)
+    x, inside, value = xi[inner], shape[inner], slope[inner]
+    h = SLOPE_STEP * np.maximum(1.0, np.abs(x))
+    with np.errstate(all="ignore"):
+        one = (np.asarray(design.shape(x + h)) - np.asarray(design.shape(x - h))) / (2 * h)
+        two = (np.asarray(design.shape(x + 2 * h)) - np.asarray(design.shape(x - 2 * h))) / (4 * h)
+    eps = float(np.finfo(float).eps)
+    # The truncation error of `one` is a quarter of that of `two`, so |one - two| is three
+    # times it; each difference rounds by about 2 eps |E| / h, and E' itself by eps |E'|.
+    rounding = 4 * eps * np.abs(inside) / h + 4 * eps * np.abs(value)
+    allowed = 10.0 * (np.abs(one - two) + rounding)
+    miss = ~(np.abs(value - one) <= allowed)
+    if miss.any():
+        k = int(np.argmax(miss))
+        raise ScenarioError(
+            "design condition E' = dE/dxi",
+            f"{where}: E'({x[k]:.6g}) = {value[k]:.6g} but dE/dxi = {one[k]:.6g} "
+            f"(central differences; allowed {allowed[k]:.2g})",
+        )
+    if design.has_barrier:
+        grown = np.asarray(design.shape(np.array([0.9, 1 - 1e-12])), dtype=float)
+        if not grown[1] >= BARRIER_GROWTH * grown[0]:
+            raise ScenarioError(
+                "design condition: a barrier at |xi| = 1",
+                f"{where}: E(0.9) = {grown[0]:.6g}, E(1 - 1e-12) = {grown[1]:.6g}: it does not "
+                f"grow {BARRIER_GROWTH:g}-fold toward the barrier it claims",
+            )
+
+
+@functools.cache
+def _plugins() -> tuple[dict[str, Design], dict[str, str]]:
+    from importlib.metadata import entry_points
+
+    offered: dict[str, Design] = {}
+    refused: dict[str, str] = {}
+    for entry in entry_points(group=DESIGN_PLUGINS):
+        try:
+            loaded = entry.load()
+            design = loaded() if isinstance(loaded, type) else loaded
+            if not isinstance(design, Design):
+                raise ScenarioError("design plug-in", f"{entry.value} is not a Design")
+            check_design(design)
+            if design.name in DESIGNS or design.name in offered:
+                raise ScenarioError("design name", f"{design.name!r} is taken")
+        except ScenarioError as error:
+            refused[entry.name] = str(error)
+            continue
+        except Exception as error:  # a plug-in that cannot even load is refused, not fatal
+            refused[entry.name] = f"{entry.value} could not be loaded: {error!r}"
+            continue
+        offered[design.name] = design
+    return offered, refused
+
+
+def designs() -> dict[str, Design]:
+    """Every design a scenario may name: :data:`DESIGNS`, then the installed plug-ins' that
+    meet :func:`check_design` (:data:`DESIGN_PLUGINS`)."""
+    return {**DESIGNS, **_plugins()[0]}
+
+
+def refused_designs() -> dict[str, str]:
+    """The installed plug-ins refused, by entry-point name: why (the condition named)."""
+    return dict(_plugins()[1])
+
+
 def design_of(scenario: Named) -> Design:
     """The design a scenario runs."""
-    return DESIGNS[scenario.design]
+    return designs()[scenario.design]
 
 
 __all__ = [
@@ -460,6 +586,9 @@ __all__ = [
     "Design",
     "Quadratic",
     "TimeVaryingAsymmetricBarrier",
+    "check_design",
     "design_of",
+    "designs",
+    "refused_designs",
     "worst_case_bound",
 ]

@@ -26,7 +26,7 @@ from controller.constraints import (
     StaticBox,
     time_grid,
 )
-from controller.designs import DEFAULT, DESIGNS
+from controller.designs import DEFAULT, designs, refused_designs
 from controller.errors import ScenarioError
 from controller.references import Circle, Reference, ReferenceSample
 from controller.robot import Robot
@@ -56,7 +56,7 @@ class Scenario:
     law
         Name of the adaptation law, a key of :func:`controller.blf.laws`.
     design
-        Name of the controller design, a key of :data:`controller.designs.DESIGNS`; the default
+        Name of the controller design, a key of :func:`controller.designs.designs`; the default
         is the paper's. Its own condition on the initial position replaces (33).
     horizon
         Simulated time in s.
@@ -208,9 +208,15 @@ def _check_values(s: Scenario) -> None:
     known = laws()
     if s.law not in known:
         raise ScenarioError("adaptation law", f"unknown law {s.law!r}; known: {sorted(known)}")
-    if s.design not in DESIGNS:
+    offered = designs()
+    if s.design not in offered:
+        refused = refused_designs()
+        if s.design in refused:
+            raise ScenarioError(
+                "controller design", f"{s.design!r} is refused: {refused[s.design]}"
+            )
         raise ScenarioError(
-            "controller design", f"unknown design {s.design!r}; known: {', '.join(DESIGNS)}"
+            "controller design", f"unknown design {s.design!r}; known: {', '.join(offered)}"
         )
     if known[s.law].mutation and s.design != DEFAULT:
         raise ScenarioError(
@@ -245,7 +251,7 @@ def _check_assumptions(s: Scenario) -> None:
             f"{abs(reference.xd[k, i]):.6g} >= kc_{i + 1} = {limits.kc[k, i]:.6g}",
         )
     _check_workspace(s)
-    DESIGNS[s.design].check_start(s)
+    designs()[s.design].check_start(s)
 
 
 def _check_workspace(s: Scenario) -> None:

@@ -23,7 +23,16 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import BreathingBox, Circle, EllipseConstraint, Lissajous, Scenario, StaticBox, laws
+from controller import (
+    BreathingBox,
+    Circle,
+    EllipseConstraint,
+    Lissajous,
+    Scenario,
+    ScenarioError,
+    StaticBox,
+    laws,
+)
 from controller.designs import DESIGNS
 from verification._catalog import (
     ADAPTATION_FROZEN,
@@ -96,7 +105,11 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
     r, g = scenario.robot, scenario.gains
     law = laws()[scenario.law]
     if scenario.design not in DESIGN_CODES:
-        raise TypeError(f"the fast path has no kernel for design {scenario.design!r}")
+        raise ScenarioError(
+            "controller design",
+            f"design {scenario.design!r} has no compiled fast path: only the built-in designs "
+            f"({', '.join(DESIGN_CODES)}) can be simulated by the fast path",
+        )
     design = DESIGNS[scenario.design]
     params = np.full(PARAM_SLOTS, np.nan)
     params[[M1, M2, L1, L2, BASE_X, BASE_Y]] = (r.m1, r.m2, r.l1, r.l2, *r.base)

@@ -42,6 +42,7 @@ from typing import Any
 from controller import SCENARIOS, Scenario, ScenarioError
 from controller import laws as known_laws
 from controller.designs import DEFAULT, DESIGNS
+from controller.designs import designs as known_designs
 from verification._catalog import PROPERTIES, verdict_exit
 from verification._files import write_atomic
 from verification.summary import Summary
@@ -146,7 +147,7 @@ def matrix(settings: dict[str, Any]) -> list[Cell]:
     if unknown:
         raise CampaignError(f"unknown campaign keys {unknown}; known: {', '.join(CONFIG_KEYS)}")
     given = {**DEFAULTS, **{k: v for k, v in settings.items() if v is not None}}
-    designs = _names(given["designs"], "designs", list(DESIGNS))
+    designs = _names(given["designs"], "designs", list(known_designs()))
     laws = _names(given["laws"], "laws", list(known_laws()))
     scenarios = _names(given["scenarios"], "scenarios", list(SCENARIOS))
     chosen = set(_names(given["properties"], "properties", PROPERTIES))

@@ -28,7 +28,7 @@ import numpy as np
 
 from controller import SCENARIOS, Scenario, ScenarioError, laws
 from controller.designs import DEFAULT as DEFAULT_DESIGN
-from controller.designs import DESIGNS
+from controller.designs import designs, refused_designs
 from verification import _catalog as properties
 from verification import mutants
 from verification._catalog import (
@@ -614,9 +614,11 @@ def _feasible(args: argparse.Namespace) -> int:
 
 
 def _designs(args: argparse.Namespace) -> int:
-    for name, design in DESIGNS.items():
+    for name, design in designs().items():
         default = " (default)" if name == DEFAULT_DESIGN else ""
         print(f"{name}{default}\t{design.summary}")
+    for name, why in refused_designs().items():
+        print(f"{name} (refused)\t{why}")
     return 0
 
 
@@ -634,9 +636,9 @@ def _design_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--design",
         default=DEFAULT_DESIGN,
-        choices=list(DESIGNS),
+        choices=[*designs(), *refused_designs()],
         metavar="NAME",
-        help="controller design (see the designs command): " + ", ".join(DESIGNS),
+        help="controller design (see the designs command): " + ", ".join(designs()),
     )
     parser.add_argument(
         "--initial-position",
@@ -773,7 +775,7 @@ def _replay_arguments(replay: argparse.ArgumentParser) -> None:
     replay.add_argument(
         "--design",
         default=None,
-        choices=list(DESIGNS),
+        choices=[*designs(), *refused_designs()],
         metavar="NAME",
         help="replay under this controller design instead of the file's (see designs)",
     )

@@ -60,7 +60,7 @@ from controller import (
     ScenarioError,
     StaticBox,
 )
-from controller.designs import DESIGNS, Parts
+from controller.designs import Parts, design_of
 from verification import properties
 from verification.audit import Audit, run_states
 from verification.properties import SampledStates, Verdict
@@ -265,7 +265,7 @@ def propose(base: Scenario, law: str, draw: _Sampler) -> Scenario:
     constraint = _constraint(draw, base.constraint)
     reference = _reference(draw, constraint, base.reference)
     robot = _robot(draw, constraint, base.robot)
-    centre, half = DESIGNS[base.design].start_box(Parts(constraint, reference, base.horizon))
+    centre, half = design_of(base).start_box(Parts(constraint, reference, base.horizon))
     f = _position_fraction(draw)
     own = np.asarray(base.initial_position)
     if f is None:

@@ -712,6 +712,9 @@ class Check:
         on_update: Callable[[CheckSummary], None] | None,
         iid: int,
     ) -> None:
+        from verification import _kernel
+
+        _kernel.pack(base)  # refuses, before any search, a scenario the fast path cannot run
         self.base, self.scenario_name, self.law = base, scenario_name, law
         self.examples, self.seed, self.out, self.names = examples, seed, out, names
         self.progress, self.shrink, self.stop_at_first = progress, shrink, stop_at_first

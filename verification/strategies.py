@@ -27,7 +27,7 @@ from controller import (
     Scenario,
     StaticBox,
 )
-from controller.designs import DESIGNS, Parts
+from controller.designs import Parts, design_of
 from verification.properties import SampledStates
 from verification.space import (
     COS_LIMIT,
@@ -209,7 +209,7 @@ def scenarios(
     velocity = draw(_pair(base.initial_velocity, *span(DISTRIBUTION["initial_velocity"])))
     elbow = draw(_elbows(base.elbow))
     drawn_gains = draw(gains(base.gains))
-    centre, half = DESIGNS[base.design].start_box(Parts(constraint, reference, base.horizon))
+    centre, half = design_of(base).start_box(Parts(constraint, reference, base.horizon))
     own = np.asarray(base.initial_position)
     start = own if np.all(np.abs(own - centre) < half) else centre
     return Scenario(

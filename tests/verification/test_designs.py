@@ -15,6 +15,7 @@ from controller import (
     Lissajous,
     Robot,
     Scenario,
+    ScenarioError,
     designs,
     vector_field,
 )
@@ -119,7 +120,8 @@ def test_the_kernel_refuses_a_design_it_has_no_code_for(monkeypatch: pytest.Monk
         name = "renamed"
 
     monkeypatch.setitem(DESIGNS, "renamed", Renamed())
-    with pytest.raises(TypeError, match="no kernel for design 'renamed'"):
+    # A user's input, not a fault of the harness: refused as a scenario is (exit 2).
+    with pytest.raises(ScenarioError, match="design 'renamed' has no compiled fast path"):
         _kernel.pack(Scenario(design="renamed"))
 
 

@@ -1,0 +1,157 @@
+"""Designs from installed packages (entry-point group ``blf_harness.designs``): each is checked
+against the conditions the derivation needs when it is loaded, and refused, with the condition
+named, when it breaks one."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import re
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from controller import ScenarioError, paper_static
+from controller import designs as registry
+from controller.designs import (
+    DESIGN_PLUGINS,
+    DESIGNS,
+    Quadratic,
+    TimeVaryingAsymmetricBarrier,
+    check_design,
+)
+from verification.cli import main
+
+
+class Rational(TimeVaryingAsymmetricBarrier):
+    """The paper's limits with the rational barrier ``E = xi^2 / (1 - xi^2)``."""
+
+    name = "rational-test"
+
+    def shape(self, xi: Any) -> Any:
+        return xi**2 / (1 - xi**2)
+
+    def shape_slope(self, xi: Any) -> Any:
+        return 2 * xi / (1 - xi**2) ** 2
+
+
+class WrongSlope(Rational):
+    name = "wrong-slope"
+
+    def shape_slope(self, xi: Any) -> Any:
+        return xi / (1 - xi**2) ** 2  # half the derivative
+
+
+class Shifted(Rational):
+    name = "shifted"
+
+    def shape(self, xi: Any) -> Any:
+        return xi**2 / (1 - xi**2) + 0.1
+
+
+class Pushing(Rational):
+    name = "pushing"
+
+    def shape_slope(self, xi: Any) -> Any:
+        return -2 * xi / (1 - xi**2) ** 2
+
+
+class NoBarrier(Quadratic):
+    name = "no-barrier"
+    has_barrier = True
+
+
+def test_the_built_in_designs_and_a_rational_barrier_meet_the_conditions() -> None:
+    for design in (*DESIGNS.values(), Rational()):
+        check_design(design)
+
+
+@pytest.mark.parametrize(
+    ("design", "condition"),
+    [
+        (WrongSlope(), "E' = dE/dxi"),
+        (Shifted(), "E(0) = 0"),
+        (Pushing(), "xi E'(xi) >= 0"),
+        (NoBarrier(), "a barrier at |xi| = 1"),
+    ],
+)
+def test_a_design_that_breaks_a_condition_is_refused_naming_it(design: Any, condition: str) -> None:
+    with pytest.raises(ScenarioError, match="design condition.*" + re.escape(condition)):
+        check_design(design)
+
+
+def test_the_slope_check_sees_a_one_per_mille_error() -> None:
+    class Off(Rational):
+        name = "off"
+
+        def shape_slope(self, xi: Any) -> Any:
+            return 1.001 * super().shape_slope(xi)
+
+    with pytest.raises(ScenarioError, match="E' = dE/dxi"):
+        check_design(Off())
+    assert np.isfinite(Rational().shape_slope(np.array([0.999]))).all()
+
+
+@pytest.fixture
+def installed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two plug-ins as installed packages declare them: one that meets the conditions, one
+    whose slope is wrong."""
+    (tmp_path / "blf_plugin_probe.py").write_text(
+        "from controller.designs import TimeVaryingAsymmetricBarrier\n"
+        "class Rational(TimeVaryingAsymmetricBarrier):\n"
+        "    name = 'rational-probe'\n"
+        "    summary = 'rational barrier xi^2 / (1 - xi^2) on the paper limits'\n"
+        "    def shape(self, xi):\n"
+        "        return xi**2 / (1 - xi**2)\n"
+        "    def shape_slope(self, xi):\n"
+        "        return 2 * xi / (1 - xi**2) ** 2\n"
+        "class Wrong(Rational):\n"
+        "    name = 'wrong-probe'\n"
+        "    def shape_slope(self, xi):\n"
+        "        return xi / (1 - xi**2) ** 2\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    found = importlib.metadata.EntryPoints(
+        [
+            importlib.metadata.EntryPoint(
+                "rational-probe", "blf_plugin_probe:Rational", DESIGN_PLUGINS
+            ),
+            importlib.metadata.EntryPoint("wrong-probe", "blf_plugin_probe:Wrong", DESIGN_PLUGINS),
+        ]
+    )
+    real = importlib.metadata.entry_points
+
+    def entry_points(**selection: Any) -> Any:
+        return found if selection.get("group") == DESIGN_PLUGINS else real(**selection)
+
+    monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
+    registry._plugins.cache_clear()
+    yield
+    registry._plugins.cache_clear()
+    sys.modules.pop("blf_plugin_probe", None)
+
+
+def test_an_installed_design_is_offered_and_a_broken_one_refused(
+    installed: None, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert "rational-probe" in registry.designs()
+    assert "E' = dE/dxi" in registry.refused_designs()["wrong-probe"]
+    assert paper_static(design="rational-probe").design == "rational-probe"
+    with pytest.raises(ScenarioError, match="refused: design condition E' = dE/dxi"):
+        paper_static(design="wrong-probe")
+    assert main(["designs"]) == 0
+    listed = capsys.readouterr().out
+    assert "rational-probe\trational barrier" in listed and "wrong-probe (refused)" in listed
+
+
+def test_a_design_without_a_fast_path_is_refused_before_any_search(
+    installed: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "check"
+    assert main(["check", "--design", "wrong-probe", "--out", str(out)]) == 2
+    assert "E' = dE/dxi" in capsys.readouterr().err
+    assert main(["check", "--design", "rational-probe", "--out", str(out)]) == 2
+    assert "has no compiled fast path" in capsys.readouterr().err
+    assert not (out / "summary.json").exists()
