@@ -111,6 +111,8 @@ UNDECIDED_STATUSES = ("unresolved", "inconclusive", "interrupted", "not searched
 
 #: The exit status of a check with an undecided property and no confirmed violation.
 UNDECIDED = 5
+#: The exit status when the output's reader closed it early (128 + SIGPIPE, as a shell reports).
+CLOSED_OUTPUT = 141
 
 #: Exit statuses of the command line, for every command.
 EXIT_CODES = {
@@ -126,6 +128,8 @@ EXIT_CODES = {
     + ", ".join(UNDECIDED_STATUSES)
     + " (its violations could not be shown to be artifacts, or it could not be judged)",
     130: "interrupted (Ctrl-C or SIGTERM); a check leaves a summary of what it did",
+    CLOSED_OUTPUT: "the reader of the output closed it (as `| head` does) before all of it "
+    "was written",
 }
 
 

@@ -33,6 +33,7 @@ from verification import _catalog as properties
 from verification import mutants
 from verification._catalog import (
     ATOL_RANGE,
+    CLOSED_OUTPUT,
     EXIT_CODES,
     RTOL_RANGE,
     STATUSES,
@@ -970,6 +971,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("\ninterrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader of the output closed it (`| head`): nothing more can be shown. Point
+        # stdout at nothing, so that the interpreter's own flush at exit does not fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return CLOSED_OUTPUT
     except Exception:
         traceback.print_exc()
         print(

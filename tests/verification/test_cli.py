@@ -12,6 +12,7 @@ import pytest
 import verification.search
 from controller import Gains, paper_static
 from verification import cli
+from verification._catalog import CLOSED_OUTPUT
 from verification._files import exclusive
 from verification.cli import main
 
@@ -377,3 +378,18 @@ def test_a_finding_and_its_summary_stay_whatever_fails_after_it(
     barrier = summary["properties"]["barrier"]
     assert barrier["status"] == "violated" and (tmp_path / "late" / barrier["json"]).is_file()
     assert "Traceback" in capsys.readouterr().err
+
+
+def test_a_reader_that_closes_the_output_early_ends_the_command_quietly() -> None:
+    import subprocess
+    import sys
+
+    listing = subprocess.Popen(
+        [sys.executable, "-m", "verification", "laws"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert listing.stdout is not None and listing.stderr is not None
+    listing.stdout.close()  # before the command writes: every write finds no reader
+    err = listing.stderr.read().decode()
+    assert listing.wait() == CLOSED_OUTPUT and "Traceback" not in err, err
