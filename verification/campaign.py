@@ -584,45 +584,57 @@ def run_and_show(
 
     console = Console(stderr=True)
     where = scheduler or f"a local cluster of {workers} workers on 127.0.0.1"
-    console.print(f"campaign of {len(cells)} cells on {where}; results in {out}/cells/")
     todo = [c for c in cells if force or not finished(out, c)]
-    with (
-        connect(scheduler, workers, security) as client,
-        Progress(
-            "[progress.description]{task.description}",
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            console=console,
-        ) as progress,
-    ):
-        task = progress.add_task("cells", total=len(todo))
-        running: dict[str, Any] = {}
-        done: set[str] = set()
-        lock = threading.Lock()  # events arrive on the client's event-loop thread
+    if todo:
+        console.print(f"campaign of {len(cells)} cells on {where}; results in {out}/cells/")
+    else:
+        console.print(f"campaign of {len(cells)} cells, all finished under {out}/cells/")
+    if not todo:
+        # Every cell is finished: no cluster to start, no scheduler to reach; the index and
+        # the tables are rebuilt from the cells as after a run.
+        start = time.perf_counter()
+        write_merged(out)
+        write_claims_table(out)
+        skipped = tuple(c.id for c in cells)
+        outcome = CampaignOutcome((), skipped, {}, False, time.perf_counter() - start)
+    else:
+        with (
+            connect(scheduler, workers, security) as client,
+            Progress(
+                "[progress.description]{task.description}",
+                BarColumn(),
+                MofNCompleteColumn(),
+                TimeElapsedColumn(),
+                console=console,
+            ) as progress,
+        ):
+            task = progress.add_task("cells", total=len(todo))
+            running: dict[str, Any] = {}
+            done: set[str] = set()
+            lock = threading.Lock()  # events arrive on the client's event-loop thread
 
-        def examples(cell_id: str, phase: str, count: int) -> None:
-            with lock:
-                if cell_id in done:
-                    return
-                if cell_id not in running:
-                    running[cell_id] = progress.add_task("", total=None)
-                text = f"{cell_id}: {phase}: {count} examples"
-                progress.update(running[cell_id], description=text)
+            def examples(cell_id: str, phase: str, count: int) -> None:
+                with lock:
+                    if cell_id in done:
+                        return
+                    if cell_id not in running:
+                        running[cell_id] = progress.add_task("", total=None)
+                    text = f"{cell_id}: {phase}: {count} examples"
+                    progress.update(running[cell_id], description=text)
 
-        def ended(cell: Cell, result: CellResult | None, crash: str | None) -> None:
-            state = "crashed" if crash is not None else "finished"
-            progress.console.print(f"{cell.id}: {state}")
-            with lock:
-                done.add(cell.id)
-                if cell.id in running:
-                    progress.remove_task(running.pop(cell.id))
-            progress.advance(task)
+            def ended(cell: Cell, result: CellResult | None, crash: str | None) -> None:
+                state = "crashed" if crash is not None else "finished"
+                progress.console.print(f"{cell.id}: {state}")
+                with lock:
+                    done.add(cell.id)
+                    if cell.id in running:
+                        progress.remove_task(running.pop(cell.id))
+                progress.advance(task)
 
-        outcome = run_campaign(
-            cells, out, client, force=force, on_cell=ended, on_progress=examples,
-            on_merged=write_claims_table,
-        )  # fmt: skip
+            outcome = run_campaign(
+                cells, out, client, force=force, on_cell=ended, on_progress=examples,
+                on_merged=write_claims_table,
+            )  # fmt: skip
     table = Table(title=f"campaign {out}")
     for column in ("scenario", "law", "seed", "properties"):
         table.add_column(column)

@@ -127,6 +127,13 @@ def test_a_tiny_campaign_runs_on_two_local_workers_and_resumes(
     assert main(["campaign", "--out", str(out), "--workers", "2", *TINY]) == 1
     assert "0 cells run, 2 already finished" in capsys.readouterr().out
     assert {p: p.stat().st_mtime_ns for p in out.glob("cells/*/summary.json")} == stamps
+    # With every cell finished nothing is started or reached: not even a scheduler that is
+    # not there (nothing listens on port 9).
+    (out / "claims.md").unlink()
+    unreachable = ["--scheduler", "tcp://127.0.0.1:9"]
+    assert main(["campaign", "--out", str(out), *unreachable, *TINY]) == 1
+    assert "0 cells run, 2 already finished" in capsys.readouterr().out
+    assert "i.i.d. 0 of 5; p ≤ 4.5e-1" in (out / "claims.md").read_text()
 
 
 def test_a_crashed_cell_is_reported_and_redone_by_the_next_run(tmp_path: Path) -> None:
