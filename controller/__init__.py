@@ -3,7 +3,7 @@
 Public names are re-exported here; equation numbers refer to the paper.
 """
 
-from controller.blf import LAWS, AdaptationLaw, BarrierLimits, Gains, laws
+from controller.blf import LAWS, AdaptationLaw, BarrierLimits, Gains, law_named, laws
 from controller.closed_loop import ClosedLoopSignals, evaluate, initial_state, vector_field
 from controller.constraints import (
     BreathingBox,
@@ -39,6 +39,7 @@ __all__ = [
     "StaticBox",
     "evaluate",
     "initial_state",
+    "law_named",
     "laws",
     "paper_dynamic",
     "paper_static",

@@ -100,6 +100,23 @@ def laws() -> dict[str, AdaptationLaw]:
     return {**LAWS, **added}
 
 
+def law_named(name: str) -> AdaptationLaw:
+    """The law ``name`` of :func:`laws`, without building that table: what a right-hand side
+    evaluation reads, once per step.
+
+    Raises
+    ------
+    KeyError
+        For a name no law has (a :class:`~controller.Scenario` refuses it when built).
+    """
+    law = LAWS.get(name)
+    if law is None:
+        law = next((p for p in _plugin_laws() if p.name == name), None)
+    if law is None:
+        raise KeyError(name)
+    return law
+
+
 @dataclass(frozen=True)
 class BarrierLimits:
     """Barrier limits ``k_a``, ``k_b`` of eqs. (12)-(13) and their first two time derivatives."""

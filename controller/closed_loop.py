@@ -68,7 +68,7 @@ def evaluate(
     ValueError
         For a mutant law (``mutation != 0``), which exists only on the fast path.
     """
-    law = blf.laws()[scenario.law]
+    law = blf.law_named(scenario.law)
     if law.mutation:
         raise ValueError(f"law {law.name!r} is a mutant of the harness; only the fast path runs it")
     robot, gains, design = scenario.robot, scenario.gains, design_of(scenario)

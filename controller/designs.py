@@ -575,8 +575,8 @@ def refused_designs() -> dict[str, str]:
 
 
 def design_of(scenario: Named) -> Design:
-    """The design a scenario runs."""
-    return designs()[scenario.design]
+    """The design a scenario runs (read once per right-hand side evaluation: no table built)."""
+    return DESIGNS.get(scenario.design) or _plugins()[0][scenario.design]
 
 
 __all__ = [

@@ -31,7 +31,7 @@ from controller import (
     Scenario,
     ScenarioError,
     StaticBox,
-    laws,
+    law_named,
 )
 from controller.designs import DESIGNS
 from verification._catalog import (
@@ -103,7 +103,7 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
         For a reference, constraint or design the fast path does not know.
     """
     r, g = scenario.robot, scenario.gains
-    law = laws()[scenario.law]
+    law = law_named(scenario.law)
     if scenario.design not in DESIGN_CODES:
         raise ScenarioError(
             "controller design",

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import Scenario, laws
+from controller import Scenario, law_named
 from verification.counterexample import NEAR_BARRIER, field_mismatch_at, scenario_to_json
 from verification.simulation import Trace
 
@@ -74,7 +74,7 @@ class Audit:
     def add(self, scenario: Scenario, t: Array, y: Array) -> None:
         """Compare both implementations' fields at ``(t, y)`` of ``scenario`` (once per
         scenario and set of states; not for a mutant law, which only the kernel runs)."""
-        if laws()[scenario.law].mutation or not len(t):
+        if law_named(scenario.law).mutation or not len(t):
             return
         if scenario not in self.seen:
             self.seen.add(scenario)

@@ -39,7 +39,7 @@ from controller import (
     Robot,
     Scenario,
     StaticBox,
-    laws,
+    law_named,
     vector_field,
 )
 from controller.designs import design_of
@@ -140,7 +140,7 @@ class Confirmation:
 
 
 def _mutant(scenario: Scenario) -> bool:
-    return laws()[scenario.law].mutation != 0
+    return law_named(scenario.law).mutation != 0
 
 
 def confirming_trace(
