@@ -10,13 +10,16 @@ nox.options.reuse_existing_virtualenvs = True
 ONE_CORE = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
 #: The versions the committed reports were made with: the claims CI re-derives them.
 PINNED = ("-c", "constraints.txt")
+#: The example design plug-in, an installable package of its own.
+EXAMPLE_PLUGIN = "./examples/rational-barrier"
 
 
 @nox.session
 def tests(session: nox.Session) -> None:
     """The test suite (Hypothesis loads the ``ci`` profile when CI is set), under the versions
-    the committed reports were made with."""
-    session.install(*PINNED, "-e", ".[test]")
+    the committed reports were made with, with the example design plug-in installed as a user
+    would install theirs (``examples/rational-barrier``): every design test runs on it too."""
+    session.install(*PINNED, "-e", ".[test]", EXAMPLE_PLUGIN)
     session.run("pytest", "-n", "2", *session.posargs)
 
 
@@ -78,8 +81,9 @@ def reproduce(session: nox.Session) -> None:
 
 @nox.session
 def bench(session: nox.Session) -> None:
-    """Per-simulation medians (fast, reference, baseline), ratios, and search throughput."""
-    session.install("-e", ".")
+    """Per-simulation medians (fast, reference, baseline), ratios, and search throughput (of
+    the built-in designs and of the example plug-in)."""
+    session.install("-e", ".", EXAMPLE_PLUGIN)
     session.run("python", "benchmarks/bench.py", *session.posargs, env=ONE_CORE)
 
 

@@ -104,6 +104,7 @@ def main() -> None:
     counterexamples(args.seeds)
     barrier_rechecks()
     barrier_search(args.examples)
+    plugin_search(args.examples)
 
 
 #: The searches a user runs first: the printed law into the barrier, a dynamic exit from the
@@ -257,6 +258,41 @@ def barrier_search(examples: int) -> None:
             f"{summary.seconds:.1f} s = {summary.examples / summary.seconds:.1f} examples/s "
             f"(target >= 30), status {result.status}, {result.violations} violations"
         )
+
+
+def plugin_search(examples: int) -> None:
+    """The search of :func:`throughput` on the paper's design and on the example plug-in
+    (examples/rational-barrier, the same limits with the rational barrier), one after the
+    other: the plug-in's fast path is the kernel compiled around its own shape."""
+    from controller.designs import designs
+    from verification import simulate
+
+    plugin = "rational-blf"
+    if plugin not in designs():
+        print(f"plug-in search: {plugin} is not installed (pip install examples/rational-barrier)")
+        return
+    simulate(paper_static(design=plugin, horizon=1.0))  # its compilation, once per cache
+    names = tuple(n for n in properties.PROPERTIES if n != "region")
+    rates = {}
+    for design in ("tv-asymmetric-blf", plugin):
+        with tempfile.TemporaryDirectory() as out:
+            summary = run_check(
+                paper_static(law="sign-corrected", design=design),
+                scenario_name="paper-static",
+                law="sign-corrected",
+                examples=examples,
+                seed=0,
+                out=Path(out),
+                names=names,
+                shrink=False,
+            )
+        rates[design] = summary.examples / summary.seconds
+        print(
+            f"search around paper-static, design {design} ({len(names)} properties): "
+            f"{summary.examples} examples in {summary.seconds:.1f} s = {rates[design]:.1f}/s"
+        )
+    ratio = rates["tv-asymmetric-blf"] / rates[plugin]
+    print(f"  built-in / plug-in examples/s          {ratio:10.2f} x (target <= 1.5 x)")
 
 
 if __name__ == "__main__":

@@ -221,8 +221,13 @@ class Design(abc.ABC):
 
     def shape_slope_at(self, xi: Array, gap: Array) -> Array:
         """``E'(xi)`` with ``gap = 1 - |xi|`` known more exactly than ``xi``; as
-        :meth:`shape_slope` for a shape without a barrier."""
+        :meth:`shape_slope` unless a design gives a form that uses ``gap``."""
         return self.shape_slope(xi)
+
+    def shape_at(self, xi: Array, gap: Array) -> Array:
+        """``E(xi)`` with ``gap = 1 - |xi|`` known more exactly than ``xi``; as :meth:`shape`
+        unless a design gives a form that uses ``gap``."""
+        return self.shape(xi)
 
     def check_start(self, scenario: Placed) -> None:
         """Refuse an initial position outside :meth:`start_box`.
@@ -473,7 +478,9 @@ def check_design(design: Design) -> None:
     dissipated); ``E'`` the derivative of ``E``, against central differences of step
     :data:`SLOPE_STEP` whose error is estimated by the differences at twice the step (a
     design whose coupling ``g = -E'/k`` is not ``-dV1/dz`` does not cancel the term of (27));
-    and, if it claims a barrier, a shape that grows :data:`BARRIER_GROWTH`-fold toward it.
+    its forms that take the exact gap ``1 - |xi|`` (``shape_at``, ``shape_slope_at``) the same
+    functions (:func:`_check_exact_forms`); and, if it claims a barrier, a shape that grows
+    :data:`BARRIER_GROWTH`-fold toward it.
 
     Raises
     ------
@@ -528,6 +535,7 @@ def check_design(design: Design) -> None:
             f"{where}: E'({x[k]:.6g}) = {value[k]:.6g} but dE/dxi = {one[k]:.6g} "
             f"(central differences; allowed {allowed[k]:.2g})",
         )
+    _check_exact_forms(design, where, xi, shape, slope)
     if design.has_barrier:
         grown = np.asarray(design.shape(np.array([0.9, 1 - 1e-12])), dtype=float)
         if not grown[1] >= BARRIER_GROWTH * grown[0]:
@@ -535,6 +543,44 @@ def check_design(design: Design) -> None:
                 "design condition: a barrier at |xi| = 1",
                 f"{where}: E(0.9) = {grown[0]:.6g}, E(1 - 1e-12) = {grown[1]:.6g}: it does not "
                 f"grow {BARRIER_GROWTH:g}-fold toward the barrier it claims",
+            )
+
+
+#: The largest power of ``1 - xi^2`` a shape's forms are checked for (:func:`check_design`):
+#: the rational barrier's slope ``2 xi / (1 - xi^2)^2`` has two.
+FORM_POWER = 8
+#: The rounding depth allowed to the rest of a shape's formula, in units of ``eps``.
+FORM_DEPTH = 16
+
+
+def _check_exact_forms(design: Design, where: str, xi: Array, shape: Array, slope: Array) -> None:
+    """``shape_at(xi, 1 - |xi|) = shape(xi)`` and ``shape_slope_at(xi, 1 - |xi|) =
+    shape_slope(xi)`` to rounding: a form that uses the exact gap must be the same function.
+
+    The two forms differ by how ``1 - xi^2`` is formed: from ``xi`` it rounds by ``eps xi^2``
+    before a subtraction that amplifies that by ``1 / (1 - xi^2)``; from ``gap (2 - gap)``
+    (``gap = 1 - |xi|`` exact by Sterbenz's lemma for ``|xi| >= 1/2``) by ``2 eps``: at most
+    ``3 eps / (1 - xi^2)`` relative in all, which a power ``p`` of it multiplies by ``p``
+    (:data:`FORM_POWER` at most), and the rest of each formula rounds by at most
+    :data:`FORM_DEPTH` ``eps`` each.
+    """
+    gap = 1.0 - np.abs(xi)
+    eps = float(np.finfo(float).eps)
+    with np.errstate(all="ignore"):
+        allowed_share = eps * (3.0 * FORM_POWER / np.abs(1.0 - xi**2) + 2 * FORM_DEPTH)
+        pairs = (
+            ("shape_at", "E", np.asarray(design.shape_at(xi, gap), dtype=float), shape),
+            ("shape_slope_at", "E'", np.asarray(design.shape_slope_at(xi, gap), float), slope),
+        )
+    for method, symbol, exact, plain in pairs:
+        miss = ~(np.abs(exact - plain) <= allowed_share * np.abs(plain))
+        if miss.any():
+            k = int(np.argmax(miss))
+            raise ScenarioError(
+                f"design condition {method}(xi, 1 - |xi|) = {symbol}(xi)",
+                f"{where}: {method}({xi[k]:.6g}, {gap[k]:.6g}) = {exact[k]:.6g} but "
+                f"{symbol}({xi[k]:.6g}) = {plain[k]:.6g} (a {method} inherited from another "
+                f"shape?)",
             )
 
 
@@ -574,6 +620,25 @@ def refused_designs() -> dict[str, str]:
     return dict(_plugins()[1])
 
 
+def offered_design(name: str) -> Design:
+    """The design a scenario may name ``name``.
+
+    Raises
+    ------
+    ScenarioError
+        For a refused plug-in (naming its condition) or an unknown name (naming the known).
+    """
+    offered = designs()
+    if name in offered:
+        return offered[name]
+    refused = refused_designs()
+    if name in refused:
+        raise ScenarioError("controller design", f"{name!r} is refused: {refused[name]}")
+    raise ScenarioError(
+        "controller design", f"unknown design {name!r}; known: {', '.join(offered)}"
+    )
+
+
 def design_of(scenario: Named) -> Design:
     """The design a scenario runs (read once per right-hand side evaluation: no table built)."""
     return DESIGNS.get(scenario.design) or _plugins()[0][scenario.design]
@@ -589,6 +654,7 @@ __all__ = [
     "check_design",
     "design_of",
     "designs",
+    "offered_design",
     "refused_designs",
     "worst_case_bound",
 ]

@@ -26,7 +26,7 @@ from controller.constraints import (
     StaticBox,
     time_grid,
 )
-from controller.designs import DEFAULT, designs, refused_designs
+from controller.designs import DEFAULT, offered_design
 from controller.errors import ScenarioError
 from controller.references import Circle, Reference, ReferenceSample
 from controller.robot import Robot
@@ -208,16 +208,7 @@ def _check_values(s: Scenario) -> None:
     known = laws()
     if s.law not in known:
         raise ScenarioError("adaptation law", f"unknown law {s.law!r}; known: {sorted(known)}")
-    offered = designs()
-    if s.design not in offered:
-        refused = refused_designs()
-        if s.design in refused:
-            raise ScenarioError(
-                "controller design", f"{s.design!r} is refused: {refused[s.design]}"
-            )
-        raise ScenarioError(
-            "controller design", f"unknown design {s.design!r}; known: {', '.join(offered)}"
-        )
+    offered_design(s.design)
     if known[s.law].mutation and s.design != DEFAULT:
         raise ScenarioError(
             "controller design",
@@ -251,7 +242,7 @@ def _check_assumptions(s: Scenario) -> None:
             f"{abs(reference.xd[k, i]):.6g} >= kc_{i + 1} = {limits.kc[k, i]:.6g}",
         )
     _check_workspace(s)
-    designs()[s.design].check_start(s)
+    offered_design(s.design).check_start(s)
 
 
 def _check_workspace(s: Scenario) -> None:

@@ -5,12 +5,17 @@ written in scalar form for numba. ``tests/verification`` checks it against ``con
 by state and trajectory by trajectory. A scenario reaches it packed into flat arrays by
 :func:`pack`.
 
-The controller design (:mod:`controller.designs`) is data: an integer code and the design's
-constant limits, packed into ``params``; :func:`_limits`, :func:`_energy` and
-:func:`_coupling` branch on it, and the plant and the integrator never see it. A design is
-not passed as a jitted function: numba keys its on-disk cache on the function argument's type,
-which is new in every process, so every process would compile the integrator again (measured
-on a toy integrator: a new cache entry per process and design, against none with a code).
+The controller design (:mod:`controller.designs`) is data: an integer code for its shape, the
+form of its limits, whether it has a barrier and its constant limits, packed into ``params``;
+:func:`_limits`, :func:`_energy` and :func:`_coupling` branch on them, and the plant and the
+integrator never see them. A design is not passed as a jitted function: numba keys its on-disk
+cache on the function argument's type, which is new in every process, so every process would
+compile the integrator again (measured on a toy integrator: a new cache entry per process and
+design, against none with a code). A design from an installed package (code :data:`PLUGIN`)
+reaches the kernel through :func:`_plugin_shape` and :func:`_plugin_slope`, which return
+``nan`` here: :mod:`verification._generated` writes this module's text out again with the two
+bound to the design's own functions, once per design, so that its fast path is compiled, and
+cached on disk, as a module of its own.
 """
 
 from __future__ import annotations
@@ -33,7 +38,14 @@ from controller import (
     StaticBox,
     law_named,
 )
-from controller.designs import DESIGNS
+from controller.designs import (
+    DESIGNS,
+    ConstantBarrier,
+    Design,
+    Quadratic,
+    TimeVaryingAsymmetricBarrier,
+    design_of,
+)
 from verification._catalog import (
     ADAPTATION_FROZEN,
     ALPHA_DOT_DROPPED,
@@ -68,17 +80,23 @@ COMPLETED, BARRIER_REACHED, DIVERGED, BUDGET_EXHAUSTED, STEP_UNDERFLOW = 0, 1, 2
 _OK, _OUTSIDE, _NONFINITE = 0, 1, 2
 _BOX, _ELLIPSE = 0, 1
 
-#: The kernel's code of each design of ``controller.designs.DESIGNS``.
+#: The kernel's code of each design of ``controller.designs.DESIGNS``: its shape ``E``.
 DESIGN_CODES = {"tv-asymmetric-blf": 0, "constant-barrier": 1, "quadratic": 2}
 _TIME_VARYING, _CONSTANT_BARRIER, _QUADRATIC = 0, 1, 2
+#: The code of a design from an installed package: its shape is :func:`_plugin_shape`.
+PLUGIN = 3
+#: The forms of the limits (``LIMITS_SLOT``): (12)-(13) of the paper, or constant per axis.
+LIMITS_TIME_VARYING, LIMITS_CONSTANT = 0, 1
 #: The slots of ``params`` (:func:`pack`), by name: the plant (masses, link lengths, base
 #: position), the gains (lambda, Gamma, Kv, Kz per axis), the law's sign and mutation code, the
-#: design's code and its constant limits per axis, and the elbow branch (for the inverse
-#: kinematics of the gap coordinates).
+#: design's code and its constant limits per axis, the elbow branch (for the inverse
+#: kinematics of the gap coordinates), the form of the design's limits and whether it has a
+#: barrier (1) or not (0).
 M1, M2, L1, L2, BASE_X, BASE_Y = 0, 1, 2, 3, 4, 5
 LAMBDA, GAMMA_1, GAMMA_2, KV_1, KV_2, KZ_1, KZ_2 = 6, 7, 8, 9, 10, 11, 12
 LAW_SIGN, MUTATION_SLOT, DESIGN_SLOT, CONSTANT_1, CONSTANT_2, ELBOW_SLOT = 13, 14, 15, 16, 17, 18
-PARAM_SLOTS = 19
+LIMITS_SLOT, BARRIER_SLOT = 19, 20
+PARAM_SLOTS = 21
 #: The coordinates of the position part of a state: the joint angles ``q`` (the fast path and
 #: the plant's own), or the gap coordinates ``u`` (:func:`evaluate`), which carry the distance
 #: to the barrier with full relative precision.
@@ -95,30 +113,26 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
 
     Both reference families become per-axis sinusoids ``xd_i = c_i + A_i sin(w_i t + phi_i)``;
     the static box is a breathing box of zero amplitude. The design is its code
-    (:data:`DESIGN_CODES`) and its constant limits per axis.
+    (:data:`DESIGN_CODES`, or :data:`PLUGIN`), the form of its limits, whether it has a barrier
+    and its constant limits per axis (:func:`form_of`).
 
     Raises
     ------
     TypeError
-        For a reference, constraint or design the fast path does not know.
+        For a reference or constraint the fast path does not know.
+    ScenarioError
+        For a design whose equations the fast path cannot follow (:func:`form_of`).
     """
     r, g = scenario.robot, scenario.gains
     law = law_named(scenario.law)
-    if scenario.design not in DESIGN_CODES:
-        raise ScenarioError(
-            "controller design",
-            f"design {scenario.design!r} has no compiled fast path: only the built-in designs "
-            f"({', '.join(DESIGN_CODES)}) can be simulated by the fast path",
-        )
-    design = DESIGNS[scenario.design]
+    design = design_of(scenario)
+    code, limits = form_of(design)
     params = np.full(PARAM_SLOTS, np.nan)
     params[[M1, M2, L1, L2, BASE_X, BASE_Y]] = (r.m1, r.m2, r.l1, r.l2, *r.base)
     params[[LAMBDA, GAMMA_1, GAMMA_2, KV_1, KV_2, KZ_1, KZ_2]] = (g.lam, *g.Gamma, *g.Kv, *g.Kz)
     params[[LAW_SIGN, MUTATION_SLOT]] = (law.sign, law.mutation or PLANTED[0])
-    params[[DESIGN_SLOT, CONSTANT_1, CONSTANT_2]] = (
-        DESIGN_CODES[scenario.design],
-        *design.constants(scenario),
-    )
+    params[[DESIGN_SLOT, CONSTANT_1, CONSTANT_2]] = (code, *design.constants(scenario))
+    params[[LIMITS_SLOT, BARRIER_SLOT]] = (limits, float(design.has_barrier))
     params[ELBOW_SLOT] = float(scenario.elbow)
     ref, con = scenario.reference, scenario.constraint
     pack_reference = REFERENCE_PACKERS.get(type(ref))
@@ -129,6 +143,61 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
         raise TypeError(f"the fast path has no kernel for constraint {type(con).__name__}")
     kind, constraint = pack_constraint(con)
     return params, pack_reference(ref), kind, constraint
+
+
+#: The methods of :class:`~controller.designs.Design` the fast path follows in its own
+#: compiled form: a design that defines any of them anew has no fast path.
+FIXED_METHODS = (
+    "barrier_variable",
+    "active_limit",
+    "inside",
+    "energy",
+    "slope",
+    "coupling",
+    "damping",
+    "dissipation",
+)
+
+
+def form_of(design: Design) -> tuple[int, int]:
+    """``(code, limits)``: the kernel's code of a design's shape and the form of its limits.
+
+    A built-in design has its code (:data:`DESIGN_CODES`). A design from an installed package
+    is :data:`PLUGIN`; the fast path compiles its own ``shape``, ``shape_slope``, ``shape_at``
+    and ``shape_slope_at`` (:mod:`verification._generated`), and takes its limits in one of the
+    two forms it knows: those of (12)-(13) (``limits`` inherited from
+    :class:`~controller.designs.TimeVaryingAsymmetricBarrier`) or constant per axis
+    (inherited from :class:`~controller.designs.ConstantBarrier` or
+    :class:`~controller.designs.Quadratic`, valued by the design's ``constants``).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the method the fast path cannot follow.
+    """
+    name = design.name
+    if name in DESIGN_CODES and DESIGNS.get(name) is design:
+        code = DESIGN_CODES[name]
+        return code, LIMITS_TIME_VARYING if code == _TIME_VARYING else LIMITS_CONSTANT
+    where = f"design {name!r} has no compiled fast path"
+    cls = type(design)
+    for method in FIXED_METHODS:
+        if getattr(cls, method) is not getattr(Design, method):
+            raise ScenarioError(
+                "controller design",
+                f"{where}: it defines {method} anew, which the fast path computes as "
+                f"controller.designs.Design does",
+            )
+    if cls.limits is TimeVaryingAsymmetricBarrier.limits:
+        return PLUGIN, LIMITS_TIME_VARYING
+    if cls.limits in (ConstantBarrier.limits, Quadratic.limits):
+        return PLUGIN, LIMITS_CONSTANT
+    raise ScenarioError(
+        "controller design",
+        f"{where}: its limits are its own; the fast path knows those of (12)-(13) "
+        f"(TimeVaryingAsymmetricBarrier's) and constant ones (ConstantBarrier's or "
+        f"Quadratic's, valued by constants())",
+    )
 
 
 def _circle(ref: Circle) -> Array:
@@ -211,10 +280,10 @@ _SIZES = SIGNALS.index("size1")
 
 @numba.njit(cache=True, inline="always")
 def _limits(
-    design: int, kc: float, kcd: float, kcdd: float, r: float, rd: float, rdd: float, k: float
+    form: int, kc: float, kcd: float, kcdd: float, r: float, rd: float, rdd: float, k: float
 ) -> tuple[float, float, float, float, float, float]:
     """``(ka, kb, ka_dot, kb_dot, ka_ddot, kb_ddot)``: (12)-(13), or the constant ``k``."""
-    if design == _TIME_VARYING:
+    if form == LIMITS_TIME_VARYING:
         return kc + r, kc - r, kcd + rd, kcd - rd, kcdd + rdd, kcdd - rdd
     return k, k, 0.0, 0.0, 0.0, 0.0
 
@@ -228,7 +297,7 @@ def _frame(
 ]:
     """Per axis at time ``t``: ``(xd, xd_dot, xd_ddot, kc, ka, kb, ka_dot, kb_dot, ka_ddot,
     kb_ddot)``, the reference and the design's limits."""
-    design = int(params[DESIGN_SLOT])
+    form = int(params[LIMITS_SLOT])
     mutation = int(params[MUTATION_SLOT])
     phase1, phase2 = reference[6], reference[7]
     if mutation == REFERENCE_PHASE:
@@ -246,10 +315,10 @@ def _frame(
     elif mutation == LIMITS_NAN:
         kc1 = math.nan
     ka1, kb1, kad1, kbd1, kadd1, kbdd1 = _limits(
-        design, kc1, kcd1, kcdd1, r1, rd1, rdd1, params[CONSTANT_1]
+        form, kc1, kcd1, kcdd1, r1, rd1, rdd1, params[CONSTANT_1]
     )
     ka2, kb2, kad2, kbd2, kadd2, kbdd2 = _limits(
-        design, kc2, kcd2, kcdd2, r2, rd2, rdd2, params[CONSTANT_2]
+        form, kc2, kcd2, kcdd2, r2, rd2, rdd2, params[CONSTANT_2]
     )
     return (
         (r1, rd1, rdd1, kc1, ka1, kb1, kad1, kbd1, kadd1, kbdd1),
@@ -278,13 +347,36 @@ def _log_rooms(u: float, half: float) -> tuple[float, float]:
 
 
 @numba.njit(cache=True, inline="always")
+def _plugin_shape(xi: float, gap: float) -> float:
+    """A plug-in design's ``E(xi)``, ``gap = 1 - |xi|`` (exact in the gap coordinates): ``nan``
+    here, the design's own ``shape_at`` in its generated module."""
+    return math.nan
+
+
+@numba.njit(cache=True, inline="always")
+def _plugin_slope(xi: float, gap: float) -> float:
+    """A plug-in design's ``E'(xi)``, ``gap = 1 - |xi|``: ``nan`` here, the design's own
+    ``shape_slope_at`` in its generated module."""
+    return math.nan
+
+
+@numba.njit(cache=True, inline="always")
 def _energy(
-    design: int, xi1: float, xi2: float, log_om1: float, log_om2: float, gap: bool
+    design: int,
+    xi1: float,
+    xi2: float,
+    log_om1: float,
+    log_om2: float,
+    gap1: float,
+    gap2: float,
+    gap: bool,
 ) -> float:
     """``V1 = E(xi_1) + E(xi_2)``; ``log_om_i = log(1 - xi_i^2)`` where the gap coordinates
-    carry it."""
+    carry it, ``gap_i = 1 - |xi_i|``."""
     if design == _QUADRATIC:
         return 0.5 * (xi1 * xi1 + xi2 * xi2)
+    if design == PLUGIN:
+        return _plugin_shape(xi1, gap1) + _plugin_shape(xi2, gap2)
     if gap:
         return -0.5 * (log_om1 + log_om2)
     return -0.5 * (math.log1p(-xi1 * xi1) + math.log1p(-xi2 * xi2))
@@ -296,6 +388,8 @@ def _coupling(design: int, xi: float, k: float, om: float) -> float:
     barrier."""
     if design == _QUADRATIC:
         return -xi / k
+    if design == PLUGIN:
+        return -_plugin_slope(xi, 1.0 - abs(xi)) / k
     return -xi / (k * om)
 
 
@@ -315,6 +409,7 @@ def _axis(
     kz: float,
     mutation: int,
     design: int,
+    barrier: bool,
     log_gap: float,
     log_sigma: float,
     gap_coordinates: bool,
@@ -341,7 +436,7 @@ def _axis(
         gap = 1.0 - abs(xi)
         log_om = 0.0
         inside = abs(xi) < 1.0
-    if not (ka > 0.0 and kb > 0.0 and (inside or design == _QUADRATIC)):
+    if not (ka > 0.0 and kb > 0.0 and (inside or not barrier)):
         return False, xi, gap, log_om, 0.0, 0.0, 0.0, 0.0, 0.0
     ra, rb = kad / ka, kbd / kb
     s = math.sqrt(ra * ra + rb * rb + lam)
@@ -365,7 +460,14 @@ def _axis(
     alpha_dot_size = abs(3.0 * cubic * z * z * zd / (k * k)) + abs(2.0 * cubic * z**3 * kd / k**3)
     alpha_dot_size += abs(ffd) + abs(zd * s) + abs(z * sd)
     ratio = z / k  # xi on the active side
-    if gap_coordinates and mutation != BARRIER_SIDE:
+    if gap_coordinates and design == PLUGIN:
+        # sigma E'(xi) / k from logarithms: E' may be past the double range where sigma is not.
+        slope = _plugin_slope(ratio, gap)
+        g = 0.0
+        if slope != 0.0:
+            size = math.exp(log_sigma + math.log(abs(slope)) - math.log(k))
+            g = -math.copysign(size, slope)
+    elif gap_coordinates and mutation != BARRIER_SIDE:
         shape = log_gap if mutation == COUPLING_SHAPE else log_om
         g = -ratio / k * math.exp(log_sigma - shape)
     else:
@@ -440,6 +542,7 @@ def evaluate(
     bx, by, lam = params[BASE_X], params[BASE_Y], params[LAMBDA]
     mutation = int(params[MUTATION_SLOT])
     design = int(params[DESIGN_SLOT])
+    barrier = params[BARRIER_SLOT] != 0.0
     gap_coordinates = coordinates == GAP
     w1, w2, th1, th2 = y[2], y[3], y[4], y[5]
     (
@@ -490,12 +593,12 @@ def evaluate(
     # fmt: off
     in1, xi1, gap1, log_om1, a1, ad1, g1, as1, ads1 = _axis(
         z1, zd1, rd1, rdd1, ka1, kb1, kad1, kbd1, kadd1, kbdd1, lam, params[KZ_1], mutation,
-        design, log_gap1, log_sigma, gap_coordinates,
+        design, barrier, log_gap1, log_sigma, gap_coordinates,
     )
     in2, xi2, gap2, log_om2, a2, ad2, g2, as2, ads2 = _axis(
         z2, zd2, rd2, rdd2, ka2, kb2, kad2, kbd2, kadd2, kbdd2, lam,
         params[KZ_1] if mutation == KZ_AXIS else params[KZ_2], mutation,
-        design, log_gap2, log_sigma, gap_coordinates,
+        design, barrier, log_gap2, log_sigma, gap_coordinates,
     )
     # fmt: on
     if not (in1 and in2):
@@ -568,7 +671,7 @@ def evaluate(
         jv1 = (j22 * v1 - j12 * v2) / det
         jv2 = (j11 * v2 - j21 * v1) / det
         kinetic = 0.5 * (m11 * jv1 * jv1 + 2.0 * m12 * jv1 * jv2 + m22 * jv2 * jv2)
-        v_1 = _energy(design, xi1, xi2, log_om1, log_om2, gap_coordinates)
+        v_1 = _energy(design, xi1, xi2, log_om1, log_om2, gap1, gap2, gap_coordinates)
         tilde1, tilde2 = th1 - m1, th2 - m2
         adaptive = 0.5 * (tilde1 * tilde1 / params[GAMMA_1] + tilde2 * tilde2 / params[GAMMA_2])
         if gap_coordinates:
@@ -1078,7 +1181,7 @@ def integrate(
     gap = False
     lo = 1
     switched = -1
-    barrier = int(params[DESIGN_SLOT]) != _QUADRATIC
+    barrier = params[BARRIER_SLOT] != 0.0
     evaluations = 1
     first = rhs(t, y[1:], params, reference, kind, constraint, k[0, 1:])
     if first != _OK:

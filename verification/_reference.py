@@ -12,6 +12,7 @@ from scipy.integrate import BDF, DOP853, LSODA, RK45, OdeSolver, Radau
 
 from controller import Scenario, initial_state, vector_field
 from verification import _kernel
+from verification._generated import dop853_of, kernel_of
 
 Array = NDArray[np.float64]
 
@@ -47,16 +48,17 @@ def _compiled_field(scenario: Scenario, gap: bool = False) -> Callable[[float, A
     coordinates, or against the rescaled time ``s`` in the gap coordinates, on ``[t, u, qdot,
     theta_hat]`` (:func:`verification._kernel.rescaled`)."""
     params, reference, kind, constraint = _kernel.pack(scenario)
+    compiled = kernel_of(scenario)
 
     def field(t: float, y: Array) -> Array:
         dy = np.empty(6)
-        if _kernel.rhs(t, y, params, reference, kind, constraint, dy) != _kernel._OK:
+        if compiled.rhs(t, y, params, reference, kind, constraint, dy) != _kernel._OK:
             dy[:] = np.nan
         return dy
 
     def rescaled(s: float, y: Array) -> Array:
         dy = np.empty(7)
-        if _kernel.rescaled(y, params, reference, kind, constraint, dy) != _kernel._OK:
+        if compiled.rescaled(y, params, reference, kind, constraint, dy) != _kernel._OK:
             dy[:] = np.nan
         return dy
 
@@ -185,10 +187,8 @@ def _compiled_dop853(
     scenario: Scenario, rtol: float, atol: float, max_evaluations: int, max_state: float
 ) -> ReferenceRun:
     """The run of :func:`verification._dop853.integrate` from the scenario's initial state."""
-    from verification import _dop853
-
     y0 = np.concatenate(([0.0], gap_state(scenario, initial_state(scenario))))
-    code, t, y, accepted, evaluations = _dop853.integrate(
+    code, t, y, accepted, evaluations = dop853_of(scenario).integrate(
         y0, scenario.horizon, *_kernel.pack(scenario), rtol, atol, max_evaluations, max_state
     )
     outcome, reason = {

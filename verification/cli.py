@@ -28,7 +28,7 @@ import numpy as np
 
 from controller import SCENARIOS, Scenario, ScenarioError, laws
 from controller.designs import DEFAULT as DEFAULT_DESIGN
-from controller.designs import designs, refused_designs
+from controller.designs import designs, offered_design, refused_designs
 from verification import _catalog as properties
 from verification import mutants
 from verification._catalog import (
@@ -593,16 +593,23 @@ def _laws(args: argparse.Namespace) -> int:
 
 
 def _feasible(args: argparse.Namespace) -> int:
-    from verification.feasible import write_feasible
+    from controller.designs import DESIGNS
+    from verification.feasible import BASELINE, write_feasible
 
     if args.grid < 2:
         raise _UsageError(f"--grid must be at least 2, got {args.grid}")
     out = _writable(Path(args.out))
     scenarios = {name: SCENARIOS[name].make() for name in args.scenario or SCENARIOS}
+    chosen = tuple(dict.fromkeys(args.design)) if args.design else tuple(DESIGNS)
+    for name in chosen:
+        offered_design(name)  # a refused plug-in exits 2 naming its condition, before any run
+    if BASELINE not in chosen:  # every map is against the constant barrier
+        chosen = (*chosen, BASELINE)
     start = time.perf_counter()
     files = write_feasible(
         scenarios,
         out,
+        designs=chosen,
         grid=args.grid,
         bisections=args.bisections,
         workers=args.workers,
@@ -834,6 +841,14 @@ def _feasible_arguments(feasible: argparse.ArgumentParser) -> None:
     )
     feasible.add_argument(
         "--bisections", type=_positive_int, default=8, help="halvings across the boundary"
+    )
+    feasible.add_argument(
+        "--design",
+        action="append",
+        choices=[*designs(), *refused_designs()],
+        metavar="NAME",
+        help="only these designs (repeatable; see designs), each against the constant barrier; "
+        "default: the built-in three",
     )
     _workers_option(feasible)
 

@@ -45,6 +45,7 @@ from controller import (
 from controller.designs import design_of
 from verification import _kernel, properties
 from verification._catalog import OUTCOMES as OUTCOMES
+from verification._generated import kernel_of
 from verification.properties import STATE_RECHECK as STATE_RECHECK
 from verification.properties import SampledStates, Verdict
 from verification.simulation import Outcome, Trace, simulate, with_controller_signals
@@ -345,7 +346,7 @@ def field_mismatch_at(
         return share, compared, skipped + int(near.sum())
     if not len(t):
         return 0.0, 0, 0
-    kernel, bound = _kernel.field_rounding(
+    kernel, bound = kernel_of(scenario).field_rounding(
         np.ascontiguousarray(t, dtype=float),
         np.ascontiguousarray(y, dtype=float),
         *_kernel.pack(scenario),

@@ -51,6 +51,7 @@ from verification._catalog import INSTANT_PROPERTIES as INSTANT_PROPERTIES
 from verification._catalog import PROPERTIES as PROPERTIES
 from verification._catalog import STATE_PROPERTIES as STATE_PROPERTIES
 from verification._catalog import TRACE_PROPERTIES as TRACE_PROPERTIES
+from verification._generated import kernel_of
 from verification.simulation import Outcome, Trace
 
 Array = NDArray[np.float64]
@@ -278,7 +279,7 @@ def _step_tolerance(trace: Trace) -> Array:
     in_gap = np.isfinite(trace.u[:, 0])
     position = np.where(in_gap[:, None], trace.u, trace.q)
     y = np.ascontiguousarray(np.column_stack((position, trace.qdot, trace.theta_hat)))
-    tol = _kernel.v2_step_tolerance(
+    tol = kernel_of(trace.scenario).v2_step_tolerance(
         np.ascontiguousarray(trace.t),
         y,
         *_kernel.pack(trace.scenario),
@@ -458,7 +459,7 @@ class SampledStates:
 
 
 def _kernel_rows(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
-    rows = _kernel.signals_along(
+    rows = kernel_of(scenario).signals_along(
         np.ascontiguousarray(t, float), np.ascontiguousarray(y, float), *_kernel.pack(scenario)
     )
     return {name: rows[:, i] for i, name in enumerate(_kernel.SIGNALS)}
@@ -466,9 +467,10 @@ def _kernel_rows(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
 
 def _kernel_field(scenario: Scenario, t: Array, y: Array) -> Array:
     packed = _kernel.pack(scenario)
+    compiled = kernel_of(scenario)
     out = np.full((len(t), 6), np.nan)
     for j in range(len(t)):
-        _kernel.rhs(float(t[j]), np.ascontiguousarray(y[j], dtype=float), *packed, out[j])
+        compiled.rhs(float(t[j]), np.ascontiguousarray(y[j], dtype=float), *packed, out[j])
     return out
 
 

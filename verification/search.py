@@ -713,8 +713,10 @@ class Check:
         iid: int,
     ) -> None:
         from verification import _kernel
+        from verification._generated import kernel_of
 
         _kernel.pack(base)  # refuses, before any search, a scenario the fast path cannot run
+        kernel_of(base)  # and writes a plug-in design's fast path
         self.base, self.scenario_name, self.law = base, scenario_name, law
         self.examples, self.seed, self.out, self.names = examples, seed, out, names
         self.progress, self.shrink, self.stop_at_first = progress, shrink, stop_at_first

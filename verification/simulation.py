@@ -16,6 +16,7 @@ from verification import _kernel
 from verification._catalog import ATOL_RANGE as ATOL_RANGE
 from verification._catalog import RTOL_RANGE as RTOL_RANGE
 from verification._catalog import check_tolerances as check_tolerances
+from verification._generated import kernel_of
 
 Array = NDArray[np.float64]
 
@@ -190,7 +191,8 @@ def simulate(
     stop = scenario.horizon if until is None else min(until, scenario.horizon)
     if method == "fast":
         params, reference, kind, constraint = _kernel.pack(scenario)
-        code, t, y, local_error, accepted, rejected, evaluations, switched = _kernel.integrate(
+        compiled = kernel_of(scenario)
+        code, t, y, local_error, accepted, rejected, evaluations, switched = compiled.integrate(
             initial_state(scenario),
             scenario.horizon,
             params,
@@ -400,14 +402,15 @@ def _kernel_signals(
     """The trace's signals computed by the compiled kernel (which also runs the mutants), at
     states in the joint coordinates, or in the gap coordinates on the rows ``in_gap``."""
     packed = _kernel.pack(scenario)
+    compiled = kernel_of(scenario)
     t, y = np.ascontiguousarray(t), np.ascontiguousarray(y)
     in_gap = np.zeros(len(t), bool) if in_gap is None else in_gap
-    rows = _kernel.signals_along(t, y, *packed, _kernel.JOINT)
+    rows = compiled.signals_along(t, y, *packed, _kernel.JOINT)
     q = y[:, 0:2].copy()
     if in_gap.any():
         gap_t, gap_y = np.ascontiguousarray(t[in_gap]), np.ascontiguousarray(y[in_gap])
-        rows[in_gap] = _kernel.signals_along(gap_t, gap_y, *packed, _kernel.GAP)
-        q[in_gap] = _kernel.joint_states(gap_t, gap_y, *packed)[:, 0:2]
+        rows[in_gap] = compiled.signals_along(gap_t, gap_y, *packed, _kernel.GAP)
+        q[in_gap] = compiled.joint_states(gap_t, gap_y, *packed)[:, 0:2]
     column = {name: rows[:, i] for i, name in enumerate(_kernel.SIGNALS)}
     pairs = {
         name: np.column_stack((column[f"{name}1"], column[f"{name}2"]))

@@ -30,32 +30,76 @@ class Rational(TimeVaryingAsymmetricBarrier):
 
     name = "rational-test"
 
-    def shape(self, xi: Any) -> Any:
+    @staticmethod
+    def shape(xi: Any) -> Any:
         return xi**2 / (1 - xi**2)
 
-    def shape_slope(self, xi: Any) -> Any:
+    @staticmethod
+    def shape_slope(xi: Any) -> Any:
         return 2 * xi / (1 - xi**2) ** 2
+
+    @staticmethod
+    def shape_at(xi: Any, gap: Any) -> Any:
+        return xi**2 / (gap * (2 - gap))
+
+    @staticmethod
+    def shape_slope_at(xi: Any, gap: Any) -> Any:
+        return 2 * xi / (gap * (2 - gap)) ** 2
 
 
 class WrongSlope(Rational):
     name = "wrong-slope"
 
-    def shape_slope(self, xi: Any) -> Any:
+    @staticmethod
+    def shape_slope(xi: Any) -> Any:
         return xi / (1 - xi**2) ** 2  # half the derivative
+
+    @staticmethod
+    def shape_slope_at(xi: Any, gap: Any) -> Any:
+        return xi / (gap * (2 - gap)) ** 2
 
 
 class Shifted(Rational):
     name = "shifted"
 
-    def shape(self, xi: Any) -> Any:
+    @staticmethod
+    def shape(xi: Any) -> Any:
         return xi**2 / (1 - xi**2) + 0.1
+
+    @staticmethod
+    def shape_at(xi: Any, gap: Any) -> Any:
+        return xi**2 / (gap * (2 - gap)) + 0.1
 
 
 class Pushing(Rational):
     name = "pushing"
 
-    def shape_slope(self, xi: Any) -> Any:
+    @staticmethod
+    def shape_slope(xi: Any) -> Any:
         return -2 * xi / (1 - xi**2) ** 2
+
+    @staticmethod
+    def shape_slope_at(xi: Any, gap: Any) -> Any:
+        return -2 * xi / (gap * (2 - gap)) ** 2
+
+
+class InheritedSlope(TimeVaryingAsymmetricBarrier):
+    """The rational shape and slope, but the log barrier's exact-gap slope, inherited."""
+
+    name = "inherited-slope"
+    shape = staticmethod(Rational.shape)
+    shape_slope = staticmethod(Rational.shape_slope)
+    shape_at = staticmethod(Rational.shape_at)
+
+
+class ExactShapeOff(Rational):
+    """An exact-gap shape one part in a million off the shape."""
+
+    name = "exact-shape-off"
+
+    @staticmethod
+    def shape_at(xi: Any, gap: Any) -> Any:
+        return (1 + 1e-6) * xi**2 / (gap * (2 - gap))
 
 
 class NoBarrier(Quadratic):
@@ -75,6 +119,8 @@ def test_the_built_in_designs_and_a_rational_barrier_meet_the_conditions() -> No
         (Shifted(), "E(0) = 0"),
         (Pushing(), "xi E'(xi) >= 0"),
         (NoBarrier(), "a barrier at |xi| = 1"),
+        (InheritedSlope(), "shape_slope_at(xi, 1 - |xi|) = E'(xi)"),
+        (ExactShapeOff(), "shape_at(xi, 1 - |xi|) = E(xi)"),
     ],
 )
 def test_a_design_that_breaks_a_condition_is_refused_naming_it(design: Any, condition: str) -> None:
@@ -86,8 +132,13 @@ def test_the_slope_check_sees_a_one_per_mille_error() -> None:
     class Off(Rational):
         name = "off"
 
-        def shape_slope(self, xi: Any) -> Any:
-            return 1.001 * super().shape_slope(xi)
+        @staticmethod
+        def shape_slope(xi: Any) -> Any:
+            return 1.001 * Rational.shape_slope(xi)
+
+        @staticmethod
+        def shape_slope_at(xi: Any, gap: Any) -> Any:
+            return 1.001 * Rational.shape_slope_at(xi, gap)
 
     with pytest.raises(ScenarioError, match="E' = dE/dxi"):
         check_design(Off())
@@ -99,24 +150,24 @@ def installed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Two plug-ins as installed packages declare them: one that meets the conditions, one
     whose slope is wrong."""
     (tmp_path / "blf_plugin_probe.py").write_text(
-        "from controller.designs import TimeVaryingAsymmetricBarrier\n"
-        "class Rational(TimeVaryingAsymmetricBarrier):\n"
-        "    name = 'rational-probe'\n"
-        "    summary = 'rational barrier xi^2 / (1 - xi^2) on the paper limits'\n"
+        "from controller.designs import Quadratic\n"
+        "class Quartic(Quadratic):\n"
+        "    name = 'quartic-probe'\n"
+        "    summary = 'quartic V1 = sum xi^2 / 2 + xi^4 / 4 on the quadratic design limits'\n"
         "    def shape(self, xi):\n"
-        "        return xi**2 / (1 - xi**2)\n"
+        "        return xi**2 / 2 + xi**4 / 4\n"
         "    def shape_slope(self, xi):\n"
-        "        return 2 * xi / (1 - xi**2) ** 2\n"
-        "class Wrong(Rational):\n"
+        "        return xi + xi**3\n"
+        "class Wrong(Quartic):\n"
         "    name = 'wrong-probe'\n"
         "    def shape_slope(self, xi):\n"
-        "        return xi / (1 - xi**2) ** 2\n"
+        "        return xi + xi**3 / 2\n"
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     found = importlib.metadata.EntryPoints(
         [
             importlib.metadata.EntryPoint(
-                "rational-probe", "blf_plugin_probe:Rational", DESIGN_PLUGINS
+                "quartic-probe", "blf_plugin_probe:Quartic", DESIGN_PLUGINS
             ),
             importlib.metadata.EntryPoint("wrong-probe", "blf_plugin_probe:Wrong", DESIGN_PLUGINS),
         ]
@@ -136,14 +187,14 @@ def installed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
 def test_an_installed_design_is_offered_and_a_broken_one_refused(
     installed: None, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert "rational-probe" in registry.designs()
+    assert "quartic-probe" in registry.designs()
     assert "E' = dE/dxi" in registry.refused_designs()["wrong-probe"]
-    assert paper_static(design="rational-probe").design == "rational-probe"
+    assert paper_static(design="quartic-probe").design == "quartic-probe"
     with pytest.raises(ScenarioError, match="refused: design condition E' = dE/dxi"):
         paper_static(design="wrong-probe")
     assert main(["designs"]) == 0
     listed = capsys.readouterr().out
-    assert "rational-probe\trational barrier" in listed and "wrong-probe (refused)" in listed
+    assert "quartic-probe\tquartic V1" in listed and "wrong-probe (refused)" in listed
 
 
 def test_a_design_without_a_fast_path_is_refused_before_any_search(
@@ -152,6 +203,7 @@ def test_a_design_without_a_fast_path_is_refused_before_any_search(
     out = tmp_path / "check"
     assert main(["check", "--design", "wrong-probe", "--out", str(out)]) == 2
     assert "E' = dE/dxi" in capsys.readouterr().err
-    assert main(["check", "--design", "rational-probe", "--out", str(out)]) == 2
-    assert "has no compiled fast path" in capsys.readouterr().err
+    # Its shape is a method of the instance, which numba cannot compile: refused, not run.
+    assert main(["check", "--design", "quartic-probe", "--out", str(out)]) == 2
+    assert "Quartic.shape must be a @staticmethod" in capsys.readouterr().err
     assert not (out / "summary.json").exists()

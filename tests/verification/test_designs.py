@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -21,12 +22,25 @@ from controller import (
 )
 from controller.designs import DESIGNS
 from verification import _kernel, properties, simulate
+from verification._generated import kernel_of
 from verification.cli import main
 from verification.search import run_check
 from verification.simulation import position_deviation
 from verification.strategies import sampled_states, scenarios
 
-NAMES = list(DESIGNS)
+#: Every design: the built-in three and the installed plug-ins (in CI, the example of
+#: examples/rational-barrier, which the tests session installs).
+NAMES = list(designs.designs())
+EXAMPLE_PLUGIN = "rational-blf"
+
+
+def test_the_example_plugin_is_checked_where_ci_runs() -> None:
+    """CI installs examples/rational-barrier: there every test of this module runs on it too."""
+    if os.environ.get("CI") or EXAMPLE_PLUGIN in NAMES:
+        assert EXAMPLE_PLUGIN in NAMES, designs.refused_designs()
+        assert DESIGNS.get(EXAMPLE_PLUGIN) is None
+    else:
+        pytest.skip("examples/rational-barrier is not installed")
 
 
 def started(design: str, offset: tuple[float, float] = (-0.004, 0.003), **changes: object):
@@ -87,7 +101,7 @@ def test_kernel_rhs_equals_controller_vector_field_for_every_design(
     packed = _kernel.pack(scenario)
     dy = np.empty(6)
     for t, state in states_inside(scenario, rng, 60):
-        assert _kernel.rhs(t, state, *packed, dy) == _kernel._OK
+        assert kernel_of(scenario).rhs(t, state, *packed, dy) == _kernel._OK
         expected = vector_field(scenario, t, state)
         assert_allclose(dy, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
 
@@ -115,17 +129,49 @@ def test_fast_and_reference_paths_agree_for_every_design(name: str) -> None:
     assert position_deviation(fast, reference) < 1e-7
 
 
-def test_the_kernel_refuses_a_design_it_has_no_code_for(monkeypatch: pytest.MonkeyPatch) -> None:
-    class Renamed(designs.Quadratic):
-        name = "renamed"
+class OwnLimits(designs.Quadratic):
+    name = "own-limits"
 
-    monkeypatch.setitem(DESIGNS, "renamed", Renamed())
-    # A user's input, not a fault of the harness: refused as a scenario is (exit 2).
-    with pytest.raises(ScenarioError, match="design 'renamed' has no compiled fast path"):
-        _kernel.pack(Scenario(design="renamed"))
+    def limits(self, scenario, constraint, reference):  # type: ignore[no-untyped-def]
+        return super().limits(scenario, constraint, reference)
 
 
-def test_the_kernel_has_a_code_for_every_registered_design() -> None:
+class OwnCoupling(designs.Quadratic):
+    name = "own-coupling"
+
+    def coupling(self, z, limits):  # type: ignore[no-untyped-def]
+        return 2.0 * super().coupling(z, limits)
+
+
+class BoundShape(designs.Quadratic):
+    name = "bound-shape"
+
+    def shape(self, xi):  # type: ignore[no-untyped-def]
+        return 0.5 * xi**2
+
+
+@pytest.mark.parametrize(
+    ("design", "named"),
+    [
+        (OwnLimits(), "its limits are its own"),
+        (OwnCoupling(), "it defines coupling anew"),
+        (BoundShape(), "BoundShape.shape must be a @staticmethod"),
+    ],
+)
+def test_the_kernel_refuses_a_design_it_cannot_follow(
+    design: designs.Design, named: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A user's input, not a fault of the harness: refused as a scenario is (exit 2), naming
+    what the fast path cannot compute."""
+    monkeypatch.setitem(DESIGNS, design.name, design)
+    scenario = Scenario(design=design.name)
+    with pytest.raises(ScenarioError, match=f"has no compiled fast path|{named}") as raised:
+        _kernel.pack(scenario)
+        kernel_of(scenario)
+    assert named in str(raised.value)
+
+
+def test_the_kernel_has_a_code_for_every_built_in_design() -> None:
     assert set(_kernel.DESIGN_CODES) == set(DESIGNS)
     assert len(set(_kernel.DESIGN_CODES.values())) == len(DESIGNS)
 
@@ -145,7 +191,7 @@ def test_every_claim_of_each_design_holds_under_the_corrected_law(name: str) -> 
     for prop, verdict in found.items():
         if prop == "convergence":
             continue
-        expected = "not applicable" if prop in DESIGNS[name].not_applicable else "holds"
+        expected = "not applicable" if prop in designs.designs()[name].not_applicable else "holds"
         assert verdict.status == expected, (prop, verdict)
 
 
@@ -331,3 +377,54 @@ def test_reproduce_runs_another_design_and_names_it(tmp_path: Path) -> None:
     summary = (tmp_path / "README.md").read_text()
     assert "| paper-static | sign-corrected, quadratic |" in summary
     assert "| -87." in summary  # min (kc - |x|) in mm: the quadratic design leaves the box
+
+
+BARRIER_NAMES = [name for name in NAMES if designs.designs()[name].has_barrier]
+
+
+@pytest.mark.parametrize("name", BARRIER_NAMES)
+def test_the_gap_field_is_the_joint_field_for_every_design_with_a_barrier(
+    name: str, rng: np.random.Generator
+) -> None:
+    """As tests/verification/test_kernel.py holds the paper's design: against the rescaled time,
+    d(qdot, theta_hat)/ds = sigma times the joint field, on each design's own kernel (for a
+    plug-in, its generated module with the exact-gap forms of its shape)."""
+    scenario = SCENARIOS[f"{name}-static"]
+    compiled, packed = kernel_of(scenario), _kernel.pack(scenario)
+    joint, rescaled, gap = np.empty(6), np.empty(7), np.empty(7)
+    for t, state in states_inside(scenario, rng, 30):
+        compiled.to_gap(t, np.ascontiguousarray(state), *packed, gap)
+        assert compiled.rescaled(gap, *packed, rescaled) == _kernel._OK
+        assert compiled.rhs(t, state, *packed, joint) == _kernel._OK
+        sigma = np.prod(1.0 / np.cosh(gap[1:3]) ** 2)
+        assert_allclose(rescaled[3:] / sigma, joint[2:], rtol=1e-9, atol=1e-12)
+        rows = compiled.signals_along(np.array([t]), gap[None, 1:], *packed, _kernel.GAP)[0]
+        joint_rows = compiled.signals_along(np.array([t]), state[None, :], *packed)[0]
+        for signal in ("V1", "V2", "g1", "g2"):
+            column = _kernel.SIGNALS.index(signal)
+            assert rows[column] == pytest.approx(joint_rows[column], rel=1e-9), signal
+
+
+def test_a_second_process_loads_a_plugin_fast_path_from_the_cache() -> None:
+    """The generated module is compiled once: a fresh process finds numba's cache of it."""
+    import subprocess
+    import sys
+
+    if EXAMPLE_PLUGIN not in NAMES:
+        pytest.skip("examples/rational-barrier is not installed")
+    simulate(Scenario(design=EXAMPLE_PLUGIN, horizon=0.5))  # compiled here, if it was not
+    probe = (
+        "from controller import Scenario\n"
+        "from verification import simulate\n"
+        "from verification._generated import kernel_of\n"
+        f"scenario = Scenario(design={EXAMPLE_PLUGIN!r}, horizon=0.5)\n"
+        "simulate(scenario)\n"
+        "stats = kernel_of(scenario).integrate.stats\n"
+        "print(stats.cache_hits and sum(stats.cache_hits.values()), "
+        "sum(stats.cache_misses.values()))\n"
+    )
+    found = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, timeout=600
+    )
+    hits, misses = (int(n) for n in found.stdout.split())
+    assert (hits, misses) == (1, 0), found.stdout
