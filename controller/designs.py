@@ -557,30 +557,40 @@ def _check_exact_forms(design: Design, where: str, xi: Array, shape: Array, slop
     """``shape_at(xi, 1 - |xi|) = shape(xi)`` and ``shape_slope_at(xi, 1 - |xi|) =
     shape_slope(xi)`` to rounding: a form that uses the exact gap must be the same function.
 
-    The two forms differ by how ``1 - xi^2`` is formed: from ``xi`` it rounds by ``eps xi^2``
-    before a subtraction that amplifies that by ``1 / (1 - xi^2)``; from ``gap (2 - gap)``
-    (``gap = 1 - |xi|`` exact by Sterbenz's lemma for ``|xi| >= 1/2``) by ``2 eps``: at most
-    ``3 eps / (1 - xi^2)`` relative in all, which a power ``p`` of it multiplies by ``p``
-    (:data:`FORM_POWER` at most), and the rest of each formula rounds by at most
-    :data:`FORM_DEPTH` ``eps`` each.
+    The two forms differ by how ``w = 1 - xi^2`` is formed: from ``xi`` it rounds by ``eps
+    xi^2`` before the subtraction, from ``gap (2 - gap)`` (``gap = 1 - |xi|`` exact by
+    Sterbenz's lemma for ``|xi| >= 1/2``) by ``2 eps w``: at most ``3 eps`` in all (``w, xi^2
+    <= 1``), ``3 eps / w`` relative. Through ``dE/dw = -E'(xi) / (2 xi)`` that moves ``E`` by
+    at most ``1.5 eps |E' / xi|``; a slope that is ``xi`` times a power ``p`` of ``w`` (the log
+    barrier's ``p = -1``, the rational's ``-2``; :data:`FORM_POWER` at most) moves by ``3 eps
+    |p| / w`` of itself. The rest of each formula rounds by at most :data:`FORM_DEPTH` ``eps``
+    of its value.
     """
     gap = 1.0 - np.abs(xi)
     eps = float(np.finfo(float).eps)
     with np.errstate(all="ignore"):
-        allowed_share = eps * (3.0 * FORM_POWER / np.abs(1.0 - xi**2) + 2 * FORM_DEPTH)
+        per_xi = np.where(xi != 0, np.abs(slope / xi), 0.0)
+        allowed_shape = eps * (2.0 * per_xi + 2 * FORM_DEPTH * np.abs(shape))
+        allowed_slope = eps * (3.0 * FORM_POWER / np.abs(1.0 - xi**2) + 2 * FORM_DEPTH)
         pairs = (
-            ("shape_at", "E", np.asarray(design.shape_at(xi, gap), dtype=float), shape),
-            ("shape_slope_at", "E'", np.asarray(design.shape_slope_at(xi, gap), float), slope),
+            ("shape_at", "E", np.asarray(design.shape_at(xi, gap), float), shape, allowed_shape),
+            (
+                "shape_slope_at",
+                "E'",
+                np.asarray(design.shape_slope_at(xi, gap), float),
+                slope,
+                allowed_slope * np.abs(slope),
+            ),
         )
-    for method, symbol, exact, plain in pairs:
-        miss = ~(np.abs(exact - plain) <= allowed_share * np.abs(plain))
+    for method, symbol, exact, plain, allowed in pairs:
+        miss = ~(np.abs(exact - plain) <= allowed)
         if miss.any():
             k = int(np.argmax(miss))
             raise ScenarioError(
                 f"design condition {method}(xi, 1 - |xi|) = {symbol}(xi)",
-                f"{where}: {method}({xi[k]:.6g}, {gap[k]:.6g}) = {exact[k]:.6g} but "
-                f"{symbol}({xi[k]:.6g}) = {plain[k]:.6g} (a {method} inherited from another "
-                f"shape?)",
+                f"{where}: {method}({xi[k]:.6g}, {gap[k]:.6g}) = {exact[k]:.10g} but "
+                f"{symbol}({xi[k]:.6g}) = {plain[k]:.10g}, more than rounding apart "
+                f"({allowed[k]:.2g}; a {method} inherited from another shape?)",
             )
 
 
@@ -607,6 +617,21 @@ def _plugins() -> tuple[dict[str, Design], dict[str, str]]:
             continue
         offered[design.name] = design
     return offered, refused
+
+
+def register_design(design: Design) -> None:
+    """Offer a design in this process as an installed plug-in's is offered (for a notebook or
+    a benchmark; a package declares :data:`DESIGN_PLUGINS` so that every process knows it).
+
+    Raises
+    ------
+    ScenarioError
+        If it breaks a condition of :func:`check_design`, or its name is taken.
+    """
+    check_design(design)
+    if design.name in designs():
+        raise ScenarioError("design name", f"{design.name!r} is taken")
+    _plugins()[0][design.name] = design
 
 
 def designs() -> dict[str, Design]:
@@ -656,5 +681,6 @@ __all__ = [
     "designs",
     "offered_design",
     "refused_designs",
+    "register_design",
     "worst_case_bound",
 ]
