@@ -21,6 +21,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -100,11 +101,25 @@ def main() -> None:
         5,
     )
     print(f"  command line start-up (laws)           {startup * 1e3:10.2f} ms (target < 1 s)")
+    bare = median_seconds(
+        lambda: subprocess.run([sys.executable, "-c", "pass"], check=True, capture_output=True), 5
+    )
+    helped = median_seconds(
+        lambda: subprocess.run(
+            [sys.executable, "-m", "verification", "--help"], check=True, capture_output=True
+        ),
+        5,
+    )
+    print(
+        f"  python -m verification --help          {helped * 1e3:10.2f} ms (target <= 200 ms; "
+        f"was 510 ms; the interpreter alone {bare * 1e3:.0f} ms)"
+    )
     throughput(args.examples)
     counterexamples(args.seeds)
     barrier_rechecks()
     barrier_search(args.examples)
     plugin_search(args.examples)
+    stl_cost(args.fast_repeats)
 
 
 #: The searches a user runs first: the printed law into the barrier, a dynamic exit from the
@@ -261,20 +276,37 @@ def barrier_search(examples: int) -> None:
 
 
 def plugin_search(examples: int) -> None:
-    """The search of :func:`throughput` on the paper's design and on the example plug-in
-    (examples/rational-barrier, the same limits with the rational barrier), one after the
-    other: the plug-in's fast path is the kernel compiled around its own shape."""
-    from controller.designs import designs
+    """The search of :func:`throughput` on the paper's design, on the paper's log barrier as a
+    plug-in (benchmarks/log_plugin.py: the same closed loop through the generated fast path,
+    which isolates that path's cost) and on the example plug-in (examples/rational-barrier:
+    another shape, whose runs take other steps), one after the other."""
+    from log_plugin import LogBarrierPlugin
+
+    from controller.designs import designs, register_design
     from verification import simulate
 
-    plugin = "rational-blf"
-    if plugin not in designs():
-        print(f"plug-in search: {plugin} is not installed (pip install examples/rational-barrier)")
-        return
-    simulate(paper_static(design=plugin, horizon=1.0))  # its compilation, once per cache
+    register_design(LogBarrierPlugin())
+    chosen = ["tv-asymmetric-blf", LogBarrierPlugin.name]
+    if "rational-blf" in designs():
+        chosen.append("rational-blf")
+    else:
+        print("plug-in search: rational-blf is not installed (examples/rational-barrier)")
     names = tuple(n for n in properties.PROPERTIES if n != "region")
+    for design in chosen:  # every compiled function a search uses, once per cache
+        with tempfile.TemporaryDirectory() as out:
+            run_check(
+                paper_static(law="sign-corrected", design=design),
+                scenario_name="paper-static",
+                law="sign-corrected",
+                examples=5,
+                seed=0,
+                out=Path(out),
+                names=names,
+                shrink=False,
+            )
     rates = {}
-    for design in ("tv-asymmetric-blf", plugin):
+    for design in chosen:
+        steps = len(simulate(paper_static(law="sign-corrected", design=design)).t)
         with tempfile.TemporaryDirectory() as out:
             summary = run_check(
                 paper_static(law="sign-corrected", design=design),
@@ -289,10 +321,69 @@ def plugin_search(examples: int) -> None:
         rates[design] = summary.examples / summary.seconds
         print(
             f"search around paper-static, design {design} ({len(names)} properties): "
-            f"{summary.examples} examples in {summary.seconds:.1f} s = {rates[design]:.1f}/s"
+            f"{summary.examples} examples in {summary.seconds:.1f} s = {rates[design]:.1f}/s "
+            f"({steps} steps on the base scenario)"
         )
-    ratio = rates["tv-asymmetric-blf"] / rates[plugin]
-    print(f"  built-in / plug-in examples/s          {ratio:10.2f} x (target <= 1.5 x)")
+    for design in chosen[1:]:
+        ratio = rates["tv-asymmetric-blf"] / rates[design]
+        print(f"  built-in / {design:<26} {ratio:10.2f} x examples/s (target <= 1.5 x)")
+
+
+#: Requirements of the kinds users write: a bound at every instant, the built-in barrier on its
+#: exact margins, a settling time, and nested bounded windows.
+STL_FORMULAS = (
+    "always (abs(tau1) < 50 and abs(tau2) < 50)",
+    "always (gap1 > 0 and gap2 > 0)",
+    "eventually[0:10] always (abs(z1) < 0.01 and abs(z2) < 0.01)",
+    "always[0:20] (abs(z1) > 0.05 -> eventually[0:2] (abs(z1) < 0.02))",
+)
+
+
+def stl_cost(repeats: int) -> None:
+    """The STL monitor's cost per trace against the simulation it judges and RTAMT's own
+    discrete- and dense-time offline monitors on the same trace (median of ``repeats``)."""
+    from verification import simulate, stl
+
+    scenario = paper_static(law="sign-corrected")
+    trace = simulate(scenario)
+    simulation = median_seconds(lambda: simulate(scenario), repeats)
+    signals = stl.signals_of(trace)
+    print(
+        f"STL monitor on the paper-static run ({len(trace.t)} steps; one simulation "
+        f"{simulation * 1e3:.1f} ms, signals included):"
+    )
+    try:
+        import rtamt
+    except ImportError:
+        rtamt = None
+    for formula in STL_FORMULAS:
+        requirement = stl.Requirement("r", formula)
+        ours = median_seconds(lambda r=requirement: stl.robustness(r, signals), repeats)
+        line = f"  {formula[:58]:<58} {ours * 1e3:7.3f} ms ({ours / simulation:.3f} of a run)"
+        if rtamt is not None:
+            discrete, dense = _rtamt_seconds(rtamt, formula, signals, max(1, repeats // 10))
+            line += f"; RTAMT discrete {discrete * 1e3:.0f} ms, dense {dense * 1e3:.0f} ms"
+        print(line)
+
+
+def _rtamt_seconds(rtamt: Any, formula: str, signals: dict, repeats: int) -> tuple[float, float]:
+    """RTAMT's discrete- and dense-time offline monitors on the same signals, median seconds."""
+    from verification import stl
+
+    discrete = rtamt.StlDiscreteTimeOfflineSpecification()
+    dense = rtamt.StlDenseTimeOfflineSpecification()
+    for spec in (discrete, dense):
+        for name in stl.TRACE_SIGNALS:
+            spec.declare_var(name, "float")
+        spec.spec = formula
+        spec.parse()
+    t = signals["t"].tolist()
+    data = {"time": t, **{k: v.tolist() for k, v in signals.items()}}
+    pairs = [[k, list(zip(t, v.tolist(), strict=True))] for k, v in signals.items()]
+    return (
+        median_seconds(lambda: discrete.evaluate(data), repeats),
+        median_seconds(lambda: dense.evaluate(*pairs), repeats),
+    )
 
 
 if __name__ == "__main__":

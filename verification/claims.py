@@ -1329,6 +1329,34 @@ def build_registry(
     return Registry(statuses, tuple(searches))
 
 
+def requirement_claims(
+    requirements: Iterable[Any], searches: Iterable[Search]
+) -> tuple[Claim, ...]:
+    """The claims a requirements file adds (:func:`verification.stl.load_file`: the tables
+    with a ``claim``), each judged by the searches that checked its requirement: over the
+    scenarios, laws and designs they covered (none yet: the paper's scenarios, laws and design,
+    every cell ``not checked``)."""
+    searched = list(searches)
+    out = []
+    for requirement in requirements:
+        if not requirement.claim:
+            continue
+        mine = [s for s in searched if requirement.name in s.summary.properties]
+        scenarios = tuple(dict.fromkeys(s.scenario for s in mine)) or _BOTH
+        laws = tuple(dict.fromkeys(s.law for s in mine)) or JUDGED_LAWS
+        designs = tuple(dict.fromkeys(s.design for s in mine)) or (PAPER_DESIGN,)
+        out.append(
+            Claim(
+                requirement.name,
+                Source(requirement.source, f"STL {requirement.formula}"),
+                requirement.claim,
+                (requirement.name,),
+                Space(scenarios, laws=laws, designs=designs),
+            )
+        )
+    return tuple(out)
+
+
 def differences(committed: dict[str, Any], derived: Registry) -> list[str]:
     """Where ``derived`` disagrees with a committed ``claims.json``: one line per claim and
     column, naming both statuses; a claim or column missing on either side counts too."""

@@ -24,13 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
-import numpy as np
-
-from controller import SCENARIOS, Scenario, ScenarioError, laws
-from controller.designs import DEFAULT as DEFAULT_DESIGN
-from controller.designs import designs, offered_design, refused_designs
 from verification import _catalog as properties
-from verification import mutants
 from verification._catalog import (
     ATOL_RANGE,
     CLOSED_OUTPUT,
@@ -45,11 +39,52 @@ from verification._catalog import (
 from verification._files import FolderBusy, check_writable, exclusive, write_atomic
 
 if TYPE_CHECKING:
+    from controller import Scenario
     from verification.properties import SampledStates
     from verification.search import CheckSummary
 
-# The compiled kernel, scipy, Hypothesis, rerun and matplotlib load inside the commands that
-# use them (a listing or --help needs none of them).
+# numpy, the controller, the compiled kernel, scipy, Hypothesis, rerun and matplotlib load
+# inside the commands that use them: `python -m verification --help` needs none of them, and
+# only the command named has its arguments (and their choices: scenarios, laws, designs) built.
+
+#: The paper's design, the default of --design (controller.designs.DEFAULT).
+DEFAULT_DESIGN = "tv-asymmetric-blf"
+
+
+def _known_scenarios() -> dict[str, Any]:
+    """:data:`controller.SCENARIOS`, loaded on first use."""
+    from controller import SCENARIOS
+
+    return SCENARIOS
+
+
+def _all_laws() -> dict[str, Any]:
+    """:func:`controller.laws`, loaded on first use."""
+    from controller import laws as known
+
+    return known()
+
+
+def _all_designs() -> dict[str, Any]:
+    """:func:`controller.designs.designs`, loaded on first use."""
+    from controller.designs import designs as known
+
+    return known()
+
+
+def _refused_plugins() -> dict[str, str]:
+    """:func:`controller.designs.refused_designs`, loaded on first use."""
+    from controller.designs import refused_designs as refused
+
+    return refused()
+
+
+def _offered_design(name: str) -> Any:
+    """:func:`controller.designs.offered_design`, loaded on first use."""
+    from controller.designs import offered_design as offered
+
+    return offered(name)
+
 
 MUTANT_PROPERTIES = tuple(p for p in properties.PROPERTIES if p != "region")
 
@@ -135,7 +170,8 @@ def _base(args: argparse.Namespace, name: str, **changes: object) -> Scenario:
         changes["initial_position"] = args.initial_position
     if args.initial_velocity is not None:
         changes["initial_velocity"] = args.initial_velocity
-    return SCENARIOS[name].make(law=args.law, design=args.design, **changes)
+    made: Scenario = _known_scenarios()[name].make(law=args.law, design=args.design, **changes)
+    return made
 
 
 def _workers_option(parser: argparse.ArgumentParser) -> None:
@@ -161,7 +197,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     if args.feasible_grid == 1:
         raise _UsageError("--feasible-grid must be 0 (skip the sets) or at least 2, got 1")
-    scenarios = {name: _base(args, name) for name in args.scenario or SCENARIOS}
+    scenarios = {name: _base(args, name) for name in args.scenario or _known_scenarios()}
     _writable(Path(args.out))
     traces = {}
     for i, (name, scenario) in enumerate(scenarios.items(), 1):
@@ -183,7 +219,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             flush=True,
         )
         written = write_feasible(
-            {name: SCENARIOS[name].make() for name in scenarios},
+            {name: _known_scenarios()[name].make() for name in scenarios},
             Path(args.out),
             grid=args.feasible_grid,
             workers=args.workers,
@@ -258,10 +294,29 @@ def _table(summary: CheckSummary) -> str:
     return "\n".join(lines)
 
 
+def _requirements(args: argparse.Namespace) -> list[Any]:
+    """The STL requirements of ``--require`` and ``--requirements``, parsed (exit 2 on a bad
+    formula, naming it and the column, before any simulation)."""
+    if not (args.require or args.requirements):
+        return []
+    from verification import stl
+
+    given = [stl.parse_option(text) for text in args.require or []]
+    for path in args.requirements or []:
+        given.extend(stl.load_file(Path(path)))
+    return given
+
+
 def _check(args: argparse.Namespace) -> int:
-    names = _property_names(args.properties)
+    requirements = _requirements(args)
+    # With requirements and no --properties, only the requirements are checked.
+    names = _property_names(args.properties) if args.properties or not requirements else ()
     changes = {} if args.horizon is None else {"horizon": args.horizon}
     base = _base(args, args.scenario, **changes)
+    if requirements:
+        from verification import stl
+
+        names = (*names, *stl.register(requirements, horizon=base.horizon))
     out = _writable(Path(args.out))
     try:
         with exclusive(out):
@@ -393,7 +448,15 @@ def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | 
     if not isinstance(record, dict):
         raise _UsageError(f"{path} is not a counterexample: a JSON object is expected")
     name = record.get("property")
-    if name not in properties.PROPERTIES:
+    given = record.get("requirement")
+    if isinstance(given, dict) and name not in properties.PROPERTIES:
+        from verification import stl
+
+        fields = {key: given.get(key) for key in ("name", "formula", "source", "claim")}
+        if fields["name"] != name or not all(isinstance(v, str) for v in fields.values()):
+            raise _UsageError(f"{path}: 'requirement' must give the name, formula and source")
+        stl.register([stl.Requirement(**fields)])  # type: ignore[arg-type]
+    elif name not in properties.PROPERTIES:
         raise _UsageError(
             f"{path}: 'property' must be one of {', '.join(properties.PROPERTIES)}, got {name!r}"
         )
@@ -405,6 +468,8 @@ def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | 
         raise _UsageError(f"{path}: {error}") from error
     states = None
     if name in properties.STATE_PROPERTIES:
+        import numpy as np
+
         raw = record.get("states")
         try:
             t = np.asarray(raw["t"], dtype=np.float64)  # type: ignore[index]
@@ -430,8 +495,11 @@ def _search_base(path: Path, scenario: Scenario) -> Scenario:
 
     try:
         summary = Summary.read(path.parent / "summary.json")
-        return SCENARIOS[summary.scenario].make(law=scenario.law, design=scenario.design)
-    except (OSError, ValueError, KeyError, ScenarioError):
+        base: Scenario = _known_scenarios()[summary.scenario].make(
+            law=scenario.law, design=scenario.design
+        )
+        return base
+    except (OSError, ValueError, KeyError):  # a ScenarioError is a ValueError
         return scenario
 
 
@@ -497,6 +565,8 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _mutants(args: argparse.Namespace) -> int:
+    from verification import mutants
+
     # region fails for the correct controller too (the limits (41) are not the ellipse), so it
     # cannot tell a mutant from the controller it mutates.
     names = _property_names(args.properties or [",".join(MUTANT_PROPERTIES)])
@@ -507,7 +577,7 @@ def _mutants(args: argparse.Namespace) -> int:
 
     def search(scenario: str, law: str, folder: Path) -> CheckSummary:
         return run_search(
-            SCENARIOS[scenario].make(law=law),
+            _known_scenarios()[scenario].make(law=law),
             scenario_name=scenario,
             law=law,
             examples=args.examples,
@@ -521,7 +591,7 @@ def _mutants(args: argparse.Namespace) -> int:
     # A mutant of the controller must be found violated by some property.
     for i, mutant in enumerate(mutants.MUTANTS, 1):
         caught = ""
-        for scenario in args.scenario or list(SCENARIOS):
+        for scenario in args.scenario or list(_known_scenarios()):
             summary = search(scenario, mutant.law, out / mutant.name)
             found = [n for n, r in summary.properties.items() if r.status == "violated"]
             if found:
@@ -532,7 +602,7 @@ def _mutants(args: argparse.Namespace) -> int:
         print(f"[{i}/{total}] {mutant.name}: {caught or 'survived'}", file=sys.stderr)
     # A defect of the fast path alone must be a harness defect: never violated, never holds.
     for i, defect in enumerate(mutants.HARNESS_DEFECTS, len(mutants.MUTANTS) + 1):
-        scenario = (args.scenario or list(SCENARIOS))[0]
+        scenario = (args.scenario or list(_known_scenarios()))[0]
         with mutants.planted(defect):
             summary = search(scenario, mutants.BASE_LAW, out / f"harness-{defect.name}")
         statuses = {n: r.status for n, r in summary.properties.items()}
@@ -561,8 +631,9 @@ def _mutants(args: argparse.Namespace) -> int:
 def _claims(args: argparse.Namespace) -> int:
     from verification.report import write_claims
 
+    requirements = _requirements(args)
     try:
-        path = write_claims(Path(args.folder), Path(args.out), args.feasible_set)
+        path = write_claims(Path(args.folder), Path(args.out), args.feasible_set, requirements)
     except (OSError, ValueError) as error:
         raise _UsageError(str(error)) from error
     print(f"wrote {path} and {path.with_suffix('.json')}")
@@ -587,7 +658,7 @@ def _pictures(args: argparse.Namespace) -> int:
 
 
 def _laws(args: argparse.Namespace) -> int:
-    for name, law in laws().items():
+    for name, law in _all_laws().items():
         print(f"{name}\t{law.summary}")
     return 0
 
@@ -599,10 +670,12 @@ def _feasible(args: argparse.Namespace) -> int:
     if args.grid < 2:
         raise _UsageError(f"--grid must be at least 2, got {args.grid}")
     out = _writable(Path(args.out))
-    scenarios = {name: SCENARIOS[name].make() for name in args.scenario or SCENARIOS}
+    scenarios = {
+        name: _known_scenarios()[name].make() for name in args.scenario or _known_scenarios()
+    }
     chosen = tuple(dict.fromkeys(args.design)) if args.design else tuple(DESIGNS)
     for name in chosen:
-        offered_design(name)  # a refused plug-in exits 2 naming its condition, before any run
+        _offered_design(name)  # a refused plug-in exits 2 naming its condition, before any run
     if BASELINE not in chosen:  # every map is against the constant barrier
         chosen = (*chosen, BASELINE)
     start = time.perf_counter()
@@ -622,16 +695,16 @@ def _feasible(args: argparse.Namespace) -> int:
 
 
 def _designs(args: argparse.Namespace) -> int:
-    for name, design in designs().items():
+    for name, design in _all_designs().items():
         default = " (default)" if name == DEFAULT_DESIGN else ""
         print(f"{name}{default}\t{design.summary}")
-    for name, why in refused_designs().items():
+    for name, why in _refused_plugins().items():
         print(f"{name} (refused)\t{why}")
     return 0
 
 
 def _scenarios(args: argparse.Namespace) -> int:
-    for name, (_, summary) in SCENARIOS.items():
+    for name, (_, summary) in _known_scenarios().items():
         print(f"{name}\t{summary}")
     return 0
 
@@ -644,9 +717,9 @@ def _design_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--design",
         default=DEFAULT_DESIGN,
-        choices=[*designs(), *refused_designs()],
+        choices=[*_all_designs(), *_refused_plugins()],
         metavar="NAME",
-        help="controller design (see the designs command): " + ", ".join(designs()),
+        help="controller design (see the designs command): " + ", ".join(_all_designs()),
     )
     parser.add_argument(
         "--initial-position",
@@ -671,10 +744,13 @@ def _design_options(parser: argparse.ArgumentParser) -> None:
 def _reproduce_arguments(reproduce: argparse.ArgumentParser) -> None:
     reproduce.add_argument("--out", type=Path, default=Path("reports"), help="output folder")
     reproduce.add_argument(
-        "--scenario", action="append", choices=sorted(SCENARIOS), help="only these (repeatable)"
+        "--scenario",
+        action="append",
+        choices=sorted(_known_scenarios()),
+        help="only these (repeatable)",
     )
     reproduce.add_argument(
-        "--law", default="paper", choices=sorted(laws()), metavar="LAW", help="adaptation law"
+        "--law", default="paper", choices=sorted(_all_laws()), metavar="LAW", help="adaptation law"
     )
     _design_options(reproduce)
     reproduce.add_argument(
@@ -694,10 +770,17 @@ def _reproduce_arguments(reproduce: argparse.ArgumentParser) -> None:
 
 def _check_arguments(check: argparse.ArgumentParser) -> None:
     check.add_argument(
-        "--scenario", default="paper-static", choices=sorted(SCENARIOS), help="base scenario"
+        "--scenario",
+        default="paper-static",
+        choices=sorted(_known_scenarios()),
+        help="base scenario",
     )
     check.add_argument(
-        "--law", default="paper", choices=sorted(laws()), metavar="LAW", help="see the laws command"
+        "--law",
+        default="paper",
+        choices=sorted(_all_laws()),
+        metavar="LAW",
+        help="see the laws command",
     )
     check.add_argument(
         "--examples",
@@ -722,6 +805,22 @@ def _check_arguments(check: argparse.ArgumentParser) -> None:
         help="simulated time per example in s; default: the scenario's (30 s)",
     )
     _design_options(check)
+    check.add_argument(
+        "--require",
+        action="append",
+        metavar="'NAME: FORMULA'",
+        help="an STL requirement over the trace's signals, checked as a property (repeatable; "
+        "e.g. 'settle: eventually[0:10] always (abs(z1) < 0.01)'); with --require or "
+        "--requirements, the built-in properties are checked only if --properties names them",
+    )
+    check.add_argument(
+        "--requirements",
+        action="append",
+        type=Path,
+        metavar="FILE",
+        help="a TOML file of [[requirement]] tables (name, formula, and claim to add it to the "
+        "claims registry); repeatable",
+    )
     check.add_argument("--no-shrink", action="store_true", help="record failures without shrinking")
     check.add_argument(
         "--iid",
@@ -783,7 +882,7 @@ def _replay_arguments(replay: argparse.ArgumentParser) -> None:
     replay.add_argument(
         "--design",
         default=None,
-        choices=[*designs(), *refused_designs()],
+        choices=[*_all_designs(), *_refused_plugins()],
         metavar="NAME",
         help="replay under this controller design instead of the file's (see designs)",
     )
@@ -795,7 +894,7 @@ def _mutants_arguments(mutants_: argparse.ArgumentParser) -> None:
     )
     mutants_.add_argument("--seed", type=int, default=0, help="seed of the searches")
     mutants_.add_argument(
-        "--scenario", action="append", choices=sorted(SCENARIOS), help="bases to try"
+        "--scenario", action="append", choices=sorted(_known_scenarios()), help="bases to try"
     )
     mutants_.add_argument(
         "--properties", action="append", metavar="NAMES", help="comma-separated subset"
@@ -819,6 +918,15 @@ def _claims_arguments(claims: argparse.ArgumentParser) -> None:
         default=None,
         help="feasible-set.json for the headline claim (default: the one beside --out, if any)",
     )
+    claims.add_argument(
+        "--requirements",
+        action="append",
+        type=Path,
+        metavar="FILE",
+        help="a requirements file (as check takes): each [[requirement]] with a claim adds a "
+        "claim to the registry, judged by the searches that checked it (repeatable)",
+    )
+    claims.set_defaults(require=None)
 
 
 def _pictures_arguments(pictures: argparse.ArgumentParser) -> None:
@@ -834,7 +942,10 @@ def _pictures_arguments(pictures: argparse.ArgumentParser) -> None:
 def _feasible_arguments(feasible: argparse.ArgumentParser) -> None:
     feasible.add_argument("--out", type=Path, default=Path("reports"), help="output folder")
     feasible.add_argument(
-        "--scenario", action="append", choices=sorted(SCENARIOS), help="only these (repeatable)"
+        "--scenario",
+        action="append",
+        choices=sorted(_known_scenarios()),
+        help="only these (repeatable)",
     )
     feasible.add_argument(
         "--grid", type=_positive_int, default=41, help="rows, and starts per row, of the grid"
@@ -845,7 +956,7 @@ def _feasible_arguments(feasible: argparse.ArgumentParser) -> None:
     feasible.add_argument(
         "--design",
         action="append",
-        choices=[*designs(), *refused_designs()],
+        choices=[*_all_designs(), *_refused_plugins()],
         metavar="NAME",
         help="only these designs (repeatable; see designs), each against the constant barrier; "
         "default: the built-in three",
@@ -945,8 +1056,14 @@ COMMANDS: tuple[Command, ...] = (
 """The commands, in the order ``--help`` lists them: each is its arguments and its run."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``python -m verification``."""
+#: ``build_parser(ALL)`` builds every command's arguments.
+ALL = "*"
+
+
+def build_parser(only: str | None = ALL) -> argparse.ArgumentParser:
+    """The argument parser of ``python -m verification``: with the arguments of every command
+    (:data:`ALL`), of the command ``only``, or of none (``None``: enough for the top level's
+    ``--help``, which lists the commands; their arguments' choices need the controller)."""
     formatter = argparse.ArgumentDefaultsHelpFormatter
     parser = _Parser(
         prog="python -m verification",
@@ -966,21 +1083,38 @@ def build_parser() -> argparse.ArgumentParser:
 
     for c in COMMANDS:
         sub = command(c.name, c.help, description=c.description)
-        c.arguments(sub)
+        if only in (ALL, c.name):
+            c.arguments(sub)
         sub.set_defaults(run=c.run)
     return parser
 
 
+def _command_named(argv: Sequence[str]) -> str | None:
+    """The command an argument list names: its first word that is not an option."""
+    return next((word for word in argv if not word.startswith("-")), None)
+
+
+def _refused(error: Exception) -> bool:
+    """Whether ``error`` is refused input (:class:`controller.ScenarioError`): loaded only if
+    the controller was, which raising one needs."""
+    if "controller.errors" not in sys.modules:
+        return False
+    from controller.errors import ScenarioError
+
+    return isinstance(error, ScenarioError)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line and return its exit status (see :data:`EXIT_CODES`)."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(_command_named(argv))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exit_:
         return exit_.code if isinstance(exit_.code, int) else 2
     try:
         status: int = args.run(args)
-    except (_UsageError, ScenarioError) as error:
+    except _UsageError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -991,7 +1125,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         # stdout at nothing, so that the interpreter's own flush at exit does not fail again.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return CLOSED_OUTPUT
-    except Exception:
+    except Exception as error:
+        if _refused(error):  # a scenario that breaks an assumption, a bad formula, ...
+            print(f"error: {error}", file=sys.stderr)
+            return 2
         traceback.print_exc()
         print(
             "internal error of the harness (exit 3); please report it with the traceback above",

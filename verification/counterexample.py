@@ -43,7 +43,7 @@ from controller import (
     vector_field,
 )
 from controller.designs import design_of
-from verification import _kernel, properties
+from verification import _kernel, properties, stl
 from verification._catalog import OUTCOMES as OUTCOMES
 from verification._generated import kernel_of
 from verification.properties import STATE_RECHECK as STATE_RECHECK
@@ -422,6 +422,8 @@ def _unresolvable(trace: Trace, verdict: Verdict) -> str:
 #: The kinds of violation a counterexample reports, and what each means.
 KINDS = {
     "at the initial condition": "violated at t = 0: the start itself, not the closed loop",
+    "negative robustness": "an STL requirement's robustness at t = 0 is negative: the run, as "
+    "its accepted steps sample it, does not satisfy the formula",
     "crossed": "an accepted step of the run lies past the bound",
     "finite-time blow-up": "the run stopped at the violation while its energy V2 or the "
     "estimates grew without bound",
@@ -488,6 +490,12 @@ def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple
         )
     t = np.asarray(trace.t)
     when = verdict.time
+    if verdict.name in stl.REGISTERED:
+        formula = stl.REGISTERED[verdict.name].formula
+        least = f"; its 'always' is least at t = {when:.6g} s" if when > t[0] else ""
+        return "negative robustness", (
+            f"the robustness of {formula} at t = 0 is {verdict.margin:.3g} < 0{least}"
+        )
     if math.isfinite(when) and when <= t[0]:
         return "at the initial condition", (
             f"{verdict.name} is violated by the start itself (margin {verdict.margin:.3g}): "
@@ -538,6 +546,11 @@ def counterexample_json(
     record: dict[str, Any] = {
         "property": name,
         "claim": properties.CLAIMS[name],
+        **(
+            {"requirement": dataclasses.asdict(stl.REGISTERED[name])}
+            if name in stl.REGISTERED
+            else {}
+        ),
         "scenario": scenario_to_json(scenario),
         "margin": verdict.margin,
         "time": verdict.time,

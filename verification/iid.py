@@ -462,7 +462,7 @@ def run_iid(
     """
     if n < 1:
         raise ValueError(f"the i.i.d. phase needs at least 1 draw, got {n}")
-    traced = tuple(p for p in names if p in properties.TRACE_PROPERTIES)
+    traced = tuple(p for p in names if p not in properties.STATE_PROPERTIES)
     stated = tuple(p for p in names if p in properties.STATE_PROPERTIES)
     start = time.perf_counter()
     drawn, refused, _ = draw_scenarios(base, law, n, seed)

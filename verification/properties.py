@@ -35,6 +35,7 @@ Tolerances, and why:
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -45,7 +46,7 @@ from numpy.typing import NDArray
 from controller import Scenario, evaluate, vector_field
 from controller.designs import Design, design_of
 from controller.robot import matvec
-from verification import _kernel
+from verification import _kernel, stl
 from verification._catalog import CLAIMS as CLAIMS
 from verification._catalog import INSTANT_PROPERTIES as INSTANT_PROPERTIES
 from verification._catalog import PROPERTIES as PROPERTIES
@@ -433,6 +434,29 @@ def convergence(trace: Trace) -> Verdict:
     return Verdict("convergence", "not testable", math.inf, horizon, detail)
 
 
+def requirement(trace: Trace, given: stl.Requirement) -> Verdict:
+    """An STL requirement (:mod:`verification.stl`) on a trace: its margin is the formula's
+    robustness at ``t = 0``, its series the robustness at every step.
+
+    ``violated`` when the robustness is negative (or not finite: a signal that is not, as the
+    built-in properties count it); on a run that ended early, only for a formula a prefix
+    decides (:func:`verification.stl.decided_on_prefix`), else ``inconclusive``: what the run
+    did not reach cannot be said to hold or fail.
+    """
+    series, witness, decided = stl.monitor(given, trace)
+    margin = float(series[0]) if not math.isnan(series[0]) else -1.0
+    detail = f"robustness of {given.formula} at t = 0"
+    completed = trace.status.completed
+    if margin < 0 and (completed or decided):
+        status = "violated"
+    elif not completed:
+        status = "inconclusive"
+        detail += f"; the run ended early ({trace.status.reason})"
+    else:
+        status = "holds"
+    return Verdict(given.name, status, margin, witness, detail, series, np.asarray(trace.t, float))
+
+
 def check_trace(trace: Trace, names: tuple[str, ...] = TRACE_PROPERTIES) -> dict[str, Verdict]:
     """The trace properties among ``names``, by name."""
     tol = _step_tolerance(trace) if {"lyapunov", "bounded"} & set(names) else None
@@ -444,6 +468,8 @@ def check_trace(trace: Trace, names: tuple[str, ...] = TRACE_PROPERTIES) -> dict
         "lyapunov": lambda: lyapunov(trace, tol),
         "convergence": lambda: convergence(trace),
     }
+    for name, given in stl.REGISTERED.items():  # STL requirements of this process
+        table[name] = functools.partial(requirement, trace, given)
     return _dispatch(table, names, design_of(trace.scenario), "trace")
 
 

@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from controller import EllipseConstraint
 from verification import properties
-from verification._catalog import CATALOG
+from verification._catalog import BY_NAME, CATALOG
 from verification._files import atomic_target
 from verification.properties import STATE_PROPERTIES, TRACE_PROPERTIES, Verdict
 from verification.simulation import Trace
@@ -335,7 +335,7 @@ def _verdict_text(trace: Trace, verdict: Verdict, panel: Panel, at: tuple[float,
     moment, step = at
     k = _worst_step(trace, verdict)
     robot = trace.scenario.robot
-    unit = MARGIN_UNITS.get(verdict.name, "1")
+    unit = MARGIN_UNITS.get(verdict.name) or getattr(BY_NAME.get(verdict.name), "unit", "1")
     state = verdict.name in STATE_PROPERTIES
     when = f"t = {moment:.10g} s" + (" (a sampled state)" if state else f" (step {step})")
     kind = f"**{panel.kind}**: " if panel.kind else ""

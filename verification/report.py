@@ -10,8 +10,9 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -29,6 +30,7 @@ from verification.claims import (
     CLAIM_STATUSES,
     JUDGED_LAWS,
     NUMERICAL_CHECKS,
+    PAPER_CLAIMS,
     PAPER_DESIGN,
     Evidence,
     GalleryItem,
@@ -37,7 +39,9 @@ from verification.claims import (
     Source,
     build_registry,
     gallery,
+    read_searches,
     relative,
+    requirement_claims,
     worst,
 )
 from verification.iid import describe
@@ -474,7 +478,12 @@ def _search_table(searches: list[Search], out: Path) -> list[str]:
     return lines
 
 
-def write_claims(check_folder: Path, out: Path, feasible_set: Path | None = None) -> Path:
+def write_claims(
+    check_folder: Path,
+    out: Path,
+    feasible_set: Path | None = None,
+    requirements: Sequence[Any] = (),
+) -> Path:
     """The claims report from every ``summary.json`` under ``check_folder``, written to ``out``.
 
     Writes ``out`` (markdown) and, beside it, the registry as JSON (``out`` with the suffix
@@ -494,6 +503,9 @@ def write_claims(check_folder: Path, out: Path, feasible_set: Path | None = None
         The markdown file.
     feasible_set
         The headline claim's ``feasible-set.json``; by default the one beside ``out``, if any.
+    requirements
+        STL requirements (:func:`verification.stl.load_file`) whose ``claim`` adds a claim to
+        the registry, after the paper's (:func:`verification.claims.requirement_claims`).
 
     Raises
     ------
@@ -508,7 +520,12 @@ def write_claims(check_folder: Path, out: Path, feasible_set: Path | None = None
             f"{out}: the claims report is markdown; its registry goes beside it as .json"
         )
     base = out.parent
-    registry = build_registry(check_folder, base, feasible_set or base / "feasible-set.json")
+    feasible = feasible_set or base / "feasible-set.json"
+    claims = PAPER_CLAIMS
+    if requirements:
+        added = requirement_claims(requirements, read_searches(check_folder))
+        claims = (*PAPER_CLAIMS, *added)
+    registry = build_registry(check_folder, base, feasible, claims)
     searches = list(registry.searches)
     items = gallery(searches, base)
     lines = [

@@ -30,7 +30,7 @@ from hypothesis import strategies as st
 from hypothesis.control import current_build_context
 
 from controller import Scenario
-from verification import counterexample, properties
+from verification import counterexample, properties, stl
 from verification._catalog import STATUSES as STATUSES
 from verification._files import write_atomic
 from verification.audit import Audit, run_states
@@ -509,13 +509,24 @@ def judged_shares(tally: _Tally, iid: dict[str, Any] | None) -> tuple[float, flo
     return search, (int(iid.get("n", 0)) / drawn if drawn else 1.0)
 
 
-def _judged_enough(status: str, tally: _Tally, iid: dict[str, Any] | None) -> str:
-    """``inconclusive`` for a ``holds`` that rests on fewer than :data:`JUDGED_SHARE` of its
-    examples or of its i.i.d. draws; the status itself otherwise."""
+#: The share an STL requirement (:mod:`verification.stl`) must have judged: all. A run it
+#: could not judge ended before the horizon, at the design's barrier (where the controller is
+#: undefined: the built-in ``barrier`` calls such a stop a violation) or by diverging, and the
+#: formula says nothing of what the loop would have done after; leaving out exactly the runs
+#: that failed would make ``holds`` a selection.
+REQUIREMENT_JUDGED_SHARE = 1.0
+
+
+def _judged_enough(
+    status: str, tally: _Tally, iid: dict[str, Any] | None, share: float = JUDGED_SHARE
+) -> str:
+    """``inconclusive`` for a ``holds`` that rests on fewer than ``share`` of its examples or
+    of its i.i.d. draws (:data:`JUDGED_SHARE`; :data:`REQUIREMENT_JUDGED_SHARE` for an STL
+    requirement); the status itself otherwise."""
     if status != "holds":
         return status
     search, drawn = judged_shares(tally, iid)
-    enough = search >= JUDGED_SHARE and (drawn is None or drawn >= JUDGED_SHARE)
+    enough = search >= share and (drawn is None or drawn >= share)
     return status if enough else "inconclusive"
 
 
@@ -723,7 +734,7 @@ class Check:
         self.recheck_limit, self.on_update, self.iid = recheck_limit, on_update, iid
         self.tallies = {name: _Tally() for name in names}
         self.audit = Audit()
-        self.trace_names = tuple(n for n in names if n in properties.TRACE_PROPERTIES)
+        self.trace_names = tuple(n for n in names if n not in properties.STATE_PROPERTIES)
         self.state_names = tuple(n for n in names if n in properties.STATE_PROPERTIES)
         # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
         self.traced: dict[Scenario, dict[str, Verdict]] = {}
@@ -887,7 +898,15 @@ class Check:
             name: PropertyResult(
                 name,
                 properties.CLAIMS[name],
-                _audited(_judged_enough(_status(tally), tally, figures.get(name)), self.audit),
+                _audited(
+                    _judged_enough(
+                        _status(tally),
+                        tally,
+                        figures.get(name),
+                        REQUIREMENT_JUDGED_SHARE if name in stl.REGISTERED else JUDGED_SHARE,
+                    ),
+                    self.audit,
+                ),
                 tally.examples,
                 tally.min_margin,
                 tally.counterexample,

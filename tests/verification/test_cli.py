@@ -393,3 +393,26 @@ def test_a_reader_that_closes_the_output_early_ends_the_command_quietly() -> Non
     listing.stdout.close()  # before the command writes: every write finds no reader
     err = listing.stderr.read().decode()
     assert listing.wait() == CLOSED_OUTPUT and "Traceback" not in err, err
+
+
+def test_the_command_lines_default_design_is_the_controllers() -> None:
+    """The command line names the default design without loading the controller (--help)."""
+    from controller.designs import DEFAULT
+
+    from verification import cli
+
+    assert cli.DEFAULT_DESIGN == DEFAULT
+
+
+def test_top_level_help_loads_neither_numpy_nor_the_controller() -> None:
+    import subprocess
+    import sys
+
+    probe = (
+        "import sys\n"
+        "from verification.cli import main\n"
+        "code = main(['--help'])\n"
+        "print(code, 'numpy' in sys.modules, 'controller' in sys.modules)\n"
+    )
+    found = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert found.stdout.split()[-3:] == ["0", "False", "False"], found.stdout + found.stderr

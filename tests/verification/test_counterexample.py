@@ -237,6 +237,7 @@ def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
     kind, happened = violation_kind(crossing, holding, "inconclusive")
     assert kind == "" and "does not show the violation (inconclusive" in happened
     assert set(KINDS) == {
+        "negative robustness",  # an STL requirement's (tests/verification/test_stl.py)
         "at the initial condition",
         "crossed",
         "finite-time blow-up",
