@@ -384,14 +384,51 @@ def write_merged(out: Path) -> Path:
     return path
 
 
+#: Beside the campaign's tables: the digest of everything they were rendered from.
+TABLE_INPUTS = "claims.inputs"
+
+
+def tables_digest(out: Path) -> str:
+    """A digest of what ``DIR/claims.md`` is rendered from: every file under ``DIR/cells/``
+    but the recordings and pictures (the summaries and counterexamples), the text of every
+    module of ``controller/`` and ``verification/`` (which render the tables and compute the
+    numerical checks), and the versions of the packages those checks run on."""
+    import hashlib
+    import importlib.metadata
+
+    import controller
+
+    digest = hashlib.sha256()
+    sources = [Path(controller.__file__).parent, Path(__file__).parent]
+    files = [
+        *sorted(p for p in (out / "cells").rglob("*") if p.suffix in (".json",)),
+        *sorted(p for folder in sources for p in folder.glob("*.py")),
+    ]
+    for path in files:
+        digest.update(str(path.relative_to(path.parents[1])).encode() + b"\0")
+        digest.update(path.read_bytes() + b"\0")
+    for package in ("numpy", "scipy", "numba", "hypothesis"):
+        digest.update(f"{package}=={importlib.metadata.version(package)}\0".encode())
+    return digest.hexdigest()
+
+
 def write_claims_table(out: Path) -> None:
     """``DIR/claims.md`` (and ``claims.json``) from the finished cells under ``DIR/cells/``,
-    if there is one: what :func:`run_and_show` passes as ``on_merged``."""
+    if there is one: what :func:`run_and_show` passes as ``on_merged``. Not rendered again when
+    both are there and :func:`tables_digest` of what they were rendered from is unchanged
+    (``DIR/claims.inputs``): the same inputs render the same bytes."""
     from verification.report import write_claims
 
     entries = json.loads((out / "campaign.json").read_text("utf-8"))["cells"]
-    if any(e.get("state") == "finished" for e in entries):
-        write_claims(out / "cells", out / "claims.md")
+    if not any(e.get("state") == "finished" for e in entries):
+        return
+    stamp = out / TABLE_INPUTS
+    digest = tables_digest(out)
+    rendered = (out / "claims.md").exists() and (out / "claims.json").exists()
+    if rendered and stamp.exists() and stamp.read_text("utf-8").strip() == digest:
+        return
+    write_claims(out / "cells", out / "claims.md")
+    write_atomic(stamp, (digest + "\n").encode())
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -109,6 +110,7 @@ def row_area(
     grid: int = GRID,
     bisections: int = BISECTIONS,
     map_rows: Callable[..., Iterable[_RowResult]] = map,
+    on_row: Callable[[int, int], None] | None = None,
 ) -> AreaEstimate:
     """The area of ``{p : member(p)}`` in the box ``centre +- half`` from rows of starts.
 
@@ -136,6 +138,8 @@ def row_area(
     map_rows
         How the rows are computed, like the builtin ``map`` (the default); the ``map`` of a
         process pool computes them in parallel (``member`` must then be picklable).
+    on_row
+        Called with ``(rows done, rows in all)`` as each row is finished.
 
     Raises
     ------
@@ -162,6 +166,8 @@ def row_area(
         errors.append(error)
         members.append(inside[1:-1])
         boundary += [(x, float(y)) for x in crossings]
+        if on_row is not None:
+            on_row(len(lengths), rows.size)
     lengths_ = np.array(lengths)
     strips = EDGE * (2.0 * half[0] * 2.0 * half[1]) * 2.0  # both pairs of edge strips
     inner = lengths_[1:-1]
@@ -214,11 +220,12 @@ def feasible(
     grid: int = GRID,
     bisections: int = BISECTIONS,
     workers: int = 1,
+    on_row: Callable[[int, int], None] | None = None,
 ) -> Feasible:
     """The guaranteed and observed sets of ``design`` on ``scenario`` (law ``sign-corrected``).
 
     Starts are at rest; everything else is the scenario's. With ``workers > 1`` the rows are
-    computed by that many processes.
+    computed by that many processes; ``on_row`` is told of each row done (:func:`row_area`).
     """
     base = scenario.replace(
         law="sign-corrected",
@@ -231,9 +238,9 @@ def feasible(
     box = ((float(centre[0]), float(centre[1])), (float(half[0]), float(half[1])))
     if workers > 1:
         with ProcessPoolExecutor(workers) as pool:
-            observed = row_area(_Kept(base), centre, half, grid, bisections, pool.map)
+            observed = row_area(_Kept(base), centre, half, grid, bisections, pool.map, on_row)
     else:
-        observed = row_area(_Kept(base), centre, half, grid, bisections)
+        observed = row_area(_Kept(base), centre, half, grid, bisections, on_row=on_row)
     guarantees = unit.has_barrier  # a barrier's theorem keeps x in the region from its box
     return Feasible(
         design=design,
@@ -348,6 +355,27 @@ def draw_map(name: str, scenario: Scenario, by_design: dict[str, Feasible], path
     plt.close(fig)
 
 
+#: The least time between two progress lines of one map, in s.
+PROGRESS_EVERY = 5.0
+
+
+def _rows_told(what: str, progress: Callable[[str], None]) -> Callable[[int, int], None]:
+    """An ``on_row`` that tells ``progress`` the rows done and the time left (from the rate so
+    far), at most every :data:`PROGRESS_EVERY` seconds and at the last row."""
+    start = time.perf_counter()
+    last = [start]
+
+    def told(done: int, total: int) -> None:
+        now = time.perf_counter()
+        if now - last[0] < PROGRESS_EVERY and done < total:
+            return
+        last[0] = now
+        left = (now - start) / done * (total - done)
+        progress(f"{what}: {done} of {total} rows, about {left:.0f} s left")
+
+    return told
+
+
 def write_feasible(
     scenarios: dict[str, Scenario],
     out: Path,
@@ -374,7 +402,8 @@ def write_feasible(
         for design in designs:
             if progress:
                 progress(f"{name}: {design}")
-            results[name][design] = feasible(scenario, design, grid, bisections, workers)
+            told = _rows_told(f"{name}: {design}", progress) if progress else None
+            results[name][design] = feasible(scenario, design, grid, bisections, workers, told)
         path = out / f"feasible-{name}.png"
         draw_map(name, scenario, results[name], path)
         files.append(path)

@@ -134,6 +134,14 @@ def test_a_tiny_campaign_runs_on_two_local_workers_and_resumes(
     assert main(["campaign", "--out", str(out), *unreachable, *TINY]) == 1
     assert "0 cells run, 2 already finished" in capsys.readouterr().out
     assert "i.i.d. 0 of 5; p ≤ 4.5e-1" in (out / "claims.md").read_text()
+    # The tables are rendered again only when what they are rendered from changed.
+    table = (out / "claims.md").stat().st_mtime_ns
+    assert main(["campaign", "--out", str(out), *unreachable, *TINY]) == 1
+    assert (out / "claims.md").stat().st_mtime_ns == table
+    summary = next(out.glob("cells/*/summary.json"))
+    summary.write_text(summary.read_text() + " ")  # the same summary, other bytes
+    assert main(["campaign", "--out", str(out), *unreachable, *TINY]) == 1
+    assert (out / "claims.md").stat().st_mtime_ns != table
 
 
 def test_a_crashed_cell_is_reported_and_redone_by_the_next_run(tmp_path: Path) -> None:
