@@ -596,14 +596,14 @@ def _shown(cell: Cell, out: Path) -> list[str]:
 
     summary = _summary(out / "cells" / cell.id)
     if summary is None:
-        return [cell.scenario, cell.law, str(cell.seed), "not finished"]
+        return [cell.design, cell.scenario, cell.law, str(cell.seed), "not finished"]
     parts = []
     for name, entry in summary.properties.items():
         text = f"{name}: {entry.status}"
         if entry.iid is not None and entry.iid.get("n"):
             text += f" ({describe(entry.iid)})"
         parts.append(text)
-    return [cell.scenario, cell.law, str(cell.seed), "\n".join(parts)]
+    return [cell.design, cell.scenario, cell.law, str(cell.seed), "\n".join(parts)]
 
 
 def run_and_show(
@@ -673,7 +673,7 @@ def run_and_show(
                 on_merged=write_claims_table,
             )  # fmt: skip
     table = Table(title=f"campaign {out}")
-    for column in ("scenario", "law", "seed", "properties"):
+    for column in ("design", "scenario", "law", "seed", "properties"):
         table.add_column(column)
     for cell in cells:
         table.add_row(*_shown(cell, out))

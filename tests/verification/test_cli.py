@@ -398,7 +398,6 @@ def test_a_reader_that_closes_the_output_early_ends_the_command_quietly() -> Non
 def test_the_command_lines_default_design_is_the_controllers() -> None:
     """The command line names the default design without loading the controller (--help)."""
     from controller.designs import DEFAULT
-
     from verification import cli
 
     assert cli.DEFAULT_DESIGN == DEFAULT

@@ -372,7 +372,8 @@ def test_a_diverged_quadratic_run_is_not_a_barrier_stop() -> None:
 
 
 def test_reproduce_runs_another_design_and_names_it(tmp_path: Path) -> None:
-    argv = ["reproduce", "--design", "quadratic", "--law", "sign-corrected"]
+    # The runs and their table; the feasible-set maps are tests/verification/test_feasible.py's.
+    argv = ["reproduce", "--design", "quadratic", "--law", "sign-corrected", "--feasible-grid", "0"]
     assert main([*argv, "--scenario", "paper-static", "--out", str(tmp_path)]) == 0
     summary = (tmp_path / "README.md").read_text()
     assert "| paper-static | sign-corrected, quadratic |" in summary

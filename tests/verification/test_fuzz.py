@@ -107,7 +107,9 @@ def test_fuzzed_arguments_exit_0_or_2_with_one_line(
         if argv[0] == "mutants":
             argv += ["--scenario", "paper-static"]
     elif argv[0] == "reproduce":
+        # The runs, not the feasible-set maps (minutes; tests/verification/test_feasible.py).
         argv = [*argv, "--out", str(out / "report"), "--scenario", "paper-static"]
+        argv += ["--feasible-grid", "0"]
     elif argv[0] == "replay":
         argv = [*argv, str(out / "missing.json")]
     elif argv[0] == "claims":
