@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import nox
 
-nox.options.sessions = ["tests", "lint", "typecheck"]
+nox.options.sessions = ["tests", "slow", "lint", "typecheck"]
 nox.options.reuse_existing_virtualenvs = True
 
 ONE_CORE = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
@@ -20,7 +20,15 @@ def tests(session: nox.Session) -> None:
     the committed reports were made with, with the example design plug-in installed as a user
     would install theirs (``examples/rational-barrier``): every design test runs on it too."""
     session.install(*PINNED, "-e", ".[test]", EXAMPLE_PLUGIN)
-    session.run("pytest", "-n", "2", *session.posargs)
+    session.run("pytest", "-n", "2", "-m", "not slow", *session.posargs)
+
+
+@nox.session
+def slow(session: nox.Session) -> None:
+    """The tests marked slow: the reference paths against tight Radau and the fast path, the
+    derived global error bounds (CI runs them after ``tests``)."""
+    session.install(*PINNED, "-e", ".[test]", EXAMPLE_PLUGIN)
+    session.run("pytest", "-n", "2", "-m", "slow", *session.posargs)
 
 
 @nox.session

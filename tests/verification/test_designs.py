@@ -119,6 +119,7 @@ def test_kernel_signals_equal_controller_signals_for_every_design(key: str) -> N
         assert_allclose(ours[name], theirs[name], rtol=1e-9, atol=1e-10 * scale, err_msg=name)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_fast_and_reference_paths_agree_for_every_design(name: str) -> None:
     """Within 1e-7 m over 8 s at rtol = 1e-10, the bound the paper's design is held to."""

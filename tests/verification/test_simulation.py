@@ -23,6 +23,7 @@ from verification import Outcome, Trace, position_deviation, simulate
 PAPER = {"static": paper_static, "dynamic": paper_dynamic}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", PAPER)
 def test_fast_and_reference_paths_agree_on_the_paper_scenarios(name: str) -> None:
     """Within 1e-7 m over 8 s when both run at rtol = 1e-10 (measured: 6e-9 m)."""
