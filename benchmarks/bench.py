@@ -58,6 +58,11 @@ def main() -> None:
     parser.add_argument("--slow-repeats", type=int, default=3)
     parser.add_argument("--examples", type=int, default=300, help="examples of the search")
     parser.add_argument("--seeds", type=int, default=7, help="seeds of the counterexample timing")
+    parser.add_argument(
+        "--long",
+        action="store_true",
+        help="also time reproduce, the test sessions and the campaign (about half an hour)",
+    )
     args = parser.parse_args()
     scenario = paper_static(horizon=30.0)
     packed = _kernel.pack(scenario)
@@ -115,11 +120,12 @@ def main() -> None:
         f"was 510 ms; the interpreter alone {bare * 1e3:.0f} ms)"
     )
     throughput(args.examples)
-    counterexamples(args.seeds)
+    found = counterexamples(args.seeds)
     barrier_rechecks()
     barrier_search(args.examples)
     plugin_search(args.examples)
     stl_cost(args.fast_repeats)
+    waits(fast, helped, found, args.long)
 
 
 #: The searches a user runs first: the printed law into the barrier, a dynamic exit from the
@@ -130,9 +136,11 @@ SEARCHES = (
 )
 
 
-def counterexamples(seeds: int) -> None:
+def counterexamples(seeds: int) -> dict[str, float]:
     """Seconds from the start of the search to its first violation and to the minimal,
-    confirmed, recorded counterexample, and of the whole ``check`` process, over seeds."""
+    confirmed, recorded counterexample, and of the whole ``check`` process, over seeds; the
+    medians of the whole process, by search."""
+    medians = {}
     for scenario, law, name in SEARCHES:
         first, final, whole, outcomes = [], [], [], []
         for seed in range(seeds):
@@ -154,6 +162,9 @@ def counterexamples(seeds: int) -> None:
             f" {max(final):.2f} s; target <= 2 s), whole process median"
             f" {statistics.median(whole):.2f} s (target <= 3 s); outcomes {outcomes}"
         )
+        medians[f"{scenario} {law} {name}"] = statistics.median(whole)
+        medians[f"{scenario} {law} {name} first"] = statistics.median(first)
+    return medians
 
 
 def throughput(examples: int) -> None:
@@ -384,6 +395,69 @@ def _rtamt_seconds(rtamt: Any, formula: str, signals: dict, repeats: int) -> tup
         median_seconds(lambda: discrete.evaluate(data), repeats),
         median_seconds(lambda: dense.evaluate(*pairs), repeats),
     )
+
+
+#: The rows of what a user waits for, with the figure measured before this work (the issue's,
+#: on a machine where one simulation took about 10 ms) and the target.
+WAITS = (
+    ("check paper-static, printed law, barrier: whole process", "4.4-5.6 s", "<= 2 s"),
+    ("the same, first raw violation in-process", "0.68-0.85 s", "<= 0.1 s"),
+    ("reproduce --out (the README's main job)", "252 s", "<= 90 s"),
+    ("pytest of nox -s tests (-n 2, this checkout)", "8 min 15 s", "<= 4 min for the session"),
+    ("the committed claims campaign (nox -s reports)", "1,061 s", "<= 300 s"),
+    ("a campaign whose cells are all finished (resume)", "17 s", "<= 3 s"),
+    ("python -m verification --help", "0.51 s", "<= 0.2 s"),
+)
+
+
+def _seconds(command: list[str], cwd: Path | None = None) -> float:
+    start = time.perf_counter()
+    subprocess.run(command, capture_output=True, check=False, cwd=cwd)
+    return time.perf_counter() - start
+
+
+def waits(simulation: float, helped: float, found: dict[str, float], long: bool) -> None:
+    """Every row of what a user waits for: now, before, the target, and now as a multiple of
+    one 30-s paper-static simulation measured in this run (machines of one kind differ ~2x)."""
+    root = Path(__file__).parents[1]
+    verify = [sys.executable, "-m", "verification"]
+    now: dict[str, float | None] = dict.fromkeys(name for name, _, _ in WAITS)
+    now[WAITS[0][0]] = found.get("paper-static paper barrier")
+    now[WAITS[1][0]] = found.get("paper-static paper barrier first")
+    now[WAITS[6][0]] = helped
+    if (root / "reports" / "campaign" / "cells").is_dir():
+        resume = [*verify, "campaign", "--out", "reports/campaign", "--iid", "2000"]
+        _seconds(resume, root)  # renders the tables if their inputs changed
+        now[WAITS[5][0]] = _seconds(resume, root)
+    if long:
+        with tempfile.TemporaryDirectory() as out:
+            now[WAITS[2][0]] = _seconds([*verify, "reproduce", "--out", out])
+        now[WAITS[3][0]] = _seconds(
+            [
+                sys.executable,
+                "-m",
+                "pytest",
+                "-q",
+                "-n",
+                "2",
+                "-m",
+                "not slow",
+                "-p",
+                "no:cacheprovider",
+            ],
+            root,
+        )
+        with tempfile.TemporaryDirectory() as out:
+            now[WAITS[4][0]] = _seconds([*verify, "campaign", "--out", out, "--iid", "2000"])
+    print(f"what a user waits for (one simulation in this run: {simulation * 1e3:.1f} ms):")
+    for name, before, target in WAITS:
+        value = now[name]
+        shown = (
+            "not timed (--long)"
+            if value is None
+            else (f"{value:8.2f} s = {value / simulation:7.0f} simulations")
+        )
+        print(f"  {name:<52} now {shown}; before {before}; target {target}")
 
 
 if __name__ == "__main__":
