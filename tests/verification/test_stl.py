@@ -20,6 +20,23 @@ from verification.simulation import Outcome
 
 rtamt = pytest.importorskip("rtamt")  # the stl module itself refuses requirements without it
 
+
+@pytest.fixture(autouse=True)
+def _registered_here_only():
+    """The requirements a test registers (by stl.register or through the command line) are
+    this process's properties: take them back after each test, so that no other test of the
+    worker sees them in the catalog."""
+    from verification import _catalog
+
+    kept = dict(stl.REGISTERED), dict(_catalog.BY_NAME), dict(_catalog.CLAIMS)
+    yield
+    for table, before in zip(
+        (stl.REGISTERED, _catalog.BY_NAME, _catalog.CLAIMS), kept, strict=True
+    ):
+        table.clear()
+        table.update(before)
+
+
 ROOT = Path(__file__).parents[2]
 
 
