@@ -19,6 +19,7 @@ JSON, and one map per scenario.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import math
@@ -221,11 +222,14 @@ def feasible(
     bisections: int = BISECTIONS,
     workers: int = 1,
     on_row: Callable[[int, int], None] | None = None,
+    pool: ProcessPoolExecutor | None = None,
 ) -> Feasible:
     """The guaranteed and observed sets of ``design`` on ``scenario`` (law ``sign-corrected``).
 
     Starts are at rest; everything else is the scenario's. With ``workers > 1`` the rows are
-    computed by that many processes; ``on_row`` is told of each row done (:func:`row_area`).
+    computed by that many processes (those of ``pool`` if given, which keeps its processes,
+    and their loaded kernels, from one map to the next); ``on_row`` is told of each row done
+    (:func:`row_area`).
     """
     base = scenario.replace(
         law="sign-corrected",
@@ -236,9 +240,11 @@ def feasible(
     unit = design_of(base)
     centre, half = unit.start_box(base)
     box = ((float(centre[0]), float(centre[1])), (float(half[0]), float(half[1])))
-    if workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
-            observed = row_area(_Kept(base), centre, half, grid, bisections, pool.map, on_row)
+    if pool is not None:
+        observed = row_area(_Kept(base), centre, half, grid, bisections, pool.map, on_row)
+    elif workers > 1:
+        with ProcessPoolExecutor(workers) as own:
+            observed = row_area(_Kept(base), centre, half, grid, bisections, own.map, on_row)
     else:
         observed = row_area(_Kept(base), centre, half, grid, bisections, on_row=on_row)
     guarantees = unit.has_barrier  # a barrier's theorem keeps x in the region from its box
@@ -397,16 +403,21 @@ def write_feasible(
     """
     results: dict[str, dict[str, Feasible]] = {}
     files = []
-    for name, scenario in scenarios.items():
-        results[name] = {}
-        for design in designs:
-            if progress:
-                progress(f"{name}: {design}")
-            told = _rows_told(f"{name}: {design}", progress) if progress else None
-            results[name][design] = feasible(scenario, design, grid, bisections, workers, told)
-        path = out / f"feasible-{name}.png"
-        draw_map(name, scenario, results[name], path)
-        files.append(path)
+    # One pool for every map: its processes import the harness and load the kernel once.
+    with contextlib.ExitStack() as stack:
+        pool = stack.enter_context(ProcessPoolExecutor(workers)) if workers > 1 else None
+        for name, scenario in scenarios.items():
+            results[name] = {}
+            for design in designs:
+                if progress:
+                    progress(f"{name}: {design}")
+                told = _rows_told(f"{name}: {design}", progress) if progress else None
+                results[name][design] = feasible(
+                    scenario, design, grid, bisections, workers, told, pool
+                )
+            path = out / f"feasible-{name}.png"
+            draw_map(name, scenario, results[name], path)
+            files.append(path)
     document = to_json(results, grid, bisections)
     path = out / "feasible-set.json"
     write_atomic(path, (json.dumps(document, indent=2) + "\n").encode())

@@ -90,6 +90,14 @@ def test_write_feasible_writes_the_table_and_a_map(tmp_path: Path) -> None:
     assert not list(tmp_path.glob(".*")), "temporary files left behind"
 
 
+def test_two_worker_processes_give_the_single_process_maps(tmp_path: Path) -> None:
+    """One pool serves every map; its rows are the same simulations, so the same bytes."""
+    scenarios = {"paper-static": paper_static(horizon=1.0)}
+    one = write_feasible(scenarios, tmp_path / "one", 3, 2)[0].read_bytes()
+    two = write_feasible(scenarios, tmp_path / "two", 3, 2, workers=2)[0].read_bytes()
+    assert one == two
+
+
 def test_cli_feasible_refuses_a_grid_of_one(tmp_path: Path) -> None:
     assert main(["feasible", "--grid", "1", "--out", str(tmp_path)]) == 2
     assert not list(tmp_path.iterdir())
