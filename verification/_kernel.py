@@ -764,6 +764,24 @@ def signals_along(
 
 
 @numba.njit(cache=True)
+def inside_region_along(
+    ts: Array, ys: Array, params: Array, reference: Array, kind: int, constraint: Array
+) -> bool:
+    """Whether ``|x_i| < kc_i`` at every ``(ts[k], ys[k])`` in the joint coordinates: the
+    comparison the signals of :func:`signals_along` give, from ``x`` and ``kc`` formed by the
+    same operations as :func:`evaluate`'s, without the rest of the row."""
+    l1, l2, bx, by = params[L1], params[L2], params[BASE_X], params[BASE_Y]
+    for k in range(ts.size):
+        q1, q2 = ys[k, 0], ys[k, 1]
+        (a, b) = _frame(ts[k], params, reference, kind, constraint)
+        x1 = bx + l1 * math.cos(q1) + l2 * math.cos(q1 + q2)
+        x2 = by + l1 * math.sin(q1) + l2 * math.sin(q1 + q2)
+        if not (abs(x1) < a[3] and abs(x2) < b[3]):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
 def joint_states(
     ts: Array, ys: Array, params: Array, reference: Array, kind: int, constraint: Array
 ) -> Array:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import inspect
 import json
 import math
 import time
@@ -188,7 +189,53 @@ def row_area(
 
 
 def kept(scenario: Scenario) -> bool:
-    """Whether the run completes its horizon with ``|x_i| < kc_i`` at every accepted step."""
+    """Whether the run completes its horizon with ``|x_i| < kc_i`` at every accepted step.
+
+    The run is :func:`~verification.simulation.simulate`'s fast path, with its defaults; its
+    ``x`` and ``kc`` are compared step by step by the kernel itself
+    (:func:`verification._kernel.inside_region_along`, the same operations as the trace's
+    signals), not through the whole trace, whose other signals a map does not read (they are
+    25 % of a run of the paper's design and 39 % of one of the constant barrier's).
+    :func:`kept_by_trace` is the same answer from the trace.
+    """
+    from controller import initial_state
+    from verification import _kernel
+    from verification._generated import kernel_of
+
+    defaults = {
+        name: parameter.default
+        for name, parameter in inspect.signature(simulate).parameters.items()
+        if name in ("rtol", "atol", "max_steps", "max_state")
+    }
+    compiled = kernel_of(scenario)
+    packed = _kernel.pack(scenario)
+    horizon = scenario.horizon
+    code, t, y, _, _, _, _, switched = compiled.integrate(
+        initial_state(scenario),
+        horizon,
+        *packed,
+        defaults["rtol"],
+        defaults["atol"],
+        defaults["max_steps"],
+        defaults["max_state"],
+        horizon,
+    )
+    if code != _kernel.COMPLETED:
+        return False
+    joint = len(t) if switched < 0 else switched
+    if not compiled.inside_region_along(t[:joint], y[:joint], *packed):
+        return False
+    if joint == len(t):
+        return True
+    gap_t, gap_y = np.ascontiguousarray(t[joint:]), np.ascontiguousarray(y[joint:])
+    rows = compiled.signals_along(gap_t, gap_y, *packed, _kernel.GAP)
+    x = rows[:, [_kernel.SIGNALS.index("x1"), _kernel.SIGNALS.index("x2")]]
+    kc = rows[:, [_kernel.SIGNALS.index("kc1"), _kernel.SIGNALS.index("kc2")]]
+    return bool(np.all(np.abs(x) < kc))
+
+
+def kept_by_trace(scenario: Scenario) -> bool:
+    """:func:`kept` from the whole trace of :func:`~verification.simulation.simulate`."""
     trace = simulate(scenario)
     return trace.status.completed and bool(np.all(np.abs(trace.x) < trace.kc))
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controller import paper_static
+from controller import paper_dynamic, paper_static
 from verification.cli import main
 from verification.feasible import feasible, row_area, write_feasible
 
@@ -88,6 +88,41 @@ def test_write_feasible_writes_the_table_and_a_map(tmp_path: Path) -> None:
     assert tv["observed_area"] > 0 and tv["observed_uncertainty"] >= 0
     assert files[1].stat().st_size > 1000
     assert not list(tmp_path.glob(".*")), "temporary files left behind"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("make", [paper_static, paper_dynamic])
+@pytest.mark.parametrize("design", DESIGN_NAMES)
+def test_the_maps_membership_is_the_traces(make, design: str) -> None:
+    """kept() compares x and kc in the kernel; kept_by_trace() reads the whole trace: the
+    same answer at starts across each design's box, its edges and, for the quadratic design,
+    beyond the region, under both laws."""
+    from controller.designs import designs as offered
+    from verification.feasible import kept, kept_by_trace
+
+    for law in ("sign-corrected", "paper"):
+        base = make(law=law, horizon=4.0, initial_velocity=(0.0, 0.0))
+        base = base.replace(design=design, initial_position=_start(base))
+        centre, half = offered()[design].start_box(base)
+        answers = []
+        for fx in (-0.999, -0.5, 0.0, 0.7, 0.9999):
+            for fy in (-0.9999, 0.3, 0.999):
+                start = (float(centre[0] + fx * half[0]), float(centre[1] + fy * half[1]))
+                scenario = base.replace(initial_position=start)
+                answers.append(kept(scenario))
+                assert answers[-1] == kept_by_trace(scenario), (law, start)
+        # Both answers occur: under the corrected law the paper's design keeps every start of
+        # its box; the quadratic design, without a barrier, leaves the region from these.
+        if design == "tv-asymmetric-blf" and law == "sign-corrected":
+            assert all(answers)
+        if design == "quadratic":
+            assert not all(answers)
+
+
+def _start(scenario):
+    """xd(0): inside every design's start box."""
+    xd = scenario.reference.sample(np.array([0.0])).xd[0]
+    return (float(xd[0]), float(xd[1]))
 
 
 def test_two_worker_processes_give_the_single_process_maps(tmp_path: Path) -> None:
