@@ -187,8 +187,15 @@ def _paths(design: Design) -> tuple[Path, Path]:
     dop853_text = dop853_text.replace(_IMPORT_KERNEL, f"from blf_kernel_{tag} import (")
     folder = cache_dir() / "kernels"
     paths = folder / f"blf_kernel_{tag}.py", folder / f"blf_dop853_{tag}.py"
-    _write_once(paths[0], kernel_text)
-    _write_once(paths[1], dop853_text)
+    try:
+        _write_once(paths[0], kernel_text)
+        _write_once(paths[1], dop853_text)
+    except OSError as error:
+        raise ScenarioError(
+            "fast path cache",
+            f"cannot write design {design.name!r}'s fast path into {folder} ({error}); set "
+            f"{CACHE_VARIABLE} to a writable folder",
+        ) from None
     return paths
 
 

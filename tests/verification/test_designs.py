@@ -430,3 +430,19 @@ def test_a_second_process_loads_a_plugin_fast_path_from_the_cache() -> None:
     )
     hits, misses = (int(n) for n in found.stdout.split())
     assert (hits, misses) == (1, 0), found.stdout
+
+
+def test_an_unwritable_cache_is_refused_naming_the_variable(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A plug-in's fast path goes to $BLF_HARNESS_CACHE: where that cannot be written, the
+    check is refused (exit 2) naming the variable, not a traceback."""
+    from verification import _generated
+
+    if EXAMPLE_PLUGIN not in NAMES:
+        pytest.skip("examples/rational-barrier is not installed")
+    blocked = tmp_path / "a-file"
+    blocked.write_text("not a folder")
+    monkeypatch.setenv(_generated.CACHE_VARIABLE, str(blocked))
+    with pytest.raises(ScenarioError, match="set BLF_HARNESS_CACHE to a writable folder"):
+        _generated._paths(designs.designs()[EXAMPLE_PLUGIN])
