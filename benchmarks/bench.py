@@ -167,20 +167,31 @@ def counterexamples(seeds: int) -> dict[str, float]:
     return medians
 
 
-def throughput(examples: int) -> None:
-    """Examples per second of the property search, Hypothesis included (no failure to shrink)."""
-    names = tuple(n for n in properties.PROPERTIES if n != "region")
+#: The properties of the throughput searches: all but region, which the correct controller
+#: fails too (the limits (41) are not the ellipse), so its shrinking would be timed.
+SEARCHED = tuple(n for n in properties.PROPERTIES if n != "region")
+
+
+def _corrected_search(design: str, examples: int) -> Any:
+    """The search of :data:`SEARCHED` around paper-static under the corrected law, seed 0,
+    without shrinking: its summary."""
     with tempfile.TemporaryDirectory() as out:
-        summary = run_check(
-            paper_static(law="sign-corrected"),
+        return run_check(
+            paper_static(law="sign-corrected", design=design),
             scenario_name="paper-static",
             law="sign-corrected",
             examples=examples,
             seed=0,
             out=Path(out),
-            names=names,
+            names=SEARCHED,
             shrink=False,
         )
+
+
+def throughput(examples: int) -> None:
+    """Examples per second of the property search, Hypothesis included (no failure to shrink)."""
+    names = SEARCHED
+    summary = _corrected_search("tv-asymmetric-blf", examples)
     others = {
         n: r.status
         for n, r in summary.properties.items()
@@ -302,33 +313,13 @@ def plugin_search(examples: int) -> None:
         chosen.append("rational-blf")
     else:
         print("plug-in search: rational-blf is not installed (examples/rational-barrier)")
-    names = tuple(n for n in properties.PROPERTIES if n != "region")
+    names = SEARCHED
     for design in chosen:  # every compiled function a search uses, once per cache
-        with tempfile.TemporaryDirectory() as out:
-            run_check(
-                paper_static(law="sign-corrected", design=design),
-                scenario_name="paper-static",
-                law="sign-corrected",
-                examples=5,
-                seed=0,
-                out=Path(out),
-                names=names,
-                shrink=False,
-            )
+        _corrected_search(design, 5)
     rates = {}
     for design in chosen:
         steps = len(simulate(paper_static(law="sign-corrected", design=design)).t)
-        with tempfile.TemporaryDirectory() as out:
-            summary = run_check(
-                paper_static(law="sign-corrected", design=design),
-                scenario_name="paper-static",
-                law="sign-corrected",
-                examples=examples,
-                seed=0,
-                out=Path(out),
-                names=names,
-                shrink=False,
-            )
+        summary = _corrected_search(design, examples)
         rates[design] = summary.examples / summary.seconds
         print(
             f"search around paper-static, design {design} ({len(names)} properties): "

@@ -30,7 +30,7 @@ from types import ModuleType
 import numba
 
 from controller import Scenario, ScenarioError
-from controller.designs import DESIGNS, Design, design_of
+from controller.designs import Design, design_of
 from verification import _kernel
 
 #: The environment variable naming the folder of generated modules (default: the user's cache,
@@ -213,9 +213,7 @@ def generate(design: Design, which: int = 0) -> ModuleType:
 
 
 def _is_built_in(scenario: Scenario) -> bool:
-    """Whether the kernel has a code of its own for the design (``_kernel.DESIGN_CODES``)."""
-    name = scenario.design
-    return name in _kernel.DESIGN_CODES and DESIGNS.get(name) is design_of(scenario)
+    return _kernel.is_built_in(design_of(scenario))
 
 
 def kernel_of(scenario: Scenario) -> ModuleType:

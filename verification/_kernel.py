@@ -159,6 +159,11 @@ FIXED_METHODS = (
 )
 
 
+def is_built_in(design: Design) -> bool:
+    """Whether the kernel has a code of its own for the design (:data:`DESIGN_CODES`)."""
+    return design.name in DESIGN_CODES and DESIGNS.get(design.name) is design
+
+
 def form_of(design: Design) -> tuple[int, int]:
     """``(code, limits)``: the kernel's code of a design's shape and the form of its limits.
 
@@ -176,7 +181,7 @@ def form_of(design: Design) -> tuple[int, int]:
         Naming the method the fast path cannot follow.
     """
     name = design.name
-    if name in DESIGN_CODES and DESIGNS.get(name) is design:
+    if is_built_in(design):
         code = DESIGN_CODES[name]
         return code, LIMITS_TIME_VARYING if code == _TIME_VARYING else LIMITS_CONSTANT
     where = f"design {name!r} has no compiled fast path"

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import inspect
 import json
 import math
 import time
@@ -37,7 +36,7 @@ from numpy.typing import NDArray
 from controller import EllipseConstraint, Scenario
 from controller.designs import DESIGNS, design_of
 from verification._files import atomic_target, write_atomic
-from verification.simulation import simulate
+from verification.simulation import fast_run, simulate
 
 Array = NDArray[np.float64]
 
@@ -191,37 +190,21 @@ def row_area(
 def kept(scenario: Scenario) -> bool:
     """Whether the run completes its horizon with ``|x_i| < kc_i`` at every accepted step.
 
-    The run is :func:`~verification.simulation.simulate`'s fast path, with its defaults; its
-    ``x`` and ``kc`` are compared step by step by the kernel itself
+    The run is :func:`~verification.simulation.simulate`'s fast path with its defaults
+    (:func:`~verification.simulation.fast_run`); its ``x`` and ``kc`` are compared step by step
+    by the kernel itself
     (:func:`verification._kernel.inside_region_along`, the same operations as the trace's
     signals), not through the whole trace, whose other signals a map does not read (they are
     25 % of a run of the paper's design and 39 % of one of the constant barrier's).
     :func:`kept_by_trace` is the same answer from the trace.
     """
-    from controller import initial_state
     from verification import _kernel
     from verification._generated import kernel_of
 
-    defaults = {
-        name: parameter.default
-        for name, parameter in inspect.signature(simulate).parameters.items()
-        if name in ("rtol", "atol", "max_steps", "max_state")
-    }
-    compiled = kernel_of(scenario)
-    packed = _kernel.pack(scenario)
-    horizon = scenario.horizon
-    code, t, y, _, _, _, _, switched = compiled.integrate(
-        initial_state(scenario),
-        horizon,
-        *packed,
-        defaults["rtol"],
-        defaults["atol"],
-        defaults["max_steps"],
-        defaults["max_state"],
-        horizon,
-    )
+    code, t, y, _, _, _, _, switched = fast_run(scenario)
     if code != _kernel.COMPLETED:
         return False
+    compiled, packed = kernel_of(scenario), _kernel.pack(scenario)
     joint = len(t) if switched < 0 else switched
     if not compiled.inside_region_along(t[:joint], y[:joint], *packed):
         return False

@@ -106,14 +106,44 @@ class Trace:
     evaluations: int
 
 
+#: The defaults of a run (:func:`simulate`, :func:`fast_run`): the tolerances of the local
+#: error and the budgets of steps and of the state's size.
+DEFAULT_RTOL, DEFAULT_ATOL, STEP_BUDGET, STATE_BOUND = 1e-8, 1e-10, 1_000_000, 1e6
+
+
+def fast_run(
+    scenario: Scenario,
+    *,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    max_steps: int = STEP_BUDGET,
+    max_state: float = STATE_BOUND,
+    stop: float | None = None,
+) -> tuple[int, Array, Array, Array, int, int, int, int]:
+    """The compiled integrator's own run of a scenario (the fast path of :func:`simulate`,
+    before any signal is derived): ``(status, t, y, errors, accepted, rejected, evaluations,
+    switched)`` as :func:`verification._kernel.integrate` returns it."""
+    result: tuple[int, Array, Array, Array, int, int, int, int] = kernel_of(scenario).integrate(
+        initial_state(scenario),
+        scenario.horizon,
+        *_kernel.pack(scenario),
+        rtol,
+        atol,
+        max_steps,
+        max_state,
+        scenario.horizon if stop is None else stop,
+    )
+    return result
+
+
 def simulate(
     scenario: Scenario,
     *,
-    rtol: float = 1e-8,
-    atol: float = 1e-10,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
     method: str = "fast",
-    max_steps: int = 1_000_000,
-    max_state: float = 1e6,
+    max_steps: int = STEP_BUDGET,
+    max_state: float = STATE_BOUND,
     barrier_tolerance: float = 1e-6,
     compiled_rhs: bool = False,
     on_step: Callable[[float], None] | None = None,
@@ -190,20 +220,8 @@ def simulate(
         )
     stop = scenario.horizon if until is None else min(until, scenario.horizon)
     if method == "fast":
-        params, reference, kind, constraint = _kernel.pack(scenario)
-        compiled = kernel_of(scenario)
-        code, t, y, local_error, accepted, rejected, evaluations, switched = compiled.integrate(
-            initial_state(scenario),
-            scenario.horizon,
-            params,
-            reference,
-            kind,
-            constraint,
-            rtol,
-            atol,
-            max_steps,
-            max_state,
-            stop,
+        code, t, y, local_error, accepted, rejected, evaluations, switched = fast_run(
+            scenario, rtol=rtol, atol=atol, max_steps=max_steps, max_state=max_state, stop=stop
         )
         ended = "" if stop == scenario.horizon else f"the prefix up to t >= {stop:.6g} s"
         outcome, reason = {
