@@ -12,5 +12,6 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
-signal.signal(signal.SIGTERM, _terminate)
-sys.exit(main())
+if __name__ == "__main__":  # not when a spawned process (verification._aside) imports it
+    signal.signal(signal.SIGTERM, _terminate)
+    sys.exit(main())

@@ -339,20 +339,23 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
         f"{args.examples} examples per property's search, seed {args.seed}",
         file=sys.stderr,
     )
+    from verification._aside import recordings_aside
+
     try:
-        summary = run_search(
-            base,
-            scenario_name=args.scenario,
-            law=args.law,
-            examples=args.examples,
-            seed=args.seed,
-            out=out,
-            names=names,
-            progress=_progress(),
-            shrink=not args.no_shrink,
-            on_update=lambda partial: save(dataclasses.replace(partial, state="running")),
-            iid=args.iid,
-        )
+        with recordings_aside():  # loads Rerun beside the search, for its first recording
+            summary = run_search(
+                base,
+                scenario_name=args.scenario,
+                law=args.law,
+                examples=args.examples,
+                seed=args.seed,
+                out=out,
+                names=names,
+                progress=_progress(),
+                shrink=not args.no_shrink,
+                on_update=lambda partial: save(dataclasses.replace(partial, state="running")),
+                iid=args.iid,
+            )
     except Exception:
         # Whatever failed, what was found until then stays, with the failure.
         if latest:

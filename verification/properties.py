@@ -35,6 +35,7 @@ Tolerances, and why:
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Callable
@@ -471,6 +472,15 @@ def check_trace(trace: Trace, names: tuple[str, ...] = TRACE_PROPERTIES) -> dict
     for name, given in stl.REGISTERED.items():  # STL requirements of this process
         table[name] = functools.partial(requirement, trace, given)
     return _dispatch(table, names, design_of(trace.scenario), "trace")
+
+
+def with_series(trace: Trace, verdict: Verdict) -> Verdict:
+    """``verdict`` with its margin at every step of ``trace``: a trace property's verdict may
+    come without it (a search keeps only what it decides on), and a recording plots it."""
+    if verdict.series is None and verdict.name in TRACE_PROPERTIES:
+        series = check_trace(trace, (verdict.name,))[verdict.name].series
+        return dataclasses.replace(verdict, series=series)
+    return verdict
 
 
 # -- state properties ----------------------------------------------------------------------

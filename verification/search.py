@@ -30,11 +30,12 @@ from hypothesis import strategies as st
 from hypothesis.control import current_build_context
 
 from controller import Scenario
-from verification import counterexample, properties, stl
+from verification import _aside, counterexample, properties, stl
 from verification._catalog import STATUSES as STATUSES
 from verification._files import write_atomic
 from verification.audit import Audit, run_states
 from verification.coverage import coverage, state_coverage
+from verification.panel import Panel, scenario_changes
 from verification.properties import SampledStates, Verdict
 from verification.simulation import Trace, simulate
 from verification.strategies import sampled_states, scenarios
@@ -404,8 +405,6 @@ class Shown:
 def write_shown(path: Path, shown: Shown, base: Scenario) -> Path:
     """Write the recording of a re-checked violation to ``path`` (atomically); ``base`` is the
     scenario the search varied, whose changes the verdict panel lists."""
-    from verification.recording import Panel, scenario_changes, write_recording  # loads rerun
-
     described = counterexample.scenario_to_json(shown.scenario)
     panel = Panel(
         claim=properties.CLAIMS[shown.name],
@@ -419,7 +418,7 @@ def write_shown(path: Path, shown: Shown, base: Scenario) -> Path:
         changes=scenario_changes(counterexample.scenario_to_json(base), described),
     )
     trace, verdict = shown.run
-    return write_recording(path, trace, verdict, described, panel)
+    return _aside.write(path, trace, verdict, described, panel)
 
 
 def amend(record_path: Path, faithful: counterexample.Faithfulness) -> None:

@@ -13,15 +13,14 @@ import pytest
 from rerun.chunk import RrdReader
 
 from controller import Gains, paper_static
-from verification import Trace, properties, simulate
+from verification import Trace, _aside, properties, simulate
 from verification.cli import main
 from verification.counterexample import scenario_to_json
+from verification.panel import Panel, scenario_changes
 from verification.pictures import INSTALL, WIDTH, missing_tools
 from verification.properties import SampledStates, Verdict
 from verification.recording import (
     MAX_STEPS,
-    Panel,
-    scenario_changes,
     thinned,
     violation_window,
     write_recording,
@@ -423,7 +422,7 @@ def test_a_committed_counterexample_rebuilds_its_recording(
     """Git holds the JSON, not the rendering: replay writes the missing recording, whose panel
     says what the JSON says, y up, the violation marked and the margin view filled."""
     from verification.cli import main
-    from verification.recording import HEADLINES
+    from verification.panel import HEADLINES
 
     source = _committed(name)
     shutil.copy(source, tmp_path / source.name)
@@ -446,3 +445,55 @@ def test_a_committed_counterexample_rebuilds_its_recording(
     if record["property"] in properties.TRACE_PROPERTIES:  # a state property has no run
         assert "/world/violation" in found
     assert [p for p in found if p.startswith("/margin/") and p != "/margin/violation"]
+
+
+# -- recordings written by a second process (verification._aside) --------------------------
+
+
+def started(found: dict[str, list[dict[str, Any]]]) -> dict[str, list[dict[str, Any]]]:
+    """``found`` without the recording's start time, the one field two writings differ in."""
+    kept = dict(found)
+    kept["/__properties"] = [
+        {k: v for k, v in chunk.items() if k != "RecordingInfo:start_time"}
+        for chunk in found["/__properties"]
+    ]
+    return kept
+
+
+def test_the_second_process_writes_what_this_one_writes(
+    crawl: tuple[Trace, Verdict], tmp_path: Path
+) -> None:
+    trace, verdict = crawl
+    bare = dataclasses.replace(verdict, series=None)  # completed before it is sent
+    panel = panel_for(trace, "barrier")
+    here = write_recording(tmp_path / "here.rrd", trace, verdict, {"law": "paper"}, panel)
+    with _aside.recordings_aside():
+        aside = _aside.write(tmp_path / "aside.rrd", trace, bare, {"law": "paper"}, panel)
+    assert aside == tmp_path / "aside.rrd"
+    assert started(components(aside)) == started(components(here))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["aside.rrd", "here.rrd"]
+
+
+def test_a_failure_in_the_second_process_is_raised_here(
+    crawl: tuple[Trace, Verdict], tmp_path: Path
+) -> None:
+    trace, verdict = crawl
+    taken = tmp_path / "taken.rrd"  # a folder: the file cannot be renamed onto it
+    (taken / "inside").mkdir(parents=True)
+    with _aside.recordings_aside(), pytest.raises(RuntimeError, match=r"taken\.rrd"):
+        _aside.write(taken, trace, verdict, {}, panel_for(trace, "barrier"))
+    assert [p.name for p in tmp_path.iterdir()] == ["taken.rrd"]
+
+
+def test_a_recording_is_written_here_once_the_second_process_is_gone(
+    crawl: tuple[Trace, Verdict], tmp_path: Path
+) -> None:
+    trace, verdict = crawl
+    with _aside.recordings_aside():
+        ((process, _),) = _aside._WRITER
+        process.kill()
+        process.join()
+        path = _aside.write(tmp_path / "r.rrd", trace, verdict, {}, panel_for(trace, "barrier"))
+        assert _aside._WRITER == []
+    here = write_recording(tmp_path / "s.rrd", trace, verdict, {}, panel_for(trace, "barrier"))
+    assert started(components(path)) == started(components(here))
