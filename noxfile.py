@@ -12,6 +12,9 @@ ONE_CORE = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THRE
 PINNED = ("-c", "constraints.txt")
 #: The example design plug-in, an installable package of its own.
 EXAMPLE_PLUGIN = "./examples/rational-barrier"
+#: The peer falsifier the bench times against the harness (benchmarks/peer.py); its metadata
+#: caps Python below 3.13.
+PEER = "psy-taliro==3.2.0; python_version < '3.13'"
 
 
 @nox.session
@@ -89,9 +92,10 @@ def reproduce(session: nox.Session) -> None:
 
 @nox.session
 def bench(session: nox.Session) -> None:
-    """Per-simulation medians (fast, reference, baseline), ratios, and search throughput (of
-    the built-in designs and of the example plug-in)."""
-    session.install("-e", ".", EXAMPLE_PLUGIN)
+    """Per-simulation medians (fast, reference, baseline), ratios, search throughput (of the
+    built-in designs and of the example plug-in), the peer falsifier, and every wait of a user
+    (``-- --long`` adds reproduce, the test session and the campaign, which need ``[test]``)."""
+    session.install(*PINNED, "-e", ".[test]", EXAMPLE_PLUGIN, PEER)
     session.run("python", "benchmarks/bench.py", *session.posargs, env=ONE_CORE)
 
 

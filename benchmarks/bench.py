@@ -30,6 +30,7 @@ import numpy as np
 
 import verification.mutants
 from controller import (
+    SCENARIOS,
     Gains,
     Lissajous,
     Scenario,
@@ -121,11 +122,12 @@ def main() -> None:
     )
     throughput(args.examples)
     found = counterexamples(args.seeds)
+    peers = peer(args.seeds)
     barrier_rechecks()
     barrier_search(args.examples)
     plugin_search(args.examples)
     stl_cost(args.fast_repeats)
-    waits(fast, helped, found, args.long)
+    waits(fast, helped, found, peers, args.long)
 
 
 #: The searches a user runs first: the printed law into the barrier, a dynamic exit from the
@@ -139,7 +141,10 @@ SEARCHES = (
 def counterexamples(seeds: int) -> dict[str, float]:
     """Seconds from the start of the search to its first violation and to the minimal,
     confirmed, recorded counterexample, and of the whole ``check`` process, over seeds; the
-    medians of the whole process, by search."""
+    medians of the whole process and of the first violation, by search. The first violation is
+    timed twice: in the ``check`` process, where the search's first simulations load the
+    compiled kernel from numba's cache, and in this process, where it is loaded already (as for
+    the peer falsifier of :mod:`peer`)."""
     medians = {}
     for scenario, law, name in SEARCHES:
         first, final, whole, outcomes = [], [], [], []
@@ -155,15 +160,59 @@ def counterexamples(seeds: int) -> dict[str, float]:
             first.append(entry["seconds_to_first_violation"] or math.nan)
             final.append(entry["seconds_to_counterexample"] or math.nan)
             outcomes.append(entry.get("outcome", entry["status"]))
+        loaded = [_first_violation_loaded(scenario, law, name, seed) for seed in range(seeds)]
         print(
             f"check --scenario {scenario} --law {law} --properties {name}, seeds 0-{seeds - 1}:"
-            f" first violation median {statistics.median(first):.2f} s, minimal confirmed"
-            f" recorded counterexample median {statistics.median(final):.2f} s (slowest"
-            f" {max(final):.2f} s; target <= 2 s), whole process median"
-            f" {statistics.median(whole):.2f} s (target <= 3 s); outcomes {outcomes}"
+            f" first violation median {statistics.median(first):.2f} s (kernel loaded already:"
+            f" {statistics.median(loaded):.3f} s), minimal confirmed recorded counterexample"
+            f" median {statistics.median(final):.2f} s (slowest {max(final):.2f} s), whole"
+            f" process median {statistics.median(whole):.2f} s (target <= 2 s); outcomes"
+            f" {outcomes}"
         )
         medians[f"{scenario} {law} {name}"] = statistics.median(whole)
         medians[f"{scenario} {law} {name} first"] = statistics.median(first)
+        medians[f"{scenario} {law} {name} loaded"] = statistics.median(loaded)
+    return medians
+
+
+def _first_violation_loaded(scenario: str, law: str, name: str, seed: int) -> float:
+    """Seconds from the start of the search to its first violation, in this process (the
+    kernel loaded by the runs before), without shrinking."""
+    with tempfile.TemporaryDirectory() as out:
+        summary = run_check(
+            SCENARIOS[scenario].make(law=law),
+            scenario_name=scenario,
+            law=law,
+            examples=200,
+            seed=seed,
+            out=Path(out),
+            names=(name,),
+            shrink=False,
+        )
+    seconds = summary.properties[name].first_violation_seconds
+    return math.nan if seconds is None else seconds
+
+
+def peer(seeds: int) -> dict[str, float]:
+    """PSY-TaLiRo's uniform random search and dual annealing on the first search of
+    :data:`SEARCHES`, each sample one in-process ``simulate``: the median seconds and samples to
+    the first falsifying sample (:mod:`peer`)."""
+    import peer as falsifier
+
+    found = falsifier.peer_first_violation(seeds)
+    if found is None:
+        print("peer falsifier: psy-taliro is not installed (nox -s bench installs it)")
+        return {}
+    medians = {}
+    for optimizer, runs in found.items():
+        seconds = statistics.median(s for s, _ in runs)
+        samples = statistics.median(n for _, n in runs)
+        print(
+            f"peer falsifier PSY-TaLiRo {optimizer}, printed-law barrier on paper-static, seeds "
+            f"1-{seeds}: first falsifying sample median {seconds:.3f} s, {samples:g} simulations"
+            f" (each run: {[(round(s, 3), n) for s, n in runs]})"
+        )
+        medians[optimizer] = seconds
     return medians
 
 
@@ -392,7 +441,10 @@ def _rtamt_seconds(rtamt: Any, formula: str, signals: dict, repeats: int) -> tup
 #: on a machine where one simulation took about 10 ms) and the target.
 WAITS = (
     ("check paper-static, printed law, barrier: whole process", "4.4-5.6 s", "<= 2 s"),
-    ("the same, first raw violation in-process", "0.68-0.85 s", "<= 0.1 s"),
+    ("the same, first raw violation in the check process", "0.68-0.85 s", "<= 0.1 s"),
+    ("the same, first raw violation, kernel loaded already", "-", "<= 0.1 s"),
+    ("peer PSY-TaLiRo uniform random, first falsifying sample", "0.18-0.21 s", "above row 3"),
+    ("peer PSY-TaLiRo dual annealing, first falsifying sample", "0.18-0.21 s", "above row 3"),
     ("reproduce --out (the README's main job)", "252 s", "<= 90 s"),
     ("pytest of nox -s tests (-n 2, this checkout)", "8 min 15 s", "<= 4 min for the session"),
     ("the committed claims campaign (nox -s reports)", "1,061 s", "<= 300 s"),
@@ -407,48 +459,45 @@ def _seconds(command: list[str], cwd: Path | None = None) -> float:
     return time.perf_counter() - start
 
 
-def waits(simulation: float, helped: float, found: dict[str, float], long: bool) -> None:
+def waits(
+    simulation: float,
+    helped: float,
+    found: dict[str, float],
+    peers: dict[str, float],
+    long: bool,
+) -> None:
     """Every row of what a user waits for: now, before, the target, and now as a multiple of
     one 30-s paper-static simulation measured in this run (machines of one kind differ ~2x)."""
     root = Path(__file__).parents[1]
     verify = [sys.executable, "-m", "verification"]
-    now: dict[str, float | None] = dict.fromkeys(name for name, _, _ in WAITS)
-    now[WAITS[0][0]] = found.get("paper-static paper barrier")
-    now[WAITS[1][0]] = found.get("paper-static paper barrier first")
-    now[WAITS[6][0]] = helped
+    rows = [name for name, _, _ in WAITS]
+    now: dict[str, float | None] = dict.fromkeys(rows)
+    now[rows[0]] = found.get("paper-static paper barrier")
+    now[rows[1]] = found.get("paper-static paper barrier first")
+    now[rows[2]] = found.get("paper-static paper barrier loaded")
+    now[rows[3]] = peers.get("uniform random")
+    now[rows[4]] = peers.get("dual annealing")
+    now[rows[9]] = helped
     if (root / "reports" / "campaign" / "cells").is_dir():
         resume = [*verify, "campaign", "--out", "reports/campaign", "--iid", "2000"]
         _seconds(resume, root)  # renders the tables if their inputs changed
-        now[WAITS[5][0]] = _seconds(resume, root)
+        now[rows[8]] = _seconds(resume, root)
     if long:
         with tempfile.TemporaryDirectory() as out:
-            now[WAITS[2][0]] = _seconds([*verify, "reproduce", "--out", out])
-        now[WAITS[3][0]] = _seconds(
-            [
-                sys.executable,
-                "-m",
-                "pytest",
-                "-q",
-                "-n",
-                "2",
-                "-m",
-                "not slow",
-                "-p",
-                "no:cacheprovider",
-            ],
-            root,
-        )
+            now[rows[5]] = _seconds([*verify, "reproduce", "--out", out])
+        pytest = [sys.executable, "-m", "pytest", "-q", "-n", "2", "-m", "not slow"]
+        now[rows[6]] = _seconds([*pytest, "-p", "no:cacheprovider"], root)
         with tempfile.TemporaryDirectory() as out:
-            now[WAITS[4][0]] = _seconds([*verify, "campaign", "--out", out, "--iid", "2000"])
+            now[rows[7]] = _seconds([*verify, "campaign", "--out", out, "--iid", "2000"])
     print(f"what a user waits for (one simulation in this run: {simulation * 1e3:.1f} ms):")
     for name, before, target in WAITS:
         value = now[name]
         shown = (
-            "not timed (--long)"
+            "not timed (--long, or psy-taliro absent)"
             if value is None
-            else (f"{value:8.2f} s = {value / simulation:7.0f} simulations")
+            else (f"{value:8.3f} s = {value / simulation:7.1f} simulations")
         )
-        print(f"  {name:<52} now {shown}; before {before}; target {target}")
+        print(f"  {name:<56} now {shown}; before {before}; target {target}")
 
 
 if __name__ == "__main__":
