@@ -221,16 +221,16 @@ def peer(seeds: int) -> dict[str, float]:
 SEARCHED = tuple(n for n in properties.PROPERTIES if n != "region")
 
 
-def _corrected_search(design: str, examples: int) -> Any:
-    """The search of :data:`SEARCHED` around paper-static under the corrected law, seed 0,
-    without shrinking: its summary."""
+def _corrected_search(design: str, examples: int, seed: int = 0) -> Any:
+    """The search of :data:`SEARCHED` around paper-static under the corrected law, without
+    shrinking: its summary."""
     with tempfile.TemporaryDirectory() as out:
         return run_check(
             paper_static(law="sign-corrected", design=design),
             scenario_name="paper-static",
             law="sign-corrected",
             examples=examples,
-            seed=0,
+            seed=seed,
             out=Path(out),
             names=SEARCHED,
             shrink=False,
@@ -350,7 +350,7 @@ def plugin_search(examples: int) -> None:
     """The search of :func:`throughput` on the paper's design, on the paper's log barrier as a
     plug-in (benchmarks/log_plugin.py: the same closed loop through the generated fast path,
     which isolates that path's cost) and on the example plug-in (examples/rational-barrier:
-    another shape, whose runs take other steps), one after the other."""
+    another shape, whose runs take other steps), in turns."""
     from log_plugin import LogBarrierPlugin
 
     from controller.designs import designs, register_design
@@ -362,22 +362,31 @@ def plugin_search(examples: int) -> None:
         chosen.append("rational-blf")
     else:
         print("plug-in search: rational-blf is not installed (examples/rational-barrier)")
-    names = SEARCHED
     for design in chosen:  # every compiled function a search uses, once per cache
         _corrected_search(design, 5)
-    rates = {}
+    # The designs take turns, seed by seed: the machine's speed drifts over minutes (the same
+    # search has run at 29 and at 41 examples/s within one bench), and turns share the drift.
+    examples_, seconds = dict.fromkeys(chosen, 0), dict.fromkeys(chosen, 0.0)
+    for seed in range(PLUGIN_TURNS):
+        for design in chosen:
+            summary = _corrected_search(design, max(1, examples // PLUGIN_TURNS), seed)
+            examples_[design] += summary.examples
+            seconds[design] += summary.seconds
+    rates = {design: examples_[design] / seconds[design] for design in chosen}
     for design in chosen:
         steps = len(simulate(paper_static(law="sign-corrected", design=design)).t)
-        summary = _corrected_search(design, examples)
-        rates[design] = summary.examples / summary.seconds
         print(
-            f"search around paper-static, design {design} ({len(names)} properties): "
-            f"{summary.examples} examples in {summary.seconds:.1f} s = {rates[design]:.1f}/s "
-            f"({steps} steps on the base scenario)"
+            f"search around paper-static, design {design} ({len(SEARCHED)} properties, seeds "
+            f"0-{PLUGIN_TURNS - 1} in turns): {examples_[design]} examples in "
+            f"{seconds[design]:.1f} s = {rates[design]:.1f}/s ({steps} steps on the base scenario)"
         )
     for design in chosen[1:]:
         ratio = rates["tv-asymmetric-blf"] / rates[design]
         print(f"  built-in / {design:<26} {ratio:10.2f} x examples/s (target <= 1.5 x)")
+
+
+#: Seeds of the plug-in comparison, each design's search taking its turn at each.
+PLUGIN_TURNS = 3
 
 
 #: Requirements of the kinds users write: a bound at every instant, the built-in barrier on its
@@ -453,10 +462,24 @@ WAITS = (
 )
 
 
-def _seconds(command: list[str], cwd: Path | None = None) -> float:
+#: Exit statuses of a finished campaign: its verdicts (``verification._catalog.EXIT_CODES``:
+#: all hold, a confirmed violation, undecided). A crash, a refusal or an interruption is not.
+VERDICTS = (0, 1, 5)
+
+
+def _seconds(
+    command: list[str], cwd: Path | None = None, ok: tuple[int, ...] = (0,)
+) -> float | None:
+    """Wall seconds of ``command``; ``None`` (and its last lines printed) if it ended with a
+    status outside ``ok``: a run that failed is not a time to quote."""
     start = time.perf_counter()
-    subprocess.run(command, capture_output=True, check=False, cwd=cwd)
-    return time.perf_counter() - start
+    done = subprocess.run(command, capture_output=True, check=False, cwd=cwd, text=True)
+    seconds = time.perf_counter() - start
+    if done.returncode not in ok:
+        tail = (done.stdout + done.stderr).strip().splitlines()[-5:]
+        print(f"  {' '.join(command[1:4])}... exited {done.returncode}: " + " | ".join(tail))
+        return None
+    return seconds
 
 
 def waits(
@@ -480,20 +503,21 @@ def waits(
     now[rows[9]] = helped
     if (root / "reports" / "campaign" / "cells").is_dir():
         resume = [*verify, "campaign", "--out", "reports/campaign", "--iid", "2000"]
-        _seconds(resume, root)  # renders the tables if their inputs changed
-        now[rows[8]] = _seconds(resume, root)
+        _seconds(resume, root, VERDICTS)  # renders the tables if their inputs changed
+        now[rows[8]] = _seconds(resume, root, VERDICTS)
     if long:
         with tempfile.TemporaryDirectory() as out:
             now[rows[5]] = _seconds([*verify, "reproduce", "--out", out])
         pytest = [sys.executable, "-m", "pytest", "-q", "-n", "2", "-m", "not slow"]
         now[rows[6]] = _seconds([*pytest, "-p", "no:cacheprovider"], root)
         with tempfile.TemporaryDirectory() as out:
-            now[rows[7]] = _seconds([*verify, "campaign", "--out", out, "--iid", "2000"])
+            campaign = [*verify, "campaign", "--out", out, "--iid", "2000"]
+            now[rows[7]] = _seconds(campaign, ok=VERDICTS)
     print(f"what a user waits for (one simulation in this run: {simulation * 1e3:.1f} ms):")
     for name, before, target in WAITS:
         value = now[name]
         shown = (
-            "not timed (--long, or psy-taliro absent)"
+            "not timed (--long; psy-taliro; or it failed, above)"
             if value is None
             else (f"{value:8.3f} s = {value / simulation:7.1f} simulations")
         )
