@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from controller import paper_dynamic, paper_static
+from verification import simulate
 from verification.cli import main
 from verification.feasible import feasible, row_area, write_feasible
 
@@ -144,3 +145,44 @@ def test_cli_feasible_writes_its_files(tmp_path: Path, capsys: pytest.CaptureFix
     assert (tmp_path / "feasible-set.json").is_file()
     assert (tmp_path / "feasible-paper-static.png").is_file()
     assert "feasible-set.json" in capsys.readouterr().out
+
+
+def test_the_constant_barrier_rings_at_one_over_k_per_root_mass() -> None:
+    """Why a constant-barrier start costs the map 3-4 paper-design starts: its closed loop has
+    lightly damped modes at ``sqrt(mu_i) / K`` rad/s (100 and ~62 for ``K = 1 cm``), where
+    ``mu_i`` are the eigenvalues of ``Mx^-1``.
+
+    Near ``z = 0`` the coupling is ``g = -xi / (K (1 - xi^2)) ~ -z / K^2``, a spring of
+    stiffness ``1 / K^2``, and ``v = zdot + s z`` (the linear part of (20)), so the error obeys
+    ``Mx zddot + (Mx s + Kv) zdot + (Kv s + 1 / K^2) z = 0`` to first order:
+    ``omega_i^2 = mu_i (1 / K^2 + Kv s)``. The frequency of a mode ``lambda`` is
+    ``omega sqrt(1 - zeta^2)`` with ``zeta = -Re(lambda) / |lambda|``. The Jacobian's
+    oscillatory frequencies (central differences of the kernel's field) must then equal
+    ``sqrt(mu_i) / K`` within ``K^2 Kv s / 2 + (Re / Im)^2 + 3 max(xi^2)`` (the spring's
+    stiffening, ``g'(z) = (1 + xi^2) / (K^2 (1 - xi^2)^2)``, ~ ``1 + 3 xi^2``).
+    """
+    from verification import _reference
+
+    scenario = paper_static(
+        law="sign-corrected", design="constant-barrier", initial_position=(0.149, 0.0)
+    )
+    trace = simulate(scenario)
+    k = int(np.searchsorted(trace.t, 25.0))
+    y = np.concatenate((trace.q[k], trace.qdot[k], trace.theta_hat[k]))
+    field = _reference._compiled_field(scenario)
+    jacobian = np.empty((6, 6))
+    for j in range(6):
+        step = np.zeros(6)
+        step[j] = 1e-7 * max(1.0, abs(y[j]))
+        jacobian[:, j] = (field(trace.t[k], y + step) - field(trace.t[k], y - step)) / (2 * step[j])
+    modes = np.linalg.eigvals(jacobian)
+    oscillating = sorted((m for m in modes if m.imag > 0), key=lambda m: -m.imag)[:2]
+    K = float(trace.ka[k, 0])
+    assert np.allclose(trace.ka[k], K) and np.allclose(trace.kb[k], K)
+    mu = np.sort(np.linalg.eigvalsh(np.linalg.inv(scenario.robot.task_inertia(trace.q[k]))))
+    predicted = np.sqrt(mu[::-1]) / K
+    s = math.sqrt(scenario.gains.lam)  # constant limits: s^2 = lam, eq. (20)
+    stiffening = 3.0 * float(np.max(trace.xi[k] ** 2))
+    for mode, expected in zip(oscillating, predicted, strict=True):
+        bound = K**2 * max(scenario.gains.Kv) * s / 2 + (mode.real / mode.imag) ** 2 + stiffening
+        assert abs(mode.imag / expected - 1.0) <= bound, (mode, expected, bound)
