@@ -77,6 +77,8 @@ from verification._catalog import (
 Array = NDArray[np.float64]
 
 COMPLETED, BARRIER_REACHED, DIVERGED, BUDGET_EXHAUSTED, STEP_UNDERFLOW = 0, 1, 2, 3, 4
+#: The status of :func:`integrate_inside` when an accepted step leaves ``|x_i| < kc_i``.
+LEFT_REGION = 5
 _OK, _OUTSIDE, _NONFINITE = 0, 1, 2
 _BOX, _ELLIPSE = 0, 1
 
@@ -1182,6 +1184,71 @@ def integrate(
         (``switched = -1``: never). ``errors[k]`` is the magnitude of the embedded local error
         estimate of the step that ended at ``t[k]``, per component (zero at ``t[0]``).
     """
+    return _integrate(
+        y0,
+        horizon,
+        params,
+        reference,
+        kind,
+        constraint,
+        rtol,
+        atol,
+        max_steps,
+        max_state,
+        stop,
+        False,
+    )
+
+
+@numba.njit(cache=True)
+def integrate_inside(
+    y0: Array,
+    horizon: float,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+    max_state: float,
+    stop: float,
+) -> tuple[int, Array, Array, Array, int, int, int, int]:
+    """:func:`integrate`, ended (``LEFT_REGION``) at the first accepted step in the joint
+    coordinates at which ``|x_i| < kc_i`` fails (:func:`inside_region_along`): the same steps
+    until then, for a caller that needs to know only whether the run stays in the region."""
+    return _integrate(
+        y0,
+        horizon,
+        params,
+        reference,
+        kind,
+        constraint,
+        rtol,
+        atol,
+        max_steps,
+        max_state,
+        stop,
+        True,
+    )
+
+
+@numba.njit(cache=True)
+def _integrate(
+    y0: Array,
+    horizon: float,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+    max_state: float,
+    stop: float,
+    region: bool,
+) -> tuple[int, Array, Array, Array, int, int, int, int]:
+    """:func:`integrate`'s loop; with ``region``, :func:`integrate_inside`'s."""
     n = y0.size
     m = n + 1
     capacity = 1024
@@ -1210,6 +1277,8 @@ def integrate(
     if first != _OK:
         code = BARRIER_REACHED if first == _OUTSIDE else DIVERGED
         return code, ts[:1], ys[:1], es[:1], 0, 0, 1, switched
+    if region and not inside_region_along(ts[:1], ys[:1], params, reference, kind, constraint):
+        return LEFT_REGION, ts[:1], ys[:1], es[:1], 0, 0, 1, switched
 
     # Initial step from the size of the derivative (Hairer, Norsett & Wanner, II.4).
     d0 = _error_norm(y, y, y, rtol, atol, lo)
@@ -1323,5 +1392,10 @@ def integrate(
         if np.max(np.abs(y[1:])) > max_state:
             status = DIVERGED
             break
+        if region and not gap:
+            last_t, last_y = ts[count - 1 : count], ys[count - 1 : count]
+            if not inside_region_along(last_t, last_y, params, reference, kind, constraint):
+                status = LEFT_REGION
+                break
         h *= min(10.0, 0.9 * norm**-0.2) if norm > 0.0 else 10.0
     return status, ts[:count], ys[:count], es[:count], accepted, rejected, evaluations, switched

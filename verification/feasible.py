@@ -191,25 +191,24 @@ def kept(scenario: Scenario) -> bool:
     """Whether the run completes its horizon with ``|x_i| < kc_i`` at every accepted step.
 
     The run is :func:`~verification.simulation.simulate`'s fast path with its defaults
-    (:func:`~verification.simulation.fast_run`); its ``x`` and ``kc`` are compared step by step
-    by the kernel itself
-    (:func:`verification._kernel.inside_region_along`, the same operations as the trace's
-    signals), not through the whole trace, whose other signals a map does not read (they are
+    (:func:`~verification.simulation.fast_run`); its ``x`` and ``kc`` are compared at each
+    accepted step by the kernel itself, which ends the run at the first step outside
+    (:func:`verification._kernel.integrate_inside`: the same operations as the trace's signals,
+    and the same steps until then, so that a start which leaves costs only the run until it
+    leaves), not through the whole trace, whose other signals a map does not read (they are
     25 % of a run of the paper's design and 39 % of one of the constant barrier's).
     :func:`kept_by_trace` is the same answer from the trace.
     """
     from verification import _kernel
     from verification._generated import kernel_of
 
-    code, t, y, _, _, _, _, switched = fast_run(scenario)
-    if code != _kernel.COMPLETED:
+    code, t, y, _, _, _, _, switched = fast_run(scenario, region=True)
+    if code != _kernel.COMPLETED:  # LEFT_REGION among them: the answer is known there
         return False
-    compiled, packed = kernel_of(scenario), _kernel.pack(scenario)
     joint = len(t) if switched < 0 else switched
-    if not compiled.inside_region_along(t[:joint], y[:joint], *packed):
-        return False
     if joint == len(t):
         return True
+    compiled, packed = kernel_of(scenario), _kernel.pack(scenario)
     gap_t, gap_y = np.ascontiguousarray(t[joint:]), np.ascontiguousarray(y[joint:])
     rows = compiled.signals_along(gap_t, gap_y, *packed, _kernel.GAP)
     x = rows[:, [_kernel.SIGNALS.index("x1"), _kernel.SIGNALS.index("x2")]]

@@ -120,6 +120,31 @@ def test_the_maps_membership_is_the_traces(make, design: str) -> None:
             assert not all(answers)
 
 
+def test_a_start_that_leaves_is_simulated_until_it_leaves() -> None:
+    """The map's run (``fast_run(region=True)``) ends at the first accepted step outside
+    ``|x_i| < kc_i``, having taken the full run's steps until then; a start that stays takes
+    the full run, step for step. Outside is judged on the trace's own ``x`` and ``kc``."""
+    from verification import _kernel
+    from verification.simulation import fast_run
+
+    base = paper_dynamic(law="sign-corrected", initial_velocity=(0.0, 0.0))
+    base = base.replace(design="quadratic", initial_position=_start(base))
+    leaving = base.replace(initial_position=(0.0, 0.1))
+    code, t, y, *_ = fast_run(leaving, region=True)
+    full = simulate(leaving)
+    outside = np.flatnonzero(np.any(np.abs(full.x) >= full.kc, axis=1))
+    assert code == _kernel.LEFT_REGION and outside.size
+    assert len(t) == outside[0] + 1 < len(full.t) / 10
+    np.testing.assert_array_equal(t, full.t[: len(t)])
+    np.testing.assert_array_equal(y[:, :2], full.q[: len(t)])
+    staying = base.replace(design="tv-asymmetric-blf")
+    code, t, y, *_ = fast_run(staying, region=True)
+    whole = fast_run(staying)
+    assert code == _kernel.COMPLETED
+    np.testing.assert_array_equal(t, whole[1])
+    np.testing.assert_array_equal(y, whole[2])
+
+
 def _start(scenario):
     """xd(0): inside every design's start box."""
     xd = scenario.reference.sample(np.array([0.0])).xd[0]
