@@ -71,7 +71,7 @@ def main() -> None:
 
     def kernel_only() -> object:
         return _kernel.integrate(
-            y0, scenario.horizon, *packed, 1e-8, 1e-10, 1_000_000, 1e6, scenario.horizon
+            y0, scenario.horizon, *packed, 1e-8, 1e-10, 1_000_000, 1e6, scenario.horizon, False
         )
 
     simulate(scenario)  # compile (or load the cached compilation) before timing

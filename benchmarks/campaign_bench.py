@@ -69,7 +69,7 @@ def iid_throughput(n: int) -> None:
 
         def integrate(s: Any = scenario) -> object:
             return _kernel.integrate(
-                initial_state(s), s.horizon, *_kernel.pack(s), *BUDGET, s.horizon
+                initial_state(s), s.horizon, *_kernel.pack(s), *BUDGET, s.horizon, False
             )
 
         alone = _timed(integrate)[1]

@@ -77,7 +77,7 @@ from verification._catalog import (
 Array = NDArray[np.float64]
 
 COMPLETED, BARRIER_REACHED, DIVERGED, BUDGET_EXHAUSTED, STEP_UNDERFLOW = 0, 1, 2, 3, 4
-#: The status of :func:`integrate_inside` when an accepted step leaves ``|x_i| < kc_i``.
+#: The status of :func:`integrate` with ``region`` when a step leaves ``|x_i| < kc_i``.
 LEFT_REGION = 5
 _OK, _OUTSIDE, _NONFINITE = 0, 1, 2
 _BOX, _ELLIPSE = 0, 1
@@ -1158,12 +1158,16 @@ def integrate(
     max_steps: int,
     max_state: float,
     stop: float,
+    region: bool,
 ) -> tuple[int, Array, Array, Array, int, int, int, int]:
     """Integrate the closed loop on ``[0, horizon]`` and keep every accepted step.
 
     The run ends (``COMPLETED``) at the first accepted step at or past ``stop`` when
     ``stop < horizon``: its steps are the first steps of the whole run, not those of a run
-    whose horizon is ``stop``.
+    whose horizon is ``stop``. With ``region``, it ends (``LEFT_REGION``) at the initial state
+    or the first accepted step in the joint coordinates at which ``|x_i| < kc_i`` fails
+    (:func:`inside_region_along`), having taken the same steps until then: for a caller that
+    needs to know only whether the run stays in the region.
 
     A trial step is rejected when its error estimate exceeds the tolerance or when any stage
     leaves the barrier's domain; the step is then cut. The run starts in the joint coordinates
@@ -1184,71 +1188,6 @@ def integrate(
         (``switched = -1``: never). ``errors[k]`` is the magnitude of the embedded local error
         estimate of the step that ended at ``t[k]``, per component (zero at ``t[0]``).
     """
-    return _integrate(
-        y0,
-        horizon,
-        params,
-        reference,
-        kind,
-        constraint,
-        rtol,
-        atol,
-        max_steps,
-        max_state,
-        stop,
-        False,
-    )
-
-
-@numba.njit(cache=True)
-def integrate_inside(
-    y0: Array,
-    horizon: float,
-    params: Array,
-    reference: Array,
-    kind: int,
-    constraint: Array,
-    rtol: float,
-    atol: float,
-    max_steps: int,
-    max_state: float,
-    stop: float,
-) -> tuple[int, Array, Array, Array, int, int, int, int]:
-    """:func:`integrate`, ended (``LEFT_REGION``) at the first accepted step in the joint
-    coordinates at which ``|x_i| < kc_i`` fails (:func:`inside_region_along`): the same steps
-    until then, for a caller that needs to know only whether the run stays in the region."""
-    return _integrate(
-        y0,
-        horizon,
-        params,
-        reference,
-        kind,
-        constraint,
-        rtol,
-        atol,
-        max_steps,
-        max_state,
-        stop,
-        True,
-    )
-
-
-@numba.njit(cache=True)
-def _integrate(
-    y0: Array,
-    horizon: float,
-    params: Array,
-    reference: Array,
-    kind: int,
-    constraint: Array,
-    rtol: float,
-    atol: float,
-    max_steps: int,
-    max_state: float,
-    stop: float,
-    region: bool,
-) -> tuple[int, Array, Array, Array, int, int, int, int]:
-    """:func:`integrate`'s loop; with ``region``, :func:`integrate_inside`'s."""
     n = y0.size
     m = n + 1
     capacity = 1024

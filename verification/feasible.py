@@ -193,10 +193,11 @@ def kept(scenario: Scenario) -> bool:
     The run is :func:`~verification.simulation.simulate`'s fast path with its defaults
     (:func:`~verification.simulation.fast_run`); its ``x`` and ``kc`` are compared at each
     accepted step by the kernel itself, which ends the run at the first step outside
-    (:func:`verification._kernel.integrate_inside`: the same operations as the trace's signals,
-    and the same steps until then, so that a start which leaves costs only the run until it
-    leaves), not through the whole trace, whose other signals a map does not read (they are
-    25 % of a run of the paper's design and 39 % of one of the constant barrier's).
+    (:func:`verification._kernel.integrate` with ``region``: the same operations as the
+    trace's signals, and the same steps until then, so that a start which leaves costs only
+    the run until it leaves), not through the whole trace, whose other signals a map does not
+    read (they are 25 % of a run of the paper's design and 39 % of one of the constant
+    barrier's).
     :func:`kept_by_trace` is the same answer from the trace.
     """
     from verification import _kernel

@@ -124,11 +124,8 @@ def fast_run(
     """The compiled integrator's own run of a scenario (the fast path of :func:`simulate`,
     before any signal is derived): ``(status, t, y, errors, accepted, rejected, evaluations,
     switched)`` as :func:`verification._kernel.integrate` returns it; with ``region``, ended
-    at the first step in the joint coordinates that leaves ``|x_i| < kc_i``
-    (:func:`verification._kernel.integrate_inside`)."""
-    compiled = kernel_of(scenario)
-    run = compiled.integrate_inside if region else compiled.integrate
-    result: tuple[int, Array, Array, Array, int, int, int, int] = run(
+    (``LEFT_REGION``) at the first step in the joint coordinates that leaves ``|x_i| < kc_i``."""
+    result: tuple[int, Array, Array, Array, int, int, int, int] = kernel_of(scenario).integrate(
         initial_state(scenario),
         scenario.horizon,
         *_kernel.pack(scenario),
@@ -137,6 +134,7 @@ def fast_run(
         max_steps,
         max_state,
         scenario.horizon if stop is None else stop,
+        region,
     )
     return result
 

@@ -85,7 +85,7 @@ def test_kernel_starting_outside_the_barrier_reports_it() -> None:
     y0 = initial_state(scenario)
     y0[:2] = scenario.robot.inverse_kinematics(np.array([0.1502, 0.0]), 1)
     status, t, *_ = _kernel.integrate(
-        y0, 1.0, params, reference, kind, constraint, 1e-8, 1e-10, 1000, 1e6, 1.0
+        y0, 1.0, params, reference, kind, constraint, 1e-8, 1e-10, 1000, 1e6, 1.0, False
     )
     assert status == _kernel.BARRIER_REACHED
     assert t.tolist() == [0.0]
