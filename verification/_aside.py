@@ -36,7 +36,8 @@ _WRITER: list[tuple[multiprocessing.process.BaseProcess, Connection]] = []
 
 
 def _serve(connection: Connection) -> None:
-    """The second process: load Rerun, then write each recording sent until told to stop."""
+    """The second process: load Rerun, then write each recording sent until the pipe closes
+    (or :func:`recordings_aside` stops it)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # an interrupt is the search's to handle
     from verification import recording  # the half second this process exists to spend early
 
@@ -44,8 +45,6 @@ def _serve(connection: Connection) -> None:
         try:
             job = connection.recv()
         except EOFError:
-            return
-        if job is None:
             return
         try:
             reply: tuple[str, Any] = ("written", recording.write_recording(*job))
