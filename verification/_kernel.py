@@ -1022,6 +1022,83 @@ def _gap_tracking_error(
     return z1, z2
 
 
+# Dormand-Prince 5(4) tableau (Hairer, Norsett & Wanner, Table II.5.2).
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = np.array(
+    [
+        [0, 0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+        [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+    ]
+)
+# Fifth-order weights minus fourth-order weights: the local error estimate.
+_E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
+# The quartic continuous extension of the pair (scipy's ``RK45.P``, Shampine 1986): the state
+# at theta of a step is y + h sum_j k_j sum_r P[j, r] theta^(r + 1).
+_P = np.array(
+    [
+        [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+        [0, 0, 0, 0],
+        [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+        [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+        [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+        [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+        [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+    ]
+)
+
+
+@numba.njit(cache=True, inline="always")
+def _dense(y: Array, k: Array, h: float, theta: float, i: int) -> float:
+    """Component ``i`` of the step's continuous extension at ``theta`` of it: ``y_i + h sum_j
+    k_ji b_j(theta)`` with the quartic weights ``b_j(theta) = sum_r P_jr theta^(r+1)`` of
+    :data:`_P`."""
+    acc = 0.0
+    for j in range(7):
+        acc += k[j, i] * (
+            theta * (_P[j, 0] + theta * (_P[j, 1] + theta * (_P[j, 2] + theta * _P[j, 3])))
+        )
+    return float(y[i] + h * acc)
+
+
+@numba.njit(cache=True, inline="always")
+def _dense_error(
+    gap: bool,
+    axis: int,
+    t: float,
+    h: float,
+    y: Array,
+    k: Array,
+    theta: float,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+) -> float:
+    """``z_axis`` on the step's continuous extension at ``theta`` of it."""
+    if gap:
+        z1, z2 = _gap_tracking_error(
+            _dense(y, k, h, theta, 0), _dense(y, k, h, theta, 1), _dense(y, k, h, theta, 2),
+            params, reference, kind, constraint,
+        )  # fmt: skip
+    else:
+        q = np.empty(2)
+        q[0] = _dense(y, k, h, theta, 1)
+        q[1] = _dense(y, k, h, theta, 2)
+        z1, z2 = _tracking_error(t + theta * h, q, params, reference)
+    return float(z1 if axis == 0 else z2)
+
+
+#: Iterations of the search for a crossing on a step's continuous extension; it ends sooner
+#: once the bracket is narrower than :data:`CROSSING_WIDTH` of the step.
+CROSSING_ITERATIONS = 60
+CROSSING_WIDTH = 1e-12
+
+
 @numba.njit(cache=True)
 def _crossing(
     gap: bool,
@@ -1029,16 +1106,21 @@ def _crossing(
     h: float,
     y: Array,
     y_new: Array,
+    k: Array,
     params: Array,
     reference: Array,
     kind: int,
     constraint: Array,
 ) -> float:
-    """The fraction of a step at which some ``z_i`` first changes sign (linear), else 1.
+    """The fraction of a step at which some ``z_i`` first changes sign, else 1.
 
-    ``y`` and ``y_new`` are the integrator's states ``[t, position, qdot, theta_hat]``; in
-    the joint coordinates the step runs from ``t`` to ``t + h``, in the gap coordinates from
-    ``y[0]`` to ``y_new[0]``.
+    ``y`` and ``y_new`` are the integrator's states ``[t, position, qdot, theta_hat]`` at the
+    step's ends, ``k`` its seven stages; in the joint coordinates the step runs from ``t`` to
+    ``t + h``, in the gap coordinates from ``y[0]`` to ``y_new[0]``. A ``z_i`` whose sign
+    differs at the ends is followed on the step's continuous extension (:func:`_dense`, of
+    order four: scipy's ``RK45`` dense output), whose root is bracketed by the Illinois
+    variant of false position: a step cut there ends where the extension crosses, not where
+    the straight line between the ends does.
     """
     if gap:
         a1, a2 = _gap_tracking_error(y[0], y[1], y[2], params, reference, kind, constraint)
@@ -1049,9 +1131,33 @@ def _crossing(
         a1, a2 = _tracking_error(t, y[1:], params, reference)
         b1, b2 = _tracking_error(t + h, y_new[1:], params, reference)
     fraction = 1.0
-    for a, b in ((a1, b1), (a2, b2)):
-        if (a > 0.0) != (b > 0.0) and a != b:
-            fraction = min(fraction, a / (a - b))
+    for axis in range(2):
+        a, b = (a1, b1) if axis == 0 else (a2, b2)
+        if (a > 0.0) == (b > 0.0) or a == b:
+            continue
+        low, high, f_low, f_high = 0.0, 1.0, a, b
+        side = 0
+        for _ in range(CROSSING_ITERATIONS):
+            theta = (low * f_high - high * f_low) / (f_high - f_low)
+            if not low < theta < high:
+                theta = 0.5 * (low + high)
+            value = _dense_error(gap, axis, t, h, y, k, theta, params, reference, kind, constraint)
+            if value == 0.0:
+                low = high = theta
+                break
+            if (value > 0.0) == (f_low > 0.0):
+                low, f_low = theta, value
+                if side == -1:
+                    f_high *= 0.5
+                side = -1
+            else:
+                high, f_high = theta, value
+                if side == 1:
+                    f_low *= 0.5
+                side = 1
+            if high - low <= CROSSING_WIDTH:
+                break
+        fraction = min(fraction, high)
     return fraction
 
 
@@ -1092,23 +1198,6 @@ def to_gap(
     out[2] = 0.5 * math.log((b[4] + z2) / (b[5] - z2))
     for i in range(2, y.size):
         out[i + 1] = y[i]
-
-
-# Dormand-Prince 5(4) tableau (Hairer, Norsett & Wanner, Table II.5.2).
-_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
-_A = np.array(
-    [
-        [0, 0, 0, 0, 0, 0],
-        [1 / 5, 0, 0, 0, 0, 0],
-        [3 / 40, 9 / 40, 0, 0, 0, 0],
-        [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
-        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
-        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
-        [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
-    ]
-)
-# Fifth-order weights minus fourth-order weights: the local error estimate.
-_E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
 
 @numba.njit(cache=True)
@@ -1170,15 +1259,17 @@ def integrate(
     needs to know only whether the run stays in the region.
 
     A trial step is rejected when its error estimate exceeds the tolerance or when any stage
-    leaves the barrier's domain; the step is then cut. The run starts in the joint coordinates
-    ``[q, qdot, theta_hat]`` against ``t``. The first time a stage leaves the barrier's domain
-    (the run is then within a step of a barrier) it goes on from its last accepted state in the
-    gap coordinates against the rescaled time of :func:`rescaled`, in which ``q`` no longer
-    limits how close to the barrier it can follow the solution; ``t`` is then a component of
-    the state, and the last step is aimed at the horizon. A run ends early when the step size
-    underflows (``BARRIER_REACHED`` if the last failure was the barrier, else
-    ``STEP_UNDERFLOW``), when the state exceeds ``max_state`` or turns non-finite
-    (``DIVERGED``), or after ``max_steps`` trial steps (``BUDGET_EXHAUSTED``).
+    leaves the barrier's domain; the step is then cut. A trial step across ``z_i = 0``, where
+    the field has a kink, is cut before its error test to end at most a sliver past the crossing
+    (:func:`_crossing`), and the step size it interrupted is taken up again after it. The run
+    starts in the joint coordinates ``[q, qdot, theta_hat]`` against ``t``. The first time a
+    stage leaves the barrier's domain (the run is then within a step of a barrier) it goes on
+    from its last accepted state in the gap coordinates against the rescaled time of
+    :func:`rescaled`, in which ``q`` no longer limits how close to the barrier it can follow the
+    solution; ``t`` is then a component of the state, and the last step is aimed at the horizon.
+    A run ends early when the step size underflows (``BARRIER_REACHED`` if the last failure was
+    the barrier, else ``STEP_UNDERFLOW``), when the state exceeds ``max_state`` or turns
+    non-finite (``DIVERGED``), or after ``max_steps`` trial steps (``BUDGET_EXHAUSTED``).
 
     Returns
     -------
@@ -1228,6 +1319,7 @@ def integrate(
     rejected = 0
     status = COMPLETED
     last_failure = _OK
+    interrupted = 0.0  # the step size a cut at a crossing interrupted (0: none)
     while t < horizon and t < stop:
         if accepted + rejected >= max_steps:
             status = BUDGET_EXHAUSTED
@@ -1284,20 +1376,29 @@ def integrate(
                 acc += _E[j] * k[j, i]
             err[i] = h * acc
         norm = _error_norm(err, y, y_new, rtol, atol, lo)
-        if not norm <= 1.0:
+        if not math.isfinite(norm):
             last_failure = _OK
             rejected += 1
-            h *= max(0.2, 0.9 * norm**-0.2) if math.isfinite(norm) else 0.25
+            h *= 0.25
             continue
         # The field has a kink where some z_i = 0 (g switches between k_a and k_b): a step
         # across it is cut to end just past the crossing, so that every step integrates a
         # smooth field but for a sliver of at most KINK_SLIVER of itself (or KINK_STEP), whose
-        # kink error J (sliver)^2 / 2 is ~1e-12 of an uncut step's.
-        fraction = _crossing(gap, t, h, y, y_new, params, reference, kind, constraint)
+        # kink error J (sliver)^2 / 2 is ~1e-12 of an uncut step's. The cut comes before the
+        # error test, whose estimate on a step across the kink is not that of a smooth field;
+        # it aims at half the sliver past the crossing on the step's continuous extension,
+        # and the step size it interrupted is resumed once the crossing is behind.
+        fraction = _crossing(gap, t, h, y, y_new, k, params, reference, kind, constraint)
         sliver = max(KINK_SLIVER * h, KINK_STEP * max(1.0, t))
         if (1.0 - fraction) * h > sliver:
             rejected += 1
-            h = max(h * fraction * (1.0 + KINK_SLIVER), sliver)
+            interrupted = max(interrupted, h)
+            h = max(h * fraction * (1.0 + 0.5 * KINK_SLIVER), sliver)
+            continue
+        if not norm <= 1.0:
+            last_failure = _OK
+            rejected += 1
+            h *= max(0.2, 0.9 * norm**-0.2)
             continue
         if gap and y_new[0] > horizon:
             # Aim the last step at the horizon: t is nearly linear in s over one step.
@@ -1337,4 +1438,7 @@ def integrate(
                 status = LEFT_REGION
                 break
         h *= min(10.0, 0.9 * norm**-0.2) if norm > 0.0 else 10.0
+        if fraction < 1.0:
+            h = max(h, interrupted)
+        interrupted = 0.0
     return status, ts[:count], ys[:count], es[:count], accepted, rejected, evaluations, switched

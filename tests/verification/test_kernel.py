@@ -173,6 +173,69 @@ def test_a_step_across_z_equal_zero_gets_the_kink_bound() -> None:
         assert np.all(error <= bound + reference_error), (k, error, bound)
 
 
+def test_the_continuous_extension_is_scipys_rk45_dense_output() -> None:
+    """The quartic extension that locates a crossing: scipy's ``RK45.P``, ending at the step's
+    fifth-order end (``sum_r P[j, r] = b_j``), and ``_dense`` equal to scipy's own dense output
+    of an ``RK45`` step on the kernel's field, to the rounding of the sums both form."""
+    from scipy.integrate import RK45
+
+    assert np.array_equal(_kernel._P, RK45.P)
+    eps = np.finfo(float).eps
+    weights = np.append(_kernel._A[6], 0.0)
+    sums = _kernel._P.sum(axis=1)
+    assert np.all(np.abs(sums - weights) <= 3 * eps * np.abs(_kernel._P).sum(axis=1))
+
+    scenario = paper_static(law="sign-corrected")
+    packed = _kernel.pack(scenario)
+
+    def field(t: float, state: np.ndarray) -> np.ndarray:
+        dy = np.empty(6)
+        _kernel.rhs(t, np.ascontiguousarray(state), *packed, dy)
+        return dy
+
+    solver = RK45(field, 0.0, initial_state(scenario), 1.0, rtol=1e-8, atol=1e-10)
+    for _ in range(5):
+        solver.step()
+    dense, h = solver.dense_output(), solver.t - solver.t_old
+    k = np.ascontiguousarray(solver.K)
+    for theta in (0.0, 0.125, 0.5, 0.9, 1.0):
+        ours = [_kernel._dense(solver.y_old, k, h, theta, i) for i in range(6)]
+        size = np.abs(solver.y_old) + h * np.abs(k).T @ np.abs(_kernel._P).sum(axis=1)
+        assert np.all(np.abs(ours - dense(solver.t_old + theta * h)) <= 16 * eps * size), theta
+
+
+@pytest.mark.parametrize(
+    "scenario",
+    [paper_static(law="sign-corrected", horizon=6.0), paper_dynamic(horizon=6.0)],
+    ids=["static-corrected", "dynamic-printed"],
+)
+def test_a_step_across_z_equal_zero_ends_within_a_sliver_past_the_crossing(
+    scenario: Scenario,
+) -> None:
+    """Where ``z_i`` changes sign over an accepted step, the step ends at most a sliver past
+    the crossing: ``|z_i|`` at its end is at most what ``z_i`` moves in a sliver.
+
+    The sliver is ``max(KINK_SLIVER h, KINK_STEP max(1, t))``. Over it ``z_i`` moves by at most
+    ``sliver max|z_dot_i|``; the step resolves ``z_dot`` (its error control holds ``qdot`` to
+    rtol), so over the step ``|z_dot_i|`` exceeds its value at the end by at most its change
+    across the step, ``|z_dot_i(t_k+1) - z_dot_i(t_k)|``, to first order in ``h``. The trace's
+    ``z`` and the kernel's crossing search evaluate the same forward kinematics, which round
+    by a few ``eps`` of the arm's reach.
+    """
+    trace = simulate(scenario)
+    z, z_dot = trace.z, trace.xdot - scenario.reference.sample(trace.t).xd_dot
+    steps, axes = np.nonzero(np.sign(z[1:]) != np.sign(z[:-1]))
+    assert steps.size >= 10, "too few crossings of z = 0 in the run: the test proves little"
+    h = np.diff(trace.t)[steps]
+    later = np.maximum(1.0, trace.t[steps])
+    sliver = np.maximum(_kernel.KINK_SLIVER * h, _kernel.KINK_STEP * later)
+    speed = np.abs(z_dot[steps + 1, axes]) + np.abs(z_dot[steps + 1, axes] - z_dot[steps, axes])
+    reach = scenario.robot.l1 + scenario.robot.l2 + np.max(np.abs(trace.xd))
+    rounding = 8 * np.finfo(float).eps * reach
+    past = np.abs(z[steps + 1, axes])
+    assert np.all(past <= sliver * speed + rounding), np.max(past / (sliver * speed + rounding))
+
+
 #: A corrected-law run that comes within 1e-12 of the barrier: the fast path goes on in the
 #: gap coordinates there (the start at 0.999 kc_2 moving along the edge, V2(0) = 204).
 APPROACH = Scenario(
