@@ -1260,16 +1260,18 @@ def integrate(
 
     A trial step is rejected when its error estimate exceeds the tolerance or when any stage
     leaves the barrier's domain; the step is then cut. A trial step across ``z_i = 0``, where
-    the field has a kink, is cut before its error test to end at most a sliver past the crossing
-    (:func:`_crossing`), and the step size it interrupted is taken up again after it. The run
-    starts in the joint coordinates ``[q, qdot, theta_hat]`` against ``t``. The first time a
-    stage leaves the barrier's domain (the run is then within a step of a barrier) it goes on
-    from its last accepted state in the gap coordinates against the rescaled time of
-    :func:`rescaled`, in which ``q`` no longer limits how close to the barrier it can follow the
-    solution; ``t`` is then a component of the state, and the last step is aimed at the horizon.
-    A run ends early when the step size underflows (``BARRIER_REACHED`` if the last failure was
-    the barrier, else ``STEP_UNDERFLOW``), when the state exceeds ``max_state`` or turns
-    non-finite (``DIVERGED``), or after ``max_steps`` trial steps (``BUDGET_EXHAUSTED``).
+    the field has a kink (unless the design is a built-in one with constant limits ``k_a =
+    k_b``, whose two sides are one analytic field, and no mutation is planted), is cut before
+    its error test to end at most a sliver past the crossing (:func:`_crossing`), and the step
+    size it interrupted is taken up again after it. The run starts in the joint coordinates
+    ``[q, qdot, theta_hat]`` against ``t``. The first time a stage leaves the barrier's domain
+    (the run is then within a step of a barrier) it goes on from its last accepted state in the
+    gap coordinates against the rescaled time of :func:`rescaled`, in which ``q`` no longer
+    limits how close to the barrier it can follow the solution; ``t`` is then a component of the
+    state, and the last step is aimed at the horizon. A run ends early when the step size
+    underflows (``BARRIER_REACHED`` if the last failure was the barrier, else
+    ``STEP_UNDERFLOW``), when the state exceeds ``max_state`` or turns non-finite
+    (``DIVERGED``), or after ``max_steps`` trial steps (``BUDGET_EXHAUSTED``).
 
     Returns
     -------
@@ -1320,6 +1322,13 @@ def integrate(
     status = COMPLETED
     last_failure = _OK
     interrupted = 0.0  # the step size a cut at a crossing interrupted (0: none)
+    # With constant limits k_a = k_b = K (rates zero), both sides of z_i = 0 evaluate one
+    # analytic field: no kink to cut at. A mutant or a plug-in's shape may have one there.
+    kinked = not (
+        params[LIMITS_SLOT] == LIMITS_CONSTANT
+        and params[DESIGN_SLOT] != PLUGIN
+        and params[MUTATION_SLOT] == 0.0
+    )
     while t < horizon and t < stop:
         if accepted + rejected >= max_steps:
             status = BUDGET_EXHAUSTED
@@ -1388,7 +1397,9 @@ def integrate(
         # error test, whose estimate on a step across the kink is not that of a smooth field;
         # it aims at half the sliver past the crossing on the step's continuous extension,
         # and the step size it interrupted is resumed once the crossing is behind.
-        fraction = _crossing(gap, t, h, y, y_new, k, params, reference, kind, constraint)
+        fraction = 1.0
+        if kinked:
+            fraction = _crossing(gap, t, h, y, y_new, k, params, reference, kind, constraint)
         sliver = max(KINK_SLIVER * h, KINK_STEP * max(1.0, t))
         if (1.0 - fraction) * h > sliver:
             rejected += 1

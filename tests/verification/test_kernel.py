@@ -22,6 +22,7 @@ from controller import (
     paper_static,
     vector_field,
 )
+from controller.designs import DESIGNS
 from verification import _kernel, simulate
 
 SCENARIOS = [
@@ -234,6 +235,70 @@ def test_a_step_across_z_equal_zero_ends_within_a_sliver_past_the_crossing(
     rounding = 8 * np.finfo(float).eps * reach
     past = np.abs(z[steps + 1, axes])
     assert np.all(past <= sliver * speed + rounding), np.max(past / (sliver * speed + rounding))
+
+
+def _slope_jump(scenario: Scenario, delta: float) -> tuple[float, float]:
+    """How much the one-sided slopes of ``qddot`` differ where ``z_1`` crosses zero, along
+    ``q_1`` from the state of the scenario's run where ``|z_1|`` is least, from differences of
+    ``delta`` rad; and the size of ``qddot`` there."""
+    packed = _kernel.pack(scenario)
+    trace = simulate(scenario.replace(horizon=5.0))
+    row = int(np.argmin(np.abs(trace.z[1:, 0]))) + 1
+    t = float(trace.t[row])
+    state = np.concatenate((trace.q[row], trace.qdot[row], trace.theta_hat[row]))
+    xd1 = float(scenario.reference.sample(np.array(t)).xd[0])
+
+    def at(q1: float) -> np.ndarray:
+        y = state.copy()
+        y[0] = q1
+        return y
+
+    def z1(q1: float) -> float:
+        return float(scenario.robot.forward_kinematics(at(q1)[:2])[0] - xd1)
+
+    low, high = state[0] - 0.01, state[0] + 0.01
+    assert np.sign(z1(low)) != np.sign(z1(high)), "no crossing of z_1 = 0 on the path"
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if np.sign(z1(middle)) == np.sign(z1(low)) else (low, middle)
+    root = 0.5 * (low + high)
+
+    def qddot(q1: float) -> np.ndarray:
+        dy = np.empty(6)
+        assert _kernel.rhs(t, at(q1), *packed, dy) == 0
+        return dy[2:4]
+
+    right = (qddot(root + delta) - qddot(root)) / delta
+    left = (qddot(root) - qddot(root - delta)) / delta
+    return float(np.max(np.abs(right - left))), float(np.max(np.abs(qddot(root))))
+
+
+@pytest.mark.parametrize(
+    ("design", "kinked"),
+    [("tv-asymmetric-blf", True), ("constant-barrier", False), ("quadratic", False)],
+)
+def test_only_limits_that_differ_across_z_equal_zero_kink_the_field(
+    design: str, kinked: bool
+) -> None:
+    """The kernel cuts no step at a crossing for constant limits ``k_a = k_b``: there the two
+    sides of ``z_i = 0`` are one analytic field, while the paper's ``k_a != k_b`` kinks it.
+
+    At a kink the one-sided slopes differ by a jump that stays as the difference ``delta``
+    shrinks; for a C2 field they differ by ``delta (f''(a) + f''(b)) / 2``, which shrinks with
+    it. From ``delta = 1e-4`` to ``1e-5`` rad the jump keeps at least 0.8 of itself at a kink
+    and at most 0.2 of itself (0.1, plus curvature's change over the interval) where the field
+    is smooth, above the rounding of the differences, ``4 eps |qddot| / delta``.
+    """
+    scenario = paper_static(law="sign-corrected")
+    centre, _ = DESIGNS[design].start_box(scenario)
+    if design != "tv-asymmetric-blf":  # at xd(0): inside the constant limits too
+        start = (float(centre[0]), float(centre[1]))
+        scenario = scenario.replace(design=design, initial_position=start)
+    (coarse, _), (fine, size) = _slope_jump(scenario, 1e-4), _slope_jump(scenario, 1e-5)
+    if kinked:
+        assert fine >= 0.8 * coarse > 0.0, (coarse, fine)
+    else:
+        assert fine <= 0.2 * coarse + 4 * np.finfo(float).eps * size / 1e-5, (coarse, fine)
 
 
 #: A corrected-law run that comes within 1e-12 of the barrier: the fast path goes on in the
