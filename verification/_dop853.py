@@ -1,13 +1,13 @@
 """DOP853 on the gap coordinates, compiled: the integrator of the barrier re-check.
 
 The method is scipy's ``DOP853`` (the explicit 8(5,3) pair of Dormand and Prince, Hairer,
-Norsett & Wanner II.10), with its coefficients read from scipy, its error norm
-(``DOP853._estimate_error_norm``) and its step-size control (``RungeKutta._step_impl``,
-``select_initial_step``) as scipy has them, stepped over the rescaled field of
-:func:`verification._kernel.rescaled`. Compiled, because a re-check through a run of repeated
-bounces takes tens of thousands of steps, which cost ~0.3 ms each through scipy's Python loop
-(10 s for one run) and ~10 us here. ``tests/verification`` checks it against scipy's own
-``DOP853`` on the same field.
+Norsett & Wanner II.10), with scipy's coefficients (:mod:`verification._dop853_tableau`), its
+error norm (``DOP853._estimate_error_norm``) and its step-size control
+(``RungeKutta._step_impl``, ``select_initial_step``) as scipy has them, stepped over the
+rescaled field of :func:`verification._kernel.rescaled`. Compiled, because a re-check through a
+run of repeated bounces takes tens of thousands of steps, which cost ~0.3 ms each through
+scipy's Python loop (10 s for one run) and ~10 us here. ``tests/verification`` checks it against
+scipy's own ``DOP853`` on the same field.
 
 Against the rescaled time ``s`` the run ends where ``t`` (the first component) reaches the
 horizon: a step whose ``t`` would pass it by more than ``1e-12`` of it is cut by the ratio of
@@ -21,8 +21,8 @@ import math
 import numba
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate._ivp import dop853_coefficients as _coefficients
 
+from verification import _dop853_tableau as _coefficients
 from verification._kernel import (
     _OK,
     BUDGET_EXHAUSTED,
@@ -35,9 +35,9 @@ from verification._kernel import (
 Array = NDArray[np.float64]
 
 _STAGES = _coefficients.N_STAGES  # 12
-_A = np.ascontiguousarray(_coefficients.A[:_STAGES, :_STAGES])
+_A = np.ascontiguousarray(_coefficients.A)
 _B = np.ascontiguousarray(_coefficients.B)
-_C = np.ascontiguousarray(_coefficients.C[:_STAGES])
+_C = np.ascontiguousarray(_coefficients.C)
 _E3 = np.ascontiguousarray(_coefficients.E3)
 _E5 = np.ascontiguousarray(_coefficients.E5)
 #: scipy's ``RungeKutta`` step-size control.

@@ -122,12 +122,17 @@ def test_kernel_signals_equal_controller_signals_for_every_design(key: str) -> N
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_fast_and_reference_paths_agree_for_every_design(name: str) -> None:
-    """Within 1e-7 m over 8 s at rtol = 1e-10, the bound the paper's design is held to."""
+    """Both paths within 1e-7 m over 8 s at rtol = 1e-10 of DOP853 at rtol = 1e-13 on the
+    compiled right-hand side, the bound the paper's design is held to. Through the tight run,
+    as in ``test_simulation.py``: the 8(5,3) pair's steps, and those of the reference at
+    rtol = 1e-10, are too long to interpolate one trace at the other's steps to 1e-7 m."""
     scenario = SCENARIOS[f"{name}-static"].replace(horizon=8.0)
     fast = simulate(scenario, rtol=1e-10, atol=1e-12)
     reference = simulate(scenario, method="DOP853", rtol=1e-10, atol=1e-12)
-    assert fast.status.completed and reference.status.completed
-    assert position_deviation(fast, reference) < 1e-7
+    tight = simulate(scenario, method="DOP853", rtol=1e-13, atol=1e-15, compiled_rhs=True)
+    assert fast.status.completed and reference.status.completed and tight.status.completed
+    assert position_deviation(fast, tight) < 1e-7
+    assert position_deviation(reference, tight) < 1e-7
 
 
 class OwnLimits(designs.Quadratic):

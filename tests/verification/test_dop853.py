@@ -53,3 +53,19 @@ def test_the_compiled_dop853_is_scipys_method(scenario: Scenario) -> None:
     assert abs(accepted - steps) <= 0.15 * steps, (accepted, steps)
     allowed = (steps + accepted) * np.sqrt(7) * (atol + rtol * np.max(np.abs(ys), axis=0))
     assert np.all(np.abs(ys[-1] - expected) <= allowed), (ys[-1] - expected, allowed)
+
+
+def test_the_tableau_is_scipys_to_the_last_bit() -> None:
+    """:mod:`verification._dop853_tableau` holds scipy's coefficients (kept apart so that the
+    kernel does not import ``scipy.integrate``)."""
+    from scipy.integrate._ivp import dop853_coefficients as scipy_tableau
+
+    from verification import _dop853_tableau as ours
+
+    stages = scipy_tableau.N_STAGES
+    assert stages == ours.N_STAGES
+    assert np.array_equal(ours.A, scipy_tableau.A[:stages, :stages])
+    assert np.array_equal(ours.B, scipy_tableau.B)
+    assert np.array_equal(ours.C, scipy_tableau.C[:stages])
+    assert np.array_equal(ours.E5, scipy_tableau.E5)
+    assert np.array_equal(ours.E3, scipy_tableau.E3)

@@ -301,6 +301,61 @@ def test_only_limits_that_differ_across_z_equal_zero_kink_the_field(
         assert fine <= 0.2 * coarse + 4 * np.finfo(float).eps * size / 1e-5, (coarse, fine)
 
 
+@pytest.mark.parametrize(
+    ("design", "method"),
+    [("tv-asymmetric-blf", "RK45"), ("constant-barrier", "DOP853"), ("quadratic", "DOP853")],
+)
+def test_the_fast_path_steps_with_the_pair_its_field_allows(design: str, method: str) -> None:
+    """A step of the fast path, from its start, is one step of scipy's ``rk_step`` with the
+    tableau of ``method`` over the same time, and its error estimate has the norm of scipy's
+    estimate for that step: the 5(4) pair where the limits kink the field at ``z_i = 0``, the
+    8(5,3) pair where they are constant.
+
+    Both evaluate the same sums in different orders, and each differs by at most a few ``eps``
+    of the sizes summed: the state by ``16 eps (|y| + h sum_j |b_j k_j|)``, each error estimate
+    by ``16 eps h sum_j |e_j k_j|``; the norm (at most twice as steep as the RMS of the scaled
+    estimates) by twice the RMS of those.
+    """
+    from scipy.integrate import DOP853, RK45
+    from scipy.integrate._ivp.rk import rk_step
+
+    scenario = paper_static(law="sign-corrected")
+    centre, _ = DESIGNS[design].start_box(scenario)
+    if design != "tv-asymmetric-blf":
+        start = (float(centre[0] + 1e-3), float(centre[1]))
+        scenario = scenario.replace(design=design, initial_position=start)
+    packed = _kernel.pack(scenario)
+    rtol, atol = 1e-8, 1e-10
+    _, t, y, errors, _, _, _, _ = _kernel.integrate(
+        initial_state(scenario), scenario.horizon, *packed, rtol, atol, 10**4, 1e6, 0.5, False
+    )
+    h = t[-1] - t[-2]
+    assert h > 1e-4, "the step compared is not one of the run's usual steps"
+
+    def field(time: float, state: np.ndarray) -> np.ndarray:
+        dy = np.empty(6)
+        _kernel.rhs(time, np.ascontiguousarray(state), *packed, dy)
+        return dy
+
+    start_t, start_y = float(t[-2]), y[-2]
+    solver = {"RK45": RK45, "DOP853": DOP853}[method](field, 0.0, start_y, 1.0)
+    stages = solver.n_stages
+    k = np.zeros((stages + 1, 6))
+    end, _ = rk_step(
+        field, start_t, start_y, field(start_t, start_y), h, solver.A[:stages, :stages],
+        solver.B, solver.C[:stages], k,
+    )  # fmt: skip
+    eps = np.finfo(float).eps
+    size = np.abs(start_y) + h * np.abs(k[:stages].T) @ np.abs(solver.B)
+    assert np.all(np.abs(y[-1] - end) <= 16 * eps * size)
+    scale = atol + rtol * np.maximum(np.abs(start_y), np.abs(end))
+    expected = solver._estimate_error_norm(k, h, scale)
+    norm = np.sqrt(np.mean((errors[-1] / scale) ** 2))
+    weights = [solver.E] if method == "RK45" else [solver.E5, solver.E3]
+    rounding = sum(16 * eps * h * np.abs(k.T) @ np.abs(w) for w in weights)
+    assert abs(norm - expected) <= 2 * np.sqrt(np.mean((rounding / scale) ** 2)), (norm, expected)
+
+
 #: A corrected-law run that comes within 1e-12 of the barrier: the fast path goes on in the
 #: gap coordinates there (the start at 0.999 kc_2 moving along the edge, V2(0) = 204).
 APPROACH = Scenario(

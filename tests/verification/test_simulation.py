@@ -18,6 +18,7 @@ from controller import (
     paper_dynamic,
     paper_static,
 )
+from controller.designs import DESIGNS
 from verification import Outcome, Trace, position_deviation, simulate
 
 PAPER = {"static": paper_static, "dynamic": paper_dynamic}
@@ -63,12 +64,38 @@ RANDOM = [
 ]
 
 
+def at_constant_limits(scenario: Scenario, design: str, offset: tuple[float, float]) -> Scenario:
+    """``scenario`` under a design with constant limits, started at rest ``offset`` from
+    ``xd(0)`` (inside its limits): a field the fast path follows with the 8(5,3) pair."""
+    centre, _ = DESIGNS[design].start_box(scenario)
+    start = (float(centre[0] + offset[0]), float(centre[1] + offset[1]))
+    return scenario.replace(design=design, initial_position=start, initial_velocity=(0.0, 0.0))
+
+
+RANDOM += [
+    at_constant_limits(
+        paper_static(law="sign-corrected", horizon=3.0), "constant-barrier", (5e-3, -4e-3)
+    ),
+    at_constant_limits(paper_dynamic(horizon=3.0), "quadratic", (0.05, 0.02)),
+]
+
+
 @pytest.mark.parametrize("scenario", RANDOM, ids=range(len(RANDOM)))
 def test_fast_and_reference_paths_agree_on_other_scenarios(scenario: Scenario) -> None:
+    """Both paths at rtol = 1e-10 within 1e-7 m of DOP853 at rtol = 1e-13 on the compiled
+    right-hand side, and so within 2e-7 m of each other.
+
+    The comparison is through the tight run: :func:`position_deviation` interpolates the trace
+    with more steps (cubic Hermite, error ``h^4 |d4x/dt4| / 384``), and where the fast path
+    takes the 8(5,3) pair's steps both paths' are too long for it (~3 ms against a 100 rad/s
+    mode: ``(h w)^4 / 384 ~ 2e-5`` of its amplitude, 2.3e-7 m measured between the two).
+    """
     fast = simulate(scenario, rtol=1e-10, atol=1e-12)
     reference = simulate(scenario, method="DOP853", rtol=1e-10, atol=1e-12)
-    assert fast.status.completed and reference.status.completed
-    assert position_deviation(fast, reference) < 1e-7
+    tight = simulate(scenario, method="DOP853", rtol=1e-13, atol=1e-15, compiled_rhs=True)
+    assert fast.status.completed and reference.status.completed and tight.status.completed
+    assert position_deviation(fast, tight) < 1e-7
+    assert position_deviation(reference, tight) < 1e-7
 
 
 def tight_radau(scenario: Scenario) -> Trace:
@@ -163,6 +190,19 @@ def test_fast_path_default_tolerance_within_its_derived_global_error_bound(
     loose (it adds worst cases), and ``nox -s accuracy`` prints the deviation itself.
     """
     scenario = PAPER[name](law=law)
+    trace = simulate(scenario)
+    deviation = position_deviation(trace, tight_radau(scenario))
+    assert deviation <= global_error_bound(trace)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", PAPER)
+def test_the_8_5_3_pair_within_its_derived_global_error_bound(name: str) -> None:
+    """The constant barrier's runs, which the fast path follows with the 8(5,3) pair, stay
+    within what their own local errors can add up to, as the 5(4) pair's do."""
+    scenario = at_constant_limits(
+        PAPER[name](law="sign-corrected"), "constant-barrier", (5e-3, -4e-3)
+    )
     trace = simulate(scenario)
     deviation = position_deviation(trace, tight_radau(scenario))
     assert deviation <= global_error_bound(trace)
