@@ -1,4 +1,4 @@
-"""The fast path: a compiled closed-loop right-hand side and an adaptive Dormand-Prince pair.
+"""The fast path: a compiled closed-loop right-hand side and an adaptive Dormand-Prince 5(4).
 
 This is a second, independent implementation of the plant and controller of ``controller/``,
 written in scalar form for numba. ``tests/verification`` checks it against ``controller`` state
@@ -17,12 +17,12 @@ reaches the kernel through :func:`_plugin_shape` and :func:`_plugin_slope`, whic
 bound to the design's own functions, once per design, so that its fast path is compiled, and
 cached on disk, as a module of its own.
 
-The pair (:func:`integrate`) follows the field's smoothness. Where the limits ``k_a != k_b``
-differ, the field has a kink at every crossing of ``z_i = 0``: the 5(4) pair, with each step
-across one cut to end just past it. Where they are constant, ``k_a = k_b`` (the constant
-barrier's and the quadratic design's), the field is smooth across it, and the 8(5,3) pair
-(DOP853's coefficients) follows the constant barrier's ringing at ``sqrt(eig(Mx^-1)) / K`` with
-about a sixth of the steps and half the evaluations.
+The pair is the 5(4) one everywhere. DOP853's 8(5,3) pair would follow the constant barrier's
+ringing at ``sqrt(eig(Mx^-1)) / K`` (100 rad/s for K = 1 cm) with a sixth of the steps and 2.4
+times faster, but the properties are judged at the accepted steps: at ~6 steps a period
+``x``'s peaks between them go unseen, and the trapezoid bound of (32)'s dissipation integral
+no longer rests on resolved curvature (measured: a spurious ``lyapunov`` violation, margin
+-4.6e-7, in the campaign's constant-barrier cell, which the re-check did not show).
 """
 
 from __future__ import annotations
@@ -53,7 +53,6 @@ from controller.designs import (
     TimeVaryingAsymmetricBarrier,
     design_of,
 )
-from verification import _dop853_tableau as _tableau8
 from verification._catalog import (
     ADAPTATION_FROZEN,
     ALPHA_DOT_DROPPED,
@@ -1045,15 +1044,6 @@ _A = np.array(
 )
 # Fifth-order weights minus fourth-order weights: the local error estimate.
 _E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
-# The 8(5,3) pair (:mod:`verification._dop853_tableau`) in the same form: a 13th stage at the
-# step's end (its row the eighth-order weights), which is the next step's first, and the fifth-
-# and third-order error weights over all 13.
-_A8 = np.zeros((13, 12))
-_A8[:12, :12] = _tableau8.A
-_A8[12, :12] = _tableau8.B
-_C8 = np.append(_tableau8.C, 1.0)
-_E5_8 = np.ascontiguousarray(_tableau8.E5)
-_E3_8 = np.ascontiguousarray(_tableau8.E3)
 # The quartic continuous extension of the pair (scipy's ``RK45.P``, Shampine 1986): the state
 # at theta of a step is y + h sum_j k_j sum_r P[j, r] theta^(r + 1).
 _P = np.array(
@@ -1252,28 +1242,6 @@ def _error_norm(err: Array, y: Array, y_new: Array, rtol: float, atol: float, lo
 
 
 @numba.njit(cache=True)
-def _error_norm_8(
-    err5: Array, err3: Array, y: Array, y_new: Array, rtol: float, atol: float, lo: int
-) -> float:
-    """The 8(5,3) pair's error norm (scipy's ``DOP853._estimate_error_norm``): ``|e5|^2 /
-    sqrt((|e5|^2 + 0.01 |e3|^2) n)`` over the scaled estimates from ``lo``. ``err5`` becomes
-    the per-component estimate whose RMS over the scales is that norm: ``err5`` times ``|e5| /
-    sqrt(|e5|^2 + 0.01 |e3|^2)``."""
-    e5, e3 = 0.0, 0.0
-    for i in range(lo, y.size):
-        scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
-        e5 += (err5[i] / scale) ** 2
-        e3 += (err3[i] / scale) ** 2
-    if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    denominator = math.sqrt(e5 + 0.01 * e3)
-    share = math.sqrt(e5) / denominator
-    for i in range(lo, y.size):
-        err5[i] *= share
-    return e5 / (denominator * math.sqrt(y.size - lo))
-
-
-@numba.njit(cache=True)
 def integrate(
     y0: Array,
     horizon: float,
@@ -1297,23 +1265,20 @@ def integrate(
     (:func:`inside_region_along`), having taken the same steps until then: for a caller that
     needs to know only whether the run stays in the region.
 
-    The pair is the 5(4) one of Dormand and Prince on a field with kinks at ``z_i = 0`` and
-    their 8(5,3) one (DOP853's coefficients, error norm and exponent ``-1/8``) on a smooth
-    field, with the same step control otherwise (see the module's text). A trial step is
-    rejected when its error estimate exceeds the tolerance or when any stage leaves the
-    barrier's domain; the step is then cut. A trial step across ``z_i = 0``, where the field has
-    a kink (unless the design is a built-in one with constant limits ``k_a = k_b``, whose two
-    sides are one analytic field, and no mutation is planted), is cut before its error test to
-    end at most a sliver past the crossing (:func:`_crossing`), and the step size it interrupted
-    is taken up again after it. The run starts in the joint coordinates ``[q, qdot, theta_hat]``
-    against ``t``. The first time a stage leaves the barrier's domain (the run is then within a
-    step of a barrier) it goes on from its last accepted state in the gap coordinates against
-    the rescaled time of :func:`rescaled`, in which ``q`` no longer limits how close to the
-    barrier it can follow the solution; ``t`` is then a component of the state, and the last
-    step is aimed at the horizon. A run ends early when the step size underflows
-    (``BARRIER_REACHED`` if the last failure was the barrier, else ``STEP_UNDERFLOW``), when the
-    state exceeds ``max_state`` or turns non-finite (``DIVERGED``), or after ``max_steps`` trial
-    steps (``BUDGET_EXHAUSTED``).
+    A trial step is rejected when its error estimate exceeds the tolerance or when any stage
+    leaves the barrier's domain; the step is then cut. A trial step across ``z_i = 0``, where
+    the field has a kink (unless the design is a built-in one with constant limits ``k_a =
+    k_b``, whose two sides are one analytic field, and no mutation is planted), is cut before
+    its error test to end at most a sliver past the crossing (:func:`_crossing`), and the step
+    size it interrupted is taken up again after it. The run starts in the joint coordinates
+    ``[q, qdot, theta_hat]`` against ``t``. The first time a stage leaves the barrier's domain
+    (the run is then within a step of a barrier) it goes on from its last accepted state in the
+    gap coordinates against the rescaled time of :func:`rescaled`, in which ``q`` no longer
+    limits how close to the barrier it can follow the solution; ``t`` is then a component of the
+    state, and the last step is aimed at the horizon. A run ends early when the step size
+    underflows (``BARRIER_REACHED`` if the last failure was the barrier, else
+    ``STEP_UNDERFLOW``), when the state exceeds ``max_state`` or turns non-finite
+    (``DIVERGED``), or after ``max_steps`` trial steps (``BUDGET_EXHAUSTED``).
 
     Returns
     -------
@@ -1321,8 +1286,7 @@ def integrate(
         ``y[k]`` is the state at ``t[k]`` in the coordinates it was integrated in: ``[q,
         qdot, theta_hat]`` before row ``switched``, ``[u, qdot, theta_hat]`` from it on
         (``switched = -1``: never). ``errors[k]`` is the magnitude of the embedded local error
-        estimate of the step that ended at ``t[k]``, per component (zero at ``t[0]``; for the
-        8(5,3) pair, the fifth-order estimate scaled so that its norm is the pair's).
+        estimate of the step that ended at ``t[k]``, per component (zero at ``t[0]``).
     """
     n = y0.size
     m = n + 1
@@ -1335,19 +1299,7 @@ def integrate(
     count = 1
     # The integrator's state is [t, position, qdot, theta_hat]: t is the independent variable
     # in the joint coordinates (y[0] unused, lo = 1), a component in the gap coordinates.
-    # With constant limits k_a = k_b = K (rates zero), both sides of z_i = 0 evaluate one
-    # analytic field: no kink to cut at, and the 8(5,3) pair takes its long steps; a kinked
-    # field (the paper's limits, a mutant, a plug-in's shape) gets the 5(4) pair and its cuts.
-    kinked = not (
-        params[LIMITS_SLOT] == LIMITS_CONSTANT
-        and params[DESIGN_SLOT] != PLUGIN
-        and params[MUTATION_SLOT] == 0.0
-    )
-    tableau, times = (_A, _C) if kinked else (_A8, _C8)
-    stages = 7 if kinked else 13
-    exponent = -0.2 if kinked else -0.125  # -1 / (order of the error estimate + 1)
-    k = np.zeros((stages, m))
-    err3 = np.zeros(m)
+    k = np.zeros((7, m))
     y = np.zeros(m)
     y[1:] = y0
     y_stage = np.zeros(m)
@@ -1377,6 +1329,13 @@ def integrate(
     status = COMPLETED
     last_failure = _OK
     interrupted = 0.0  # the step size a cut at a crossing interrupted (0: none)
+    # With constant limits k_a = k_b = K (rates zero), both sides of z_i = 0 evaluate one
+    # analytic field: no kink to cut at. A mutant or a plug-in's shape may have one there.
+    kinked = not (
+        params[LIMITS_SLOT] == LIMITS_CONSTANT
+        and params[DESIGN_SLOT] != PLUGIN
+        and params[MUTATION_SLOT] == 0.0
+    )
     while t < horizon and t < stop:
         if accepted + rejected >= max_steps:
             status = BUDGET_EXHAUSTED
@@ -1397,17 +1356,17 @@ def integrate(
         if not gap and t + h > horizon:
             h = horizon - t
         stage_status = _OK
-        for stage in range(1, stages):
+        for stage in range(1, 7):
             for i in range(lo, m):
                 acc = 0.0
                 for j in range(stage):
-                    acc += tableau[stage, j] * k[j, i]
+                    acc += _A[stage, j] * k[j, i]
                 y_stage[i] = y[i] + h * acc
             if gap:
                 stage_status = rescaled(y_stage, params, reference, kind, constraint, k[stage])
             else:
                 stage_status = rhs(
-                    t + times[stage] * h, y_stage[1:], params, reference, kind, constraint,
+                    t + _C[stage] * h, y_stage[1:], params, reference, kind, constraint,
                     k[stage, 1:],
                 )  # fmt: skip
             evaluations += 1
@@ -1428,21 +1387,11 @@ def integrate(
             continue
         for i in range(lo, m):
             y_new[i] = y_stage[i]
-            if kinked:
-                acc = 0.0
-                for j in range(7):
-                    acc += _E[j] * k[j, i]
-                err[i] = h * acc
-            else:
-                acc, acc3 = 0.0, 0.0
-                for j in range(13):
-                    acc += _E5_8[j] * k[j, i]
-                    acc3 += _E3_8[j] * k[j, i]
-                err[i], err3[i] = h * acc, h * acc3
-        if kinked:
-            norm = _error_norm(err, y, y_new, rtol, atol, lo)
-        else:
-            norm = _error_norm_8(err, err3, y, y_new, rtol, atol, lo)
+            acc = 0.0
+            for j in range(7):
+                acc += _E[j] * k[j, i]
+            err[i] = h * acc
+        norm = _error_norm(err, y, y_new, rtol, atol, lo)
         if not math.isfinite(norm):
             last_failure = _OK
             rejected += 1
@@ -1467,7 +1416,7 @@ def integrate(
         if not norm <= 1.0:
             last_failure = _OK
             rejected += 1
-            h *= max(0.2, 0.9 * norm**exponent)
+            h *= max(0.2, 0.9 * norm**-0.2)
             continue
         if gap and y_new[0] > horizon:
             # Aim the last step at the horizon: t is nearly linear in s over one step.
@@ -1483,7 +1432,7 @@ def integrate(
         else:
             t = t + h
             y[1:] = y_new[1:]
-        k[0] = k[stages - 1]
+        k[0] = k[6]
         accepted += 1
         if count == capacity:
             capacity *= 2
@@ -1506,7 +1455,7 @@ def integrate(
             if not inside_region_along(last_t, last_y, params, reference, kind, constraint):
                 status = LEFT_REGION
                 break
-        h *= min(10.0, 0.9 * norm**exponent) if norm > 0.0 else 10.0
+        h *= min(10.0, 0.9 * norm**-0.2) if norm > 0.0 else 10.0
         if fraction < 1.0:
             h = max(h, interrupted)
         interrupted = 0.0

@@ -163,8 +163,7 @@ def simulate(
         Relative and absolute tolerance of the local error estimate, on the state
         ``[q (rad), qdot (rad/s), theta_hat (kg)]``.
     method
-        ``"fast"``: the compiled path (Dormand-Prince 5(4), or 8(5,3) on a field without
-        kinks: :func:`verification._kernel.integrate`). Otherwise a ``scipy.integrate`` solver of
+        ``"fast"``: the compiled Dormand-Prince 5(4) path. Otherwise a ``scipy.integrate`` solver of
         :data:`REFERENCE_METHODS` on the ``controller`` implementation (the reference path).
     max_steps
         Budget of trial steps (fast path) or of right-hand-side evaluations (reference path).

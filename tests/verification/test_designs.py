@@ -124,8 +124,8 @@ def test_kernel_signals_equal_controller_signals_for_every_design(key: str) -> N
 def test_fast_and_reference_paths_agree_for_every_design(name: str) -> None:
     """Both paths within 1e-7 m over 8 s at rtol = 1e-10 of DOP853 at rtol = 1e-13 on the
     compiled right-hand side, the bound the paper's design is held to. Through the tight run,
-    as in ``test_simulation.py``: the 8(5,3) pair's steps, and those of the reference at
-    rtol = 1e-10, are too long to interpolate one trace at the other's steps to 1e-7 m."""
+    as in ``test_simulation.py``: the reference's steps at rtol = 1e-10 can be too long to
+    interpolate one trace at the other's steps to 1e-7 m."""
     scenario = SCENARIOS[f"{name}-static"].replace(horizon=8.0)
     fast = simulate(scenario, rtol=1e-10, atol=1e-12)
     reference = simulate(scenario, method="DOP853", rtol=1e-10, atol=1e-12)

@@ -301,22 +301,21 @@ def test_only_limits_that_differ_across_z_equal_zero_kink_the_field(
         assert fine <= 0.2 * coarse + 4 * np.finfo(float).eps * size / 1e-5, (coarse, fine)
 
 
-@pytest.mark.parametrize(
-    ("design", "method"),
-    [("tv-asymmetric-blf", "RK45"), ("constant-barrier", "DOP853"), ("quadratic", "DOP853")],
-)
-def test_the_fast_path_steps_with_the_pair_its_field_allows(design: str, method: str) -> None:
-    """A step of the fast path, from its start, is one step of scipy's ``rk_step`` with the
-    tableau of ``method`` over the same time, and its error estimate has the norm of scipy's
-    estimate for that step: the 5(4) pair where the limits kink the field at ``z_i = 0``, the
-    8(5,3) pair where they are constant.
+@pytest.mark.parametrize("design", ["tv-asymmetric-blf", "constant-barrier", "quadratic"])
+def test_a_step_of_the_fast_path_is_scipys_rk45_step(design: str) -> None:
+    """A step of the fast path, from its start, is one step of scipy's ``rk_step`` with
+    ``RK45``'s tableau over the same time, and its error estimate has the norm of scipy's
+    estimate for that step, for each design (with and without cuts at ``z_i = 0``).
 
-    Both evaluate the same sums in different orders, and each differs by at most a few ``eps``
-    of the sizes summed: the state by ``16 eps (|y| + h sum_j |b_j k_j|)``, each error estimate
-    by ``16 eps h sum_j |e_j k_j|``; the norm (at most twice as steep as the RMS of the scaled
-    estimates) by twice the RMS of those.
+    Both evaluate the same sums in different orders, whose rounding the field then amplifies
+    from stage to stage (by ``h |df/dy|``, 1e4 per kg along ``q`` for the constant barrier).
+    A step of another pair, or of a tableau with a wrong entry, differs from this one by about
+    its local error, which the error control holds near ``scale = atol + rtol |y|``, and its
+    error estimate by a share of itself of order one: the state must agree to 1e-3 of
+    ``scale`` and the norm to 1e-3 of itself, three orders above rounding (1e-15, against
+    ``1e-3 scale >= 1e-13``) and three below a wrong step.
     """
-    from scipy.integrate import DOP853, RK45
+    from scipy.integrate import RK45
     from scipy.integrate._ivp.rk import rk_step
 
     scenario = paper_static(law="sign-corrected")
@@ -338,22 +337,17 @@ def test_the_fast_path_steps_with_the_pair_its_field_allows(design: str, method:
         return dy
 
     start_t, start_y = float(t[-2]), y[-2]
-    solver = {"RK45": RK45, "DOP853": DOP853}[method](field, 0.0, start_y, 1.0)
+    solver = RK45(field, 0.0, start_y, 1.0)
     stages = solver.n_stages
     k = np.zeros((stages + 1, 6))
     end, _ = rk_step(
-        field, start_t, start_y, field(start_t, start_y), h, solver.A[:stages, :stages],
-        solver.B, solver.C[:stages], k,
-    )  # fmt: skip
-    eps = np.finfo(float).eps
-    size = np.abs(start_y) + h * np.abs(k[:stages].T) @ np.abs(solver.B)
-    assert np.all(np.abs(y[-1] - end) <= 16 * eps * size)
+        field, start_t, start_y, field(start_t, start_y), h, solver.A, solver.B, solver.C, k
+    )
     scale = atol + rtol * np.maximum(np.abs(start_y), np.abs(end))
+    assert np.all(np.abs(y[-1] - end) <= 1e-3 * scale), np.abs(y[-1] - end) / scale
     expected = solver._estimate_error_norm(k, h, scale)
     norm = np.sqrt(np.mean((errors[-1] / scale) ** 2))
-    weights = [solver.E] if method == "RK45" else [solver.E5, solver.E3]
-    rounding = sum(16 * eps * h * np.abs(k.T) @ np.abs(w) for w in weights)
-    assert abs(norm - expected) <= 2 * np.sqrt(np.mean((rounding / scale) ** 2)), (norm, expected)
+    assert norm == pytest.approx(expected, rel=1e-3), (norm, expected)
 
 
 #: A corrected-law run that comes within 1e-12 of the barrier: the fast path goes on in the

@@ -66,7 +66,8 @@ RANDOM = [
 
 def at_constant_limits(scenario: Scenario, design: str, offset: tuple[float, float]) -> Scenario:
     """``scenario`` under a design with constant limits, started at rest ``offset`` from
-    ``xd(0)`` (inside its limits): a field the fast path follows with the 8(5,3) pair."""
+    ``xd(0)`` (inside its limits): a field without kinks, whose steps the fast path does not
+    cut at ``z_i = 0``."""
     centre, _ = DESIGNS[design].start_box(scenario)
     start = (float(centre[0] + offset[0]), float(centre[1] + offset[1]))
     return scenario.replace(design=design, initial_position=start, initial_velocity=(0.0, 0.0))
@@ -86,9 +87,9 @@ def test_fast_and_reference_paths_agree_on_other_scenarios(scenario: Scenario) -
     right-hand side, and so within 2e-7 m of each other.
 
     The comparison is through the tight run: :func:`position_deviation` interpolates the trace
-    with more steps (cubic Hermite, error ``h^4 |d4x/dt4| / 384``), and where the fast path
-    takes the 8(5,3) pair's steps both paths' are too long for it (~3 ms against a 100 rad/s
-    mode: ``(h w)^4 / 384 ~ 2e-5`` of its amplitude, 2.3e-7 m measured between the two).
+    with more steps (cubic Hermite, error ``h^4 |d4x/dt4| / 384``), and the reference's steps
+    at rtol = 1e-10 can be too long for it (~3 ms against the constant barrier's 100 rad/s
+    mode: ``(h w)^4 / 384 ~ 2e-5`` of its amplitude; 2.3e-7 m measured between two such runs).
     """
     fast = simulate(scenario, rtol=1e-10, atol=1e-12)
     reference = simulate(scenario, method="DOP853", rtol=1e-10, atol=1e-12)
@@ -197,9 +198,9 @@ def test_fast_path_default_tolerance_within_its_derived_global_error_bound(
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", PAPER)
-def test_the_8_5_3_pair_within_its_derived_global_error_bound(name: str) -> None:
-    """The constant barrier's runs, which the fast path follows with the 8(5,3) pair, stay
-    within what their own local errors can add up to, as the 5(4) pair's do."""
+def test_the_constant_barrier_within_its_derived_global_error_bound(name: str) -> None:
+    """The constant barrier's runs (no cuts at ``z_i = 0``, a 100 rad/s mode) stay within what
+    their own local errors can add up to, as the paper's design's do."""
     scenario = at_constant_limits(
         PAPER[name](law="sign-corrected"), "constant-barrier", (5e-3, -4e-3)
     )
