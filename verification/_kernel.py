@@ -1008,11 +1008,14 @@ KINK_STEP = 1e-9
 
 
 @numba.njit(cache=True, inline="always")
-def _tracking_error(t: float, y: Array, params: Array, reference: Array) -> tuple[float, float]:
-    """``z = x - xd`` at ``(t, y)``: forward kinematics of (39) less the reference."""
+def _tracking_error(
+    t: float, q1: float, q2: float, params: Array, reference: Array
+) -> tuple[float, float]:
+    """``z = x - xd`` at ``t`` and the joint angles ``q``: forward kinematics of (39) less the
+    reference."""
     l1, l2, bx, by = params[L1], params[L2], params[BASE_X], params[BASE_Y]
-    x1 = bx + l1 * math.cos(y[0]) + l2 * math.cos(y[0] + y[1])
-    x2 = by + l1 * math.sin(y[0]) + l2 * math.sin(y[0] + y[1])
+    x1 = bx + l1 * math.cos(q1) + l2 * math.cos(q1 + q2)
+    x2 = by + l1 * math.sin(q1) + l2 * math.sin(q1 + q2)
     r1, _, _ = _sinusoid(t, reference[0], reference[2], reference[4], reference[6])
     r2, _, _ = _sinusoid(t, reference[1], reference[3], reference[5], reference[7])
     return x1 - r1, x2 - r2
@@ -1093,10 +1096,8 @@ def _dense_error(
             params, reference, kind, constraint,
         )  # fmt: skip
     else:
-        q = np.empty(2)
-        q[0] = _dense(y, k, h, theta, 1)
-        q[1] = _dense(y, k, h, theta, 2)
-        z1, z2 = _tracking_error(t + theta * h, q, params, reference)
+        q1, q2 = _dense(y, k, h, theta, 1), _dense(y, k, h, theta, 2)
+        z1, z2 = _tracking_error(t + theta * h, q1, q2, params, reference)
     return float(z1 if axis == 0 else z2)
 
 
@@ -1135,8 +1136,8 @@ def _crossing(
             y_new[0], y_new[1], y_new[2], params, reference, kind, constraint
         )
     else:
-        a1, a2 = _tracking_error(t, y[1:], params, reference)
-        b1, b2 = _tracking_error(t + h, y_new[1:], params, reference)
+        a1, a2 = _tracking_error(t, y[1], y[2], params, reference)
+        b1, b2 = _tracking_error(t + h, y_new[1], y_new[2], params, reference)
     fraction = 1.0
     for axis in range(2):
         a, b = (a1, b1) if axis == 0 else (a2, b2)
@@ -1199,7 +1200,7 @@ def to_gap(
     """``out = [t, u, qdot, theta_hat]`` for the state ``y = [q, qdot, theta_hat]`` at ``t``:
     ``u_i = 1/2 log((k_a + z_i) / (k_b - z_i))``, which inverts ``z = c + h tanh(u)``."""
     a, b = _frame(t, params, reference, kind, constraint)
-    z1, z2 = _tracking_error(t, y, params, reference)
+    z1, z2 = _tracking_error(t, y[0], y[1], params, reference)
     out[0] = t
     out[1] = 0.5 * math.log((a[4] + z1) / (a[5] - z1))
     out[2] = 0.5 * math.log((b[4] + z2) / (b[5] - z2))
