@@ -33,6 +33,8 @@ from typing import Any
 
 import numba
 import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from controller import (
@@ -302,7 +304,7 @@ def _limits(
     return k, k, 0.0, 0.0, 0.0, 0.0
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _frame(
     t: float, params: Array, reference: Array, kind: int, constraint: Array
 ) -> tuple[
@@ -519,6 +521,23 @@ def _inverse_kinematics(
         return math.nan, math.nan
     q2 = elbow * math.acos(c2)
     return math.atan2(r2, r1) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2)), q2
+
+
+@intrinsic
+def _at_run_time(typingctx: Any, value: Any) -> Any:
+    """``value`` typed as a run-time value of its type, not as a literal.
+
+    A call of a compiled function with a constant argument (``True``, :data:`JOINT`) types it
+    as a literal, and numba compiles the callee once per combination of literals it is called
+    with: :func:`evaluate` three times, about 6 s each. Its callers pass its two flags through
+    this, so that it is compiled once; its branches on them are taken at run time.
+    """
+    unliteral = types.unliteral(value)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return context.cast(builder, args[0], signature.args[0], unliteral)
+
+    return unliteral(value), codegen
 
 
 @numba.njit(cache=True)
@@ -756,7 +775,8 @@ def rhs(
 ) -> int:
     """:func:`evaluate` in the joint coordinates, without the signal row: the integrators'
     right-hand side."""
-    return evaluate(t, y, params, reference, kind, constraint, dy, dy, False, JOINT)
+    signals, joint = _at_run_time(False), _at_run_time(JOINT)
+    return evaluate(t, y, params, reference, kind, constraint, dy, dy, signals, joint)
 
 
 @numba.njit(cache=True)
@@ -772,8 +792,11 @@ def signals_along(
     """Rows of :data:`SIGNALS` at every ``(ts[k], ys[k])``; ``nan`` rows outside the domain."""
     out = np.full((ts.size, _N_SIGNALS), np.nan)
     dy = np.empty(ys.shape[1])
+    signals = _at_run_time(True)
     for k in range(ts.size):
-        evaluate(ts[k], ys[k], params, reference, kind, constraint, dy, out[k], True, coordinates)
+        evaluate(
+            ts[k], ys[k], params, reference, kind, constraint, dy, out[k], signals, coordinates
+        )
     return out
 
 
@@ -806,8 +829,9 @@ def joint_states(
     row = np.empty(_N_SIGNALS)
     l1, l2, bx, by = params[L1], params[L2], params[BASE_X], params[BASE_Y]
     elbow = params[ELBOW_SLOT]
+    signals, gap = _at_run_time(True), _at_run_time(GAP)
     for k in range(ts.size):
-        evaluate(ts[k], ys[k], params, reference, kind, constraint, dy, row, True, GAP)
+        evaluate(ts[k], ys[k], params, reference, kind, constraint, dy, row, signals, gap)
         out[k, 0], out[k, 1] = _inverse_kinematics(row[0], row[1], l1, l2, bx, by, elbow)
     return out
 
@@ -841,10 +865,14 @@ def v2_step_tolerance(
     row = np.empty(_N_SIGNALS)
     y = np.empty(n)
     value = _V2  # the four exact partial derivatives follow it
+    signals = _at_run_time(True)
     for k in range(ts.size):
         y[:] = ys[k]
         mode = GAP if in_gap[k] else JOINT
-        if evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True, mode) == _OUTSIDE:
+        if (
+            evaluate(ts[k], y, params, reference, kind, constraint, dy, row, signals, mode)
+            == _OUTSIDE
+        ):
             out[k] = np.nan
             continue
         centre = row[value]
@@ -854,12 +882,12 @@ def v2_step_tolerance(
         for i in range(2):
             h = 1e-7 * max(1.0, abs(ys[k, i]))
             y[i] = ys[k, i] + h
-            status = evaluate(ts[k], y, params, reference, kind, constraint, dy, row, True, mode)
+            status = evaluate(ts[k], y, params, reference, kind, constraint, dy, row, signals, mode)
             if status == _OUTSIDE:
                 h = -h
                 y[i] = ys[k, i] + h
                 status = evaluate(
-                    ts[k], y, params, reference, kind, constraint, dy, row, True, mode
+                    ts[k], y, params, reference, kind, constraint, dy, row, signals, mode
                 )
             y[i] = ys[k, i]
             if status == _OUTSIDE:
@@ -958,10 +986,11 @@ def field_rounding(
     total = np.empty(n)
     row = np.empty(_N_SIGNALS)
     eps = 2.220446049250313e-16
+    signals, joint = _at_run_time(True), _at_run_time(JOINT)
     for k in range(count):
         y = ys[k].copy()
         t = ts[k]
-        if evaluate(t, y, params, reference, kind, constraint, centre, row, True, JOINT) != _OK:
+        if evaluate(t, y, params, reference, kind, constraint, centre, row, signals, joint) != _OK:
             continue
         total[:] = 0.0
         defined = True
@@ -1021,7 +1050,7 @@ def _tracking_error(
     return x1 - r1, x2 - r2
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _gap_tracking_error(
     t: float, u1: float, u2: float, params: Array, reference: Array, kind: int, constraint: Array
 ) -> tuple[float, float]:
@@ -1075,7 +1104,7 @@ def _dense(y: Array, k: Array, h: float, theta: float, i: int) -> float:
     return float(y[i] + h * acc)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _dense_error(
     gap: bool,
     axis: int,
@@ -1185,7 +1214,10 @@ def rescaled(
     bounce is a smooth turn of ``u``; a crossing is ``u`` growing without bound while ``t``
     converges: a finite-time blow-up of ``u``. Returns :func:`evaluate`'s status.
     """
-    status = evaluate(y[0], y[1:], params, reference, kind, constraint, dy[1:], dy[1:], False, GAP)
+    signals, gap = _at_run_time(False), _at_run_time(GAP)
+    status = evaluate(
+        y[0], y[1:], params, reference, kind, constraint, dy[1:], dy[1:], signals, gap
+    )
     log_sigma = 0.0
     for u in (y[1], y[2]):
         log_sigma += math.log(4.0) - _log1pexp(2.0 * u) - _log1pexp(-2.0 * u)
@@ -1208,6 +1240,15 @@ def to_gap(
         out[i + 1] = y[i]
 
 
+@numba.njit(cache=True, inline="always")
+def _put(target: Array, source: Array, at: int) -> None:
+    """``target[at : at + source.size] = source``, as a loop: numba compiles a slice assignment
+    from an array with the formatting of its shape-mismatch message, about 5 s of the kernel's
+    compilation."""
+    for i in range(source.size):
+        target[at + i] = source[i]
+
+
 @numba.njit(cache=True)
 def _switch(
     t: float,
@@ -1228,7 +1269,7 @@ def _switch(
     if rescaled(work, params, reference, kind, constraint, k[0]) != _OK:
         rhs(t, y[1:], params, reference, kind, constraint, k[0, 1:])
         return False, 0.0, h
-    y[:] = work
+    _put(y, work, 0)
     return True, t, h / max(k[0, 0], TINY)
 
 
@@ -1296,13 +1337,13 @@ def integrate(
     ys = np.empty((capacity, n))
     es = np.zeros((capacity, n))
     ts[0] = 0.0
-    ys[0] = y0
+    _put(ys[0], y0, 0)
     count = 1
     # The integrator's state is [t, position, qdot, theta_hat]: t is the independent variable
     # in the joint coordinates (y[0] unused, lo = 1), a component in the gap coordinates.
     k = np.zeros((7, m))
     y = np.zeros(m)
-    y[1:] = y0
+    _put(y, y0, 1)
     y_stage = np.zeros(m)
     y_new = np.zeros(m)
     err = np.zeros(m)
@@ -1428,27 +1469,32 @@ def integrate(
             y_new[0] = horizon
         if gap:
             s = s + h
-            y[:] = y_new
+            _put(y, y_new, 0)
             t = y[0]
         else:
             t = t + h
-            y[1:] = y_new[1:]
-        k[0] = k[6]
+            for i in range(1, m):
+                y[i] = y_new[i]
+        _put(k[0], k[6], 0)
         accepted += 1
         if count == capacity:
             capacity *= 2
             grown_t = np.empty(capacity)
             grown_y = np.empty((capacity, n))
             grown_e = np.zeros((capacity, n))
-            grown_t[:count] = ts[:count]
-            grown_y[:count] = ys[:count]
-            grown_e[:count] = es[:count]
+            for row in range(count):
+                grown_t[row] = ts[row]
+                _put(grown_y[row], ys[row], 0)
+                _put(grown_e[row], es[row], 0)
             ts, ys, es = grown_t, grown_y, grown_e
         ts[count] = t
-        ys[count] = y[1:]
-        es[count] = np.abs(err[1:])
+        largest = 0.0
+        for i in range(n):
+            ys[count, i] = y[i + 1]
+            es[count, i] = abs(err[i + 1])
+            largest = max(largest, abs(y[i + 1]))
         count += 1
-        if np.max(np.abs(y[1:])) > max_state:
+        if largest > max_state:
             status = DIVERGED
             break
         if region and not gap:

@@ -511,3 +511,30 @@ def test_the_gap_and_the_joint_coordinates_give_one_run(make) -> None:
     reach = scenario.robot.l1 + scenario.robot.l2
     allowed = 2 * reach * float(np.sum(np.max(joint.local_error[:, 0:2], axis=1)))
     assert np.max(np.abs(gap.x[-1] - joint.x[-1])) < allowed, allowed
+
+
+def test_a_flag_passed_at_run_time_compiles_one_callee_for_every_value() -> None:
+    """``_kernel._at_run_time`` hands a constant on as a run-time value: a compiled callee of
+    it gets one signature for ``True`` and ``False`` (with the constants themselves, numba
+    compiles one per literal, as it does for ``evaluate``'s flags without it)."""
+    import numba
+
+    @numba.njit
+    def callee(flag: bool, mode: int) -> int:
+        return mode + 1 if flag else mode - 1
+
+    @numba.njit
+    def through_run_time() -> int:
+        on, off = _kernel._at_run_time(True), _kernel._at_run_time(False)
+        return callee(on, _kernel._at_run_time(_kernel.JOINT)) + callee(
+            off, _kernel._at_run_time(1)
+        )
+
+    @numba.njit
+    def as_literals() -> int:
+        return callee(True, _kernel.JOINT) + callee(False, 1)
+
+    assert through_run_time() == (_kernel.JOINT + 1) + 0
+    assert len(callee.signatures) == 1
+    assert as_literals() == through_run_time()
+    assert len(callee.signatures) == 3  # the two literal combinations, compiled apart
