@@ -259,7 +259,9 @@ def _log_barrier(xi: Array) -> Array:
 
 
 def _log_barrier_slope(xi: Array) -> Array:
-    out: Array = xi / (1.0 - xi**2)
+    # At the barrier itself (|xi| = 1) the slope is infinite, as V1 is: not a warning.
+    with np.errstate(divide="ignore"):
+        out: Array = xi / (1.0 - xi**2)
     return out
 
 

@@ -286,3 +286,16 @@ def test_worst_case_bound_of_a_shape_that_cannot_be_hashed() -> None:
     with pytest.raises(TypeError):
         hash(scenario.constraint)
     assert_allclose(worst_case_bound(scenario), [0.01, 0.01], atol=1e-15)
+
+
+def test_the_log_barriers_slope_at_the_barrier_is_infinite_without_a_warning() -> None:
+    """A run stopped at the barrier ends on ``|xi| = 1``; its last signals are computed there,
+    where ``E'(xi) = xi / (1 - xi^2)`` is infinite, as ``V1`` is, and nothing is warned."""
+    import warnings
+
+    shape = DESIGNS["tv-asymmetric-blf"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        slope = shape.shape_slope(np.array([-1.0, 0.5, 1.0]))
+    assert slope[0] == -math.inf and slope[2] == math.inf
+    assert slope[1] == pytest.approx(0.5 / 0.75)
