@@ -34,9 +34,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller import EllipseConstraint, Scenario
+from controller.closed_loop import initial_state
 from controller.designs import DESIGNS, design_of
 from verification._files import atomic_target, write_atomic
-from verification.simulation import fast_run, simulate
+from verification.simulation import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    STATE_BOUND,
+    STEP_BUDGET,
+    simulate,
+)
 
 Array = NDArray[np.float64]
 
@@ -203,13 +210,30 @@ def kept(scenario: Scenario) -> bool:
     from verification import _kernel
     from verification._generated import kernel_of
 
-    code, t, y, _, _, _, _, switched = fast_run(scenario, region=True)
+    return _kept_run(kernel_of(scenario), _kernel.pack(scenario), initial_state(scenario), scenario)
+
+
+def _kept_run(compiled: Any, packed: tuple[Any, ...], state: Array, scenario: Scenario) -> bool:
+    """:func:`kept` of the run from ``state`` on the kernel ``compiled`` with ``scenario``'s
+    arrays ``packed``: what :func:`kept` and :class:`_Kept` share."""
+    from verification import _kernel
+
+    code, t, y, _, _, _, _, switched = compiled.integrate(
+        state,
+        scenario.horizon,
+        *packed,
+        DEFAULT_RTOL,
+        DEFAULT_ATOL,
+        STEP_BUDGET,
+        STATE_BOUND,
+        scenario.horizon,
+        True,
+    )  # fast_run(scenario, region=True)
     if code != _kernel.COMPLETED:  # LEFT_REGION among them: the answer is known there
         return False
     joint = len(t) if switched < 0 else switched
     if joint == len(t):
         return True
-    compiled, packed = kernel_of(scenario), _kernel.pack(scenario)
     gap_t, gap_y = np.ascontiguousarray(t[joint:]), np.ascontiguousarray(y[joint:])
     rows = compiled.signals_along(gap_t, gap_y, *packed, _kernel.GAP)
     x = rows[:, [_kernel.SIGNALS.index("x1"), _kernel.SIGNALS.index("x2")]]
@@ -237,12 +261,42 @@ class Feasible:
 @dataclass(frozen=True)
 class _Kept:
     """Whether a start at rest at ``(x, y)`` keeps the constraint (:func:`kept`); picklable,
-    so that rows can be computed in other processes."""
+    so that rows can be computed in other processes.
+
+    Only the start differs from one start of a map to the next: the kernel and the scenario's
+    packed arrays are found once per process, and the joint state at rest is the inverse
+    kinematics of ``(x, y)``, as :func:`~controller.closed_loop.initial_state` makes it
+    (``qdot = J^-1 0 = 0``). Building and validating a scenario per start took 0.5-1 ms, 5-10 %
+    of a run. A start the arm cannot reach goes the whole way, through
+    :meth:`~controller.Scenario.replace`, which says why it is refused.
+    """
 
     base: Scenario
 
+    def __post_init__(self) -> None:
+        if any(v != 0.0 for v in self.base.initial_velocity):
+            raise ValueError(
+                f"a map's starts are at rest: initial_velocity={self.base.initial_velocity}"
+            )
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"base": self.base}  # not the kernel module found in this process
+
+    @functools.cached_property
+    def _kernel(self) -> tuple[Any, tuple[Any, ...]]:
+        from verification import _kernel
+        from verification._generated import kernel_of
+
+        return kernel_of(self.base), _kernel.pack(self.base)
+
     def __call__(self, x: float, y: float) -> bool:
-        return kept(self.base.replace(initial_position=(x, y)))
+        base = self.base
+        q0 = base.robot.inverse_kinematics(np.array([x, y]), base.elbow)
+        if not np.all(np.isfinite(q0)):
+            return kept(base.replace(initial_position=(x, y)))
+        state = np.concatenate((q0, np.zeros(2), np.asarray(base.theta_hat0, float)))
+        compiled, packed = self._kernel
+        return _kept_run(compiled, packed, state, base)
 
 
 def feasible(

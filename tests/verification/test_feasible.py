@@ -211,3 +211,32 @@ def test_the_constant_barrier_rings_at_one_over_k_per_root_mass() -> None:
     for mode, expected in zip(oscillating, predicted, strict=True):
         bound = K**2 * max(scenario.gains.Kv) * s / 2 + (mode.real / mode.imag) ** 2 + stiffening
         assert abs(mode.imag / expected - 1.0) <= bound, (mode, expected, bound)
+
+
+@pytest.mark.parametrize("design", ["tv-asymmetric-blf", "quadratic"])
+def test_a_maps_start_is_kept_as_the_scenario_started_there_is(design: str) -> None:
+    """The map's member (kernel and packed arrays found once, the joint state at rest from the
+    inverse kinematics) answers as :func:`kept` of the scenario built and validated at that
+    start, before and after a trip through pickle, on both sides of the boundary; a base that
+    is not at rest is refused."""
+    import pickle
+
+    from controller.designs import designs as offered
+    from verification.feasible import _Kept, kept
+
+    base = paper_static(law="sign-corrected", horizon=3.0, initial_velocity=(0.0, 0.0))
+    base = base.replace(design=design, initial_position=_start(base))
+    member = _Kept(base)
+    centre, half = offered()[design].start_box(base)
+    starts = [(-0.999999, 0.2), (0.0, 0.0), (0.6, -0.999999), (0.999999, 0.999999)]
+    starts = [
+        (float(centre[0] + fx * half[0]), float(centre[1] + fy * half[1])) for fx, fy in starts
+    ]
+    answers = []
+    for x, y in [*starts, (0.14, -0.02)]:  # the last: kept by the quadratic design too
+        expected = kept(base.replace(initial_position=(x, y)))
+        assert member(x, y) == expected == pickle.loads(pickle.dumps(member))(x, y), (x, y)
+        answers.append(expected)
+    assert len(set(answers)) == (1 if design == "tv-asymmetric-blf" else 2), answers
+    with pytest.raises(ValueError, match="at rest"):
+        _Kept(base.replace(initial_velocity=(0.1, 0.0)))
