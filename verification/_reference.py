@@ -5,14 +5,17 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import BDF, DOP853, LSODA, RK45, OdeSolver, Radau
 
 from controller import Scenario, initial_state, vector_field
 from verification import _kernel
 from verification._generated import dop853_of, kernel_of
+
+if TYPE_CHECKING:
+    from scipy.integrate import OdeSolver
 
 Array = NDArray[np.float64]
 
@@ -22,13 +25,18 @@ class _BudgetSpent(Exception):
 
 
 #: The ``scipy.integrate`` solvers the reference path steps through.
-SOLVERS: dict[str, type[OdeSolver]] = {
-    "DOP853": DOP853,
-    "Radau": Radau,
-    "RK45": RK45,
-    "BDF": BDF,
-    "LSODA": LSODA,
-}
+SOLVERS = ("DOP853", "Radau", "RK45", "BDF", "LSODA")
+
+
+def _solver(method: str) -> type[OdeSolver]:
+    """``scipy.integrate``'s solver class ``method``, imported on first use (0.4 s): the barrier
+    re-check's DOP853 in the gap coordinates is the compiled one and needs none of it."""
+    import scipy.integrate
+
+    if method not in SOLVERS:
+        raise ValueError(f"unknown method {method!r}; expected one of {', '.join(SOLVERS)}")
+    solver: type[OdeSolver] = getattr(scipy.integrate, method)
+    return solver
 
 
 @dataclass(frozen=True)
@@ -131,9 +139,9 @@ def integrate(
     if gap:
         # Against s, with t the first component: the run ends where t reaches the horizon.
         y0 = np.concatenate(([0.0], gap_state(scenario, y0)))
-        solver = SOLVERS[method](fun, 0.0, y0, np.inf, rtol=rtol, atol=atol)
+        solver = _solver(method)(fun, 0.0, y0, np.inf, rtol=rtol, atol=atol)
     else:
-        solver = SOLVERS[method](fun, 0.0, y0, horizon, rtol=rtol, atol=atol)
+        solver = _solver(method)(fun, 0.0, y0, horizon, rtol=rtol, atol=atol)
     times, states = [0.0], [y0[1:] if gap else y0]
     outcome, reason = "completed", ""
     try:

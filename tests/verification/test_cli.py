@@ -299,6 +299,25 @@ def test_listings_and_help_load_no_heavy_module(argv: list[str]) -> None:
     assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout
 
 
+def test_a_confirmed_barrier_counterexample_loads_no_scipy_solver(tmp_path: Path) -> None:
+    """A check that finds, re-checks and records a barrier violation (the re-check's DOP853 is
+    compiled) never imports ``scipy.integrate``, 0.4 s of its start-up."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\nfrom verification.cli import main\n"
+        "status = main(['check', '--scenario', 'paper-static', '--law', 'paper', '--properties',"
+        f" 'barrier', '--examples', '20', '--seed', '1', '--out', {str(tmp_path)!r}])\n"
+        "print(status, 'scipy.integrate' in sys.modules)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.strip().splitlines()[-1] == "1 False", result.stdout
+    assert "CONFIRMED" in result.stdout, result.stdout
+
+
 def test_a_later_disagreement_reaches_the_summary(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
