@@ -11,6 +11,7 @@ gap coordinates) and how fast the corrected-law barrier search runs. Run with ``
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -454,7 +455,9 @@ WAITS = (
     ("the same, first raw violation, kernel loaded already", "-", "<= 0.1 s"),
     ("peer PSY-TaLiRo uniform random, first falsifying sample", "0.18-0.21 s", "above row 3"),
     ("peer PSY-TaLiRo dual annealing, first falsifying sample", "0.18-0.21 s", "above row 3"),
-    ("reproduce --out (the README's main job)", "252 s", "<= 90 s"),
+    ("the kernel compiled: first simulation, numba's cache empty", "18 s", "-"),
+    ("reproduce --out (the README's main job), cache warm", "252 s cold", "-"),
+    ("reproduce --out, numba's cache empty (compilation included)", "252 s", "<= 90 s"),
     ("pytest of nox -s tests (-n 2, this checkout)", "8 min 15 s", "<= 4 min for the session"),
     ("the committed claims campaign (nox -s reports)", "1,061 s", "<= 300 s"),
     ("a campaign whose cells are all finished (resume)", "17 s", "<= 3 s"),
@@ -468,13 +471,26 @@ VERDICTS = (0, 1, 5)
 
 
 def _seconds(
-    command: list[str], cwd: Path | None = None, ok: tuple[int, ...] = (0,)
+    command: list[str],
+    cwd: Path | None = None,
+    ok: tuple[int, ...] = (0,),
+    cold: bool = False,
 ) -> float | None:
     """Wall seconds of ``command``; ``None`` (and its last lines printed) if it ended with a
-    status outside ``ok``: a run that failed is not a time to quote."""
-    start = time.perf_counter()
-    done = subprocess.run(command, capture_output=True, check=False, cwd=cwd, text=True)
-    seconds = time.perf_counter() - start
+    status outside ``ok``: a run that failed is not a time to quote. With ``cold``, numba's
+    cache (``NUMBA_CACHE_DIR``) and the generated modules' (``BLF_HARNESS_CACHE``) are new,
+    empty folders: every kernel the command needs is compiled in it, as on a fresh install."""
+    env = None
+    with contextlib.ExitStack() as stack:
+        if cold:
+            numba_cache = stack.enter_context(tempfile.TemporaryDirectory())
+            generated = stack.enter_context(tempfile.TemporaryDirectory())
+            env = {**os.environ, "NUMBA_CACHE_DIR": numba_cache, "BLF_HARNESS_CACHE": generated}
+        start = time.perf_counter()
+        done = subprocess.run(
+            command, capture_output=True, check=False, cwd=cwd, text=True, env=env
+        )
+        seconds = time.perf_counter() - start
     if done.returncode not in ok:
         tail = (done.stdout + done.stderr).strip().splitlines()[-5:]
         print(f"  {' '.join(command[1:4])}... exited {done.returncode}: " + " | ".join(tail))
@@ -500,19 +516,23 @@ def waits(
     now[rows[2]] = found.get("paper-static paper barrier loaded")
     now[rows[3]] = peers.get("uniform random")
     now[rows[4]] = peers.get("dual annealing")
-    now[rows[9]] = helped
+    now[rows[11]] = helped
+    first = "from controller import paper_static; from verification import simulate; "
+    now[rows[5]] = _seconds([sys.executable, "-c", first + "simulate(paper_static())"], cold=True)
     if (root / "reports" / "campaign" / "cells").is_dir():
         resume = [*verify, "campaign", "--out", "reports/campaign", "--iid", "2000"]
         _seconds(resume, root, VERDICTS)  # renders the tables if their inputs changed
-        now[rows[8]] = _seconds(resume, root, VERDICTS)
+        now[rows[10]] = _seconds(resume, root, VERDICTS)
     if long:
         with tempfile.TemporaryDirectory() as out:
-            now[rows[5]] = _seconds([*verify, "reproduce", "--out", out])
+            now[rows[6]] = _seconds([*verify, "reproduce", "--out", out])
+        with tempfile.TemporaryDirectory() as out:
+            now[rows[7]] = _seconds([*verify, "reproduce", "--out", out], cold=True)
         pytest = [sys.executable, "-m", "pytest", "-q", "-n", "2", "-m", "not slow"]
-        now[rows[6]] = _seconds([*pytest, "-p", "no:cacheprovider"], root)
+        now[rows[8]] = _seconds([*pytest, "-p", "no:cacheprovider"], root)
         with tempfile.TemporaryDirectory() as out:
             campaign = [*verify, "campaign", "--out", out, "--iid", "2000"]
-            now[rows[7]] = _seconds(campaign, ok=VERDICTS)
+            now[rows[9]] = _seconds(campaign, ok=VERDICTS)
     print(f"what a user waits for (one simulation in this run: {simulation * 1e3:.1f} ms):")
     for name, before, target in WAITS:
         value = now[name]
