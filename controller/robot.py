@@ -91,12 +91,14 @@ class Robot:
         """Joint-space inertia ``M(q)`` of eq. (39), for the true or a given ``theta``."""
         m1, m2 = (self.m1, self.m2) if theta is None else (theta[..., 0], theta[..., 1])
         a, b = self.inertia_basis(q)
-        return np.asarray(m1)[..., None, None] * a + np.asarray(m2)[..., None, None] * b
+        out: Array = np.asarray(m1)[..., None, None] * a + np.asarray(m2)[..., None, None] * b
+        return out
 
     def coriolis(self, q: Array, qdot: Array, theta: Array | None = None) -> Array:
         """Coriolis and centrifugal matrix ``C(q, qdot)`` of eq. (39)."""
         m2 = self.m2 if theta is None else theta[..., 1]
-        return np.asarray(m2)[..., None, None] * self.coriolis_basis(q, qdot)
+        out: Array = np.asarray(m2)[..., None, None] * self.coriolis_basis(q, qdot)
+        return out
 
     def joint_acceleration(self, q: Array, qdot: Array, tau: Array) -> Array:
         """``qddot`` solving eq. (1) with ``G = F = 0``: ``M qddot + C qdot = tau``."""

@@ -17,7 +17,7 @@ N_STAGES = 12
 
 # fmt: off
 # Row j of A: its first j entries (the rest are zero).
-_ROWS = (
+_ROWS: tuple[list[float], ...] = (
     [],
     [0.05260015195876773],
     [0.0197250569845379, 0.0591751709536137],

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numba
 import numpy as np
@@ -83,6 +83,7 @@ from verification._catalog import (
     REGRESSOR_SWAP,
 )
 
+_T = TypeVar("_T")
 Array = NDArray[np.float64]
 
 COMPLETED, BARRIER_REACHED, DIVERGED, BUDGET_EXHAUSTED, STEP_UNDERFLOW = 0, 1, 2, 3, 4
@@ -523,21 +524,30 @@ def _inverse_kinematics(
     return math.atan2(r2, r1) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2)), q2
 
 
-@intrinsic
-def _at_run_time(typingctx: Any, value: Any) -> Any:
-    """``value`` typed as a run-time value of its type, not as a literal.
+if TYPE_CHECKING:
 
-    A call of a compiled function with a constant argument (``True``, :data:`JOINT`) types it
-    as a literal, and numba compiles the callee once per combination of literals it is called
-    with: :func:`evaluate` three times, about 6 s each. Its callers pass its two flags through
-    this, so that it is compiled once; its branches on them are taken at run time.
-    """
-    unliteral = types.unliteral(value)
+    def _at_run_time(value: _T) -> _T:
+        """``value`` typed as a run-time value of its type, not as a literal (below)."""
+        return value
 
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return context.cast(builder, args[0], signature.args[0], unliteral)
+else:
 
-    return unliteral(value), codegen
+    @intrinsic
+    def _at_run_time(typingctx: Any, value: Any) -> Any:
+        """``value`` typed as a run-time value of its type, not as a literal.
+
+        A call of a compiled function with a constant argument (``True``, :data:`JOINT`)
+        types it as a literal, and numba compiles the callee once per combination of literals
+        it is called with: :func:`evaluate` three times, about 6 s each. Its callers pass its
+        two flags through this, so that it is compiled once; its branches on them are taken
+        at run time.
+        """
+        unliteral = types.unliteral(value)
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return context.cast(builder, args[0], signature.args[0], unliteral)
+
+        return unliteral(value), codegen
 
 
 @numba.njit(cache=True)
