@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from controller import Scenario, evaluate, initial_state
 from controller.designs import design_of
-from verification import _kernel
+from verification import _kernel, _reference
 from verification._catalog import ATOL_RANGE as ATOL_RANGE
 from verification._catalog import RTOL_RANGE as RTOL_RANGE
 from verification._catalog import check_tolerances as check_tolerances
@@ -21,7 +21,7 @@ from verification._generated import kernel_of
 Array = NDArray[np.float64]
 
 #: Integrators of the reference path: the ``scipy.integrate`` solvers of that name.
-REFERENCE_METHODS = ("DOP853", "Radau", "RK45", "BDF", "LSODA")
+REFERENCE_METHODS = _reference.SOLVERS
 
 
 class Outcome(enum.Enum):
@@ -244,8 +244,6 @@ def simulate(
         error_kind = "committed"
         in_gap = np.arange(len(t)) >= (switched if switched >= 0 else len(t))
     else:
-        from verification import _reference  # scipy.integrate loads only for this path
-
         run = _reference.integrate(
             scenario,
             method=method,
