@@ -33,8 +33,6 @@ def _solver(method: str) -> type[OdeSolver]:
     re-check's DOP853 in the gap coordinates is the compiled one and needs none of it."""
     import scipy.integrate
 
-    if method not in SOLVERS:
-        raise ValueError(f"unknown method {method!r}; expected one of {', '.join(SOLVERS)}")
     solver: type[OdeSolver] = getattr(scipy.integrate, method)
     return solver
 

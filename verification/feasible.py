@@ -28,22 +28,16 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import EllipseConstraint, Scenario
-from controller.closed_loop import initial_state
+from controller import EllipseConstraint, Scenario, initial_state
 from controller.designs import DESIGNS, design_of
 from verification._files import atomic_target, write_atomic
-from verification.simulation import (
-    DEFAULT_ATOL,
-    DEFAULT_RTOL,
-    STATE_BOUND,
-    STEP_BUDGET,
-    simulate,
-)
+from verification.simulation import fast_run_from, simulate
 
 Array = NDArray[np.float64]
 
@@ -213,22 +207,16 @@ def kept(scenario: Scenario) -> bool:
     return _kept_run(kernel_of(scenario), _kernel.pack(scenario), initial_state(scenario), scenario)
 
 
-def _kept_run(compiled: Any, packed: tuple[Any, ...], state: Array, scenario: Scenario) -> bool:
+def _kept_run(
+    compiled: ModuleType, packed: tuple[Any, ...], state: Array, scenario: Scenario
+) -> bool:
     """:func:`kept` of the run from ``state`` on the kernel ``compiled`` with ``scenario``'s
     arrays ``packed``: what :func:`kept` and :class:`_Kept` share."""
     from verification import _kernel
 
-    code, t, y, _, _, _, _, switched = compiled.integrate(
-        state,
-        scenario.horizon,
-        *packed,
-        DEFAULT_RTOL,
-        DEFAULT_ATOL,
-        STEP_BUDGET,
-        STATE_BOUND,
-        scenario.horizon,
-        True,
-    )  # fast_run(scenario, region=True)
+    code, t, y, _, _, _, _, switched = fast_run_from(
+        compiled, packed, state, scenario.horizon, region=True
+    )
     if code != _kernel.COMPLETED:  # LEFT_REGION among them: the answer is known there
         return False
     joint = len(t) if switched < 0 else switched
@@ -283,7 +271,7 @@ class _Kept:
         return {"base": self.base}  # not the kernel module found in this process
 
     @functools.cached_property
-    def _kernel(self) -> tuple[Any, tuple[Any, ...]]:
+    def _kernel(self) -> tuple[ModuleType, tuple[Any, ...]]:
         from verification import _kernel
         from verification._generated import kernel_of
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import enum
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -125,15 +126,45 @@ def fast_run(
     before any signal is derived): ``(status, t, y, errors, accepted, rejected, evaluations,
     switched)`` as :func:`verification._kernel.integrate` returns it; with ``region``, ended
     (``LEFT_REGION``) at the first step in the joint coordinates that leaves ``|x_i| < kc_i``."""
-    result: tuple[int, Array, Array, Array, int, int, int, int] = kernel_of(scenario).integrate(
+    return fast_run_from(
+        kernel_of(scenario),
+        _kernel.pack(scenario),
         initial_state(scenario),
         scenario.horizon,
-        *_kernel.pack(scenario),
+        rtol=rtol,
+        atol=atol,
+        max_steps=max_steps,
+        max_state=max_state,
+        stop=stop,
+        region=region,
+    )
+
+
+def fast_run_from(
+    compiled: ModuleType,
+    packed: tuple[Any, ...],
+    state: Array,
+    horizon: float,
+    *,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    max_steps: int = STEP_BUDGET,
+    max_state: float = STATE_BOUND,
+    stop: float | None = None,
+    region: bool = False,
+) -> tuple[int, Array, Array, Array, int, int, int, int]:
+    """:func:`fast_run` from the joint state ``state`` on the kernel ``compiled``, with a
+    scenario's arrays ``packed`` (:func:`verification._kernel.pack`): for a caller that runs
+    one scenario from many starts and finds its kernel and arrays once (a feasible-set map)."""
+    result: tuple[int, Array, Array, Array, int, int, int, int] = compiled.integrate(
+        state,
+        horizon,
+        *packed,
         rtol,
         atol,
         max_steps,
         max_state,
-        scenario.horizon if stop is None else stop,
+        horizon if stop is None else stop,
         region,
     )
     return result
