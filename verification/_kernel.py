@@ -22,7 +22,10 @@ ringing at ``sqrt(eig(Mx^-1)) / K`` (100 rad/s for K = 1 cm) with a sixth of the
 times faster, but the properties are judged at the accepted steps: at ~6 steps a period
 ``x``'s peaks between them go unseen, and the trapezoid bound of (32)'s dissipation integral
 no longer rests on resolved curvature (measured: a spurious ``lyapunov`` violation, margin
--4.6e-7, in the campaign's constant-barrier cell, which the re-check did not show).
+-4.6e-7, in the campaign's constant-barrier cell, which the re-check did not show). A
+feasible-set map asks only whether ``x`` stays inside; on a smooth field it runs the 8(5,3)
+pair with the region judged at points inside its steps too
+(:func:`verification._dop853.keeps_region`).
 """
 
 from __future__ import annotations
@@ -1293,6 +1296,18 @@ def _error_norm(err: Array, y: Array, y_new: Array, rtol: float, atol: float, lo
     return math.sqrt(total / (y.size - lo))
 
 
+@numba.njit(cache=True, inline="always")
+def smooth_field(params: Array) -> bool:
+    """Whether the field is one analytic field across ``z_i = 0``: with constant limits ``k_a =
+    k_b = K`` (rates zero) both sides evaluate the same expressions, so there is no kink to cut
+    at. A mutant or a plug-in's shape may have one there."""
+    return bool(
+        params[LIMITS_SLOT] == LIMITS_CONSTANT
+        and params[DESIGN_SLOT] != PLUGIN
+        and params[MUTATION_SLOT] == 0.0
+    )
+
+
 @numba.njit(cache=True)
 def integrate(
     y0: Array,
@@ -1381,13 +1396,7 @@ def integrate(
     status = COMPLETED
     last_failure = _OK
     interrupted = 0.0  # the step size a cut at a crossing interrupted (0: none)
-    # With constant limits k_a = k_b = K (rates zero), both sides of z_i = 0 evaluate one
-    # analytic field: no kink to cut at. A mutant or a plug-in's shape may have one there.
-    kinked = not (
-        params[LIMITS_SLOT] == LIMITS_CONSTANT
-        and params[DESIGN_SLOT] != PLUGIN
-        and params[MUTATION_SLOT] == 0.0
-    )
+    kinked = not smooth_field(params)
     while t < horizon and t < stop:
         if accepted + rejected >= max_steps:
             status = BUDGET_EXHAUSTED
