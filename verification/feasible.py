@@ -9,9 +9,25 @@ worst-case bound. For one scenario and one design (:mod:`controller.designs`), a
   :meth:`~controller.designs.Design.start_box` exactly (``|x_i(0)| < kc_i(0)`` for the paper's
   design, ``|x_i(0) - xd_i(0)| < K_i`` for the constant barrier), and nothing for the quadratic
   design, whose theorem bounds the signals but not ``x``;
-- the *observed* set is where the simulated closed loop (fast path) completes the horizon with
-  ``|x_i| < kc_i`` at every accepted step, estimated by :func:`row_area` over the box in which
-  the design's controller is defined at ``t = 0`` (its start box).
+- the *observed* set is where the simulated closed loop completes the horizon with ``|x_i| <
+  kc_i`` at every point judged, estimated by :func:`row_area` over the box in which the
+  design's controller is defined at ``t = 0`` (its start box).
+
+What a map simulates (:func:`kept`): where the limits are constant (the constant barrier, the
+quadratic design) the field is smooth, and DOP853's 8(5,3) pair runs it in the joint
+coordinates at the fast path's tolerances, judging the region at every accepted step and at
+three points of the quintic Hermite interpolant inside each
+(:func:`verification._dop853.keeps_region`).
+The constant barrier's loop rings at ``sqrt(eig(Mx^-1)) / K``, 62 and 100 rad/s for its ``K =
+1`` cm: the coupling term ``z / (K^2 - z^2)`` has the gain ``1 / K^2 = 10^4`` near ``z = 0``,
+and the ring decays slowly (from ``xd(0)`` on paper-static, ``v`` swings 0.11 m/s in the first
+second and 0.0005 m/s in the last), so a start rings through the whole horizon. The fast
+path's 5(4) pair follows that with ~12,000 steps (74,000 evaluations, 25 steps a period); the
+8(5,3) pair with ~2,600 steps and ~40,000 evaluations, and the points inside its steps judge
+~24 points a period. Anything that pair does not settle (a stage outside the barrier's domain,
+a step underflow, a state past its bound) and every kinked field (the paper's design, a
+plug-in) is run by the fast path's own integrator (:func:`verification._kernel.integrate` with
+``region``), judged at every accepted step.
 
 :func:`write_feasible` writes both areas in m^2, and their ratios to the constant barrier's, as
 JSON, and one map per scenario.
@@ -37,7 +53,14 @@ from numpy.typing import NDArray
 from controller import EllipseConstraint, Scenario, initial_state
 from controller.designs import DESIGNS, design_of
 from verification._files import atomic_target, write_atomic
-from verification.simulation import fast_run_from, simulate
+from verification.simulation import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    STATE_BOUND,
+    STEP_BUDGET,
+    fast_run_from,
+    simulate,
+)
 
 Array = NDArray[np.float64]
 
@@ -189,17 +212,19 @@ def row_area(
 
 
 def kept(scenario: Scenario) -> bool:
-    """Whether the run completes its horizon with ``|x_i| < kc_i`` at every accepted step.
+    """Whether the run completes its horizon with ``|x_i| < kc_i`` at every point judged.
 
-    The run is :func:`~verification.simulation.simulate`'s fast path with its defaults
-    (:func:`~verification.simulation.fast_run`); its ``x`` and ``kc`` are compared at each
-    accepted step by the kernel itself, which ends the run at the first step outside
-    (:func:`verification._kernel.integrate` with ``region``: the same operations as the
-    trace's signals, and the same steps until then, so that a start which leaves costs only
-    the run until it leaves), not through the whole trace, whose other signals a map does not
-    read (they are 25 % of a run of the paper's design and 39 % of one of the constant
-    barrier's).
-    :func:`kept_by_trace` is the same answer from the trace.
+    Where the field is smooth the run is :func:`verification._dop853.keeps_region`'s, judged
+    at every accepted step and three points inside each, and settles the answer if it
+    completes or leaves. Otherwise the run is :func:`~verification.simulation.simulate`'s
+    fast path with its defaults (:func:`~verification.simulation.fast_run`); its ``x`` and
+    ``kc`` are compared at each accepted step by the kernel itself, which ends the run at the
+    first step outside (:func:`verification._kernel.integrate` with ``region``: the same
+    operations as the trace's signals, and the same steps until then, so that a start which
+    leaves costs only the run until it leaves), not through the whole trace, whose other
+    signals a map does not read (they are 25 % of a run of the paper's design and 39 % of one
+    of the constant barrier's). :func:`kept_by_trace` is the answer from the fast path's whole
+    trace, judged at its accepted steps.
     """
     from verification import _kernel
     from verification._generated import kernel_of
@@ -212,8 +237,17 @@ def _kept_run(
 ) -> bool:
     """:func:`kept` of the run from ``state`` on the kernel ``compiled`` with ``scenario``'s
     arrays ``packed``: what :func:`kept` and :class:`_Kept` share."""
-    from verification import _kernel
+    from verification import _dop853, _kernel
 
+    smooth: ModuleType = _dop853  # numba's Dispatcher is typed without the function's signature
+    answer = int(
+        smooth.keeps_region(
+            state, scenario.horizon, *packed, DEFAULT_RTOL, DEFAULT_ATOL, STEP_BUDGET,
+            STATE_BOUND, _dop853.BETWEEN,
+        )[0]
+    )  # fmt: skip
+    if answer in (_kernel.COMPLETED, _kernel.LEFT_REGION):  # else the 5(4) pair's run decides
+        return answer == _kernel.COMPLETED
     code, t, y, _, _, _, _, switched = fast_run_from(
         compiled, packed, state, scenario.horizon, region=True
     )
@@ -346,9 +380,10 @@ def to_json(results: dict[str, dict[str, Feasible]], grid: int, bisections: int)
     """The areas in m^2 and their ratios to :data:`BASELINE`, per scenario and design."""
     out: dict[str, Any] = {
         "description": "initial positions at rest from which each design keeps |x_i| < kc_i: "
-        "guaranteed by its theorem (exact box) and observed on the fast path (law "
+        "guaranteed by its theorem (exact box) and observed in simulation (law "
         f"sign-corrected, {grid} x {grid} starts over its start box, boundary bisected "
-        f"{bisections} times along rows); areas in m^2",
+        f"{bisections} times along rows; constant limits: DOP853 judged at each step and "
+        "3 points inside it, else the fast path judged at each step); areas in m^2",
         "grid": grid,
         "bisections": bisections,
         "scenarios": {},
@@ -454,6 +489,31 @@ def _rows_told(what: str, progress: Callable[[str], None]) -> Callable[[int, int
     return told
 
 
+def load_map_integrator() -> None:
+    """Load the maps' DOP853 (:func:`verification._dop853.keeps_region`) from numba's cache,
+    compiling it there first if it is not: a run of one trial step on the paper's scenario under the
+    constant barrier. The 5(4) pair is loaded by the first run of any kind."""
+    from controller import paper_static
+    from verification import _dop853, _kernel
+
+    base = paper_static(law="sign-corrected")
+    scenario = base.replace(design=BASELINE, initial_position=_reference_start(base))
+    _dop853.keeps_region(
+        initial_state(scenario), scenario.horizon, *_kernel.pack(scenario), DEFAULT_RTOL,
+        DEFAULT_ATOL, 1, STATE_BOUND, _dop853.BETWEEN,
+    )  # fmt: skip
+
+
+def start_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes for :func:`write_feasible`, one of them already loading
+    (on a fresh install: compiling) the maps' DOP853 (:func:`load_map_integrator`), which
+    takes seconds and can overlap whatever the caller does before the maps (``reproduce``
+    compiles the kernel meanwhile)."""
+    pool = ProcessPoolExecutor(workers)
+    pool.submit(load_map_integrator)
+    return pool
+
+
 def write_feasible(
     scenarios: dict[str, Scenario],
     out: Path,
@@ -462,10 +522,12 @@ def write_feasible(
     designs: tuple[str, ...] = tuple(DESIGNS),
     progress: Callable[[str], None] | None = None,
     workers: int = 1,
+    pool: ProcessPoolExecutor | None = None,
 ) -> list[Path]:
     """Compute every design's sets on every scenario; write ``feasible-set.json`` and maps.
 
-    ``workers`` processes compute the rows of each set.
+    ``workers`` processes compute the rows of each set: those of ``pool`` if given (which the
+    caller shuts down), else a pool of :func:`start_pool` made here.
 
     Returns
     -------
@@ -477,7 +539,8 @@ def write_feasible(
     files = []
     # One pool for every map: its processes import the harness and load the kernel once.
     with contextlib.ExitStack() as stack:
-        pool = stack.enter_context(ProcessPoolExecutor(workers)) if workers > 1 else None
+        if pool is None and workers > 1:
+            pool = stack.enter_context(start_pool(workers))
         for name, scenario in scenarios.items():
             results[name] = {}
             for design in designs:

@@ -240,3 +240,23 @@ def test_a_maps_start_is_kept_as_the_scenario_started_there_is(design: str) -> N
     assert len(set(answers)) == (1 if design == "tv-asymmetric-blf" else 2), answers
     with pytest.raises(ValueError, match="at rest"):
         _Kept(base.replace(initial_velocity=(0.1, 0.0)))
+
+
+def test_the_maps_integrator_is_loaded_ahead() -> None:
+    """:func:`load_map_integrator` (which :func:`start_pool` hands to one process) leaves the maps'
+    DOP853 compiled in the process that ran it, on the signature the maps call."""
+    from verification import _dop853
+    from verification.feasible import load_map_integrator
+
+    load_map_integrator()
+    assert len(_dop853.keeps_region.signatures) == 1
+    member = _member("constant-barrier")
+    member(*member.base.initial_position)
+    assert len(_dop853.keeps_region.signatures) == 1  # the map's call compiled nothing new
+
+
+def _member(design: str):
+    from verification.feasible import _Kept
+
+    base = paper_static(law="sign-corrected", horizon=0.5, initial_velocity=(0.0, 0.0))
+    return _Kept(base.replace(design=design, initial_position=_start(base)))
