@@ -11,6 +11,7 @@ broken controller that survived, 5 when nothing was confirmed but some property 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
@@ -39,6 +40,8 @@ from verification._catalog import (
 from verification._files import FolderBusy, check_writable, exclusive, write_atomic
 
 if TYPE_CHECKING:
+    from concurrent.futures import ProcessPoolExecutor
+
     from controller import Scenario
     from verification.properties import SampledStates
     from verification.search import CheckSummary
@@ -192,13 +195,27 @@ def _writable(folder: Path) -> Path:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from verification.report import write_report
-    from verification.simulation import simulate
-
     if args.feasible_grid == 1:
         raise _UsageError("--feasible-grid must be 0 (skip the sets) or at least 2, got 1")
     scenarios = {name: _base(args, name) for name in args.scenario or _known_scenarios()}
     _writable(Path(args.out))
+    with contextlib.ExitStack() as stack:
+        pool = None
+        if args.feasible_grid and args.workers > 1:
+            from verification.feasible import start_pool
+
+            # Started first: one of its processes loads the maps' integrator meanwhile.
+            pool = stack.enter_context(start_pool(args.workers))
+        return _reproduce_with(args, scenarios, pool)
+
+
+def _reproduce_with(
+    args: argparse.Namespace, scenarios: dict[str, Scenario], pool: ProcessPoolExecutor | None
+) -> int:
+    """``reproduce`` once its pool (for the maps, if any) is started."""
+    from verification.report import write_report
+    from verification.simulation import simulate
+
     traces = {}
     for i, (name, scenario) in enumerate(scenarios.items(), 1):
         start = time.perf_counter()
@@ -223,6 +240,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             Path(args.out),
             grid=args.feasible_grid,
             workers=args.workers,
+            pool=pool,
             progress=lambda what: print(
                 f"      [{time.perf_counter() - start:.0f} s] {what} ...", flush=True
             ),
