@@ -40,6 +40,7 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,6 +58,7 @@ from verification._generated import kernel_of
 from verification.simulation import Outcome, Trace
 
 Array = NDArray[np.float64]
+_T = TypeVar("_T", bound=np.generic)
 
 SAFETY = 10.0
 FD_STEP = 1e-6
@@ -628,10 +630,23 @@ def _flow_rates(
     """
     offsets = range(-4, 5)
     design = design_of(scenario)
-    rows = {
-        k: implementation.signals(scenario, states.t + k * step, states.y + k * step * field_)
-        for k in offsets
-    }
+    # One evaluation of every stencil point: the signals are row by row, so the same values
+    # as one call per offset, without nine calls' overhead.
+    count = len(states.t)
+    stacked = implementation.signals(
+        scenario,
+        np.concatenate([states.t + k * step for k in offsets]),
+        np.concatenate([states.y + k * step * field_ for k in offsets]),
+    )
+
+    def split(values: NDArray[_T]) -> dict[int, NDArray[_T]]:
+        return {k: values[j * count : (j + 1) * count] for j, k in enumerate(offsets)}
+
+    columns = {name: split(values) for name, values in stacked.items()}
+    rows = {k: {name: column[k] for name, column in columns.items()} for k in offsets}
+    # V1_i(xi_i) at every stencil point, and the side of z_i = 0 it is on, once for both steps.
+    parts = {axis: split(design.shape(stacked["xi" + axis])) for axis in ("1", "2")}
+    sides = {axis: split(stacked["z" + axis] > 0) for axis in ("1", "2")}
 
     def central(values: dict[int, Array], m: int) -> Array:
         out: Array = (values[m] - values[-m]) / (2 * m * step)
@@ -640,8 +655,7 @@ def _flow_rates(
     def v1_rate(m: int) -> Array:
         total = np.zeros(len(states.t))
         for axis in ("1", "2"):
-            part = {k: design.shape(rows[k]["xi" + axis]) for k in offsets}
-            side = {k: rows[k]["z" + axis] > 0 for k in offsets}
+            part, side = parts[axis], sides[axis]
 
             def keeps(span: tuple[int, ...], side: dict[int, NDArray[np.bool_]] = side) -> Array:
                 out: Array = np.all([side[k] == side[span[0]] for k in span], axis=0)
@@ -816,15 +830,28 @@ def _coupling_check(
     return excess[pick], scale[pick], error[pick]
 
 
+class _Last:
+    """The inputs and result of the last :func:`_margins`: the i.i.d. phase asks for a draw's
+    margins twice, for its verdict (:func:`proof_steps`) and for its tally per step
+    (:func:`proof_margins`), and they are a pure function of the same objects."""
+
+    key: ClassVar[tuple[object, ...] | None] = None
+    value: ClassVar[dict[str, tuple[Array, Array, Array]]] = {}
+
+
 def _margins(
     scenario: Scenario, states: SampledStates, step: float, implementation: Implementation
 ) -> dict[str, tuple[Array, Array, Array]]:
     """``(margin, excess, scale)`` of each step of the proof at each sample."""
+    key = (scenario, states, step, implementation)  # the states by identity: arrays inside
+    if _Last.key is not None and all(a is b for a, b in zip(_Last.key, key, strict=True)):
+        return _Last.value
     out = {}
     checks = _proof_checks(scenario, states, step, implementation)
     for name, (excess, scale, error) in checks.items():
         tolerance = FD_TOLERANCE * scale + 2 * error + 1e-300
         out[name] = (np.maximum((tolerance - excess) / tolerance, -1e6), excess, scale)
+    _Last.key, _Last.value = key, out
     return out
 
 

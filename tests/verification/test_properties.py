@@ -203,3 +203,67 @@ def test_a_bounce_the_gap_coordinates_follow_breaks_no_claim_of_the_corrected_la
     with np.errstate(all="ignore"):
         found = properties.check_trace(trace, ("barrier", "constraint", "bounded", "lyapunov"))
     assert {v.status for v in found.values()} == {"holds"}, found
+
+
+@pytest.mark.parametrize("make", [paper_static, paper_dynamic])
+@pytest.mark.parametrize("design", ["tv-asymmetric-blf", "constant-barrier"])
+def test_the_flow_rates_are_central_differences_of_each_stencil_point(make, design) -> None:
+    """``_flow_rates`` evaluates the nine stencil points of every sample in one call; its rates
+    are bit for bit the central differences of the signals evaluated point by point here, one
+    offset at a time: ``alpha_dot``, ``V2_dot - V1_dot`` everywhere, ``V1_dot`` where every
+    point keeps the side of ``z_i = 0`` (elsewhere the stencil is one-sided), on the kernel
+    and on ``controller/``, under both laws."""
+    from controller.designs import design_of
+
+    for law in ("sign-corrected", "paper"):
+        scenario = make(law=law)
+        if design != "tv-asymmetric-blf":
+            xd = scenario.reference.sample(np.array([0.0])).xd[0]
+            scenario = scenario.replace(design=design, initial_position=(xd[0], xd[1]))
+        states = states_of(scenario, 8, seed=3)
+        h = properties.FD_STEP
+        for implementation in (properties.KERNEL, properties.CONTROLLER):
+            field = implementation.field(scenario, states.t, states.y)
+            rates, _ = properties._flow_rates(scenario, states, field, h, implementation)
+            point = {
+                k: implementation.signals(scenario, states.t + k * h, states.y + k * h * field)
+                for k in range(-4, 5)
+            }
+            alpha = np.column_stack(
+                [(point[1][f"alpha{a}"] - point[-1][f"alpha{a}"]) / (2 * h) for a in "12"]
+            )
+            np.testing.assert_array_equal(rates["alpha"], alpha)
+            rest = ((point[1]["V2"] - point[1]["V1"]) - (point[-1]["V2"] - point[-1]["V1"])) / (
+                2 * h
+            )
+            np.testing.assert_array_equal(
+                rates["V2"] - rates["V1"], (rates["V1"] + rest) - rates["V1"]
+            )
+            shape = design_of(scenario).shape
+            v1 = np.zeros(len(states.t))
+            kept = np.ones(len(states.t), bool)
+            for a in "12":
+                v1 += (shape(point[1][f"xi{a}"]) - shape(point[-1][f"xi{a}"])) / (2 * h)
+                sides = [point[k][f"z{a}"] > 0 for k in point]
+                kept &= np.all([side == sides[0] for side in sides], axis=0)
+            assert kept.any(), "no sample keeps its side: the central stencil is not compared"
+            np.testing.assert_array_equal(rates["V1"][kept], v1[kept])
+
+
+def test_the_proofs_margins_are_remembered_only_for_the_same_inputs() -> None:
+    """A draw's margins asked for twice are computed once; states of other values, a state
+    object equal in value but new, or another step each get their own."""
+    scenario = paper_static(law="sign-corrected")
+    states = states_of(scenario, 6, seed=1)
+    first = properties.proof_margins(scenario, states)
+    assert properties._margins(scenario, states, properties.FD_STEP, properties.KERNEL) is (
+        properties._margins(scenario, states, properties.FD_STEP, properties.KERNEL)
+    )
+    moved = SampledStates(states.t, states.y + 1e-3)
+    other = properties.proof_margins(scenario, moved)
+    assert any(not np.array_equal(first[s], other[s]) for s in first)
+    again = properties.proof_margins(scenario, SampledStates(states.t.copy(), states.y.copy()))
+    for step, margin in first.items():
+        np.testing.assert_array_equal(margin, again[step])
+    coarser = properties.proof_margins(scenario, states, step=10 * properties.FD_STEP)
+    assert any(not np.array_equal(first[s], coarser[s]) for s in first)
