@@ -260,3 +260,25 @@ def _member(design: str):
 
     base = paper_static(law="sign-corrected", horizon=0.5, initial_velocity=(0.0, 0.0))
     return _Kept(base.replace(design=design, initial_position=_start(base)))
+
+
+def test_a_run_the_maps_pair_does_not_settle_is_the_fast_paths() -> None:
+    """Under the printed law the constant barrier's starts at rest at its box's corner are
+    driven into the barrier: the maps' DOP853 hands the run back (neither completed nor
+    left), and the answer is the fast path's, as its whole trace gives it."""
+    from controller import initial_state
+    from controller.designs import designs as offered
+    from verification import _dop853, _kernel
+    from verification.feasible import kept, kept_by_trace
+    from verification.simulation import DEFAULT_ATOL, DEFAULT_RTOL
+
+    base = paper_static(law="paper", horizon=4.0, initial_velocity=(0.0, 0.0))
+    base = base.replace(design="constant-barrier", initial_position=_start(base))
+    centre, half = offered()["constant-barrier"].start_box(base)
+    corner = base.replace(initial_position=tuple(float(v) for v in centre + 0.9999 * half))
+    status = _dop853.keeps_region(
+        initial_state(corner), corner.horizon, *_kernel.pack(corner), DEFAULT_RTOL, DEFAULT_ATOL,
+        10**6, 1e6, _dop853.BETWEEN,
+    )[0]  # fmt: skip
+    assert status not in (_kernel.COMPLETED, _kernel.LEFT_REGION)
+    assert kept(corner) is kept_by_trace(corner) is False
