@@ -73,6 +73,70 @@ def _field(
 
 
 @numba.njit(cache=True)
+def _first_step(
+    y: Array, f0: Array, rtol: float, atol: float, scale: Array, work: Array
+) -> tuple[float, float]:
+    """scipy's ``select_initial_step``, its first half: ``scale`` of ``y`` filled in, the trial
+    step ``h0`` and ``d1`` (the RMS of the scaled field ``f0``) returned."""
+    for i in range(y.size):
+        scale[i] = atol + abs(y[i]) * rtol
+        work[i] = y[i] / scale[i]
+    d0 = _rms(work)
+    for i in range(y.size):
+        work[i] = f0[i] / scale[i]
+    d1 = _rms(work)
+    return (1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1), d1
+
+
+@numba.njit(cache=True)
+def _initial_step(h0: float, d1: float, f0: Array, f1: Array, scale: Array, work: Array) -> float:
+    """``select_initial_step``, its second half, from the field ``f1`` at ``y + h0 f0``."""
+    for i in range(f0.size):
+        work[i] = (f1[i] - f0[i]) / scale[i]
+    d2 = _rms(work) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    return min(100.0 * h0, h1) if math.isfinite(h1) else 100.0 * h0
+
+
+@numba.njit(cache=True, inline="always")
+def _stage(y: Array, k: Array, h: float, j: int, out: Array) -> None:
+    """The state at stage ``j`` of a step of size ``h`` from ``y``: ``y + h sum_m A[j, m] k[m]``."""
+    for i in range(y.size):
+        acc = 0.0
+        for m in range(j):
+            acc += _A[j, m] * k[m, i]
+        out[i] = y[i] + h * acc
+
+
+@numba.njit(cache=True, inline="always")
+def _solution(y: Array, k: Array, h: float, out: Array) -> None:
+    """The eighth-order solution at the step's end: ``y + h sum_m B[m] k[m]``."""
+    for i in range(y.size):
+        acc = 0.0
+        for m in range(_STAGES):
+            acc += _B[m] * k[m, i]
+        out[i] = y[i] + h * acc
+
+
+@numba.njit(cache=True, inline="always")
+def _error_norm(y: Array, y_new: Array, k: Array, h: float, rtol: float, atol: float) -> float:
+    """scipy's ``DOP853._estimate_error_norm`` of the step from ``y`` to ``y_new``."""
+    e5, e3 = 0.0, 0.0
+    for i in range(y.size):
+        size = atol + max(abs(y[i]), abs(y_new[i])) * rtol
+        a3, a5 = 0.0, 0.0
+        for m in range(_STAGES + 1):
+            a3 += _E3[m] * k[m, i]
+            a5 += _E5[m] * k[m, i]
+        e3 += (a3 / size) ** 2
+        e5 += (a5 / size) ** 2
+    return 0.0 if e5 == 0.0 and e3 == 0.0 else h * e5 / math.sqrt((e5 + 0.01 * e3) * y.size)
+
+
+@numba.njit(cache=True)
 def integrate(
     y0: Array,
     horizon: float,
@@ -112,26 +176,12 @@ def integrate(
         return DIVERGED, ts[:1], ys[:1], 0, evaluations
 
     # select_initial_step, over an unbounded interval of s.
-    for i in range(n):
-        scale[i] = atol + abs(y[i]) * rtol
-        stage[i] = y[i] / scale[i]
-    d0 = _rms(stage)
-    for i in range(n):
-        stage[i] = k[0, i] / scale[i]
-    d1 = _rms(stage)
-    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    h0, d1 = _first_step(y, k[0], rtol, atol, scale, stage)
     for i in range(n):
         stage[i] = y[i] + h0 * k[0, i]
     _field(stage, params, reference, kind, constraint, k[1])
     evaluations += 1
-    for i in range(n):
-        err5[i] = (k[1, i] - k[0, i]) / scale[i]
-    d2 = _rms(err5) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-    h = min(100.0 * h0, h1) if math.isfinite(h1) else 100.0 * h0
+    h = _initial_step(h0, d1, k[0], k[1], scale, err5)
 
     s = 0.0
     accepted = 0
@@ -145,29 +195,12 @@ def integrate(
             status = STEP_UNDERFLOW
             break
         for j in range(1, _STAGES):
-            for i in range(n):
-                acc = 0.0
-                for m in range(j):
-                    acc += _A[j, m] * k[m, i]
-                stage[i] = y[i] + h * acc
+            _stage(y, k, h, j, stage)
             _field(stage, params, reference, kind, constraint, k[j])
-        for i in range(n):
-            acc = 0.0
-            for m in range(_STAGES):
-                acc += _B[m] * k[m, i]
-            y_new[i] = y[i] + h * acc
+        _solution(y, k, h, y_new)
         _field(y_new, params, reference, kind, constraint, k[_STAGES])
         evaluations += _STAGES
-        e5, e3 = 0.0, 0.0
-        for i in range(n):
-            scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
-            a3, a5 = 0.0, 0.0
-            for m in range(_STAGES + 1):
-                a3 += _E3[m] * k[m, i]
-                a5 += _E5[m] * k[m, i]
-            e3 += (a3 / scale) ** 2
-            e5 += (a5 / scale) ** 2
-        norm = 0.0 if e5 == 0.0 and e3 == 0.0 else h * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+        norm = _error_norm(y, y_new, k, h, rtol, atol)
         if not norm < 1.0:
             h *= max(_MIN_FACTOR, _SAFETY * norm**_EXPONENT) if math.isfinite(norm) else _MIN_FACTOR
             rejected = True
@@ -313,28 +346,14 @@ def keeps_region(
         return LEFT_REGION, 0, 0, evaluations, y
 
     # select_initial_step, as :func:`integrate` above (scipy's).
-    for i in range(n):
-        scale[i] = atol + abs(y[i]) * rtol
-        stage[i] = y[i] / scale[i]
-    d0 = _rms(stage)
-    for i in range(n):
-        stage[i] = k[0, i] / scale[i]
-    d1 = _rms(stage)
-    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    h0, d1 = _first_step(y, k[0], rtol, atol, scale, stage)
     h0 = min(h0, horizon)
     for i in range(n):
         stage[i] = y[i] + h0 * k[0, i]
     if rhs(h0, stage, params, reference, kind, constraint, k[1]) != _OK:
         return BARRIER_REACHED, 0, 0, evaluations + 1, y
     evaluations += 1
-    for i in range(n):
-        err5[i] = (k[1, i] - k[0, i]) / scale[i]
-    d2 = _rms(err5) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-    h = min(100.0 * h0, h1) if math.isfinite(h1) else 100.0 * h0
+    h = _initial_step(h0, d1, k[0], k[1], scale, err5)
 
     t = 0.0
     accepted, rejected = 0, 0
@@ -348,32 +367,15 @@ def keeps_region(
         if last:
             h = horizon - t
         for j in range(1, _STAGES):
-            for i in range(n):
-                acc = 0.0
-                for m in range(j):
-                    acc += _A[j, m] * k[m, i]
-                stage[i] = y[i] + h * acc
+            _stage(y, k, h, j, stage)
             evaluations += 1
             if rhs(t + _C[j] * h, stage, params, reference, kind, constraint, k[j]) != _OK:
                 return BARRIER_REACHED, accepted, rejected, evaluations, y
-        for i in range(n):
-            acc = 0.0
-            for m in range(_STAGES):
-                acc += _B[m] * k[m, i]
-            y_new[i] = y[i] + h * acc
+        _solution(y, k, h, y_new)
         evaluations += 1
         if rhs(t + h, y_new, params, reference, kind, constraint, k[_STAGES]) != _OK:
             return BARRIER_REACHED, accepted, rejected, evaluations, y
-        e5, e3 = 0.0, 0.0
-        for i in range(n):
-            size = atol + max(abs(y[i]), abs(y_new[i])) * rtol
-            a3, a5 = 0.0, 0.0
-            for m in range(_STAGES + 1):
-                a3 += _E3[m] * k[m, i]
-                a5 += _E5[m] * k[m, i]
-            e3 += (a3 / size) ** 2
-            e5 += (a5 / size) ** 2
-        norm = 0.0 if e5 == 0.0 and e3 == 0.0 else h * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+        norm = _error_norm(y, y_new, k, h, rtol, atol)
         if not norm < 1.0:
             h *= max(_MIN_FACTOR, _SAFETY * norm**_EXPONENT) if math.isfinite(norm) else _MIN_FACTOR
             rejected += 1
