@@ -565,6 +565,27 @@ def _pairs(signals: dict[str, Array], name: str) -> Array:
     return np.column_stack((signals[f"{name}1"], signals[f"{name}2"]))
 
 
+def _moved(
+    scenario: Scenario,
+    states: SampledStates,
+    positions: list[Array],
+    implementation: Implementation,
+) -> list[dict[str, Array]]:
+    """The signals at each sample with the end-effector at each of ``positions`` (``(n, 2)``
+    each, the rest of the state as sampled), from one inverse kinematics and one call of the
+    closed loop: both are row by row, so the values are those of one call per position."""
+    count = len(states.t)
+    q = scenario.robot.inverse_kinematics(np.concatenate(positions), scenario.elbow)
+    rest = np.tile(states.y[:, 2:], (len(positions), 1))
+    rows = implementation.signals(
+        scenario, np.tile(states.t, len(positions)), np.column_stack((q, rest))
+    )
+    return [
+        {name: values[j * count : (j + 1) * count] for name, values in rows.items()}
+        for j in range(len(positions))
+    ]
+
+
 def alpha_c1(
     scenario: Scenario,
     states: SampledStates,
@@ -579,22 +600,21 @@ def alpha_c1(
     |slope|)``: rounding in them is ~1e-8 relative, while a jump of ``d alpha / dz`` of the size
     of the damping term (``>= sqrt(lambda)``) exceeds it by orders of magnitude.
     """
-    robot = scenario.robot
-    signals = implementation.signals
-    base = signals(scenario, states.t, states.y)
+    base = implementation.signals(scenario, states.t, states.y)
+    x, xd = _pairs(base, "x"), _pairs(base, "xd")
+    positions = []
+    for axis in (0, 1):
+        k = np.minimum(_pairs(base, "ka")[:, axis], _pairs(base, "kb")[:, axis])
+        for shift in (-offset * k, 0.0 * k, offset * k):
+            position = x.copy()
+            position[:, axis] = xd[:, axis] + shift
+            positions.append(position)
+    moved = _moved(scenario, states, positions, implementation)
     candidates: list[tuple[Array, Callable[[int], str]]] = []
     for axis in (0, 1):
-        x = _pairs(base, "x").copy()
-        xd = _pairs(base, "xd")
-        k = np.minimum(_pairs(base, "ka")[:, axis], _pairs(base, "kb")[:, axis])
-        alphas, zs = [], []
-        for shift in (-offset * k, 0.0 * k, offset * k):
-            x[:, axis] = xd[:, axis] + shift
-            q = robot.inverse_kinematics(x, scenario.elbow)
-            moved = signals(scenario, states.t, np.column_stack((q, states.y[:, 2:])))
-            alphas.append(_pairs(moved, "alpha")[:, axis])
-            zs.append(_pairs(moved, "z")[:, axis])
-        (a_minus, a_zero, a_plus), (z_minus, z_zero, z_plus) = alphas, zs
+        rows = moved[3 * axis : 3 * axis + 3]
+        a_minus, a_zero, a_plus = (_pairs(r, "alpha")[:, axis] for r in rows)
+        z_minus, z_zero, z_plus = (_pairs(r, "z")[:, axis] for r in rows)
         left = (a_zero - a_minus) / (z_zero - z_minus)
         right = (a_plus - a_zero) / (z_plus - z_zero)
         tolerance = C1_TOLERANCE * (1.0 + np.abs(left))
@@ -798,21 +818,26 @@ def _coupling_check(
     what ``g`` inherits from the rounding of ``z`` (``ROUNDING position_size |dg/dz|``, which
     dominates at ``z = 0``, as in (19)). The axis with the larger excess is reported.
     """
-    robot = scenario.robot
     x, z = _pairs(centre, "x"), _pairs(centre, "z")
     k = np.where(z > 0, _pairs(centre, "kb"), _pairs(centre, "ka"))
     g = _pairs(centre, "g")
     size = position_size(scenario, _pairs(centre, "xd"))
     excess, scale, error = (np.zeros_like(z) for _ in range(3))
+    steps = [COUPLING_STEP * np.minimum(k[:, a] - np.abs(z[:, a]), k[:, a]) for a in (0, 1)]
+    shifts = [(axis, m) for axis in (0, 1) for m in (-2, -1, 1, 2)]
+    positions = []
+    for axis, m in shifts:
+        position = x.copy()
+        position[:, axis] += m * steps[axis]
+        positions.append(position)
+    moved = dict(zip(shifts, _moved(scenario, states, positions, implementation), strict=True))
     for axis in (0, 1):
-        h = COUPLING_STEP * np.minimum(k[:, axis] - np.abs(z[:, axis]), k[:, axis])
-        values: dict[int, tuple[Array, Array, Array]] = {}
-        for m in (-2, -1, 1, 2):
-            moved = x.copy()
-            moved[:, axis] += m * h
-            q = robot.inverse_kinematics(moved, scenario.elbow)
-            rows = implementation.signals(scenario, states.t, np.column_stack((q, states.y[:, 2:])))
-            values[m] = (rows["V1"], rows[f"z{axis + 1}"], rows[f"g{axis + 1}"])
+        h = steps[axis]
+        values = {
+            m: (rows["V1"], rows[f"z{axis + 1}"], rows[f"g{axis + 1}"])
+            for (a, m), rows in moved.items()
+            if a == axis
+        }
 
         fine, coarse = (
             (values[m][0] - values[-m][0]) / (values[m][1] - values[-m][1]) for m in (1, 2)

@@ -267,3 +267,24 @@ def test_the_proofs_margins_are_remembered_only_for_the_same_inputs() -> None:
         np.testing.assert_array_equal(margin, again[step])
     coarser = properties.proof_margins(scenario, states, step=10 * properties.FD_STEP)
     assert any(not np.array_equal(first[s], coarser[s]) for s in first)
+
+
+def test_the_moved_states_are_each_positions_own() -> None:
+    """``_moved`` (one inverse kinematics and one call for every position ``alpha_c1`` and the
+    coupling check move the end-effector to) gives, for each position, the signals of moving
+    it there alone, on the kernel and on ``controller/``."""
+    scenario = paper_dynamic(law="sign-corrected")
+    states = states_of(scenario, 5, seed=4)
+    x = properties.state_signals(scenario, states)
+    centre = np.column_stack((x["x1"], x["x2"]))
+    positions = [centre + shift for shift in ([1e-3, 0.0], [0.0, -2e-3], [-1e-3, 1e-3])]
+    for implementation in (properties.KERNEL, properties.CONTROLLER):
+        together = properties._moved(scenario, states, positions, implementation)
+        for position, rows in zip(positions, together, strict=True):
+            q = scenario.robot.inverse_kinematics(position, scenario.elbow)
+            alone = implementation.signals(
+                scenario, states.t, np.column_stack((q, states.y[:, 2:]))
+            )
+            assert rows.keys() == alone.keys()
+            for name in alone:
+                np.testing.assert_array_equal(rows[name], alone[name], err_msg=name)
