@@ -128,7 +128,48 @@ def main() -> None:
     barrier_search(args.examples)
     plugin_search(args.examples)
     stl_cost(args.fast_repeats)
+    map_starts(fast, args.slow_repeats * 5)
     waits(fast, helped, found, peers, args.long)
+
+
+def map_starts(simulation: float, repeats: int) -> None:
+    """One start of each design's feasible-set map (at rest at ``xd(0)``, paper-static, the
+    law the maps run): the map's own answer (``verification.feasible._kept_run``: DOP853
+    judged inside its steps where the field is smooth, else the 5(4) pair) against the fast
+    path's run alone (the 5(4) pair with ``region``); the two take turns, medians of
+    ``repeats`` each."""
+    from verification import _dop853
+    from verification.feasible import _kept_run, _reference_start
+    from verification.simulation import DEFAULT_ATOL, DEFAULT_RTOL, fast_run
+
+    print("a feasible-set map's start (paper-static, at rest at xd(0), law sign-corrected):")
+    base = paper_static(law="sign-corrected", initial_velocity=(0.0, 0.0))
+    for design in ("tv-asymmetric-blf", "constant-barrier", "quadratic"):
+        start = base.replace(design=design, initial_position=_reference_start(base))
+        packed, y0 = _kernel.pack(start), initial_state(start)
+        pair = _dop853.keeps_region(
+            y0, start.horizon, *packed, DEFAULT_RTOL, DEFAULT_ATOL, 1_000_000, 1e6,
+            _dop853.BETWEEN,
+        )  # fmt: skip
+        used = (
+            "5(4): a kinked field" if pair[0] == _dop853.NOT_SMOOTH else f"8(5,3), {pair[1]} steps"
+        )
+        runs: dict[str, Callable[[], object]] = {
+            "map": lambda start=start, packed=packed, y0=y0: _kept_run(_kernel, packed, y0, start),
+            "own": lambda start=start: fast_run(start, region=True),
+        }
+        times: dict[str, list[float]] = {key: [] for key in runs}
+        for _ in range(repeats):
+            for key, run in runs.items():
+                began = time.perf_counter()
+                run()
+                times[key].append(time.perf_counter() - began)
+        on_map, on_own = (statistics.median(times[key]) for key in runs)
+        print(
+            f"  {design:<18} map {on_map * 1e3:6.2f} ms ({used}), 5(4) pair alone "
+            f"{on_own * 1e3:6.2f} ms ({fast_run(start, region=True)[4]} steps): "
+            f"{on_own / on_map:4.2f} x; a start is {on_map / simulation:4.2f} simulations"
+        )
 
 
 #: The searches a user runs first: the printed law into the barrier, a dynamic exit from the
