@@ -279,12 +279,13 @@ def _inside_between(
     kind: int,
     constraint: Array,
     between: int,
+    row_t: Array,
+    row_y: Array,
 ) -> bool:
     """Whether ``|x_i| < kc_i`` at ``between`` evenly spaced points inside the step from ``(t,
     y)`` to ``(t + h, y_new)``, ``q`` there from :func:`hermite5` (``qdot`` and ``qddot`` at both
-    ends are the fields ``f0``, ``f1``)."""
-    row_t = np.empty(1)
-    row_y = np.empty((1, y.size))
+    ends are the fields ``f0``, ``f1``); ``row_t`` (1) and ``row_y`` (1 x n) are the caller's
+    room for each point, which :func:`inside_region_along` reads (``q`` only)."""
     for j in range(1, between + 1):
         theta = j / (between + 1.0)
         for i in range(2):
@@ -338,6 +339,7 @@ def keeps_region(
     stage = np.empty(n)
     scale = np.empty(n)
     err5 = np.empty(n)
+    row_t, row_y = np.empty(1), np.empty((1, n))  # a point inside a step
     evaluations = 1
     if rhs(0.0, y, params, reference, kind, constraint, k[0]) != _OK:
         return DIVERGED, 0, 0, evaluations, y
@@ -387,8 +389,9 @@ def keeps_region(
         if not largest <= max_state:
             return DIVERGED, accepted + 1, rejected, evaluations, y_new
         if not _inside_between(
-            t, h, y, k[0], y_new, k[_STAGES], params, reference, kind, constraint, between
-        ):
+            t, h, y, k[0], y_new, k[_STAGES], params, reference, kind, constraint, between,
+            row_t, row_y,
+        ):  # fmt: skip
             return LEFT_REGION, accepted + 1, rejected, evaluations, y_new
         t_new = horizon if last else t + h
         start_t[0] = t_new

@@ -834,9 +834,12 @@ def _coupling_check(
     for axis in (0, 1):
         h = steps[axis]
         values = {
-            m: (rows["V1"], rows[f"z{axis + 1}"], rows[f"g{axis + 1}"])
-            for (a, m), rows in moved.items()
-            if a == axis
+            m: (
+                moved[axis, m]["V1"],
+                moved[axis, m][f"z{axis + 1}"],
+                moved[axis, m][f"g{axis + 1}"],
+            )
+            for m in (-2, -1, 1, 2)
         }
 
         fine, coarse = (

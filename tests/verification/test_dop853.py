@@ -125,11 +125,12 @@ def test_the_points_inside_a_step_see_what_its_ends_do_not() -> None:
     x_middle = robot.forward_kinematics(np.array(middle))
     assert abs(x_middle[0]) > kc[0], "the planted step does not leave the region between its ends"
     ends = np.zeros(1), y.reshape(1, -1)
+    room = np.empty(1), np.empty((1, y.size))
     assert _kernel.inside_region_along(*ends, *packed)
-    assert not _dop853._inside_between(0.0, h, y, f0, y, f1, *packed, 3)
-    assert _dop853._inside_between(0.0, h, y, f0, y, f1, *packed, 0)
+    assert not _dop853._inside_between(0.0, h, y, f0, y, f1, *packed, 3, *room)
+    assert _dop853._inside_between(0.0, h, y, f0, y, f1, *packed, 0, *room)
     # Slow enough not to reach the edge: inside everywhere.
-    assert _dop853._inside_between(0.0, h, y, 0.1 * f0, y, 0.1 * f1, *packed, 3)
+    assert _dop853._inside_between(0.0, h, y, 0.1 * f0, y, 0.1 * f1, *packed, 3, *room)
 
 
 @pytest.mark.parametrize(
