@@ -58,6 +58,7 @@ from controller.designs import (
     TimeVaryingAsymmetricBarrier,
     design_of,
 )
+from verification import _numba_cache
 from verification._catalog import (
     ADAPTATION_FROZEN,
     ALPHA_DOT_DROPPED,
@@ -85,6 +86,8 @@ from verification._catalog import (
     REGRESSOR_CORIOLIS,
     REGRESSOR_SWAP,
 )
+
+_numba_cache.install()  # before the first dispatch: cache loads skip the compiler's registries
 
 _T = TypeVar("_T")
 Array = NDArray[np.float64]

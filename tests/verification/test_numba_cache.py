@@ -1,0 +1,85 @@
+"""Cached kernels load without numba's compiler registries (verification/_numba_cache.py)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from typing import Any
+
+import pytest
+from numba.core import caching
+
+from verification import _numba_cache
+
+#: Run in a fresh process: a paper-static simulation, and what it imported. With ``RESTORE``
+#: numba's own ``load_overload`` is put back before the first dispatch.
+PROBE = """
+import hashlib, sys
+from numba.core import caching
+original = caching.Cache.load_overload
+from controller import SCENARIOS
+from verification import _kernel
+from verification.simulation import simulate
+if {restore}:
+    caching.Cache.load_overload = original
+trace = simulate(SCENARIOS["paper-static"].make(law="paper", horizon=2.0))
+digest = hashlib.sha256(b"".join(a.tobytes() for a in (trace.t, trace.q, trace.tau, trace.V2)))
+print(digest.hexdigest(), "numba.np.arraymath" in sys.modules, "scipy.linalg" in sys.modules)
+{after}
+"""
+
+#: Compiled afresh after the cached loads: reductions whose implementations live in the
+#: registries the loads skipped.
+COMPILE = """
+import numba, numpy as np
+total = numba.njit(lambda a: np.sum(np.abs(a)) + np.linalg.norm(a))(np.array([3.0, -4.0]))
+print(total, "numba.np.arraymath" in sys.modules)
+"""
+
+
+def _probe(restore: bool, after: str = "") -> list[str]:
+    code = PROBE.format(restore=restore, after=after)
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    return result.stdout.split()
+
+
+@pytest.fixture(scope="module")
+def warm() -> None:
+    """Every function the probe dispatches is in numba's cache before the probes run: a
+    compilation in the probe would load the registries itself."""
+    _probe(restore=False)
+
+
+def test_installed_where_numba_is_the_one_it_was_written_against() -> None:
+    from verification import _kernel  # noqa: F401  (installs it)
+
+    assert caching.Cache.load_overload is _numba_cache._load_overload
+    assert _numba_cache.install()
+
+
+def test_a_cached_run_loads_no_registries_and_is_the_same_run(warm: None) -> None:
+    """The run is bit for bit the one numba's own loading gives, and neither the array
+    reductions' registry nor scipy.linalg (numba's BLAS check) is imported for it."""
+    mine, theirs = _probe(restore=False), _probe(restore=True)
+    assert mine[0] == theirs[0]
+    assert mine[1:] == ["False", "False"], mine
+    assert theirs[1:] == ["True", "True"], theirs  # what the replacement saves
+
+
+def test_compiling_after_a_cached_load_still_loads_the_registries(warm: None) -> None:
+    found = _probe(restore=False, after=COMPILE)
+    assert found[1:3] == ["False", "False"], found
+    assert found[3:] == ["12.0", "True"], found
+
+
+def test_left_alone_where_numba_changed(monkeypatch: pytest.MonkeyPatch) -> None:
+    def load_overload(self: Any, sig: Any, target_context: Any) -> Any:
+        target_context.refresh()
+        target_context.something_new()
+        return self._load_overload(sig, target_context)
+
+    monkeypatch.setattr(caching.Cache, "load_overload", load_overload)
+    assert not _numba_cache.install()
+    assert caching.Cache.load_overload is load_overload

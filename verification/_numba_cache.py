@@ -1,0 +1,52 @@
+"""Loading cached compiled functions without numba's compilation registries.
+
+numba's ``Cache.load_overload`` begins with ``target_context.refresh()``, which imports and
+installs every registry of implementations the *compiler* needs (about 40 modules, and, through
+``numba.np.arraymath``'s BLAS check, ``scipy.linalg``): 0.3-0.5 s, paid by the first dispatch of
+every process. Loading a function from the on-disk cache needs none of it. The object code is
+linked as it was compiled; the typed signature and the environment are unpickled, and the
+environment imports the modules it names itself. What the loaded code does need at run time is
+numba's runtime (NRT: the kernel allocates arrays), which ``refresh`` initialises first.
+
+:func:`install` makes a cache load initialise the runtime alone. Compiling is unaffected:
+numba's compiler refreshes both contexts at the start of every compilation
+(``numba.core.compiler.compile_extra``), so a cache miss, or a new signature, loads the
+registries then, as before. The replacement is installed only where ``load_overload`` is the
+function it was written against (its code names ``refresh``, ``_load_overload`` and
+``_guard_against_spurious_io_errors`` and nothing else, as numba 0.68's does); any other numba
+keeps its own.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+#: The names numba's own ``Cache.load_overload`` uses, and no others: the function this module
+#: replaces (numba 0.68).
+EXPECTED_NAMES = frozenset({"refresh", "_guard_against_spurious_io_errors", "_load_overload"})
+
+
+def _load_overload(self: Any, sig: Any, target_context: Any) -> Any:
+    """``Cache.load_overload`` with the runtime initialised instead of the context refreshed."""
+    from numba.core.runtime.nrt import rtsys
+
+    rtsys.initialize(target_context)
+    with self._guard_against_spurious_io_errors():
+        return self._load_overload(sig, target_context)
+
+
+def install() -> bool:
+    """Replace ``numba.core.caching.Cache.load_overload`` by :func:`_load_overload`, once.
+
+    Returns whether the replacement is in place: ``False`` when numba's function is not the one
+    it was written against (then numba's own stays).
+    """
+    from numba.core import caching
+
+    current = caching.Cache.load_overload
+    if current is _load_overload:
+        return True
+    if frozenset(current.__code__.co_names) != EXPECTED_NAMES:
+        return False
+    setattr(caching.Cache, "load_overload", _load_overload)  # noqa: B010  (a method, for mypy)
+    return True
