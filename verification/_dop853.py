@@ -230,7 +230,12 @@ def integrate(
         ts[count] = y[0]
         ys[count] = y[1:]
         count += 1
-        if np.max(np.abs(y[1:])) > max_state:
+        # A loop, not np.max(np.abs(...)): numba's array reductions live in numba.np.arraymath,
+        # whose import (through its BLAS check, scipy.linalg) a cached load would then pay.
+        largest = 0.0
+        for i in range(1, n):
+            largest = max(largest, abs(y[i]))
+        if largest > max_state:
             status = DIVERGED
             break
     return status, ts[:count], ys[:count], accepted, evaluations

@@ -299,6 +299,30 @@ def test_listings_and_help_load_no_heavy_module(argv: list[str]) -> None:
     assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout
 
 
+def test_a_check_on_cached_kernels_loads_no_compiler_registries(tmp_path: Path) -> None:
+    """A check that finds, re-checks and records a barrier violation with every kernel in
+    numba's cache (the first run puts them there) imports neither the registries numba's
+    compiler needs nor, through their BLAS check, ``scipy.linalg``: 0.3-0.5 s of its start."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\nfrom verification.cli import main\n"
+        "status = main(['check', '--scenario', 'paper-static', '--law', 'paper', '--properties',"
+        " 'barrier', '--examples', '20', '--seed', '1', '--out', sys.argv[1]])\n"
+        "print(status, 'numba.np.arraymath' in sys.modules, 'scipy.linalg' in sys.modules)\n"
+    )
+    for run in ("first", "second"):
+        result = subprocess.run(
+            [sys.executable, "-c", code, str(tmp_path / run)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    assert result.stdout.strip().splitlines()[-1] == "1 False False", result.stdout
+    assert "CONFIRMED" in result.stdout, result.stdout
+
+
 def test_a_confirmed_barrier_counterexample_loads_no_scipy_solver(tmp_path: Path) -> None:
     """A check that finds, re-checks and records a barrier violation (the re-check's DOP853 is
     compiled) never imports ``scipy.integrate``, 0.4 s of its start-up."""
