@@ -324,16 +324,31 @@ def measured_seconds(out: Path, cell: Cell) -> float | None:
     return None if summary is None else summary.seconds
 
 
-def submission_order(cells: Sequence[Cell], out: Path) -> list[Cell]:
+def base_evaluations(cell: Cell) -> float:
+    """Right-hand-side evaluations of one simulation of the cell's base scenario: the cost of a
+    run of the cell, by which :func:`submission_order` ranks cells never run (a constant-barrier
+    cell's run rings at 100 rad/s and takes about 10 times a quadratic one's)."""
+    from verification.simulation import simulate
+
+    return float(simulate(cell.base()).evaluations)
+
+
+def submission_order(
+    cells: Sequence[Cell], out: Path, cost: Callable[[Cell], float] | None = None
+) -> list[Cell]:
     """The cells longest first, by the seconds each took when it last ran under ``out``.
 
     A campaign's makespan is set by its longest cells: started last, one of them runs alone
     while the other workers idle (a quadratic cell under the corrected law takes ~10 times a
-    paper-design cell). Cells never run keep their order, before the measured ones, since
-    nothing says they are short.
+    paper-design cell). Cells never run come before the measured ones, since nothing says
+    they are short; among them the costliest first by ``cost`` (:func:`base_evaluations`), if
+    given, else in their order.
     """
     seconds = {c.id: measured_seconds(out, c) for c in cells}
     unknown = [c for c in cells if seconds[c.id] is None]
+    if cost is not None and len(unknown) > 1:
+        costs = {c.id: cost(c) for c in unknown}
+        unknown.sort(key=lambda c: -costs[c.id])
     known = [c for c in cells if seconds[c.id] is not None]
     return unknown + sorted(known, key=lambda c: -(seconds[c.id] or 0.0))
 
@@ -498,7 +513,7 @@ def run_campaign(
 
         client.subscribe_topic(PROGRESS_TOPIC, relay)
     # Dask runs higher priorities first: the order of submission_order.
-    ordered = submission_order(todo, out)
+    ordered = submission_order(todo, out, base_evaluations)
     futures = {
         client.submit(
             run_cell, c, digest, pure=False, key=f"cell-{c.id}", priority=len(ordered) - i

@@ -299,3 +299,20 @@ def test_cells_are_submitted_longest_first_by_their_last_measured_seconds(tmp_pa
     ordered = campaign.submission_order(cells, tmp_path)
     assert ordered == [cells[0], cells[2], cells[3], cells[1]]
     assert campaign.measured_seconds(tmp_path, cells[0]) is None
+
+
+def test_cells_never_run_go_costliest_first_by_their_base_run(tmp_path: Path) -> None:
+    """Without measured seconds, the cells whose base run takes the most evaluations go first:
+    the constant barrier's ringing run before the quadratic design's."""
+    cells = matrix(
+        {
+            "designs": ["quadratic", "constant-barrier"],
+            "laws": ["paper"],
+            "scenarios": ["paper-static"],
+        }
+    )
+    assert [c.design for c in cells] == ["quadratic", "constant-barrier"]
+    costs = [campaign.base_evaluations(c) for c in cells]
+    assert costs[1] > 5 * costs[0]
+    assert campaign.submission_order(cells, tmp_path, campaign.base_evaluations) == cells[::-1]
+    assert campaign.submission_order(cells, tmp_path) == cells
