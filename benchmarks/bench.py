@@ -539,6 +539,22 @@ def _seconds(
     return seconds
 
 
+def _one_simulation() -> float:
+    """Median seconds of one 30-s paper-static simulation (9 runs), in this process."""
+    scenario = paper_static(horizon=30.0)
+    return median_seconds(lambda: simulate(scenario, rtol=1e-8), 9)
+
+
+def _around(command: list[str], **options: Any) -> tuple[float | None, float]:
+    """:func:`_seconds` of ``command`` and the seconds of one simulation while it ran: the mean
+    of one measured just before it and one just after. A shared machine drifts over a long
+    bench (one simulation took 10.7 ms at the start of a run and 15.1 ms twenty minutes
+    later), so each long row is counted in the simulations of its own time."""
+    before = _one_simulation()
+    value = _seconds(command, **options)
+    return value, 0.5 * (before + _one_simulation())
+
+
 def waits(
     simulation: float,
     helped: float,
@@ -547,11 +563,13 @@ def waits(
     long: bool,
 ) -> None:
     """Every row of what a user waits for: now, before, the target, and now as a multiple of
-    one 30-s paper-static simulation measured in this run (machines of one kind differ ~2x)."""
+    one 30-s paper-static simulation (machines of one kind differ ~2x): measured at the start
+    of this run for the rows timed then, around each row for those timed here."""
     root = Path(__file__).parents[1]
     verify = [sys.executable, "-m", "verification"]
     rows = [name for name, _, _ in WAITS]
     now: dict[str, float | None] = dict.fromkeys(rows)
+    speed = dict.fromkeys(rows, simulation)
     now[rows[0]] = found.get("paper-static paper barrier")
     now[rows[1]] = found.get("paper-static paper barrier first")
     now[rows[2]] = found.get("paper-static paper barrier loaded")
@@ -559,28 +577,36 @@ def waits(
     now[rows[4]] = peers.get("dual annealing")
     now[rows[11]] = helped
     first = "from controller import paper_static; from verification import simulate; "
-    now[rows[5]] = _seconds([sys.executable, "-c", first + "simulate(paper_static())"], cold=True)
+    cold_first = [sys.executable, "-c", first + "simulate(paper_static())"]
+    now[rows[5]], speed[rows[5]] = _around(cold_first, cold=True)
     if (root / "reports" / "campaign" / "cells").is_dir():
         resume = [*verify, "campaign", "--out", "reports/campaign", "--iid", "2000"]
         _seconds(resume, root, VERDICTS)  # renders the tables if their inputs changed
-        now[rows[10]] = _seconds(resume, root, VERDICTS)
+        now[rows[10]], speed[rows[10]] = _around(resume, cwd=root, ok=VERDICTS)
     if long:
-        with tempfile.TemporaryDirectory() as out:
-            now[rows[6]] = _seconds([*verify, "reproduce", "--out", out])
-        with tempfile.TemporaryDirectory() as out:
-            now[rows[7]] = _seconds([*verify, "reproduce", "--out", out], cold=True)
+        for row, cold in ((rows[6], False), (rows[7], True)):
+            with tempfile.TemporaryDirectory() as out:
+                reproduce = [*verify, "reproduce", "--out", out]
+                now[row], speed[row] = _around(reproduce, cold=cold)
         pytest = [sys.executable, "-m", "pytest", "-q", "-n", "2", "-m", "not slow"]
-        now[rows[8]] = _seconds([*pytest, "-p", "no:cacheprovider"], root)
+        tests = [*pytest, "-p", "no:cacheprovider"]
+        now[rows[8]], speed[rows[8]] = _around(tests, cwd=root)
         with tempfile.TemporaryDirectory() as out:
             campaign = [*verify, "campaign", "--out", out, "--iid", "2000"]
-            now[rows[9]] = _seconds(campaign, ok=VERDICTS)
-    print(f"what a user waits for (one simulation in this run: {simulation * 1e3:.1f} ms):")
+            now[rows[9]], speed[rows[9]] = _around(campaign, ok=VERDICTS)
+    print(
+        "what a user waits for (one simulation at the start of this run: "
+        f"{simulation * 1e3:.1f} ms):"
+    )
     for name, before, target in WAITS:
         value = now[name]
         shown = (
             "not timed (--long; psy-taliro; or it failed, above)"
             if value is None
-            else (f"{value:8.3f} s = {value / simulation:7.1f} simulations")
+            else (
+                f"{value:8.3f} s = {value / speed[name]:7.1f} simulations"
+                f" ({speed[name] * 1e3:.1f} ms each then)"
+            )
         )
         print(f"  {name:<56} now {shown}; before {before}; target {target}")
 
