@@ -8,9 +8,10 @@ linked as it was compiled; the typed signature and the environment are unpickled
 environment imports the modules it names itself. What the loaded code does need at run time is
 numba's runtime (NRT: the kernel allocates arrays), which ``refresh`` initialises first.
 
-:func:`install` makes a cache load initialise the runtime alone. Compiling is unaffected:
+:func:`install` makes a cache load initialise the runtime alone, for every cached function the
+process loads (the method of numba's class is replaced). Compiling is unaffected:
 numba's compiler refreshes both contexts at the start of every compilation
-(``numba.core.compiler.compile_extra``), so a cache miss, or a new signature, loads the
+(``numba.core.compiler.CompilerBase.__init__``), so a cache miss, or a new signature, loads the
 registries then, as before. The replacement is installed only where ``load_overload`` is the
 function it was written against (its code names ``refresh``, ``_load_overload`` and
 ``_guard_against_spurious_io_errors`` and nothing else, as numba 0.68's does); any other numba
