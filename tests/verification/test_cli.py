@@ -302,7 +302,11 @@ def test_listings_and_help_load_no_heavy_module(argv: list[str]) -> None:
 def test_a_check_on_cached_kernels_loads_no_compiler_registries(tmp_path: Path) -> None:
     """A check that finds, re-checks and records a barrier violation with every kernel in
     numba's cache (the first run puts them there) imports neither the registries numba's
-    compiler needs nor, through their BLAS check, ``scipy.linalg``: 0.3-0.5 s of its start."""
+    compiler needs nor, through their BLAS check, ``scipy.linalg``: 0.3-0.5 s of its start.
+
+    A run that compiles imports them, rightly; while another test process fills the same cache,
+    a later run may still find an entry missing, so the runs go on (four at most) until one
+    loads every kernel from the cache. Where cache loads import the registries, none passes."""
     import subprocess
     import sys
 
@@ -312,13 +316,15 @@ def test_a_check_on_cached_kernels_loads_no_compiler_registries(tmp_path: Path) 
         " 'barrier', '--examples', '20', '--seed', '1', '--out', sys.argv[1]])\n"
         "print(status, 'numba.np.arraymath' in sys.modules, 'scipy.linalg' in sys.modules)\n"
     )
-    for run in ("first", "second"):
+    for run in range(4):
         result = subprocess.run(
-            [sys.executable, "-c", code, str(tmp_path / run)],
+            [sys.executable, "-c", code, str(tmp_path / str(run))],
             capture_output=True,
             text=True,
             check=True,
         )
+        if run > 0 and result.stdout.strip().splitlines()[-1] == "1 False False":
+            break
     assert result.stdout.strip().splitlines()[-1] == "1 False False", result.stdout
     assert "CONFIRMED" in result.stdout, result.stdout
 

@@ -52,6 +52,18 @@ def warm() -> None:
     _probe(restore=False)
 
 
+def _cached(after: str = "") -> list[str]:
+    """:func:`_probe` until a run loads every kernel from the cache (three at most): while
+    another test process fills the same cache, a run may still find an entry missing and
+    compile it, which rightly imports the registries. Where cache loads import them, every
+    run does."""
+    for _ in range(3):
+        found = _probe(restore=False, after=after)
+        if found[1:3] == ["False", "False"]:
+            break
+    return found
+
+
 def test_installed_where_numba_is_the_one_it_was_written_against() -> None:
     from verification import _kernel  # noqa: F401  (installs it)
 
@@ -62,14 +74,14 @@ def test_installed_where_numba_is_the_one_it_was_written_against() -> None:
 def test_a_cached_run_loads_no_registries_and_is_the_same_run(warm: None) -> None:
     """The run is bit for bit the one numba's own loading gives, and neither the array
     reductions' registry nor scipy.linalg (numba's BLAS check) is imported for it."""
-    mine, theirs = _probe(restore=False), _probe(restore=True)
+    mine, theirs = _cached(), _probe(restore=True)
     assert mine[0] == theirs[0]
     assert mine[1:] == ["False", "False"], mine
     assert theirs[1:] == ["True", "True"], theirs  # what the replacement saves
 
 
 def test_compiling_after_a_cached_load_still_loads_the_registries(warm: None) -> None:
-    found = _probe(restore=False, after=COMPILE)
+    found = _cached(after=COMPILE)
     assert found[1:3] == ["False", "False"], found
     assert found[3:] == ["12.0", "True"], found
 
