@@ -136,6 +136,17 @@ def _error_norm(y: Array, y_new: Array, k: Array, h: float, rtol: float, atol: f
     return 0.0 if e5 == 0.0 and e3 == 0.0 else h * e5 / math.sqrt((e5 + 0.01 * e3) * y.size)
 
 
+@numba.njit(cache=True, inline="always")
+def _largest(y: Array, lo: int) -> float:
+    """``max_i |y_i|`` over ``i >= lo``, as a loop: numba's array reductions (``np.max``) live
+    in ``numba.np.arraymath``, whose import (through its BLAS check, ``scipy.linalg``) a cached
+    load of this module would then pay."""
+    largest = 0.0
+    for i in range(lo, y.size):
+        largest = max(largest, abs(y[i]))
+    return largest
+
+
 @numba.njit(cache=True)
 def integrate(
     y0: Array,
@@ -230,12 +241,7 @@ def integrate(
         ts[count] = y[0]
         ys[count] = y[1:]
         count += 1
-        # A loop, not np.max(np.abs(...)): numba's array reductions live in numba.np.arraymath,
-        # whose import (through its BLAS check, scipy.linalg) a cached load would then pay.
-        largest = 0.0
-        for i in range(1, n):
-            largest = max(largest, abs(y[i]))
-        if largest > max_state:
+        if _largest(y, 1) > max_state:
             status = DIVERGED
             break
     return status, ts[:count], ys[:count], accepted, evaluations
@@ -388,10 +394,7 @@ def keeps_region(
             rejected += 1
             after_rejection = True
             continue
-        largest = 0.0
-        for i in range(n):
-            largest = max(largest, abs(y_new[i]))
-        if not largest <= max_state:
+        if not _largest(y_new, 0) <= max_state:
             return DIVERGED, accepted + 1, rejected, evaluations, y_new
         if not _inside_between(
             t, h, y, k[0], y_new, k[_STAGES], params, reference, kind, constraint, between,
