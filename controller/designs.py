@@ -519,15 +519,19 @@ def check_design(design: Design) -> None:
             "design condition xi E'(xi) >= 0", f"{where}: E'({xi[k]:.6g}) = {slope[k]:.6g}"
         )
     inner = np.abs(xi) <= edge - 4 * SLOPE_STEP * max(1.0, edge)
-    x, inside, value = xi[inner], shape[inner], slope[inner]
+    x, value = xi[inner], slope[inner]
     h = SLOPE_STEP * np.maximum(1.0, np.abs(x))
     with np.errstate(all="ignore"):
-        one = (np.asarray(design.shape(x + h)) - np.asarray(design.shape(x - h))) / (2 * h)
-        two = (np.asarray(design.shape(x + 2 * h)) - np.asarray(design.shape(x - 2 * h))) / (4 * h)
+        stencil = [np.asarray(design.shape(x + k * h), dtype=float) for k in (1, -1, 2, -2)]
+        one = (stencil[0] - stencil[1]) / (2 * h)
+        two = (stencil[2] - stencil[3]) / (4 * h)
     eps = float(np.finfo(float).eps)
     # The truncation error of `one` is a quarter of that of `two`, so |one - two| is three
-    # times it; each difference rounds by about 2 eps |E| / h, and E' itself by eps |E'|.
-    rounding = 4 * eps * np.abs(inside) / h + 4 * eps * np.abs(value)
+    # times it. Each difference rounds by about eps times the values it differences, over its
+    # width: at most 2 eps max|E| / h over the stencil's points (not E at the centre, which
+    # next to xi = 0 may be 1e10 times smaller than E at xi +- h); E' itself by eps |E'|.
+    largest = np.max(np.abs(stencil), axis=0)
+    rounding = 4 * eps * largest / h + 4 * eps * np.abs(value)
     allowed = 10.0 * (np.abs(one - two) + rounding)
     miss = ~(np.abs(value - one) <= allowed)
     if miss.any():

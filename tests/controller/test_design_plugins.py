@@ -107,9 +107,53 @@ class NoBarrier(Quadratic):
     has_barrier = True
 
 
+class Tangent(TimeVaryingAsymmetricBarrier):
+    """``E = tan(pi xi^2 / 2) / pi``, ``E' = xi / cos^2(pi xi^2 / 2)``, both exact: near
+    ``xi = 0`` ``E`` is ``xi^2 / 2``, 1e10 times smaller at the centre of the slope check's
+    stencil (``xi ~ 1e-16``) than at its points (``xi +- 6e-6``)."""
+
+    name = "tangent"
+
+    @staticmethod
+    def shape(xi: Any) -> Any:
+        return np.tan(np.pi * xi * xi / 2) / np.pi
+
+    @staticmethod
+    def shape_slope(xi: Any) -> Any:
+        return xi / np.cos(np.pi * xi * xi / 2) ** 2
+
+    @staticmethod
+    def shape_at(xi: Any, gap: Any) -> Any:
+        return np.tan(np.pi * xi * xi / 2) / np.pi
+
+    @staticmethod
+    def shape_slope_at(xi: Any, gap: Any) -> Any:
+        return xi / np.cos(np.pi * xi * xi / 2) ** 2
+
+
 def test_the_built_in_designs_and_a_rational_barrier_meet_the_conditions() -> None:
     for design in (*DESIGNS.values(), Rational()):
         check_design(design)
+
+
+def test_the_slope_checks_rounding_is_that_of_the_values_it_differences() -> None:
+    """A valid design whose E at the stencil's centre is far smaller than at its points is
+    offered; the same design with its slope one part in a thousand off is still refused."""
+    check_design(Tangent())
+
+    class TangentOff(Tangent):
+        name = "tangent-off"
+
+        @staticmethod
+        def shape_slope(xi: Any) -> Any:
+            return 1.001 * xi / np.cos(np.pi * xi * xi / 2) ** 2
+
+        @staticmethod
+        def shape_slope_at(xi: Any, gap: Any) -> Any:
+            return 1.001 * xi / np.cos(np.pi * xi * xi / 2) ** 2
+
+    with pytest.raises(ScenarioError, match=re.escape("E' = dE/dxi")):
+        check_design(TangentOff())
 
 
 @pytest.mark.parametrize(
