@@ -423,6 +423,61 @@ def _evaluate(node: Node, signals: Mapping[str, Array], windows: _Windows) -> Ar
     return windows.reduce(body, lo, hi, least)
 
 
+#: The operators that take the least of their operands (or of their window), and those that
+#: take the largest: where the robustness of either is decided, one operand or one step does.
+_LEAST = ("Conjunction", "Always", "Historically", "TimedAlways", "TimedHistorically")
+_LARGEST = ("Disjunction", "Eventually", "Once", "TimedEventually", "TimedOnce", "Implies")
+
+
+def _decisive(values: Array, least: bool) -> int:
+    """The index of the least (or largest) value, ``nan`` counting as the most decisive."""
+    if least:
+        return int(np.argmin(np.where(np.isnan(values), -np.inf, values)))
+    return int(np.argmax(np.where(np.isnan(values), np.inf, values)))
+
+
+def _witness(node: Node, signals: Mapping[str, Array], windows: _Windows, step: int) -> int:
+    """The step at which the robustness of ``node`` at ``step`` is decided.
+
+    The robustness of an ``and`` is that of its least operand, of an ``always`` the least of
+    its body over the steps its window reaches (from ``step`` on, or up to it for a past
+    operator), and so on for ``or``, ``eventually`` (largest) and ``implies`` (the larger of
+    the negated premise and the conclusion); the witness follows the operand or the step that
+    gives the value, down to a predicate, which is decided at its own step. Arithmetic and
+    ``iff``/``xor`` combine values of one step: that step.
+    """
+    kind, operands, params = node
+    if kind in ("Neg",):
+        return _witness(operands[0], signals, windows, step)
+    if kind in ("Conjunction", "Disjunction", "Implies"):
+        values = [_evaluate(child, signals, windows)[step] for child in operands]
+        if kind == "Implies":
+            values[0] = -values[0]
+        pick = _decisive(np.asarray(values, float), kind == "Conjunction")
+        return _witness(operands[pick], signals, windows, step)
+    if kind not in _LEAST + _LARGEST:
+        return step
+    body = np.asarray(_evaluate(operands[0], signals, windows), float)
+    n = windows.t.size
+    if kind in ("Always", "Eventually"):
+        lo, hi = step, n
+    elif kind in ("Historically", "Once"):
+        lo, hi = 0, step + 1
+    else:
+        los, his = windows.ranges(params[0], params[1], kind in ("TimedHistorically", "TimedOnce"))
+        lo, hi = int(los[step]), int(his[step])
+    if lo >= hi:
+        return step
+    at = lo + _decisive(body[lo:hi], kind in _LEAST)
+    return _witness(operands[0], signals, windows, at)
+
+
+def decided_at(requirement: Requirement, signals: Mapping[str, Array]) -> float:
+    """The time at which the formula's robustness at ``t_0`` is decided (:func:`_witness`)."""
+    t = np.asarray(signals["t"], float)
+    return float(t[_witness(parse(requirement), signals, _Windows(t), 0)])
+
+
 def robustness(requirement: Requirement, signals: Mapping[str, Array]) -> Array:
     """The formula's robustness at every step of the trace whose signals these are."""
     tree = parse(requirement)
@@ -505,18 +560,14 @@ def register(requirements: list[Requirement], horizon: float | None = None) -> t
 
 def monitor(requirement: Requirement, trace: Any) -> tuple[Array, float, bool]:
     """``(series, witness, decided)`` of a requirement on a trace: the formula's robustness at
-    every step, the time its outermost ``always`` is least (``t_0`` for another formula), and
-    whether a violation on a prefix of the run is one of the whole run
-    (:func:`decided_on_prefix`)."""
+    every step, the time at which its robustness at ``t_0`` is decided (:func:`_witness`: for
+    ``always[10:30] p``, where ``p`` is least within the window), and whether a violation on
+    a prefix of the run is one of the whole run (:func:`decided_on_prefix`)."""
     tree = parse(requirement)
     signals = signals_of(trace)
     windows = _Windows(signals["t"])
     series = np.asarray(_evaluate(tree, signals, windows), float)
-    kind, operands, _ = tree
-    witness = 0
-    if kind in ("Always", "TimedAlways"):
-        body = np.asarray(_evaluate(operands[0], signals, windows), float)
-        witness = int(np.argmin(np.where(np.isnan(body), -np.inf, body)))
+    witness = _witness(tree, signals, windows, 0)
     return series, float(signals["t"][witness]), decided_on_prefix(tree)
 
 
@@ -525,6 +576,7 @@ __all__ = [
     "TRACE_SIGNALS",
     "Requirement",
     "RequirementError",
+    "decided_at",
     "decided_on_prefix",
     "load_file",
     "monitor",

@@ -97,6 +97,82 @@ def test_the_monitor_is_rtamts_discrete_time_monitor_on_a_uniform_trace(formula:
     np.testing.assert_array_equal(ours, _rtamt(formula, signals, period))
 
 
+def _uniform_signals(seed: int = 5, n: int = 801, period: float = 0.05) -> dict:
+    rng = np.random.default_rng(seed)
+    signals = {name: rng.normal(size=n) for name in stl.TRACE_SIGNALS}
+    signals["t"] = np.arange(n) * period
+    return signals
+
+
+def _window(t: np.ndarray, at: int, begin: float, end: float) -> np.ndarray:
+    """The steps of ``[t[at] + begin, t[at] + end]`` (a uniform grid: no empty window)."""
+    slack = 1e-9
+    return np.flatnonzero((t >= t[at] + begin - slack) & (t <= t[at] + end + slack))
+
+
+def _least(values: np.ndarray, steps: np.ndarray) -> int:
+    return int(steps[np.argmin(values[steps])])
+
+
+def _largest(values: np.ndarray, steps: np.ndarray) -> int:
+    return int(steps[np.argmax(values[steps])])
+
+
+def _expected_witnesses(signals: dict) -> dict[str, int]:
+    """Where each formula's robustness at t = 0 is decided, found by brute force over the
+    steps of each window."""
+    t, x1, x2, z1 = signals["t"], signals["x1"], signals["x2"], signals["z1"]
+    inner = 0.02 - np.abs(z1)
+    out = {"always[10:30] (abs(z1) < 0.02)": _least(inner, _window(t, 0, 10, 30))}
+    out["eventually[2:4] (x1 > 0.5)"] = _largest(x1 - 0.5, _window(t, 0, 2, 4))
+    left = _least(1 - x1, _window(t, 0, 1, 3))
+    right = _largest(x2, _window(t, 0, 5, 6))
+    out["always[1:3] (x1 < 1) and eventually[5:6] (x2 > 0)"] = (
+        left if (1 - x1)[left] < x2[right] else right
+    )
+    out["always[1:3] (x1 < 1) or eventually[5:6] (x2 > 0)"] = (
+        left if (1 - x1)[left] > x2[right] else right
+    )
+    out["not eventually[3:5] (x2 > 1)"] = _largest(x2 - 1, _window(t, 0, 3, 5))
+    best = {j: _largest(x1, _window(t, j, 1, 2)) for j in _window(t, 0, 0, 10)}
+    worst = min(best, key=lambda j: x1[best[j]])
+    out["always[0:10] eventually[1:2] (x1 > 0)"] = best[worst]
+    once = {j: _largest(x2, _window(t, j, -1, 0)) for j in _window(t, 0, 2, 4)}
+    out["always[2:4] once[0:1] (x2 > 0)"] = once[min(once, key=lambda j: x2[once[j]])]
+    hist = {j: _least(x1, _window(t, j, -0.5, 0)) for j in _window(t, 0, 6, 7)}
+    out["eventually[6:7] historically[0:0.5] (x1 > 0)"] = hist[
+        max(hist, key=lambda j: x1[hist[j]])
+    ]
+    return out
+
+
+def test_a_violation_is_reported_where_the_formulas_robustness_is_decided() -> None:
+    """For each operator, windowed: the time the monitor reports is the step whose predicate
+    gives the robustness at t = 0 (found by brute force over each window), inside the window,
+    not where the inner predicate is least over the whole run."""
+    signals = _uniform_signals()
+    t = signals["t"]
+    for formula, step in _expected_witnesses(signals).items():
+        requirement = stl.Requirement("r", formula)
+        assert stl.decided_at(requirement, signals) == t[step], formula
+    whole = int(np.argmin(0.02 - np.abs(signals["z1"])))
+    windowed = stl.decided_at(stl.Requirement("r", "always[10:30] (abs(z1) < 0.02)"), signals)
+    assert not 10 <= t[whole] <= 30 or windowed == t[whole]
+    assert 10 <= windowed <= 30
+
+
+def test_a_windowed_requirements_verdict_is_timed_inside_its_window() -> None:
+    """On the paper's static run: the margin of ``always[10:30] (...)`` is the tracking
+    error's at the reported time, which lies inside the window (the errors are largest, over
+    the whole run, before t = 10 s)."""
+    trace = simulate(paper_static(horizon=30.0))
+    given = stl.Requirement("settled", "always[10:30] (abs(z1) < 0.02 and abs(z2) < 0.02)")
+    verdict = properties.requirement(trace, given)
+    assert 10.0 <= verdict.time <= 30.0, verdict
+    k = int(np.flatnonzero(np.asarray(trace.t) == verdict.time)[0])
+    assert verdict.margin == 0.02 - float(np.max(np.abs(trace.z[k]))), verdict
+
+
 def test_the_monitor_is_rtamts_on_the_steps_of_a_real_run() -> None:
     """Unbounded operators count no time: on the integrator's uneven steps the two agree too."""
     trace = simulate(paper_static(law="sign-corrected", horizon=5.0))
