@@ -187,11 +187,12 @@ COUPLING_SIGN, COUPLING_DROPPED, BARRIER_SIDE, DAMPING_DROPPED = 1, 2, 3, 4
 ALPHA_DOT_DROPPED, ALPHA_DOT_TERM, REGRESSOR_CORIOLIS, REGRESSOR_SWAP = 5, 6, 7, 8
 KV_SIGN, CUBIC_SIGN, FEEDFORWARD_DROPPED, ADAPTATION_FROZEN = 9, 10, 11, 12
 DAMPING_ONE_SIDED, DAMPING_RATE_SIGN, DAMPING_LAMBDA_ONLY = 14, 15, 16
-COUPLING_CAPPED = 17
+COUPLING_CAPPED, COUPLING_SATURATED = 17, 18
 # Defects of the fast path alone (verification.mutants.HARNESS_DEFECTS): planted under a law
 # controller/ runs as written, so that the two implementations differ.
 REFERENCE_PHASE, PLANT_CORIOLIS, GAMMA_SLOT, KZ_AXIS = 20, 21, 22, 23
 LIMIT_RATE, COUPLING_SHAPE, REFERENCE_ACCELERATION, LIMITS_NAN = 24, 25, 26, 27
-#: The bound ``|g| <= COUPLING_CAP`` (1/m) of the ``coupling-capped`` mutant: a barrier force
-#: that saturates, so that the barrier can be crossed.
+#: The bound ``|g| <= COUPLING_CAP`` (1/m) of the ``coupling-capped`` mutant (``g`` clipped)
+#: and the ``coupling-saturated`` one (``COUPLING_CAP tanh(g / COUPLING_CAP)``, smooth): barrier
+#: forces that stay bounded, so that the barrier can be crossed.
 COUPLING_CAP = 30.0

@@ -28,11 +28,13 @@ from numpy.typing import NDArray
 from verification import _dop853_tableau as _coefficients
 from verification._kernel import (
     _OK,
+    _UNRESOLVED,
     BARRIER_REACHED,
     BUDGET_EXHAUSTED,
     COMPLETED,
     DIVERGED,
     LEFT_REGION,
+    RESOLUTION_REACHED,
     STEP_UNDERFLOW,
     inside_region_along,
     rescaled,
@@ -64,12 +66,13 @@ def _rms(values: Array) -> float:
 @numba.njit(cache=True)
 def _field(
     y: Array, params: Array, reference: Array, kind: int, constraint: Array, out: Array
-) -> bool:
-    """The rescaled field into ``out``; ``nan`` (which any error norm rejects) where undefined."""
-    if rescaled(y, params, reference, kind, constraint, out) != _OK:
+) -> int:
+    """The rescaled field into ``out``, and its status; ``nan`` (which any error norm rejects)
+    where undefined."""
+    status = rescaled(y, params, reference, kind, constraint, out)
+    if status != _OK:
         out[:] = np.nan
-        return False
-    return True
+    return status
 
 
 @numba.njit(cache=True)
@@ -165,7 +168,9 @@ def integrate(
     Returns ``(status, t, y, accepted, evaluations)``: every accepted state (``y`` without its
     ``t``, in the gap coordinates) and its time. The status is ``COMPLETED``,
     ``STEP_UNDERFLOW`` (the step fell below ten spacings of ``s``, scipy's "required step
-    size is less than spacing between numbers"), ``DIVERGED`` (a component of the state past
+    size is less than spacing between numbers"), ``RESOLUTION_REACHED`` (the same, where the
+    step last refused had a stage closer to the barrier than the field can be evaluated),
+    ``DIVERGED`` (a component of the state past
     ``max_state`` or the field undefined at the start) or ``BUDGET_EXHAUSTED`` (more than
     ``max_evaluations`` evaluations of the field).
     """
@@ -183,7 +188,7 @@ def integrate(
     scale = np.empty(n)
     err5 = np.empty(n)
     evaluations = 1
-    if not _field(y, params, reference, kind, constraint, k[0]):
+    if _field(y, params, reference, kind, constraint, k[0]) != _OK:
         return DIVERGED, ts[:1], ys[:1], 0, evaluations
 
     # select_initial_step, over an unbounded interval of s.
@@ -198,18 +203,22 @@ def integrate(
     accepted = 0
     rejected = False
     status = COMPLETED
+    unresolved = False  # whether the last step was refused for a stage beyond the resolution
     while y[0] < horizon:
         if evaluations > max_evaluations:
             status = BUDGET_EXHAUSTED
             break
         if h < 10.0 * max(abs(s), 1.0) * 2.220446049250313e-16:
-            status = STEP_UNDERFLOW
+            status = RESOLUTION_REACHED if unresolved else STEP_UNDERFLOW
             break
+        unresolved = False
         for j in range(1, _STAGES):
             _stage(y, k, h, j, stage)
-            _field(stage, params, reference, kind, constraint, k[j])
+            if _field(stage, params, reference, kind, constraint, k[j]) == _UNRESOLVED:
+                unresolved = True
         _solution(y, k, h, y_new)
-        _field(y_new, params, reference, kind, constraint, k[_STAGES])
+        if _field(y_new, params, reference, kind, constraint, k[_STAGES]) == _UNRESOLVED:
+            unresolved = True
         evaluations += _STAGES
         norm = _error_norm(y, y_new, k, h, rtol, atol)
         if not norm < 1.0:

@@ -80,7 +80,12 @@ def _function(cls: type, name: str) -> str | None:
 
 
 def _hooks(cls: type) -> str:
-    """The trailer that binds the kernel's hooks to the design's functions."""
+    """The trailer that binds the kernel's hooks to the design's functions.
+
+    Each is compiled with numpy's error model, as ``controller/`` evaluates it (a division by
+    zero is ``inf``, not ``ZeroDivisionError``), and called rather than inlined: an inlined
+    function takes the error model of the kernel it is inlined into.
+    """
     lines = [
         "",
         "",
@@ -95,7 +100,7 @@ def _hooks(cls: type) -> str:
             if _function(cls, plain) is None:
                 raise ScenarioError("controller design", f"design {cls.__name__} gives no {plain}")
             lines += [
-                f"_{hook}_of = numba.njit(inline='always')(_Design.{plain})",
+                f"_{hook}_of = numba.njit(error_model='numpy')(_Design.{plain})",
                 "",
                 "",
                 "@numba.njit(cache=True, inline='always')",
@@ -105,7 +110,7 @@ def _hooks(cls: type) -> str:
             ]
         else:
             lines += [
-                f"_{hook}_of = numba.njit(inline='always')(_Design.{name})",
+                f"_{hook}_of = numba.njit(error_model='numpy')(_Design.{name})",
                 "",
                 "",
                 "@numba.njit(cache=True, inline='always')",

@@ -67,6 +67,7 @@ from verification._catalog import (
     COUPLING_CAP,
     COUPLING_CAPPED,
     COUPLING_DROPPED,
+    COUPLING_SATURATED,
     COUPLING_SHAPE,
     COUPLING_SIGN,
     CUBIC_SIGN,
@@ -95,7 +96,13 @@ Array = NDArray[np.float64]
 COMPLETED, BARRIER_REACHED, DIVERGED, BUDGET_EXHAUSTED, STEP_UNDERFLOW = 0, 1, 2, 3, 4
 #: The status of :func:`integrate` with ``region`` when a step leaves ``|x_i| < kc_i``.
 LEFT_REGION = 5
-_OK, _OUTSIDE, _NONFINITE = 0, 1, 2
+#: The status of a run that came closer to the barrier than its coordinates resolve
+#: (:data:`_UNRESOLVED`): it stops at its last accepted state, never on a floored value.
+RESOLUTION_REACHED = 6
+#: :func:`evaluate`'s statuses. ``_UNRESOLVED``: the state is inside the barrier's domain, but
+#: closer to it than the field can be evaluated there (a plug-in's shape takes ``1 - |xi|`` as a
+#: double, which has lost its relative precision below the smallest normal double).
+_OK, _OUTSIDE, _NONFINITE, _UNRESOLVED = 0, 1, 2, 3
 _BOX, _ELLIPSE = 0, 1
 
 #: The kernel's code of each design of ``controller.designs.DESIGNS``: its shape ``E``.
@@ -117,8 +124,10 @@ LIMITS_SLOT, BARRIER_SLOT = 19, 20
 PARAM_SLOTS = 21
 #: The coordinates of the position part of a state: the joint angles ``q`` (the fast path and
 #: the plant's own), or the gap coordinates ``u`` (:func:`evaluate`), which carry the distance
-#: to the barrier with full relative precision.
-JOINT, GAP = 0, 1
+#: to the barrier with full relative precision. ``PHYSICAL``: the gap coordinates against ``t``
+#: itself, unscaled (``sigma = 1``): the field's physical size at a state closer to the barrier
+#: than ``q`` resolves (:func:`approach_profile`), infinite where it passes the double range.
+JOINT, GAP, PHYSICAL = 0, 1, 2
 
 
 #: A defect of the fast path alone, planted by :func:`verification.mutants.planted` for the
@@ -349,8 +358,8 @@ def _frame(
     )
 
 
-#: The smallest positive double: a distance to the barrier below it reads as it.
-TINY = 5e-324
+#: The smallest positive normal double: a gap ``1 - |xi|`` below it has lost relative precision.
+SMALLEST_NORMAL = 2.2250738585072014e-308
 
 
 @numba.njit(cache=True, inline="always")
@@ -436,31 +445,42 @@ def _axis(
     log_gap: float,
     log_sigma: float,
     gap_coordinates: bool,
-) -> tuple[bool, float, float, float, float, float, float, float, float]:
-    """One axis of eqs. (16)-(20), (26), (31): ``(inside, xi, gap, log_om, alpha, alpha_dot,
+    sampled: bool,
+) -> tuple[int, float, float, float, float, float, float, float, float]:
+    """One axis of eqs. (16)-(20), (26), (31): ``(status, xi, gap, log_om, alpha, alpha_dot,
     g, alpha_size, alpha_dot_size)``, ``gap = 1 - |xi|``, ``log_om = log(1 - xi^2)``, and the
-    sizes of the terms ``alpha`` and ``alpha_dot`` sum.
+    sizes of the terms ``alpha`` and ``alpha_dot`` sum; ``status`` is :func:`evaluate`'s.
 
     In the gap coordinates ``log_gap`` gives ``log(1 - |xi|)`` exactly, and ``g`` is returned
     times ``sigma = e^log_sigma`` (the rescaling of :func:`rescaled`): ``sigma / (1 - xi^2)``
     is formed from logarithms, and stays finite and exact however close the barrier is. In the
-    joint coordinates both are ignored.
+    joint coordinates both are ignored. ``gap`` itself underflows to 0 below ``e^-745``; the
+    built-in forms never use it there, but a plug-in's shape takes it as a double, so a gap
+    below :data:`SMALLEST_NORMAL` is ``_UNRESOLVED`` for a plug-in: no value is floored. Only
+    a ``sampled`` evaluation (:func:`approach_profile`, which asks how large the field gets on
+    the way to the barrier, not where a run goes) takes the shape at such a gap, down to the
+    barrier itself (``gap = 0``).
     """
     if (z > 0.0) != (mutation == BARRIER_SIDE):
         k, kd = kb, kbd
     else:
         k, kd = ka, kad
     xi = z / kb if z > 0.0 else z / ka
+    status = _OK
     if gap_coordinates:
-        gap = max(math.exp(log_gap), TINY)
+        gap = math.exp(log_gap)
         log_om = log_gap + math.log(2.0 - gap)
-        inside = True
+        if design == PLUGIN and not (sampled or gap >= SMALLEST_NORMAL):
+            status = _UNRESOLVED
     else:
         gap = 1.0 - abs(xi)
         log_om = 0.0
-        inside = abs(xi) < 1.0
-    if not (ka > 0.0 and kb > 0.0 and (inside or not barrier)):
-        return False, xi, gap, log_om, 0.0, 0.0, 0.0, 0.0, 0.0
+        if barrier and not abs(xi) < 1.0:
+            status = _OUTSIDE
+    if not (ka > 0.0 and kb > 0.0):
+        status = _OUTSIDE
+    if status != _OK:
+        return status, xi, gap, log_om, 0.0, 0.0, 0.0, 0.0, 0.0
     ra, rb = kad / ka, kbd / kb
     s = math.sqrt(ra * ra + rb * rb + lam)
     sd = (ra * (kadd / ka - ra * ra) + rb * (kbdd / kb - rb * rb)) / s
@@ -505,7 +525,12 @@ def _axis(
     elif mutation == COUPLING_CAPPED:
         cap = COUPLING_CAP * (math.exp(log_sigma) if gap_coordinates else 1.0)
         g = max(-cap, min(cap, g))
-    return True, xi, gap, log_om, alpha, alpha_dot, g, alpha_size, alpha_dot_size
+    elif mutation == COUPLING_SATURATED:
+        # cap tanh(g / cap), on the rescaled g as on the plain one: sigma cap tanh(g / (sigma
+        # cap)); where sigma cap underflows, so does the saturated force it bounds.
+        cap = COUPLING_CAP * (math.exp(log_sigma) if gap_coordinates else 1.0)
+        g = cap * math.tanh(g / cap) if cap > 0.0 else 0.0
+    return _OK, xi, gap, log_om, alpha, alpha_dot, g, alpha_size, alpha_dot_size
 
 
 @numba.njit(cache=True, inline="always")
@@ -583,8 +608,12 @@ def evaluate(
     ``xi``, ``1 - xi^2``, ``V1`` and the coupling ``g`` are computed from the exact distance;
     everything else, smooth in ``x``, from the rounded ``x``.
 
-    ``_OUTSIDE`` when some ``|xi_i| >= 1`` (the controller is undefined there), ``_NONFINITE``
-    when a derivative is not finite, else ``_OK``. With ``want_signals``, the row of
+    In :data:`PHYSICAL` the state is that of :data:`GAP` and ``dy`` its derivative against
+    ``t`` itself, unscaled.
+
+    ``_OUTSIDE`` when some ``|xi_i| >= 1`` (the controller is undefined there), ``_UNRESOLVED``
+    when the state is closer to the barrier than the field can be evaluated (:func:`_axis`),
+    ``_NONFINITE`` when a derivative is not finite, else ``_OK``. With ``want_signals``, the row of
     :data:`SIGNALS` at this state is written into ``signals``.
     """
     m1, m2, l1, l2 = params[M1], params[M2], params[L1], params[L2]
@@ -592,7 +621,7 @@ def evaluate(
     mutation = int(params[MUTATION_SLOT])
     design = int(params[DESIGN_SLOT])
     barrier = params[BARRIER_SLOT] != 0.0
-    gap_coordinates = coordinates == GAP
+    gap_coordinates = coordinates != JOINT
     w1, w2, th1, th2 = y[2], y[3], y[4], y[5]
     (
         (r1, rd1, rdd1, kc1, ka1, kb1, kad1, kbd1, kadd1, kbdd1),
@@ -612,6 +641,8 @@ def evaluate(
         log_gap2 = la2 - math.log(kb2) if z2 > 0.0 else lb2 - math.log(ka2)
         # sigma = sech^2(u1) sech^2(u2), and sech^2(u) = (k_a + z)(k_b - z) / h^2.
         log_sigma = lb1 + la1 - 2.0 * math.log(half1) + lb2 + la2 - 2.0 * math.log(half2)
+        if coordinates == PHYSICAL:
+            log_sigma = 0.0
         sigma = math.exp(log_sigma)
         x1, x2 = r1 + z1, r2 + z2
         q1, q2 = _inverse_kinematics(x1, x2, l1, l2, bx, by, params[ELBOW_SLOT])
@@ -640,18 +671,20 @@ def evaluate(
     # against the rescaled time (sigma = 1 in the joint coordinates, a multiplication that
     # changes no bit).
     # fmt: off
-    in1, xi1, gap1, log_om1, a1, ad1, g1, as1, ads1 = _axis(
+    status1, xi1, gap1, log_om1, a1, ad1, g1, as1, ads1 = _axis(
         z1, zd1, rd1, rdd1, ka1, kb1, kad1, kbd1, kadd1, kbdd1, lam, params[KZ_1], mutation,
-        design, barrier, log_gap1, log_sigma, gap_coordinates,
+        design, barrier, log_gap1, log_sigma, gap_coordinates, coordinates == PHYSICAL,
     )
-    in2, xi2, gap2, log_om2, a2, ad2, g2, as2, ads2 = _axis(
+    status2, xi2, gap2, log_om2, a2, ad2, g2, as2, ads2 = _axis(
         z2, zd2, rd2, rdd2, ka2, kb2, kad2, kbd2, kadd2, kbdd2, lam,
         params[KZ_1] if mutation == KZ_AXIS else params[KZ_2], mutation,
-        design, barrier, log_gap2, log_sigma, gap_coordinates,
+        design, barrier, log_gap2, log_sigma, gap_coordinates, coordinates == PHYSICAL,
     )
     # fmt: on
-    if not (in1 and in2):
+    if status1 == _OUTSIDE or status2 == _OUTSIDE:
         return _OUTSIDE
+    if status1 != _OK or status2 != _OK:
+        return _UNRESOLVED
     v1, v2 = xdot1 - a1, xdot2 - a2
     if mutation == ALPHA_DOT_DROPPED:
         ad1, ad2 = 0.0, 0.0
@@ -729,14 +762,10 @@ def evaluate(
             g1, g2 = _unscaled(g1, sigma), _unscaled(g2, sigma)
             tau1, tau2 = _unscaled(tau1, sigma), _unscaled(tau2, sigma)
             room1 = (
-                (kc1 - r1 - kb1) + max(math.exp(la1), TINY)
-                if x1 >= 0.0
-                else (kc1 + r1 - ka1) + max(math.exp(lb1), TINY)
+                (kc1 - r1 - kb1) + math.exp(la1) if x1 >= 0.0 else (kc1 + r1 - ka1) + math.exp(lb1)
             )
             room2 = (
-                (kc2 - r2 - kb2) + max(math.exp(la2), TINY)
-                if x2 >= 0.0
-                else (kc2 + r2 - ka2) + max(math.exp(lb2), TINY)
+                (kc2 - r2 - kb2) + math.exp(la2) if x2 >= 0.0 else (kc2 + r2 - ka2) + math.exp(lb2)
             )
         else:
             room1, room2 = kc1 - abs(x1), kc2 - abs(x2)
@@ -832,6 +861,88 @@ def inside_region_along(
         if not (abs(x1) < a[3] and abs(x2) < b[3]):
             return False
     return True
+
+
+#: The columns of :func:`approach_profile`'s rows.
+APPROACH_COLUMNS = ("log_d", "d_dot", "d_ddot", "qddot", "theta_hat_dot", "u_other_dot")
+
+
+@numba.njit(cache=True)
+def approach_profile(
+    t: float,
+    y: Array,
+    axis: int,
+    offsets: Array,
+    params: Array,
+    reference: Array,
+    kind: int,
+    constraint: Array,
+    out: Array,
+) -> int:
+    """The physical field along the rest of an approach to the barrier, at depths the joint
+    angles cannot resolve.
+
+    ``y = [u, qdot, theta_hat]`` is a state at ``t`` in the gap coordinates; row ``j`` of
+    ``out`` describes it with ``u_axis`` moved ``offsets[j] >= 0`` further toward the barrier it
+    is on the side of (``sign(u_axis)``), everything else unchanged, by the field against ``t``
+    (:data:`PHYSICAL`): :data:`APPROACH_COLUMNS`, the logarithm of the distance ``d`` (m) to
+    that barrier (``k_b - z`` or ``k_a + z``, exact however small), its first and second
+    derivatives ``d_dot`` (m/s) and ``d_ddot`` (m/s^2) under the closed loop, and the largest
+    rate of the other components (``|qddot_i|``, ``|theta_hat_dot_i|``, ``|u_dot|`` of the
+    other axis), ``inf`` where the field passes the double range. Returns how many rows are
+    filled: it stops at the first depth where the field is undefined or cannot be evaluated
+    (:data:`_UNRESOLVED`), and after the first row that is not finite (the axis' own ``u_dot``
+    against ``t``, infinite at such depths, is not among the columns).
+    """
+    l1, l2, bx, by = params[L1], params[L2], params[BASE_X], params[BASE_Y]
+    elbow = params[ELBOW_SLOT]
+    a, b = _frame(t, params, reference, kind, constraint)
+    frame = a if axis == 0 else b
+    rd, rdd, ka, kb, kad, kbd, kadd, kbdd = (
+        frame[1], frame[2], frame[4], frame[5], frame[6], frame[7], frame[8], frame[9],
+    )  # fmt: skip
+    half = 0.5 * (ka + kb)
+    toward = 1.0 if y[axis] > 0.0 else -1.0
+    state = y.copy()
+    dy = np.empty(y.size)
+    row = np.empty(_N_SIGNALS)
+    signals, physical = _at_run_time(True), _at_run_time(PHYSICAL)
+    for j in range(offsets.size):
+        state[axis] = y[axis] + toward * offsets[j]
+        status = evaluate(t, state, params, reference, kind, constraint, dy, row, signals, physical)
+        if status in (_OUTSIDE, _UNRESOLVED):
+            return j
+        q1, q2 = _inverse_kinematics(row[0], row[1], l1, l2, bx, by, elbow)
+        w1, w2 = state[2], state[3]
+        s1, c1 = math.sin(q1), math.cos(q1)
+        s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+        w12 = w1 + w2
+        if axis == 0:
+            jw = (-l1 * s1 - l2 * s12) * dy[2] - l2 * s12 * dy[3]
+            jdw = (-l1 * c1 * w1 - l2 * c12 * w12) * w1 - l2 * c12 * w12 * w2
+        else:
+            jw = (l1 * c1 + l2 * c12) * dy[2] + l2 * c12 * dy[3]
+            jdw = (-l1 * s1 * w1 - l2 * s12 * w12) * w1 - l2 * s12 * w12 * w2
+        z_dot = row[2 + axis] - rd
+        z_ddot = jw + jdw - rdd
+        log_below, log_above = _log_rooms(state[axis], half)
+        if toward > 0.0:
+            out[j, 0], out[j, 1], out[j, 2] = log_above, kbd - z_dot, kbdd - z_ddot
+        else:
+            out[j, 0], out[j, 1], out[j, 2] = log_below, kad + z_dot, kadd + z_ddot
+        out[j, 3] = max(abs(dy[2]), abs(dy[3]))
+        out[j, 4] = max(abs(dy[4]), abs(dy[5]))
+        out[j, 5] = abs(dy[1 - axis])
+        # u_dot of the axis itself is infinite this deep against t (it is not needed): only
+        # the columns decide whether the row is finite.
+        finite = True
+        for i in range(out.shape[1]):
+            if not math.isfinite(out[j, i]):
+                out[j, i] = math.inf
+                finite = False
+        if not finite:
+            return j + 1
+    return offsets.size
 
 
 @numba.njit(cache=True)
@@ -1285,8 +1396,11 @@ def _switch(
     if rescaled(work, params, reference, kind, constraint, k[0]) != _OK:
         rhs(t, y[1:], params, reference, kind, constraint, k[0, 1:])
         return False, 0.0, h
+    if not k[0, 0] > 0.0:  # dt/ds underflowed: s would not resolve t
+        rhs(t, y[1:], params, reference, kind, constraint, k[0, 1:])
+        return False, 0.0, h
     _put(y, work, 0)
-    return True, t, h / max(k[0, 0], TINY)
+    return True, t, h / k[0, 0]
 
 
 @numba.njit(cache=True)
@@ -1346,9 +1460,11 @@ def integrate(
     gap coordinates against the rescaled time of :func:`rescaled`, in which ``q`` no longer
     limits how close to the barrier it can follow the solution; ``t`` is then a component of the
     state, and the last step is aimed at the horizon. A run ends early when the step size
-    underflows (``BARRIER_REACHED`` if the last failure was the barrier, else
-    ``STEP_UNDERFLOW``), when the state exceeds ``max_state`` or turns non-finite
-    (``DIVERGED``), or after ``max_steps`` trial steps (``BUDGET_EXHAUSTED``).
+    underflows (``BARRIER_REACHED`` if the last failure was the barrier,
+    ``RESOLUTION_REACHED`` if it was a stage closer to the barrier than the field can be
+    evaluated, else ``STEP_UNDERFLOW``; the run ends at its last accepted state), when the
+    state exceeds ``max_state`` or turns non-finite (``DIVERGED``), or after ``max_steps``
+    trial steps (``BUDGET_EXHAUSTED``).
 
     Returns
     -------
@@ -1415,7 +1531,11 @@ def integrate(
                 lo, switched = 0, count
                 continue
         if underflow:
-            status = BARRIER_REACHED if last_failure == _OUTSIDE else STEP_UNDERFLOW
+            status = STEP_UNDERFLOW
+            if last_failure == _OUTSIDE:
+                status = BARRIER_REACHED
+            elif last_failure == _UNRESOLVED:
+                status = RESOLUTION_REACHED
             break
         if not gap and t + h > horizon:
             h = horizon - t

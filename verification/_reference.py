@@ -24,6 +24,13 @@ class _BudgetSpent(Exception):
     pass
 
 
+#: Why a run stopped that came closer to the barrier than its coordinates resolve.
+RESOLUTION_REASON = (
+    "the run came closer to the barrier than its coordinates resolve (1 - |xi| below the "
+    "smallest normal double, where the design's shape takes it): it stopped at its last "
+    "accepted state"
+)
+
 #: The ``scipy.integrate`` solvers the reference path steps through.
 SOLVERS = ("DOP853", "Radau", "RK45", "BDF", "LSODA")
 
@@ -200,6 +207,7 @@ def _compiled_dop853(
     outcome, reason = {
         _kernel.COMPLETED: ("completed", ""),
         _kernel.STEP_UNDERFLOW: ("diverged", "the step fell below ten spacings of the time s"),
+        _kernel.RESOLUTION_REACHED: ("barrier", RESOLUTION_REASON),
         _kernel.DIVERGED: ("diverged", f"the state left |y| <= max_state = {max_state:g}"),
         _kernel.BUDGET_EXHAUSTED: (
             "budget",

@@ -594,11 +594,12 @@ def _mutants(args: argparse.Namespace) -> int:
     out = _writable(Path(args.out))
     rows, killed = [], 0
     start = time.perf_counter()
-    total = len(mutants.MUTANTS) + len(mutants.HARNESS_DEFECTS)
+    crossable = mutants.CROSSABLE_DESIGNS
+    total = len(mutants.MUTANTS) + len(crossable) + len(mutants.HARNESS_DEFECTS)
 
-    def search(scenario: str, law: str, folder: Path) -> CheckSummary:
+    def search(scenario: str, law: str, folder: Path, design: str | None = None) -> CheckSummary:
         return run_search(
-            _known_scenarios()[scenario].make(law=law),
+            _known_scenarios()[scenario].make(law=law, design=design or DEFAULT_DESIGN),
             scenario_name=scenario,
             law=law,
             examples=args.examples,
@@ -609,20 +610,25 @@ def _mutants(args: argparse.Namespace) -> int:
             stop_at_first=True,
         )
 
-    # A mutant of the controller must be found violated by some property.
-    for i, mutant in enumerate(mutants.MUTANTS, 1):
+    # A mutant of the controller, a law or a design whose barrier can be crossed, must be
+    # found violated by some property.
+    planted: list[tuple[str, str, str | None, str]] = [
+        (m.name, m.law, None, m.defect) for m in mutants.MUTANTS
+    ]
+    planted += [(d.name, mutants.BASE_LAW, d.name, d.summary) for d in crossable]
+    for i, (name, law, design, defect) in enumerate(planted, 1):
         caught = ""
         for scenario in args.scenario or list(_known_scenarios()):
-            summary = search(scenario, mutant.law, out / mutant.name)
+            summary = search(scenario, law, out / name, design)
             found = [n for n, r in summary.properties.items() if r.status == "violated"]
             if found:
                 caught = f"{', '.join(found)} on {scenario} ({summary.examples} examples)"
                 break
         killed += bool(caught)
-        rows.append((mutant.name, "violated", caught or "SURVIVED", mutant.defect))
-        print(f"[{i}/{total}] {mutant.name}: {caught or 'survived'}", file=sys.stderr)
+        rows.append((name, "violated", caught or "SURVIVED", defect))
+        print(f"[{i}/{total}] {name}: {caught or 'survived'}", file=sys.stderr)
     # A defect of the fast path alone must be a harness defect: never violated, never holds.
-    for i, defect in enumerate(mutants.HARNESS_DEFECTS, len(mutants.MUTANTS) + 1):
+    for i, defect in enumerate(mutants.HARNESS_DEFECTS, len(planted) + 1):
         scenario = (args.scenario or list(_known_scenarios()))[0]
         with mutants.planted(defect):
             summary = search(scenario, mutants.BASE_LAW, out / f"harness-{defect.name}")

@@ -5,8 +5,9 @@ artifact?* It is re-simulated on the same compiled right-hand side at a tighter 
 within a budget proportionate to the horizon, by scipy's DOP853 (:func:`confirm`); the outcome
 is one of :data:`OUTCOMES`: ``confirmed`` when it is still violated, ``spurious`` (a numerical
 artifact) when not, ``inconclusive`` when the re-check ended early, and, for ``barrier`` and
-``constraint`` only, ``unresolvable`` when the re-check stopped at the barrier with nothing
-growing, closer than its coordinates follow (:func:`_unresolvable`). For a design with a
+``constraint`` only, ``unresolvable`` when the re-check stopped at the barrier and neither
+the field (:mod:`verification.approach`) nor a growing energy shows it reaching it
+(:func:`_at_the_barrier`). For a design with a
 barrier the re-check integrates the gap coordinates, which carry the distance to the barrier
 with full relative precision, against a time rescaled by ``1 - xi^2``
 (:func:`verification._kernel.rescaled`): an approach is followed however close it comes, a
@@ -43,7 +44,7 @@ from controller import (
     vector_field,
 )
 from controller.designs import design_of
-from verification import _kernel, properties, stl
+from verification import _kernel, approach, properties, stl
 from verification._catalog import OUTCOMES as OUTCOMES
 from verification._generated import kernel_of
 from verification.properties import STATE_RECHECK as STATE_RECHECK
@@ -217,9 +218,8 @@ def _judge(trace: Trace, name: str, rhs: str) -> Confirmation:
     else:
         outcome, detail = "confirmed", verdict.detail
         if name in ("barrier", "constraint"):
-            why = _unresolvable(trace, verdict)
-            if why:
-                outcome, detail = "unresolvable", f"{detail}; {why}"
+            outcome, why = _at_the_barrier(trace, verdict)
+            detail = f"{detail}; {why}" if why else detail
     return Confirmation(outcome, verdict.margin, verdict.time, method, detail)
 
 
@@ -393,29 +393,36 @@ def along_the_run(confirming: Trace, name: str) -> Faithfulness:
     )
 
 
-def _unresolvable(trace: Trace, verdict: Verdict) -> str:
-    """Why a run that stopped at the barrier shows neither a crossing nor an artifact, or ``""``.
+def _at_the_barrier(trace: Trace, verdict: Verdict) -> tuple[str, str]:
+    """The outcome of a violated ``barrier`` or ``constraint`` re-check, and what decided it.
 
-    Decided on what the run showed, and nothing else. A stop at the barrier is a crossing when
-    an accepted step lies past the bound, or when the run blew up into it: the energy ``V2`` or
-    an estimate grew ``BLOW_UP_GROWTH``-fold over the last ``BLOW_UP_WINDOW`` of the run
-    (:func:`_blew_up`; a crossing in the gap coordinates is ``u`` growing without bound, and
-    ``V1 ~ |u|`` with it). In the gap coordinates an approach is followed to any depth, so a
-    stop there with no energy growing is an approach deeper than ``|u| = max_state`` (``1 -
-    |xi| < e^-2e6``) at an energy that already allowed it, or a step that underflowed:
-    undecided, never excused by the theorem under test.
+    Decided on what the run showed, and nothing else. A run that did not stop at the barrier
+    violated the bound at an accepted step (``confirmed``), and so did one with an accepted
+    step past it before the stop. A stop at the barrier is a crossing when the field shows the
+    solution reaching it (:func:`verification.approach.decide`: the closing speed against the
+    largest push back the field can give over the remaining distance), or when the run blew
+    up into it: the energy ``V2`` or an estimate grew ``BLOW_UP_GROWTH``-fold over the last
+    ``BLOW_UP_WINDOW`` of the run (:func:`_blew_up`). Anything else is ``unresolvable``: an
+    approach deeper than the coordinates follow, whose push back grows without bound (so that
+    it may turn), at an energy that allowed it; never excused by the theorem under test.
     """
     if trace.status.outcome is not Outcome.BARRIER_REACHED:
-        return ""
+        return "confirmed", ""
     series = verdict.series
-    if series is None or len(series) < 2 or float(np.min(series[:-1])) < 0 or _blew_up(trace):
-        return ""
+    if series is None or len(series) < 2 or float(np.min(series[:-1])) < 0:
+        return "confirmed", ""
+    found = approach.decide(trace)
+    if found is not None and found.reaches:
+        return "confirmed", f"the approach reaches the barrier: {found.detail}"
+    if _blew_up(trace):
+        return "confirmed", ""
     gap = float(np.min(trace.gap[-1]))
-    return (
+    field = f"; {found.detail}" if found is not None else ""
+    return "unresolvable", (
         f"unresolvable: the re-check stopped at t = {trace.status.time:.6g} s, 1 - |xi| = "
         f"{gap:.3g} ({trace.status.reason}), with neither the energy V2 nor an estimate growing "
-        f"{BLOW_UP_GROWTH:g}-fold in its last {BLOW_UP_WINDOW:.0%}: neither a crossing nor an "
-        "artifact is shown"
+        f"{BLOW_UP_GROWTH:g}-fold in its last {BLOW_UP_WINDOW:.0%}{field}: neither a crossing "
+        "nor an artifact is shown"
     )
 
 
@@ -425,6 +432,8 @@ KINDS = {
     "negative robustness": "an STL requirement's robustness at t = 0 is negative: the run, as "
     "its accepted steps sample it, does not satisfy the formula",
     "crossed": "an accepted step of the run lies past the bound",
+    "reaches the barrier": "the run stopped at the barrier closing on it faster than the "
+    "field can push back over the remaining distance: the solution reaches it in finite time",
     "finite-time blow-up": "the run stopped at the violation while its energy V2 or the "
     "estimates grew without bound",
     "reached within round-off": "the run stopped at the bound, within round-off of it, with no "
@@ -492,7 +501,7 @@ def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple
     when = verdict.time
     if verdict.name in stl.REGISTERED:
         formula = stl.REGISTERED[verdict.name].formula
-        least = f"; its 'always' is least at t = {when:.6g} s" if when > t[0] else ""
+        least = f"; its robustness is decided at t = {when:.6g} s" if when > t[0] else ""
         return "negative robustness", (
             f"the robustness of {formula} at t = 0 is {verdict.margin:.3g} < 0{least}"
         )
@@ -506,6 +515,11 @@ def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple
         return "crossed", (
             f"an accepted step at t = {when:.6g} s lies past the bound by {-verdict.margin:.3g} "
             f"({verdict.detail})"
+        )
+    found = approach.decide(trace) if outcome != "unresolvable" else None
+    if found is not None and found.reaches:
+        return "reaches the barrier", (
+            f"the run stopped at t = {when:.6g} s at the bound, closing on it: {found.detail}"
         )
     grown = _growth(trace) if outcome != "unresolvable" and _blew_up(trace) else []
     if grown:

@@ -17,8 +17,10 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 from controller import LAWS, AdaptationLaw
+from controller.designs import TimeVaryingAsymmetricBarrier
 from verification import _catalog as codes
 
 
@@ -69,6 +71,12 @@ MUTANTS: tuple[Mutant, ...] = (
         "coupling-capped",
         codes.COUPLING_CAPPED,
         f"g of (31) saturated at |g| <= {codes.COUPLING_CAP:g} 1/m: a barrier that can be crossed",
+    ),
+    Mutant(
+        "coupling-saturated",
+        codes.COUPLING_SATURATED,
+        f"g of (31) as {codes.COUPLING_CAP:g} tanh(g / {codes.COUPLING_CAP:g}) 1/m: a smooth "
+        "bounded barrier force, which can be crossed",
     ),
     Mutant(
         "damping-lambda-only",
@@ -134,3 +142,51 @@ def planted(defect: HarnessDefect) -> Iterator[None]:
         yield
     finally:
         _kernel.PLANTED[0] = before
+
+
+#: The power ``2p`` of the crossable design's shape: steep enough that ``E`` grows the
+#: ``BARRIER_GROWTH``-fold of :func:`controller.designs.check_design` between ``|xi| = 0.9``
+#: and the barrier (``0.9^24 = 0.08``), so that it is offered as a barrier.
+CROSSABLE_POWER = 24
+#: The weight of the ``xi^2`` term that keeps ``E`` positive where ``xi^24`` underflows.
+CROSSABLE_FLOOR = 0.01
+
+
+class SteepPolynomial(TimeVaryingAsymmetricBarrier):
+    """``E = 0.01 xi^2 + xi^24`` on the paper's limits: a "barrier" of height 1.01 whose force
+    ``E' = 0.02 xi + 24 xi^23`` stays bounded, so that a start with more energy crosses it."""
+
+    name = "mutant-steep-polynomial"
+    summary = (
+        "mutant design: E = 0.01 xi^2 + xi^24 on the paper's limits, a barrier of height 1.01 "
+        "with a bounded force (|E'| <= 24.02): it can be crossed"
+    )
+
+    @staticmethod
+    def shape(xi: Any) -> Any:
+        """``E = 0.01 xi^2 + xi^24``."""
+        return CROSSABLE_FLOOR * xi * xi + xi**CROSSABLE_POWER
+
+    @staticmethod
+    def shape_slope(xi: Any) -> Any:
+        """``E' = 0.02 xi + 24 xi^23``."""
+        return 2.0 * CROSSABLE_FLOOR * xi + CROSSABLE_POWER * xi ** (CROSSABLE_POWER - 1)
+
+    @staticmethod
+    def shape_at(xi: Any, gap: Any) -> Any:
+        """``E``: a polynomial in ``xi`` needs no gap."""
+        return CROSSABLE_FLOOR * xi * xi + xi**CROSSABLE_POWER
+
+    @staticmethod
+    def shape_slope_at(xi: Any, gap: Any) -> Any:
+        """``E'``: a polynomial in ``xi`` needs no gap."""
+        return 2.0 * CROSSABLE_FLOOR * xi + CROSSABLE_POWER * xi ** (CROSSABLE_POWER - 1)
+
+
+CROSSABLE_DESIGNS = (SteepPolynomial,)
+"""Designs whose barrier can be crossed (the kernel's ``coupling-capped`` and
+``coupling-saturated`` laws bound the force on the fast path alone): the same shape runs in
+``controller/`` and on the fast path (a plug-in's), so that both implementations cross it and
+agree. The project's own entry point in ``blf_harness.designs`` offers them; a start with more
+energy than the height of their barrier must come out ``violated`` for ``barrier``, never
+``holds`` or ``unresolvable``."""

@@ -264,6 +264,7 @@ def simulate(
                 Outcome.BARRIER_REACHED,
                 "the step size underflowed: every smaller trial step left the barrier's domain",
             ),
+            _kernel.RESOLUTION_REACHED: (Outcome.BARRIER_REACHED, _reference.RESOLUTION_REASON),
             _kernel.STEP_UNDERFLOW: (Outcome.DIVERGED, "the step size underflowed"),
             _kernel.DIVERGED: (
                 Outcome.DIVERGED,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 from hypothesis import given
 
 from controller import Gains, Scenario, paper_dynamic, paper_static
-from verification import Trace, _kernel, properties
+from verification import Trace, _kernel, approach, properties
 from verification._catalog import COUPLING_CAP
 from verification._files import write_atomic
 from verification.counterexample import (
@@ -113,21 +114,58 @@ def test_an_approach_deeper_than_the_coordinates_follow_is_unresolvable_never_ex
         assert other.outcome != "unresolvable", (name, other)
 
 
-def test_a_barrier_that_can_be_crossed_is_a_confirmed_crossing() -> None:
-    """A coupling capped at 30 1/m cannot hold the arm: from 1.5 mm inside the box at 1 m/s
-    outward it reaches the barrier at t = 1.53 ms, u and V1 ~ |u| growing without bound. The
-    re-check must confirm it, never excuse it as unresolvable."""
-    scenario = paper_static(
+#: Loops whose barrier force stays bounded, from 1.5 mm inside the box moving outward: the
+#: coupling clipped at 30 1/m or saturated smoothly (the fast path's mutants), and a design
+#: whose shape E = 0.01 xi^2 + xi^24 has a bounded slope (the same in controller/ and on the
+#: fast path), at 2 m/s, more than its barrier of height 1.01 can stop.
+CROSSING = {
+    "clipped": paper_static(
         law="mutant-coupling-capped",
         initial_position=(0.1485, 0.0),
         initial_velocity=(1.0, 0.0),
         horizon=0.1,
-    )
+    ),
+    "saturated": paper_static(
+        law="mutant-coupling-saturated",
+        initial_position=(0.1485, 0.0),
+        initial_velocity=(1.0, 0.0),
+        horizon=0.1,
+    ),
+    "steep-polynomial": paper_static(
+        law="sign-corrected",
+        design="mutant-steep-polynomial",
+        initial_position=(0.1485, 0.0),
+        initial_velocity=(2.0, 0.0),
+        horizon=0.1,
+    ),
+}
+
+
+@pytest.mark.parametrize("scenario", CROSSING.values(), ids=CROSSING.keys())
+def test_a_barrier_that_can_be_crossed_is_a_confirmed_crossing(scenario: Scenario) -> None:
+    """A bounded force cannot stop the arm in the distance left: the re-check stops at the
+    barrier, and the field's largest push back over the rest of the way shows the solution
+    reaching it. Confirmed, never excused as unresolvable, whether or not an energy grew."""
     found, trace = confirm(scenario, "barrier")
     assert found.confirmed, found
-    assert trace is not None and trace.status.time == pytest.approx(1.5307e-3, rel=1e-3)
+    assert "the approach reaches the barrier" in found.detail, found.detail
+    assert trace is not None and trace.status.outcome.value == "barrier reached"
+    decided = approach.decide(trace)
+    assert decided is not None and decided.reaches, decided
+    assert decided.speed > 0.5 and decided.log_work < math.log(approach.SPEED_SHARE), decided
     kind, happened = violation_kind(trace, properties.barrier(trace), found.outcome)
-    assert kind == "finite-time blow-up" and "V2 " in happened and "u_1" in happened, happened
+    assert kind == "reaches the barrier" and "closing at" in happened, happened
+
+
+def test_the_log_barriers_push_back_is_unbounded_so_no_approach_is_called_a_crossing() -> None:
+    """The printed design's coupling grows like 1 / (1 - xi^2): along an approach the field's
+    push back passes the double range, and the argument bounds nothing (the 3000 m/s approach
+    of DEEP, which the log barrier turns, stays unresolvable above)."""
+    _, trace = confirm(DEEP, "barrier")
+    assert trace is not None
+    decided = approach.decide(trace)
+    assert decided is not None and not decided.reaches
+    assert "grows without bound" in decided.detail and decided.log_work == math.inf
 
 
 def test_state_properties_are_rechecked_with_another_step_not_the_same_differences() -> None:
@@ -240,6 +278,7 @@ def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
         "negative robustness",  # an STL requirement's (tests/verification/test_stl.py)
         "at the initial condition",
         "crossed",
+        "reaches the barrier",  # test_a_barrier_that_can_be_crossed_is_a_confirmed_crossing
         "finite-time blow-up",
         "reached within round-off",
     }

@@ -149,6 +149,7 @@ KILLS = {
     "damping-rate-sign": "lyapunov",
     "damping-lambda-only": "proof_steps",
     "coupling-capped": "proof_steps",
+    "coupling-saturated": "proof_steps",
 }
 
 

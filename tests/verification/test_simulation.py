@@ -267,7 +267,9 @@ def test_the_joint_angles_stop_at_a_bounce_the_gap_coordinates_follow() -> None:
     in_gap = np.isfinite(fast.u[:, 0])
     assert fast.t[in_gap][0] == pytest.approx(2.6172, abs=1e-3)
     after = fast.t > joint.status.time + 1e-4
-    assert after.any() and np.min(fast.gap[after]) > 0  # inside the barrier past the stop
+    # Inside the barrier past the stop: every u finite (1 - |xi| underflows to 0 as a double
+    # where the approach is deeper than e^-745; u carries it).
+    assert after.any() and np.all(np.isfinite(fast.u[after])) and np.min(fast.gap[after]) >= 0
     assert fast.status.outcome is Outcome.BARRIER_REACHED
     assert fast.status.time == pytest.approx(2.6285, abs=1e-3)
     assert fast.V2[-1] > 1e4 * fast.V2[0] and "1 - |xi|" in fast.status.reason

@@ -140,9 +140,7 @@ def _expected_witnesses(signals: dict) -> dict[str, int]:
     once = {j: _largest(x2, _window(t, j, -1, 0)) for j in _window(t, 0, 2, 4)}
     out["always[2:4] once[0:1] (x2 > 0)"] = once[min(once, key=lambda j: x2[once[j]])]
     hist = {j: _least(x1, _window(t, j, -0.5, 0)) for j in _window(t, 0, 6, 7)}
-    out["eventually[6:7] historically[0:0.5] (x1 > 0)"] = hist[
-        max(hist, key=lambda j: x1[hist[j]])
-    ]
+    out["eventually[6:7] historically[0:0.5] (x1 > 0)"] = hist[max(hist, key=lambda j: x1[hist[j]])]
     return out
 
 
