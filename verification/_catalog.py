@@ -192,6 +192,14 @@ COUPLING_CAPPED, COUPLING_SATURATED = 17, 18
 # controller/ runs as written, so that the two implementations differ.
 REFERENCE_PHASE, PLANT_CORIOLIS, GAMMA_SLOT, KZ_AXIS = 20, 21, 22, 23
 LIMIT_RATE, COUPLING_SHAPE, REFERENCE_ACCELERATION, LIMITS_NAN = 24, 25, 26, 27
+# Defects of the harness's integrators, which say they covered an interval they did not: the
+# fast path's run ends at half the horizon, the barrier re-check's DOP853 at SHORT_RECHECK_END.
+HALF_HORIZON, SHORT_RECHECK = 28, 29
+# A plant whose mass matrix the fast path inverts as singular: a division by zero inside the
+# compiled integrator.
+SINGULAR_PLANT = 30
+#: Where the ``short-recheck`` defect's DOP853 stops, in s.
+SHORT_RECHECK_END = 3e-3
 #: The bound ``|g| <= COUPLING_CAP`` (1/m) of the ``coupling-capped`` mutant (``g`` clipped)
 #: and the ``coupling-saturated`` one (``COUPLING_CAP tanh(g / COUPLING_CAP)``, smooth): barrier
 #: forces that stay bounded, so that the barrier can be crossed.

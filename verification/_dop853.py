@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from verification import _dop853_tableau as _coefficients
+from verification._catalog import SHORT_RECHECK, SHORT_RECHECK_END
 from verification._kernel import (
     _OK,
     _UNRESOLVED,
@@ -34,6 +35,7 @@ from verification._kernel import (
     COMPLETED,
     DIVERGED,
     LEFT_REGION,
+    MUTATION_SLOT,
     RESOLUTION_REACHED,
     STEP_UNDERFLOW,
     inside_region_along,
@@ -174,6 +176,8 @@ def integrate(
     ``max_state`` or the field undefined at the start) or ``BUDGET_EXHAUSTED`` (more than
     ``max_evaluations`` evaluations of the field).
     """
+    if int(params[MUTATION_SLOT]) == SHORT_RECHECK:
+        horizon = min(horizon, SHORT_RECHECK_END)  # a planted defect (verification.mutants)
     n = y0.size
     capacity = 1024
     ts = np.empty(capacity)

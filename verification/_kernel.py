@@ -77,6 +77,7 @@ from verification._catalog import (
     DAMPING_RATE_SIGN,
     FEEDFORWARD_DROPPED,
     GAMMA_SLOT,
+    HALF_HORIZON,
     KV_SIGN,
     KZ_AXIS,
     LIMIT_RATE,
@@ -86,6 +87,7 @@ from verification._catalog import (
     REFERENCE_PHASE,
     REGRESSOR_CORIOLIS,
     REGRESSOR_SWAP,
+    SINGULAR_PLANT,
 )
 
 _numba_cache.install()  # before the first dispatch: cache loads skip the compiler's registries
@@ -726,7 +728,7 @@ def evaluate(
     if mutation == PLANT_CORIOLIS:
         rhs1 = tau1 + m2 * h * (-w2 * w1 - w12 * w2) * sigma
         rhs2 = tau2 + m2 * h * w1 * w1 * sigma
-    mdet = m11 * m22 - m12 * m12
+    mdet = m11 * m22 - m12 * m12 if mutation != SINGULAR_PLANT else 0.0
     if gap_coordinates:
         # sigma u_dot = (z_dot - c_dot - h_dot tanh u) h sigma / ((k_a + z)(k_b - z)).
         dy[0] = (
@@ -1474,6 +1476,9 @@ def integrate(
         (``switched = -1``: never). ``errors[k]`` is the magnitude of the embedded local error
         estimate of the step that ended at ``t[k]``, per component (zero at ``t[0]``).
     """
+    if int(params[MUTATION_SLOT]) == HALF_HORIZON:
+        horizon = 0.5 * horizon  # a planted defect of the harness (verification.mutants)
+        stop = min(stop, horizon)
     n = y0.size
     m = n + 1
     capacity = 1024

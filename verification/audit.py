@@ -29,8 +29,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller import Scenario, law_named
+from verification import properties
 from verification.counterexample import NEAR_BARRIER, field_mismatch_at, scenario_to_json
-from verification.simulation import Trace
+from verification.properties import SampledStates, Verdict
+from verification.simulation import IncompleteRun, Trace, simulate
 
 Array = NDArray[np.float64]
 
@@ -65,11 +67,20 @@ class Audit:
     worst: float = 0.0
     worst_example: dict[str, Any] | None = None
     seen: set[Scenario] = field(default_factory=set, repr=False)
+    #: Runs the harness itself got wrong (:class:`verification.simulation.IncompleteRun`): what
+    #: went wrong, and the scenario it went wrong on.
+    defects: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def disagrees(self) -> bool:
-        """Whether some state's fields differ by more than rounding."""
-        return not self.worst <= 1.0
+        """Whether some state's fields differ by more than rounding, or some run of the
+        harness was not what it said it was (:meth:`flag`)."""
+        return not self.worst <= 1.0 or bool(self.defects)
+
+    def flag(self, scenario: Scenario, reason: str) -> None:
+        """Record a defect of the harness met on ``scenario``: every status that rests on the
+        fast path alone becomes ``harness defect``."""
+        self.defects.append({"reason": reason, "scenario": scenario_to_json(scenario)})
 
     def add(self, scenario: Scenario, t: Array, y: Array) -> None:
         """Compare both implementations' fields at ``(t, y)`` of ``scenario`` (once per
@@ -79,7 +90,13 @@ class Audit:
         if scenario not in self.seen:
             self.seen.add(scenario)
             self.examples += 1
-        share, compared, skipped = field_mismatch_at(scenario, t, y)
+        try:
+            share, compared, skipped = field_mismatch_at(scenario, t, y)
+        except Exception as error:  # the kernel raised at these states: a defect of it
+            if interrupted_by(error):
+                raise KeyboardInterrupt from error
+            self.flag(scenario, f"comparing the fields: {_raised(error)}")
+            return
         self.states += compared
         self.skipped += skipped
         if not share <= self.worst:
@@ -87,23 +104,97 @@ class Audit:
             self.worst_example = scenario_to_json(scenario)
 
     def to_json(self) -> dict[str, Any]:
-        """The ``audit`` entry of ``summary.json``."""
-        return {
+        """The ``audit`` entry of ``summary.json`` (``defects`` only where there are some)."""
+        entry = {
             "examples": self.examples,
             "states": self.states,
             "skipped": self.skipped,
             "worst": self.worst if math.isfinite(self.worst) else "inf",
             "verdict": "disagrees" if self.disagrees else "agrees",
-            "worst_example": self.worst_example if self.disagrees else None,
+            "worst_example": self.worst_example if not self.worst <= 1.0 else None,
             "states_per_run": AUDIT_STATES,
         }
+        return {**entry, "defects": self.defects} if self.defects else entry
 
     def describe(self) -> str:
         """One line for ``check``'s output."""
         worst = f"{self.worst:.2g}" if math.isfinite(self.worst) else "inf"
-        verdict = "DISAGREE" if self.disagrees else "agree"
-        return (
+        verdict = "agree" if self.worst <= 1.0 else "DISAGREE"
+        line = (
             f"audit: kernel and controller/ fields {verdict} at {self.states:,} states of "
             f"{self.examples:,} examples ({self.skipped} within reach of the barrier not "
             f"compared); largest difference {worst} of the rounding bound"
         )
+        if self.defects:
+            line += f"; HARNESS DEFECT in {len(self.defects)} run(s): {self.defects[0]['reason']}"
+        return line
+
+
+def interrupted_by(error: BaseException) -> bool:
+    """Whether ``error`` is an interrupt, or was raised by one: a ``SIGINT`` or ``SIGTERM``
+    that lands inside a compiled call surfaces as numba's ``SystemError`` (a result "with an
+    exception set"), with the ``KeyboardInterrupt`` in its chain."""
+    seen: set[int] = set()
+    while error is not None and id(error) not in seen:
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        seen.add(id(error))
+        error = error.__cause__ or error.__context__  # type: ignore[assignment]
+    return False
+
+
+def judged_run(
+    audit: Audit | None, scenario: Scenario, names: tuple[str, ...], until: float | None = None
+) -> tuple[Trace | None, dict[str, Verdict]]:
+    """Simulate ``scenario`` on the fast path (up to ``until``), audit the run and judge the
+    trace properties ``names`` on it.
+
+    A run the harness got wrong judges nothing: one that says it covered an interval it did
+    not (:class:`verification.simulation.IncompleteRun`), or one that raised (a division by
+    zero inside the compiled integrator: a valid scenario, refused by nothing, that the fast
+    path cannot run). It is flagged in the ``audit`` with the scenario (every status resting on
+    the fast path becomes ``harness defect``) and each property is ``inconclusive`` with the
+    reason. An interrupt stays an interrupt (:func:`interrupted_by`).
+    """
+    try:
+        trace = simulate(scenario, until=until)
+    except Exception as error:
+        if interrupted_by(error):
+            raise KeyboardInterrupt from error
+        reason = str(error) if isinstance(error, IncompleteRun) else _raised(error)
+        if audit is not None:
+            audit.flag(scenario, reason)
+        unjudged = f"not judged: {reason}"
+        return None, {n: Verdict(n, "inconclusive", math.inf, math.nan, unjudged) for n in names}
+    if audit is not None:
+        audit.add(scenario, *run_states(trace))
+    return trace, properties.check_trace(trace, names)
+
+
+def judged_states(
+    audit: Audit | None, scenario: Scenario, states: SampledStates, names: tuple[str, ...]
+) -> dict[str, Verdict]:
+    """The state properties ``names`` at ``states``, audited; as :func:`judged_run`, a
+    kernel that raises there judges nothing and is flagged."""
+    if audit is not None:
+        audit.add(scenario, states.t, states.y)
+    try:
+        return properties.check_states(scenario, states, names)
+    except Exception as error:
+        if interrupted_by(error):
+            raise KeyboardInterrupt from error
+        reason = _raised(error)
+        if audit is not None:
+            audit.flag(scenario, reason)
+        unjudged = f"not judged: {reason}"
+        return {n: Verdict(n, "inconclusive", math.inf, math.nan, unjudged) for n in names}
+
+
+def _raised(error: Exception) -> str:
+    """A run that raised, in words."""
+    return f"the run raised {type(error).__name__}: {error} (a defect of the harness)"
+
+
+def harness_failure(error: Exception) -> str:
+    """What a run of the harness that raised ``error`` was, in words (for a re-check)."""
+    return str(error) if isinstance(error, IncompleteRun) else _raised(error)

@@ -525,6 +525,16 @@ def _search_base(path: Path, scenario: Scenario) -> Scenario:
 
 
 def _replay(args: argparse.Namespace) -> int:
+    from verification.simulation import IncompleteRun
+
+    try:
+        return _replayed(args)
+    except IncompleteRun as defect:
+        print(f"HARNESS DEFECT: {defect} (exit 3)", file=sys.stderr)
+        return 3
+
+
+def _replayed(args: argparse.Namespace) -> int:
     from verification import properties as checks
     from verification.counterexample import check_faithful, confirm, violation_kind
     from verification.search import Shown, amend, write_shown
@@ -546,7 +556,7 @@ def _replay(args: argparse.Namespace) -> int:
         f"(margin {verdict.margin:.4g}, t = {verdict.time:.6g})"
     )
     print(f"  {verdict.detail}")
-    confirmation, confirming = confirm(scenario, name, states)
+    confirmation, confirming = confirm(scenario, name, states, at=verdict.time)
     print(
         f"is it a numerical artifact? re-check by {confirmation.method}: "
         f"{confirmation.outcome} (margin {confirmation.margin:.4g})"
@@ -616,7 +626,7 @@ def _mutants(args: argparse.Namespace) -> int:
         (m.name, m.law, None, m.defect) for m in mutants.MUTANTS
     ]
     planted += [(d.name, mutants.BASE_LAW, d.name, d.summary) for d in crossable]
-    for i, (name, law, design, defect) in enumerate(planted, 1):
+    for i, (name, law, design, what) in enumerate(planted, 1):
         caught = ""
         for scenario in args.scenario or list(_known_scenarios()):
             summary = search(scenario, law, out / name, design)
@@ -625,13 +635,13 @@ def _mutants(args: argparse.Namespace) -> int:
                 caught = f"{', '.join(found)} on {scenario} ({summary.examples} examples)"
                 break
         killed += bool(caught)
-        rows.append((name, "violated", caught or "SURVIVED", defect))
+        rows.append((name, "violated", caught or "SURVIVED", what))
         print(f"[{i}/{total}] {name}: {caught or 'survived'}", file=sys.stderr)
     # A defect of the fast path alone must be a harness defect: never violated, never holds.
     for i, defect in enumerate(mutants.HARNESS_DEFECTS, len(planted) + 1):
         scenario = (args.scenario or list(_known_scenarios()))[0]
         with mutants.planted(defect):
-            summary = search(scenario, mutants.BASE_LAW, out / f"harness-{defect.name}")
+            summary = search(scenario, defect.law, out / f"harness-{defect.name}")
         statuses = {n: r.status for n, r in summary.properties.items()}
         wrong = [f"{n} {s}" for n, s in statuses.items() if s in ("violated", "holds")]
         defects = [n for n, s in statuses.items() if s == "harness defect"]
@@ -1156,6 +1166,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if _refused(error):  # a scenario that breaks an assumption, a bad formula, ...
             print(f"error: {error}", file=sys.stderr)
             return 2
+        from verification.audit import interrupted_by
+
+        if interrupted_by(error):  # an interrupt that landed inside a compiled call
+            print("\ninterrupted", file=sys.stderr)
+            return 130
         traceback.print_exc()
         print(
             "internal error of the harness (exit 3); please report it with the traceback above",

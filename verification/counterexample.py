@@ -179,6 +179,7 @@ def confirm(
     states: SampledStates | None = None,
     on_step: Callable[[float], None] | None = None,
     until: float | None = None,
+    at: float | None = None,
 ) -> tuple[Confirmation, Trace | None]:
     """Is the violation a numerical artifact? Re-check it; see the module docstring.
 
@@ -187,7 +188,8 @@ def confirm(
     re-differenced with another step (:data:`STATE_RECHECK`). For a claim at every instant
     (:data:`properties.INSTANT_PROPERTIES`) the re-check covers ``[0, until]`` first: a
     violation there is one of the whole run. Whatever it does not confirm is re-checked over
-    the whole horizon.
+    the whole horizon. A re-check that did not get as far as the violation's time ``at`` (the
+    fast path's) calls nothing ``spurious``: its outcome is ``inconclusive``.
     """
     if name in properties.STATE_PROPERTIES:
         if states is None:
@@ -201,15 +203,23 @@ def confirm(
         if found.outcome in ("confirmed", "unresolvable"):
             return found, prefix
     trace = confirming_trace(scenario, on_step=on_step)
-    return _judge(trace, name, "compiled rhs"), trace
+    return _judge(trace, name, "compiled rhs", at), trace
 
 
-def _judge(trace: Trace, name: str, rhs: str) -> Confirmation:
-    """The re-check's outcome for trace property ``name`` on a confirming ``trace``."""
+def _judge(trace: Trace, name: str, rhs: str, at: float | None = None) -> Confirmation:
+    """The re-check's outcome for trace property ``name`` on a confirming ``trace``; one that
+    ended before ``at`` (the violation's time) shows no artifact."""
     verdict = properties.check_trace(trace, (name,))[name]
     method = f"DOP853 rtol={CONFIRM_RTOL:g} ({rhs})"
+    end = float(trace.t[-1])
     if verdict.status == "inconclusive":
         outcome, detail = "inconclusive", f"{verdict.detail}; the re-check ended: {trace.status}"
+    elif not verdict.violated and at is not None and not end >= at:
+        outcome = "inconclusive"
+        detail = (
+            f"{verdict.detail}: the re-check ended at t = {end:.6g} s, before the violation's "
+            f"t = {at:.6g} s, and shows nothing about it"
+        )
     elif not verdict.violated:
         outcome = "spurious"
         detail = (

@@ -62,9 +62,8 @@ from controller import (
 )
 from controller.designs import Parts, design_of
 from verification import properties
-from verification.audit import Audit, run_states
+from verification.audit import Audit, judged_run, judged_states
 from verification.properties import SampledStates, Verdict
-from verification.simulation import simulate
 from verification.space import (
     COS_LIMIT,
     fits,
@@ -474,17 +473,12 @@ def run_iid(
     }
     steps: dict[str, list[int]] = {}  # proof_steps: per step, [judged, violated]
     for i, (scenario, state) in enumerate(zip(drawn, states, strict=True), 1):
-        verdicts = {}
+        verdicts: dict[str, Verdict] = {}
         if traced:
-            trace = simulate(scenario)
-            verdicts = properties.check_trace(trace, traced)
-            if audit is not None:
-                audit.add(scenario, *run_states(trace))
+            _, verdicts = judged_run(audit, scenario, traced)
         found = {}
         if state is not None:
-            found = properties.check_states(scenario, state, stated)
-            if audit is not None:
-                audit.add(scenario, state.t, state.y)
+            found = judged_states(audit, scenario, state, stated)
         for name, verdict in (*verdicts.items(), *found.items()):
             counts[name][verdict.status] += 1
             if verdict.violated:

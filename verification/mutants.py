@@ -105,11 +105,13 @@ def mutant_laws() -> tuple[AdaptationLaw, ...]:
 
 @dataclass(frozen=True)
 class HarnessDefect:
-    """A defect of the fast path alone: its name, the kernel's code, and what it changes."""
+    """A defect of the fast path alone: its name, the kernel's code, what it changes, and the
+    law ``mutants`` plants it under (one whose check exercises it)."""
 
     name: str
     code: int
     defect: str
+    law: str = BASE_LAW
 
 
 HARNESS_DEFECTS: tuple[HarnessDefect, ...] = (
@@ -123,6 +125,25 @@ HARNESS_DEFECTS: tuple[HarnessDefect, ...] = (
         "reference-acceleration", codes.REFERENCE_ACCELERATION, "xd_ddot left out of alpha_dot"
     ),
     HarnessDefect("limits-nan", codes.LIMITS_NAN, "kc_1 computed as nan"),
+    HarnessDefect(
+        "half-horizon",
+        codes.HALF_HORIZON,
+        "the fast path integrates half the horizon and reports the run completed",
+    ),
+    HarnessDefect(
+        "singular-plant",
+        codes.SINGULAR_PLANT,
+        "the plant's mass matrix inverted with determinant 0: ZeroDivisionError in the "
+        "compiled integrator",
+    ),
+    # Under the printed law, whose violations the re-check is asked about.
+    HarnessDefect(
+        "short-recheck",
+        codes.SHORT_RECHECK,
+        f"the barrier re-check's DOP853 stops at t = {codes.SHORT_RECHECK_END:g} s and reports "
+        "the run completed",
+        "paper",
+    ),
 )
 """The planted defects of the fast path; ``mutants`` expects ``harness defect`` of each."""
 

@@ -230,12 +230,13 @@ def admissible_outside_region(scenario: Scenario, grid: int = 801) -> tuple[floa
 
 
 def _ended_early(trace: Trace) -> bool:
-    """Whether the run ended before the horizon: a claim over ``[0, T]`` cannot hold on it.
+    """Whether the run ended before the horizon (or covers only a prefix of it): a claim over
+    ``[0, T]`` cannot hold on it.
 
     (``barrier`` and ``constraint`` are violated by a stop at the barrier; every other property
     is inconclusive on such a run unless a step before the stop violates it.)
     """
-    return not trace.status.completed
+    return not trace.covers_horizon
 
 
 def position_size(scenario: Scenario, xd: Array) -> Array:
@@ -449,12 +450,13 @@ def requirement(trace: Trace, given: stl.Requirement) -> Verdict:
     series, witness, decided = stl.monitor(given, trace)
     margin = float(series[0]) if not math.isnan(series[0]) else -1.0
     detail = f"robustness of {given.formula} at t = 0"
-    completed = trace.status.completed
+    completed = trace.covers_horizon  # a window the run did not reach is not judged
     if margin < 0 and (completed or decided):
         status = "violated"
     elif not completed:
         status = "inconclusive"
-        detail += f"; the run ended early ({trace.status.reason})"
+        ended = f"t = {float(trace.t[-1]):.6g} s: {trace.status.reason}"
+        detail += f"; the run ended before the horizon ({ended})"
     else:
         status = "holds"
     return Verdict(given.name, status, margin, witness, detail, series, np.asarray(trace.t, float))

@@ -29,11 +29,17 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from hypothesis.control import current_build_context
 
-from controller import Scenario
+from controller import Scenario, ScenarioError
 from verification import _aside, counterexample, properties, stl
 from verification._catalog import STATUSES as STATUSES
 from verification._files import write_atomic
-from verification.audit import Audit, run_states
+from verification.audit import (
+    Audit,
+    harness_failure,
+    interrupted_by,
+    judged_run,
+    judged_states,
+)
 from verification.coverage import coverage, state_coverage
 from verification.panel import Panel, scenario_changes
 from verification.properties import SampledStates, Verdict
@@ -291,24 +297,41 @@ def _record(
             return None
         return lambda t: on_step(label, t)
 
-    confirmation, confirming = counterexample.confirm(
-        scenario,
-        name,
-        states,
-        stepping(f"is {name}'s violation an artifact? DOP853"),
-        until=2.0 * verdict.time + PREFIX_SLACK,
-    )
-    if audit is not None and audit.disagrees:
-        faithful = counterexample.Faithfulness("disagrees", "the search's audit", audit.describe())
-    else:
-        faithful = counterexample.check_faithful(
+    try:
+        confirmation, confirming = counterexample.confirm(
             scenario,
             name,
-            confirmation,
-            confirming,
-            on_step=stepping(f"is the fast path faithful? controller/ on {name}"),
-            states=states,
+            states,
+            stepping(f"is {name}'s violation an artifact? DOP853"),
+            until=2.0 * verdict.time + PREFIX_SLACK,
+            at=verdict.time,
         )
+        if audit is not None and audit.disagrees:
+            faithful = counterexample.Faithfulness(
+                "disagrees", "the search's audit", audit.describe()
+            )
+        else:
+            faithful = counterexample.check_faithful(
+                scenario,
+                name,
+                confirmation,
+                confirming,
+                on_step=stepping(f"is the fast path faithful? controller/ on {name}"),
+                states=states,
+            )
+    except Exception as error:
+        # A re-check that says it covered what it did not, or that raised, decides nothing
+        # about the claim: a defect of the harness, on this scenario.
+        if interrupted_by(error):
+            raise KeyboardInterrupt from error
+        reason = harness_failure(error)
+        if audit is not None:
+            audit.flag(scenario, reason)
+        confirmation = counterexample.Confirmation(
+            "inconclusive", verdict.margin, verdict.time, "re-check", reason
+        )
+        confirming = None
+        faithful = counterexample.Faithfulness("disagrees", "the harness's own run", reason)
     outcome = counterexample.outcome_of(confirmation, faithful)
     described = counterexample.scenario_to_json(scenario)
     stem = _stem(name, scenario, states)
@@ -550,6 +573,7 @@ def _recheck(
     out: Path,
     limit: int,
     on_step: Callable[[str, float], None] | None = None,
+    audit: Audit | None = None,
 ) -> None:
     """Re-check the worst violations a search saw but did not shrink, up to ``limit`` of them.
 
@@ -561,7 +585,7 @@ def _recheck(
             return
         if f"{_stem(name, scenario, states)}.json" in done:
             continue
-        found = _record(name, base, scenario, verdict, None, states, out, False, on_step)
+        found = _record(name, base, scenario, verdict, None, states, out, False, on_step, audit)
         done.add(found.json)
         tally.checked.append(found)
         if tally.counterexample is None or (found.confirmed and not tally.counterexample.confirmed):
@@ -781,10 +805,9 @@ class Check:
         known = self.prefixed.get(key)
         if known is not None and (known[1].violated or known[0] >= until):
             return known[1]
-        trace = simulate(scenario, until=until)
+        _, judged = judged_run(self.audit, scenario, (name,), until)
         self.simulated.add(scenario)
-        self.audit.add(scenario, *run_states(trace))
-        verdict = properties.check_trace(trace, (name,))[name]
+        verdict = judged[name]
         if verdict.violated:
             self.tallies[name].judge(scenario, None, verdict)
         self.prefixed[key] = (until, replace(verdict, series=None))
@@ -799,18 +822,16 @@ class Check:
         new = False
         if self.trace_names:
             if scenario not in self.traced:
-                trace, new = simulate(scenario), True
+                trace, found = judged_run(self.audit, scenario, self.trace_names)
+                new = True
                 self.simulated.add(scenario)
-                self.audit.add(scenario, *run_states(trace))
-                found = properties.check_trace(trace, self.trace_names)
                 self.traced[scenario] = self.count(found, scenario, None)
             verdicts.update(self.traced[scenario])
         if states is not None:
             key = (scenario, states.t.tobytes() + states.y.tobytes())
             if key not in self.sampled:
                 new = True
-                self.audit.add(scenario, states.t, states.y)
-                found = properties.check_states(scenario, states, self.state_names)
+                found = judged_states(self.audit, scenario, states, self.state_names)
                 self.sampled[key] = self.count(found, scenario, states)
                 self.visited.append((scenario, states))
             verdicts.update(self.sampled[key])
@@ -842,7 +863,26 @@ class Check:
         @hypothesis.seed(self.seed)
         @given(st.data())
         def body(data: st.DataObject) -> None:
+            drawn: list[Scenario] = []
+            try:
+                example(data, drawn)
+            except Exception as error:
+                # An interrupt inside a compiled call is numba's SystemError: not a failing
+                # example for Hypothesis to shrink, but the end of the search.
+                if interrupted_by(error):
+                    raise KeyboardInterrupt from error
+                # The compiled kernel's own errors (a division by zero, a math domain error)
+                # at a valid scenario, while its states were drawn: a defect of the harness
+                # about that scenario, not a failing example.
+                if not drawn or not isinstance(error, ArithmeticError | ValueError):
+                    raise
+                if isinstance(error, ScenarioError):
+                    raise
+                self.audit.flag(drawn[0], f"drawing its states: {harness_failure(error)}")
+
+        def example(data: st.DataObject, drawn: list[Scenario]) -> None:
             scenario = data.draw(self.strategy[name], label="scenario")
+            drawn.append(scenario)
             states = (
                 data.draw(sampled_states(scenario), label="states") if self.state_names else None
             )
@@ -974,7 +1014,22 @@ class Check:
                 self.phase = f"re-checking {name}"
                 if self.progress is not None and tally.seen:
                     self.progress(self.phase, self.distinct(), self._margins())
-                _recheck(tally, name, self.base, self.out, self.recheck_limit, self.stepping)
+                _recheck(
+                    tally,
+                    name,
+                    self.base,
+                    self.out,
+                    self.recheck_limit,
+                    self.stepping,
+                    self.audit,
+                )
         except KeyboardInterrupt:
+            self.state = "interrupted"
+        except Exception as error:
+            if not interrupted_by(error):
+                # What was found until then reaches the caller's summary before the error does.
+                if self.on_update is not None:
+                    self.on_update(self.summary())
+                raise
             self.state = "interrupted"
         return self.summary()

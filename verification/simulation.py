@@ -106,6 +106,25 @@ class Trace:
     rejected: int
     evaluations: int
 
+    @property
+    def covers_horizon(self) -> bool:
+        """Whether the run completed and its last step is at the scenario's horizon: what a
+        claim over ``[0, T]`` (or a requirement's window in it) needs to be judged."""
+        return self.status.completed and reaches(float(self.t[-1]), self.scenario.horizon)
+
+
+class IncompleteRun(RuntimeError):
+    """A run whose integrator reported it complete before the end of its interval: a defect
+    of the harness, never a finding about the controller (its message names the scenario's
+    path, the last time and the interval)."""
+
+
+def reaches(end: float, stop: float) -> bool:
+    """Whether a run's last time ``end`` is at ``stop`` or past it, up to the rounding of the
+    time steps that sum to it (``t + (stop - t)`` can round a few units in the last place
+    short of ``stop``)."""
+    return end >= stop - 4.0 * float(np.spacing(stop))
+
 
 #: The defaults of a run (:func:`simulate`, :func:`fast_run`): the tolerances of the local
 #: error and the budgets of steps and of the state's size.
@@ -155,18 +174,23 @@ def fast_run_from(
 ) -> tuple[int, Array, Array, Array, int, int, int, int]:
     """:func:`fast_run` from the joint state ``state`` on the kernel ``compiled``, with a
     scenario's arrays ``packed`` (:func:`verification._kernel.pack`): for a caller that runs
-    one scenario from many starts and finds its kernel and arrays once (a feasible-set map)."""
+    one scenario from many starts and finds its kernel and arrays once (a feasible-set map).
+
+    Raises
+    ------
+    IncompleteRun
+        If the integrator reports the run completed before ``stop`` (or the horizon).
+    """
+    end = horizon if stop is None else min(stop, horizon)
     result: tuple[int, Array, Array, Array, int, int, int, int] = compiled.integrate(
-        state,
-        horizon,
-        *packed,
-        rtol,
-        atol,
-        max_steps,
-        max_state,
-        horizon if stop is None else stop,
-        region,
+        state, horizon, *packed, rtol, atol, max_steps, max_state, end, region
     )
+    if result[0] == _kernel.COMPLETED and not reaches(float(result[1][-1]), end):
+        raise IncompleteRun(
+            f"the fast path reported a completed run of t in [0, {end:.6g}] s that ended at "
+            f"t = {float(result[1][-1]):.6g} s: a trace that does not cover its interval (a "
+            "defect of the harness)"
+        )
     return result
 
 
@@ -232,6 +256,9 @@ def simulate(
     ValueError
         For an unknown method, a tolerance outside :data:`RTOL_RANGE` / :data:`ATOL_RANGE`, or a
         non-positive budget, before anything runs.
+    IncompleteRun
+        If the integrator reports completion before the end of the interval (``until`` or the
+        horizon): a defect of the harness, never a trace that misstates what it covers.
     """
     check_tolerances(rtol, atol)
     if method != "fast" and method not in REFERENCE_METHODS:
@@ -299,6 +326,13 @@ def simulate(
         local_error = np.sqrt(y.shape[1]) * (atol + rtol * np.abs(y))
         error_kind = "allowed"
         in_gap = np.full(len(t), gap)
+    if outcome is Outcome.COMPLETED and not reaches(float(t[-1]), stop):
+        path = "fast path" if method == "fast" else f"reference path ({method})"
+        raise IncompleteRun(
+            f"the {path} reported a completed run of t in [0, {stop:.6g}] s that ended at t = "
+            f"{float(t[-1]):.6g} s: a trace that does not cover its interval (a defect of the "
+            "harness)"
+        )
     if method != "fast" and not compiled_rhs:
         signals = _controller_signals(scenario, t, y)
     else:

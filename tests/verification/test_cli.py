@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import verification.properties
 import verification.search
 from controller import Gains, paper_static
 from verification import cli
@@ -226,19 +227,38 @@ def test_an_internal_error_exits_3_with_its_traceback(
     assert "Traceback" in err and "a bug in the harness" in err and "exit 3" in err
 
 
+def _numba_interrupted() -> None:
+    """What an interrupt that lands inside a compiled call raises: numba's dispatcher finds
+    the ``KeyboardInterrupt`` set on return and raises ``SystemError`` from it."""
+    try:
+        raise KeyboardInterrupt
+    except KeyboardInterrupt:
+        raise SystemError(
+            "CPUDispatcher(integrate) returned a result with an exception set"
+        ) from None
+
+
+@pytest.mark.parametrize("where", ["in Python", "inside a compiled call"])
 def test_an_interrupted_check_exits_130_and_keeps_a_summary(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    where: str,
 ) -> None:
+    import verification.audit
+
     calls = []
-    real = verification.search.simulate
+    real = verification.audit.simulate
 
     def interrupted_later(*args: object, **kwargs: object) -> object:
         calls.append(1)
         if len(calls) == 3:
-            raise KeyboardInterrupt
+            if where == "in Python":
+                raise KeyboardInterrupt
+            _numba_interrupted()
         return real(*args, **kwargs)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(verification.search, "simulate", interrupted_later)
+    monkeypatch.setattr(verification.audit, "simulate", interrupted_later)
     argv = ["check", "--law", "sign-corrected", "--examples", "3", "--horizon", "2"]
     assert main([*argv, "--properties", "barrier,constraint", "--out", str(tmp_path)]) == 130
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -464,3 +484,98 @@ def test_top_level_help_loads_neither_numpy_nor_the_controller() -> None:
     )
     found = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
     assert found.stdout.split()[-3:] == ["0", "False", "False"], found.stdout + found.stderr
+
+
+@pytest.mark.parametrize(
+    ("defect", "law", "argv", "reason"),
+    [
+        # a false windowed requirement: the half the run skipped is where it fails
+        ("half-horizon", "sign-corrected", ["--horizon", "4", "--require",
+                                            "late: always[2.5:4] (abs(z1) < 1e-9)"],
+         "does not cover its interval"),
+        # the printed law's real barrier violation, re-checked by a DOP853 that stops at 3 ms
+        ("short-recheck", "paper", ["--properties", "barrier", "--no-shrink"],
+         "does not cover its interval"),
+        # the first example's run raises inside the compiled integrator
+        ("singular-plant", "sign-corrected", ["--properties", "barrier"],
+         "raised ZeroDivisionError"),
+    ],
+    ids=["half-horizon", "short-recheck", "singular-plant"],
+)  # fmt: skip
+def test_a_run_the_harness_got_wrong_is_a_harness_defect(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    defect: str,
+    law: str,
+    argv: list[str],
+    reason: str,
+) -> None:
+    """An integrator that reports a run completed before the end of its interval, on the fast
+    path or in the re-check, or that raises inside compiled code: every status that rests on
+    it is a harness defect (exit 3), never holds or spurious-only (exit 0), and the summary
+    names the run and its scenario."""
+    from verification.mutants import HARNESS_DEFECTS, planted
+
+    planted_defect = next(d for d in HARNESS_DEFECTS if d.name == defect)
+    assert planted_defect.law == law
+    out = tmp_path / defect
+    with planted(planted_defect):
+        code = main(["check", "--law", law, "--examples", "3", *argv, "--out", str(out)])
+    summary = json.loads((out / "summary.json").read_text())
+    statuses = {n: p["status"] for n, p in summary["properties"].items()}
+    assert code == 3, (statuses, capsys.readouterr())
+    assert set(statuses.values()) == {"harness defect"}, statuses
+    assert summary["audit"]["verdict"] == "disagrees"
+    found = summary["audit"]["defects"][0]
+    assert reason in found["reason"] and found["scenario"]["law"] == law, found
+    # Without the defect the same check decides: holds (0) or violated (1).
+    again = ["check", "--law", law, "--examples", "3", *argv, "--out", str(tmp_path / "ok")]
+    assert main(again) in (0, 1)
+
+
+def test_a_crash_before_any_search_ends_leaves_a_crashed_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A failure inside the first search, before any property's search ended, still leaves
+    a summary, marked crashed, with the error (not only the folder's lock)."""
+
+    def broken(*args: object, **kwargs: object) -> None:
+        raise RuntimeError("a bug inside the first search")
+
+    monkeypatch.setattr(verification.properties, "check_trace", broken)
+    out = tmp_path / "early"
+    assert main(["check", "--law", "sign-corrected", *FAST, "--out", str(out)]) == 3
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["state"] == "crashed" and "a bug inside the first search" in summary["crash"]
+    assert summary["properties"]["barrier"]["status"] in ("interrupted", "not searched")
+    assert "Traceback" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_signal_exits_130_with_a_summary_wherever_it_lands(tmp_path: Path) -> None:
+    """SIGINT and SIGTERM at moments spread over a check's run (its start, its searches, its
+    re-checks inside compiled calls): each ends it with exit 130 and an interrupted summary,
+    never an internal error."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    argv = [sys.executable, "-m", "verification", "check", "--law", "paper", "--examples", "40"]
+    delays = (0.8, 1.3, 1.7, 2.1, 2.6, 3.2)
+    interrupted = 0
+    for i, delay in enumerate(delays):
+        out = tmp_path / f"run{i}"
+        process = subprocess.Popen(
+            [*argv, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        )
+        time.sleep(delay)
+        process.send_signal(signal.SIGINT if i % 2 else signal.SIGTERM)
+        _, err = process.communicate(timeout=120)
+        if process.returncode in (0, 1, 5):  # it finished before the signal
+            continue
+        assert process.returncode == 130, (delay, err.decode()[-2000:])
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["state"] == "interrupted", (delay, summary["state"])
+        interrupted += 1
+    assert interrupted >= len(delays) // 2, interrupted

@@ -277,6 +277,7 @@ def test_a_counterexample_shrunk_on_prefixes_is_judged_over_the_whole_horizon(
 ) -> None:
     """While region's exit is shrunk, candidates run only a prefix of the horizon; the minimal
     example is re-run, confirmed and recorded over all of it."""
+    import verification.audit as audit
     import verification.search as search
 
     horizons: list[float] = []
@@ -288,6 +289,7 @@ def test_a_counterexample_shrunk_on_prefixes_is_judged_over_the_whole_horizon(
         return real(scenario, **kwargs)  # type: ignore[arg-type]
 
     monkeypatch.setattr(search, "simulate", recorded)
+    monkeypatch.setattr(audit, "simulate", recorded)  # the search's runs (judged_run)
     base = paper_dynamic(law="sign-corrected", horizon=10.0)
     summary = run_check(
         base,
@@ -318,12 +320,14 @@ def test_every_defect_of_the_fast_path_alone_is_a_harness_defect(
     """Planted in the kernel only, under a law controller/ runs as written: never violated (a
     finding about the paper for a bug of the harness), never holds (a verdict resting on a
     wrong fast path). The audit of the fields at the examples' states is what catches the
-    defects that move the loop without breaking a claim (a mirrored reference phase)."""
+    defects that move the loop without breaking a claim (a mirrored reference phase); the
+    audit of the runs, those of the integrators (a run that stops short of what it reports,
+    or raises). Each is planted under the law whose check exercises it."""
     with verification.mutants.planted(defect):
         summary = run_check(
-            paper_static(law="sign-corrected", horizon=5.0),
+            paper_static(law=defect.law, horizon=5.0),
             scenario_name="paper-static",
-            law="sign-corrected",
+            law=defect.law,
             examples=3,
             seed=0,
             out=tmp_path,
@@ -334,7 +338,8 @@ def test_every_defect_of_the_fast_path_alone_is_a_harness_defect(
     statuses = {name: result.status for name, result in summary.properties.items()}
     assert set(statuses.values()) == {"harness defect"}, statuses
     audit = summary.extra["audit"]
-    assert audit["verdict"] == "disagrees" and audit["worst_example"] is not None
+    assert audit["verdict"] == "disagrees", audit
+    assert audit["worst_example"] is not None or audit["defects"], audit
 
 
 def test_the_audit_compares_every_example_and_agrees_on_the_kernel_as_written(

@@ -389,3 +389,15 @@ def test_a_requirements_file_adds_its_claims_to_the_registry(tmp_path: Path) -> 
     (claim,) = [c for c in registry["claims"] if c["id"] == "torque-bound"]
     assert claim["columns"]["sign-corrected"]["status"] == "violated"
     assert f"{path}:1" in out.read_text()
+
+
+def test_a_window_the_run_did_not_reach_is_not_judged() -> None:
+    """A prefix of the run (completed up to ``until``) does not cover ``[2:3]``: neither a
+    false requirement nor a true one is judged there, only what the prefix decides."""
+    prefix = simulate(paper_static(horizon=5.0), until=1.0)
+    assert prefix.status.completed and not prefix.covers_horizon
+    for formula in ("always[2:3] (abs(z1) < 1e-12)", "always[2:3] (abs(z1) < 1)"):
+        verdict = properties.requirement(prefix, stl.Requirement("late", formula))
+        assert verdict.status == "inconclusive", (formula, verdict)
+    early = stl.Requirement("early", "always[0:0.5] (abs(z1) < 1e-12)")
+    assert properties.requirement(prefix, early).violated  # a safety formula the prefix decides
