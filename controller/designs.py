@@ -253,8 +253,9 @@ class Design(abc.ABC):
 def _log_barrier(xi: Array) -> Array:
     with np.errstate(divide="ignore", invalid="ignore"):
         terms = -0.5 * np.log1p(-(xi**2))
-    # Past the barrier V1 is infinite; an undefined xi (nan) stays undefined.
-    out: Array = np.where(np.abs(xi) < 1.0, terms, np.where(np.isnan(xi), np.nan, np.inf))
+    # Past the barrier V1 is infinite; an undefined xi (nan, unequal to itself) stays
+    # undefined. (xi != xi rather than np.isnan: the same function evaluates ball arithmetic.)
+    out: Array = np.where(np.abs(xi) < 1.0, terms, np.where(xi != xi, np.nan, np.inf))
     return out
 
 

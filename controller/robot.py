@@ -28,7 +28,10 @@ def inverse2(matrix: Array) -> Array:
     a, b = matrix[..., 0, 0], matrix[..., 0, 1]
     c, d = matrix[..., 1, 0], matrix[..., 1, 1]
     det = a * d - b * c
-    return np.stack((np.stack((d, -b), -1), np.stack((-c, a), -1)), -2) / det[..., None, None]
+    return (
+        np.stack((np.stack((d, -b), -1), np.stack((-c, a), -1)), -2)
+        / np.asarray(det)[..., None, None]
+    )
 
 
 def matvec(matrix: Array, vector: Array) -> Array:

@@ -198,6 +198,9 @@ HALF_HORIZON, SHORT_RECHECK = 28, 29
 # A plant whose mass matrix the fast path inverts as singular: a division by zero inside the
 # compiled integrator.
 SINGULAR_PLANT = 30
+# The field slowed to half where the state is within NEAR_SLOW_GAP of the barrier (1 - |xi|):
+# a defect the double-precision audit cannot see, since it does not compare states there.
+NEAR_BARRIER_SLOW, NEAR_SLOW_GAP = 31, 1e-12
 #: Where the ``short-recheck`` defect's DOP853 stops, in s.
 SHORT_RECHECK_END = 3e-3
 #: The bound ``|g| <= COUPLING_CAP`` (1/m) of the ``coupling-capped`` mutant (``g`` clipped)

@@ -82,6 +82,8 @@ from verification._catalog import (
     KZ_AXIS,
     LIMIT_RATE,
     LIMITS_NAN,
+    NEAR_BARRIER_SLOW,
+    NEAR_SLOW_GAP,
     PLANT_CORIOLIS,
     REFERENCE_ACCELERATION,
     REFERENCE_PHASE,
@@ -750,6 +752,9 @@ def evaluate(
     dy[4] = sign * params[GAMMA_1] * (psi11 * v1 + psi21 * v2) * sigma
     gamma2 = params[GAMMA_1 if mutation == GAMMA_SLOT else GAMMA_2]
     dy[5] = sign * gamma2 * (psi12 * v1 + psi22 * v2) * sigma
+    if mutation == NEAR_BARRIER_SLOW and min(gap1, gap2) < NEAR_SLOW_GAP:
+        for i in range(6):
+            dy[i] *= 0.5  # a planted defect of the harness (verification.mutants)
     if want_signals:
         # V2 of eq. (24) with the true masses: v^T Mx v = (J^-1 v)^T M (J^-1 v).
         jv1 = (j22 * v1 - j12 * v2) / det
@@ -1035,6 +1040,14 @@ FIELD_ULPS = 4.0
 #: own rounding is at most ``FIELD_DEPTH eps`` of its absolute evaluation (Higham, Accuracy and
 #: Stability of Numerical Algorithms, 3.1).
 FIELD_DEPTH = 32.0
+#: In the gap coordinates the kernel forms the rescaled coupling as ``e^(A - B)``, ``A = log
+#: sigma`` and ``B`` the log of the shape's room (``log(1 - xi^2)`` or the log rooms), each a
+#: sum of a few logarithms of magnitude up to ``|log sigma| + 2``: the difference rounds by
+#: at most ``EXPONENT_ULPS eps (|log sigma| + 2)`` absolutely (eight roundings of such
+#: magnitudes), which the exponential turns into as much relative error (measured: 5.4e-13
+#: at ``|u| = 3758``, where this allows 1.3e-11). Only in :data:`GAP`, where it is not
+#: covered by the inputs' rounding: ``u`` enters through it with a slope near zero.
+EXPONENT_ULPS = 8.0
 
 
 @numba.njit(cache=True)
@@ -1049,13 +1062,15 @@ def _difference(
     constraint: Array,
     centre: Array,
     out: Array,
+    coordinates: int,
     first: float = 1.0,
 ) -> bool:
     """``(f(input_j + h) - f) / h`` into ``out`` (``j = len(y)``: the time), or backward when
     the forward neighbour leaves the barrier's domain (``first = -1``: backward first);
-    ``False`` when both do."""
+    ``False`` when both do. ``f`` is :func:`evaluate`'s field in ``coordinates``."""
     n = y.size
     shifted = np.empty(n)
+    signals = _at_run_time(False)
     for sign in (first, -first):
         moved = y.copy()
         when = t
@@ -1063,7 +1078,11 @@ def _difference(
             moved[j] += sign * h
         else:
             when += sign * h
-        if rhs(when, moved, params, reference, kind, constraint, shifted) == _OK:
+        status = evaluate(
+            when, moved, params, reference, kind, constraint, shifted, shifted, signals,
+            coordinates,
+        )  # fmt: skip
+        if status == _OK:
             for i in range(n):
                 out[i] = (shifted[i] - centre[i]) / (sign * h)
             return True
@@ -1079,8 +1098,15 @@ def field_rounding(
     kind: int,
     constraint: Array,
     ulps: float,
+    coordinates: int,
 ) -> tuple[Array, Array]:
     """The field at every ``(ts[k], ys[k])`` and a bound of what rounding alone can change in it.
+
+    In ``coordinates``: :data:`JOINT` (``ys`` holds ``[q, qdot, theta_hat]``), or :data:`GAP`
+    (``[u, qdot, theta_hat]``, the field against the rescaled time, whose ``sizes`` are the
+    physical ones times ``sigma``): the same bound, the inputs being ``u`` instead of ``q``,
+    and the rounding of the rescaled coupling's exponent (:data:`EXPONENT_ULPS`) besides.
+    Where ``sigma`` underflows the sizes are not defined, and neither is the bound.
 
     Two implementations of the same equations differ by rounding: every input of the field
     (the six states and the time, through ``x = Omega(q)``, ``xd(t)`` and ``kc(t)``) is rounded
@@ -1115,23 +1141,34 @@ def field_rounding(
     total = np.empty(n)
     row = np.empty(_N_SIGNALS)
     eps = 2.220446049250313e-16
-    signals, joint = _at_run_time(True), _at_run_time(JOINT)
+    signals, where = _at_run_time(True), _at_run_time(coordinates)
     for k in range(count):
         y = ys[k].copy()
         t = ts[k]
-        if evaluate(t, y, params, reference, kind, constraint, centre, row, signals, joint) != _OK:
+        if evaluate(t, y, params, reference, kind, constraint, centre, row, signals, where) != _OK:
             continue
+        sigma, exponent = 1.0, 0.0
+        if coordinates == GAP:
+            log_sigma = 0.0
+            for u in (y[0], y[1]):
+                log_sigma += math.log(4.0) - _log1pexp(2.0 * u) - _log1pexp(-2.0 * u)
+            sigma = math.exp(log_sigma)
+            exponent = EXPONENT_ULPS * eps * (abs(log_sigma) + 2.0)
         total[:] = 0.0
         defined = True
         for j in range(n + 1):
             scale = max(1.0, abs(y[j])) if j < n else max(1.0, abs(t))
             h = 1e-7 * scale
-            defined = _difference(t, y, j, h, params, reference, kind, constraint, centre, coarse)
+            defined = _difference(
+                t, y, j, h, params, reference, kind, constraint, centre, coarse, where
+            )
             for _ in range(8):
                 if not defined:
                     break
                 h *= 0.25
-                defined = _difference(t, y, j, h, params, reference, kind, constraint, centre, fine)
+                defined = _difference(
+                    t, y, j, h, params, reference, kind, constraint, centre, fine, where
+                )
                 settled = True
                 for i in range(n):
                     size = max(abs(coarse[i]), abs(fine[i]))
@@ -1145,7 +1182,9 @@ def field_rounding(
                 break
             # At a kink (z_i = 0, where g's slope jumps from 1/k_a^2 to 1/k_b^2) a rounding of
             # the input may move it to either side: the larger one-sided slope bounds both.
-            if _difference(t, y, j, h, params, reference, kind, constraint, centre, fine, -1.0):
+            if _difference(
+                t, y, j, h, params, reference, kind, constraint, centre, fine, where, -1.0
+            ):
                 for i in range(n):
                     coarse[i] = max(abs(coarse[i]), abs(fine[i]))
             for i in range(n):
@@ -1154,8 +1193,8 @@ def field_rounding(
             continue
         for i in range(n):
             field[k, i] = centre[i]
-            size = max(abs(centre[i]), row[_SIZES + i])
-            bound[k, i] = ulps * eps * total[i] + FIELD_DEPTH * eps * size
+            size = max(abs(centre[i]), sigma * row[_SIZES + i])
+            bound[k, i] = ulps * eps * total[i] + (FIELD_DEPTH * eps + exponent) * size
     return field, bound
 
 

@@ -30,7 +30,13 @@ from numpy.typing import NDArray
 
 from controller import Scenario, law_named
 from verification import properties
-from verification.counterexample import NEAR_BARRIER, field_mismatch_at, scenario_to_json
+from verification.counterexample import (
+    NEAR_BARRIER,
+    field_mismatch_at,
+    near_barrier_mismatch_at,
+    near_states,
+    scenario_to_json,
+)
 from verification.properties import SampledStates, Verdict
 from verification.simulation import IncompleteRun, Trace, simulate
 
@@ -38,6 +44,10 @@ Array = NDArray[np.float64]
 
 #: Accepted states of each audited run whose fields are compared, spread evenly over it.
 AUDIT_STATES = 4
+#: Of a run that came within :data:`verification.counterexample.NEAR_BARRIER` of the barrier
+#: in the gap coordinates, the states there compared in ball arithmetic besides (the deepest
+#: among them).
+AUDIT_NEAR_STATES = 2
 
 
 def run_states(trace: Trace) -> tuple[Array, Array]:
@@ -57,12 +67,14 @@ class Audit:
     """The fields compared so far in one check: how many, and the worst mismatch.
 
     ``worst`` is in units of the rounding bound: at most 1 where the two implementations
-    agree. ``skipped`` counts states no field could be compared at (within reach of the
-    barrier, where the joint angles cannot resolve the state).
+    agree. ``near`` counts the states within reach of the barrier compared in ball arithmetic
+    (:func:`verification.counterexample.near_barrier_mismatch_at`), ``skipped`` those no field
+    could be compared at.
     """
 
     examples: int = 0
     states: int = 0
+    near: int = 0
     skipped: int = 0
     worst: float = 0.0
     worst_example: dict[str, Any] | None = None
@@ -103,11 +115,31 @@ class Audit:
             self.worst = share
             self.worst_example = scenario_to_json(scenario)
 
+    def add_near(self, scenario: Scenario, t: Array, y: Array) -> None:
+        """Compare both implementations' fields at states ``y = [u, qdot, theta_hat]`` within
+        reach of the barrier, in ball arithmetic (not for a mutant law)."""
+        if law_named(scenario.law).mutation or not len(t):
+            return
+        try:
+            share, compared, skipped = near_barrier_mismatch_at(scenario, t, y)
+        except Exception as error:
+            if interrupted_by(error):
+                raise KeyboardInterrupt from error
+            self.flag(scenario, f"comparing the fields near the barrier: {_raised(error)}")
+            return
+        self.states += compared
+        self.near += compared
+        self.skipped += skipped
+        if not share <= self.worst:
+            self.worst = share
+            self.worst_example = scenario_to_json(scenario)
+
     def to_json(self) -> dict[str, Any]:
         """The ``audit`` entry of ``summary.json`` (``defects`` only where there are some)."""
         entry = {
             "examples": self.examples,
             "states": self.states,
+            "near_barrier_states": self.near,
             "skipped": self.skipped,
             "worst": self.worst if math.isfinite(self.worst) else "inf",
             "verdict": "disagrees" if self.disagrees else "agrees",
@@ -122,8 +154,9 @@ class Audit:
         verdict = "agree" if self.worst <= 1.0 else "DISAGREE"
         line = (
             f"audit: kernel and controller/ fields {verdict} at {self.states:,} states of "
-            f"{self.examples:,} examples ({self.skipped} within reach of the barrier not "
-            f"compared); largest difference {worst} of the rounding bound"
+            f"{self.examples:,} examples ({self.near} of them within reach of the barrier, in "
+            f"ball arithmetic; {self.skipped} not compared); largest difference {worst} of "
+            "the rounding bound"
         )
         if self.defects:
             line += f"; HARNESS DEFECT in {len(self.defects)} run(s): {self.defects[0]['reason']}"
@@ -168,6 +201,7 @@ def judged_run(
         return None, {n: Verdict(n, "inconclusive", math.inf, math.nan, unjudged) for n in names}
     if audit is not None:
         audit.add(scenario, *run_states(trace))
+        audit.add_near(scenario, *near_states(trace, AUDIT_NEAR_STATES))
     return trace, properties.check_trace(trace, names)
 
 

@@ -274,12 +274,12 @@ def check_faithful(
     scenario is re-simulated on ``controller/`` (DOP853 at the confirming tolerances) and that
     run decides: ``disagrees`` is a defect of the harness.
     """
-    if not confirmation.confirmed:
-        return Faithfulness("not checked", "", f"the violation was {confirmation.outcome}")
     if _mutant(scenario):
         return Faithfulness(
             "not checked", "", f"{scenario.law} is planted in the fast path only, on purpose"
         )
+    if not confirmation.confirmed:
+        return _fields_along(confirming, confirmation.outcome)
     if name in properties.STATE_PROPERTIES:
         if states is None:
             raise ValueError(f"{name} needs the sampled states of the violation")
@@ -302,6 +302,31 @@ def check_faithful(
     )
 
 
+def _fields_along(confirming: Trace | None, outcome: str) -> Faithfulness:
+    """Faithfulness where the re-check did not confirm the violation (``unresolvable``,
+    ``spurious``, ``inconclusive``): that outcome rests on the kernel's field along the
+    re-check, near the barrier included, so the fields are compared there
+    (:func:`field_mismatch`); ``disagrees`` is a defect of the harness."""
+    if confirming is None:
+        return Faithfulness("not checked", "", f"the violation was {outcome}; no run to compare")
+    share, compared, skipped, near = field_mismatch(confirming)
+    method = "controller/ field along the DOP853 re-check"
+    counted = (
+        f"at {compared} states ({near} of them within {NEAR_BARRIER:g} of the barrier, in ball "
+        f"arithmetic; {skipped} not compared)"
+    )
+    if not share <= 1.0:
+        return Faithfulness(
+            "disagrees", method, f"the fields differ by {share:.3g} times their bound {counted}"
+        )
+    return Faithfulness(
+        "agrees",
+        method,
+        f"the violation was {outcome}; the fields agree within {share:.2g} of their rounding "
+        f"bound {counted}",
+    )
+
+
 def _faithful_at_states(scenario: Scenario, name: str, states: SampledStates) -> Faithfulness:
     """A state property's violation re-evaluated on ``controller/`` at the same states."""
     method = f"{name} on controller/'s alpha, g, V1, V2 and field at the same states"
@@ -315,19 +340,28 @@ def _faithful_at_states(scenario: Scenario, name: str, states: SampledStates) ->
     )
 
 
-#: States closer to a barrier than this (``1 - |xi|``) are not compared: the joint angles
-#: carry ``x`` to about ``4 ulp(q) |dx/dq| ~ 5e-16`` m, which is ``5e-13`` of the smallest limit
-#: a scenario has (``~1e-3`` m), so there the two implementations may put one rounded state on
-#: either side of the barrier.
+#: States closer to a barrier than this (``1 - |xi|``) are not compared in double precision:
+#: the joint angles carry ``x`` to about ``4 ulp(q) |dx/dq| ~ 5e-16`` m, which is ``5e-13`` of
+#: the smallest limit a scenario has (``~1e-3`` m), so there the two implementations may put
+#: one rounded state on either side of the barrier. Those of a run in the gap coordinates are
+#: compared in ball arithmetic instead (:func:`near_barrier_mismatch_at`).
 NEAR_BARRIER = 1e-12
+#: The most states of one run within :data:`NEAR_BARRIER` that are compared in ball
+#: arithmetic (spread evenly over them, the deepest among them): each costs a few ms.
+NEAR_STATES = 16
 
 
-def field_mismatch(trace: Trace) -> tuple[float, int, int]:
+def field_mismatch(trace: Trace) -> tuple[float, int, int, int]:
     """How far ``controller/``'s field is from the kernel's along a run, in rounding bounds.
 
     Both fields are evaluated at every accepted state and at the midpoint of every step
-    (linear in the state: any state of the domain is a fair comparison point), but for those
-    within :data:`NEAR_BARRIER` of a barrier; see :func:`field_mismatch_at`.
+    (linear in the state: any state of the domain is a fair comparison point), in double
+    precision but for those within :data:`NEAR_BARRIER` of a barrier
+    (:func:`field_mismatch_at`); of those, the ones the run integrated in the gap coordinates
+    are compared in ball arithmetic, up to :data:`NEAR_STATES` of them
+    (:func:`near_barrier_mismatch_at`). Returns the largest share of the rounding bound, the
+    states compared, those that could not be, and how many of the compared were near the
+    barrier.
     """
     t = np.asarray(trace.t)
     y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
@@ -335,8 +369,76 @@ def field_mismatch(trace: Trace) -> tuple[float, int, int]:
     t = np.concatenate((t, (t[1:] + t[:-1]) / 2))
     y = np.concatenate((y, (y[1:] + y[:-1]) / 2))
     gap = np.concatenate((gap, np.minimum(gap[1:], gap[:-1])))
-    near = gap < NEAR_BARRIER if design_of(trace.scenario).has_barrier else None  # nan: not
-    return field_mismatch_at(trace.scenario, t, y, near)
+    barrier = design_of(trace.scenario).has_barrier
+    near = gap < NEAR_BARRIER if barrier else None  # nan: not
+    share, compared, skipped = field_mismatch_at(trace.scenario, t, y, near)
+    if near is None or not near.any():
+        return share, compared, skipped, 0
+    picked = near_states(trace)
+    if not len(picked[0]):
+        return share, compared, skipped, 0
+    close, counted, missed = near_barrier_mismatch_at(trace.scenario, *picked)
+    # The near states stand for all those of the run within reach of the barrier.
+    left = int(near.sum()) - counted - missed
+    return max(share, close), compared + counted, skipped - int(near.sum()) + missed + left, counted
+
+
+def near_states(trace: Trace, most: int = NEAR_STATES) -> tuple[Array, Array]:
+    """Up to ``most`` accepted states of a run within :data:`NEAR_BARRIER` of its barrier that
+    it integrated in the gap coordinates, ``(t, [u, qdot, theta_hat])``: spread evenly over
+    them, the deepest (largest ``|u|``) always among them."""
+    u = np.asarray(trace.u)
+    rows = np.flatnonzero(
+        np.all(np.isfinite(u), axis=1) & (np.min(trace.gap, axis=1) < NEAR_BARRIER)
+    )
+    if not rows.size:
+        return np.empty(0), np.empty((0, 6))
+    deepest = rows[int(np.argmax(np.max(np.abs(u[rows]), axis=1)))]
+    spread = rows[np.unique(np.linspace(0, rows.size - 1, max(most - 1, 1)).round().astype(int))]
+    picks = np.unique(np.append(spread, deepest))
+    y = np.column_stack((u, trace.qdot, trace.theta_hat))[picks]
+    return np.asarray(trace.t, dtype=float)[picks], y
+
+
+def near_barrier_mismatch_at(scenario: Scenario, t: Array, y: Array) -> tuple[float, int, int]:
+    """How far ``controller/``'s field, in ball arithmetic, is from the kernel's at states ``y
+    = [u, qdot, theta_hat]`` in the gap coordinates, in units of the kernel's rounding bound.
+
+    Both against the rescaled time (:data:`verification._kernel.GAP`): the kernel's ``sigma
+    [qddot, theta_hat_dot]`` with its bound (:func:`verification._kernel.field_rounding` in
+    the gap coordinates), ``controller/``'s by :func:`verification._extended.rescaled_field`,
+    whose radius is added to the bound. Returns the largest share, the states compared and
+    those that could not be (deeper than the balls' precision allows, or a field undefined).
+    """
+    if not len(t):
+        return 0.0, 0, 0
+    from verification import _extended
+
+    kernel, bound = kernel_of(scenario).field_rounding(
+        np.ascontiguousarray(t, dtype=float),
+        np.ascontiguousarray(y, dtype=float),
+        *_kernel.pack(scenario),
+        _kernel.FIELD_ULPS,
+        _kernel.GAP,
+    )
+    worst, compared = 0.0, 0
+    for k in range(len(t)):
+        # Where sigma underflows the bound of theta_hat_dot's terms is not defined: the
+        # components whose bound is are compared, and a state counts when qddot's are.
+        usable = np.isfinite(kernel[k, 2:]) & np.isfinite(bound[k, 2:])
+        if not usable[:2].all():
+            continue
+        true = _extended.rescaled_field(scenario, float(t[k]), y[k])
+        if true is None:
+            continue
+        middle, radius = true
+        excess = (np.abs(kernel[k, 2:] - middle) - radius)[usable]
+        limit = bound[k, 2:][usable]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            shares = np.where(excess > 0, excess / limit, 0.0)
+        worst = max(worst, float(np.max(np.where(np.isnan(shares), math.inf, shares))))
+        compared += 1
+    return worst, compared, len(t) - compared
 
 
 def field_mismatch_at(
@@ -361,6 +463,7 @@ def field_mismatch_at(
         np.ascontiguousarray(y, dtype=float),
         *_kernel.pack(scenario),
         _kernel.FIELD_ULPS,
+        _kernel.JOINT,
     )
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         independent = vector_field(scenario, np.asarray(t, dtype=float), np.asarray(y, float))
@@ -380,14 +483,15 @@ def field_mismatch_at(
 def along_the_run(confirming: Trace, name: str) -> Faithfulness:
     """The faithfulness question answered on the confirming run's own states (see
     :func:`check_faithful`): ``agrees``, or ``undecided`` with the reason."""
-    share, compared, skipped = field_mismatch(confirming)
+    share, compared, skipped, near = field_mismatch(confirming)
     method = "controller/ field and signals along the DOP853 re-check"
     if not share <= 1.0 or not compared:
         return Faithfulness(
             "undecided",
             method,
             f"the fields differ by {share:.3g} times their rounding bound "
-            f"({compared} states compared, {skipped} not)",
+            f"({compared} states compared, {near} of them near the barrier in ball arithmetic, "
+            f"{skipped} not)",
         )
     judged = _judge(with_controller_signals(confirming), name, "controller signals")
     if judged.outcome not in ("confirmed", "unresolvable"):
@@ -398,7 +502,8 @@ def along_the_run(confirming: Trace, name: str) -> Faithfulness:
         "agrees",
         method,
         f"the fields agree within {share:.2g} of their rounding bound at {compared} states "
-        f"({skipped} within reach of the barrier not compared); controller/'s own signals: "
+        f"({near} of them within {NEAR_BARRIER:g} of the barrier, in ball arithmetic; "
+        f"{skipped} within reach of it not compared); controller/'s own signals: "
         f"{judged.outcome}, margin {judged.margin:.4g}",
     )
 

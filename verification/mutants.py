@@ -138,6 +138,13 @@ HARNESS_DEFECTS: tuple[HarnessDefect, ...] = (
     ),
     # Under the printed law, whose violations the re-check is asked about.
     HarnessDefect(
+        "near-barrier-slow",
+        codes.NEAR_BARRIER_SLOW,
+        f"the field slowed to half within {codes.NEAR_SLOW_GAP:g} of the barrier, where "
+        "double precision cannot compare the implementations",
+        "paper",
+    ),
+    HarnessDefect(
         "short-recheck",
         codes.SHORT_RECHECK,
         f"the barrier re-check's DOP853 stops at t = {codes.SHORT_RECHECK_END:g} s and reports "

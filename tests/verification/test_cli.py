@@ -579,3 +579,27 @@ def test_a_signal_exits_130_with_a_summary_wherever_it_lands(tmp_path: Path) -> 
         assert summary["state"] == "interrupted", (delay, summary["state"])
         interrupted += 1
     assert interrupted >= len(delays) // 2, interrupted
+
+
+def test_a_defect_acting_only_at_the_barrier_is_caught_in_ball_arithmetic(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The field slowed to half within 1e-12 of the barrier, on the fast path alone: the
+    printed law's real barrier violation is not excused (unresolved, exit 5) but found a
+    harness defect (exit 3), by comparing the two implementations there in ball arithmetic;
+    the summary says how many such states were compared."""
+    from verification.mutants import HARNESS_DEFECTS, planted
+
+    slow = next(d for d in HARNESS_DEFECTS if d.name == "near-barrier-slow")
+    argv = ["check", "--law", "paper", "--examples", "3", "--properties", "barrier"]
+    with planted(slow):
+        code = main([*argv, "--no-shrink", "--out", str(tmp_path / "slow")])
+    summary = json.loads((tmp_path / "slow" / "summary.json").read_text())
+    assert code == 3, (summary["properties"]["barrier"], capsys.readouterr().err[-2000:])
+    assert summary["properties"]["barrier"]["status"] == "harness defect"
+    audit = summary["audit"]
+    assert audit["verdict"] == "disagrees" and audit["near_barrier_states"] > 0, audit
+    # As written, the same check confirms the violation, and its near states agree.
+    assert main([*argv, "--no-shrink", "--out", str(tmp_path / "as-written")]) == 1
+    audit = json.loads((tmp_path / "as-written" / "summary.json").read_text())["audit"]
+    assert audit["verdict"] == "agrees" and audit["near_barrier_states"] > 0, audit

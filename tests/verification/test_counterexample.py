@@ -16,9 +16,11 @@ from verification._catalog import COUPLING_CAP
 from verification._files import write_atomic
 from verification.counterexample import (
     KINDS,
+    NEAR_STATES,
     check_faithful,
     confirm,
     field_mismatch,
+    near_states,
     scenario_from_json,
     scenario_to_json,
     violation_kind,
@@ -215,10 +217,12 @@ def test_field_mismatch_is_rounding_for_the_same_equations_and_large_for_others(
     smallest (a term of alpha_dot, the Coriolis entries of the regressor), exceeds it 1e10-fold."""
     _, trace = confirm(scenario, "barrier")
     assert trace is not None
-    share, compared, skipped = field_mismatch(trace)
-    # Only states closer to the barrier than the joint angles resolve go uncompared.
+    share, compared, skipped, in_balls = field_mismatch(trace)
+    # Only states closer to the barrier than the joint angles resolve go uncompared in double
+    # precision; up to NEAR_STATES of them are compared in ball arithmetic instead.
     near = int(np.sum(np.min(trace.gap, axis=1) < 1e-10))
     assert compared > 100 and skipped <= 2 * near, (skipped, near)
+    assert in_balls <= NEAR_STATES and (in_balls > 0) == bool(near_states(trace)[0].size)
     assert share <= 1.0, share
     real = _kernel.pack
     capped = np.max(np.abs(trace.g), where=np.isfinite(trace.g), initial=0) > COUPLING_CAP
