@@ -338,9 +338,34 @@ def _check(args: argparse.Namespace) -> int:
     out = _writable(Path(args.out))
     try:
         with exclusive(out):
-            return _run_check(args, base, names, out)
+            try:
+                return _run_check(args, base, names, out)
+            except KeyboardInterrupt:
+                _interrupted_before_any_summary(args, names, out)
+                raise
     except FolderBusy as error:
         raise _UsageError(str(error)) from error
+
+
+def _interrupted_before_any_summary(
+    args: argparse.Namespace, names: tuple[str, ...], out: Path
+) -> None:
+    """Leave an ``interrupted`` summary of a check stopped before it wrote one (while it
+    loaded its modules or compiled its kernel): every property ``not searched``."""
+    path = out / "summary.json"
+    if path.exists():
+        return
+    from verification import properties
+    from verification.search import CheckSummary, PropertyResult
+
+    results = {
+        name: PropertyResult(name, properties.CLAIMS[name], "not searched", 0, math.inf, None)
+        for name in names
+    }
+    summary = CheckSummary(
+        args.scenario, args.law, args.seed, 0, args.examples, 0.0, results, "interrupted"
+    )
+    write_atomic(path, (json.dumps(summary.to_json(), indent=2) + "\n").encode())
 
 
 def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...], out: Path) -> int:

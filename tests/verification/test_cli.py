@@ -562,7 +562,7 @@ def test_a_signal_exits_130_with_a_summary_wherever_it_lands(tmp_path: Path) -> 
     import time
 
     argv = [sys.executable, "-m", "verification", "check", "--law", "paper", "--examples", "40"]
-    delays = (0.8, 1.3, 1.7, 2.1, 2.6, 3.2)
+    delays = (1.2, 1.6, 2.0, 2.4, 2.9, 3.5)  # past the interpreter's start: its handler is set
     interrupted = 0
     for i, delay in enumerate(delays):
         out = tmp_path / f"run{i}"
