@@ -194,11 +194,7 @@ def judged_run(
     except Exception as error:
         if interrupted_by(error):
             raise KeyboardInterrupt from error
-        reason = str(error) if isinstance(error, IncompleteRun) else _raised(error)
-        if audit is not None:
-            audit.flag(scenario, reason)
-        unjudged = f"not judged: {reason}"
-        return None, {n: Verdict(n, "inconclusive", math.inf, math.nan, unjudged) for n in names}
+        return None, _unjudged(audit, scenario, names, harness_failure(error))
     if audit is not None:
         audit.add(scenario, *run_states(trace))
         audit.add_near(scenario, *near_states(trace, AUDIT_NEAR_STATES))
@@ -217,11 +213,18 @@ def judged_states(
     except Exception as error:
         if interrupted_by(error):
             raise KeyboardInterrupt from error
-        reason = _raised(error)
-        if audit is not None:
-            audit.flag(scenario, reason)
-        unjudged = f"not judged: {reason}"
-        return {n: Verdict(n, "inconclusive", math.inf, math.nan, unjudged) for n in names}
+        return _unjudged(audit, scenario, names, harness_failure(error))
+
+
+def _unjudged(
+    audit: Audit | None, scenario: Scenario, names: tuple[str, ...], reason: str
+) -> dict[str, Verdict]:
+    """Flag a run or states the harness got wrong, and judge nothing on them."""
+    if audit is not None:
+        audit.flag(scenario, reason)
+    return {
+        n: Verdict(n, "inconclusive", math.inf, math.nan, f"not judged: {reason}") for n in names
+    }
 
 
 def _raised(error: Exception) -> str:

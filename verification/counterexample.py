@@ -377,10 +377,9 @@ def field_mismatch(trace: Trace) -> tuple[float, int, int, int]:
     picked = near_states(trace)
     if not len(picked[0]):
         return share, compared, skipped, 0
-    close, counted, missed = near_barrier_mismatch_at(trace.scenario, *picked)
-    # The near states stand for all those of the run within reach of the barrier.
-    left = int(near.sum()) - counted - missed
-    return max(share, close), compared + counted, skipped - int(near.sum()) + missed + left, counted
+    close, counted, _ = near_barrier_mismatch_at(trace.scenario, *picked)
+    # Of the states double precision skipped, those compared in balls are skipped no more.
+    return max(share, close), compared + counted, skipped - counted, counted
 
 
 def near_states(trace: Trace, most: int = NEAR_STATES) -> tuple[Array, Array]:
@@ -414,13 +413,7 @@ def near_barrier_mismatch_at(scenario: Scenario, t: Array, y: Array) -> tuple[fl
         return 0.0, 0, 0
     from verification import _extended
 
-    kernel, bound = kernel_of(scenario).field_rounding(
-        np.ascontiguousarray(t, dtype=float),
-        np.ascontiguousarray(y, dtype=float),
-        *_kernel.pack(scenario),
-        _kernel.FIELD_ULPS,
-        _kernel.GAP,
-    )
+    kernel, bound = _kernel_field(scenario, t, y, _kernel.GAP)
     worst, compared = 0.0, 0
     for k in range(len(t)):
         # Where sigma underflows the bound of theta_hat_dot's terms is not defined: the
@@ -441,6 +434,19 @@ def near_barrier_mismatch_at(scenario: Scenario, t: Array, y: Array) -> tuple[fl
     return worst, compared, len(t) - compared
 
 
+def _kernel_field(scenario: Scenario, t: Array, y: Array, coordinates: int) -> tuple[Array, Array]:
+    """The kernel's field at ``(t, y)`` in ``coordinates`` and its rounding bound
+    (:func:`verification._kernel.field_rounding`)."""
+    field: tuple[Array, Array] = kernel_of(scenario).field_rounding(
+        np.ascontiguousarray(t, dtype=float),
+        np.ascontiguousarray(y, dtype=float),
+        *_kernel.pack(scenario),
+        _kernel.FIELD_ULPS,
+        coordinates,
+    )
+    return field
+
+
 def field_mismatch_at(
     scenario: Scenario, t: Array, y: Array, near: NDArray[np.bool_] | None = None
 ) -> tuple[float, int, int]:
@@ -458,13 +464,7 @@ def field_mismatch_at(
         return share, compared, skipped + int(near.sum())
     if not len(t):
         return 0.0, 0, 0
-    kernel, bound = kernel_of(scenario).field_rounding(
-        np.ascontiguousarray(t, dtype=float),
-        np.ascontiguousarray(y, dtype=float),
-        *_kernel.pack(scenario),
-        _kernel.FIELD_ULPS,
-        _kernel.JOINT,
-    )
+    kernel, bound = _kernel_field(scenario, t, y, _kernel.JOINT)
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         independent = vector_field(scenario, np.asarray(t, dtype=float), np.asarray(y, float))
     kernel_defined = np.all(np.isfinite(kernel), axis=1)
