@@ -630,7 +630,7 @@ def _mutants(args: argparse.Namespace) -> int:
     rows, killed = [], 0
     start = time.perf_counter()
     crossable = mutants.CROSSABLE_DESIGNS
-    total = len(mutants.MUTANTS) + len(crossable) + len(mutants.HARNESS_DEFECTS)
+    total = len(mutants.MUTANTS) + len(crossable) + len(mutants.HARNESS_DEFECTS) + 1
 
     def search(scenario: str, law: str, folder: Path, design: str | None = None) -> CheckSummary:
         return run_search(
@@ -679,6 +679,12 @@ def _mutants(args: argparse.Namespace) -> int:
         killed += ok
         rows.append((f"harness: {defect.name}", "harness defect", caught, defect.defect))
         print(f"[{i}/{total}] {defect.name}: {caught}", file=sys.stderr)
+    # An interrupt, wherever it lands in a check (its searches, a compiled call, a re-check),
+    # ends it with exit 130 and an interrupted summary.
+    caught = _interrupts(out / "interrupts")
+    killed += caught.startswith("exit 130")
+    rows.append(("interrupts", "exit 130", caught, "SIGTERM or SIGINT during a check"))
+    print(f"[{total}/{total}] interrupts: {caught}", file=sys.stderr)
     print(f"{'planted defect':<32} {'expected':<15} {'found':<48} defect")
     for name, expected, caught, what in rows:
         print(f"{name:<32} {expected:<15} {caught:<48} {what}")
@@ -688,6 +694,43 @@ def _mutants(args: argparse.Namespace) -> int:
         f"{time.perf_counter() - start:.0f} s)"
     )
     return 0 if killed == total else 4
+
+
+#: When ``mutants`` interrupts a check of the printed law, in s after its start: in its
+#: searches and in its re-checks (whose DOP853 runs inside one compiled call).
+INTERRUPT_DELAYS = (1.5, 2.5, 3.5)
+
+
+def _interrupts(out: Path) -> str:
+    """Interrupt a check at :data:`INTERRUPT_DELAYS`, alternately by SIGTERM and SIGINT:
+    ``exit 130 ...`` when each ended with exit 130 and an interrupted summary (or finished
+    before its signal), else what went wrong."""
+    import signal
+
+    command = [sys.executable, "-m", "verification", "check", "--law", "paper"]
+    stopped = 0
+    for i, delay in enumerate(INTERRUPT_DELAYS):
+        folder = out / f"after-{delay:g}s"
+        process = subprocess.Popen(
+            [*command, "--examples", "40", "--out", str(folder)],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        time.sleep(delay)
+        process.send_signal(signal.SIGTERM if i % 2 == 0 else signal.SIGINT)
+        code = process.wait(timeout=300)
+        if code in (0, 1, UNDECIDED):  # it finished before the signal
+            continue
+        try:
+            state = json.loads((folder / "summary.json").read_text())["state"]
+        except (OSError, ValueError, KeyError):
+            state = "no summary"
+        if code != 130 or state != "interrupted":
+            return f"MISSED: exit {code}, {state} after {delay:g} s"
+        stopped += 1
+    if not stopped:
+        return "NOT EXERCISED: every check finished before its signal"
+    return f"exit 130 and an interrupted summary, {stopped} of {len(INTERRUPT_DELAYS)} stops"
 
 
 def _claims(args: argparse.Namespace) -> int:
