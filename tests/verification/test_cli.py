@@ -603,3 +603,28 @@ def test_a_defect_acting_only_at_the_barrier_is_caught_in_ball_arithmetic(
     assert main([*argv, "--no-shrink", "--out", str(tmp_path / "as-written")]) == 1
     audit = json.loads((tmp_path / "as-written" / "summary.json").read_text())["audit"]
     assert audit["verdict"] == "agrees" and audit["near_barrier_states"] > 0, audit
+
+
+@pytest.mark.parametrize(
+    ("law", "design"),
+    [
+        ("mutant-coupling-saturated", "tv-asymmetric-blf"),
+        ("sign-corrected", "mutant-steep-polynomial"),
+    ],
+)
+def test_a_bounded_barrier_force_that_crosses_is_violated_on_the_search_and_on_replay(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], law: str, design: str
+) -> None:
+    """The coupling saturated on the fast path, and a design whose slope is bounded (the same
+    in controller/): the search finds the crossing, the re-check confirms it by the field's
+    push back over the remaining distance, exit 1; its replay says so again, exit 1."""
+    out = tmp_path / law
+    argv = ["check", "--law", law, "--design", design, "--properties", "barrier"]
+    assert main([*argv, "--examples", "30", "--seed", "1", "--out", str(out)]) == 1
+    entry = json.loads((out / "summary.json").read_text())["properties"]["barrier"]
+    assert entry["status"] == "violated" and entry["outcome"] == "confirmed", entry
+    record = json.loads((out / entry["json"]).read_text())
+    assert record["kind"] == "reaches the barrier", record["what_happened"]
+    capsys.readouterr()
+    assert main(["replay", str(out / entry["json"])]) == 1
+    assert "what happened: reaches the barrier" in capsys.readouterr().out
