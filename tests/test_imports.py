@@ -154,3 +154,108 @@ def definitions() -> dict[str, list[str]]:
 def test_no_two_modules_give_one_name_two_meanings() -> None:
     twice = {n: m for n, m in definitions().items() if len(m) > 1 and n not in SHARED_NAMES}
     assert twice == {}
+
+
+#: The layers of the packages, lowest first, as the data flows: scenario -> simulate -> trace
+#: -> properties -> counterexample -> recording -> search -> report. A module imports only
+#: modules of its own layer or of layers below it.
+LAYERS: tuple[tuple[str, frozenset[str]], ...] = (
+    ("the paper", frozenset({"controller"})),
+    (
+        "vocabulary",
+        frozenset(
+            {"verification", "verification._catalog", "verification._files",
+             "verification.summary", "verification.panel", "verification.stl"}
+        ),
+    ),
+    ("scenarios", frozenset({"verification.space", "verification.strategies"})),
+    (
+        "fast path",
+        frozenset(
+            {"verification._kernel", "verification._dop853", "verification._dop853_tableau",
+             "verification._generated", "verification._numba_cache", "verification.mutants"}
+        ),
+    ),
+    (
+        "simulation",
+        frozenset({"verification._reference", "verification.simulation", "verification._extended"}),
+    ),
+    ("properties", frozenset({"verification.properties", "verification.approach"})),
+    (
+        "re-checks and sampling",
+        frozenset(
+            {"verification.counterexample", "verification.audit", "verification.coverage",
+             "verification.iid"}
+        ),
+    ),
+    (
+        "recordings",
+        frozenset({"verification.recording", "verification.pictures", "verification._aside"}),
+    ),
+    ("search", frozenset({"verification.search", "verification.feasible"})),
+    (
+        "reports",
+        frozenset({"verification.claims", "verification.report", "verification.campaign"}),
+    ),
+    ("command line", ENTRY_POINTS),
+)  # fmt: skip
+#: The modules that render outputs (figures, recordings), and the campaign, which loads Rerun
+#: in its workers before their first recording.
+OUTPUTS = frozenset(
+    {"verification.recording", "verification.pictures", "verification.report",
+     "verification.campaign", "verification.feasible"}
+)  # fmt: skip
+
+
+def layer_of(name: str) -> int:
+    """The index in :data:`LAYERS` of the layer that module ``name`` belongs to."""
+    for index, (_, members) in enumerate(LAYERS):
+        if name in members or any(name.startswith(m + ".") for m in members if m == "controller"):
+            return index
+    raise AssertionError(f"{name} belongs to no layer of LAYERS: name its layer")
+
+
+def upward(edges: dict[str, set[str]]) -> list[tuple[str, str]]:
+    """The imports that go up a layer."""
+    return sorted(
+        (source, target)
+        for source, targets in edges.items()
+        for target in targets
+        if layer_of(target) > layer_of(source)
+    )
+
+
+def third_party(path: Path) -> set[str]:
+    """The top-level third-party packages a module imports, wherever the statement stands."""
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            found.add(node.module.split(".")[0])
+    return found
+
+
+def test_every_module_has_a_layer_and_no_import_goes_up() -> None:
+    edges = graph()
+    for name in edges:
+        layer_of(name)
+    assert upward(edges) == []
+
+
+def test_the_layer_contract_sees_an_edge_that_goes_up() -> None:
+    """The scenario space importing the properties (and through them the compiled kernel)
+    is the edge the contract exists to refuse."""
+    edges = {name: set(targets) for name, targets in graph().items()}
+    edges["verification.space"].add("verification.properties")
+    assert upward(edges) == [("verification.space", "verification.properties")]
+
+
+def test_numba_stays_in_the_fast_path_and_the_renderers_in_the_outputs() -> None:
+    fast_path = dict(LAYERS)["fast path"]
+    for name, path in modules().items():
+        imported_here = third_party(path)
+        if "numba" in imported_here:
+            assert name in fast_path, name
+        if imported_here & {"matplotlib", "rerun"}:
+            assert name in OUTPUTS, name

@@ -37,8 +37,9 @@ from verification.counterexample import (
     near_states,
     scenario_to_json,
 )
-from verification.properties import SampledStates, Verdict
+from verification.properties import Verdict
 from verification.simulation import IncompleteRun, Trace, simulate
+from verification.space import SampledStates
 
 Array = NDArray[np.float64]
 

@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 from controller import SCENARIOS, Robot, Scenario
 from controller.robot import inverse2, matvec
 from verification._catalog import PROPERTIES
+from verification.space import SampledStates
 from verification.summary import PAPER_DESIGN as PAPER_DESIGN
 from verification.summary import Summary
 
@@ -1034,7 +1035,7 @@ def numerical_check(check: str, scenario: str, law: str) -> NumericalResult:
     trace = paper_run(scenario, law)
     picks = np.linspace(0, len(trace.t) - 1, RUN_SAMPLES).astype(int)
     y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))[picks]
-    states = properties.SampledStates(np.asarray(trace.t)[picks], y)
+    states = SampledStates(np.asarray(trace.t)[picks], y)
     margins = properties.proof_margins(trace.scenario, states)
     if what not in margins:
         raise ValueError(f"unknown check {check!r}: no step {what} among {', '.join(margins)}")
@@ -1427,7 +1428,7 @@ def replay(path: Path) -> Replay:
     if name in properties.STATE_PROPERTIES:
         if not isinstance(record.get("states"), dict):
             raise ValueError(f"{path} is not a counterexample: {name} needs its 'states'")
-        states = properties.SampledStates(
+        states = SampledStates(
             np.asarray(record["states"]["t"], float), np.asarray(record["states"]["y"], float)
         )
         verdict = properties.check_states(scenario, states, (name,))[name]

@@ -43,8 +43,8 @@ if TYPE_CHECKING:
     from concurrent.futures import ProcessPoolExecutor
 
     from controller import Scenario
-    from verification.properties import SampledStates
     from verification.search import CheckSummary
+    from verification.space import SampledStates
 
 # numpy, the controller, the compiled kernel, scipy, Hypothesis, rerun and matplotlib load
 # inside the commands that use them: `python -m verification --help` needs none of them, and
@@ -485,7 +485,7 @@ def _campaign(args: argparse.Namespace) -> int:
 def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
     """A counterexample JSON file, checked field by field; every defect is a usage error."""
     from verification.counterexample import scenario_from_json
-    from verification.properties import SampledStates
+    from verification.space import SampledStates
 
     try:
         record = json.loads(path.read_text(encoding="utf-8"))

@@ -48,8 +48,9 @@ from verification import _kernel, approach, properties, stl
 from verification._catalog import OUTCOMES as OUTCOMES
 from verification._generated import kernel_of
 from verification.properties import STATE_RECHECK as STATE_RECHECK
-from verification.properties import SampledStates, Verdict
+from verification.properties import Verdict
 from verification.simulation import Outcome, Trace, simulate, with_controller_signals
+from verification.space import SampledStates
 
 Array = NDArray[np.float64]
 

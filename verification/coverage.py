@@ -25,7 +25,8 @@ import numpy as np
 
 from controller import Scenario
 from verification.counterexample import scenario_to_json
-from verification.properties import SampledStates, state_signals
+from verification.properties import state_signals
+from verification.space import SampledStates
 
 #: Bins of each histogram.
 BINS = 10

@@ -63,9 +63,10 @@ from controller import (
 from controller.designs import Parts, design_of
 from verification import properties
 from verification.audit import Audit, judged_run, judged_states
-from verification.properties import SampledStates, Verdict
+from verification.properties import Verdict
 from verification.space import (
     COS_LIMIT,
+    SampledStates,
     fits,
     reachable,
     reference_room,
@@ -333,7 +334,7 @@ def _state(draw: _Sampler, scenario: Scenario) -> SampledStates:
         row.append(xi_fraction(band, magnitude, 1.0 if sign == "+" else -1.0))
     row.append(float(draw.keep("state.near_v", spec["near_v"]["probability"])))
     row += [*draw.pair("state.rate", spec["rate"]), *draw.pair("state.estimate", spec["estimate"])]
-    return states_from_units(scenario, np.array([row]))
+    return states_from_units(scenario, np.array([row]), properties.kernel_alpha)
 
 
 def draw_states(

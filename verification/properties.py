@@ -56,6 +56,7 @@ from verification._catalog import STATE_PROPERTIES as STATE_PROPERTIES
 from verification._catalog import TRACE_PROPERTIES as TRACE_PROPERTIES
 from verification._generated import kernel_of
 from verification.simulation import Outcome, Trace
+from verification.space import SampledStates
 
 Array = NDArray[np.float64]
 _T = TypeVar("_T", bound=np.generic)
@@ -488,14 +489,6 @@ def with_series(trace: Trace, verdict: Verdict) -> Verdict:
 
 
 # -- state properties ----------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class SampledStates:
-    """Times and closed-loop states ``[q, qdot, theta_hat]`` at which the proof is checked."""
-
-    t: Array
-    y: Array
 
 
 def _kernel_rows(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:

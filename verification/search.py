@@ -42,8 +42,9 @@ from verification.audit import (
 )
 from verification.coverage import coverage, state_coverage
 from verification.panel import Panel, scenario_changes
-from verification.properties import SampledStates, Verdict
+from verification.properties import Verdict
 from verification.simulation import Trace, simulate
+from verification.space import SampledStates
 from verification.strategies import sampled_states, scenarios
 
 if TYPE_CHECKING:
@@ -884,7 +885,9 @@ class Check:
             scenario = data.draw(self.strategy[name], label="scenario")
             drawn.append(scenario)
             states = (
-                data.draw(sampled_states(scenario), label="states") if self.state_names else None
+                data.draw(sampled_states(scenario, properties.kernel_alpha), label="states")
+                if self.state_names
+                else None
             )
             final = current_build_context().is_final
             latest = self.latest

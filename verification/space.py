@@ -11,6 +11,8 @@ helpers below say where a reference fits and from where a region is reachable, f
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -26,9 +28,21 @@ from controller import (
     Scenario,
 )
 from controller.designs import design_of
-from verification.properties import SampledStates, kernel_alpha
 
 Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SampledStates:
+    """Times and closed-loop states ``[q, qdot, theta_hat]`` at which the proof is checked."""
+
+    t: Array
+    y: Array
+
+
+#: ``alpha`` of (20) at states ``(t, y)`` of a scenario, shape ``(n, 2)``, as the run computes
+#: it (for a mutant law, only the fast path does: :func:`verification.properties.kernel_alpha`).
+AlphaAt = Callable[[Scenario, Array, Array], Array]
 
 
 def span(spec: dict[str, Any]) -> tuple[float, float]:
@@ -208,8 +222,9 @@ def xi_fraction(band: str, magnitude: float, sign: float) -> float:
     return sign * 0.98 * magnitude
 
 
-def states_from_units(scenario: Scenario, table: Array) -> SampledStates:
-    """The states a unit table (rows by :data:`STATE_UNITS`) describes for ``scenario``.
+def states_from_units(scenario: Scenario, table: Array, alpha: AlphaAt) -> SampledStates:
+    """The states a unit table (rows by :data:`STATE_UNITS`) describes for ``scenario``;
+    ``alpha`` gives the stabilising function the velocity errors are placed against.
 
     The barrier is the design's, and never beyond the region ``|x_i| < kc_i`` (for the quadratic
     design, whose ``|xi_i| = 1`` at its scale may lie outside, the band "near the barrier" is
@@ -233,8 +248,8 @@ def states_from_units(scenario: Scenario, table: Array) -> SampledStates:
     near = table[:, 3] > 0
     if near.any():
         # alpha depends on (t, x) alone: read it at the sampled position, then aim xdot at it.
-        alpha = kernel_alpha(scenario, t, np.column_stack((q, qdot, theta_hat)))
+        alpha_at = alpha(scenario, t, np.column_stack((q, qdot, theta_hat)))
         v = np.sign(table[:, 4:6]) * 10.0 ** (-8.0 + 6.0 * np.abs(table[:, 4:6]))
-        wanted = np.linalg.solve(robot.jacobian(q), (alpha + v)[..., None])[..., 0]
+        wanted = np.linalg.solve(robot.jacobian(q), (alpha_at + v)[..., None])[..., 0]
         qdot = np.where(near[:, None], wanted, qdot)
     return SampledStates(t, np.column_stack((q, qdot, theta_hat)))

@@ -28,12 +28,13 @@ from controller import (
     StaticBox,
 )
 from controller.designs import Parts, design_of
-from verification.properties import SampledStates
 from verification.space import (
     COS_LIMIT,
     DISTRIBUTION,
     NEAR_ESTIMATE,
     STATE_DISTRIBUTION,
+    AlphaAt,
+    SampledStates,
     fits,
     reachable,
     reference_room,
@@ -288,8 +289,12 @@ def initial_position(
 
 
 @st.composite
-def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> SampledStates:
-    """States inside the barrier's domain at times within the horizon, where the proof is tight.
+def sampled_states(
+    draw: st.DrawFn, scenario: Scenario, alpha: AlphaAt, count: int = 4
+) -> SampledStates:
+    """States inside the barrier's domain at times within the horizon, where the proof is tight;
+    ``alpha`` gives the stabilising function as the run computes it (for the law as run:
+    :func:`verification.properties.kernel_alpha`).
 
     Each axis' ``xi_i`` falls in one of :data:`XI_BANDS`, drawn for each axis independently
     (so both axes near zero, one near zero and one near the barrier, ...); ``v`` is placed near
@@ -309,4 +314,4 @@ def sampled_states(draw: st.DrawFn, scenario: Scenario, count: int = 4) -> Sampl
         velocity = [draw(rate) for _ in range(2)]
         estimate = [draw(estimates) for _ in range(2)]
         rows.append([draw(unit), *fraction, float(small_v), *velocity, *estimate])
-    return states_from_units(scenario, np.array(rows))
+    return states_from_units(scenario, np.array(rows), alpha)

@@ -8,7 +8,7 @@ import pytest
 
 from controller import initial_state, paper_static
 from verification import _catalog, properties, recording
-from verification.properties import SampledStates
+from verification.space import SampledStates
 
 
 def test_the_tables_derive_from_the_catalogue() -> None:

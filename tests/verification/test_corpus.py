@@ -11,7 +11,7 @@ import pytest
 import verification.mutants  # noqa: F401  (registers the mutant laws)
 from verification import properties, simulate
 from verification.counterexample import scenario_from_json
-from verification.properties import SampledStates
+from verification.space import SampledStates
 
 CORPUS = sorted((Path(__file__).parents[1] / "corpus").glob("*.json"))
 

@@ -174,7 +174,7 @@ def test_state_properties_are_rechecked_with_another_step_not_the_same_differenc
     """Re-running the identical finite differences would confirm any artifact."""
     from verification import properties
     from verification.counterexample import STATE_RECHECK
-    from verification.properties import SampledStates
+    from verification.space import SampledStates
 
     assert STATE_RECHECK["alpha_c1"][1] != properties.C1_OFFSET
     assert STATE_RECHECK["proof_steps"][1] != properties.FD_STEP
@@ -293,7 +293,7 @@ def test_a_state_property_violation_is_re_evaluated_on_controller() -> None:
     a kernel-only defect's violation of (31) is not: the two implementations disagree."""
     from verification.counterexample import Confirmation
     from verification.mutants import HARNESS_DEFECTS, planted
-    from verification.properties import SampledStates
+    from verification.space import SampledStates
 
     record = json.loads((CORPUS / "paper-static-paper-proof-steps.json").read_text())
     scenario = scenario_from_json(record["scenario"])

@@ -6,6 +6,7 @@ import numpy as np
 
 from controller import Circle, EllipseConstraint, Lissajous, paper_static
 from verification.coverage import BINS, coverage
+from verification.properties import kernel_alpha
 
 
 def test_ranges_histograms_and_choices_match_the_scenarios() -> None:
@@ -59,7 +60,7 @@ def test_state_coverage_reads_each_states_barrier_variable_and_velocity_error() 
     scenario = paper_static(law="sign-corrected")
     # t share, xi fractions, v near 0, v = +-10^(-8 + 6 |u|) with |u| = 0.5, theta_hat.
     row = [0.25, 0.5, -0.25, 1.0, 0.5, -0.5, 0.1, 0.2]
-    states = states_from_units(scenario, np.array([row, row]))
+    states = states_from_units(scenario, np.array([row, row]), kernel_alpha)
     found = state_coverage([(scenario, states)])
     assert found["states"] == 2
     numbers = found["numbers"]

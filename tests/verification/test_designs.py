@@ -24,8 +24,10 @@ from controller.designs import DESIGNS
 from verification import _kernel, properties, simulate
 from verification._generated import kernel_of
 from verification.cli import main
+from verification.properties import kernel_alpha
 from verification.search import run_check
 from verification.simulation import position_deviation
+from verification.space import SampledStates
 from verification.strategies import sampled_states, scenarios
 
 #: Every design: the built-in three and the installed plug-ins (in CI, the example of
@@ -190,9 +192,7 @@ def test_every_claim_of_each_design_holds_under_the_corrected_law(name: str) -> 
     found = properties.check_trace(simulate(scenario))
     rng = np.random.default_rng(3)
     pairs = states_inside(scenario, rng, 16)
-    states = properties.SampledStates(
-        np.array([t for t, _ in pairs]), np.array([y for _, y in pairs])
-    )
+    states = SampledStates(np.array([t for t, _ in pairs]), np.array([y for _, y in pairs]))
     found.update(properties.check_states(scenario, states))
     for prop, verdict in found.items():
         if prop == "convergence":
@@ -206,9 +206,7 @@ def test_the_printed_law_breaks_32_on_every_design() -> None:
     for name in NAMES:
         scenario = SCENARIOS[f"{name}-static"].replace(law="paper")
         pairs = states_inside(scenario, np.random.default_rng(5), 16)
-        states = properties.SampledStates(
-            np.array([t for t, _ in pairs]), np.array([y for _, y in pairs])
-        )
+        states = SampledStates(np.array([t for t, _ in pairs]), np.array([y for _, y in pairs]))
         margins = properties.proof_margins(scenario, states)
         assert margins["(32)"].min() < 0, name
         for step in ("(19)", "(21)", "(22)", "(27)"):
@@ -268,8 +266,10 @@ def test_strategies_draw_starts_the_design_admits(name: str) -> None:
     base = SCENARIOS[f"{name}-static"]
 
     @settings(max_examples=15, database=None)
-    @given(scenarios(base).flatmap(lambda s: sampled_states(s).map(lambda st: (s, st))))
-    def draw(pair: tuple[Scenario, properties.SampledStates]) -> None:
+    @given(
+        scenarios(base).flatmap(lambda s: sampled_states(s, kernel_alpha).map(lambda st: (s, st)))
+    )
+    def draw(pair: tuple[Scenario, SampledStates]) -> None:
         scenario, states = pair
         assert scenario.design == name
         centre, half = designs.design_of(scenario).start_box(scenario)
@@ -349,9 +349,7 @@ def test_31_reads_the_coupling_the_kernel_feeds_back(law: str, broken: bool) -> 
 
     scenario = Scenario(law=law)
     pairs = states_inside(scenario, np.random.default_rng(7), 16)
-    states = properties.SampledStates(
-        np.array([t for t, _ in pairs]), np.array([y for _, y in pairs])
-    )
+    states = SampledStates(np.array([t for t, _ in pairs]), np.array([y for _, y in pairs]))
     assert (properties.proof_margins(scenario, states)["(31)"].min() < 0) == broken
 
 
@@ -361,8 +359,8 @@ def test_31_holds_for_every_design_where_the_proof_is_tight(name: str) -> None:
     base = SCENARIOS[f"{name}-static"]
 
     @settings(max_examples=8, database=None)
-    @given(sampled_states(base, 8))
-    def check(states: properties.SampledStates) -> None:
+    @given(sampled_states(base, kernel_alpha, 8))
+    def check(states: SampledStates) -> None:
         assert properties.proof_margins(base, states)["(31)"].min() >= 0
 
     check()

@@ -9,7 +9,8 @@ from hypothesis import given
 import verification.mutants  # registers the mutant laws
 from controller import EllipseConstraint, Gains, Robot, paper_dynamic, paper_static
 from verification import properties, simulate
-from verification.properties import SampledStates
+from verification.properties import kernel_alpha
+from verification.space import SampledStates
 from verification.strategies import sampled_states, scenarios
 
 HOLDING = tuple(p for p in properties.TRACE_PROPERTIES if p != "region")
@@ -45,7 +46,7 @@ def test_everything_holds_for_the_corrected_law_on_the_paper_scenarios(make) -> 
 
 @given(
     scenarios(paper_static(), "sign-corrected").flatmap(
-        lambda s: sampled_states(s).map(lambda st: (s, st))
+        lambda s: sampled_states(s, kernel_alpha).map(lambda st: (s, st))
     )
 )
 def test_no_false_alarm_on_the_corrected_law(pair) -> None:

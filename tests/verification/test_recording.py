@@ -18,13 +18,14 @@ from verification.cli import main
 from verification.counterexample import scenario_to_json
 from verification.panel import Panel, scenario_changes
 from verification.pictures import INSTALL, WIDTH, missing_tools
-from verification.properties import SampledStates, Verdict
+from verification.properties import Verdict
 from verification.recording import (
     MAX_STEPS,
     thinned,
     violation_window,
     write_recording,
 )
+from verification.space import SampledStates
 
 NANOSECOND = 1e-9
 

@@ -8,7 +8,7 @@ from hypothesis import find, given, settings
 
 from controller import paper_dynamic, paper_static
 from verification import simulate
-from verification.properties import _signals
+from verification.properties import _signals, kernel_alpha
 from verification.strategies import sampled_states, scenarios
 
 
@@ -20,7 +20,11 @@ def test_every_drawn_scenario_is_valid_and_simulates(scenario) -> None:
     assert np.all(np.isfinite(trace.x))
 
 
-@given(scenarios(paper_dynamic()).flatmap(lambda s: sampled_states(s).map(lambda st: (s, st))))
+@given(
+    scenarios(paper_dynamic()).flatmap(
+        lambda s: sampled_states(s, kernel_alpha).map(lambda st: (s, st))
+    )
+)
 def test_sampled_states_lie_inside_the_barrier(pair) -> None:
     scenario, states = pair
     robot = scenario.robot
@@ -65,4 +69,8 @@ def test_sampled_states_reach_the_bands_where_the_proof_is_tight(band: str) -> N
             }[band]
         )
 
-    find(sampled_states(scenario), reached, settings=settings(database=None, max_examples=2000))
+    find(
+        sampled_states(scenario, kernel_alpha),
+        reached,
+        settings=settings(database=None, max_examples=2000),
+    )
