@@ -19,6 +19,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from controller import LAWS, AdaptationLaw
 from controller.designs import TimeVaryingAsymmetricBarrier
 from verification import _catalog as codes
@@ -172,11 +174,11 @@ def planted(defect: HarnessDefect) -> Iterator[None]:
         _kernel.PLANTED[0] = before
 
 
-#: The power ``2p`` of the crossable design's shape: steep enough that ``E`` grows the
+#: The power ``2p`` of the crossable designs' shapes: steep enough that ``E`` grows the
 #: ``BARRIER_GROWTH``-fold of :func:`controller.designs.check_design` between ``|xi| = 0.9``
-#: and the barrier (``0.9^24 = 0.08``), so that it is offered as a barrier.
+#: and the barrier (``0.9^24 = 0.08``), so that they are offered as barriers.
 CROSSABLE_POWER = 24
-#: The weight of the ``xi^2`` term that keeps ``E`` positive where ``xi^24`` underflows.
+#: The weight of the ``xi^2`` term that keeps their ``E`` positive where ``xi^24`` underflows.
 CROSSABLE_FLOOR = 0.01
 
 
@@ -211,10 +213,50 @@ class SteepPolynomial(TimeVaryingAsymmetricBarrier):
         return 2.0 * CROSSABLE_FLOOR * xi + CROSSABLE_POWER * xi ** (CROSSABLE_POWER - 1)
 
 
-CROSSABLE_DESIGNS = (SteepPolynomial,)
+class IntegrableBarrier(TimeVaryingAsymmetricBarrier):
+    """``E = 0.01 xi^2 + 1 - sqrt(1 - xi^24)`` on the paper's limits: a force that grows
+    without bound at the barrier, like ``(1 - |xi|)^(-1/2)``, but does finite work there (a
+    barrier of height 1.01), so that a start with more energy crosses it."""
+
+    name = "mutant-integrable-barrier"
+    summary = (
+        "mutant design: E = 0.01 xi^2 + 1 - sqrt(1 - xi^24) on the paper's limits, a force "
+        "unbounded at the barrier but of finite work (height 1.01): it can be crossed"
+    )
+
+    @staticmethod
+    def shape(xi: Any) -> Any:
+        """``E``, with ``1 - sqrt(1 - s) = s / (1 + sqrt(1 - s))``, ``s = xi^24``: no
+        cancellation where ``s`` is below the rounding of 1."""
+        steep = xi**CROSSABLE_POWER
+        return CROSSABLE_FLOOR * xi * xi + steep / (1.0 + np.sqrt(1.0 - steep))
+
+    @staticmethod
+    def shape_slope(xi: Any) -> Any:
+        """``E' = 0.02 xi + 12 xi^23 / sqrt(1 - xi^24)``."""
+        half = 0.5 * CROSSABLE_POWER
+        steep = half * xi ** (CROSSABLE_POWER - 1) / np.sqrt(1.0 - xi**CROSSABLE_POWER)
+        return 2.0 * CROSSABLE_FLOOR * xi + steep
+
+    @staticmethod
+    def shape_at(xi: Any, gap: Any) -> Any:
+        """``E`` with ``1 - xi^24 = -expm1(24 log1p(-gap))``, exact however small ``gap``."""
+        room = -np.expm1(CROSSABLE_POWER * np.log1p(-gap))
+        return CROSSABLE_FLOOR * xi * xi + xi**CROSSABLE_POWER / (1.0 + np.sqrt(room))
+
+    @staticmethod
+    def shape_slope_at(xi: Any, gap: Any) -> Any:
+        """``E'`` with ``1 - xi^24 = -expm1(24 log1p(-gap))``: infinite at the barrier."""
+        room = -np.expm1(CROSSABLE_POWER * np.log1p(-gap))
+        steep = 0.5 * CROSSABLE_POWER * xi ** (CROSSABLE_POWER - 1) / np.sqrt(room)
+        return 2.0 * CROSSABLE_FLOOR * xi + steep
+
+
+CROSSABLE_DESIGNS = (SteepPolynomial, IntegrableBarrier)
 """Designs whose barrier can be crossed (the kernel's ``coupling-capped`` and
-``coupling-saturated`` laws bound the force on the fast path alone): the same shape runs in
-``controller/`` and on the fast path (a plug-in's), so that both implementations cross it and
-agree. The project's own entry point in ``blf_harness.designs`` offers them; a start with more
-energy than the height of their barrier must come out ``violated`` for ``barrier``, never
-``holds`` or ``unresolvable``."""
+``coupling-saturated`` laws bound the force on the fast path alone), one with a bounded force
+and one with an unbounded force of finite work: the same shape runs in ``controller/`` and on
+the fast path (a plug-in's), so that both implementations cross it and agree. The project's
+own entry point in ``blf_harness.designs`` offers them; a start with more energy than the
+height of their barrier must come out ``violated`` for ``barrier``, never ``holds`` or
+``unresolvable``."""

@@ -610,14 +610,16 @@ def test_a_defect_acting_only_at_the_barrier_is_caught_in_ball_arithmetic(
     [
         ("mutant-coupling-saturated", "tv-asymmetric-blf"),
         ("sign-corrected", "mutant-steep-polynomial"),
+        ("sign-corrected", "mutant-integrable-barrier"),
     ],
 )
 def test_a_bounded_barrier_force_that_crosses_is_violated_on_the_search_and_on_replay(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], law: str, design: str
 ) -> None:
-    """The coupling saturated on the fast path, and a design whose slope is bounded (the same
-    in controller/): the search finds the crossing, the re-check confirms it by the field's
-    push back over the remaining distance, exit 1; its replay says so again, exit 1."""
+    """The coupling saturated on the fast path, and designs whose slope is bounded or
+    integrable (the same in controller/): the search finds the crossing, the re-check confirms
+    it by the work the field can do over the remaining distance, exit 1; its replay says so
+    again, exit 1."""
     out = tmp_path / law
     argv = ["check", "--law", law, "--design", design, "--properties", "barrier"]
     assert main([*argv, "--examples", "30", "--seed", "1", "--out", str(out)]) == 1

@@ -116,10 +116,11 @@ def test_an_approach_deeper_than_the_coordinates_follow_is_unresolvable_never_ex
         assert other.outcome != "unresolvable", (name, other)
 
 
-#: Loops whose barrier force stays bounded, from 1.5 mm inside the box moving outward: the
-#: coupling clipped at 30 1/m or saturated smoothly (the fast path's mutants), and a design
-#: whose shape E = 0.01 xi^2 + xi^24 has a bounded slope (the same in controller/ and on the
-#: fast path), at 2 m/s, more than its barrier of height 1.01 can stop.
+#: Loops whose barrier force does finite work, from 1.5 mm inside the box moving outward: the
+#: coupling clipped at 30 1/m or saturated smoothly (the fast path's mutants), and designs
+#: whose shape has a bounded slope (E = 0.01 xi^2 + xi^24) or an integrable one (E = 0.01 xi^2
+#: + 1 - sqrt(1 - xi^24)), the same in controller/ and on the fast path, at 2 m/s, more than
+#: their barriers of height 1.01 can stop.
 CROSSING = {
     "clipped": paper_static(
         law="mutant-coupling-capped",
@@ -136,6 +137,14 @@ CROSSING = {
     "steep-polynomial": paper_static(
         law="sign-corrected",
         design="mutant-steep-polynomial",
+        initial_position=(0.1485, 0.0),
+        initial_velocity=(2.0, 0.0),
+        horizon=0.1,
+    ),
+    # unbounded at the barrier, like (1 - |xi|)^(-1/2), but of finite work
+    "integrable-barrier": paper_static(
+        law="sign-corrected",
+        design="mutant-integrable-barrier",
         initial_position=(0.1485, 0.0),
         initial_velocity=(2.0, 0.0),
         horizon=0.1,
@@ -167,7 +176,35 @@ def test_the_log_barriers_push_back_is_unbounded_so_no_approach_is_called_a_cros
     assert trace is not None
     decided = approach.decide(trace)
     assert decided is not None and not decided.reaches
-    assert "grows without bound" in decided.detail and decided.log_work == math.inf
+    assert "as fast as 1 / d or faster" in decided.detail and decided.log_work == math.inf
+
+
+@pytest.mark.parametrize(
+    ("integrand", "integral"),
+    [
+        (lambda d: 3.0 + 0 * d, lambda d: 3.0 * d),  # bounded
+        (lambda d: d**-0.5, lambda d: 2.0 * np.sqrt(d)),  # integrable, unbounded
+        (lambda d: 0 * d, lambda d: 0 * d),  # no push back
+    ],
+    ids=["bounded", "inverse-square-root", "zero"],
+)
+def test_the_work_bound_holds_the_integral_and_is_close_to_it(integrand, integral) -> None:
+    """On the profile's depths from 1e-300 m: the bound is at least the integral from 0 (the
+    analytic one), and no more than ten times it."""
+    log_depth = math.log(1e-300) - 2.0 * approach.OFFSETS
+    log_bound = approach._log_integral(log_depth, integrand(np.exp(log_depth)))
+    exact = float(integral(1e-300))
+    if exact == 0.0:
+        assert log_bound == -math.inf
+        return
+    assert math.log(exact) <= log_bound <= math.log(10.0 * exact), (log_bound, math.log(exact))
+
+
+def test_a_push_back_as_steep_as_one_over_the_distance_has_no_bound() -> None:
+    """A log barrier's: its work diverges at the barrier, and so does the bound."""
+    log_depth = math.log(1e-300) - 2.0 * approach.OFFSETS
+    assert approach._log_integral(log_depth, np.exp(-log_depth)) == math.inf
+    assert approach._log_integral(log_depth, np.exp(-1.2 * log_depth)) == math.inf
 
 
 def test_state_properties_are_rechecked_with_another_step_not_the_same_differences() -> None:
