@@ -114,7 +114,9 @@ def _log_integral(log_depth: Array, values: Array) -> float:
     with np.errstate(divide="ignore"):
         log_width = depth[:-1] + np.log(-np.expm1(depth[1:] - depth[:-1]))
         shares = log_width + np.log(np.maximum(value[:-1], value[1:]))
-        steps = np.diff(shares[-TAIL_INTERVALS - 1 :])
+        last = shares[-TAIL_INTERVALS - 1 :]
+        # a share that stays zero keeps the ratio zero (-inf - -inf would be nan)
+        steps = np.where((last[1:] == -np.inf), -np.inf, np.diff(last))
     if np.all(shares == -np.inf):
         return -math.inf
     total = float(np.logaddexp.reduce(shares))

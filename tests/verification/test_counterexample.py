@@ -185,8 +185,10 @@ def test_the_log_barriers_push_back_is_unbounded_so_no_approach_is_called_a_cros
         (lambda d: 3.0 + 0 * d, lambda d: 3.0 * d),  # bounded
         (lambda d: d**-0.5, lambda d: 2.0 * np.sqrt(d)),  # integrable, unbounded
         (lambda d: 0 * d, lambda d: 0 * d),  # no push back
+        # a push back that vanishes deep down (the field pulls toward the barrier there)
+        (lambda d: np.where(d > 1e-310, 3.0, 0.0), lambda d: 3.0 * (d - 1e-310)),
     ],
-    ids=["bounded", "inverse-square-root", "zero"],
+    ids=["bounded", "inverse-square-root", "zero", "vanishing"],
 )
 def test_the_work_bound_holds_the_integral_and_is_close_to_it(integrand, integral) -> None:
     """On the profile's depths from 1e-300 m: the bound is at least the integral from 0 (the
