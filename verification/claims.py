@@ -1402,41 +1402,19 @@ class Replay:
         return self.violated and self.outcome == "confirmed"
 
 
-def replay(path: Path) -> Replay:
-    """Re-simulate the counterexample in ``path`` (its JSON), check its property and re-check it.
-
-    A trace property: :func:`verification.simulation.simulate` on the fast path,
-    :func:`verification.properties.check_trace`, then ``confirm`` over the prefix up to twice the
-    violation time plus ``PREFIX_SLACK``, as the search does. A state property: its
-    sampled states through :func:`verification.properties.check_states`, then ``confirm``.
+def replay_evidence(path: Path) -> Replay:
+    """Re-simulate the counterexample in ``path`` (its JSON), check its property and re-check
+    it, as the search does (:func:`verification.counterexample.replay`), for a claim's evidence.
 
     Raises
     ------
     ValueError
         If ``path`` is not a counterexample JSON (no property, scenario or states).
     """
-    from verification import counterexample, properties
-    from verification.search import PREFIX_SLACK
-    from verification.simulation import simulate
+    from verification import counterexample
 
-    try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-        name = record["property"]
-        scenario = counterexample.scenario_from_json(record["scenario"])
-    except (ValueError, KeyError, TypeError) as error:
-        raise ValueError(f"{path} is not a counterexample: {error}") from error
-    if name in properties.STATE_PROPERTIES:
-        if not isinstance(record.get("states"), dict):
-            raise ValueError(f"{path} is not a counterexample: {name} needs its 'states'")
-        states = SampledStates(
-            np.asarray(record["states"]["t"], float), np.asarray(record["states"]["y"], float)
-        )
-        verdict = properties.check_states(scenario, states, (name,))[name]
-        confirmation, _ = counterexample.confirm(scenario, name, states)
-    else:
-        verdict = properties.check_trace(simulate(scenario), (name,))[name]
-        until = 2.0 * verdict.time + PREFIX_SLACK if math.isfinite(verdict.time) else None
-        confirmation, _ = counterexample.confirm(scenario, name, until=until)
+    replayed = counterexample.replay(path)
+    name, verdict, confirmation = replayed.name, replayed.verdict, replayed.confirmation
     return Replay(
         name,
         verdict.violated,

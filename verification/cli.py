@@ -44,7 +44,6 @@ if TYPE_CHECKING:
 
     from controller import Scenario
     from verification.search import CheckSummary
-    from verification.space import SampledStates
 
 # numpy, the controller, the compiled kernel, scipy, Hypothesis, rerun and matplotlib load
 # inside the commands that use them: `python -m verification --help` needs none of them, and
@@ -482,57 +481,6 @@ def _campaign(args: argparse.Namespace) -> int:
         raise _UsageError(str(error)) from error
 
 
-def _load_record(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
-    """A counterexample JSON file, checked field by field; every defect is a usage error."""
-    from verification.counterexample import scenario_from_json
-    from verification.space import SampledStates
-
-    try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as error:
-        raise _UsageError(f"cannot read {path}: {error}") from error
-    if not isinstance(record, dict):
-        raise _UsageError(f"{path} is not a counterexample: a JSON object is expected")
-    name = record.get("property")
-    given = record.get("requirement")
-    if isinstance(given, dict) and name not in properties.PROPERTIES:
-        from verification import stl
-
-        fields = {key: given.get(key) for key in ("name", "formula", "source", "claim")}
-        if fields["name"] != name or not all(isinstance(v, str) for v in fields.values()):
-            raise _UsageError(f"{path}: 'requirement' must give the name, formula and source")
-        stl.register([stl.Requirement(**fields)])  # type: ignore[arg-type]
-    elif name not in properties.PROPERTIES:
-        raise _UsageError(
-            f"{path}: 'property' must be one of {', '.join(properties.PROPERTIES)}, got {name!r}"
-        )
-    if not isinstance(record.get("scenario"), dict):
-        raise _UsageError(f"{path}: 'scenario' must be a JSON object")
-    try:
-        scenario = scenario_from_json(record["scenario"])
-    except ValueError as error:
-        raise _UsageError(f"{path}: {error}") from error
-    states = None
-    if name in properties.STATE_PROPERTIES:
-        import numpy as np
-
-        raw = record.get("states")
-        try:
-            t = np.asarray(raw["t"], dtype=np.float64)  # type: ignore[index]
-            y = np.asarray(raw["y"], dtype=np.float64)  # type: ignore[index]
-        except (KeyError, TypeError, ValueError) as error:
-            raise _UsageError(f"{path}: {name} needs 'states' with 't' and 'y': {error}") from error
-        if t.ndim != 1 or y.shape != (t.size, 6) or not t.size:
-            raise _UsageError(
-                f"{path}: 'states' must hold n times and n states of 6 values, got shapes "
-                f"{t.shape} and {y.shape}"
-            )
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
-            raise _UsageError(f"{path}: 'states' holds non-finite values")
-        states = SampledStates(t, y)
-    return record, scenario, states
-
-
 def _search_base(path: Path, scenario: Scenario) -> Scenario:
     """The scenario a counterexample's search varied, from the ``summary.json`` beside it: the
     named paper scenario under its law and design (the counterexample itself when there is no
@@ -561,27 +509,29 @@ def _replay(args: argparse.Namespace) -> int:
 
 def _replayed(args: argparse.Namespace) -> int:
     from verification import properties as checks
-    from verification.counterexample import check_faithful, confirm, violation_kind
+    from verification.counterexample import (
+        CounterexampleError,
+        check_faithful,
+        replay,
+        violation_kind,
+    )
     from verification.search import Shown, amend, write_shown
-    from verification.simulation import simulate
 
     path = Path(args.file)
-    record, scenario, states = _load_record(path)
-    if args.design is not None:
-        scenario = scenario.replace(design=args.design)
-    name = record["property"]
+    try:
+        replayed = replay(path, args.design)
+    except CounterexampleError as error:
+        raise _UsageError(str(error)) from error
+    record, name, scenario = replayed.record, replayed.name, replayed.scenario
+    states, verdict = replayed.states, replayed.verdict
+    confirmation, confirming = replayed.confirmation, replayed.confirming
     named = record.get("recording")
     recording = path.parent / (named if isinstance(named, str) else f"{path.stem}.rrd")
-    if states is not None:
-        verdict = checks.check_states(scenario, states, (name,))[name]
-    else:
-        verdict = checks.check_trace(simulate(scenario), (name,))[name]
     print(
         f"{name}: {verdict.status} on the fast path "
         f"(margin {verdict.margin:.4g}, t = {verdict.time:.6g})"
     )
     print(f"  {verdict.detail}")
-    confirmation, confirming = confirm(scenario, name, states, at=verdict.time)
     print(
         f"is it a numerical artifact? re-check by {confirmation.method}: "
         f"{confirmation.outcome} (margin {confirmation.margin:.4g})"

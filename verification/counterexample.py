@@ -26,6 +26,7 @@ import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -53,6 +54,12 @@ from verification.simulation import Outcome, Trace, simulate, with_controller_si
 from verification.space import SampledStates
 
 Array = NDArray[np.float64]
+
+#: While the failure of a claim at every instant (:data:`properties.INSTANT_PROPERTIES`) is
+#: shrunk, a candidate runs only up to twice the latest violation time plus ``PREFIX_SLACK``
+#: seconds; the minimal example is then judged over the whole horizon and re-checked
+#: (:func:`confirm`) on the same prefix first, and so is a replayed one (:func:`replay`).
+PREFIX_SLACK = 0.1
 
 #: Tolerances of the confirming run.
 CONFIRM_RTOL, CONFIRM_ATOL = 1e-10, 1e-12
@@ -696,3 +703,101 @@ def counterexample_json(
     if states is not None:
         record["states"] = {"t": states.t.tolist(), "y": states.y.tolist()}
     return (json.dumps(record, indent=2, allow_nan=True) + "\n").encode()
+
+
+class CounterexampleError(ValueError):
+    """A counterexample file that cannot be replayed: the message names the file and the
+    field at fault."""
+
+
+def load(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
+    """A counterexample JSON file, checked field by field: its record, its scenario (checked
+    again, as any scenario) and, for a state property, its sampled states. An STL
+    requirement's counterexample registers its requirement in this process.
+
+    Raises
+    ------
+    CounterexampleError
+        Naming the file and what is wrong with it, before anything is simulated.
+    """
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as error:
+        raise CounterexampleError(f"cannot read {path}: {error}") from error
+    if not isinstance(record, dict):
+        raise CounterexampleError(f"{path} is not a counterexample: a JSON object is expected")
+    name = record.get("property")
+    given = record.get("requirement")
+    if isinstance(given, dict) and name not in properties.PROPERTIES:
+        fields = {key: given.get(key) for key in ("name", "formula", "source", "claim")}
+        if fields["name"] != name or not all(isinstance(v, str) for v in fields.values()):
+            raise CounterexampleError(
+                f"{path}: 'requirement' must give the name, formula and source"
+            )
+        stl.register([stl.Requirement(**fields)])  # type: ignore[arg-type]
+    elif name not in properties.PROPERTIES:
+        raise CounterexampleError(
+            f"{path}: 'property' must be one of {', '.join(properties.PROPERTIES)}, got {name!r}"
+        )
+    if not isinstance(record.get("scenario"), dict):
+        raise CounterexampleError(f"{path}: 'scenario' must be a JSON object")
+    try:
+        scenario = scenario_from_json(record["scenario"])
+    except ValueError as error:
+        raise CounterexampleError(f"{path}: {error}") from error
+    states = None
+    if name in properties.STATE_PROPERTIES:
+        raw = record.get("states")
+        try:
+            t = np.asarray(raw["t"], dtype=np.float64)  # type: ignore[index]
+            y = np.asarray(raw["y"], dtype=np.float64)  # type: ignore[index]
+        except (KeyError, TypeError, ValueError) as error:
+            raise CounterexampleError(
+                f"{path}: {name} needs 'states' with 't' and 'y': {error}"
+            ) from error
+        if t.ndim != 1 or y.shape != (t.size, 6) or not t.size:
+            raise CounterexampleError(
+                f"{path}: 'states' must hold n times and n states of 6 values, got shapes "
+                f"{t.shape} and {y.shape}"
+            )
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
+            raise CounterexampleError(f"{path}: 'states' holds non-finite values")
+        states = SampledStates(t, y)
+    return record, scenario, states
+
+
+@dataclass(frozen=True)
+class Replayed:
+    """A counterexample run again as the search ran it: the fast path's verdict on its
+    property, and the artifact re-check's (over the same prefix first, then the horizon)."""
+
+    record: dict[str, Any]
+    name: str
+    scenario: Scenario
+    states: SampledStates | None
+    verdict: Verdict
+    confirmation: Confirmation
+    confirming: Trace | None
+
+
+def replay(path: Path, design: str | None = None) -> Replayed:
+    """Run the counterexample in ``path`` again (under ``design`` instead of its own, if
+    given): the one implementation behind the ``replay`` command and the claims' evidence.
+
+    Raises
+    ------
+    CounterexampleError
+        For a file :func:`load` refuses.
+    """
+    record, scenario, states = load(path)
+    if design is not None:
+        scenario = scenario.replace(design=design)
+    name = record["property"]
+    if states is not None:
+        verdict = properties.check_states(scenario, states, (name,))[name]
+        until = None
+    else:
+        verdict = properties.check_trace(simulate(scenario), (name,))[name]
+        until = 2.0 * verdict.time + PREFIX_SLACK if math.isfinite(verdict.time) else None
+    confirmation, confirming = confirm(scenario, name, states, until=until, at=verdict.time)
+    return Replayed(record, name, scenario, states, verdict, confirmation, confirming)

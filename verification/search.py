@@ -40,6 +40,7 @@ from verification.audit import (
     judged_run,
     judged_states,
 )
+from verification.counterexample import PREFIX_SLACK
 from verification.coverage import coverage, state_coverage
 from verification.panel import Panel, scenario_changes
 from verification.properties import Verdict
@@ -49,12 +50,6 @@ from verification.strategies import sampled_states, scenarios
 
 if TYPE_CHECKING:
     from verification.iid import IidResult
-
-#: While the failure of a claim at every instant (:data:`properties.INSTANT_PROPERTIES`) is
-#: shrunk, a candidate runs only up to twice the latest violation time plus ``PREFIX_SLACK``
-#: seconds; the minimal example is then judged over the whole horizon and re-checked
-#: (:func:`verification.counterexample.confirm`) on the same prefix first.
-PREFIX_SLACK = 0.1
 
 
 class Violation(AssertionError):

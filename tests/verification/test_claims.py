@@ -513,7 +513,7 @@ def test_every_violated_status_replays_from_its_committed_counterexample(
             continue
         path = REPORTS / evidence.counterexample
         if path not in replays:
-            replays[path] = claims.replay(path)
+            replays[path] = claims.replay_evidence(path)
         if not replays[path].confirmed:
             failures.append(f"claim {claim}, column {column}: {path.name}: {replays[path].detail}")
     assert not failures, "\n".join(failures)
@@ -580,11 +580,11 @@ def test_a_replay_that_no_longer_violates_is_not_confirmed(tmp_path: Path) -> No
     scenario = paper_static(law="sign-corrected", horizon=4.0)
     path = tmp_path / "barrier-1.json"
     path.write_text(json.dumps({"property": "barrier", "scenario": scenario_to_json(scenario)}))
-    again = claims.replay(path)
+    again = claims.replay_evidence(path)
     assert not again.violated and not again.confirmed and again.name == "barrier"
     path.write_text(json.dumps({"property": "proof_steps", "scenario": scenario_to_json(scenario)}))
-    with pytest.raises(ValueError, match="needs its 'states'"):
-        claims.replay(path)
+    with pytest.raises(ValueError, match="proof_steps needs 'states'"):
+        claims.replay_evidence(path)
 
 
 def test_search_columns_name_the_design_and_the_seed_when_they_differ(tmp_path: Path) -> None:
