@@ -121,41 +121,30 @@ def test_an_approach_deeper_than_the_coordinates_follow_is_unresolvable_never_ex
 #: whose shape has a bounded slope (E = 0.01 xi^2 + xi^24) or an integrable one (E = 0.01 xi^2
 #: + 1 - sqrt(1 - xi^24)), the same in controller/ and on the fast path, at 2 m/s, more than
 #: their barriers of height 1.01 can stop.
+def _outward(law: str, design: str, speed: float) -> Scenario:
+    """1.5 mm inside the box, moving outward at ``speed`` m/s."""
+    return paper_static(
+        law=law,
+        design=design,
+        initial_position=(0.1485, 0.0),
+        initial_velocity=(speed, 0.0),
+        horizon=0.1,
+    )
+
+
 CROSSING = {
-    "clipped": paper_static(
-        law="mutant-coupling-capped",
-        initial_position=(0.1485, 0.0),
-        initial_velocity=(1.0, 0.0),
-        horizon=0.1,
-    ),
-    "saturated": paper_static(
-        law="mutant-coupling-saturated",
-        initial_position=(0.1485, 0.0),
-        initial_velocity=(1.0, 0.0),
-        horizon=0.1,
-    ),
-    "steep-polynomial": paper_static(
-        law="sign-corrected",
-        design="mutant-steep-polynomial",
-        initial_position=(0.1485, 0.0),
-        initial_velocity=(2.0, 0.0),
-        horizon=0.1,
-    ),
+    "clipped": _outward("mutant-coupling-capped", "tv-asymmetric-blf", 1.0),
+    "saturated": _outward("mutant-coupling-saturated", "tv-asymmetric-blf", 1.0),
+    "steep-polynomial": _outward("sign-corrected", "mutant-steep-polynomial", 2.0),
     # unbounded at the barrier, like (1 - |xi|)^(-1/2), but of finite work
-    "integrable-barrier": paper_static(
-        law="sign-corrected",
-        design="mutant-integrable-barrier",
-        initial_position=(0.1485, 0.0),
-        initial_velocity=(2.0, 0.0),
-        horizon=0.1,
-    ),
+    "integrable-barrier": _outward("sign-corrected", "mutant-integrable-barrier", 2.0),
 }
 
 
 @pytest.mark.parametrize("scenario", CROSSING.values(), ids=CROSSING.keys())
 def test_a_barrier_that_can_be_crossed_is_a_confirmed_crossing(scenario: Scenario) -> None:
-    """A bounded force cannot stop the arm in the distance left: the re-check stops at the
-    barrier, and the field's largest push back over the rest of the way shows the solution
+    """A force of finite work cannot stop the arm in the distance left: the re-check stops at
+    the barrier, and the work the field can do over the rest of the way shows the solution
     reaching it. Confirmed, never excused as unresolvable, whether or not an energy grew."""
     found, trace = confirm(scenario, "barrier")
     assert found.confirmed, found
