@@ -306,14 +306,18 @@ def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
     holding = Verdict("region", "inconclusive", 1.5e-10, 0.5, "the re-check ran out")
     kind, happened = violation_kind(crossing, holding, "inconclusive")
     assert kind == "" and "does not show the violation (inconclusive" in happened
-    assert set(KINDS) == {
-        "negative robustness",  # an STL requirement's (tests/verification/test_stl.py)
-        "at the initial condition",
-        "crossed",
-        "reaches the barrier",  # test_a_barrier_that_can_be_crossed_is_a_confirmed_crossing
-        "finite-time blow-up",
-        "reached within round-off",
+    # Every kind KINDS documents is what some run does: these, a crossing of a barrier whose
+    # force does finite work, and an STL requirement's (tests/verification/test_stl.py).
+    _, capped = confirm(CROSSING["clipped"], "barrier")
+    assert capped is not None
+    named = {
+        violation_kind(trace, verdict, confirmation.outcome)[0],
+        violation_kind(trace, verdict, "unresolvable")[0],
+        violation_kind(crossing, region, "confirmed")[0],
+        violation_kind(crossing, at_start, "confirmed")[0],
+        violation_kind(capped, properties.barrier(capped), "confirmed")[0],
     }
+    assert set(KINDS) == named | {"negative robustness"}, set(KINDS) ^ named
 
 
 def test_a_state_property_violation_is_re_evaluated_on_controller() -> None:
