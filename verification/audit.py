@@ -22,6 +22,7 @@ The mutant laws exist on the fast path only, on purpose; they are not audited.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -103,37 +104,39 @@ class Audit:
         if scenario not in self.seen:
             self.seen.add(scenario)
             self.examples += 1
-        try:
-            share, compared, skipped = field_mismatch_at(scenario, t, y)
-        except Exception as error:  # the kernel raised at these states: a defect of it
-            if interrupted_by(error):
-                raise KeyboardInterrupt from error
-            self.flag(scenario, f"comparing the fields: {_raised(error)}")
-            return
-        self.states += compared
-        self.skipped += skipped
-        if not share <= self.worst:
-            self.worst = share
-            self.worst_example = scenario_to_json(scenario)
+        self._compare(scenario, field_mismatch_at, t, y, "comparing the fields")
 
     def add_near(self, scenario: Scenario, t: Array, y: Array) -> None:
         """Compare both implementations' fields at states ``y = [u, qdot, theta_hat]`` within
         reach of the barrier, in ball arithmetic (not for a mutant law)."""
         if law_named(scenario.law).mutation or not len(t):
             return
+        where = "comparing the fields near the barrier"
+        self.near += self._compare(scenario, near_barrier_mismatch_at, t, y, where)
+
+    def _compare(
+        self,
+        scenario: Scenario,
+        mismatch: Callable[[Scenario, Array, Array], tuple[float, int, int]],
+        t: Array,
+        y: Array,
+        where: str,
+    ) -> int:
+        """Count one comparison (:func:`add`, :func:`add_near`); the states compared. A kernel
+        that raises at the states is flagged, a defect of it."""
         try:
-            share, compared, skipped = near_barrier_mismatch_at(scenario, t, y)
+            share, compared, skipped = mismatch(scenario, t, y)
         except Exception as error:
             if interrupted_by(error):
                 raise KeyboardInterrupt from error
-            self.flag(scenario, f"comparing the fields near the barrier: {_raised(error)}")
-            return
+            self.flag(scenario, f"{where}: {_raised(error)}")
+            return 0
         self.states += compared
-        self.near += compared
         self.skipped += skipped
         if not share <= self.worst:
             self.worst = share
             self.worst_example = scenario_to_json(scenario)
+        return compared
 
     def to_json(self) -> dict[str, Any]:
         """The ``audit`` entry of ``summary.json`` (``defects`` only where there are some)."""
