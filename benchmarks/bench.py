@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import baseline
 import numpy as np
 
-import verification.mutants
+import verification.fastpath._mutants
 from controller import (
     SCENARIOS,
     Gains,
@@ -40,9 +40,10 @@ from controller import (
     paper_dynamic,
     paper_static,
 )
-from verification import _kernel, properties, simulate
-from verification.counterexample import confirm
-from verification.search import run_check
+from verification import catalog, simulate
+from verification.fastpath import _kernel
+from verification.rechecks._counterexample import confirm
+from verification.search._check import run_check
 
 
 def median_seconds(run: Callable[[], object], repeats: int) -> float:
@@ -134,13 +135,13 @@ def main() -> None:
 
 def map_starts(simulation: float, repeats: int) -> None:
     """One start of each design's feasible-set map (at rest at ``xd(0)``, paper-static, the
-    law the maps run): the map's own answer (``verification.feasible._kept_run``: DOP853
+    law the maps run): the map's own answer (``verification.search._feasible._kept_run``: DOP853
     judged inside its steps where the field is smooth, else the 5(4) pair) against the fast
     path's run alone (the 5(4) pair with ``region``); the two take turns, medians of
     ``repeats`` each."""
-    from verification import _dop853
-    from verification.feasible import _kept_run, _reference_start
-    from verification.simulation import DEFAULT_ATOL, DEFAULT_RTOL, fast_run
+    from verification.fastpath import _dop853
+    from verification.search._feasible import _kept_run, _reference_start
+    from verification.simulation._run import DEFAULT_ATOL, DEFAULT_RTOL, fast_run
 
     print("a feasible-set map's start (paper-static, at rest at xd(0), law sign-corrected):")
     base = paper_static(law="sign-corrected", initial_velocity=(0.0, 0.0))
@@ -260,7 +261,7 @@ def peer(seeds: int) -> dict[str, float]:
 
 #: The properties of the throughput searches: all but region, which the correct controller
 #: fails too (the limits (41) are not the ellipse), so its shrinking would be timed.
-SEARCHED = tuple(n for n in properties.PROPERTIES if n != "region")
+SEARCHED = tuple(n for n in catalog.PROPERTIES if n != "region")
 
 
 def _corrected_search(design: str, examples: int, seed: int = 0) -> Any:
@@ -349,7 +350,7 @@ def _approaches() -> dict[str, Scenario]:
 def barrier_rechecks() -> None:
     """Each barrier re-check decided in <= 5 s: the whole-horizon DOP853 re-check at rtol 1e-10
     in the gap coordinates, its outcome and the closest approach."""
-    assert verification.mutants.MUTANTS  # registers the mutant laws
+    assert verification.fastpath._mutants.MUTANTS  # registers the mutant laws
     print("barrier re-checks (DOP853 rtol 1e-10 in the gap coordinates, the whole horizon):")
     seconds = []
     for name, scenario in _approaches().items():
@@ -444,7 +445,8 @@ STL_FORMULAS = (
 def stl_cost(repeats: int) -> None:
     """The STL monitor's cost per trace against the simulation it judges and RTAMT's own
     discrete- and dense-time offline monitors on the same trace (median of ``repeats``)."""
-    from verification import simulate, stl
+    from verification import simulate
+    from verification.properties import stl
 
     scenario = paper_static(law="sign-corrected")
     trace = simulate(scenario)
@@ -470,7 +472,7 @@ def stl_cost(repeats: int) -> None:
 
 def _rtamt_seconds(rtamt: Any, formula: str, signals: dict, repeats: int) -> tuple[float, float]:
     """RTAMT's discrete- and dense-time offline monitors on the same signals, median seconds."""
-    from verification import stl
+    from verification.properties import stl
 
     discrete = rtamt.StlDiscreteTimeOfflineSpecification()
     dense = rtamt.StlDenseTimeOfflineSpecification()
@@ -506,7 +508,7 @@ WAITS = (
 )
 
 
-#: Exit statuses of a finished campaign: its verdicts (``verification._catalog.EXIT_CODES``:
+#: Exit statuses of a finished campaign: its verdicts (``verification.catalog.EXIT_CODES``:
 #: all hold, a confirmed violation, undecided). A crash, a refusal or an interruption is not.
 VERDICTS = (0, 1, 5)
 

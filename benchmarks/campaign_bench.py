@@ -31,9 +31,12 @@ from pathlib import Path
 from typing import Any
 
 from controller import initial_state, paper_static
-from verification import _kernel, campaign, properties, search
+from verification import campaign, catalog
+from verification.fastpath import _kernel
 from verification.iid import draw_scenarios, run_iid
-from verification.simulation import simulate
+from verification.properties import _checks as properties
+from verification.search import _check as search
+from verification.simulation._run import simulate
 
 #: ``simulate``'s defaults: rtol, atol, max_steps, max_state.
 BUDGET = (1e-8, 1e-10, 1_000_000, 1e6)
@@ -50,7 +53,7 @@ def iid_throughput(n: int) -> None:
     run_iid(base, "sign-corrected", 2, seed=0)  # load the compiled kernel before timing
     result = run_iid(base, "sign-corrected", n, seed=1)
     print(
-        f"i.i.d. phase, paper-static, 30-s horizons, {len(properties.TRACE_PROPERTIES)} trace "
+        f"i.i.d. phase, paper-static, 30-s horizons, {len(catalog.TRACE_PROPERTIES)} trace "
         f"properties: {result.drawn} scenarios in {result.seconds:.2f} s = "
         f"{result.drawn / result.seconds:.1f} scenarios/s on one core (target >= 100); "
         f"acceptance {result.acceptance:.3f}"

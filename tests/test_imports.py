@@ -156,61 +156,48 @@ def test_no_two_modules_give_one_name_two_meanings() -> None:
     assert twice == {}
 
 
-#: The layers of the packages, lowest first, as the data flows: scenario -> simulate -> trace
-#: -> properties -> counterexample -> recording -> search -> report. A module imports only
-#: modules of its own layer or of layers below it.
+#: The layers of the packages, lowest first, as the data flows: scenario -> fast path ->
+#: simulate -> trace -> properties -> re-checks -> recording -> search -> claims -> outputs ->
+#: campaign -> command line. A layer is a set of subpackages and modules; a module imports
+#: only modules of its own layer or of layers below it.
 LAYERS: tuple[tuple[str, frozenset[str]], ...] = (
     ("the paper", frozenset({"controller"})),
     (
         "vocabulary",
-        frozenset(
-            {"verification", "verification._catalog", "verification._files",
-             "verification.summary", "verification.panel", "verification.stl"}
-        ),
+        frozenset({"verification._lazy", "verification.catalog", "verification.files",
+                   "verification.panel"}),
     ),
-    ("scenarios", frozenset({"verification.space", "verification.strategies"})),
-    (
-        "fast path",
-        frozenset(
-            {"verification._kernel", "verification._dop853", "verification._dop853_tableau",
-             "verification._generated", "verification._numba_cache", "verification.mutants"}
-        ),
-    ),
-    (
-        "simulation",
-        frozenset({"verification._reference", "verification.simulation", "verification._extended"}),
-    ),
-    ("properties", frozenset({"verification.properties", "verification.approach"})),
-    (
-        "re-checks and sampling",
-        frozenset(
-            {"verification.counterexample", "verification.audit", "verification.coverage",
-             "verification.iid"}
-        ),
-    ),
-    (
-        "recordings",
-        frozenset({"verification.recording", "verification.pictures", "verification._aside"}),
-    ),
-    ("search", frozenset({"verification.search", "verification.feasible"})),
-    (
-        "reports",
-        frozenset({"verification.claims", "verification.report", "verification.campaign"}),
-    ),
+    ("scenarios", frozenset({"verification.scenarios"})),
+    ("fast path", frozenset({"verification.fastpath"})),
+    ("simulation", frozenset({"verification.simulation"})),
+    ("properties", frozenset({"verification.properties"})),
+    ("re-checks", frozenset({"verification.rechecks"})),
+    ("recordings", frozenset({"verification.recordings"})),
+    ("search", frozenset({"verification.search", "verification.iid"})),
+    ("claims", frozenset({"verification.claims"})),
+    ("outputs", frozenset({"verification.outputs"})),
+    ("campaign", frozenset({"verification.campaign"})),
+    ("public API", frozenset({"verification"})),
     ("command line", ENTRY_POINTS),
 )  # fmt: skip
-#: The modules that render outputs (figures, recordings), and the campaign, which loads Rerun
-#: in its workers before their first recording.
+#: The layers that render outputs (figures, recordings, the console), and the campaign, which
+#: loads Rerun in its workers before their first recording.
 OUTPUTS = frozenset(
-    {"verification.recording", "verification.pictures", "verification.report",
-     "verification.campaign", "verification.feasible"}
+    {"verification.recordings", "verification.outputs", "verification.campaign",
+     "verification.search._feasible"}
 )  # fmt: skip
+
+
+def member(name: str, members: frozenset[str]) -> bool:
+    """Whether module ``name`` is one of ``members`` or inside one of their packages (the root
+    package ``verification`` holds only itself: its modules each have a layer of their own)."""
+    return name in members or any(name.startswith(m + ".") for m in members if m != "verification")
 
 
 def layer_of(name: str) -> int:
     """The index in :data:`LAYERS` of the layer that module ``name`` belongs to."""
     for index, (_, members) in enumerate(LAYERS):
-        if name in members or any(name.startswith(m + ".") for m in members if m == "controller"):
+        if member(name, members):
             return index
     raise AssertionError(f"{name} belongs to no layer of LAYERS: name its layer")
 
@@ -247,8 +234,8 @@ def test_the_layer_contract_sees_an_edge_that_goes_up() -> None:
     """The scenario space importing the properties (and through them the compiled kernel)
     is the edge the contract exists to refuse."""
     edges = {name: set(targets) for name, targets in graph().items()}
-    edges["verification.space"].add("verification.properties")
-    assert upward(edges) == [("verification.space", "verification.properties")]
+    edges["verification.scenarios._space"].add("verification.properties._checks")
+    assert upward(edges) == [("verification.scenarios._space", "verification.properties._checks")]
 
 
 def test_numba_stays_in_the_fast_path_and_the_renderers_in_the_outputs() -> None:
@@ -256,6 +243,61 @@ def test_numba_stays_in_the_fast_path_and_the_renderers_in_the_outputs() -> None
     for name, path in modules().items():
         imported_here = third_party(path)
         if "numba" in imported_here:
-            assert name in fast_path, name
+            assert member(name, fast_path), name
         if imported_here & {"matplotlib", "rerun"}:
-            assert name in OUTPUTS, name
+            assert member(name, OUTPUTS), name
+
+
+def private_owner(target: str) -> str | None:
+    """The package a dotted name is private to: the one holding its first ``_`` part
+    (``verification.fastpath._kernel.pack`` -> ``verification.fastpath``), ``None`` if public."""
+    parts = target.split(".")
+    for i, part in enumerate(parts):
+        if part.startswith("_") and not (part.startswith("__") and part.endswith("__")):
+            return ".".join(parts[:i])
+    return None
+
+
+def private_uses(name: str, path: Path) -> list[str]:
+    """The private names module ``name`` imports from outside the package they belong to:
+    private modules and private attributes alike, in ``import`` and ``from`` statements."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                stem = ".".join(base + ([node.module] if node.module else []))
+            else:
+                stem = node.module or ""
+            targets = [f"{stem}.{alias.name}" for alias in node.names]
+        elif isinstance(node, ast.Import):
+            targets = [alias.name for alias in node.names]
+        else:
+            continue
+        for target in targets:
+            if not target.startswith(tuple(p + "." for p in PACKAGES)):
+                continue
+            owner = private_owner(target)
+            if owner is not None and not (name == owner or name.startswith(owner + ".")):
+                found.append(f"{name}:{node.lineno} imports {target}")
+    return found
+
+
+def test_the_private_name_rule_sees_a_private_import_across_packages(tmp_path: Path) -> None:
+    source = tmp_path / "m.py"
+    source.write_text(
+        "from verification.fastpath import _kernel\n"
+        "from verification.fastpath._facade import fast_path\n"
+        "from verification.properties import _pairs\n"
+        "from verification.fastpath import fast_path\n"
+    )
+    inside = private_uses("verification.fastpath._other", source)
+    assert inside == ["verification.fastpath._other:3 imports verification.properties._pairs"]
+    assert len(private_uses("verification.search._check", source)) == 3
+
+
+def test_no_library_module_imports_a_private_name_of_another_package() -> None:
+    found = [use for name, path in modules().items() for use in private_uses(name, path)]
+    assert found == []

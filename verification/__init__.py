@@ -15,5 +15,5 @@ __all__ = ["REFERENCE_METHODS", "Outcome", "Status", "Trace", "position_deviatio
 
 def __getattr__(name: str) -> Any:
     if name in __all__:
-        return getattr(importlib.import_module("verification.simulation"), name)
+        return getattr(importlib.import_module("verification.simulation._run"), name)
     raise AttributeError(f"module 'verification' has no attribute {name!r}")

@@ -12,6 +12,6 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
-if __name__ == "__main__":  # not when a spawned process (verification._aside) imports it
+if __name__ == "__main__":  # not when a spawned process (verification.recordings._aside) imports it
     signal.signal(signal.SIGTERM, _terminate)
     sys.exit(main())

@@ -1,6 +1,6 @@
 """Campaigns: the matrix of checks (design x law x scenario x properties x seed) on Dask.
 
-One cell is one :func:`verification.search.run_check` (searches, then the i.i.d. phase) of one
+One cell is one :func:`verification.search._check.run_check` (searches, then the i.i.d. phase) of one
 design, law, base scenario, property set and seed. Cells are independent, so they run as Dask
 tasks: on a :class:`distributed.LocalCluster` of single-threaded workers bound to 127.0.0.1,
 or on the workers of a running scheduler (``--scheduler ADDRESS``; ``tls://`` with Dask's
@@ -43,9 +43,9 @@ from controller import SCENARIOS, Scenario, ScenarioError
 from controller import laws as known_laws
 from controller.designs import DEFAULT, DESIGNS
 from controller.designs import designs as known_designs
-from verification._catalog import PROPERTIES, verdict_exit
-from verification._files import write_atomic
-from verification.summary import Summary
+from verification.catalog import PROPERTIES, verdict_exit
+from verification.files import write_atomic
+from verification.search import Summary
 
 #: The matrix behind ``reports/claims.md``: every design, both paper scenarios, both laws, seed 1.
 DEFAULTS: dict[str, Any] = {
@@ -297,7 +297,6 @@ def warm_up() -> float:
     import rerun  # noqa: F401  (recordings of counterexamples)
 
     from controller import paper_static
-    from verification import search  # noqa: F401  (Hypothesis, the strategies)
     from verification.simulation import simulate
 
     simulate(paper_static(horizon=0.01))
@@ -432,7 +431,7 @@ def write_claims_table(out: Path) -> None:
     if there is one: what :func:`run_and_show` passes as ``on_merged``. Not rendered again when
     both are there and :func:`tables_digest` of what they were rendered from is unchanged
     (``DIR/claims.inputs``): the same inputs render the same bytes."""
-    from verification.report import write_claims
+    from verification.outputs import write_claims
 
     entries = json.loads((out / "campaign.json").read_text("utf-8"))["cells"]
     if not any(e.get("state") == "finished" for e in entries):
@@ -589,7 +588,7 @@ def connect(
 
 
 def exit_status(cells: Sequence[Cell], out: Path, outcome: CampaignOutcome) -> int:
-    """The exit status of a campaign, as ``check``'s (:data:`verification._catalog.EXIT_CODES`).
+    """The exit status of a campaign, as ``check``'s (:data:`verification.catalog.EXIT_CODES`).
 
     3 if a cell crashed or some property is a ``harness defect``, else 130 if interrupted,
     else 1 if some cell has a confirmed violation, else 5 if some property is undecided, else 0.

@@ -1,13 +1,13 @@
 """The i.i.d. phase: scenarios drawn independently from a stated distribution, and a bound.
 
-The targeted search (:mod:`verification.search`) is what finds counterexamples: Hypothesis
+The targeted search (:mod:`verification.search._check`) is what finds counterexamples: Hypothesis
 steers toward small margins and shrinks. It says nothing about how likely a violation is. This
 phase does: ``N`` scenarios are drawn independently from :data:`DISTRIBUTION`, simulated on the
 fast path and judged by every trace property; for ``k`` violations among the ``n`` judged the
 exact Clopper-Pearson one-sided 95 % upper bound on the violation probability *under that
 distribution* is reported (:func:`clopper_pearson_upper`).
 
-The distribution covers the scenario space of :mod:`verification.space`, which the strategies
+The distribution covers the scenario space of :mod:`verification.scenarios._space`, which the strategies
 of the searches read too (the same ranges and the same construction, drawn with numpy's
 ``Generator`` instead of Hypothesis), around a base scenario:
 
@@ -27,7 +27,7 @@ valid. Nothing is dropped silently.
 The state properties (``alpha_c1``, ``proof_steps``) judge the vector field at sampled states,
 not a run. For them each accepted scenario also gets one state, drawn from
 :data:`STATE_DISTRIBUTION` on a stream of its own (so the scenarios are the same with or
-without them): the same bands as :func:`verification.strategies.sampled_states`, which put
+without them): the same bands as :func:`verification.scenarios._strategies.sampled_states`, which put
 ``xi_i`` near 0, at 0 and near the barrier as often as anywhere, since that is where the
 proof's inequalities are tight. Their bound is about a (scenario, state) pair drawn so.
 
@@ -61,10 +61,10 @@ from controller import (
     StaticBox,
 )
 from controller.designs import Parts, design_of
-from verification import properties
-from verification.audit import Audit, judged_run, judged_states
+from verification import catalog, properties
 from verification.properties import Verdict
-from verification.space import (
+from verification.rechecks import Audit, judged_run, judged_states
+from verification.scenarios import (
     COS_LIMIT,
     SampledStates,
     fits,
@@ -73,8 +73,8 @@ from verification.space import (
     states_from_units,
     xi_fraction,
 )
-from verification.space import DISTRIBUTION as DISTRIBUTION
-from verification.space import STATE_DISTRIBUTION as STATE_DISTRIBUTION
+from verification.scenarios import DISTRIBUTION as DISTRIBUTION
+from verification.scenarios import STATE_DISTRIBUTION as STATE_DISTRIBUTION
 
 #: Confidence of the one-sided upper bound.
 CONFIDENCE = 0.95
@@ -162,7 +162,7 @@ def _constraint(draw: _Sampler, base: Constraint) -> Constraint:
 
 
 def _reference(draw: _Sampler, constraint: Constraint, base: Reference) -> Reference:
-    """As :func:`verification.strategies.references`: strictly inside the region."""
+    """As :func:`verification.scenarios._strategies.references`: strictly inside the region."""
     spec = DISTRIBUTION["reference"]
     r1, r2, ellipse = reference_room(constraint)
     if fits(base, r1, r2) and draw.keep("reference.keep", spec["keep"]):
@@ -201,7 +201,7 @@ def _reference(draw: _Sampler, constraint: Constraint, base: Reference) -> Refer
 
 
 def _robot(draw: _Sampler, constraint: Constraint, base: Robot) -> Robot:
-    """As :func:`verification.strategies.robots`: a base from which the region is reachable."""
+    """As :func:`verification.scenarios._strategies.robots`: a base from which the region is reachable."""
     spec = DISTRIBUTION["robot"]
     masses, lengths = spec["masses"], spec["lengths"]
     m1, m2 = (base.m1, base.m2)
@@ -431,7 +431,7 @@ def run_iid(
     law: str,
     n: int,
     seed: int,
-    names: tuple[str, ...] = properties.TRACE_PROPERTIES,
+    names: tuple[str, ...] = catalog.TRACE_PROPERTIES,
     progress: Callable[[int, int], None] | None = None,
     audit: Audit | None = None,
 ) -> IidResult:
@@ -453,7 +453,7 @@ def run_iid(
     progress
         Called with the draws judged so far and ``n``.
     audit
-        Where each draw's run and state are audited (:mod:`verification.audit`), if given.
+        Where each draw's run and state are audited (:mod:`verification.rechecks._audit`), if given.
 
     Raises
     ------
@@ -462,8 +462,8 @@ def run_iid(
     """
     if n < 1:
         raise ValueError(f"the i.i.d. phase needs at least 1 draw, got {n}")
-    traced = tuple(p for p in names if p not in properties.STATE_PROPERTIES)
-    stated = tuple(p for p in names if p in properties.STATE_PROPERTIES)
+    traced = tuple(p for p in names if p not in catalog.STATE_PROPERTIES)
+    stated = tuple(p for p in names if p in catalog.STATE_PROPERTIES)
     start = time.perf_counter()
     drawn, refused, _ = draw_scenarios(base, law, n, seed)
     states = draw_states(drawn, seed)[0] if stated else [None] * len(drawn)

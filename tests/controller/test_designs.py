@@ -143,7 +143,7 @@ def test_the_other_designs_refuse_a_start_outside_the_region(name: str) -> None:
 
 
 def test_unknown_designs_and_mutants_of_other_designs_are_refused() -> None:
-    from verification import mutants
+    from verification.fastpath import _mutants as mutants
 
     with pytest.raises(ScenarioError, match="unknown design 'lqr'; known: tv-asymmetric-blf"):
         Scenario(design="lqr")

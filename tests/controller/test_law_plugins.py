@@ -1,7 +1,7 @@
 """Adaptation laws from installed packages: the entry-point group ``blf_harness.laws``.
 
 The harness's own mutants come in that way, so every process (a Dask worker included) knows
-them without importing ``verification.mutants``, and importing it changes no registry.
+them without importing ``verification.fastpath._mutants``, and importing it changes no registry.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from controller.blf import LAW_PLUGINS
 
 
 def test_importing_the_mutants_leaves_the_controllers_laws_as_they_are() -> None:
-    import verification.mutants as mutants
+    import verification.fastpath._mutants as mutants
 
     assert list(LAWS) == ["paper", "sign-corrected"]
     assert [law.name for law in mutants.mutant_laws()] == [m.law for m in mutants.MUTANTS]
@@ -40,4 +40,4 @@ def test_the_project_declares_its_mutants_in_the_group() -> None:
     from importlib.metadata import entry_points
 
     named = {e.name: e.value for e in entry_points(group=LAW_PLUGINS)}
-    assert named.get("mutants") == "verification.mutants:mutant_laws"
+    assert named.get("mutants") == "verification.fastpath._mutants:mutant_laws"

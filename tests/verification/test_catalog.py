@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 
 from controller import initial_state, paper_static
-from verification import _catalog, properties, recording
-from verification.space import SampledStates
+from verification import catalog as _catalog
+from verification.properties import _checks as properties
+from verification.recordings import _recording as recording
+from verification.scenarios._space import SampledStates
 
 
 def test_the_tables_derive_from_the_catalogue() -> None:

@@ -1,4 +1,4 @@
-"""Tests for verification/claims.py, and the CI check of the committed claims registry.
+"""Tests for verification/claims/_registry.py, and the CI check of the committed claims registry.
 
 The CI check re-derives every status of the committed ``reports/claims.json`` from whatever is
 committed under ``reports/`` (never from statuses written here), on a small fixed budget:
@@ -26,8 +26,9 @@ import pytest
 
 from controller import SCENARIOS, Gains, Robot, paper_static
 from controller.robot import _matrix
-from verification import claims
-from verification.claims import (
+from verification.catalog import PROPERTIES
+from verification.claims import _registry as claims
+from verification.claims._registry import (
     ANY_LAW,
     JUDGED_LAWS,
     PAPER_CLAIMS,
@@ -42,7 +43,6 @@ from verification.claims import (
     worst,
 )
 from verification.cli import main
-from verification.properties import PROPERTIES
 
 #: The committed reports; ``CLAIMS_REPORTS`` points the CI check at another copy of them.
 REPORTS = Path(os.environ.get("CLAIMS_REPORTS", Path(__file__).resolve().parents[2] / "reports"))
@@ -158,8 +158,8 @@ def test_property_1_fails_for_an_inertia_that_is_not_positive_definite(
 def test_tracking_reports_the_envelopes_and_decides_nothing_it_cannot() -> None:
     """The envelope falls from one period to the next for a loop that does not converge (the
     adaptation frozen) as for the corrected law: such a check cannot be ``holds``."""
-    import verification.mutants  # noqa: F401  (registers the mutant laws)
-    from verification.simulation import simulate
+    import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
+    from verification.simulation._run import simulate
 
     period = 4 * np.pi
     for law in ("sign-corrected", "mutant-adaptation-frozen"):
@@ -248,7 +248,7 @@ def test_a_proof_steps_violation_counts_only_for_the_step_it_names(tmp_path: Pat
 
 
 def _feasible(tmp_path: Path, ours: float, theirs: float) -> Path:
-    """A ``feasible-set.json`` as ``verification.feasible`` writes it: designs by scenario."""
+    """A ``feasible-set.json`` as ``verification.search._feasible`` writes it: designs by scenario."""
     entry = {
         "tv-asymmetric-blf": {"guaranteed_area": ours, "observed_area": ours},
         "constant-barrier": {"guaranteed_area": theirs, "observed_area": theirs},
@@ -522,7 +522,7 @@ def test_every_violated_status_replays_from_its_committed_counterexample(
 def test_every_holds_status_survives_a_small_search(
     derived: claims.Registry, tmp_path: Path
 ) -> None:
-    from verification.search import run_check
+    from verification.search._check import run_check
 
     wanted: dict[tuple[str, str], set[str]] = {}
     owners: dict[tuple[str, str, str], list[str]] = {}
@@ -575,7 +575,7 @@ def test_the_ci_check_runs_on_a_copy_of_generated_reports(tmp_path: Path) -> Non
 
 
 def test_a_replay_that_no_longer_violates_is_not_confirmed(tmp_path: Path) -> None:
-    from verification.counterexample import scenario_to_json
+    from verification.rechecks._counterexample import scenario_to_json
 
     scenario = paper_static(law="sign-corrected", horizon=4.0)
     path = tmp_path / "barrier-1.json"
@@ -619,7 +619,7 @@ def test_a_run_check_the_two_integrators_disagree_on_is_unresolved(
 ) -> None:
     """Figures' claims are judged on the base run under both integrators; planted here, a
     DOP853 run that leaves the region makes the check ``unresolved``, never ``holds``."""
-    from verification.simulation import simulate
+    from verification.simulation._run import simulate
 
     real = claims.paper_run
     outside = simulate(paper_static(design="quadratic", law="sign-corrected", horizon=2.0))

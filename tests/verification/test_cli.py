@@ -9,13 +9,13 @@ from pathlib import Path
 
 import pytest
 
-import verification.properties
-import verification.search
+import verification.properties._checks
+import verification.search._check
 from controller import Gains, paper_static
 from verification import cli
-from verification._catalog import CLOSED_OUTPUT
-from verification._files import exclusive
+from verification.catalog import CLOSED_OUTPUT
 from verification.cli import main
+from verification.files import exclusive
 
 FAST = ["--examples", "3", "--horizon", "2", "--properties", "barrier"]
 
@@ -245,10 +245,10 @@ def test_an_interrupted_check_exits_130_and_keeps_a_summary(
     monkeypatch: pytest.MonkeyPatch,
     where: str,
 ) -> None:
-    import verification.audit
+    import verification.rechecks._audit
 
     calls = []
-    real = verification.audit.simulate
+    real = verification.rechecks._audit.simulate
 
     def interrupted_later(*args: object, **kwargs: object) -> object:
         calls.append(1)
@@ -258,7 +258,7 @@ def test_an_interrupted_check_exits_130_and_keeps_a_summary(
             _numba_interrupted()
         return real(*args, **kwargs)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(verification.audit, "simulate", interrupted_later)
+    monkeypatch.setattr(verification.rechecks._audit, "simulate", interrupted_later)
     argv = ["check", "--law", "sign-corrected", "--examples", "3", "--horizon", "2"]
     assert main([*argv, "--properties", "barrier,constraint", "--out", str(tmp_path)]) == 130
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -290,7 +290,7 @@ def test_help_shows_defaults_exit_codes_and_what_examples_means(
 def test_a_harness_defect_exits_3_loudly(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from verification.search import CheckSummary, PropertyResult
+    from verification.search._check import CheckSummary, PropertyResult
 
     def defect(*args: object, **kwargs: object) -> CheckSummary:
         result = PropertyResult("barrier", "claim", "harness defect", 3, -1.0, None, 1)
@@ -374,8 +374,8 @@ def test_a_later_disagreement_reaches_the_summary(
     """``replay --independent`` re-simulates on controller/ and writes its verdict into the
     counterexample and the summary beside it; a disagreement found then turns the property
     into ``harness defect``, whatever the search concluded."""
-    from verification.counterexample import Faithfulness
-    from verification.search import amend, run_check
+    from verification.rechecks._counterexample import Faithfulness
+    from verification.search._check import amend, run_check
 
     out = tmp_path / "printed"
     base = paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=4.0)  # barrier at t = 2.6 s
@@ -425,7 +425,7 @@ def test_a_finding_and_its_summary_stay_whatever_fails_after_it(
     """A kernel whose limits are nan: the barrier is found violated at once, the audit finds
     the fast path unfaithful (exit 3), and the coverage of undefined signals is reported, not
     a crash. A later failure leaves the summary of what was found, marked crashed."""
-    from verification.mutants import HARNESS_DEFECTS, planted
+    from verification.fastpath._mutants import HARNESS_DEFECTS, planted
 
     nan = next(d for d in HARNESS_DEFECTS if d.name == "limits-nan")
     argv = ["check", "--law", "sign-corrected", *FAST, "--iid", "3"]
@@ -439,7 +439,7 @@ def test_a_finding_and_its_summary_stay_whatever_fails_after_it(
     def broken(*args: object, **kwargs: object) -> None:
         raise RuntimeError("a bug after the searches")
 
-    monkeypatch.setattr(verification.search, "_iid_phase", broken)
+    monkeypatch.setattr(verification.search._check, "_iid_phase", broken)
     assert main(["check", "--law", "mutant-coupling-dropped", *FAST, "--iid", "3",
                  "--out", str(tmp_path / "late")]) == 3  # fmt: skip
     summary = json.loads((tmp_path / "late" / "summary.json").read_text())
@@ -514,7 +514,7 @@ def test_a_run_the_harness_got_wrong_is_a_harness_defect(
     path or in the re-check, or that raises inside compiled code: every status that rests on
     it is a harness defect (exit 3), never holds or spurious-only (exit 0), and the summary
     names the run and its scenario."""
-    from verification.mutants import HARNESS_DEFECTS, planted
+    from verification.fastpath._mutants import HARNESS_DEFECTS, planted
 
     planted_defect = next(d for d in HARNESS_DEFECTS if d.name == defect)
     assert planted_defect.law == law
@@ -588,7 +588,7 @@ def test_a_defect_acting_only_at_the_barrier_is_caught_in_ball_arithmetic(
     printed law's real barrier violation is not excused (unresolved, exit 5) but found a
     harness defect (exit 3), by comparing the two implementations there in ball arithmetic;
     the summary says how many such states were compared."""
-    from verification.mutants import HARNESS_DEFECTS, planted
+    from verification.fastpath._mutants import HARNESS_DEFECTS, planted
 
     slow = next(d for d in HARNESS_DEFECTS if d.name == "near-barrier-slow")
     argv = ["check", "--law", "paper", "--examples", "3", "--properties", "barrier"]

@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import verification.mutants  # noqa: F401  (registers the mutant laws)
-from verification import properties, simulate
-from verification.counterexample import scenario_from_json
-from verification.space import SampledStates
+import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
+from verification import catalog, simulate
+from verification.properties import _checks as properties
+from verification.rechecks._counterexample import scenario_from_json
+from verification.scenarios._space import SampledStates
 
 CORPUS = sorted((Path(__file__).parents[1] / "corpus").glob("*.json"))
 
@@ -21,7 +22,7 @@ def test_counterexample_still_fails(path: Path) -> None:
     record = json.loads(path.read_text())
     scenario = scenario_from_json(record["scenario"])
     name = record["property"]
-    if name in properties.STATE_PROPERTIES:
+    if name in catalog.STATE_PROPERTIES:
         states = SampledStates(np.asarray(record["states"]["t"]), np.asarray(record["states"]["y"]))
         verdict = properties.check_states(scenario, states, (name,))[name]
     else:

@@ -11,10 +11,15 @@ import pytest
 from hypothesis import given
 
 from controller import Gains, Scenario, paper_dynamic, paper_static
-from verification import Trace, _kernel, approach, properties
-from verification._catalog import COUPLING_CAP
-from verification._files import write_atomic
-from verification.counterexample import (
+from verification import Trace
+from verification.catalog import COUPLING_CAP
+from verification.fastpath import _kernel
+from verification.fastpath._mutants import MUTANTS
+from verification.files import write_atomic
+from verification.properties import _checks as properties
+from verification.properties import approach
+from verification.properties._checks import Verdict
+from verification.rechecks._counterexample import (
     KINDS,
     NEAR_STATES,
     check_faithful,
@@ -25,9 +30,7 @@ from verification.counterexample import (
     scenario_to_json,
     violation_kind,
 )
-from verification.mutants import MUTANTS
-from verification.properties import Verdict
-from verification.strategies import scenarios
+from verification.scenarios._strategies import scenarios
 
 CORPUS = Path(__file__).parents[1] / "corpus"
 
@@ -200,9 +203,9 @@ def test_a_push_back_as_steep_as_one_over_the_distance_has_no_bound() -> None:
 
 def test_state_properties_are_rechecked_with_another_step_not_the_same_differences() -> None:
     """Re-running the identical finite differences would confirm any artifact."""
-    from verification import properties
-    from verification.counterexample import STATE_RECHECK
-    from verification.space import SampledStates
+    from verification.properties import STATE_RECHECK
+    from verification.properties import _checks as properties
+    from verification.scenarios._space import SampledStates
 
     assert STATE_RECHECK["alpha_c1"][1] != properties.C1_OFFSET
     assert STATE_RECHECK["proof_steps"][1] != properties.FD_STEP
@@ -323,9 +326,9 @@ def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
 def test_a_state_property_violation_is_re_evaluated_on_controller() -> None:
     """The printed law's violation of (32) at its committed states is one of controller/ too;
     a kernel-only defect's violation of (31) is not: the two implementations disagree."""
-    from verification.counterexample import Confirmation
-    from verification.mutants import HARNESS_DEFECTS, planted
-    from verification.space import SampledStates
+    from verification.fastpath._mutants import HARNESS_DEFECTS, planted
+    from verification.rechecks._counterexample import Confirmation
+    from verification.scenarios._space import SampledStates
 
     record = json.loads((CORPUS / "paper-static-paper-proof-steps.json").read_text())
     scenario = scenario_from_json(record["scenario"])
@@ -352,7 +355,7 @@ def test_the_rounding_bound_covers_either_side_of_the_kink() -> None:
     stay within the bound at states a few ulps on each side (3.9 times past it when only the
     forward slope was taken)."""
     from controller import Circle, StaticBox
-    from verification.counterexample import field_mismatch_at
+    from verification.rechecks._counterexample import field_mismatch_at
 
     scenario = paper_static(
         law="sign-corrected",

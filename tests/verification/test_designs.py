@@ -21,14 +21,16 @@ from controller import (
     vector_field,
 )
 from controller.designs import DESIGNS
-from verification import _kernel, properties, simulate
-from verification._generated import kernel_of
+from verification import simulate
 from verification.cli import main
-from verification.properties import kernel_alpha
-from verification.search import run_check
-from verification.simulation import position_deviation
-from verification.space import SampledStates
-from verification.strategies import sampled_states, scenarios
+from verification.fastpath import _kernel
+from verification.fastpath._generated import kernel_of
+from verification.properties import _checks as properties
+from verification.properties._checks import kernel_alpha
+from verification.scenarios._space import SampledStates
+from verification.scenarios._strategies import sampled_states, scenarios
+from verification.search._check import run_check
+from verification.simulation._run import position_deviation
 
 #: Every design: the built-in three and the installed plug-ins (in CI, the example of
 #: examples/rational-barrier, which the tests session installs).
@@ -103,14 +105,14 @@ def test_kernel_rhs_equals_controller_vector_field_for_every_design(
     packed = _kernel.pack(scenario)
     dy = np.empty(6)
     for t, state in states_inside(scenario, rng, 60):
-        assert kernel_of(scenario).rhs(t, state, *packed, dy) == _kernel._OK
+        assert kernel_of(scenario).rhs(t, state, *packed, dy) == _kernel.OK
         expected = vector_field(scenario, t, state)
         assert_allclose(dy, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
 
 
 @pytest.mark.parametrize("key", list(SCENARIOS))
 def test_kernel_signals_equal_controller_signals_for_every_design(key: str) -> None:
-    from verification.simulation import _controller_signals, _kernel_signals
+    from verification.simulation._run import _controller_signals, _kernel_signals
 
     scenario = SCENARIOS[key].replace(horizon=3.0)
     trace = simulate(scenario)
@@ -322,7 +324,7 @@ def test_replay_takes_another_design(tmp_path: Path, capsys: pytest.CaptureFixtu
     holds there: the barrier is what kept the box."""
     import json
 
-    from verification.counterexample import scenario_to_json
+    from verification.rechecks._counterexample import scenario_to_json
 
     scenario = Scenario(design="quadratic", law="sign-corrected", horizon=10.0)
     path = tmp_path / "record.json"
@@ -345,7 +347,7 @@ def test_replay_takes_another_design(tmp_path: Path, capsys: pytest.CaptureFixtu
 )
 def test_31_reads_the_coupling_the_kernel_feeds_back(law: str, broken: bool) -> None:
     """(31), ``g = -dV1/dz``, fails exactly for a controller whose ``g`` is not its ``V1``'s."""
-    import verification.mutants  # noqa: F401  (registers the mutant laws)
+    import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
 
     scenario = Scenario(law=law)
     pairs = states_inside(scenario, np.random.default_rng(7), 16)
@@ -399,8 +401,8 @@ def test_the_gap_field_is_the_joint_field_for_every_design_with_a_barrier(
     joint, rescaled, gap = np.empty(6), np.empty(7), np.empty(7)
     for t, state in states_inside(scenario, rng, 30):
         compiled.to_gap(t, np.ascontiguousarray(state), *packed, gap)
-        assert compiled.rescaled(gap, *packed, rescaled) == _kernel._OK
-        assert compiled.rhs(t, state, *packed, joint) == _kernel._OK
+        assert compiled.rescaled(gap, *packed, rescaled) == _kernel.OK
+        assert compiled.rhs(t, state, *packed, joint) == _kernel.OK
         sigma = np.prod(1.0 / np.cosh(gap[1:3]) ** 2)
         assert_allclose(rescaled[3:] / sigma, joint[2:], rtol=1e-9, atol=1e-12)
         rows = compiled.signals_along(np.array([t]), gap[None, 1:], *packed, _kernel.GAP)[0]
@@ -421,7 +423,7 @@ def test_a_second_process_loads_a_plugin_fast_path_from_the_cache() -> None:
     probe = (
         "from controller import Scenario\n"
         "from verification import simulate\n"
-        "from verification._generated import kernel_of\n"
+        "from verification.fastpath._generated import kernel_of\n"
         f"scenario = Scenario(design={EXAMPLE_PLUGIN!r}, horizon=0.5)\n"
         "simulate(scenario)\n"
         "stats = kernel_of(scenario).integrate.stats\n"
@@ -440,7 +442,7 @@ def test_an_unwritable_cache_is_refused_naming_the_variable(
 ) -> None:
     """A plug-in's fast path goes to $BLF_HARNESS_CACHE: where that cannot be written, the
     check is refused (exit 2) naming the variable, not a traceback."""
-    from verification import _generated
+    from verification.fastpath import _generated
 
     if EXAMPLE_PLUGIN not in NAMES:
         pytest.skip("examples/rational-barrier is not installed")

@@ -8,8 +8,8 @@ from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
 from controller import Scenario, initial_state, paper_dynamic, paper_static
-from verification import _dop853, _kernel
-from verification._reference import _compiled_field, gap_state
+from verification.fastpath import _dop853, _kernel
+from verification.simulation._reference import _compiled_field, gap_state
 
 
 def _scipy_run(scenario: Scenario, rtol: float, atol: float) -> tuple[int, np.ndarray]:
@@ -56,11 +56,11 @@ def test_the_compiled_dop853_is_scipys_method(scenario: Scenario) -> None:
 
 
 def test_the_tableau_is_scipys_to_the_last_bit() -> None:
-    """:mod:`verification._dop853_tableau` holds scipy's coefficients (kept apart so that the
+    """:mod:`verification.fastpath._dop853_tableau` holds scipy's coefficients (kept apart so that the
     kernel does not import ``scipy.integrate``)."""
     from scipy.integrate._ivp import dop853_coefficients as scipy_tableau
 
-    from verification import _dop853_tableau as ours
+    from verification.fastpath import _dop853_tableau as ours
 
     stages = scipy_tableau.N_STAGES
     assert stages == ours.N_STAGES

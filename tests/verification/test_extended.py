@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from controller import Gains, paper_static, vector_field
-from verification import _extended, _kernel
-from verification.counterexample import confirm, near_barrier_mismatch_at, near_states
-from verification.mutants import HARNESS_DEFECTS, planted
-from verification.simulation import Trace
+from verification.fastpath import _kernel
+from verification.fastpath._mutants import HARNESS_DEFECTS, planted
+from verification.rechecks._counterexample import confirm, near_barrier_mismatch_at, near_states
+from verification.simulation import _extended
+from verification.simulation._run import Trace
 
 #: Under (28) as printed with Kv = 1e-3 I the end-effector bounces ever closer to the barrier,
 #: 1e-19 and deeper, before its energy blows up (tests/verification/test_simulation.py).

@@ -12,7 +12,7 @@ import pytest
 from controller import paper_dynamic, paper_static
 from verification import simulate
 from verification.cli import main
-from verification.feasible import feasible, row_area, write_feasible
+from verification.search._feasible import feasible, row_area, write_feasible
 
 DISKS = [(0.0, 0.0, 0.1), (0.03, -0.02, 0.07), (0.0, 0.0, 0.1499), (0.1, 0.1, 0.04)]
 
@@ -99,7 +99,7 @@ def test_the_maps_membership_is_the_traces(make, design: str) -> None:
     same answer at starts across each design's box, its edges and, for the quadratic design,
     beyond the region, under both laws."""
     from controller.designs import designs as offered
-    from verification.feasible import kept, kept_by_trace
+    from verification.search._feasible import kept, kept_by_trace
 
     for law in ("sign-corrected", "paper"):
         base = make(law=law, horizon=4.0, initial_velocity=(0.0, 0.0))
@@ -124,8 +124,8 @@ def test_a_start_that_leaves_is_simulated_until_it_leaves() -> None:
     """The map's run (``fast_run(region=True)``) ends at the first accepted step outside
     ``|x_i| < kc_i``, having taken the full run's steps until then; a start that stays takes
     the full run, step for step. Outside is judged on the trace's own ``x`` and ``kc``."""
-    from verification import _kernel
-    from verification.simulation import fast_run
+    from verification.fastpath import _kernel
+    from verification.simulation._run import fast_run
 
     base = paper_dynamic(law="sign-corrected", initial_velocity=(0.0, 0.0))
     base = base.replace(design="quadratic", initial_position=_start(base))
@@ -186,7 +186,7 @@ def test_the_constant_barrier_rings_at_one_over_k_per_root_mass() -> None:
     ``sqrt(mu_i) / K`` within ``K^2 Kv s / 2 + (Re / Im)^2 + 3 max(xi^2)`` (the spring's
     stiffening, ``g'(z) = (1 + xi^2) / (K^2 (1 - xi^2)^2)``, ~ ``1 + 3 xi^2``).
     """
-    from verification import _reference
+    from verification.simulation import _reference
 
     scenario = paper_static(
         law="sign-corrected", design="constant-barrier", initial_position=(0.149, 0.0)
@@ -222,7 +222,7 @@ def test_a_maps_start_is_kept_as_the_scenario_started_there_is(design: str) -> N
     import pickle
 
     from controller.designs import designs as offered
-    from verification.feasible import _Kept, kept
+    from verification.search._feasible import _Kept, kept
 
     base = paper_static(law="sign-corrected", horizon=3.0, initial_velocity=(0.0, 0.0))
     base = base.replace(design=design, initial_position=_start(base))
@@ -245,8 +245,8 @@ def test_a_maps_start_is_kept_as_the_scenario_started_there_is(design: str) -> N
 def test_the_maps_integrator_is_loaded_ahead() -> None:
     """:func:`load_map_integrator` (which :func:`start_pool` hands to one process) leaves the maps'
     DOP853 compiled in the process that ran it, on the signature the maps call."""
-    from verification import _dop853
-    from verification.feasible import load_map_integrator
+    from verification.fastpath import _dop853
+    from verification.search._feasible import load_map_integrator
 
     load_map_integrator()
     assert len(_dop853.keeps_region.signatures) == 1
@@ -256,7 +256,7 @@ def test_the_maps_integrator_is_loaded_ahead() -> None:
 
 
 def _member(design: str):
-    from verification.feasible import _Kept
+    from verification.search._feasible import _Kept
 
     base = paper_static(law="sign-corrected", horizon=0.5, initial_velocity=(0.0, 0.0))
     return _Kept(base.replace(design=design, initial_position=_start(base)))
@@ -268,9 +268,9 @@ def test_a_run_the_maps_pair_does_not_settle_is_the_fast_paths() -> None:
     left), and the answer is the fast path's, as its whole trace gives it."""
     from controller import initial_state
     from controller.designs import designs as offered
-    from verification import _dop853, _kernel
-    from verification.feasible import kept, kept_by_trace
-    from verification.simulation import DEFAULT_ATOL, DEFAULT_RTOL
+    from verification.fastpath import _dop853, _kernel
+    from verification.search._feasible import kept, kept_by_trace
+    from verification.simulation._run import DEFAULT_ATOL, DEFAULT_RTOL
 
     base = paper_static(law="paper", horizon=4.0, initial_velocity=(0.0, 0.0))
     base = base.replace(design="constant-barrier", initial_position=_start(base))

@@ -12,7 +12,7 @@ import pytest
 from scipy import stats
 
 from controller import Scenario, paper_dynamic, paper_static
-from verification import iid, properties
+from verification import catalog, iid, properties
 from verification.iid import (
     DISTRIBUTION,
     STATE_DISTRIBUTION,
@@ -21,8 +21,8 @@ from verification.iid import (
     draw_states,
     run_iid,
 )
-from verification.properties import Verdict
-from verification.search import CheckSummary, run_check
+from verification.properties._checks import Verdict
+from verification.search._check import CheckSummary, run_check
 
 
 @pytest.mark.parametrize("n", [1, 2, 5, 30, 1000, 10_000])
@@ -167,10 +167,8 @@ def test_the_state_sampler_draws_its_stated_marginals() -> None:
     near = np.asarray(drawn["state.near_v"])
     assert stats.binomtest(int(near.sum()), near.size, 0.5).pvalue > floor
     bands = np.asarray(drawn["state.xi_band"], dtype=int).reshape(-1, 2)
-    xi = np.array(
-        [properties._pairs(properties._signals(s, st.t, st.y), "xi")[0] for s, st in
-         zip(scenarios, states, strict=True)]
-    )  # fmt: skip
+    signals = [properties.state_signals(s, st) for s, st in zip(scenarios, states, strict=True)]
+    xi = np.array([[found["xi1"][0], found["xi2"][0]] for found in signals])
     names = list(STATE_DISTRIBUTION["xi_band"]["choices"])
     assert np.all(np.abs(xi[bands == names.index("zero")]) < 1e-9)
     assert np.all(np.abs(xi[bands == names.index("near the barrier")]) > 0.98 - 1e-9)
@@ -193,7 +191,7 @@ def _planted_on_the_first_iid_draw(
     """Checks of ``name`` alone without and with an i.i.d. phase of 4 draws, the first draw's
     verdict on ``name`` planted as violated (only inside the phase: no search example shows
     it). The property's check (trace or state) is patched where the phase calls it."""
-    checker = "check_states" if name in properties.STATE_PROPERTIES else "check_trace"
+    checker = "check_states" if name in catalog.STATE_PROPERTIES else "check_trace"
     real_check, real_run = getattr(properties, checker), iid.run_iid
     inside: list[int] = []
 

@@ -23,7 +23,8 @@ from controller import (
     vector_field,
 )
 from controller.designs import DESIGNS
-from verification import _kernel, simulate
+from verification import simulate
+from verification.fastpath import _kernel
 
 SCENARIOS = [
     Scenario(),
@@ -65,7 +66,7 @@ def test_kernel_rhs_equals_controller_vector_field(
     params, reference, kind, constraint = _kernel.pack(scenario)
     dy = np.empty(6)
     for t, state in states_inside(scenario, rng, 100):
-        assert _kernel.rhs(t, state, params, reference, kind, constraint, dy) == _kernel._OK
+        assert _kernel.rhs(t, state, params, reference, kind, constraint, dy) == _kernel.OK
         expected = vector_field(scenario, t, state)
         assert_allclose(dy, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
 
@@ -113,7 +114,7 @@ def test_pack_refuses_unknown_shapes() -> None:
 
 @pytest.mark.parametrize("scenario", SCENARIOS, ids=range(len(SCENARIOS)))
 def test_kernel_signals_equal_controller_signals(scenario: Scenario) -> None:
-    from verification.simulation import _controller_signals, _kernel_signals
+    from verification.simulation._run import _controller_signals, _kernel_signals
 
     trace = simulate(scenario.replace(horizon=3.0))
     y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
@@ -432,8 +433,8 @@ def test_the_gap_field_is_the_joint_field_in_other_coordinates(
     joint, rescaled = np.empty(6), np.empty(7)
     for t, state in states_inside(scenario, rng, 30):
         gap = _gap_state(scenario, t, state)
-        assert _kernel.rescaled(gap, *packed, rescaled) == _kernel._OK
-        assert _kernel.rhs(t, state, *packed, joint) == _kernel._OK
+        assert _kernel.rescaled(gap, *packed, rescaled) == _kernel.OK
+        assert _kernel.rhs(t, state, *packed, joint) == _kernel.OK
         sigma = np.prod(1.0 / np.cosh(gap[1:3]) ** 2)
         assert rescaled[0] == pytest.approx(sigma, rel=1e-12)
         assert_allclose(rescaled[3:] / sigma, joint[2:], rtol=1e-9, atol=1e-12)
@@ -460,7 +461,7 @@ def test_the_gap_coordinates_keep_the_distance_where_the_joint_angles_round_it()
     the coupling is dropped."""
     import mpmath
 
-    from verification._catalog import COUPLING_DROPPED
+    from verification.catalog import COUPLING_DROPPED
 
     mpmath.mp.dps = 400  # 1 - xi ~ 1e-261 at u = 300
     scenario = Scenario(law="sign-corrected")
@@ -476,8 +477,8 @@ def test_the_gap_coordinates_keep_the_distance_where_the_joint_angles_round_it()
         column = {name: row[i] for i, name in enumerate(_kernel.SIGNALS)}
         full, without = np.empty(7), np.empty(7)
         state = np.concatenate(([t], y))
-        assert _kernel.rescaled(state, *packed, full) == _kernel._OK
-        assert _kernel.rescaled(state, *dropped, without) == _kernel._OK
+        assert _kernel.rescaled(state, *packed, full) == _kernel.OK
+        assert _kernel.rescaled(state, *dropped, without) == _kernel.OK
         q = _kernel.joint_states(np.array([t]), y[None, :], *packed)[0, :2]
         robot = scenario.robot
         change = robot.mass_matrix(q) @ (full - without)[3:5]

@@ -1,4 +1,4 @@
-"""Cached kernels load without numba's compiler registries (verification/_numba_cache.py)."""
+"""Cached kernels load without numba's compiler registries (verification/fastpath/_numba_cache.py)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 from numba.core import caching
 
-from verification import _numba_cache
+from verification.fastpath import _numba_cache
 
 #: Run in a fresh process: a paper-static simulation, and what it imported. With ``RESTORE``
 #: numba's own ``load_overload`` is put back before the first dispatch.
@@ -18,8 +18,8 @@ import hashlib, sys
 from numba.core import caching
 original = caching.Cache.load_overload
 from controller import SCENARIOS
-from verification import _kernel
-from verification.simulation import simulate
+from verification.fastpath import _kernel
+from verification.simulation._run import simulate
 if {restore}:
     caching.Cache.load_overload = original
 trace = simulate(SCENARIOS["paper-static"].make(law="paper", horizon=2.0))
@@ -65,7 +65,6 @@ def _cached(after: str = "") -> list[str]:
 
 
 def test_installed_where_numba_is_the_one_it_was_written_against() -> None:
-    from verification import _kernel  # noqa: F401  (installs it)
 
     assert caching.Cache.load_overload is _numba_cache._load_overload
     assert _numba_cache.install()

@@ -6,14 +6,15 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-import verification.mutants  # registers the mutant laws
+import verification.fastpath._mutants  # registers the mutant laws
 from controller import EllipseConstraint, Gains, Robot, paper_dynamic, paper_static
-from verification import properties, simulate
-from verification.properties import kernel_alpha
-from verification.space import SampledStates
-from verification.strategies import sampled_states, scenarios
+from verification import catalog, simulate
+from verification.properties import _checks as properties
+from verification.properties._checks import kernel_alpha
+from verification.scenarios._space import SampledStates
+from verification.scenarios._strategies import sampled_states, scenarios
 
-HOLDING = tuple(p for p in properties.TRACE_PROPERTIES if p != "region")
+HOLDING = tuple(p for p in catalog.TRACE_PROPERTIES if p != "region")
 
 
 def states_of(scenario, count: int = 16, seed: int = 0) -> SampledStates:
@@ -155,7 +156,7 @@ KILLS = {
 
 
 def test_every_mutant_is_in_the_kill_table() -> None:
-    assert set(KILLS) == {m.name for m in verification.mutants.MUTANTS}
+    assert set(KILLS) == {m.name for m in verification.fastpath._mutants.MUTANTS}
 
 
 @pytest.mark.parametrize(("mutant", "caught_by"), KILLS.items())

@@ -13,19 +13,21 @@ import pytest
 from rerun.chunk import RrdReader
 
 from controller import Gains, paper_static
-from verification import Trace, _aside, properties, simulate
+from verification import Trace, catalog, simulate
 from verification.cli import main
-from verification.counterexample import scenario_to_json
 from verification.panel import Panel, scenario_changes
-from verification.pictures import INSTALL, WIDTH, missing_tools
-from verification.properties import Verdict
-from verification.recording import (
+from verification.properties import _checks as properties
+from verification.properties._checks import Verdict
+from verification.rechecks._counterexample import scenario_to_json
+from verification.recordings import _aside
+from verification.recordings._pictures import INSTALL, WIDTH, missing_tools
+from verification.recordings._recording import (
     MAX_STEPS,
     thinned,
     violation_window,
     write_recording,
 )
-from verification.space import SampledStates
+from verification.scenarios._space import SampledStates
 
 NANOSECOND = 1e-9
 
@@ -42,7 +44,7 @@ def crawl() -> tuple[Trace, Verdict]:
 
 def panel_for(trace: Trace, name: str, outcome: str = "confirmed", kind: str = "crossed") -> Panel:
     return Panel(
-        claim=properties.CLAIMS[name],
+        claim=catalog.CLAIMS[name],
         design="tv-asymmetric-blf",
         law=trace.scenario.law,
         outcome=outcome,
@@ -158,7 +160,7 @@ def test_a_recording_reads_back_with_its_verdict_marks_and_layout(
     text = only(static(found, "/verdict"), "TextDocument:text")
     assert only(static(found, "/verdict"), "TextDocument:media_type") == "text/markdown"
     assert text.startswith("# CONFIRMED")
-    assert properties.CLAIMS["barrier"] in text and "`tv-asymmetric-blf`" in text
+    assert catalog.CLAIMS["barrier"] in text and "`tv-asymmetric-blf`" in text
     assert "**crossed**" in text and "tau and theta_hat grew" in text
     assert f"{verdict.margin:.4g}" in text and f"t = {verdict.time:.10g} s" in text
     k = int(np.argmin(verdict.series))  # the run stops at the barrier: its last step
@@ -443,12 +445,12 @@ def test_a_committed_counterexample_rebuilds_its_recording(
         assert f"**{record['kind']}**" in text
     assert only(static(found, "/world"), "Transform3D:scale") == [1.0, -1.0, 1.0]
     assert "/margin/violation" in found
-    if record["property"] in properties.TRACE_PROPERTIES:  # a state property has no run
+    if record["property"] in catalog.TRACE_PROPERTIES:  # a state property has no run
         assert "/world/violation" in found
     assert [p for p in found if p.startswith("/margin/") and p != "/margin/violation"]
 
 
-# -- recordings written by a second process (verification._aside) --------------------------
+# -- recordings written by a second process (verification.recordings._aside) --------------------------
 
 
 def started(found: dict[str, list[dict[str, Any]]]) -> dict[str, list[dict[str, Any]]]:
@@ -469,7 +471,7 @@ def test_the_second_process_writes_what_this_one_writes(
     panel = panel_for(trace, "barrier")
     here = write_recording(tmp_path / "here.rrd", trace, verdict, {"law": "paper"}, panel)
     with _aside.recordings_aside():
-        aside = _aside.write(tmp_path / "aside.rrd", trace, bare, {"law": "paper"}, panel)
+        aside = _aside.write_aside(tmp_path / "aside.rrd", trace, bare, {"law": "paper"}, panel)
     assert aside == tmp_path / "aside.rrd"
     assert started(components(aside)) == started(components(here))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["aside.rrd", "here.rrd"]
@@ -482,7 +484,7 @@ def test_a_failure_in_the_second_process_is_raised_here(
     taken = tmp_path / "taken.rrd"  # a folder: the file cannot be renamed onto it
     (taken / "inside").mkdir(parents=True)
     with _aside.recordings_aside(), pytest.raises(RuntimeError, match=r"taken\.rrd"):
-        _aside.write(taken, trace, verdict, {}, panel_for(trace, "barrier"))
+        _aside.write_aside(taken, trace, verdict, {}, panel_for(trace, "barrier"))
     assert [p.name for p in tmp_path.iterdir()] == ["taken.rrd"]
 
 
@@ -494,7 +496,9 @@ def test_a_recording_is_written_here_once_the_second_process_is_gone(
         ((process, _),) = _aside._WRITER
         process.kill()
         process.join()
-        path = _aside.write(tmp_path / "r.rrd", trace, verdict, {}, panel_for(trace, "barrier"))
+        path = _aside.write_aside(
+            tmp_path / "r.rrd", trace, verdict, {}, panel_for(trace, "barrier")
+        )
         assert _aside._WRITER == []
     here = write_recording(tmp_path / "s.rrd", trace, verdict, {}, panel_for(trace, "barrier"))
     assert started(components(path)) == started(components(here))

@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-import verification.mutants  # registers the mutant laws
+import verification.fastpath._mutants  # registers the mutant laws
 from controller import LAWS, AdaptationLaw, Scenario, paper_dynamic, paper_static
-from verification import Trace, _kernel, properties
-from verification.counterexample import scenario_from_json
-from verification.properties import Verdict
-from verification.search import run_check
+from verification import Trace, catalog, properties
+from verification.fastpath import _kernel
+from verification.properties._checks import Verdict
+from verification.rechecks._counterexample import scenario_from_json
+from verification.search._check import run_check
 
 
 def test_a_mutant_is_caught_shrunk_confirmed_and_recorded(tmp_path: Path) -> None:
@@ -75,7 +76,7 @@ def test_a_violation_seen_by_another_search_is_never_holds(
     calls: list[Scenario] = []
     plant_at: list[int] = []
 
-    def plant(trace: Trace, names: tuple[str, ...] = properties.TRACE_PROPERTIES) -> dict:
+    def plant(trace: Trace, names: tuple[str, ...] = catalog.TRACE_PROPERTIES) -> dict:
         found = real(trace, names)
         if trace.method != "fast" or "barrier" not in names:
             return found  # the re-check sees the real properties; a shrink prefix judges one
@@ -113,7 +114,7 @@ def test_a_violation_seen_by_another_search_is_never_holds(
 
 
 def test_unchecked_violations_make_a_property_unresolved_not_spurious(tmp_path: Path) -> None:
-    from verification.search import _status, _Tally
+    from verification.search._check import _status, _Tally
 
     tally = _Tally(started=True, searched=True, examples=10, held=7)
     scenario = paper_static(horizon=1.0)
@@ -171,13 +172,13 @@ def test_the_search_steers_toward_small_margins(
 
     (It used to observe the margin itself, steering every search away from violations.)
     """
-    import verification.search as search
+    import verification.search._check as search
 
     seen: list[tuple[float, str]] = []
     margins: list[float] = []
     real = properties.check_trace
 
-    def recorded(trace: Trace, names: tuple[str, ...] = properties.TRACE_PROPERTIES) -> dict:
+    def recorded(trace: Trace, names: tuple[str, ...] = catalog.TRACE_PROPERTIES) -> dict:
         found = real(trace, names)
         margins.append(found["barrier"].margin)
         return found
@@ -201,7 +202,7 @@ def test_the_search_steers_toward_small_margins(
 
 def test_a_recording_holds_at_most_a_few_thousand_steps() -> None:
     """A crawl toward the barrier takes ~1e5 steps; a recording keeps its ends and the violation."""
-    from verification.recording import MAX_STEPS, thinned
+    from verification.recordings._recording import MAX_STEPS, thinned
 
     trace = simulate_long()
     verdict = properties.check_trace(trace, ("barrier",))["barrier"]
@@ -226,7 +227,7 @@ if sys.argv[2] == "import more":
     import matplotlib.pyplot
     import many_numbers
 from controller import paper_static
-from verification.search import run_check
+from verification.search._check import run_check
 summary = run_check(
     paper_static(law="sign-corrected", horizon=3.0),
     scenario_name="paper-static",
@@ -277,8 +278,8 @@ def test_a_counterexample_shrunk_on_prefixes_is_judged_over_the_whole_horizon(
 ) -> None:
     """While region's exit is shrunk, candidates run only a prefix of the horizon; the minimal
     example is re-run, confirmed and recorded over all of it."""
-    import verification.audit as audit
-    import verification.search as search
+    import verification.rechecks._audit as audit
+    import verification.search._check as search
 
     horizons: list[float] = []
     real = search.simulate
@@ -313,9 +314,11 @@ def test_a_counterexample_shrunk_on_prefixes_is_judged_over_the_whole_horizon(
     assert record["outcome"] == "confirmed"
 
 
-@pytest.mark.parametrize("defect", verification.mutants.HARNESS_DEFECTS, ids=lambda d: d.name)
+@pytest.mark.parametrize(
+    "defect", verification.fastpath._mutants.HARNESS_DEFECTS, ids=lambda d: d.name
+)
 def test_every_defect_of_the_fast_path_alone_is_a_harness_defect(
-    defect: verification.mutants.HarnessDefect, tmp_path: Path
+    defect: verification.fastpath._mutants.HarnessDefect, tmp_path: Path
 ) -> None:
     """Planted in the kernel only, under a law controller/ runs as written: never violated (a
     finding about the paper for a bug of the harness), never holds (a verdict resting on a
@@ -323,7 +326,7 @@ def test_every_defect_of_the_fast_path_alone_is_a_harness_defect(
     defects that move the loop without breaking a claim (a mirrored reference phase); the
     audit of the runs, those of the integrators (a run that stops short of what it reports,
     or raises). Each is planted under the law whose check exercises it."""
-    with verification.mutants.planted(defect):
+    with verification.fastpath._mutants.planted(defect):
         summary = run_check(
             paper_static(law=defect.law, horizon=5.0),
             scenario_name="paper-static",
@@ -363,7 +366,7 @@ def test_the_audit_compares_every_example_and_agrees_on_the_kernel_as_written(
 
 
 def test_a_holds_that_most_examples_could_not_judge_is_inconclusive() -> None:
-    from verification.search import _judged_enough, _Tally
+    from verification.search._check import _judged_enough, _Tally
 
     tally = _Tally(examples=10, held=4)
     assert _judged_enough("holds", tally, None) == "inconclusive"

@@ -10,13 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import verification.mutants  # noqa: F401  (registers the mutant laws)
+import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
 from controller import paper_dynamic, paper_static
 from controller.designs import design_of
-from verification import properties, simulate, stl
+from verification import simulate
 from verification.cli import main
-from verification.counterexample import scenario_from_json
-from verification.simulation import Outcome
+from verification.properties import _checks as properties
+from verification.properties import stl
+from verification.rechecks._counterexample import scenario_from_json
+from verification.simulation._run import Outcome
 
 rtamt = pytest.importorskip("rtamt")  # the stl module itself refuses requirements without it
 
@@ -26,7 +28,7 @@ def _registered_here_only():
     """The requirements a test registers (by stl.register or through the command line) are
     this process's properties: take them back after each test, so that no other test of the
     worker sees them in the catalog."""
-    from verification import _catalog
+    from verification import catalog as _catalog
 
     kept = dict(stl.REGISTERED), dict(_catalog.BY_NAME), dict(_catalog.CLAIMS)
     yield

@@ -8,8 +8,8 @@ from hypothesis import find, given, settings
 
 from controller import paper_dynamic, paper_static
 from verification import simulate
-from verification.properties import _signals, kernel_alpha
-from verification.strategies import sampled_states, scenarios
+from verification.properties._checks import _signals, kernel_alpha
+from verification.scenarios._strategies import sampled_states, scenarios
 
 
 @given(scenarios(paper_static(), "sign-corrected"))

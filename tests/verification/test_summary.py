@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from verification.search import CheckSummary, PropertyResult
-from verification.summary import PropertyEntry, Summary, SummaryError
+from verification.search._check import CheckSummary, PropertyResult
+from verification.search._summary import PropertyEntry, Summary, SummaryError
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports" / "campaign" / "cells"
 

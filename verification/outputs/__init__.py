@@ -1,0 +1,16 @@
+"""outputs: FACADE DOCSTRING."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from verification._lazy import attach
+
+if TYPE_CHECKING:
+    from verification.outputs._report import ERRATA as ERRATA
+    from verification.outputs._report import PAPER_FIGURES as PAPER_FIGURES
+    from verification.outputs._report import PLOTS as PLOTS
+    from verification.outputs._report import write_claims as write_claims
+    from verification.outputs._report import write_report as write_report
+
+__getattr__, __dir__, __all__ = attach(__name__, __file__)

@@ -1,0 +1,48 @@
+"""search: FACADE DOCSTRING."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from verification._lazy import attach
+
+if TYPE_CHECKING:
+    from verification.search._check import JUDGED_SHARE as JUDGED_SHARE
+    from verification.search._check import REQUIREMENT_JUDGED_SHARE as REQUIREMENT_JUDGED_SHARE
+    from verification.search._check import Check as Check
+    from verification.search._check import CheckSummary as CheckSummary
+    from verification.search._check import Counterexample as Counterexample
+    from verification.search._check import PropertyResult as PropertyResult
+    from verification.search._check import Shown as Shown
+    from verification.search._check import Violation as Violation
+    from verification.search._check import amend as amend
+    from verification.search._check import judged_shares as judged_shares
+    from verification.search._check import run_check as run_check
+    from verification.search._check import versions as versions
+    from verification.search._check import write_shown as write_shown
+    from verification.search._coverage import BINS as BINS
+    from verification.search._coverage import CHOICES as CHOICES
+    from verification.search._coverage import coverage as coverage
+    from verification.search._coverage import state_coverage as state_coverage
+    from verification.search._feasible import BASELINE as BASELINE
+    from verification.search._feasible import BISECTIONS as BISECTIONS
+    from verification.search._feasible import EDGE as EDGE
+    from verification.search._feasible import GRID as GRID
+    from verification.search._feasible import PROGRESS_EVERY as PROGRESS_EVERY
+    from verification.search._feasible import AreaEstimate as AreaEstimate
+    from verification.search._feasible import Feasible as Feasible
+    from verification.search._feasible import draw_map as draw_map
+    from verification.search._feasible import feasible as feasible
+    from verification.search._feasible import kept as kept
+    from verification.search._feasible import kept_by_trace as kept_by_trace
+    from verification.search._feasible import load_map_integrator as load_map_integrator
+    from verification.search._feasible import row_area as row_area
+    from verification.search._feasible import start_pool as start_pool
+    from verification.search._feasible import to_json as to_json
+    from verification.search._feasible import write_feasible as write_feasible
+    from verification.search._summary import PAPER_DESIGN as PAPER_DESIGN
+    from verification.search._summary import PropertyEntry as PropertyEntry
+    from verification.search._summary import Summary as Summary
+    from verification.search._summary import SummaryError as SummaryError
+
+__getattr__, __dir__, __all__ = attach(__name__, __file__)
