@@ -350,7 +350,7 @@ def _approaches() -> dict[str, Scenario]:
 def barrier_rechecks() -> None:
     """Each barrier re-check decided in <= 5 s: the whole-horizon DOP853 re-check at rtol 1e-10
     in the gap coordinates, its outcome and the closest approach."""
-    assert verification.fastpath._mutants.MUTANTS  # registers the mutant laws
+    assert verification.fastpath.MUTANTS  # registers the mutant laws
     print("barrier re-checks (DOP853 rtol 1e-10 in the gap coordinates, the whole horizon):")
     seconds = []
     for name, scenario in _approaches().items():

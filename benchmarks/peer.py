@@ -3,10 +3,10 @@
 The search is the one :mod:`bench` times first: the barrier (Theorem 1 (i)) on the paper's
 static scenario under the printed law. PSY-TaLiRo 3.2 (``staliro``) searches six static inputs
 around that scenario, with the ranges of the harness's own scenario space
-(:data:`verification.scenarios._space.DISTRIBUTION`): the initial position as a share of the start box
+(:data:`verification.scenarios.DISTRIBUTION`): the initial position as a share of the start box
 ``|x_i(0)| < kc_i(0)`` per axis (``[-0.9999, 0.9999]``), the initial velocity per axis
 (``[-1, 1]`` m/s) and the initial estimates as factors of the true masses (``[-1, 3]``). Its
-cost is the harness's barrier margin, :func:`verification.properties._checks.barrier` (``1 - max |xi|``,
+cost is the harness's barrier margin, :func:`verification.properties.barrier` (``1 - max |xi|``,
 negative when the run hit the barrier). Each sample is one in-process ``simulate`` of the
 fast path, already compiled and loaded: what is timed is the search to its first raw
 falsifying sample (negative cost; unshrunk, unconfirmed), as a falsifier user would see it.

@@ -188,7 +188,7 @@ ALPHA_DOT_DROPPED, ALPHA_DOT_TERM, REGRESSOR_CORIOLIS, REGRESSOR_SWAP = 5, 6, 7,
 KV_SIGN, CUBIC_SIGN, FEEDFORWARD_DROPPED, ADAPTATION_FROZEN = 9, 10, 11, 12
 DAMPING_ONE_SIDED, DAMPING_RATE_SIGN, DAMPING_LAMBDA_ONLY = 14, 15, 16
 COUPLING_CAPPED, COUPLING_SATURATED = 17, 18
-# Defects of the fast path alone (verification.fastpath._mutants.HARNESS_DEFECTS): planted under a law
+# Defects of the fast path alone (verification.fastpath.HARNESS_DEFECTS): planted under a law
 # controller/ runs as written, so that the two implementations differ.
 REFERENCE_PHASE, PLANT_CORIOLIS, GAMMA_SLOT, KZ_AXIS = 20, 21, 22, 23
 LIMIT_RATE, COUPLING_SHAPE, REFERENCE_ACCELERATION, LIMITS_NAN = 24, 25, 26, 27

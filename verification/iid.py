@@ -7,8 +7,8 @@ fast path and judged by every trace property; for ``k`` violations among the ``n
 exact Clopper-Pearson one-sided 95 % upper bound on the violation probability *under that
 distribution* is reported (:func:`clopper_pearson_upper`).
 
-The distribution covers the scenario space of :mod:`verification.scenarios._space`, which the strategies
-of the searches read too (the same ranges and the same construction, drawn with numpy's
+The distribution covers the scenario space of :mod:`verification.scenarios._space`, which the
+strategies of the searches read too (the same ranges and the same construction, drawn with numpy's
 ``Generator`` instead of Hypothesis), around a base scenario:
 
 - each ``just(paper value) | varied values`` choice of the strategies keeps the base's value
@@ -27,7 +27,7 @@ valid. Nothing is dropped silently.
 The state properties (``alpha_c1``, ``proof_steps``) judge the vector field at sampled states,
 not a run. For them each accepted scenario also gets one state, drawn from
 :data:`STATE_DISTRIBUTION` on a stream of its own (so the scenarios are the same with or
-without them): the same bands as :func:`verification.scenarios._strategies.sampled_states`, which put
+without them): the same bands as :func:`verification.scenarios.sampled_states`, which put
 ``xi_i`` near 0, at 0 and near the barrier as often as anywhere, since that is where the
 proof's inequalities are tight. Their bound is about a (scenario, state) pair drawn so.
 
@@ -162,7 +162,7 @@ def _constraint(draw: _Sampler, base: Constraint) -> Constraint:
 
 
 def _reference(draw: _Sampler, constraint: Constraint, base: Reference) -> Reference:
-    """As :func:`verification.scenarios._strategies.references`: strictly inside the region."""
+    """As :func:`verification.scenarios.references`: strictly inside the region."""
     spec = DISTRIBUTION["reference"]
     r1, r2, ellipse = reference_room(constraint)
     if fits(base, r1, r2) and draw.keep("reference.keep", spec["keep"]):
@@ -201,7 +201,7 @@ def _reference(draw: _Sampler, constraint: Constraint, base: Reference) -> Refer
 
 
 def _robot(draw: _Sampler, constraint: Constraint, base: Robot) -> Robot:
-    """As :func:`verification.scenarios._strategies.robots`: a base from which the region is reachable."""
+    """As :func:`verification.scenarios.robots`: a base from which the region is reachable."""
     spec = DISTRIBUTION["robot"]
     masses, lengths = spec["masses"], spec["lengths"]
     m1, m2 = (base.m1, base.m2)

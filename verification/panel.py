@@ -1,8 +1,8 @@
 """What a recording's verdict panel says besides the trace: the outcome, the claim and both
 re-checks in words, and the scenario's changes from the search's base.
 
-Kept apart from :mod:`verification.recordings._recording`, which loads Rerun (half a second or more), so
-that a search can state a panel in its own process and have the file written in another
+Kept apart from :mod:`verification.recordings._recording`, which loads Rerun (half a second or
+more), so that a search can state a panel in its own process and have the file written in another
 (:mod:`verification.recordings._aside`).
 """
 
@@ -70,7 +70,7 @@ def _shown(value: Any) -> str:
 def scenario_changes(base: dict[str, Any], scenario: dict[str, Any]) -> tuple[str, ...]:
     """The fields in which ``scenario`` differs from ``base``, as ``"path: old -> new"`` lines.
 
-    Both are :func:`verification.rechecks._counterexample.scenario_to_json` dictionaries; nested
+    Both are :func:`verification.rechecks.scenario_to_json` dictionaries; nested
     dictionaries are compared field by field (``"gains.Kv: (1, 1) -> (1, 0.5)"``), numbers
     shown with 4 significant digits, a field present on one side only as ``(absent)``.
     """

@@ -248,7 +248,8 @@ def test_a_proof_steps_violation_counts_only_for_the_step_it_names(tmp_path: Pat
 
 
 def _feasible(tmp_path: Path, ours: float, theirs: float) -> Path:
-    """A ``feasible-set.json`` as ``verification.search._feasible`` writes it: designs by scenario."""
+    """A ``feasible-set.json`` as ``verification.search._feasible`` writes it: designs by
+    scenario."""
     entry = {
         "tv-asymmetric-blf": {"guaranteed_area": ours, "observed_area": ours},
         "constant-barrier": {"guaranteed_area": theirs, "observed_area": theirs},

@@ -56,8 +56,8 @@ def test_the_compiled_dop853_is_scipys_method(scenario: Scenario) -> None:
 
 
 def test_the_tableau_is_scipys_to_the_last_bit() -> None:
-    """:mod:`verification.fastpath._dop853_tableau` holds scipy's coefficients (kept apart so that the
-    kernel does not import ``scipy.integrate``)."""
+    """:mod:`verification.fastpath._dop853_tableau` holds scipy's coefficients (kept apart so that
+    the kernel does not import ``scipy.integrate``)."""
     from scipy.integrate._ivp import dop853_coefficients as scipy_tableau
 
     from verification.fastpath import _dop853_tableau as ours

@@ -1,4 +1,5 @@
-"""Cached kernels load without numba's compiler registries (verification/fastpath/_numba_cache.py)."""
+"""Cached kernels load without numba's compiler registries
+(verification/fastpath/_numba_cache.py)."""
 
 from __future__ import annotations
 

@@ -156,7 +156,7 @@ KILLS = {
 
 
 def test_every_mutant_is_in_the_kill_table() -> None:
-    assert set(KILLS) == {m.name for m in verification.fastpath._mutants.MUTANTS}
+    assert set(KILLS) == {m.name for m in verification.fastpath.MUTANTS}
 
 
 @pytest.mark.parametrize(("mutant", "caught_by"), KILLS.items())

@@ -450,7 +450,7 @@ def test_a_committed_counterexample_rebuilds_its_recording(
     assert [p for p in found if p.startswith("/margin/") and p != "/margin/violation"]
 
 
-# -- recordings written by a second process (verification.recordings._aside) --------------------------
+# -- recordings written by a second process (verification.recordings._aside) ------------
 
 
 def started(found: dict[str, list[dict[str, Any]]]) -> dict[str, list[dict[str, Any]]]:

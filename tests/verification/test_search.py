@@ -314,11 +314,9 @@ def test_a_counterexample_shrunk_on_prefixes_is_judged_over_the_whole_horizon(
     assert record["outcome"] == "confirmed"
 
 
-@pytest.mark.parametrize(
-    "defect", verification.fastpath._mutants.HARNESS_DEFECTS, ids=lambda d: d.name
-)
+@pytest.mark.parametrize("defect", verification.fastpath.HARNESS_DEFECTS, ids=lambda d: d.name)
 def test_every_defect_of_the_fast_path_alone_is_a_harness_defect(
-    defect: verification.fastpath._mutants.HarnessDefect, tmp_path: Path
+    defect: verification.fastpath.HarnessDefect, tmp_path: Path
 ) -> None:
     """Planted in the kernel only, under a law controller/ runs as written: never violated (a
     finding about the paper for a bug of the harness), never holds (a verdict resting on a
@@ -326,7 +324,7 @@ def test_every_defect_of_the_fast_path_alone_is_a_harness_defect(
     defects that move the loop without breaking a claim (a mirrored reference phase); the
     audit of the runs, those of the integrators (a run that stops short of what it reports,
     or raises). Each is planted under the law whose check exercises it."""
-    with verification.fastpath._mutants.planted(defect):
+    with verification.fastpath.planted(defect):
         summary = run_check(
             paper_static(law=defect.law, horizon=5.0),
             scenario_name="paper-static",

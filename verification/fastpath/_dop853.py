@@ -1,11 +1,11 @@
 """DOP853 on the gap coordinates, compiled: the integrator of the barrier re-check.
 
 The method is scipy's ``DOP853`` (the explicit 8(5,3) pair of Dormand and Prince, Hairer,
-Norsett & Wanner II.10), with scipy's coefficients (:mod:`verification.fastpath._dop853_tableau`), its
-error norm (``DOP853._estimate_error_norm``) and its step-size control
+Norsett & Wanner II.10), with scipy's coefficients (:mod:`verification.fastpath._dop853_tableau`),
+its error norm (``DOP853._estimate_error_norm``) and its step-size control
 (``RungeKutta._step_impl``, ``select_initial_step``) as scipy has them, stepped over the
-rescaled field of :func:`verification.fastpath._kernel.rescaled`. Compiled, because a re-check through a
-run of repeated bounces takes tens of thousands of steps, which cost ~0.3 ms each through
+rescaled field of :func:`verification.fastpath._kernel.rescaled`. Compiled, because a re-check
+through a run of repeated bounces takes tens of thousands of steps, which cost ~0.3 ms each through
 scipy's Python loop (10 s for one run) and ~10 us here. ``tests/verification`` checks it against
 scipy's own ``DOP853`` on the same field.
 
@@ -350,8 +350,8 @@ def keeps_region(
     Returns ``(status, accepted, rejected, evaluations, y)``, ``y`` the last state accepted
     (at ``horizon`` if the run completed). The status answers the question:
     ``COMPLETED`` (kept) or ``LEFT_REGION`` (not kept, ended at the first point outside). Any
-    other leaves it to :func:`verification.fastpath._kernel.integrate`: :data:`NOT_SMOOTH` (the field
-    has a kink), ``BARRIER_REACHED`` (a stage left the barrier's domain: the run is within a
+    other leaves it to :func:`verification.fastpath._kernel.integrate`: :data:`NOT_SMOOTH` (the
+    field has a kink), ``BARRIER_REACHED`` (a stage left the barrier's domain: the run is within a
     step of the barrier, which the gap coordinates follow), ``DIVERGED`` (the state past
     ``max_state``, or not finite at the start), ``STEP_UNDERFLOW``, ``BUDGET_EXHAUSTED``
     (``max_steps`` trial steps).

@@ -13,8 +13,8 @@ cache on the function argument's type, which is new in every process, so every p
 compile the integrator again (measured on a toy integrator: a new cache entry per process and
 design, against none with a code). A design from an installed package (code :data:`PLUGIN`)
 reaches the kernel through :func:`_plugin_shape` and :func:`_plugin_slope`, which return
-``nan`` here: :mod:`verification.fastpath._generated` writes this module's text out again with the two
-bound to the design's own functions, once per design, so that its fast path is compiled, and
+``nan`` here: :mod:`verification.fastpath._generated` writes this module's text out again with the
+two bound to the design's own functions, once per design, so that its fast path is compiled, and
 cached on disk, as a module of its own.
 
 The pair is the 5(4) one everywhere. DOP853's 8(5,3) pair would follow the constant barrier's
@@ -134,8 +134,8 @@ PARAM_SLOTS = 21
 JOINT, GAP, PHYSICAL = 0, 1, 2
 
 
-#: A defect of the fast path alone, planted by :func:`verification.fastpath._mutants.planted` for the
-#: harness's own tests (``verification.fastpath._mutants.HARNESS_DEFECTS``); 0 in every real check.
+#: A defect of the fast path alone, planted by :func:`verification.fastpath.planted` for the
+#: harness's own tests (``verification.fastpath.HARNESS_DEFECTS``); 0 in every real check.
 PLANTED = [0]
 
 
@@ -200,8 +200,8 @@ def form_of(design: Design) -> tuple[int, int]:
 
     A built-in design has its code (:data:`DESIGN_CODES`). A design from an installed package
     is :data:`PLUGIN`; the fast path compiles its own ``shape``, ``shape_slope``, ``shape_at``
-    and ``shape_slope_at`` (:mod:`verification.fastpath._generated`), and takes its limits in one of the
-    two forms it knows: those of (12)-(13) (``limits`` inherited from
+    and ``shape_slope_at`` (:mod:`verification.fastpath._generated`), and takes its limits in one of
+    the two forms it knows: those of (12)-(13) (``limits`` inherited from
     :class:`~controller.designs.TimeVaryingAsymmetricBarrier`) or constant per axis
     (inherited from :class:`~controller.designs.ConstantBarrier` or
     :class:`~controller.designs.Quadratic`, valued by the design's ``constants``).
@@ -985,7 +985,7 @@ def v2_step_tolerance(
 
     ``ys[k]`` is the state in the coordinates it was integrated in, the gap coordinates where
     ``in_gap[k]``, and ``errors[k]`` the local error of the step that ended there (committed
-    or allowed; see :class:`verification.simulation._run.Trace`), in the same coordinates. ``V2``
+    or allowed; see :class:`verification.simulation.Trace`), in the same coordinates. ``V2``
     depends on ``qdot`` and ``theta_hat`` through quadratic forms whose gradients the kernel
     computes exactly (:data:`SIGNALS`); along the position (``q``, or ``u``: through ``x``,
     ``J`` and ``M``) the gradient is taken by forward differences (backward next to the

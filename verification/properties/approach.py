@@ -35,8 +35,9 @@ less than a rounding of ``y_k`` would move it): to double precision the rest of 
 then the profile's states. The closing speed itself changes: requiring ``W <= eps w^2 / 4``
 (:data:`SPEED_SHARE`), not just ``< w^2 / 2``, keeps ``d_dot`` within a quarter of its own
 rounding of ``w``, so that it too is frozen, and leaves ``W`` room to be wrong by a factor of
-``2 / eps`` (the field's rounding is ~1e-12 of it, :func:`verification.fastpath._kernel.field_rounding`).
-Everything is done in logarithms, since ``d*`` may be ``e^-2e6``.
+``2 / eps`` (the field's rounding is ~1e-12 of it,
+:func:`verification.fastpath._kernel.field_rounding`). Everything is done in logarithms, since
+``d*`` may be ``e^-2e6``.
 
 An approach that passes these is ``reaches``; one that fails says which condition failed, and
 the stop is decided otherwise (a finite-time blow-up of the energy) or stays ``unresolvable``.

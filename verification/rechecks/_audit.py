@@ -1,18 +1,19 @@
 """The audit: is the fast path faithful where nothing was violated?
 
-Every verdict of a search rests on the compiled kernel (:mod:`verification.fastpath._kernel`), which is a
-second implementation of ``controller/``. Confirmed violations are re-run on ``controller/``
-(:func:`verification.rechecks._counterexample.check_faithful`), but a ``holds`` is not: a defect of the
+Every verdict of a search rests on the compiled kernel (:mod:`verification.fastpath._kernel`), which
+is a second implementation of ``controller/``. Confirmed violations are re-run on ``controller/``
+(:func:`verification.rechecks.check_faithful`), but a ``holds`` is not: a defect of the
 kernel that moves the loop without breaking a claim (a reference with its phase mirrored, a
 gain read from the wrong axis) would hold everywhere. So every example a search or the i.i.d.
 phase simulates is audited: at :data:`AUDIT_STATES` of its accepted states (spread evenly over
 the run) and at the states its state properties were judged at, ``controller/``'s field is
 compared with the kernel's against the rounding bound of
-:func:`verification.fastpath._kernel.field_rounding` (:func:`verification.rechecks._counterexample.field_mismatch_at`).
-These are field evaluations, not re-simulations: a few hundred kernel calls per example.
+:func:`verification.fastpath._kernel.field_rounding`
+(:func:`verification.rechecks.field_mismatch_at`). These are field evaluations, not re-simulations:
+a few hundred kernel calls per example.
 
 Two implementations of the same equations differ by rounding, within the bound; every planted
-defect of the kernel (:data:`verification.fastpath._mutants.HARNESS_DEFECTS`) exceeds it by orders of
+defect of the kernel (:data:`verification.fastpath.HARNESS_DEFECTS`) exceeds it by orders of
 magnitude wherever it acts. A state beyond the bound is a defect of the harness: the check's
 properties that rest on the kernel alone become ``harness defect`` (exit 3).
 
@@ -46,7 +47,7 @@ Array = NDArray[np.float64]
 
 #: Accepted states of each audited run whose fields are compared, spread evenly over it.
 AUDIT_STATES = 4
-#: Of a run that came within :data:`verification.rechecks._counterexample.NEAR_BARRIER` of the barrier
+#: Of a run that came within :data:`verification.rechecks.NEAR_BARRIER` of the barrier
 #: in the gap coordinates, the states there compared in ball arithmetic besides (the deepest
 #: among them).
 AUDIT_NEAR_STATES = 2
@@ -54,7 +55,7 @@ AUDIT_NEAR_STATES = 2
 
 def run_states(trace: Trace) -> tuple[Array, Array]:
     """:data:`AUDIT_STATES` of a run's accepted states, evenly spaced by step among those not
-    within reach of the barrier's rounding (:data:`verification.rechecks._counterexample.NEAR_BARRIER`),
+    within reach of the barrier's rounding (:data:`verification.rechecks.NEAR_BARRIER`),
     as ``(t, y)``."""
     far = np.flatnonzero(~(np.min(trace.gap, axis=1) < NEAR_BARRIER))  # nan is compared
     if not far.size:
@@ -70,7 +71,7 @@ class Audit:
 
     ``worst`` is in units of the rounding bound: at most 1 where the two implementations
     agree. ``near`` counts the states within reach of the barrier compared in ball arithmetic
-    (:func:`verification.rechecks._counterexample.near_barrier_mismatch_at`), ``skipped`` those no field
+    (:func:`verification.rechecks.near_barrier_mismatch_at`), ``skipped`` those no field
     could be compared at.
     """
 
@@ -81,7 +82,7 @@ class Audit:
     worst: float = 0.0
     worst_example: dict[str, Any] | None = None
     seen: set[Scenario] = field(default_factory=set, repr=False)
-    #: Runs the harness itself got wrong (:class:`verification.simulation._run.IncompleteRun`): what
+    #: Runs the harness itself got wrong (:class:`verification.simulation.IncompleteRun`): what
     #: went wrong, and the scenario it went wrong on.
     defects: list[dict[str, Any]] = field(default_factory=list)
 
@@ -187,7 +188,7 @@ def judged_run(
     trace properties ``names`` on it.
 
     A run the harness got wrong judges nothing: one that says it covered an interval it did
-    not (:class:`verification.simulation._run.IncompleteRun`), or one that raised (a division by
+    not (:class:`verification.simulation.IncompleteRun`), or one that raised (a division by
     zero inside the compiled integrator: a valid scenario, refused by nothing, that the fast
     path cannot run). It is flagged in the ``audit`` with the scenario (every status resting on
     the fast path becomes ``harness defect``) and each property is ``inconclusive`` with the

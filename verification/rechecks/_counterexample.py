@@ -161,8 +161,8 @@ def confirming_trace(
 
     By default on the fast path's compiled right-hand side (the artifact question: the same
     equations under an independent, tighter integrator), for a design with a barrier in the
-    gap coordinates against the rescaled time (:func:`verification.fastpath._kernel.rescaled`), which
-    follow an approach to the barrier however close it comes; with ``independent``, on the
+    gap coordinates against the rescaled time (:func:`verification.fastpath._kernel.rescaled`),
+    which follow an approach to the barrier however close it comes; with ``independent``, on the
     ``controller/`` implementation in the joint coordinates (the faithfulness question).
     """
     budget = max(CONFIRM_FLOOR, int(CONFIRM_EVALUATIONS_PER_SECOND * scenario.horizon))
@@ -272,7 +272,7 @@ def check_faithful(
     """Is the fast path faithful to ``controller/`` on a confirmed violation of ``name``?
 
     A state property is re-evaluated at the same ``states`` on ``controller/``'s own ``alpha``,
-    ``g``, ``V1``, ``V2`` and field (:data:`verification.properties._checks.CONTROLLER`): if it holds
+    ``g``, ``V1``, ``V2`` and field (:data:`verification.properties.CONTROLLER`): if it holds
     there, the two implementations disagree. A trace property is answered along the
     confirming run when one is given (:func:`along_the_run`): if the two implementations'
     fields agree to rounding at every state it visited and ``controller/``'s own signals
@@ -409,9 +409,9 @@ def near_barrier_mismatch_at(scenario: Scenario, t: Array, y: Array) -> tuple[fl
     """How far ``controller/``'s field, in ball arithmetic, is from the kernel's at states ``y
     = [u, qdot, theta_hat]`` in the gap coordinates, in units of the kernel's rounding bound.
 
-    Both against the rescaled time (:data:`verification.fastpath._kernel.GAP`): the kernel's ``sigma
+    Both against the rescaled time (:data:`verification.fastpath.GAP`): the kernel's ``sigma
     [qddot, theta_hat_dot]`` with its bound (:func:`verification.fastpath._kernel.field_rounding` in
-    the gap coordinates), ``controller/``'s by :func:`verification.simulation.simulation.rescaled_field`,
+    the gap coordinates), ``controller/``'s by :func:`verification.simulation.rescaled_field`,
     whose radius is added to the bound. Returns the largest share, the states compared and
     those that could not be (deeper than the balls' precision allows, or a field undefined).
     """
@@ -515,8 +515,8 @@ def _at_the_barrier(trace: Trace, verdict: Verdict) -> tuple[str, str]:
     Decided on what the run showed, and nothing else. A run that did not stop at the barrier
     violated the bound at an accepted step (``confirmed``), and so did one with an accepted
     step past it before the stop. A stop at the barrier is a crossing when the field shows the
-    solution reaching it (:func:`verification.properties.approach.decide`: the closing speed against the
-    largest push back the field can give over the remaining distance), or when the run blew
+    solution reaching it (:func:`verification.properties.approach.decide`: the closing speed against
+    the largest push back the field can give over the remaining distance), or when the run blew
     up into it: the energy ``V2`` or an estimate grew ``BLOW_UP_GROWTH``-fold over the last
     ``BLOW_UP_WINDOW`` of the run (:func:`_blew_up`). Anything else is ``unresolvable``: an
     approach deeper than the coordinates follow, whose push back grows without bound (so that

@@ -2,8 +2,8 @@
 
 :data:`DISTRIBUTION` states the ranges of every varied part of a scenario, and the
 probabilities with which the i.i.d. phase (:mod:`verification.iid`) draws them;
-:mod:`verification.scenarios._strategies` draws from the same ranges with Hypothesis, which chooses its own
-distribution within them and shrinks toward the base. :data:`STATE_DISTRIBUTION` and
+:mod:`verification.scenarios._strategies` draws from the same ranges with Hypothesis, which chooses
+its own distribution within them and shrinks toward the base. :data:`STATE_DISTRIBUTION` and
 :func:`states_from_units` are the same for the sampled states of the state properties. The
 helpers below say where a reference fits and from where a region is reachable, for both.
 """
@@ -41,7 +41,7 @@ class SampledStates:
 
 
 #: ``alpha`` of (20) at states ``(t, y)`` of a scenario, shape ``(n, 2)``, as the run computes
-#: it (for a mutant law, only the fast path does: :func:`verification.properties._checks.kernel_alpha`).
+#: it (for a mutant law, only the fast path does: :func:`verification.properties.kernel_alpha`).
 AlphaAt = Callable[[Scenario, Array, Array], Array]
 
 
@@ -132,7 +132,8 @@ DISTRIBUTION: dict[str, Any] = {
 
 
 #: The distribution of the one state each draw gets for the state properties, as data (what
-#: :func:`draw_states` reads): the unit table of :func:`verification.scenarios._strategies.states_from_units`.
+#: :func:`draw_states` reads): the unit table of
+#: :func:`verification.scenarios._strategies.states_from_units`.
 STATE_DISTRIBUTION: dict[str, Any] = {
     "per_scenario": "one state per accepted scenario, from a stream of its own",
     "t": {"law": "uniform", "low": 0.0, "high": 1.0, "unit": "share of the horizon"},

@@ -292,7 +292,7 @@ def sampled_states(
 ) -> SampledStates:
     """States inside the barrier's domain at times within the horizon, where the proof is tight;
     ``alpha`` gives the stabilising function as the run computes it (for the law as run:
-    :func:`verification.properties._checks.kernel_alpha`).
+    :func:`verification.properties.kernel_alpha`).
 
     Each axis' ``xi_i`` falls in one of :data:`XI_BANDS`, drawn for each axis independently
     (so both axes near zero, one near zero and one near the barrier, ...); ``v`` is placed near

@@ -4,7 +4,7 @@
 field when one is missing or of the wrong type; readers then use attributes, not ``get`` and
 ``isinstance``. ``raw`` keeps the document as written (coverage, audit, versions and each
 counterexample's own fields), so nothing is lost in reading it. The writer is
-:meth:`verification.search._check.CheckSummary.to_json`; a test reads back what it writes.
+:meth:`verification.search.CheckSummary.to_json`; a test reads back what it writes.
 """
 
 from __future__ import annotations

@@ -50,7 +50,7 @@ def bits_for(u: Array) -> int | None:
 def rescaled_field(scenario: Scenario, t: float, y: Array) -> tuple[Array, Array] | None:
     """``controller/``'s field against the rescaled time at ``y = [u, qdot, theta_hat]``, ``t``:
     ``sigma [qddot, theta_hat_dot]`` with ``sigma = sech^2(u_1) sech^2(u_2)`` (the kernel's
-    components 2 to 5 in :data:`verification.fastpath._kernel.GAP`), as ``(midpoints, radii)``;
+    components 2 to 5 in :data:`verification.fastpath.GAP`), as ``(midpoints, radii)``;
     ``None`` where the state is deeper than :data:`MAX_BITS` hold or ``controller/`` leaves
     its domain there."""
     import flint

@@ -79,7 +79,8 @@ def _compiled_field(scenario: Scenario, gap: bool = False) -> Callable[[float, A
 
 def gap_state(scenario: Scenario, y: Array) -> Array:
     """The initial state ``[q, qdot, theta_hat]`` in the gap coordinates ``[u, qdot,
-    theta_hat]`` of :func:`verification.fastpath._kernel.evaluate`: ``u_i = atanh((z_i - c_i) / h_i)``."""
+    theta_hat]`` of :func:`verification.fastpath._kernel.evaluate`: ``u_i = atanh((z_i - c_i) /
+    h_i)``."""
     from controller.designs import design_of
 
     t = np.array([0.0])
@@ -112,8 +113,8 @@ def integrate(
     in the gap coordinates (states ``[u, qdot, theta_hat]``, see
     :func:`verification.fastpath._kernel.evaluate`). ``on_step`` is called with the time of every
     accepted step (for progress). DOP853 in the gap coordinates is the compiled one of
-    :mod:`verification.fastpath._dop853` (the same method, scipy's coefficients and step control), which
-    reports no progress: it takes ~10 us a step where scipy's loop takes ~0.3 ms.
+    :mod:`verification.fastpath._dop853` (the same method, scipy's coefficients and step control),
+    which reports no progress: it takes ~10 us a step where scipy's loop takes ~0.3 ms.
 
     The right-hand side is ``nan`` outside the barrier's domain, which makes the solver reject
     the trial step (its error estimate is not finite) and cut the step size. The outcome is

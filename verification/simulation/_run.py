@@ -56,8 +56,8 @@ class Trace:
 
     Arrays are read-only, indexed by time first; vectors have shape ``(len(t), 2)``.
     ``V2`` uses the true parameters (eq. 24). ``u`` holds the gap coordinates of the rows the
-    run integrated in them (:func:`verification.fastpath._kernel.evaluate`: once a run comes within a
-    step of a barrier it goes on in them), ``nan`` on the rows integrated in the joint angles;
+    run integrated in them (:func:`verification.fastpath._kernel.evaluate`: once a run comes within
+    a step of a barrier it goes on in them), ``nan`` on the rows integrated in the joint angles;
     ``q`` is always the joint angles (recovered from ``u``, rounded, on those rows). ``gap`` is
     ``1 - |xi_i|`` and ``room`` is ``kc_i - |x_i|`` in m, per axis: the barrier's and the
     constraint's margins, exact to the last bit on the rows in the gap coordinates, where ``xi``
@@ -141,8 +141,9 @@ def fast_run(
 ) -> tuple[int, Array, Array, Array, int, int, int, int]:
     """The compiled integrator's own run of a scenario (the fast path of :func:`simulate`,
     before any signal is derived): ``(status, t, y, errors, accepted, rejected, evaluations,
-    switched)`` as :func:`verification.fastpath._kernel.integrate` returns it; with ``region``, ended
-    (``LEFT_REGION``) at the first step in the joint coordinates that leaves ``|x_i| < kc_i``."""
+    switched)`` as :func:`verification.fastpath._kernel.integrate` returns it; with ``region``,
+    ended (``LEFT_REGION``) at the first step in the joint coordinates that leaves ``|x_i| <
+    kc_i``."""
     return fast_run_from(
         fast_path(scenario),
         initial_state(scenario),
