@@ -57,4 +57,5 @@ if TYPE_CHECKING:
     from verification.claims._registry import workspace_check as workspace_check
     from verification.claims._registry import worst as worst
 
-__getattr__, __dir__, __all__ = attach(__name__, __file__)
+if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
+    __getattr__, __dir__, __all__ = attach(__name__, __file__)

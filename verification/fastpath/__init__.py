@@ -42,4 +42,5 @@ if TYPE_CHECKING:
     from verification.fastpath._mutants import mutant_laws as mutant_laws
     from verification.fastpath._mutants import planted as planted
 
-__getattr__, __dir__, __all__ = attach(__name__, __file__)
+if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
+    __getattr__, __dir__, __all__ = attach(__name__, __file__)

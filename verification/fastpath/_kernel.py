@@ -871,7 +871,14 @@ def inside_region_along(
 
 
 #: The columns of :func:`approach_profile`'s rows.
-APPROACH_COLUMNS = ("log_d", "d_dot", "d_ddot", "qddot", "theta_hat_dot", "u_other_dot")
+APPROACH_COLUMNS: tuple[str, ...] = (
+    "log_d",
+    "d_dot",
+    "d_ddot",
+    "qddot",
+    "theta_hat_dot",
+    "u_other_dot",
+)
 
 
 @numba.njit(cache=True)

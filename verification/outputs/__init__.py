@@ -13,4 +13,5 @@ if TYPE_CHECKING:
     from verification.outputs._report import write_claims as write_claims
     from verification.outputs._report import write_report as write_report
 
-__getattr__, __dir__, __all__ = attach(__name__, __file__)
+if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
+    __getattr__, __dir__, __all__ = attach(__name__, __file__)

@@ -42,4 +42,5 @@ if TYPE_CHECKING:
     from verification.properties._checks import v2_rounding as v2_rounding
     from verification.properties._checks import with_series as with_series
 
-__getattr__, __dir__, __all__ = attach(__name__, __file__)
+if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
+    __getattr__, __dir__, __all__ = attach(__name__, __file__)

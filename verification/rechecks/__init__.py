@@ -50,4 +50,5 @@ if TYPE_CHECKING:
     from verification.rechecks._counterexample import scenario_to_json as scenario_to_json
     from verification.rechecks._counterexample import violation_kind as violation_kind
 
-__getattr__, __dir__, __all__ = attach(__name__, __file__)
+if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
+    __getattr__, __dir__, __all__ = attach(__name__, __file__)

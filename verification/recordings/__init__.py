@@ -28,4 +28,5 @@ if TYPE_CHECKING:
     from verification.recordings._recording import violation_window as violation_window
     from verification.recordings._recording import write_recording as write_recording
 
-__getattr__, __dir__, __all__ = attach(__name__, __file__)
+if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
+    __getattr__, __dir__, __all__ = attach(__name__, __file__)

@@ -30,4 +30,5 @@ if TYPE_CHECKING:
     from verification.scenarios._strategies import sampled_states as sampled_states
     from verification.scenarios._strategies import scenarios as scenarios
 
-__getattr__, __dir__, __all__ = attach(__name__, __file__)
+if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
+    __getattr__, __dir__, __all__ = attach(__name__, __file__)

@@ -45,4 +45,5 @@ if TYPE_CHECKING:
     from verification.search._summary import Summary as Summary
     from verification.search._summary import SummaryError as SummaryError
 
-__getattr__, __dir__, __all__ = attach(__name__, __file__)
+if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
+    __getattr__, __dir__, __all__ = attach(__name__, __file__)

@@ -32,4 +32,5 @@ if TYPE_CHECKING:
     from verification.simulation._run import simulate as simulate
     from verification.simulation._run import with_controller_signals as with_controller_signals
 
-__getattr__, __dir__, __all__ = attach(__name__, __file__)
+if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
+    __getattr__, __dir__, __all__ = attach(__name__, __file__)
