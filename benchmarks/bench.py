@@ -42,7 +42,7 @@ from controller import (
 )
 from verification import catalog, simulate
 from verification.fastpath import _kernel
-from verification.rechecks._counterexample import confirm
+from verification.rechecks import confirm
 from verification.search._check import run_check
 
 

@@ -576,7 +576,7 @@ def test_the_ci_check_runs_on_a_copy_of_generated_reports(tmp_path: Path) -> Non
 
 
 def test_a_replay_that_no_longer_violates_is_not_confirmed(tmp_path: Path) -> None:
-    from verification.rechecks._counterexample import scenario_to_json
+    from verification.rechecks import scenario_to_json
 
     scenario = paper_static(law="sign-corrected", horizon=4.0)
     path = tmp_path / "barrier-1.json"

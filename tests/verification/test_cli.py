@@ -374,7 +374,7 @@ def test_a_later_disagreement_reaches_the_summary(
     """``replay --independent`` re-simulates on controller/ and writes its verdict into the
     counterexample and the summary beside it; a disagreement found then turns the property
     into ``harness defect``, whatever the search concluded."""
-    from verification.rechecks._counterexample import Faithfulness
+    from verification.rechecks import Faithfulness
     from verification.search._check import amend, run_check
 
     out = tmp_path / "printed"

@@ -11,7 +11,7 @@ import pytest
 import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
 from verification import catalog, simulate
 from verification.properties import _checks as properties
-from verification.rechecks._counterexample import scenario_from_json
+from verification.rechecks import scenario_from_json
 from verification.scenarios._space import SampledStates
 
 CORPUS = sorted((Path(__file__).parents[1] / "corpus").glob("*.json"))

@@ -19,7 +19,7 @@ from verification.files import write_atomic
 from verification.properties import _checks as properties
 from verification.properties import approach
 from verification.properties._checks import Verdict
-from verification.rechecks._counterexample import (
+from verification.rechecks import (
     KINDS,
     NEAR_STATES,
     check_faithful,
@@ -327,7 +327,7 @@ def test_a_state_property_violation_is_re_evaluated_on_controller() -> None:
     """The printed law's violation of (32) at its committed states is one of controller/ too;
     a kernel-only defect's violation of (31) is not: the two implementations disagree."""
     from verification.fastpath._mutants import HARNESS_DEFECTS, planted
-    from verification.rechecks._counterexample import Confirmation
+    from verification.rechecks import Confirmation
     from verification.scenarios._space import SampledStates
 
     record = json.loads((CORPUS / "paper-static-paper-proof-steps.json").read_text())
@@ -355,7 +355,7 @@ def test_the_rounding_bound_covers_either_side_of_the_kink() -> None:
     stay within the bound at states a few ulps on each side (3.9 times past it when only the
     forward slope was taken)."""
     from controller import Circle, StaticBox
-    from verification.rechecks._counterexample import field_mismatch_at
+    from verification.rechecks import field_mismatch_at
 
     scenario = paper_static(
         law="sign-corrected",

@@ -324,7 +324,7 @@ def test_replay_takes_another_design(tmp_path: Path, capsys: pytest.CaptureFixtu
     holds there: the barrier is what kept the box."""
     import json
 
-    from verification.rechecks._counterexample import scenario_to_json
+    from verification.rechecks import scenario_to_json
 
     scenario = Scenario(design="quadratic", law="sign-corrected", horizon=10.0)
     path = tmp_path / "record.json"

@@ -8,7 +8,7 @@ import pytest
 from controller import Gains, paper_static, vector_field
 from verification.fastpath import _kernel
 from verification.fastpath._mutants import HARNESS_DEFECTS, planted
-from verification.rechecks._counterexample import confirm, near_barrier_mismatch_at, near_states
+from verification.rechecks import confirm, near_barrier_mismatch_at, near_states
 from verification.simulation import _extended
 from verification.simulation._run import Trace
 

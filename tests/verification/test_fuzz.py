@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from controller import ScenarioError, paper_static
 from verification.cli import main
-from verification.rechecks._counterexample import scenario_from_json, scenario_to_json
+from verification.rechecks import scenario_from_json, scenario_to_json
 
 FIELDS = list(scenario_to_json(paper_static()))
 

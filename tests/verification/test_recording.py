@@ -18,7 +18,7 @@ from verification.cli import main
 from verification.panel import Panel, scenario_changes
 from verification.properties import _checks as properties
 from verification.properties._checks import Verdict
-from verification.rechecks._counterexample import scenario_to_json
+from verification.rechecks import scenario_to_json
 from verification.recordings import _aside
 from verification.recordings._pictures import INSTALL, WIDTH, missing_tools
 from verification.recordings._recording import (

@@ -14,7 +14,7 @@ from controller import LAWS, AdaptationLaw, Scenario, paper_dynamic, paper_stati
 from verification import Trace, catalog, properties
 from verification.fastpath import _kernel
 from verification.properties._checks import Verdict
-from verification.rechecks._counterexample import scenario_from_json
+from verification.rechecks import scenario_from_json
 from verification.search._check import run_check
 
 

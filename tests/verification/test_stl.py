@@ -17,7 +17,7 @@ from verification import simulate
 from verification.cli import main
 from verification.properties import _checks as properties
 from verification.properties import stl
-from verification.rechecks._counterexample import scenario_from_json
+from verification.rechecks import scenario_from_json
 from verification.simulation._run import Outcome
 
 rtamt = pytest.importorskip("rtamt")  # the stl module itself refuses requirements without it

@@ -33,13 +33,13 @@ from numpy.typing import NDArray
 from controller import Scenario, law_named
 from verification import properties
 from verification.properties import Verdict
-from verification.rechecks._counterexample import (
+from verification.rechecks._faithful import (
     NEAR_BARRIER,
     field_mismatch_at,
     near_barrier_mismatch_at,
     near_states,
-    scenario_to_json,
 )
+from verification.rechecks._json import scenario_to_json
 from verification.scenarios import SampledStates
 from verification.simulation import IncompleteRun, Trace, simulate
 
