@@ -1,4 +1,4 @@
-"""Tests for verification/claims/_registry.py, and the CI check of the committed claims registry.
+"""Tests for verification/claims/, and the CI check of the committed claims registry.
 
 The CI check re-derives every status of the committed ``reports/claims.json`` from whatever is
 committed under ``reports/`` (never from statuses written here), on a small fixed budget:
@@ -26,13 +26,12 @@ import pytest
 
 from controller import SCENARIOS, Gains, Robot, paper_static
 from controller.robot import _matrix
+from verification import claims
 from verification.catalog import PROPERTIES
-from verification.claims import _registry as claims
-from verification.claims._registry import (
+from verification.claims import (
     ANY_LAW,
     JUDGED_LAWS,
     PAPER_CLAIMS,
-    PAPER_DESIGN,
     Claim,
     Evidence,
     Source,
@@ -42,7 +41,9 @@ from verification.claims._registry import (
     lemma_status,
     worst,
 )
+from verification.claims import _registry as claims_registry
 from verification.cli import main
+from verification.search import PAPER_DESIGN
 
 #: The committed reports; ``CLAIMS_REPORTS`` points the CI check at another copy of them.
 REPORTS = Path(os.environ.get("CLAIMS_REPORTS", Path(__file__).resolve().parents[2] / "reports"))
@@ -248,7 +249,8 @@ def test_a_proof_steps_violation_counts_only_for_the_step_it_names(tmp_path: Pat
 
 
 def _feasible(tmp_path: Path, ours: float, theirs: float) -> Path:
-    """A ``feasible-set.json`` as ``verification.search._feasible`` writes it: designs by scenario."""
+    """A ``feasible-set.json`` as ``verification.search._feasible`` writes it: designs by
+    scenario."""
     entry = {
         "tv-asymmetric-blf": {"guaranteed_area": ours, "observed_area": ours},
         "constant-barrier": {"guaranteed_area": theirs, "observed_area": theirs},
@@ -458,7 +460,7 @@ def test_workspace_checks_add_iid_states_and_their_bound(monkeypatch: pytest.Mon
     def negative_mass(*args: Any, **kwargs: Any) -> claims.Workspace:
         return dataclasses.replace(real(*args, **kwargs), robot=Robot(m1=-1.4))
 
-    monkeypatch.setattr(claims, "random_workspace", negative_mass)  # the grid stays right
+    monkeypatch.setattr(claims_registry, "random_workspace", negative_mass)  # the grid stays right
     broken = claims.workspace_check("property-1", paper_static(), draws=500)
     assert broken.status == "violated" and broken.iid is not None
     assert 0 < broken.iid["violations"] <= 500 and "i.i.d. states: " in broken.detail
@@ -627,7 +629,7 @@ def test_a_run_check_the_two_integrators_disagree_on_is_unresolved(
     def planted(scenario: str, law: str, independent: bool = False) -> Any:
         return outside if independent else real(scenario, law)
 
-    monkeypatch.setattr(claims, "paper_run", planted)
+    monkeypatch.setattr(claims_registry, "paper_run", planted)
     claims.numerical_check.cache_clear()
     try:
         result = claims.numerical_check("run:constraint", "paper-static", "sign-corrected")

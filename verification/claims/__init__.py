@@ -11,30 +11,20 @@ if TYPE_CHECKING:
     from verification.claims._registry import CLAIM_STATUSES as CLAIM_STATUSES
     from verification.claims._registry import CONSTANT_BARRIER as CONSTANT_BARRIER
     from verification.claims._registry import JUDGED_LAWS as JUDGED_LAWS
-    from verification.claims._registry import MX_DOT_STEP as MX_DOT_STEP
     from verification.claims._registry import NUMERICAL_CHECKS as NUMERICAL_CHECKS
     from verification.claims._registry import PAPER_CLAIMS as PAPER_CLAIMS
-    from verification.claims._registry import ROUNDING_SAFETY as ROUNDING_SAFETY
     from verification.claims._registry import RUN_SAMPLES as RUN_SAMPLES
     from verification.claims._registry import SPACE_KINDS as SPACE_KINDS
-    from verification.claims._registry import SPEEDS as SPEEDS
-    from verification.claims._registry import UNIT_ROUNDOFF as UNIT_ROUNDOFF
-    from verification.claims._registry import WORKSPACE_CHECKS as WORKSPACE_CHECKS
-    from verification.claims._registry import WORKSPACE_DRAWS as WORKSPACE_DRAWS
-    from verification.claims._registry import WORKSPACE_GRID as WORKSPACE_GRID
-    from verification.claims._registry import WORKSPACE_SPEED as WORKSPACE_SPEED
     from verification.claims._registry import Claim as Claim
     from verification.claims._registry import ClaimCell as ClaimCell
     from verification.claims._registry import ClaimStatus as ClaimStatus
     from verification.claims._registry import Evidence as Evidence
     from verification.claims._registry import GalleryItem as GalleryItem
-    from verification.claims._registry import NumericalResult as NumericalResult
     from verification.claims._registry import Registry as Registry
     from verification.claims._registry import Replay as Replay
     from verification.claims._registry import Search as Search
     from verification.claims._registry import Source as Source
     from verification.claims._registry import Space as Space
-    from verification.claims._registry import Workspace as Workspace
     from verification.claims._registry import build_registry as build_registry
     from verification.claims._registry import differences as differences
     from verification.claims._registry import gallery as gallery
@@ -42,10 +32,6 @@ if TYPE_CHECKING:
     from verification.claims._registry import lemma_status as lemma_status
     from verification.claims._registry import numerical_check as numerical_check
     from verification.claims._registry import paper_run as paper_run
-    from verification.claims._registry import property_1 as property_1
-    from verification.claims._registry import property_2 as property_2
-    from verification.claims._registry import property_3 as property_3
-    from verification.claims._registry import random_workspace as random_workspace
     from verification.claims._registry import read_searches as read_searches
     from verification.claims._registry import read_summary as read_summary
     from verification.claims._registry import relative as relative
@@ -53,8 +39,22 @@ if TYPE_CHECKING:
     from verification.claims._registry import requirement_claims as requirement_claims
     from verification.claims._registry import signals as signals
     from verification.claims._registry import tracking as tracking
-    from verification.claims._registry import workspace as workspace
     from verification.claims._registry import workspace_check as workspace_check
     from verification.claims._registry import worst as worst
+    from verification.properties import MX_DOT_STEP as MX_DOT_STEP
+    from verification.properties import ROUNDING_SAFETY as ROUNDING_SAFETY
+    from verification.properties import SPEEDS as SPEEDS
+    from verification.properties import UNIT_ROUNDOFF as UNIT_ROUNDOFF
+    from verification.properties import WORKSPACE_CHECKS as WORKSPACE_CHECKS
+    from verification.properties import WORKSPACE_DRAWS as WORKSPACE_DRAWS
+    from verification.properties import WORKSPACE_GRID as WORKSPACE_GRID
+    from verification.properties import WORKSPACE_SPEED as WORKSPACE_SPEED
+    from verification.properties import NumericalResult as NumericalResult
+    from verification.properties import Workspace as Workspace
+    from verification.properties import property_1 as property_1
+    from verification.properties import property_2 as property_2
+    from verification.properties import property_3 as property_3
+    from verification.properties import random_workspace as random_workspace
+    from verification.properties import workspace as workspace
 
 __getattr__, __dir__, __all__ = attach(__name__, __file__)

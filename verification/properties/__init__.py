@@ -41,5 +41,20 @@ if TYPE_CHECKING:
     from verification.properties._checks import state_signals as state_signals
     from verification.properties._checks import v2_rounding as v2_rounding
     from verification.properties._checks import with_series as with_series
+    from verification.properties._plant import MX_DOT_STEP as MX_DOT_STEP
+    from verification.properties._plant import ROUNDING_SAFETY as ROUNDING_SAFETY
+    from verification.properties._plant import SPEEDS as SPEEDS
+    from verification.properties._plant import UNIT_ROUNDOFF as UNIT_ROUNDOFF
+    from verification.properties._plant import WORKSPACE_CHECKS as WORKSPACE_CHECKS
+    from verification.properties._plant import WORKSPACE_DRAWS as WORKSPACE_DRAWS
+    from verification.properties._plant import WORKSPACE_GRID as WORKSPACE_GRID
+    from verification.properties._plant import WORKSPACE_SPEED as WORKSPACE_SPEED
+    from verification.properties._plant import NumericalResult as NumericalResult
+    from verification.properties._plant import Workspace as Workspace
+    from verification.properties._plant import property_1 as property_1
+    from verification.properties._plant import property_2 as property_2
+    from verification.properties._plant import property_3 as property_3
+    from verification.properties._plant import random_workspace as random_workspace
+    from verification.properties._plant import workspace as workspace
 
 __getattr__, __dir__, __all__ = attach(__name__, __file__)
