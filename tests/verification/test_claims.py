@@ -41,7 +41,7 @@ from verification.claims import (
     lemma_status,
     worst,
 )
-from verification.claims import _registry as claims_registry
+from verification.claims import _evidence as claims_evidence
 from verification.cli import main
 from verification.search import PAPER_DESIGN
 
@@ -460,7 +460,7 @@ def test_workspace_checks_add_iid_states_and_their_bound(monkeypatch: pytest.Mon
     def negative_mass(*args: Any, **kwargs: Any) -> claims.Workspace:
         return dataclasses.replace(real(*args, **kwargs), robot=Robot(m1=-1.4))
 
-    monkeypatch.setattr(claims_registry, "random_workspace", negative_mass)  # the grid stays right
+    monkeypatch.setattr(claims_evidence, "random_workspace", negative_mass)  # the grid stays right
     broken = claims.workspace_check("property-1", paper_static(), draws=500)
     assert broken.status == "violated" and broken.iid is not None
     assert 0 < broken.iid["violations"] <= 500 and "i.i.d. states: " in broken.detail
@@ -629,7 +629,7 @@ def test_a_run_check_the_two_integrators_disagree_on_is_unresolved(
     def planted(scenario: str, law: str, independent: bool = False) -> Any:
         return outside if independent else real(scenario, law)
 
-    monkeypatch.setattr(claims_registry, "paper_run", planted)
+    monkeypatch.setattr(claims_evidence, "paper_run", planted)
     claims.numerical_check.cache_clear()
     try:
         result = claims.numerical_check("run:constraint", "paper-static", "sign-corrected")

@@ -7,40 +7,40 @@ from typing import TYPE_CHECKING
 from verification._lazy import attach
 
 if TYPE_CHECKING:
-    from verification.claims._registry import ANY_LAW as ANY_LAW
-    from verification.claims._registry import CLAIM_STATUSES as CLAIM_STATUSES
-    from verification.claims._registry import CONSTANT_BARRIER as CONSTANT_BARRIER
-    from verification.claims._registry import JUDGED_LAWS as JUDGED_LAWS
-    from verification.claims._registry import NUMERICAL_CHECKS as NUMERICAL_CHECKS
-    from verification.claims._registry import PAPER_CLAIMS as PAPER_CLAIMS
-    from verification.claims._registry import RUN_SAMPLES as RUN_SAMPLES
-    from verification.claims._registry import SPACE_KINDS as SPACE_KINDS
-    from verification.claims._registry import Claim as Claim
-    from verification.claims._registry import ClaimCell as ClaimCell
-    from verification.claims._registry import ClaimStatus as ClaimStatus
-    from verification.claims._registry import Evidence as Evidence
-    from verification.claims._registry import GalleryItem as GalleryItem
+    from verification.claims._evidence import NUMERICAL_CHECKS as NUMERICAL_CHECKS
+    from verification.claims._evidence import RUN_SAMPLES as RUN_SAMPLES
+    from verification.claims._evidence import Search as Search
+    from verification.claims._evidence import headline as headline
+    from verification.claims._evidence import numerical_check as numerical_check
+    from verification.claims._evidence import paper_run as paper_run
+    from verification.claims._evidence import read_searches as read_searches
+    from verification.claims._evidence import read_summary as read_summary
+    from verification.claims._evidence import relative as relative
+    from verification.claims._evidence import signals as signals
+    from verification.claims._evidence import tracking as tracking
+    from verification.claims._evidence import workspace_check as workspace_check
+    from verification.claims._gallery import GalleryItem as GalleryItem
+    from verification.claims._gallery import gallery as gallery
+    from verification.claims._model import ANY_LAW as ANY_LAW
+    from verification.claims._model import CLAIM_STATUSES as CLAIM_STATUSES
+    from verification.claims._model import CONSTANT_BARRIER as CONSTANT_BARRIER
+    from verification.claims._model import JUDGED_LAWS as JUDGED_LAWS
+    from verification.claims._model import SPACE_KINDS as SPACE_KINDS
+    from verification.claims._model import Claim as Claim
+    from verification.claims._model import ClaimCell as ClaimCell
+    from verification.claims._model import ClaimStatus as ClaimStatus
+    from verification.claims._model import Evidence as Evidence
+    from verification.claims._model import Source as Source
+    from verification.claims._model import Space as Space
+    from verification.claims._model import lemma_status as lemma_status
+    from verification.claims._model import worst as worst
+    from verification.claims._paper import PAPER_CLAIMS as PAPER_CLAIMS
     from verification.claims._registry import Registry as Registry
     from verification.claims._registry import Replay as Replay
-    from verification.claims._registry import Search as Search
-    from verification.claims._registry import Source as Source
-    from verification.claims._registry import Space as Space
     from verification.claims._registry import build_registry as build_registry
     from verification.claims._registry import differences as differences
-    from verification.claims._registry import gallery as gallery
-    from verification.claims._registry import headline as headline
-    from verification.claims._registry import lemma_status as lemma_status
-    from verification.claims._registry import numerical_check as numerical_check
-    from verification.claims._registry import paper_run as paper_run
-    from verification.claims._registry import read_searches as read_searches
-    from verification.claims._registry import read_summary as read_summary
-    from verification.claims._registry import relative as relative
     from verification.claims._registry import replay_evidence as replay_evidence
     from verification.claims._registry import requirement_claims as requirement_claims
-    from verification.claims._registry import signals as signals
-    from verification.claims._registry import tracking as tracking
-    from verification.claims._registry import workspace_check as workspace_check
-    from verification.claims._registry import worst as worst
     from verification.properties import MX_DOT_STEP as MX_DOT_STEP
     from verification.properties import ROUNDING_SAFETY as ROUNDING_SAFETY
     from verification.properties import SPEEDS as SPEEDS
