@@ -10,8 +10,8 @@ For the state properties, :func:`state_coverage` does the same for the states th
 at: the time as a share of the horizon, each axis' barrier variable ``xi_i``, the decade of
 the velocity error ``|v_i|`` and the estimates ``theta_hat_i``.
 
-A number is named by its path in :func:`verification.rechecks._counterexample.scenario_to_json`, with
-the shape's type for the constraint's and the reference's fields (their fields differ by
+A number is named by its path in :func:`verification.rechecks._counterexample.scenario_to_json`,
+with the shape's type for the constraint's and the reference's fields (their fields differ by
 type) and ``[i]`` for a component: ``constraint.StaticBox.half_width[0]``, ``gains.Kv[1]``.
 """
 

@@ -26,8 +26,8 @@ path's 5(4) pair follows that with ~12,000 steps (74,000 evaluations, 25 steps a
 8(5,3) pair with ~2,600 steps and ~40,000 evaluations, and the points inside its steps judge
 ~24 points a period. Anything that pair does not settle (a stage outside the barrier's domain,
 a step underflow, a state past its bound) and every kinked field (the paper's design, a
-plug-in) is run by the fast path's own integrator (:func:`verification.fastpath._kernel.integrate` with
-``region``), judged at every accepted step.
+plug-in) is run by the fast path's own integrator
+(:func:`verification.fastpath._kernel.integrate` with ``region``), judged at every accepted step.
 
 :func:`write_feasible` writes both areas in m^2, and their ratios to the constant barrier's, as
 JSON, and one map per scenario.
@@ -216,8 +216,8 @@ def row_area(
 def kept(scenario: Scenario) -> bool:
     """Whether the run completes its horizon with ``|x_i| < kc_i`` at every point judged.
 
-    Where the field is smooth the run is :func:`verification.fastpath._dop853.keeps_region`'s, judged
-    at every accepted step and three points inside each, and settles the answer if it
+    Where the field is smooth the run is :func:`verification.fastpath._dop853.keeps_region`'s,
+    judged at every accepted step and three points inside each, and settles the answer if it
     completes or leaves. Otherwise the run is :func:`~verification.simulation._run.simulate`'s
     fast path with its defaults (:func:`~verification.simulation._run.fast_run`); its ``x`` and
     ``kc`` are compared at each accepted step by the kernel itself, which ends the run at the
@@ -480,9 +480,9 @@ def _rows_told(what: str, progress: Callable[[str], None]) -> Callable[[int, int
 
 
 def load_map_integrator() -> None:
-    """Load the maps' DOP853 (:meth:`verification.fastpath.FastPath.keeps_region`) from numba's cache,
-    compiling it there first if it is not: a run of one trial step on the paper's scenario under the
-    constant barrier. The 5(4) pair is loaded by the first run of any kind."""
+    """Load the maps' DOP853 (:meth:`verification.fastpath.FastPath.keeps_region`) from numba's
+    cache, compiling it there first if it is not: a run of one trial step on the paper's scenario
+    under the constant barrier. The 5(4) pair is loaded by the first run of any kind."""
     from controller import paper_static
     from verification.fastpath import fast_path
 
