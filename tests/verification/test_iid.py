@@ -22,7 +22,7 @@ from verification.iid import (
     run_iid,
 )
 from verification.properties._checks import Verdict
-from verification.search._check import CheckSummary, run_check
+from verification.search import CheckSummary, run_check
 
 
 @pytest.mark.parametrize("n", [1, 2, 5, 30, 1000, 10_000])

@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
-from verification.search._check import CheckSummary, PropertyResult
-from verification.search._summary import PropertyEntry, Summary, SummaryError
+from verification.search import (
+    CheckSummary,
+    Counterexample,
+    PropertyEntry,
+    PropertyResult,
+    Summary,
+    SummaryError,
+)
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports" / "campaign" / "cells"
 
@@ -35,6 +42,25 @@ def test_what_the_search_writes_reads_back() -> None:
     assert barrier.counterexample is None and barrier.files == ()
     assert read.properties["lyapunov"].min_margin is None  # written as null: not finite
     assert read.to_json() == json.loads(json.dumps(written))
+
+
+def test_a_counterexample_the_search_writes_reads_back_with_its_figures() -> None:
+    """The writer (``CheckSummary.to_json``) and the reader (``Summary``) agree on the fields
+    of a violated property: its file, its re-checks, its time and its detail."""
+    found = Counterexample(
+        "barrier", {}, -0.5, 1.25, "left the box", "confirmed", "DOP853", "agrees", "b.rrd",
+        "b.json", shrunk=True,
+    )  # fmt: skip
+    other = replace(found, json="c.json", outcome="spurious")
+    result = PropertyResult(
+        "barrier", "Theorem 1 (i)", "violated", 7, -0.5, found, violations=2,
+        checked=(found, other),
+    )  # fmt: skip
+    written = CheckSummary("paper-static", "paper", 1, 7, 20, 2.0, {"barrier": result}).to_json()
+    entry = Summary.from_json(json.loads(json.dumps(written)), "summary.json").properties["barrier"]
+    assert (entry.status, entry.examples, entry.min_margin) == ("violated", 7, -0.5)
+    assert (entry.counterexample, entry.time, entry.detail) == ("b.json", 1.25, "left the box")
+    assert entry.checked == ("b.json", "c.json") and entry.files == ("b.json", "c.json")
 
 
 COMMITTED = sorted(REPORTS.glob("*/summary.json"))

@@ -10,15 +10,11 @@ if TYPE_CHECKING:
     from verification.search._check import JUDGED_SHARE as JUDGED_SHARE
     from verification.search._check import REQUIREMENT_JUDGED_SHARE as REQUIREMENT_JUDGED_SHARE
     from verification.search._check import Check as Check
-    from verification.search._check import CheckSummary as CheckSummary
-    from verification.search._check import Counterexample as Counterexample
-    from verification.search._check import PropertyResult as PropertyResult
     from verification.search._check import Shown as Shown
     from verification.search._check import Violation as Violation
     from verification.search._check import amend as amend
     from verification.search._check import judged_shares as judged_shares
     from verification.search._check import run_check as run_check
-    from verification.search._check import versions as versions
     from verification.search._check import write_shown as write_shown
     from verification.search._coverage import BINS as BINS
     from verification.search._coverage import CHOICES as CHOICES
@@ -40,9 +36,13 @@ if TYPE_CHECKING:
     from verification.search._feasible import start_pool as start_pool
     from verification.search._feasible import to_json as to_json
     from verification.search._feasible import write_feasible as write_feasible
-    from verification.search._summary import PAPER_DESIGN as PAPER_DESIGN
-    from verification.search._summary import PropertyEntry as PropertyEntry
-    from verification.search._summary import Summary as Summary
-    from verification.search._summary import SummaryError as SummaryError
+    from verification.search._results import PAPER_DESIGN as PAPER_DESIGN
+    from verification.search._results import CheckSummary as CheckSummary
+    from verification.search._results import Counterexample as Counterexample
+    from verification.search._results import PropertyEntry as PropertyEntry
+    from verification.search._results import PropertyResult as PropertyResult
+    from verification.search._results import Summary as Summary
+    from verification.search._results import SummaryError as SummaryError
+    from verification.search._results import versions as versions
 
 __getattr__, __dir__, __all__ = attach(__name__, __file__)

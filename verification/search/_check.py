@@ -11,7 +11,6 @@ and ``.json`` in the output folder.
 
 from __future__ import annotations
 
-import builtins
 import contextlib
 import dataclasses
 import functools
@@ -31,7 +30,6 @@ from hypothesis.control import current_build_context
 
 from controller import Scenario, ScenarioError
 from verification import catalog, properties, rechecks, recordings
-from verification.catalog import STATUSES
 from verification.files import write_atomic
 from verification.panel import Panel, scenario_changes
 from verification.properties import Verdict, stl
@@ -45,6 +43,7 @@ from verification.rechecks import (
 )
 from verification.scenarios import SampledStates, sampled_states, scenarios
 from verification.search._coverage import coverage, state_coverage
+from verification.search._results import CheckSummary, Counterexample, PropertyResult, versions
 from verification.simulation import Trace, simulate
 
 if TYPE_CHECKING:
@@ -53,57 +52,6 @@ if TYPE_CHECKING:
 
 class Violation(AssertionError):
     """An example broke one or more properties; the message names them and their files."""
-
-
-@dataclass(frozen=True)
-class Counterexample:
-    """A failing example of one property, re-checked, and where it was saved.
-
-    ``outcome`` is the artifact re-check's (:data:`verification.rechecks._counterexample.OUTCOMES`), or
-    ``disagreement`` when it confirmed the violation and the independent ``controller/`` path
-    did not (``faithfulness`` says what that path found); ``kind`` says what the run did at the
-    violation (:data:`verification.rechecks._counterexample.KINDS`, empty for state properties) and
-    ``what_happened`` says it in a sentence;
-    ``recording`` and ``json`` are file names relative to the folder of the search's
-    ``summary.json``, so that a copied or committed folder still works.
-    """
-
-    property: str
-    scenario: dict[str, Any]
-    margin: float
-    time: float
-    detail: str
-    outcome: str
-    confirmation: str
-    faithfulness: str
-    recording: str | None
-    json: str
-    shrunk: bool
-    kind: str = ""
-    what_happened: str = ""
-
-    @builtins.property  # the field ``property`` shadows the builtin in this class body
-    def confirmed(self) -> bool:
-        """Whether the independent re-check reproduced the violation."""
-        return self.outcome == "confirmed"
-
-    def to_json(self) -> dict[str, Any]:
-        """The counterexample's entry in ``summary.json``."""
-        return {
-            "scenario": self.scenario,
-            "recording": self.recording,
-            "json": self.json,
-            "confirmed": self.confirmed,
-            "outcome": self.outcome,
-            "confirmation": self.confirmation,
-            "faithfulness": self.faithfulness,
-            "margin": self.margin,
-            "time": self.time if math.isfinite(self.time) else None,
-            "detail": self.detail,
-            "kind": self.kind,
-            "what_happened": self.what_happened,
-            "shrunk": self.shrunk,
-        }
 
 
 @dataclass
@@ -154,110 +102,6 @@ class _Tally:
         self.min_margin = min(self.min_margin, verdict.margin)
         if self.first_violation is None:
             self.first_violation = time.perf_counter()
-
-
-@dataclass(frozen=True)
-class PropertyResult:
-    """What the searches found for one property.
-
-    ``status`` is one of :data:`STATUSES`. Every example any search drew counts, whichever
-    property's search drew it: a property ``holds`` only if none of them violated it.
-    ``violations`` counts the distinct violating examples and ``checked`` the confirmations run
-    on them (the property's own shrunk example first, then the worst others).
-    """
-
-    name: str
-    claim: str
-    status: str
-    examples: int
-    min_margin: float
-    counterexample: Counterexample | None
-    violations: int = 0
-    checked: tuple[Counterexample, ...] = ()
-    inconclusive: int = 0
-    first_violation_seconds: float | None = None
-    counterexample_seconds: float | None = None
-    iid: dict[str, Any] | None = None
-
-
-@dataclass(frozen=True)
-class CheckSummary:
-    """The outcome of one check: every property's searches over one base scenario and law.
-
-    ``examples`` counts the distinct examples simulated by all searches together;
-    ``examples_per_search`` is the budget of each property's search (Hypothesis's
-    ``max_examples``). ``state`` is ``finished``, or ``interrupted`` when the check was stopped
-    early: the results are then what was found until that moment.
-    """
-
-    scenario: str
-    law: str
-    seed: int
-    examples: int
-    examples_per_search: int
-    seconds: float
-    properties: dict[str, PropertyResult] = field(default_factory=dict)
-    state: str = "finished"
-    #: Further top-level entries of ``summary.json``: the i.i.d. phase (``iid``), ``coverage``.
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def violated(self) -> bool:
-        """Whether any property has a confirmed counterexample."""
-        return any(r.status == "violated" for r in self.properties.values())
-
-    def to_json(self) -> dict[str, Any]:
-        """The ``summary.json`` content."""
-        out: dict[str, Any] = {
-            "scenario": self.scenario,
-            "law": self.law,
-            "seed": self.seed,
-            "state": self.state,
-            "examples": self.examples,
-            "examples_per_search": self.examples_per_search,
-            "seconds": round(self.seconds, 3),
-            "examples_per_second": round(self.examples / self.seconds, 2) if self.seconds else None,
-            "statuses": STATUSES,
-            "properties": {},
-        }
-        for name, result in self.properties.items():
-            entry: dict[str, Any] = {
-                "claim": result.claim,
-                "status": result.status,
-                "examples": result.examples,
-                "inconclusive": result.inconclusive,
-                "violations": result.violations,
-                "checked": [
-                    {"json": c.json, "outcome": c.outcome, "margin": c.margin}
-                    for c in result.checked
-                ],
-                "min_margin": result.min_margin if math.isfinite(result.min_margin) else None,
-                "seconds_to_first_violation": _rounded(result.first_violation_seconds),
-                "seconds_to_counterexample": _rounded(result.counterexample_seconds),
-            }
-            if result.iid is not None:
-                entry["iid"] = result.iid
-            if result.counterexample is not None:
-                entry.update(result.counterexample.to_json())
-            out["properties"][name] = entry
-        out.update(self.extra)
-        return out
-
-
-def versions() -> dict[str, str]:
-    """Python's and the numerical packages' versions: a seed gives the same examples under
-    the same Hypothesis (its generation changes between releases) and the same numbers."""
-    import platform
-    from importlib import metadata
-
-    out = {"python": platform.python_version()}
-    for package in ("hypothesis", "numpy", "scipy", "numba"):
-        out[package] = metadata.version(package)
-    return out
-
-
-def _rounded(seconds: float | None) -> float | None:
-    return None if seconds is None else round(seconds, 3)
 
 
 def _stem(name: str, scenario: Scenario, states: SampledStates | None) -> str:
@@ -682,8 +526,8 @@ def run_check(
         Whether to shrink failing examples before recording them.
     stop_at_first
         Skip the remaining properties' searches once one has a confirmed counterexample, or
-        once the audit (:mod:`verification.rechecks._audit`) found the fast path unfaithful; the skipped
-        ones are ``not searched`` unless an example of another search violated them.
+        once the audit (:mod:`verification.rechecks._audit`) found the fast path unfaithful;
+        the skipped ones are ``not searched`` unless an example of another search violated them.
     recheck_limit
         Most re-checks per property. A property whose violations were not all re-checked, none
         confirmed, is ``unresolved``, not ``spurious-only``.

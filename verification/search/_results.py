@@ -26,13 +26,12 @@ from verification.catalog import STATUSES
 class Counterexample:
     """A failing example of one property, re-checked, and where it was saved.
 
-    ``outcome`` is the artifact re-check's (:data:`verification.rechecks._counterexample.OUTCOMES`), or
-    ``disagreement`` when it confirmed the violation and the independent ``controller/`` path
-    did not (``faithfulness`` says what that path found); ``kind`` says what the run did at the
+    ``outcome`` is the artifact re-check's (:data:`verification.rechecks._counterexample.OUTCOMES`),
+    or ``disagreement`` when it confirmed the violation and the independent ``controller/`` path did
+    not (``faithfulness`` says what that path found); ``kind`` says what the run did at the
     violation (:data:`verification.rechecks._counterexample.KINDS`, empty for state properties) and
-    ``what_happened`` says it in a sentence;
-    ``recording`` and ``json`` are file names relative to the folder of the search's
-    ``summary.json``, so that a copied or committed folder still works.
+    ``what_happened`` says it in a sentence; ``recording`` and ``json`` are file names relative to
+    the folder of the search's ``summary.json``, so that a copied or committed folder still works.
     """
 
     property: str
