@@ -114,16 +114,16 @@ def test_a_violation_seen_by_another_search_is_never_holds(
 
 
 def test_unchecked_violations_make_a_property_unresolved_not_spurious(tmp_path: Path) -> None:
-    from verification.search._check import _status, _Tally
+    from verification.search import Tally, status_of
 
-    tally = _Tally(started=True, searched=True, examples=10, held=7)
+    tally = Tally(started=True, searched=True, examples=10, held=7)
     scenario = paper_static(horizon=1.0)
     verdict = Verdict("barrier", "violated", -1.0, 0.0, "")
     tally.seen = [(scenario, None, verdict)] * 3
-    assert _status(tally) == "unresolved"
-    assert _status(_Tally(started=True, searched=True, examples=4, held=0)) == "inconclusive"
-    assert _status(_Tally(started=True, examples=4, held=4)) == "interrupted"
-    assert _status(_Tally(examples=4, held=4)) == "not searched"
+    assert status_of(tally) == "unresolved"
+    assert status_of(Tally(started=True, searched=True, examples=4, held=0)) == "inconclusive"
+    assert status_of(Tally(started=True, examples=4, held=4)) == "interrupted"
+    assert status_of(Tally(examples=4, held=4)) == "not searched"
 
 
 def test_a_defect_of_the_fast_path_alone_is_a_harness_defect_never_spurious(
@@ -366,12 +366,12 @@ def test_the_audit_compares_every_example_and_agrees_on_the_kernel_as_written(
 
 
 def test_a_holds_that_most_examples_could_not_judge_is_inconclusive() -> None:
-    from verification.search._check import _judged_enough, _Tally
+    from verification.search import Tally, judged_enough
 
-    tally = _Tally(examples=10, held=4)
-    assert _judged_enough("holds", tally, None) == "inconclusive"
-    tally = _Tally(examples=10, held=5)
-    assert _judged_enough("holds", tally, None) == "holds"
+    tally = Tally(examples=10, held=4)
+    assert judged_enough("holds", tally, None) == "inconclusive"
+    tally = Tally(examples=10, held=5)
+    assert judged_enough("holds", tally, None) == "holds"
     draws = {"n": 900, "inconclusive": 1100, "violations": 0}
-    assert _judged_enough("holds", tally, draws) == "inconclusive"
-    assert _judged_enough("violated", _Tally(examples=10, held=1), None) == "violated"
+    assert judged_enough("holds", tally, draws) == "inconclusive"
+    assert judged_enough("violated", Tally(examples=10, held=1), None) == "violated"

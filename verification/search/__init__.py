@@ -7,13 +7,10 @@ from typing import TYPE_CHECKING
 from verification._lazy import attach
 
 if TYPE_CHECKING:
-    from verification.search._check import JUDGED_SHARE as JUDGED_SHARE
-    from verification.search._check import REQUIREMENT_JUDGED_SHARE as REQUIREMENT_JUDGED_SHARE
     from verification.search._check import Check as Check
     from verification.search._check import Shown as Shown
     from verification.search._check import Violation as Violation
     from verification.search._check import amend as amend
-    from verification.search._check import judged_shares as judged_shares
     from verification.search._check import run_check as run_check
     from verification.search._check import write_shown as write_shown
     from verification.search._coverage import BINS as BINS
@@ -44,5 +41,14 @@ if TYPE_CHECKING:
     from verification.search._results import Summary as Summary
     from verification.search._results import SummaryError as SummaryError
     from verification.search._results import versions as versions
+    from verification.search._status import JUDGED_SHARE as JUDGED_SHARE
+    from verification.search._status import KERNEL_ONLY as KERNEL_ONLY
+    from verification.search._status import REQUIREMENT_JUDGED_SHARE as REQUIREMENT_JUDGED_SHARE
+    from verification.search._status import Tally as Tally
+    from verification.search._status import audited as audited
+    from verification.search._status import judged_enough as judged_enough
+    from verification.search._status import judged_shares as judged_shares
+    from verification.search._status import property_status as property_status
+    from verification.search._status import status_of as status_of
 
 __getattr__, __dir__, __all__ = attach(__name__, __file__)

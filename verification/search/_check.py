@@ -19,7 +19,7 @@ import json
 import math
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -32,7 +32,7 @@ from controller import Scenario, ScenarioError
 from verification import catalog, properties, rechecks, recordings
 from verification.files import write_atomic
 from verification.panel import Panel, scenario_changes
-from verification.properties import Verdict, stl
+from verification.properties import Verdict
 from verification.rechecks import (
     PREFIX_SLACK,
     Audit,
@@ -44,6 +44,7 @@ from verification.rechecks import (
 from verification.scenarios import SampledStates, sampled_states, scenarios
 from verification.search._coverage import coverage, state_coverage
 from verification.search._results import CheckSummary, Counterexample, PropertyResult, versions
+from verification.search._status import Tally, property_status
 from verification.simulation import Trace, simulate
 
 if TYPE_CHECKING:
@@ -52,56 +53,6 @@ if TYPE_CHECKING:
 
 class Violation(AssertionError):
     """An example broke one or more properties; the message names them and their files."""
-
-
-@dataclass
-class _Tally:
-    """Everything every search saw of one property, whichever search drew the example."""
-
-    examples: int = 0
-    held: int = 0
-    untestable: int = 0
-    inapplicable: int = 0
-    min_margin: float = math.inf
-    started: bool = False
-    searched: bool = False
-    counterexample: Counterexample | None = None
-    checked: list[Counterexample] = field(default_factory=list)
-    seen: list[tuple[Scenario, SampledStates | None, Verdict]] = field(default_factory=list)
-    judged: set[tuple[Scenario, bytes | None]] = field(default_factory=set)
-    violated: int = 0  # judged examples that violate it (``seen`` adds the i.i.d. phase's)
-    first_violation: float | None = None
-    recorded: float | None = None
-
-    @property
-    def violations(self) -> int:
-        return len(self.seen)
-
-    def judge(self, scenario: Scenario, states: SampledStates | None, verdict: Verdict) -> None:
-        """Count one example's verdict, once however often (or on however much of its
-        horizon) it is evaluated."""
-        key = (scenario, None if states is None else states.t.tobytes() + states.y.tobytes())
-        if key in self.judged:
-            return
-        self.judged.add(key)
-        self.examples += 1
-        self.held += verdict.status == "holds"
-        self.untestable += verdict.status == "not testable"
-        self.inapplicable += verdict.status == "not applicable"
-        if verdict.violated:
-            self.violated += 1
-            self.witness(scenario, verdict, states)
-        else:
-            self.min_margin = min(self.min_margin, verdict.margin)
-
-    def witness(
-        self, scenario: Scenario, verdict: Verdict, states: SampledStates | None = None
-    ) -> None:
-        """Keep a violating example for the re-checks, whichever phase saw it."""
-        self.seen.append((scenario, states, replace(verdict, series=None)))
-        self.min_margin = min(self.min_margin, verdict.margin)
-        if self.first_violation is None:
-            self.first_violation = time.perf_counter()
 
 
 def _stem(name: str, scenario: Scenario, states: SampledStates | None) -> str:
@@ -331,80 +282,8 @@ def _clip(margin: float) -> float:
     return float(min(max(margin, -1e6), 1e6))
 
 
-def _status(tally: _Tally) -> str:
-    """A property's status from everything the searches saw of it (see :data:`STATUSES`)."""
-    if tally.violations:
-        if any(c.outcome == "disagreement" for c in tally.checked):
-            return "harness defect"
-        if any(c.confirmed for c in tally.checked):
-            return "violated"
-        every = len(tally.checked) == tally.violations
-        spurious = all(c.outcome == "spurious" for c in tally.checked)
-        return "spurious-only" if every and spurious else "unresolved"
-    if not tally.searched:
-        return "interrupted" if tally.started else "not searched"
-    if tally.untestable and not tally.held:
-        return "not testable"
-    if tally.inapplicable and not tally.held:
-        return "not applicable"
-    return "holds" if tally.held else "inconclusive"
-
-
-#: The least share of its examples (and of its i.i.d. draws) a property must have judged for
-#: a ``holds``: what was not looked at cannot be said to hold, and a majority not looked at
-#: leaves the claim open.
-JUDGED_SHARE = 0.5
-
-
-def judged_shares(tally: _Tally, iid: dict[str, Any] | None) -> tuple[float, float | None]:
-    """The shares of a property's search examples and of its i.i.d. draws that were judged
-    (``holds`` or ``violated``), of those it applies to (``not testable`` and ``not
-    applicable`` by design are left out); 1 where there were none."""
-    applicable = tally.examples - tally.untestable - tally.inapplicable
-    search = (tally.held + tally.violated) / applicable if applicable > 0 else 1.0
-    if iid is None:
-        return search, None
-    drawn = int(iid.get("n", 0)) + int(iid.get("inconclusive", 0))
-    return search, (int(iid.get("n", 0)) / drawn if drawn else 1.0)
-
-
-#: The share an STL requirement (:mod:`verification.properties.stl`) must have judged: all. A run it
-#: could not judge ended before the horizon, at the design's barrier (where the controller is
-#: undefined: the built-in ``barrier`` calls such a stop a violation) or by diverging, and the
-#: formula says nothing of what the loop would have done after; leaving out exactly the runs
-#: that failed would make ``holds`` a selection.
-REQUIREMENT_JUDGED_SHARE = 1.0
-
-
-def _judged_enough(
-    status: str, tally: _Tally, iid: dict[str, Any] | None, share: float = JUDGED_SHARE
-) -> str:
-    """``inconclusive`` for a ``holds`` that rests on fewer than ``share`` of its examples or
-    of its i.i.d. draws (:data:`JUDGED_SHARE`; :data:`REQUIREMENT_JUDGED_SHARE` for an STL
-    requirement); the status itself otherwise."""
-    if status != "holds":
-        return status
-    search, drawn = judged_shares(tally, iid)
-    enough = search >= share and (drawn is None or drawn >= share)
-    return status if enough else "inconclusive"
-
-
-#: Statuses that rest on the fast path alone, which an audit that found it unfaithful undoes
-#: (``violated`` is confirmed on controller/ too; ``not testable`` and ``not applicable`` hold
-#: of any implementation).
-_KERNEL_ONLY = (
-    "holds", "spurious-only", "unresolved", "inconclusive", "interrupted", "not searched"
-)  # fmt: skip
-
-
-def _audited(status: str, audit: Audit) -> str:
-    """``harness defect`` for a status that rests on the kernel alone when the audit found the
-    kernel's field to differ from ``controller/``'s; the status itself otherwise."""
-    return "harness defect" if audit.disagrees and status in _KERNEL_ONLY else status
-
-
 def _recheck(
-    tally: _Tally,
+    tally: Tally,
     name: str,
     base: Scenario,
     out: Path,
@@ -462,7 +341,7 @@ def _iid_phase(
     law: str,
     n: int,
     seed: int,
-    tallies: dict[str, _Tally],
+    tallies: dict[str, Tally],
     progress: Callable[[int, int], None] | None,
     audit: Audit,
 ) -> IidResult:
@@ -592,7 +471,7 @@ class Check:
         self.examples, self.seed, self.out, self.names = examples, seed, out, names
         self.progress, self.shrink, self.stop_at_first = progress, shrink, stop_at_first
         self.recheck_limit, self.on_update, self.iid = recheck_limit, on_update, iid
-        self.tallies = {name: _Tally() for name in names}
+        self.tallies = {name: Tally() for name in names}
         self.audit = Audit()
         self.trace_names = tuple(n for n in names if n not in catalog.STATE_PROPERTIES)
         self.state_names = tuple(n for n in names if n in catalog.STATE_PROPERTIES)
@@ -776,15 +655,7 @@ class Check:
             name: PropertyResult(
                 name,
                 catalog.CLAIMS[name],
-                _audited(
-                    _judged_enough(
-                        _status(tally),
-                        tally,
-                        figures.get(name),
-                        REQUIREMENT_JUDGED_SHARE if name in stl.REGISTERED else JUDGED_SHARE,
-                    ),
-                    self.audit,
-                ),
+                property_status(name, tally, figures.get(name), self.audit),
                 tally.examples,
                 tally.min_margin,
                 tally.counterexample,
