@@ -279,17 +279,17 @@ def test_a_counterexample_shrunk_on_prefixes_is_judged_over_the_whole_horizon(
     """While region's exit is shrunk, candidates run only a prefix of the horizon; the minimal
     example is re-run, confirmed and recorded over all of it."""
     import verification.rechecks._audit as audit
-    import verification.search._check as search
+    import verification.search._persist as persist
 
     horizons: list[float] = []
-    real = search.simulate
+    real = persist.simulate
 
     def recorded(scenario: Scenario, **kwargs: object) -> Trace:
         until = kwargs.get("until")
         horizons.append(scenario.horizon if until is None else until)  # type: ignore[arg-type]
         return real(scenario, **kwargs)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(search, "simulate", recorded)
+    monkeypatch.setattr(persist, "simulate", recorded)  # the recording's run (Shown.run)
     monkeypatch.setattr(audit, "simulate", recorded)  # the search's runs (judged_run)
     base = paper_dynamic(law="sign-corrected", horizon=10.0)
     summary = run_check(

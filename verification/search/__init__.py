@@ -8,11 +8,8 @@ from verification._lazy import attach
 
 if TYPE_CHECKING:
     from verification.search._check import Check as Check
-    from verification.search._check import Shown as Shown
     from verification.search._check import Violation as Violation
-    from verification.search._check import amend as amend
     from verification.search._check import run_check as run_check
-    from verification.search._check import write_shown as write_shown
     from verification.search._coverage import BINS as BINS
     from verification.search._coverage import CHOICES as CHOICES
     from verification.search._coverage import coverage as coverage
@@ -33,6 +30,10 @@ if TYPE_CHECKING:
     from verification.search._feasible import start_pool as start_pool
     from verification.search._feasible import to_json as to_json
     from verification.search._feasible import write_feasible as write_feasible
+    from verification.search._persist import Shown as Shown
+    from verification.search._persist import amend as amend
+    from verification.search._persist import record as record
+    from verification.search._persist import write_shown as write_shown
     from verification.search._results import PAPER_DESIGN as PAPER_DESIGN
     from verification.search._results import CheckSummary as CheckSummary
     from verification.search._results import Counterexample as Counterexample

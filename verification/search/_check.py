@@ -12,14 +12,10 @@ and ``.json`` in the output folder.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
-import functools
-import hashlib
-import json
 import math
 import time
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, replace
+from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -29,9 +25,7 @@ from hypothesis import strategies as st
 from hypothesis.control import current_build_context
 
 from controller import Scenario, ScenarioError
-from verification import catalog, properties, rechecks, recordings
-from verification.files import write_atomic
-from verification.panel import Panel, scenario_changes
+from verification import catalog, properties
 from verification.properties import Verdict
 from verification.rechecks import (
     PREFIX_SLACK,
@@ -43,9 +37,11 @@ from verification.rechecks import (
 )
 from verification.scenarios import SampledStates, sampled_states, scenarios
 from verification.search._coverage import coverage, state_coverage
-from verification.search._results import CheckSummary, Counterexample, PropertyResult, versions
+from verification.search._hypothesis import without_local_constants
+from verification.search._persist import file_stem, record
+from verification.search._results import CheckSummary, PropertyResult, versions
 from verification.search._status import Tally, property_status
-from verification.simulation import Trace, simulate
+from verification.simulation import Trace
 
 if TYPE_CHECKING:
     from verification.iid import IidResult
@@ -53,216 +49,6 @@ if TYPE_CHECKING:
 
 class Violation(AssertionError):
     """An example broke one or more properties; the message names them and their files."""
-
-
-def _stem(name: str, scenario: Scenario, states: SampledStates | None) -> str:
-    """``<property>-<hash>``, the hash over the scenario and the sampled states, if any."""
-    text = json.dumps(rechecks.scenario_to_json(scenario), sort_keys=True).encode()
-    if states is not None:
-        text += states.t.tobytes() + states.y.tobytes()
-    return f"{name}-{hashlib.sha256(text).hexdigest()[:10]}"
-
-
-def _record(
-    name: str,
-    base: Scenario,
-    scenario: Scenario,
-    verdict: Verdict,
-    trace: Trace | None,
-    states: SampledStates | None,
-    out: Path,
-    shrunk: bool,
-    on_step: Callable[[str, float], None] | None = None,
-    audit: Audit | None = None,
-) -> Counterexample:
-    """Re-check one violation and write its recording and JSON; return where they went.
-
-    ``on_step`` is told which re-check runs and how far it got in simulated time. Where the
-    ``audit`` already found the fast path unfaithful, that answers the faithfulness question
-    and ``controller/`` is not run again.
-    """
-
-    def stepping(label: str) -> Callable[[float], None] | None:
-        if on_step is None:
-            return None
-        return lambda t: on_step(label, t)
-
-    try:
-        confirmation, confirming = rechecks.confirm(
-            scenario,
-            name,
-            states,
-            stepping(f"is {name}'s violation an artifact? DOP853"),
-            until=2.0 * verdict.time + PREFIX_SLACK,
-            at=verdict.time,
-        )
-        if audit is not None and audit.disagrees:
-            faithful = rechecks.Faithfulness("disagrees", "the search's audit", audit.describe())
-        else:
-            faithful = rechecks.check_faithful(
-                scenario,
-                name,
-                confirmation,
-                confirming,
-                on_step=stepping(f"is the fast path faithful? controller/ on {name}"),
-                states=states,
-            )
-    except Exception as error:
-        # A re-check that says it covered what it did not, or that raised, decides nothing
-        # about the claim: a defect of the harness, on this scenario.
-        if interrupted_by(error):
-            raise KeyboardInterrupt from error
-        reason = harness_failure(error)
-        if audit is not None:
-            audit.flag(scenario, reason)
-        confirmation = rechecks.Confirmation(
-            "inconclusive", verdict.margin, verdict.time, "re-check", reason
-        )
-        confirming = None
-        faithful = rechecks.Faithfulness("disagrees", "the harness's own run", reason)
-    outcome = rechecks.outcome_of(confirmation, faithful)
-    described = rechecks.scenario_to_json(scenario)
-    stem = _stem(name, scenario, states)
-    shown = Shown(name, scenario, verdict, trace, states, confirmation, confirming, faithful)
-    recording = write_shown(out / f"{stem}.rrd", shown, base)
-    json_path = out / f"{stem}.json"
-    write_atomic(
-        json_path,
-        rechecks.counterexample_json(
-            name,
-            scenario,
-            verdict,
-            confirmation,
-            faithful,
-            states,
-            recording.name,
-            shown.kind,
-            shown.happened,
-        ),
-    )
-    return Counterexample(
-        property=name,
-        scenario=described,
-        margin=verdict.margin,
-        time=verdict.time,
-        detail=verdict.detail,
-        outcome=outcome,
-        confirmation=shown.confirmation_text,
-        faithfulness=shown.faithfulness_text,
-        recording=recording.name,
-        json=json_path.name,
-        shrunk=shrunk,
-        kind=shown.kind,
-        what_happened=shown.happened,
-    )
-
-
-@dataclass(frozen=True)
-class Shown:
-    """A re-checked violation, as its recording shows it: the run (the re-check's, when there is
-    one), what happened, and both re-checks in words."""
-
-    name: str
-    scenario: Scenario
-    verdict: Verdict
-    trace: Trace | None
-    states: SampledStates | None
-    confirmation: rechecks.Confirmation
-    confirming: Trace | None
-    faithful: rechecks.Faithfulness
-
-    @functools.cached_property
-    def run(self) -> tuple[Trace, Verdict]:
-        """The run the recording shows and the verdict on it (every sampled state's margin for
-        a state property)."""
-        if self.confirming is not None:
-            verdict = properties.check_trace(self.confirming, (self.name,))[self.name]
-            return self.confirming, verdict
-        trace = self.trace if self.trace is not None else simulate(self.scenario)
-        if self.states is not None:
-            return trace, properties.check_states(self.scenario, self.states, (self.name,))[
-                self.name
-            ]
-        return trace, self.verdict
-
-    @functools.cached_property
-    def _what(self) -> tuple[str, str]:
-        shown = self.run[1] if self.confirming is not None else self.verdict
-        return rechecks.violation_kind(self.confirming, shown, self.confirmation.outcome)
-
-    @property
-    def kind(self) -> str:
-        """What the run did (:data:`verification.rechecks._counterexample.KINDS`)."""
-        return self._what[0]
-
-    @property
-    def happened(self) -> str:
-        """What the run did, in a sentence."""
-        return self._what[1]
-
-    @property
-    def confirmation_text(self) -> str:
-        """The artifact re-check in words."""
-        c = self.confirmation
-        return f"{c.method}: margin {c.margin:.4g}; {c.outcome}: {c.detail}"
-
-    @property
-    def faithfulness_text(self) -> str:
-        """The faithfulness re-check in words."""
-        f = self.faithful
-        return f"{f.verdict}" + (f" ({f.method}): {f.detail}" if f.method else f": {f.detail}")
-
-
-def write_shown(path: Path, shown: Shown, base: Scenario) -> Path:
-    """Write the recording of a re-checked violation to ``path`` (atomically); ``base`` is the
-    scenario the search varied, whose changes the verdict panel lists."""
-    described = rechecks.scenario_to_json(shown.scenario)
-    panel = Panel(
-        claim=catalog.CLAIMS[shown.name],
-        design=shown.scenario.design,
-        law=shown.scenario.law,
-        outcome=rechecks.outcome_of(shown.confirmation, shown.faithful),
-        kind=shown.kind,
-        what_happened=shown.happened,
-        confirmation=shown.confirmation_text,
-        faithfulness=shown.faithfulness_text,
-        changes=scenario_changes(rechecks.scenario_to_json(base), described),
-    )
-    trace, verdict = shown.run
-    return recordings.write_aside(path, trace, verdict, described, panel)
-
-
-def amend(record_path: Path, faithful: rechecks.Faithfulness) -> None:
-    """Write a later answer to 'is the fast path faithful?' into a counterexample's JSON and
-    into the ``summary.json`` beside it, if that summary lists it.
-
-    A disagreement turns the violation's outcome into ``disagreement`` and its property's status
-    into ``harness defect``, whatever the search concluded before.
-    """
-    record = json.loads(record_path.read_text())
-    record["faithfulness"] = dataclasses.asdict(faithful)
-    if faithful.verdict == "disagrees":
-        record["outcome"], record["confirmed"] = "disagreement", False
-    write_atomic(record_path, (json.dumps(record, indent=2, allow_nan=True) + "\n").encode())
-    summary_path = record_path.parent / "summary.json"
-    if not summary_path.is_file():
-        return
-    summary = json.loads(summary_path.read_text())
-    entry = summary.get("properties", {}).get(record.get("property"))
-    if not isinstance(entry, dict):
-        return
-    text = f"{faithful.verdict} ({faithful.method}): {faithful.detail}"
-    for checked in entry.get("checked", []):
-        if checked.get("json") == record_path.name:
-            checked["outcome"] = record["outcome"]
-            if entry.get("json") == record_path.name:
-                entry.update(
-                    faithfulness=text, outcome=record["outcome"], confirmed=record["confirmed"]
-                )
-            if record["outcome"] == "disagreement":
-                entry["status"] = "harness defect"
-            write_atomic(summary_path, (json.dumps(summary, indent=2) + "\n").encode())
-            return
 
 
 def _guarded(describe: Callable[[], dict[str, Any]]) -> dict[str, Any]:
@@ -299,41 +85,13 @@ def _recheck(
     for scenario, states, verdict in sorted(tally.seen, key=lambda item: item[2].margin):
         if len(tally.checked) >= limit or any(c.confirmed for c in tally.checked):
             return
-        if f"{_stem(name, scenario, states)}.json" in done:
+        if f"{file_stem(name, scenario, states)}.json" in done:
             continue
-        found = _record(name, base, scenario, verdict, None, states, out, False, on_step, audit)
+        found = record(name, base, scenario, verdict, None, states, out, False, on_step, audit)
         done.add(found.json)
         tally.checked.append(found)
         if tally.counterexample is None or (found.confirmed and not tally.counterexample.confirmed):
             tally.counterexample = found
-
-
-@contextlib.contextmanager
-def _without_local_constants() -> Iterator[None]:
-    """Run searches that draw the same examples for a seed whatever the process imported.
-
-    Hypothesis also draws, now and then, numbers it finds in the source of every local module
-    imported so far (``hypothesis.internal.conjecture.providers``): which those are depends on
-    what the process happened to import (the Python API and the command line differ, and so
-    does a session that imported ``matplotlib.pyplot``), and so, for one seed, would the
-    examples. The searches run with that set empty; Hypothesis's own constants stay.
-
-    Hypothesis offers no public setting for this (the hook belongs to its own provider), so
-    its private ``_get_local_constants`` is swapped; ``tests/verification/test_hypothesis_hook.py``
-    fails, naming the hook, when a release moves it.
-    """
-    from hypothesis.internal.conjecture import providers
-    from hypothesis.internal.constants_ast import Constants
-
-    real = providers._get_local_constants
-    empty = Constants()
-    providers._get_local_constants = lambda: empty
-    providers.CONSTANTS_CACHE.cache.clear()
-    try:
-        yield
-    finally:
-        providers._get_local_constants = real
-        providers.CONSTANTS_CACHE.cache.clear()
 
 
 def _iid_phase(
@@ -621,7 +379,7 @@ class Check:
             if final:
                 self.phase = f"re-checking {name}"
                 own = states if name in catalog.STATE_PROPERTIES else None
-                found = _record(
+                found = record(
                     name,
                     self.base,
                     scenario,
@@ -705,7 +463,7 @@ class Check:
         self.start = time.perf_counter()
         tallies = self.tallies
         try:
-            with _without_local_constants():
+            with without_local_constants():
                 for name in self.names:
                     confirmed = any(c.confirmed for t in tallies.values() for c in t.checked)
                     if self.stop_at_first and (confirmed or self.audit.disagrees):
