@@ -32,7 +32,6 @@ if TYPE_CHECKING:
     from verification.search._feasible import write_feasible as write_feasible
     from verification.search._persist import Shown as Shown
     from verification.search._persist import amend as amend
-    from verification.search._persist import record as record
     from verification.search._persist import write_shown as write_shown
     from verification.search._results import PAPER_DESIGN as PAPER_DESIGN
     from verification.search._results import CheckSummary as CheckSummary

@@ -15,7 +15,6 @@ import contextlib
 import math
 import time
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -32,15 +31,14 @@ from verification.rechecks import (
     Audit,
     harness_failure,
     interrupted_by,
-    judged_run,
-    judged_states,
 )
 from verification.scenarios import SampledStates, sampled_states, scenarios
 from verification.search._coverage import coverage, state_coverage
 from verification.search._hypothesis import without_local_constants
-from verification.search._persist import file_stem, record
-from verification.search._results import CheckSummary, PropertyResult, versions
+from verification.search._persist import recheck_worst, record
+from verification.search._results import CheckSummary, Counterexample, PropertyResult, versions
 from verification.search._status import Tally, property_status
+from verification.search._verdicts import Verdicts
 from verification.simulation import Trace
 
 if TYPE_CHECKING:
@@ -66,32 +64,6 @@ def _since(start: float, moment: float | None) -> float | None:
 
 def _clip(margin: float) -> float:
     return float(min(max(margin, -1e6), 1e6))
-
-
-def _recheck(
-    tally: Tally,
-    name: str,
-    base: Scenario,
-    out: Path,
-    limit: int,
-    on_step: Callable[[str, float], None] | None = None,
-    audit: Audit | None = None,
-) -> None:
-    """Re-check the worst violations a search saw but did not shrink, up to ``limit`` of them.
-
-    Stops at the first confirmed one: one confirmed violation settles the status.
-    """
-    done = {c.json for c in tally.checked}
-    for scenario, states, verdict in sorted(tally.seen, key=lambda item: item[2].margin):
-        if len(tally.checked) >= limit or any(c.confirmed for c in tally.checked):
-            return
-        if f"{file_stem(name, scenario, states)}.json" in done:
-            continue
-        found = record(name, base, scenario, verdict, None, states, out, False, on_step, audit)
-        done.add(found.json)
-        tally.checked.append(found)
-        if tally.counterexample is None or (found.confirmed and not tally.counterexample.confirmed):
-            tally.counterexample = found
 
 
 def _iid_phase(
@@ -231,16 +203,9 @@ class Check:
         self.recheck_limit, self.on_update, self.iid = recheck_limit, on_update, iid
         self.tallies = {name: Tally() for name in names}
         self.audit = Audit()
-        self.trace_names = tuple(n for n in names if n not in catalog.STATE_PROPERTIES)
-        self.state_names = tuple(n for n in names if n in catalog.STATE_PROPERTIES)
-        # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
-        self.traced: dict[Scenario, dict[str, Verdict]] = {}
-        self.prefixed: dict[tuple[Scenario, str], tuple[float, Verdict]] = {}
-        self.simulated: set[Scenario] = set()  # on the whole horizon or on a prefix
+        self.verdicts = Verdicts(names, self.tallies, self.audit, self._judged)
         # The latest violation time of each instant-wise property's search: its shrink target.
         self.latest: dict[str, float] = {}
-        self.sampled: dict[tuple[Scenario, bytes], dict[str, Verdict]] = {}
-        self.visited: list[tuple[Scenario, SampledStates]] = []  # the states judged, for coverage
         self.phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target]
         self.phases += [Phase.shrink] if shrink else []
         self.phase = "searching"
@@ -256,62 +221,15 @@ class Check:
         self.drawn: IidResult | None = None
 
     def distinct(self) -> int:
-        """Distinct examples judged so far: simulated scenarios, or sampled (scenario, states)."""
-        return max(len(self.simulated), len(self.sampled))
+        """Distinct examples judged so far (:meth:`Verdicts.distinct`)."""
+        return self.verdicts.distinct()
 
     def _margins(self) -> dict[str, float]:
         return {n: t.min_margin for n, t in self.tallies.items()}
 
-    def count(
-        self, verdicts: dict[str, Verdict], scenario: Scenario, states: SampledStates | None
-    ) -> dict[str, Verdict]:
-        """Tally one example's verdicts; what is kept of them (without their series)."""
-        for name, verdict in verdicts.items():
-            self.tallies[name].judge(scenario, states, verdict)
-        return {n: replace(v, series=None) for n, v in verdicts.items()}
-
-    def on_prefix(self, scenario: Scenario, name: str, until: float) -> Verdict:
-        """``name``'s verdict on the run's first steps, up to ``until``; a violation there is
-        one of the whole run (``name`` is a claim at every instant, and the steps are the whole
-        run's), a prefix that holds decides nothing. A prefix already run is reused when it
-        reached as far or was violated, so one example never gets two verdicts."""
-        key = (scenario, name)
-        known = self.prefixed.get(key)
-        if known is not None and (known[1].violated or known[0] >= until):
-            return known[1]
-        _, judged = judged_run(self.audit, scenario, (name,), until)
-        self.simulated.add(scenario)
-        verdict = judged[name]
-        if verdict.violated:
-            self.tallies[name].judge(scenario, None, verdict)
-        self.prefixed[key] = (until, replace(verdict, series=None))
-        return self.prefixed[key][1]
-
-    def evaluate(
-        self, scenario: Scenario, states: SampledStates | None
-    ) -> tuple[dict[str, Verdict], Trace | None]:
-        """Every property's verdict on an example (cached), and its trace if it was run now."""
-        verdicts: dict[str, Verdict] = {}
-        trace = None
-        new = False
-        if self.trace_names:
-            if scenario not in self.traced:
-                trace, found = judged_run(self.audit, scenario, self.trace_names)
-                new = True
-                self.simulated.add(scenario)
-                self.traced[scenario] = self.count(found, scenario, None)
-            verdicts.update(self.traced[scenario])
-        if states is not None:
-            key = (scenario, states.t.tobytes() + states.y.tobytes())
-            if key not in self.sampled:
-                new = True
-                found = judged_states(self.audit, scenario, states, self.state_names)
-                self.sampled[key] = self.count(found, scenario, states)
-                self.visited.append((scenario, states))
-            verdicts.update(self.sampled[key])
-        if new and self.progress is not None:
+    def _judged(self) -> None:
+        if self.progress is not None:
             self.progress(self.phase, self.distinct(), self._margins())
-        return verdicts, trace
 
     def stepping(self, label: str, t: float) -> None:
         """Progress of a re-check, at most once a second."""
@@ -324,6 +242,15 @@ class Check:
 
     def search(self, name: str) -> None:
         """``name``'s Hypothesis search: target small margins, shrink and record a violation."""
+        self.phase = f"searching {name}"
+        self.tallies[name].started = True
+        with contextlib.suppress(Violation):
+            self._hypothesis_test(name)()
+        self.tallies[name].searched = True
+
+    def _hypothesis_test(self, name: str) -> Callable[[], None]:
+        """The Hypothesis test that is ``name``'s search: :meth:`_example` on each draw, the
+        errors a valid scenario's drawing can raise flagged in the audit rather than shrunk."""
 
         @settings(
             max_examples=self.examples,
@@ -339,7 +266,7 @@ class Check:
         def body(data: st.DataObject) -> None:
             drawn: list[Scenario] = []
             try:
-                example(data, drawn)
+                self._example(name, data, drawn)
             except Exception as error:
                 # An interrupt inside a compiled call is numba's SystemError: not a failing
                 # example for Hypothesis to shrink, but the end of the search.
@@ -354,56 +281,67 @@ class Check:
                     raise
                 self.audit.flag(drawn[0], f"drawing its states: {harness_failure(error)}")
 
-        def example(data: st.DataObject, drawn: list[Scenario]) -> None:
-            scenario = data.draw(self.strategy[name], label="scenario")
-            drawn.append(scenario)
-            states = (
-                data.draw(sampled_states(scenario, properties.kernel_alpha), label="states")
-                if self.state_names
-                else None
-            )
-            final = current_build_context().is_final
-            latest = self.latest
-            until = 2.0 * latest[name] + PREFIX_SLACK if name in latest else math.inf
-            if not final and until < scenario.horizon and scenario not in self.traced:
-                verdict, trace = self.on_prefix(scenario, name, until), None
-            else:
-                verdicts, trace = self.evaluate(scenario, states)
-                verdict = verdicts[name]
-            # Hypothesis maximises a target: steer toward small margins, i.e. near-violations.
-            hypothesis.target(_clip(-verdict.margin), label=name)
-            if not verdict.violated:
-                return
-            if name in catalog.INSTANT_PROPERTIES and math.isfinite(verdict.time):
-                latest[name] = verdict.time
-            if final:
-                self.phase = f"re-checking {name}"
-                own = states if name in catalog.STATE_PROPERTIES else None
-                found = record(
-                    name,
-                    self.base,
-                    scenario,
-                    verdict,
-                    trace,
-                    own,
-                    self.out,
-                    self.shrink,
-                    self.stepping,
-                    self.audit,
-                )
-                tally = self.tallies[name]
-                tally.counterexample = found
-                tally.checked.append(found)
-                tally.recorded = time.perf_counter()
-                raise Violation(f"{name} violated; counterexample {found.json}, {found.recording}")
-            self.phase = f"shrinking {name}" if self.shrink else self.phase
-            raise Violation(f"{name} violated")
+        return body
 
-        self.phase = f"searching {name}"
-        self.tallies[name].started = True
-        with contextlib.suppress(Violation):
-            body()
-        self.tallies[name].searched = True
+    def _example(self, name: str, data: st.DataObject, drawn: list[Scenario]) -> None:
+        """One example of ``name``'s search: draw it (into ``drawn``), judge it (on a prefix
+        while shrinking an instant-wise violation), steer the target, and raise
+        :class:`Violation` on a violation, recording it on Hypothesis's final replay."""
+        scenario = data.draw(self.strategy[name], label="scenario")
+        drawn.append(scenario)
+        states = (
+            data.draw(sampled_states(scenario, properties.kernel_alpha), label="states")
+            if self.verdicts.state_names
+            else None
+        )
+        final = current_build_context().is_final
+        latest = self.latest
+        until = 2.0 * latest[name] + PREFIX_SLACK if name in latest else math.inf
+        if not final and until < scenario.horizon and scenario not in self.verdicts.traced:
+            verdict, trace = self.verdicts.on_prefix(scenario, name, until), None
+        else:
+            verdicts, trace = self.verdicts.evaluate(scenario, states)
+            verdict = verdicts[name]
+        # Hypothesis maximises a target: steer toward small margins, i.e. near-violations.
+        hypothesis.target(_clip(-verdict.margin), label=name)
+        if not verdict.violated:
+            return
+        if name in catalog.INSTANT_PROPERTIES and math.isfinite(verdict.time):
+            latest[name] = verdict.time
+        if final:
+            own = states if name in catalog.STATE_PROPERTIES else None
+            found = self._record(name, scenario, verdict, trace, own)
+            raise Violation(f"{name} violated; counterexample {found.json}, {found.recording}")
+        self.phase = f"shrinking {name}" if self.shrink else self.phase
+        raise Violation(f"{name} violated")
+
+    def _record(
+        self,
+        name: str,
+        scenario: Scenario,
+        verdict: Verdict,
+        trace: Trace | None,
+        states: SampledStates | None,
+    ) -> Counterexample:
+        """Re-check and record ``name``'s minimal example: its search's counterexample."""
+        self.phase = f"re-checking {name}"
+        found = record(
+            name,
+            self.base,
+            scenario,
+            verdict,
+            trace,
+            states,
+            self.out,
+            self.shrink,
+            self.stepping,
+            self.audit,
+        )
+        tally = self.tallies[name]
+        tally.counterexample = found
+        tally.checked.append(found)
+        tally.recorded = time.perf_counter()
+        return found
 
     def summary(self) -> CheckSummary:
         """What the check has found so far."""
@@ -426,14 +364,14 @@ class Check:
             )
             for name, tally in self.tallies.items()
         }
-        searched = self.simulated | {s for s, _ in self.sampled}
+        searched = self.verdicts.scenarios()
         extra: dict[str, Any] = {
             "design": self.base.design,
             "versions": versions(),
             "audit": self.audit.to_json(),
             "coverage": {"search": _guarded(lambda: coverage(searched))},
         }
-        visited = self.visited
+        visited = self.verdicts.visited
         if visited:
             extra["coverage"]["search_states"] = _guarded(lambda: state_coverage(visited))
         if drawn:
@@ -482,7 +420,7 @@ class Check:
                 self.phase = f"re-checking {name}"
                 if self.progress is not None and tally.seen:
                     self.progress(self.phase, self.distinct(), self._margins())
-                _recheck(
+                recheck_worst(
                     tally,
                     name,
                     self.base,

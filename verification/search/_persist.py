@@ -3,7 +3,8 @@
 :func:`record` re-checks one violation a search found (is it an artifact of the fast path's
 integrator? is the fast path faithful to ``controller/``?) and writes ``<property>-<hash>.rrd``
 and ``.json`` beside the summary; :class:`Shown` is what the recording shows and
-:func:`write_shown` writes it. :func:`amend` writes a later faithfulness answer (``replay
+:func:`write_shown` writes it; :func:`recheck_worst` records the worst violations a search saw but
+did not shrink. :func:`amend` writes a later faithfulness answer (``replay
 --independent``) into a counterexample's JSON and the summary that lists it.
 """
 
@@ -25,10 +26,11 @@ from verification.properties import Verdict
 from verification.rechecks import PREFIX_SLACK, Audit, harness_failure, interrupted_by
 from verification.scenarios import SampledStates
 from verification.search._results import Counterexample
+from verification.search._status import Tally
 from verification.simulation import Trace, simulate
 
 
-def file_stem(name: str, scenario: Scenario, states: SampledStates | None) -> str:
+def _stem(name: str, scenario: Scenario, states: SampledStates | None) -> str:
     """``<property>-<hash>``, the hash over the scenario and the sampled states, if any."""
     text = json.dumps(rechecks.scenario_to_json(scenario), sort_keys=True).encode()
     if states is not None:
@@ -58,7 +60,7 @@ def record(
     """
     confirmation, confirming, faithful = _rechecked(name, scenario, verdict, states, on_step, audit)
     described = rechecks.scenario_to_json(scenario)
-    stem = file_stem(name, scenario, states)
+    stem = _stem(name, scenario, states)
     shown = Shown(name, scenario, verdict, trace, states, confirmation, confirming, faithful)
     recording = write_shown(out / f"{stem}.rrd", shown, base)
     json_path = out / f"{stem}.json"
@@ -91,6 +93,32 @@ def record(
         kind=shown.kind,
         what_happened=shown.happened,
     )
+
+
+def recheck_worst(
+    tally: Tally,
+    name: str,
+    base: Scenario,
+    out: Path,
+    limit: int,
+    on_step: Callable[[str, float], None] | None = None,
+    audit: Audit | None = None,
+) -> None:
+    """Re-check the worst violations a search saw but did not shrink, up to ``limit`` of them.
+
+    Stops at the first confirmed one: one confirmed violation settles the status.
+    """
+    done = {c.json for c in tally.checked}
+    for scenario, states, verdict in sorted(tally.seen, key=lambda item: item[2].margin):
+        if len(tally.checked) >= limit or any(c.confirmed for c in tally.checked):
+            return
+        if f"{_stem(name, scenario, states)}.json" in done:
+            continue
+        found = record(name, base, scenario, verdict, None, states, out, False, on_step, audit)
+        done.add(found.json)
+        tally.checked.append(found)
+        if tally.counterexample is None or (found.confirmed and not tally.counterexample.confirmed):
+            tally.counterexample = found
 
 
 def _rechecked(
