@@ -1,19 +1,180 @@
-"""``summary.json``, typed: what a check writes, as the claims, the campaign and the tables read it.
+"""``summary.json``, one schema: what a check writes and how every reader reads it.
 
+The writer is :meth:`CheckSummary.to_json`, from a check's own results (:class:`PropertyResult`
+and :class:`Counterexample`, the re-checked violations). The reader is :class:`Summary`:
 :meth:`Summary.from_json` checks every field a reader uses, once, and names the file and the
 field when one is missing or of the wrong type; readers then use attributes, not ``get`` and
 ``isinstance``. ``raw`` keeps the document as written (coverage, audit, versions and each
-counterexample's own fields), so nothing is lost in reading it. The writer is
-:meth:`verification.search.CheckSummary.to_json`; a test reads back what it writes.
+counterexample's own fields), so nothing is lost in reading it. Both live here so that a change
+to one is seen next to the other; a test reads back through :class:`Summary` what
+:meth:`CheckSummary.to_json` writes.
 """
 
 from __future__ import annotations
 
+import builtins
 import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from verification.catalog import STATUSES
+
+
+@dataclass(frozen=True)
+class Counterexample:
+    """A failing example of one property, re-checked, and where it was saved.
+
+    ``outcome`` is the artifact re-check's (:data:`verification.rechecks._counterexample.OUTCOMES`),
+    or ``disagreement`` when it confirmed the violation and the independent ``controller/`` path did
+    not (``faithfulness`` says what that path found); ``kind`` says what the run did at the
+    violation (:data:`verification.rechecks._counterexample.KINDS`, empty for state properties) and
+    ``what_happened`` says it in a sentence; ``recording`` and ``json`` are file names relative to
+    the folder of the search's ``summary.json``, so that a copied or committed folder still works.
+    """
+
+    property: str
+    scenario: dict[str, Any]
+    margin: float
+    time: float
+    detail: str
+    outcome: str
+    confirmation: str
+    faithfulness: str
+    recording: str | None
+    json: str
+    shrunk: bool
+    kind: str = ""
+    what_happened: str = ""
+
+    @builtins.property  # the field ``property`` shadows the builtin in this class body
+    def confirmed(self) -> bool:
+        """Whether the independent re-check reproduced the violation."""
+        return self.outcome == "confirmed"
+
+    def to_json(self) -> dict[str, Any]:
+        """The counterexample's entry in ``summary.json``."""
+        return {
+            "scenario": self.scenario,
+            "recording": self.recording,
+            "json": self.json,
+            "confirmed": self.confirmed,
+            "outcome": self.outcome,
+            "confirmation": self.confirmation,
+            "faithfulness": self.faithfulness,
+            "margin": self.margin,
+            "time": self.time if math.isfinite(self.time) else None,
+            "detail": self.detail,
+            "kind": self.kind,
+            "what_happened": self.what_happened,
+            "shrunk": self.shrunk,
+        }
+
+
+@dataclass(frozen=True)
+class PropertyResult:
+    """What the searches found for one property.
+
+    ``status`` is one of :data:`STATUSES`. Every example any search drew counts, whichever
+    property's search drew it: a property ``holds`` only if none of them violated it.
+    ``violations`` counts the distinct violating examples and ``checked`` the confirmations run
+    on them (the property's own shrunk example first, then the worst others).
+    """
+
+    name: str
+    claim: str
+    status: str
+    examples: int
+    min_margin: float
+    counterexample: Counterexample | None
+    violations: int = 0
+    checked: tuple[Counterexample, ...] = ()
+    inconclusive: int = 0
+    first_violation_seconds: float | None = None
+    counterexample_seconds: float | None = None
+    iid: dict[str, Any] | None = None
+
+
+@dataclass(frozen=True)
+class CheckSummary:
+    """The outcome of one check: every property's searches over one base scenario and law.
+
+    ``examples`` counts the distinct examples simulated by all searches together;
+    ``examples_per_search`` is the budget of each property's search (Hypothesis's
+    ``max_examples``). ``state`` is ``finished``, or ``interrupted`` when the check was stopped
+    early: the results are then what was found until that moment.
+    """
+
+    scenario: str
+    law: str
+    seed: int
+    examples: int
+    examples_per_search: int
+    seconds: float
+    properties: dict[str, PropertyResult] = field(default_factory=dict)
+    state: str = "finished"
+    #: Further top-level entries of ``summary.json``: the i.i.d. phase (``iid``), ``coverage``.
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def violated(self) -> bool:
+        """Whether any property has a confirmed counterexample."""
+        return any(r.status == "violated" for r in self.properties.values())
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``summary.json`` content."""
+        out: dict[str, Any] = {
+            "scenario": self.scenario,
+            "law": self.law,
+            "seed": self.seed,
+            "state": self.state,
+            "examples": self.examples,
+            "examples_per_search": self.examples_per_search,
+            "seconds": round(self.seconds, 3),
+            "examples_per_second": round(self.examples / self.seconds, 2) if self.seconds else None,
+            "statuses": STATUSES,
+            "properties": {},
+        }
+        for name, result in self.properties.items():
+            entry: dict[str, Any] = {
+                "claim": result.claim,
+                "status": result.status,
+                "examples": result.examples,
+                "inconclusive": result.inconclusive,
+                "violations": result.violations,
+                "checked": [
+                    {"json": c.json, "outcome": c.outcome, "margin": c.margin}
+                    for c in result.checked
+                ],
+                "min_margin": result.min_margin if math.isfinite(result.min_margin) else None,
+                "seconds_to_first_violation": _rounded(result.first_violation_seconds),
+                "seconds_to_counterexample": _rounded(result.counterexample_seconds),
+            }
+            if result.iid is not None:
+                entry["iid"] = result.iid
+            if result.counterexample is not None:
+                entry.update(result.counterexample.to_json())
+            out["properties"][name] = entry
+        out.update(self.extra)
+        return out
+
+
+def versions() -> dict[str, str]:
+    """Python's and the numerical packages' versions: a seed gives the same examples under
+    the same Hypothesis (its generation changes between releases) and the same numbers."""
+    import platform
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for package in ("hypothesis", "numpy", "scipy", "numba"):
+        out[package] = metadata.version(package)
+    return out
+
+
+def _rounded(seconds: float | None) -> float | None:
+    return None if seconds is None else round(seconds, 3)
+
 
 #: The design a summary without a ``design`` field is of (written before designs existed).
 PAPER_DESIGN = "tv-asymmetric-blf"
