@@ -36,6 +36,7 @@ from verification.fastpath import _kernel
 from verification.iid import draw_scenarios, run_iid
 from verification.properties import _checks as properties
 from verification.search import _check as search
+from verification.search import _persist as persist
 from verification.simulation._run import simulate
 
 #: ``simulate``'s defaults: rtol, atol, max_steps, max_state.
@@ -106,7 +107,7 @@ def iid_throughput(n: int) -> None:
 def search_throughput(examples: int) -> None:
     """Examples per second of the searches over all eight properties; re-checks timed apart."""
     spent = [0.0]
-    real = search._record
+    real = search.record
 
     def timed_record(*args: Any, **kwargs: Any) -> search.Counterexample:
         start = time.perf_counter()
@@ -115,7 +116,10 @@ def search_throughput(examples: int) -> None:
         finally:
             spent[0] += time.perf_counter() - start
 
-    search._record = timed_record  # type: ignore[assignment]
+    # The search records from two places: a tally's first violation and the re-checks of its
+    # worst ones.
+    search.record = timed_record  # type: ignore[assignment]
+    persist.record = timed_record  # type: ignore[assignment]
     try:
         with tempfile.TemporaryDirectory() as out:
             summary = search.run_check(
@@ -129,7 +133,8 @@ def search_throughput(examples: int) -> None:
                 recheck_limit=1,
             )
     finally:
-        search._record = real  # type: ignore[assignment]
+        search.record = real  # type: ignore[assignment]
+        persist.record = real  # type: ignore[assignment]
     searching = summary.seconds - spent[0]
     statuses = {n: r.status for n, r in summary.properties.items()}
     print(

@@ -375,7 +375,7 @@ def test_a_later_disagreement_reaches_the_summary(
     counterexample and the summary beside it; a disagreement found then turns the property
     into ``harness defect``, whatever the search concluded."""
     from verification.rechecks import Faithfulness
-    from verification.search._check import amend, run_check
+    from verification.search import amend, run_check
 
     out = tmp_path / "printed"
     base = paper_static(gains=Gains(Kv=(1e-3, 1e-3)), horizon=4.0)  # barrier at t = 2.6 s
