@@ -15,11 +15,9 @@ from controller import (
 )
 from controller.designs import design_of
 from verification import catalog, properties
+from verification.rechecks._kinds import _at_the_barrier
 from verification.scenarios import SampledStates
 from verification.simulation import Trace, simulate
-
-Array = NDArray[np.float64]
-from verification.rechecks._kinds import _at_the_barrier
 
 Array = NDArray[np.float64]
 

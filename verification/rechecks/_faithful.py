@@ -17,10 +17,6 @@ from controller import (
 from controller.designs import design_of
 from verification import catalog, fastpath, properties
 from verification.fastpath import fast_path
-from verification.scenarios import SampledStates
-from verification.simulation import Trace, with_controller_signals
-
-Array = NDArray[np.float64]
 from verification.rechecks._confirm import (
     Confirmation,
     Faithfulness,
@@ -28,6 +24,10 @@ from verification.rechecks._confirm import (
     _mutant,
     confirming_trace,
 )
+from verification.scenarios import SampledStates
+from verification.simulation import Trace, with_controller_signals
+
+Array = NDArray[np.float64]
 
 
 def check_faithful(

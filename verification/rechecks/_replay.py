@@ -18,10 +18,6 @@ from controller import (
 )
 from verification import catalog, properties
 from verification.properties import Verdict, stl
-from verification.scenarios import SampledStates
-from verification.simulation import Trace, simulate
-
-Array = NDArray[np.float64]
 from verification.rechecks._confirm import (
     PREFIX_SLACK,
     Confirmation,
@@ -30,6 +26,10 @@ from verification.rechecks._confirm import (
     outcome_of,
 )
 from verification.rechecks._json import scenario_from_json, scenario_to_json
+from verification.scenarios import SampledStates
+from verification.simulation import Trace, simulate
+
+Array = NDArray[np.float64]
 
 
 def counterexample_json(
