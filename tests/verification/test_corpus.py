@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
-from verification import catalog, simulate
-from verification.properties import _checks as properties
+from verification import catalog, properties, simulate
 from verification.rechecks._counterexample import scenario_from_json
 from verification.scenarios._space import SampledStates
 

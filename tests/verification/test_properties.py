@@ -8,9 +8,8 @@ from hypothesis import given
 
 import verification.fastpath._mutants  # registers the mutant laws
 from controller import EllipseConstraint, Gains, Robot, paper_dynamic, paper_static
-from verification import catalog, simulate
-from verification.properties import _checks as properties
-from verification.properties._checks import kernel_alpha
+from verification import catalog, properties, simulate
+from verification.properties import _closed_loop, _proof, kernel_alpha
 from verification.scenarios._space import SampledStates
 from verification.scenarios._strategies import sampled_states, scenarios
 
@@ -227,7 +226,7 @@ def test_the_flow_rates_are_central_differences_of_each_stencil_point(make, desi
         h = properties.FD_STEP
         for implementation in (properties.KERNEL, properties.CONTROLLER):
             field = implementation.field(scenario, states.t, states.y)
-            rates, _ = properties._flow_rates(scenario, states, field, h, implementation)
+            rates, _ = _proof._flow_rates(scenario, states, field, h, implementation)
             point = {
                 k: implementation.signals(scenario, states.t + k * h, states.y + k * h * field)
                 for k in range(-4, 5)
@@ -259,8 +258,8 @@ def test_the_proofs_margins_are_remembered_only_for_the_same_inputs() -> None:
     scenario = paper_static(law="sign-corrected")
     states = states_of(scenario, 6, seed=1)
     first = properties.proof_margins(scenario, states)
-    assert properties._margins(scenario, states, properties.FD_STEP, properties.KERNEL) is (
-        properties._margins(scenario, states, properties.FD_STEP, properties.KERNEL)
+    assert _proof._margins(scenario, states, properties.FD_STEP, properties.KERNEL) is (
+        _proof._margins(scenario, states, properties.FD_STEP, properties.KERNEL)
     )
     moved = SampledStates(states.t, states.y + 1e-3)
     other = properties.proof_margins(scenario, moved)
@@ -282,7 +281,7 @@ def test_the_moved_states_are_each_positions_own() -> None:
     centre = np.column_stack((x["x1"], x["x2"]))
     positions = [centre + shift for shift in ([1e-3, 0.0], [0.0, -2e-3], [-1e-3, 1e-3])]
     for implementation in (properties.KERNEL, properties.CONTROLLER):
-        together = properties._moved(scenario, states, positions, implementation)
+        together = _closed_loop._moved(scenario, states, positions, implementation)
         for position, rows in zip(positions, together, strict=True):
             q = scenario.robot.inverse_kinematics(position, scenario.elbow)
             alone = implementation.signals(
