@@ -9,7 +9,8 @@ inequality between them and the terms of Section III (:func:`_proof_checks`), wi
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import ClassVar, TypeVar
+from dataclasses import dataclass
+from typing import ClassVar, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,6 +25,121 @@ from verification.scenarios import SampledStates
 
 Array = NDArray[np.float64]
 _T = TypeVar("_T", bound=np.generic)
+
+
+#: The offsets ``k`` of the stencil points ``(t + k h, y + k h f)`` of :func:`_flow_rates`.
+_OFFSETS = range(-4, 5)
+
+
+@dataclass(frozen=True)
+class _Stencil:
+    """The closed loop's signals at the stencil points of every sample, by offset ``k``.
+
+    ``rows[k]`` holds every signal at offset ``k``; ``parts[i][k]`` is ``V1_i(xi_i)`` and
+    ``sides[i][k]`` whether ``z_i > 0`` there, for axis ``i`` (``"1"``, ``"2"``): once for both
+    steps ``h`` and ``2h``.
+    """
+
+    count: int
+    step: float
+    rows: dict[int, dict[str, Array]]
+    parts: dict[str, dict[int, Array]]
+    sides: dict[str, dict[int, NDArray[np.bool_]]]
+
+
+def _split(values: NDArray[_T], count: int) -> dict[int, NDArray[_T]]:
+    """Values stacked offset by offset (``count`` rows each), by offset."""
+    return {k: values[j * count : (j + 1) * count] for j, k in enumerate(_OFFSETS)}
+
+
+def _stencil(
+    scenario: Scenario,
+    states: SampledStates,
+    field_: Array,
+    step: float,
+    implementation: Implementation,
+) -> _Stencil:
+    """The signals at every stencil point of every sample, along the field ``field_``."""
+    design = design_of(scenario)
+    # One evaluation of every stencil point: the signals are row by row, so the same values
+    # as one call per offset, without nine calls' overhead.
+    count = len(states.t)
+    stacked = implementation.signals(
+        scenario,
+        np.concatenate([states.t + k * step for k in _OFFSETS]),
+        np.concatenate([states.y + k * step * field_ for k in _OFFSETS]),
+    )
+    columns = {name: _split(values, count) for name, values in stacked.items()}
+    rows = {k: {name: column[k] for name, column in columns.items()} for k in _OFFSETS}
+    parts = {axis: _split(design.shape(stacked["xi" + axis]), count) for axis in ("1", "2")}
+    sides = {axis: _split(stacked["z" + axis] > 0, count) for axis in ("1", "2")}
+    return _Stencil(count, step, rows, parts, sides)
+
+
+def _central(values: dict[int, Array], m: int, step: float) -> Array:
+    """The central difference of ``values`` (by offset) with step ``m h``."""
+    out: Array = (values[m] - values[-m]) / (2 * m * step)
+    return out
+
+
+def _keeps(side: dict[int, NDArray[np.bool_]], span: tuple[int, ...]) -> Array:
+    """Where ``z_i`` is on one side of 0 at every offset of ``span``."""
+    out: Array = np.all([side[k] == side[span[0]] for k in span], axis=0)
+    return out
+
+
+def _v1_rate(stencil: _Stencil, m: int) -> Array:
+    """``V1_dot`` with step ``m h``: per axis central where ``z_i`` keeps its side over the
+    stencil, else forward or backward on the side it keeps (central if neither does)."""
+    step = stencil.step
+    total = np.zeros(stencil.count)
+    for axis in ("1", "2"):
+        part, side = stencil.parts[axis], stencil.sides[axis]
+        forward = (-3 * part[0] + 4 * part[m] - part[2 * m]) / (2 * m * step)
+        backward = (3 * part[0] - 4 * part[-m] + part[-2 * m]) / (2 * m * step)
+        total += np.where(
+            _keeps(side, (-m, 0, m)),
+            _central(part, m, step),
+            np.where(
+                _keeps(side, (0, m, 2 * m)),
+                forward,
+                np.where(_keeps(side, (-2 * m, -m, 0)), backward, _central(part, m, step)),
+            ),
+        )
+    return total
+
+
+def _smooth_rates(stencil: _Stencil, m: int) -> tuple[Array, Array]:
+    """The rates of ``V2 - V1`` and of ``alpha`` (C2 at ``z = 0``: central) with step ``m h``."""
+    rows, step = stencil.rows, stencil.step
+    rest = _central({k: rows[k]["V2"] - rows[k]["V1"] for k in _OFFSETS}, m, step)
+    alpha = np.column_stack(
+        [_central({k: rows[k]["alpha" + axis] for k in _OFFSETS}, m, step) for axis in ("1", "2")]
+    )
+    return rest, alpha
+
+
+def _inherited_rounding(scenario: Scenario, stencil: _Stencil) -> Array:
+    """The rounding ``V1`` inherits from ``z``, in units of ``ROUNDING``.
+
+    ``V1 ~ z^2 / 2k^2`` inherits the rounding of ``z = x - xd``, ``ROUNDING position_size``,
+    times ``dV1/dz ~ |z| / k^2`` at each point of the stencil: near ``z = 0`` that, not
+    ``ROUNDING |V1|``, is ``V1``'s own rounding (at the centre ``z`` may be 0 while the points
+    around it are not).
+    """
+    rows = stencil.rows
+    centre = rows[0]
+    size = position_size(scenario, np.column_stack((centre["xd1"], centre["xd2"])))
+    # cast: sum() of arrays is typed Any | 0; over two axes it is an array.
+    return cast(
+        Array,
+        sum(
+            np.max([np.abs(rows[k]["z" + a]) for k in _OFFSETS], axis=0)
+            / np.minimum(centre["ka" + a], centre["kb" + a]) ** 2
+            * size[:, i]
+            for i, a in enumerate(("1", "2"))
+        ),
+    )
 
 
 def _flow_rates(
@@ -41,79 +157,20 @@ def _flow_rates(
     it inherits from ``z``, which dominates near ``z = 0``). ``V1 = sum_i V1_i(xi_i)``
     is only C1 where ``z_i`` changes sign (its second derivative jumps from ``1/ka_i^2`` to
     ``1/kb_i^2``), so each ``V1_i`` uses the central stencil when ``z_i`` keeps its side over it,
-    else a one-sided stencil that stays on one side. ``V2 - V1`` and ``alpha`` are C2 at
-    ``z = 0`` and use the central stencil.
+    else a one-sided stencil that stays on one side (:func:`_v1_rate`). ``V2 - V1`` and
+    ``alpha`` are C2 at ``z = 0`` and use the central stencil (:func:`_smooth_rates`).
     """
-    offsets = range(-4, 5)
-    design = design_of(scenario)
-    # One evaluation of every stencil point: the signals are row by row, so the same values
-    # as one call per offset, without nine calls' overhead.
-    count = len(states.t)
-    stacked = implementation.signals(
-        scenario,
-        np.concatenate([states.t + k * step for k in offsets]),
-        np.concatenate([states.y + k * step * field_ for k in offsets]),
+    stencil = _stencil(scenario, states, field_, step, implementation)
+    fine, coarse = _v1_rate(stencil, 1), _v1_rate(stencil, 2)
+    (rest_fine, alpha_fine), (rest_coarse, alpha_coarse) = (
+        _smooth_rates(stencil, 1),
+        _smooth_rates(stencil, 2),
     )
-
-    def split(values: NDArray[_T]) -> dict[int, NDArray[_T]]:
-        return {k: values[j * count : (j + 1) * count] for j, k in enumerate(offsets)}
-
-    columns = {name: split(values) for name, values in stacked.items()}
-    rows = {k: {name: column[k] for name, column in columns.items()} for k in offsets}
-    # V1_i(xi_i) at every stencil point, and the side of z_i = 0 it is on, once for both steps.
-    parts = {axis: split(design.shape(stacked["xi" + axis])) for axis in ("1", "2")}
-    sides = {axis: split(stacked["z" + axis] > 0) for axis in ("1", "2")}
-
-    def central(values: dict[int, Array], m: int) -> Array:
-        out: Array = (values[m] - values[-m]) / (2 * m * step)
-        return out
-
-    def v1_rate(m: int) -> Array:
-        total = np.zeros(len(states.t))
-        for axis in ("1", "2"):
-            part, side = parts[axis], sides[axis]
-
-            def keeps(span: tuple[int, ...], side: dict[int, NDArray[np.bool_]] = side) -> Array:
-                out: Array = np.all([side[k] == side[span[0]] for k in span], axis=0)
-                return out
-
-            forward = (-3 * part[0] + 4 * part[m] - part[2 * m]) / (2 * m * step)
-            backward = (3 * part[0] - 4 * part[-m] + part[-2 * m]) / (2 * m * step)
-            total += np.where(
-                keeps((-m, 0, m)),
-                central(part, m),
-                np.where(
-                    keeps((0, m, 2 * m)),
-                    forward,
-                    np.where(keeps((-2 * m, -m, 0)), backward, central(part, m)),
-                ),
-            )
-        return total
-
-    def others(m: int) -> tuple[Array, Array]:
-        rest = central({k: rows[k]["V2"] - rows[k]["V1"] for k in offsets}, m)
-        alpha = np.column_stack(
-            [central({k: rows[k]["alpha" + axis] for k in offsets}, m) for axis in ("1", "2")]
-        )
-        return rest, alpha
-
-    fine, coarse = v1_rate(1), v1_rate(2)
-    (rest_fine, alpha_fine), (rest_coarse, alpha_coarse) = others(1), others(2)
     rates = {"V1": fine, "V2": fine + rest_fine, "alpha": alpha_fine}
     noise = ROUNDING / step
-    alpha_0 = np.column_stack((rows[0]["alpha1"], rows[0]["alpha2"]))
-    # V1 ~ z^2 / 2k^2 inherits the rounding of z = x - xd, ROUNDING position_size, times
-    # dV1/dz ~ |z| / k^2 at each point of the stencil: near z = 0 that, not ROUNDING |V1|, is
-    # V1's own rounding (at the centre z may be 0 while the points around it are not).
-    centre = rows[0]
-    size = position_size(scenario, np.column_stack((centre["xd1"], centre["xd2"])))
-    inherited = sum(
-        np.max([np.abs(rows[k]["z" + a]) for k in offsets], axis=0)
-        / np.minimum(centre["ka" + a], centre["kb" + a]) ** 2
-        * size[:, i]
-        for i, a in enumerate(("1", "2"))
-    )
-    v1_noise = noise * (np.abs(centre["V1"]) + inherited)
+    centre = stencil.rows[0]
+    alpha_0 = np.column_stack((centre["alpha1"], centre["alpha2"]))
+    v1_noise = noise * (np.abs(centre["V1"]) + _inherited_rounding(scenario, stencil))
     errors = {
         "V1": np.abs(fine - coarse) + v1_noise,
         "V2": np.abs(fine + rest_fine - coarse - rest_coarse)
