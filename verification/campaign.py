@@ -1,6 +1,6 @@
 """Campaigns: the matrix of checks (design x law x scenario x properties x seed) on Dask.
 
-One cell is one :func:`verification.search._check.run_check` (searches, then the i.i.d. phase) of one
+One cell is one :func:`verification.search.run_check` (searches, then the i.i.d. phase) of one
 design, law, base scenario, property set and seed. Cells are independent, so they run as Dask
 tasks: on a :class:`distributed.LocalCluster` of single-threaded workers bound to 127.0.0.1,
 or on the workers of a running scheduler (``--scheduler ADDRESS``; ``tls://`` with Dask's

@@ -487,7 +487,7 @@ def write_claims(
     """The claims report from every ``summary.json`` under ``check_folder``, written to ``out``.
 
     Writes ``out`` (markdown) and, beside it, the registry as JSON (``out`` with the suffix
-    ``.json``: ``claims.md`` -> ``claims.json``; see :mod:`verification.claims._registry`). The markdown has
+    ``.json``: ``claims.md`` -> ``claims.json``; see :mod:`verification.claims`). The markdown has
     the registry table (one row per claim of the paper: source, statement, checks, status per
     law, evidence links), the per-search table (one row per property, one column per search: the
     status, the smallest margin, the i.i.d. figure of a ``holds`` when the summary has one, a
@@ -504,8 +504,8 @@ def write_claims(
     feasible_set
         The headline claim's ``feasible-set.json``; by default the one beside ``out``, if any.
     requirements
-        STL requirements (:func:`verification.properties.stl.load_file`) whose ``claim`` adds a claim to
-        the registry, after the paper's (:func:`verification.claims._registry.requirement_claims`).
+        STL requirements (:func:`verification.properties.stl.load_file`) whose ``claim`` adds a
+        claim to the registry, after the paper's (:func:`verification.claims.requirement_claims`).
 
     Raises
     ------
