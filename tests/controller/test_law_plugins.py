@@ -40,4 +40,4 @@ def test_the_project_declares_its_mutants_in_the_group() -> None:
     from importlib.metadata import entry_points
 
     named = {e.name: e.value for e in entry_points(group=LAW_PLUGINS)}
-    assert named.get("mutants") == "verification.fastpath._mutants:mutant_laws"
+    assert named.get("mutants") == "verification.fastpath:mutant_laws"
