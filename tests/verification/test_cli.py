@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import stat
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -12,8 +13,7 @@ import pytest
 import verification.properties._checks
 import verification.search._check
 from controller import Gains, paper_static
-from verification import cli
-from verification.catalog import CLOSED_OUTPUT
+from verification.catalog import CLOSED_OUTPUT, UNDECIDED
 from verification.cli import main
 from verification.files import exclusive
 
@@ -62,7 +62,7 @@ def test_check_exit_statuses_summary_and_relative_paths(
     capsys.readouterr()
     monkeypatch.chdir(tmp_path.parent)
     opened: list[list[str]] = []
-    monkeypatch.setattr(cli.subprocess, "run", lambda argv, check: opened.append(argv))
+    monkeypatch.setattr(subprocess, "run", lambda argv, check: opened.append(argv))
     assert main(["replay", str(moved / entry["json"]), "--viewer"]) == 1
     out = capsys.readouterr().out
     assert "re-check by DOP853" in out and "confirmed" in out
@@ -113,7 +113,7 @@ def test_an_unwritable_out_is_refused_before_the_search(
     blocker = tmp_path / "blocker"
     blocker.write_text("")
     out = blocker if where == "a file" else blocker / "out"
-    monkeypatch.setattr(verification.cli, "run_search", pytest.fail)  # no search may start
+    monkeypatch.setattr(verification.search, "run_check", pytest.fail)  # no search may start
     assert main(["check", "--out", str(out)]) == 2
     assert "cannot write to --out" in one_error_line(capsys)
 
@@ -221,7 +221,7 @@ def test_an_internal_error_exits_3_with_its_traceback(
     def broken(*args: object, **kwargs: object) -> None:
         raise RuntimeError("a bug in the harness")
 
-    monkeypatch.setattr(verification.cli, "run_search", broken)
+    monkeypatch.setattr(verification.search, "run_check", broken)
     assert main(["check", "--out", str(tmp_path)]) == 3
     err = capsys.readouterr().err
     assert "Traceback" in err and "a bug in the harness" in err and "exit 3" in err
@@ -296,7 +296,7 @@ def test_a_harness_defect_exits_3_loudly(
         result = PropertyResult("barrier", "claim", "harness defect", 3, -1.0, None, 1)
         return CheckSummary("paper-static", "paper", 0, 3, 3, 0.1, {"barrier": result})
 
-    monkeypatch.setattr(verification.cli, "run_search", defect)
+    monkeypatch.setattr(verification.search, "run_check", defect)
     assert main(["check", "--out", str(tmp_path)]) == 3
     assert "HARNESS DEFECT" in capsys.readouterr().err
 
@@ -412,7 +412,7 @@ def test_an_undecided_property_exits_with_its_own_status(
     property holds) and not 1 (a confirmed violation)."""
     start = ["--initial-position", "0.149,0", "--initial-velocity", "3000,0", "--horizon", "1"]
     argv = ["check", "--law", "sign-corrected", "--properties", "barrier", "--examples", "2"]
-    assert main([*argv, *start, "--out", str(tmp_path)]) == cli.UNDECIDED == 5
+    assert main([*argv, *start, "--out", str(tmp_path)]) == UNDECIDED == 5
     assert "UNDECIDED: barrier unresolved (exit 5)" in capsys.readouterr().err
     entry = json.loads((tmp_path / "summary.json").read_text())["properties"]["barrier"]
     assert entry["status"] == "unresolved" and entry["outcome"] == "unresolvable"
