@@ -40,6 +40,11 @@ if TYPE_CHECKING:
     from verification.search._feasible import start_pool as start_pool
     from verification.search._feasible import to_json as to_json
     from verification.search._feasible import write_feasible as write_feasible
+    from verification.search._kill import INTERRUPT_DELAYS as INTERRUPT_DELAYS
+    from verification.search._kill import MUTANT_PROPERTIES as MUTANT_PROPERTIES
+    from verification.search._kill import KillRow as KillRow
+    from verification.search._kill import KillTable as KillTable
+    from verification.search._kill import kill_mutants as kill_mutants
     from verification.search._summary import PAPER_DESIGN as PAPER_DESIGN
     from verification.search._summary import PropertyEntry as PropertyEntry
     from verification.search._summary import Summary as Summary
