@@ -1,6 +1,6 @@
 """Campaigns: the matrix of checks (design x law x scenario x properties x seed) on Dask.
 
-One cell is one :func:`verification.search._check.run_check` (searches, then the i.i.d. phase) of one
+One cell is one :func:`verification.search.run_check` (searches, then the i.i.d. phase) of one
 design, law, base scenario, property set and seed. Cells are independent, so they run as Dask
 tasks: on a :class:`distributed.LocalCluster` of single-threaded workers bound to 127.0.0.1,
 or on the workers of a running scheduler (``--scheduler ADDRESS``; ``tls://`` with Dask's
@@ -27,9 +27,7 @@ import functools
 import hashlib
 import json
 import math
-import sys
 import tempfile
-import threading
 import time
 import tomllib
 import traceback
@@ -311,15 +309,20 @@ def _summary(folder: Path) -> Summary | None:
         return None
 
 
+def cell_summary(out: Path, cell: Cell) -> Summary | None:
+    """The summary of ``cell`` under the campaign folder ``out``, ``None`` if it has none."""
+    return _summary(out / "cells" / cell.id)
+
+
 def finished(out: Path, cell: Cell) -> bool:
     """Whether ``out`` holds the finished summary of ``cell``."""
-    summary = _summary(out / "cells" / cell.id)
+    summary = cell_summary(out, cell)
     return summary is not None and summary.finished
 
 
 def measured_seconds(out: Path, cell: Cell) -> float | None:
     """How long ``cell`` took when it last ran under ``out``, if its summary says."""
-    summary = _summary(out / "cells" / cell.id)
+    summary = cell_summary(out, cell)
     return None if summary is None else summary.seconds
 
 
@@ -428,7 +431,7 @@ def tables_digest(out: Path) -> str:
 
 def write_claims_table(out: Path) -> None:
     """``DIR/claims.md`` (and ``claims.json``) from the finished cells under ``DIR/cells/``,
-    if there is one: what :func:`run_and_show` passes as ``on_merged``. Not rendered again when
+    if there is one: what the command line passes as ``on_merged``. Not rendered again when
     both are there and :func:`tables_digest` of what they were rendered from is unchanged
     (``DIR/claims.inputs``): the same inputs render the same bytes."""
     from verification.outputs import write_claims
@@ -600,106 +603,5 @@ def exit_status(cells: Sequence[Cell], out: Path, outcome: CampaignOutcome) -> i
 
 
 def _statuses(out: Path, cell: Cell) -> dict[str, str]:
-    summary = _summary(out / "cells" / cell.id)
+    summary = cell_summary(out, cell)
     return {} if summary is None else summary.statuses()
-
-
-def _shown(cell: Cell, out: Path) -> list[str]:
-    """One row of the final table: the cell's axes, and per property status and i.i.d. figure."""
-    from verification.iid import describe
-
-    summary = _summary(out / "cells" / cell.id)
-    if summary is None:
-        return [cell.design, cell.scenario, cell.law, str(cell.seed), "not finished"]
-    parts = []
-    for name, entry in summary.properties.items():
-        text = f"{name}: {entry.status}"
-        if entry.iid is not None and entry.iid.get("n"):
-            text += f" ({describe(entry.iid)})"
-        parts.append(text)
-    return [cell.design, cell.scenario, cell.law, str(cell.seed), "\n".join(parts)]
-
-
-def run_and_show(
-    cells: Sequence[Cell],
-    out: Path,
-    scheduler: str | None,
-    workers: int,
-    security: Any,
-    force: bool,
-) -> int:
-    """Run a campaign with a progress bar over its cells and a final table; its exit status."""
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-    from rich.table import Table
-
-    console = Console(stderr=True)
-    where = scheduler or f"a local cluster of {workers} workers on 127.0.0.1"
-    todo = [c for c in cells if force or not finished(out, c)]
-    if todo:
-        console.print(f"campaign of {len(cells)} cells on {where}; results in {out}/cells/")
-    else:
-        console.print(f"campaign of {len(cells)} cells, all finished under {out}/cells/")
-    if not todo:
-        # Every cell is finished: no cluster to start, no scheduler to reach; the index and
-        # the tables are rebuilt from the cells as after a run.
-        start = time.perf_counter()
-        write_merged(out)
-        write_claims_table(out)
-        skipped = tuple(c.id for c in cells)
-        outcome = CampaignOutcome((), skipped, {}, False, time.perf_counter() - start)
-    else:
-        with (
-            connect(scheduler, workers, security) as client,
-            Progress(
-                "[progress.description]{task.description}",
-                BarColumn(),
-                MofNCompleteColumn(),
-                TimeElapsedColumn(),
-                console=console,
-            ) as progress,
-        ):
-            task = progress.add_task("cells", total=len(todo))
-            running: dict[str, Any] = {}
-            done: set[str] = set()
-            lock = threading.Lock()  # events arrive on the client's event-loop thread
-
-            def examples(cell_id: str, phase: str, count: int) -> None:
-                with lock:
-                    if cell_id in done:
-                        return
-                    if cell_id not in running:
-                        running[cell_id] = progress.add_task("", total=None)
-                    text = f"{cell_id}: {phase}: {count} examples"
-                    progress.update(running[cell_id], description=text)
-
-            def ended(cell: Cell, result: CellResult | None, crash: str | None) -> None:
-                state = "crashed" if crash is not None else "finished"
-                progress.console.print(f"{cell.id}: {state}")
-                with lock:
-                    done.add(cell.id)
-                    if cell.id in running:
-                        progress.remove_task(running.pop(cell.id))
-                progress.advance(task)
-
-            outcome = run_campaign(
-                cells, out, client, force=force, on_cell=ended, on_progress=examples,
-                on_merged=write_claims_table,
-            )  # fmt: skip
-    table = Table(title=f"campaign {out}")
-    for column in ("design", "scenario", "law", "seed", "properties"):
-        table.add_column(column)
-    for cell in cells:
-        table.add_row(*_shown(cell, out))
-    Console().print(table)
-    print(
-        f"{len(outcome.ran)} cells run, {len(outcome.skipped)} already finished, "
-        f"{len(outcome.crashed)} crashed, in {outcome.seconds:.1f} s; "
-        f"{out / 'campaign.json'}, {out / 'claims.md'}"
-    )
-    for name, text in outcome.crashed.items():
-        last = text.strip().splitlines()[-1] if text.strip() else ""
-        print(
-            f"CRASHED: {name}: {last} (traceback in {out}/cells/{name}/crash.txt)", file=sys.stderr
-        )
-    return exit_status(cells, out, outcome)

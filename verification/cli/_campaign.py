@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
+import threading
+import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from verification.cli._options import (
     _horizon,
@@ -15,6 +19,11 @@ from verification.cli._options import (
     _writable,
 )
 from verification.files import FolderBusy, exclusive
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from verification.campaign import CampaignOutcome, Cell, CellResult
 
 
 def _campaign(args: argparse.Namespace) -> int:
@@ -60,9 +69,142 @@ def _campaign(args: argparse.Namespace) -> int:
     out = _writable(Path(args.out))
     try:
         with exclusive(out):
-            return campaign.run_and_show(cells, out, args.scheduler, workers, security, args.force)
+            return _run_and_show(cells, out, args.scheduler, workers, security, args.force)
     except FolderBusy as error:
         raise _UsageError(str(error)) from error
+
+
+def _row(cell: Cell, out: Path) -> list[str]:
+    """One row of the final table: the cell's axes, and per property status and i.i.d. figure."""
+    from verification.campaign import cell_summary
+    from verification.iid import describe
+
+    summary = cell_summary(out, cell)
+    if summary is None:
+        return [cell.design, cell.scenario, cell.law, str(cell.seed), "not finished"]
+    parts = []
+    for name, entry in summary.properties.items():
+        text = f"{name}: {entry.status}"
+        if entry.iid is not None and entry.iid.get("n"):
+            text += f" ({describe(entry.iid)})"
+        parts.append(text)
+    return [cell.design, cell.scenario, cell.law, str(cell.seed), "\n".join(parts)]
+
+
+def _run_and_show(
+    cells: Sequence[Cell],
+    out: Path,
+    scheduler: str | None,
+    workers: int,
+    security: Any,
+    force: bool,
+) -> int:
+    """Run a campaign with a progress bar over its cells and a final table; its exit status."""
+    from rich.console import Console
+
+    from verification.campaign import (
+        CampaignOutcome,
+        exit_status,
+        finished,
+        write_claims_table,
+        write_merged,
+    )
+
+    console = Console(stderr=True)
+    where = scheduler or f"a local cluster of {workers} workers on 127.0.0.1"
+    todo = [c for c in cells if force or not finished(out, c)]
+    if todo:
+        console.print(f"campaign of {len(cells)} cells on {where}; results in {out}/cells/")
+        outcome = _run_shown(cells, len(todo), out, scheduler, workers, security, force, console)
+    else:
+        console.print(f"campaign of {len(cells)} cells, all finished under {out}/cells/")
+        # Every cell is finished: no cluster to start, no scheduler to reach; the index and
+        # the tables are rebuilt from the cells as after a run.
+        start = time.perf_counter()
+        write_merged(out)
+        write_claims_table(out)
+        skipped = tuple(c.id for c in cells)
+        outcome = CampaignOutcome((), skipped, {}, False, time.perf_counter() - start)
+    _show(cells, out, outcome)
+    return exit_status(cells, out, outcome)
+
+
+def _run_shown(
+    cells: Sequence[Cell],
+    todo: int,
+    out: Path,
+    scheduler: str | None,
+    workers: int,
+    security: Any,
+    force: bool,
+    console: Console,
+) -> CampaignOutcome:
+    """:func:`verification.campaign.run_campaign` of the ``todo`` cells not finished, with a
+    bar over them and a line per running cell: its phase and examples so far."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    from verification.campaign import connect, run_campaign, write_claims_table
+
+    with (
+        connect(scheduler, workers, security) as client,
+        Progress(
+            "[progress.description]{task.description}",
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=console,
+        ) as progress,
+    ):
+        task = progress.add_task("cells", total=todo)
+        running: dict[str, Any] = {}
+        done: set[str] = set()
+        lock = threading.Lock()  # events arrive on the client's event-loop thread
+
+        def examples(cell_id: str, phase: str, count: int) -> None:
+            with lock:
+                if cell_id in done:
+                    return
+                if cell_id not in running:
+                    running[cell_id] = progress.add_task("", total=None)
+                text = f"{cell_id}: {phase}: {count} examples"
+                progress.update(running[cell_id], description=text)
+
+        def ended(cell: Cell, result: CellResult | None, crash: str | None) -> None:
+            state = "crashed" if crash is not None else "finished"
+            progress.console.print(f"{cell.id}: {state}")
+            with lock:
+                done.add(cell.id)
+                if cell.id in running:
+                    progress.remove_task(running.pop(cell.id))
+            progress.advance(task)
+
+        return run_campaign(
+            cells, out, client, force=force, on_cell=ended, on_progress=examples,
+            on_merged=write_claims_table,
+        )  # fmt: skip
+
+
+def _show(cells: Sequence[Cell], out: Path, outcome: CampaignOutcome) -> None:
+    """The final table, one row per cell, the counts, and one line per crashed cell."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"campaign {out}")
+    for column in ("design", "scenario", "law", "seed", "properties"):
+        table.add_column(column)
+    for cell in cells:
+        table.add_row(*_row(cell, out))
+    Console().print(table)
+    print(
+        f"{len(outcome.ran)} cells run, {len(outcome.skipped)} already finished, "
+        f"{len(outcome.crashed)} crashed, in {outcome.seconds:.1f} s; "
+        f"{out / 'campaign.json'}, {out / 'claims.md'}"
+    )
+    for name, text in outcome.crashed.items():
+        last = text.strip().splitlines()[-1] if text.strip() else ""
+        print(
+            f"CRASHED: {name}: {last} (traceback in {out}/cells/{name}/crash.txt)", file=sys.stderr
+        )
 
 
 def _campaign_arguments(campaign: argparse.ArgumentParser) -> None:
