@@ -24,7 +24,7 @@ from verification import catalog
 from verification.catalog import UNDECIDED
 
 if TYPE_CHECKING:
-    from verification.search._check import CheckSummary
+    from verification.search._results import CheckSummary
 
 #: The properties the searches check by default: ``region`` fails for the correct controller
 #: too (the limits (41) are not the ellipse), so it cannot tell a mutant from the controller it
