@@ -425,12 +425,11 @@ def test_a_finding_and_its_summary_stay_whatever_fails_after_it(
     """A kernel whose limits are nan: the barrier is found violated at once, the audit finds
     the fast path unfaithful (exit 3), and the coverage of undefined signals is reported, not
     a crash. A later failure leaves the summary of what was found, marked crashed."""
-    from verification.fastpath._mutants import HARNESS_DEFECTS, planted
+    from verification.fastpath import HARNESS_DEFECTS
 
     nan = next(d for d in HARNESS_DEFECTS if d.name == "limits-nan")
-    argv = ["check", "--law", "sign-corrected", *FAST, "--iid", "3"]
-    with planted(nan):
-        assert main([*argv, "--out", str(tmp_path / "nan")]) == 3
+    argv = ["check", "--law", nan.planted_law, *FAST, "--iid", "3"]
+    assert main([*argv, "--out", str(tmp_path / "nan")]) == 3
     summary = json.loads((tmp_path / "nan" / "summary.json").read_text())
     assert summary["state"] == "finished" and summary["audit"]["verdict"] == "disagrees"
     assert summary["properties"]["barrier"]["status"] == "harness defect"
@@ -514,20 +513,21 @@ def test_a_run_the_harness_got_wrong_is_a_harness_defect(
     path or in the re-check, or that raises inside compiled code: every status that rests on
     it is a harness defect (exit 3), never holds or spurious-only (exit 0), and the summary
     names the run and its scenario."""
-    from verification.fastpath._mutants import HARNESS_DEFECTS, planted
+    from verification.fastpath import HARNESS_DEFECTS
 
-    planted_defect = next(d for d in HARNESS_DEFECTS if d.name == defect)
-    assert planted_defect.law == law
+    planted = next(d for d in HARNESS_DEFECTS if d.name == defect)
+    assert planted.law == law
     out = tmp_path / defect
-    with planted(planted_defect):
-        code = main(["check", "--law", law, "--examples", "3", *argv, "--out", str(out)])
+    code = main(
+        ["check", "--law", planted.planted_law, "--examples", "3", *argv, "--out", str(out)]
+    )
     summary = json.loads((out / "summary.json").read_text())
     statuses = {n: p["status"] for n, p in summary["properties"].items()}
     assert code == 3, (statuses, capsys.readouterr())
     assert set(statuses.values()) == {"harness defect"}, statuses
     assert summary["audit"]["verdict"] == "disagrees"
     found = summary["audit"]["defects"][0]
-    assert reason in found["reason"] and found["scenario"]["law"] == law, found
+    assert reason in found["reason"] and found["scenario"]["law"] == planted.planted_law, found
     # Without the defect the same check decides: holds (0) or violated (1).
     again = ["check", "--law", law, "--examples", "3", *argv, "--out", str(tmp_path / "ok")]
     assert main(again) in (0, 1)
@@ -588,19 +588,18 @@ def test_a_defect_acting_only_at_the_barrier_is_caught_in_ball_arithmetic(
     printed law's real barrier violation is not excused (unresolved, exit 5) but found a
     harness defect (exit 3), by comparing the two implementations there in ball arithmetic;
     the summary says how many such states were compared."""
-    from verification.fastpath._mutants import HARNESS_DEFECTS, planted
+    from verification.fastpath import HARNESS_DEFECTS
 
     slow = next(d for d in HARNESS_DEFECTS if d.name == "near-barrier-slow")
-    argv = ["check", "--law", "paper", "--examples", "3", "--properties", "barrier"]
-    with planted(slow):
-        code = main([*argv, "--no-shrink", "--out", str(tmp_path / "slow")])
+    argv = ["check", "--examples", "3", "--properties", "barrier", "--no-shrink"]
+    code = main([*argv, "--law", slow.planted_law, "--out", str(tmp_path / "slow")])
     summary = json.loads((tmp_path / "slow" / "summary.json").read_text())
     assert code == 3, (summary["properties"]["barrier"], capsys.readouterr().err[-2000:])
     assert summary["properties"]["barrier"]["status"] == "harness defect"
     audit = summary["audit"]
     assert audit["verdict"] == "disagrees" and audit["near_barrier_states"] > 0, audit
     # As written, the same check confirms the violation, and its near states agree.
-    assert main([*argv, "--no-shrink", "--out", str(tmp_path / "as-written")]) == 1
+    assert main([*argv, "--law", "paper", "--out", str(tmp_path / "as-written")]) == 1
     audit = json.loads((tmp_path / "as-written" / "summary.json").read_text())["audit"]
     assert audit["verdict"] == "agrees" and audit["near_barrier_states"] > 0, audit
 

@@ -326,7 +326,7 @@ def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
 def test_a_state_property_violation_is_re_evaluated_on_controller() -> None:
     """The printed law's violation of (32) at its committed states is one of controller/ too;
     a kernel-only defect's violation of (31) is not: the two implementations disagree."""
-    from verification.fastpath._mutants import HARNESS_DEFECTS, planted
+    from verification.fastpath import HARNESS_DEFECTS
     from verification.rechecks import Confirmation
     from verification.scenarios._space import SampledStates
 
@@ -343,9 +343,9 @@ def test_a_state_property_violation_is_re_evaluated_on_controller() -> None:
     x = reference.xd + 0.6 * (limits.kc - reference.xd)  # xi = 0.6 on both axes
     q = corrected.robot.inverse_kinematics(x, corrected.elbow)
     states = SampledStates(t, np.column_stack((q, np.full((3, 2), 0.3), np.ones((3, 2)))))
-    with planted(shape):
-        assert properties.check_states(corrected, states, ("proof_steps",))["proof_steps"].violated
-        faithful = check_faithful(corrected, "proof_steps", confirmed, states=states)
+    planted = corrected.replace(law=shape.planted_law)
+    assert properties.check_states(planted, states, ("proof_steps",))["proof_steps"].violated
+    faithful = check_faithful(planted, "proof_steps", confirmed, states=states)
     assert faithful.verdict == "disagrees" and "controller/ holds" in faithful.detail, faithful
 
 

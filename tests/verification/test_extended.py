@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from controller import Gains, paper_static, vector_field
-from verification.fastpath import _kernel
-from verification.fastpath._mutants import HARNESS_DEFECTS, planted
+from verification.fastpath import HARNESS_DEFECTS
 from verification.rechecks import confirm, near_barrier_mismatch_at, near_states
 from verification.simulation import _extended
 from verification.simulation._run import Trace
@@ -58,7 +57,6 @@ def test_next_to_the_barrier_the_kernel_is_within_its_rounding_of_the_true_field
     share, compared, skipped = near_barrier_mismatch_at(SMALL_KV, t, y)
     assert share <= 1.0 and compared >= 20, (share, compared, skipped)
     slow = next(d for d in HARNESS_DEFECTS if d.name == "near-barrier-slow")
-    with planted(slow):
-        slowed, counted, _ = near_barrier_mismatch_at(SMALL_KV, t, y)
+    planted = SMALL_KV.replace(law=slow.planted_law)
+    slowed, counted, _ = near_barrier_mismatch_at(planted, t, y)
     assert slowed > 1e10 and counted == compared, slowed
-    assert _kernel.PLANTED[0] == 0

@@ -324,18 +324,17 @@ def test_every_defect_of_the_fast_path_alone_is_a_harness_defect(
     defects that move the loop without breaking a claim (a mirrored reference phase); the
     audit of the runs, those of the integrators (a run that stops short of what it reports,
     or raises). Each is planted under the law whose check exercises it."""
-    with verification.fastpath.planted(defect):
-        summary = run_check(
-            paper_static(law=defect.law, horizon=5.0),
-            scenario_name="paper-static",
-            law=defect.law,
-            examples=3,
-            seed=0,
-            out=tmp_path,
-            names=("barrier", "constraint", "bounded", "lyapunov", "alpha_c1", "proof_steps"),
-            shrink=False,
-            stop_at_first=True,
-        )
+    summary = run_check(
+        paper_static(law=defect.planted_law, horizon=5.0),
+        scenario_name="paper-static",
+        law=defect.planted_law,
+        examples=3,
+        seed=0,
+        out=tmp_path,
+        names=("barrier", "constraint", "bounded", "lyapunov", "alpha_c1", "proof_steps"),
+        shrink=False,
+        stop_at_first=True,
+    )
     statuses = {name: result.status for name, result in summary.properties.items()}
     assert set(statuses.values()) == {"harness defect"}, statuses
     audit = summary.extra["audit"]

@@ -33,6 +33,7 @@ if TYPE_CHECKING:
     from verification.fastpath._kernel import STEP_UNDERFLOW as STEP_UNDERFLOW
     from verification.fastpath._mutants import BASE_LAW as BASE_LAW
     from verification.fastpath._mutants import CROSSABLE_DESIGNS as CROSSABLE_DESIGNS
+    from verification.fastpath._mutants import DEFECT_CODES as DEFECT_CODES
     from verification.fastpath._mutants import HARNESS_DEFECTS as HARNESS_DEFECTS
     from verification.fastpath._mutants import MUTANTS as MUTANTS
     from verification.fastpath._mutants import HarnessDefect as HarnessDefect
@@ -40,7 +41,6 @@ if TYPE_CHECKING:
     from verification.fastpath._mutants import Mutant as Mutant
     from verification.fastpath._mutants import SteepPolynomial as SteepPolynomial
     from verification.fastpath._mutants import mutant_laws as mutant_laws
-    from verification.fastpath._mutants import planted as planted
 
 if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
     __getattr__, __dir__, __all__ = attach(__name__, __file__)

@@ -91,6 +91,7 @@ from verification.catalog import (
     SINGULAR_PLANT,
 )
 from verification.fastpath import _numba_cache
+from verification.fastpath._mutants import DEFECT_CODES
 
 _numba_cache.install()  # before the first dispatch: cache loads skip the compiler's registries
 
@@ -134,11 +135,6 @@ PARAM_SLOTS = 21
 JOINT, GAP, PHYSICAL = 0, 1, 2
 
 
-#: A defect of the fast path alone, planted by :func:`verification.fastpath.planted` for the
-#: harness's own tests (``verification.fastpath.HARNESS_DEFECTS``); 0 in every real check.
-PLANTED = [0]
-
-
 def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
     """Flatten a scenario into ``(plant and gains, reference, constraint kind, constraint)``.
 
@@ -161,7 +157,7 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
     params = np.full(PARAM_SLOTS, np.nan)
     params[[M1, M2, L1, L2, BASE_X, BASE_Y]] = (r.m1, r.m2, r.l1, r.l2, *r.base)
     params[[LAMBDA, GAMMA_1, GAMMA_2, KV_1, KV_2, KZ_1, KZ_2]] = (g.lam, *g.Gamma, *g.Kv, *g.Kz)
-    params[[LAW_SIGN, MUTATION_SLOT]] = (law.sign, law.mutation or PLANTED[0])
+    params[[LAW_SIGN, MUTATION_SLOT]] = (law.sign, law.mutation or DEFECT_CODES.get(law.name, 0))
     params[[DESIGN_SLOT, CONSTANT_1, CONSTANT_2]] = (code, *design.constants(scenario))
     params[[LIMITS_SLOT, BARRIER_SLOT]] = (limits, float(design.has_barrier))
     params[ELBOW_SLOT] = float(scenario.elbow)

@@ -6,16 +6,15 @@ satisfies the proof), a law named ``mutant-<name>`` (the project's own entry poi
 and ``replay`` accept it: a controller that breaks the paper's claims, which the properties
 must find ``violated``. Only the fast path implements them (``verification.catalog``).
 
-Each *harness defect* (:data:`HARNESS_DEFECTS`) is one defect planted in the fast path alone
-(:func:`planted`), under a law that ``controller/`` runs as written: a bug of the harness, which
+Each *harness defect* (:data:`HARNESS_DEFECTS`) is one defect planted in the fast path alone,
+a law named ``defect-<name>`` (added the same way) that ``controller/`` runs as the law it is
+planted under and the fast path runs with the defect: a bug of the harness, which
 must come out ``harness defect`` (exit 3), never ``violated`` (a finding about the paper for a
 bug of the harness) and never ``holds`` (a verdict resting on a wrong fast path).
 """
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -94,15 +93,24 @@ BASE_LAW = "sign-corrected"
 
 
 def mutant_laws() -> tuple[AdaptationLaw, ...]:
-    """The mutants as adaptation laws, ``mutant-<name>`` on :data:`BASE_LAW`'s sign: what the
+    """The mutants as adaptation laws, ``mutant-<name>`` on :data:`BASE_LAW`'s sign, then the
+    harness defects, ``defect-<name>`` on the sign of the law each is planted under: what the
     entry point ``blf_harness.laws`` (:data:`controller.blf.LAW_PLUGINS`) adds to the laws
-    every scenario, process and worker knows, with no import of this module needed."""
-    return tuple(
+    every scenario, process and worker knows, with no import of this module needed.
+
+    A defect's law carries no mutation code, so that ``controller/`` runs it as written; the
+    fast path reads its code from :data:`DEFECT_CODES` by the law's name."""
+    mutants = tuple(
         AdaptationLaw(
             m.law, LAWS[BASE_LAW].sign, f"mutant of {BASE_LAW}: {m.defect}", mutation=m.code
         )
         for m in MUTANTS
     )
+    defects = tuple(
+        AdaptationLaw(d.planted_law, LAWS[d.law].sign, f"harness defect under {d.law}: {d.defect}")
+        for d in HARNESS_DEFECTS
+    )
+    return mutants + defects
 
 
 @dataclass(frozen=True)
@@ -114,6 +122,12 @@ class HarnessDefect:
     code: int
     defect: str
     law: str = BASE_LAW
+
+    @property
+    def planted_law(self) -> str:
+        """The law under which the defect runs (:func:`mutant_laws`): ``law`` in
+        ``controller/``, ``law`` with the defect on the fast path."""
+        return f"defect-{self.name}"
 
 
 HARNESS_DEFECTS: tuple[HarnessDefect, ...] = (
@@ -157,21 +171,9 @@ HARNESS_DEFECTS: tuple[HarnessDefect, ...] = (
 """The planted defects of the fast path; ``mutants`` expects ``harness defect`` of each."""
 
 
-@contextlib.contextmanager
-def planted(defect: HarnessDefect) -> Iterator[None]:
-    """Plant ``defect`` in the fast path of this process for the duration of the block.
-
-    For the harness's own tests and ``mutants``: every scenario the kernel packs meanwhile
-    carries the defect (unless its law is a mutant, whose own code wins).
-    """
-    from verification.fastpath import _kernel
-
-    before = _kernel.PLANTED[0]
-    _kernel.PLANTED[0] = defect.code
-    try:
-        yield
-    finally:
-        _kernel.PLANTED[0] = before
+#: The fast path's code of each harness defect, by the name of its law: what the kernel plants
+#: when it packs a scenario of that law.
+DEFECT_CODES: dict[str, int] = {d.planted_law: d.code for d in HARNESS_DEFECTS}
 
 
 #: The power ``2p`` of the crossable designs' shapes: steep enough that ``E`` grows the

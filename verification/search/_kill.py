@@ -148,8 +148,7 @@ def kill_mutants(
     # A defect of the fast path alone must be a harness defect: never violated, never holds.
     for defect in mutants.HARNESS_DEFECTS:
         scenario = bases[0]
-        with mutants.planted(defect):
-            summary = search(scenario, defect.law, out / f"harness-{defect.name}")
+        summary = search(scenario, defect.planted_law, out / f"harness-{defect.name}")
         statuses = {n: r.status for n, r in summary.properties.items()}
         wrong = [f"{n} {s}" for n, s in statuses.items() if s in ("violated", "holds")]
         defects = [n for n, s in statuses.items() if s == "harness defect"]
