@@ -139,7 +139,7 @@ def map_starts(simulation: float, repeats: int) -> None:
     judged inside its steps where the field is smooth, else the 5(4) pair) against the fast
     path's run alone (the 5(4) pair with ``region``); the two take turns, medians of
     ``repeats`` each."""
-    from verification.fastpath import _dop853
+    from verification.fastpath import _dop853, fast_path
     from verification.search._feasible import _kept_run, _reference_start
     from verification.simulation._run import DEFAULT_ATOL, DEFAULT_RTOL, fast_run
 
@@ -156,7 +156,7 @@ def map_starts(simulation: float, repeats: int) -> None:
             "5(4): a kinked field" if pair[0] == _dop853.NOT_SMOOTH else f"8(5,3), {pair[1]} steps"
         )
         runs: dict[str, Callable[[], object]] = {
-            "map": lambda start=start, packed=packed, y0=y0: _kept_run(_kernel, packed, y0, start),
+            "map": lambda path=fast_path(start), y0=y0: _kept_run(path, y0),
             "own": lambda start=start: fast_run(start, region=True),
         }
         times: dict[str, list[float]] = {key: [] for key in runs}
