@@ -155,8 +155,9 @@ def map_starts(simulation: float, repeats: int) -> None:
         used = (
             "5(4): a kinked field" if pair[0] == _dop853.NOT_SMOOTH else f"8(5,3), {pair[1]} steps"
         )
+        path = fast_path(start)
         runs: dict[str, Callable[[], object]] = {
-            "map": lambda path=fast_path(start), y0=y0: _kept_run(path, y0),
+            "map": lambda path=path, y0=y0: _kept_run(path, y0),
             "own": lambda start=start: fast_run(start, region=True),
         }
         times: dict[str, list[float]] = {key: [] for key in runs}
