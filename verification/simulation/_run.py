@@ -254,6 +254,66 @@ def simulate(
         If the integrator reports completion before the end of the interval (``until`` or the
         horizon): a defect of the harness, never a trace that misstates what it covers.
     """
+    _check_arguments(
+        scenario, rtol, atol, method, max_steps, max_state, barrier_tolerance, compiled_rhs,
+        until, coordinates,
+    )  # fmt: skip
+    stop = scenario.horizon if until is None else min(until, scenario.horizon)
+    if method == "fast":
+        run = _fast_path_run(scenario, rtol, atol, max_steps, max_state, stop)
+    else:
+        gap = coordinates == "gap"
+        run = _reference_path_run(
+            scenario, method, rtol, atol, max_steps, max_state, compiled_rhs, gap, on_step
+        )
+    t, y, in_gap = run.t, run.y, run.in_gap
+    if run.outcome is Outcome.COMPLETED and not reaches(float(t[-1]), stop):
+        path = "fast path" if method == "fast" else f"reference path ({method})"
+        raise IncompleteRun(
+            f"the {path} reported a completed run of t in [0, {stop:.6g}] s that ended at t = "
+            f"{float(t[-1]):.6g} s: a trace that does not cover its interval (a defect of the "
+            "harness)"
+        )
+    if method != "fast" and not compiled_rhs:
+        signals = _controller_signals(scenario, t, y)
+    else:
+        signals = _kernel_signals(scenario, t, y, in_gap)
+    u = np.where(in_gap[:, None], y[:, 0:2], np.nan)
+    y = np.column_stack((signals["q"], y[:, 2:]))
+    kink = _kink_error(scenario, t, y, signals)
+    kink[in_gap, 0:2] = _position_error_in_gap(scenario, signals, kink)[in_gap]
+    local_error = np.maximum(run.local_error, kink)
+    outcome, reason = _ended_as(scenario, run, signals, barrier_tolerance)
+    signals = {name: _frozen(value) for name, value in signals.items()}
+    return Trace(
+        scenario=scenario,
+        status=Status(outcome, float(t[-1]), reason),
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        local_error=_frozen(local_error),
+        local_error_kind=run.error_kind,
+        u=_frozen(u),
+        accepted=run.accepted,
+        rejected=run.rejected,
+        evaluations=run.evaluations,
+        **signals,
+    )
+
+
+def _check_arguments(
+    scenario: Scenario,
+    rtol: float,
+    atol: float,
+    method: str,
+    max_steps: int,
+    max_state: float,
+    barrier_tolerance: float,
+    compiled_rhs: bool,
+    until: float | None,
+    coordinates: str,
+) -> None:
+    """Refuse, before anything runs, the arguments :func:`simulate` documents as refused."""
     check_tolerances(rtol, atol)
     if method != "fast" and method not in REFERENCE_METHODS:
         raise ValueError(f"unknown method {method!r}; use 'fast' or one of {REFERENCE_METHODS}")
@@ -273,69 +333,103 @@ def simulate(
             f"compiled right-hand side and a design with a barrier: {coordinates!r}, "
             f"{method!r}, compiled_rhs={compiled_rhs}, design {scenario.design!r}"
         )
-    stop = scenario.horizon if until is None else min(until, scenario.horizon)
-    if method == "fast":
-        code, t, y, local_error, accepted, rejected, evaluations, switched = fast_run(
-            scenario, rtol=rtol, atol=atol, max_steps=max_steps, max_state=max_state, stop=stop
-        )
-        ended = "" if stop == scenario.horizon else f"the prefix up to t >= {stop:.6g} s"
-        outcome, reason = {
-            fastpath.COMPLETED: (Outcome.COMPLETED, ended),
-            fastpath.BARRIER_REACHED: (
-                Outcome.BARRIER_REACHED,
-                "the step size underflowed: every smaller trial step left the barrier's domain",
-            ),
-            fastpath.RESOLUTION_REACHED: (Outcome.BARRIER_REACHED, _reference.RESOLUTION_REASON),
-            fastpath.STEP_UNDERFLOW: (Outcome.DIVERGED, "the step size underflowed"),
-            fastpath.DIVERGED: (
-                Outcome.DIVERGED,
-                f"the state left |y| <= max_state = {max_state:g} or turned non-finite",
-            ),
-            fastpath.BUDGET_EXHAUSTED: (Outcome.BUDGET_EXHAUSTED, f"{max_steps} trial steps spent"),
-        }[code]
-        local_error = _committed_error(local_error, y, rtol, atol)
-        error_kind = "committed"
-        in_gap = np.arange(len(t)) >= (switched if switched >= 0 else len(t))
-    else:
-        run = _reference.integrate(
-            scenario,
-            method=method,
-            rtol=rtol,
-            atol=atol,
-            max_evaluations=max_steps,
-            compiled=compiled_rhs,
-            gap=gap,
-            max_state=max_state if gap else np.inf,
-            on_step=on_step,
-        )
-        t, y, evaluations, accepted = run.t, run.y, run.evaluations, run.accepted
-        rejected = -1
-        outcome = {
-            "completed": Outcome.COMPLETED,
-            "barrier": Outcome.BARRIER_REACHED,
-            "diverged": Outcome.DIVERGED,
-            "budget": Outcome.BUDGET_EXHAUSTED,
-        }[run.outcome]
-        reason = run.reason
-        local_error = np.sqrt(y.shape[1]) * (atol + rtol * np.abs(y))
-        error_kind = "allowed"
-        in_gap = np.full(len(t), gap)
-    if outcome is Outcome.COMPLETED and not reaches(float(t[-1]), stop):
-        path = "fast path" if method == "fast" else f"reference path ({method})"
-        raise IncompleteRun(
-            f"the {path} reported a completed run of t in [0, {stop:.6g}] s that ended at t = "
-            f"{float(t[-1]):.6g} s: a trace that does not cover its interval (a defect of the "
-            "harness)"
-        )
-    if method != "fast" and not compiled_rhs:
-        signals = _controller_signals(scenario, t, y)
-    else:
-        signals = _kernel_signals(scenario, t, y, in_gap)
-    u = np.where(in_gap[:, None], y[:, 0:2], np.nan)
-    y = np.column_stack((signals["q"], y[:, 2:]))
-    kink = _kink_error(scenario, t, y, signals)
-    kink[in_gap, 0:2] = _position_error_in_gap(scenario, signals, kink)[in_gap]
-    local_error = np.maximum(local_error, kink)
+
+
+@dataclass(frozen=True)
+class _Run:
+    """What one path integrated, before any signal is derived: its accepted states (the
+    position part in the gap coordinates on the rows ``in_gap``), their local errors, how the
+    run ended, and its counts (``rejected`` is -1 where the path does not count them)."""
+
+    t: Array
+    y: Array
+    local_error: Array
+    error_kind: str
+    in_gap: NDArray[np.bool_]
+    outcome: Outcome
+    reason: str
+    accepted: int
+    rejected: int
+    evaluations: int
+
+
+def _fast_path_run(
+    scenario: Scenario, rtol: float, atol: float, max_steps: int, max_state: float, stop: float
+) -> _Run:
+    """The compiled Dormand-Prince 5(4) run up to ``stop``, its status named."""
+    code, t, y, local_error, accepted, rejected, evaluations, switched = fast_run(
+        scenario, rtol=rtol, atol=atol, max_steps=max_steps, max_state=max_state, stop=stop
+    )
+    ended = "" if stop == scenario.horizon else f"the prefix up to t >= {stop:.6g} s"
+    outcome, reason = {
+        fastpath.COMPLETED: (Outcome.COMPLETED, ended),
+        fastpath.BARRIER_REACHED: (
+            Outcome.BARRIER_REACHED,
+            "the step size underflowed: every smaller trial step left the barrier's domain",
+        ),
+        fastpath.RESOLUTION_REACHED: (Outcome.BARRIER_REACHED, _reference.RESOLUTION_REASON),
+        fastpath.STEP_UNDERFLOW: (Outcome.DIVERGED, "the step size underflowed"),
+        fastpath.DIVERGED: (
+            Outcome.DIVERGED,
+            f"the state left |y| <= max_state = {max_state:g} or turned non-finite",
+        ),
+        fastpath.BUDGET_EXHAUSTED: (Outcome.BUDGET_EXHAUSTED, f"{max_steps} trial steps spent"),
+    }[code]
+    in_gap = np.arange(len(t)) >= (switched if switched >= 0 else len(t))
+    committed = _committed_error(local_error, y, rtol, atol)
+    return _Run(
+        t, y, committed, "committed", in_gap, outcome, reason, accepted, rejected, evaluations
+    )
+
+
+#: The reference path's outcomes, by the name it gives them.
+_REFERENCE_OUTCOMES = {
+    "completed": Outcome.COMPLETED,
+    "barrier": Outcome.BARRIER_REACHED,
+    "diverged": Outcome.DIVERGED,
+    "budget": Outcome.BUDGET_EXHAUSTED,
+}
+
+
+def _reference_path_run(
+    scenario: Scenario,
+    method: str,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+    max_state: float,
+    compiled_rhs: bool,
+    gap: bool,
+    on_step: Callable[[float], None] | None,
+) -> _Run:
+    """A ``scipy.integrate`` (or the compiled DOP853) run over ``controller/`` or the compiled
+    right-hand side; its local error is the tolerance allowed, not an estimate."""
+    run = _reference.integrate(
+        scenario,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        max_evaluations=max_steps,
+        compiled=compiled_rhs,
+        gap=gap,
+        max_state=max_state if gap else np.inf,
+        on_step=on_step,
+    )
+    t, y = run.t, run.y
+    allowed = np.sqrt(y.shape[1]) * (atol + rtol * np.abs(y))
+    in_gap = np.full(len(t), gap)
+    outcome = _REFERENCE_OUTCOMES[run.outcome]
+    return _Run(
+        t, y, allowed, "allowed", in_gap, outcome, run.reason, run.accepted, -1, run.evaluations
+    )
+
+
+def _ended_as(
+    scenario: Scenario, run: _Run, signals: dict[str, Array], barrier_tolerance: float
+) -> tuple[Outcome, str]:
+    """The trace's outcome and reason: the path's, with a divergence at the barrier called a
+    barrier reached, non-finite signals a divergence, and the last ``|xi|`` said of any stop."""
+    outcome, reason, in_gap = run.outcome, run.reason, run.in_gap
     last_xi = float(np.max(np.abs(signals["xi"][-1])))
     last_gap = float(np.min(signals["gap"][-1]))
     barrier = design_of(scenario).has_barrier  # without one, |xi| > 1 is no stop
@@ -355,21 +449,7 @@ def simulate(
     if outcome is not Outcome.COMPLETED:
         reason += f" (max |xi| at the last accepted step: {last_xi:.9f}"
         reason += f", 1 - |xi| = {last_gap:.3g})" if in_gap[-1] else ")"
-    signals = {name: _frozen(value) for name, value in signals.items()}
-    return Trace(
-        scenario=scenario,
-        status=Status(outcome, float(t[-1]), reason),
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        local_error=_frozen(local_error),
-        local_error_kind=error_kind,
-        u=_frozen(u),
-        accepted=accepted,
-        rejected=rejected,
-        evaluations=evaluations,
-        **signals,
-    )
+    return outcome, reason
 
 
 def _committed_error(estimate: Array, y: Array, rtol: float, atol: float) -> Array:
