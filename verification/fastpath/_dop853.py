@@ -176,10 +176,11 @@ def integrate(
     ``max_state`` or the field undefined at the start) or ``BUDGET_EXHAUSTED`` (more than
     ``max_evaluations`` evaluations of the field).
     """
+    # One piece: the compiled step loop of scipy's DOP853 (initial step, stages, error norm,
+    # step control, buffer growth) keeps its state in locals; the loop's parts are named below.
     if int(params[MUTATION_SLOT]) == SHORT_RECHECK:
-        horizon = min(
-            horizon, SHORT_RECHECK_END
-        )  # a planted defect (verification.fastpath._mutants)
+        # A planted defect (verification.fastpath._mutants).
+        horizon = min(horizon, SHORT_RECHECK_END)
     n = y0.size
     capacity = 1024
     ts = np.empty(capacity)
@@ -356,6 +357,7 @@ def keeps_region(
     ``max_state``, or not finite at the start), ``STEP_UNDERFLOW``, ``BUDGET_EXHAUSTED``
     (``max_steps`` trial steps).
     """
+    # One piece, as :func:`integrate`: a compiled step loop whose state lives in its locals.
     if not smooth_field(params):
         return NOT_SMOOTH, 0, 0, 0, y0.copy()
     n = y0.size
