@@ -62,7 +62,7 @@ from controller import (
 )
 from controller.designs import Parts, design_of
 from verification import catalog, properties
-from verification.properties import Verdict
+from verification.properties import Verdict, stl
 from verification.rechecks import Audit, judged_run, judged_states
 from verification.scenarios import (
     COS_LIMIT,
@@ -434,6 +434,7 @@ def run_iid(
     names: tuple[str, ...] = catalog.TRACE_PROPERTIES,
     progress: Callable[[int, int], None] | None = None,
     audit: Audit | None = None,
+    requirements: tuple[stl.Requirement, ...] = (),
 ) -> IidResult:
     """Draw ``n`` scenarios around ``base`` under ``law``, simulate and judge each.
 
@@ -454,6 +455,8 @@ def run_iid(
         Called with the draws judged so far and ``n``.
     audit
         Where each draw's run and state are audited (:mod:`verification.rechecks._audit`), if given.
+    requirements
+        The STL requirements among ``names``.
 
     Raises
     ------
@@ -476,7 +479,7 @@ def run_iid(
     for i, (scenario, state) in enumerate(zip(drawn, states, strict=True), 1):
         verdicts: dict[str, Verdict] = {}
         if traced:
-            _, verdicts = judged_run(audit, scenario, traced)
+            _, verdicts = judged_run(audit, scenario, traced, requirements=requirements)
         found = {}
         if state is not None:
             found = judged_states(audit, scenario, state, stated)

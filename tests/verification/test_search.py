@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -76,8 +77,10 @@ def test_a_violation_seen_by_another_search_is_never_holds(
     calls: list[Scenario] = []
     plant_at: list[int] = []
 
-    def plant(trace: Trace, names: tuple[str, ...] = catalog.TRACE_PROPERTIES) -> dict:
-        found = real(trace, names)
+    def plant(
+        trace: Trace, names: tuple[str, ...] = catalog.TRACE_PROPERTIES, requirements: Any = ()
+    ) -> dict:
+        found = real(trace, names, requirements)
         if trace.method != "fast" or "barrier" not in names:
             return found  # the re-check sees the real properties; a shrink prefix judges one
         calls.append(trace.scenario)
@@ -178,8 +181,10 @@ def test_the_search_steers_toward_small_margins(
     margins: list[float] = []
     real = properties.check_trace
 
-    def recorded(trace: Trace, names: tuple[str, ...] = catalog.TRACE_PROPERTIES) -> dict:
-        found = real(trace, names)
+    def recorded(
+        trace: Trace, names: tuple[str, ...] = catalog.TRACE_PROPERTIES, requirements: Any = ()
+    ) -> dict:
+        found = real(trace, names, requirements)
         margins.append(found["barrier"].margin)
         return found
 

@@ -13,30 +13,13 @@ import pytest
 import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
 from controller import paper_dynamic, paper_static
 from controller.designs import design_of
-from verification import simulate
+from verification import properties, simulate
 from verification.cli import main
-from verification.properties import _checks as properties
 from verification.properties import stl
 from verification.rechecks import scenario_from_json
-from verification.simulation._run import Outcome
+from verification.simulation import Outcome
 
 rtamt = pytest.importorskip("rtamt")  # the stl module itself refuses requirements without it
-
-
-@pytest.fixture(autouse=True)
-def _registered_here_only():
-    """The requirements a test registers (by stl.register or through the command line) are
-    this process's properties: take them back after each test, so that no other test of the
-    worker sees them in the catalog."""
-    from verification import catalog as _catalog
-
-    kept = dict(stl.REGISTERED), dict(_catalog.BY_NAME), dict(_catalog.CLAIMS)
-    yield
-    for table, before in zip(
-        (stl.REGISTERED, _catalog.BY_NAME, _catalog.CLAIMS), kept, strict=True
-    ):
-        table.clear()
-        table.update(before)
 
 
 ROOT = Path(__file__).parents[2]
@@ -301,7 +284,7 @@ def test_a_bad_requirements_file_exits_2_naming_the_line(
 
 def test_a_name_of_a_built_in_property_is_refused() -> None:
     with pytest.raises(stl.RequirementError, match="the name of a built-in property"):
-        stl.register([stl.Requirement("barrier", "always (x1 < 1)")])
+        stl.checked([stl.Requirement("barrier", "always (x1 < 1)")])
 
 
 def test_a_prefix_decides_only_a_safety_formula() -> None:
@@ -327,10 +310,11 @@ def test_a_requirement_on_a_run_that_ended_early_is_inconclusive_unless_a_prefix
     )
     trace = simulate(scenario_from_json(record["scenario"]))
     assert not trace.status.completed
-    stl.register([stl.Requirement("small-z", "always (abs(z1) < 0.01)")])
-    stl.register([stl.Requirement("settles", "eventually (abs(z1) < 1e-9)")])
-    assert properties.requirement(trace, stl.REGISTERED["small-z"]).status == "violated"
-    assert properties.requirement(trace, stl.REGISTERED["settles"]).status == "inconclusive"
+    small = stl.Requirement("small-z", "always (abs(z1) < 0.01)")
+    settles = stl.Requirement("settles", "eventually (abs(z1) < 1e-9)")
+    assert stl.checked([small, settles]) == ("small-z", "settles")
+    assert properties.requirement(trace, small).status == "violated"
+    assert properties.requirement(trace, settles).status == "inconclusive"
 
 
 def test_a_violated_requirement_is_shrunk_confirmed_recorded_and_counted(
@@ -357,6 +341,43 @@ def test_a_violated_requirement_is_shrunk_confirmed_recorded_and_counted(
     capsys.readouterr()
     assert main(["replay", str(found)]) == 1
     assert "negative robustness" in capsys.readouterr().out
+
+
+def test_a_requirement_travels_with_its_check_and_changes_no_table(tmp_path: Path) -> None:
+    """Requirements are arguments of the check, not state of the process: the summary names
+    the requirement's claim, and afterwards the catalog knows only the built-in properties
+    (another check, or a process that never saw the requirement, is not changed by it)."""
+    from verification import catalog
+    from verification.search import run_check
+
+    before = dict(catalog.CLAIMS), dict(catalog.BY_NAME)
+    torque = stl.Requirement("torque", "always (abs(tau1) < 3 and abs(tau2) < 3)")
+    summary = run_check(
+        paper_static(law="sign-corrected", horizon=2.0),
+        scenario_name="paper-static",
+        law="sign-corrected",
+        examples=3,
+        seed=0,
+        out=tmp_path / "check",
+        names=("torque",),
+        shrink=False,
+        requirements=(torque,),
+    )
+    entry = summary.properties["torque"]
+    assert entry.claim == f"STL requirement {torque.formula}"
+    assert entry.status == "violated"
+    assert (dict(catalog.CLAIMS), dict(catalog.BY_NAME)) == before
+    with pytest.raises(stl.RequirementError, match="neither a property nor a requirement"):
+        run_check(
+            paper_static(law="sign-corrected", horizon=2.0),
+            scenario_name="paper-static",
+            law="sign-corrected",
+            examples=3,
+            seed=0,
+            out=tmp_path / "refused",
+            names=("torque",),
+        )
+    assert not (tmp_path / "refused").exists()
 
 
 def test_the_stl_barrier_never_holds_where_the_built_in_is_violated(tmp_path: Path) -> None:

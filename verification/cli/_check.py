@@ -11,9 +11,8 @@ import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-from verification import catalog
 from verification.catalog import UNDECIDED, UNDECIDED_STATUSES, verdict_exit
 from verification.cli._options import (
     _all_laws,
@@ -88,31 +87,35 @@ def _check(args: argparse.Namespace) -> int:
     if requirements:
         from verification.properties import stl
 
-        names = (*names, *stl.register(requirements, horizon=base.horizon))
+        names = (*names, *stl.checked(requirements, horizon=base.horizon))
     out = _writable(Path(args.out))
     try:
         with exclusive(out):
             try:
-                return _run_check(args, base, names, out)
+                return _run_check(args, base, names, out, tuple(requirements))
             except KeyboardInterrupt:
-                _interrupted_before_any_summary(args, names, out)
+                _interrupted_before_any_summary(args, names, out, requirements)
                 raise
     except FolderBusy as error:
         raise _UsageError(str(error)) from error
 
 
 def _interrupted_before_any_summary(
-    args: argparse.Namespace, names: tuple[str, ...], out: Path
+    args: argparse.Namespace, names: tuple[str, ...], out: Path, requirements: list[Any]
 ) -> None:
     """Leave an ``interrupted`` summary of a check stopped before it wrote one (while it
     loaded its modules or compiled its kernel): every property ``not searched``."""
     path = out / "summary.json"
     if path.exists():
         return
+    from verification.properties import stl
     from verification.search import CheckSummary, PropertyResult
 
+    given = {r.name: r for r in requirements}
     results = {
-        name: PropertyResult(name, catalog.CLAIMS[name], "not searched", 0, math.inf, None)
+        name: PropertyResult(
+            name, stl.claim_of(name, given.get(name)), "not searched", 0, math.inf, None
+        )
         for name in names
     }
     summary = CheckSummary(
@@ -121,7 +124,13 @@ def _interrupted_before_any_summary(
     write_atomic(path, (json.dumps(summary.to_json(), indent=2) + "\n").encode())
 
 
-def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...], out: Path) -> int:
+def _run_check(
+    args: argparse.Namespace,
+    base: Scenario,
+    names: tuple[str, ...],
+    out: Path,
+    requirements: tuple[Any, ...] = (),
+) -> int:
     summary_path = out / "summary.json"
     latest: list[CheckSummary] = []
 
@@ -152,6 +161,7 @@ def _run_check(args: argparse.Namespace, base: Scenario, names: tuple[str, ...],
                 shrink=not args.no_shrink,
                 on_update=lambda partial: save(dataclasses.replace(partial, state="running")),
                 iid=args.iid,
+                requirements=requirements,
             )
     except Exception:
         # Whatever failed, what was found until then stays, with the failure.

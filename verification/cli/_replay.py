@@ -72,12 +72,19 @@ def _replayed(args: argparse.Namespace) -> int:
     )
     print(f"  {confirmation.detail}")
     if confirming is not None:
-        shown = checks.check_trace(confirming, (name,))[name]
+        given = () if replayed.requirement is None else (replayed.requirement,)
+        shown = checks.check_trace(confirming, (name,), given)[name]
         kind, happened = violation_kind(confirming, shown, confirmation.outcome)
         print(f"what happened: {kind or 'not violated'}" if shown.violated else "what happened:")
         print(f"  {happened if shown.violated else 'the re-check does not violate ' + name}")
     faithful = check_faithful(
-        scenario, name, confirmation, confirming, independent=args.independent, states=states
+        scenario,
+        name,
+        confirmation,
+        confirming,
+        independent=args.independent,
+        states=states,
+        requirement=replayed.requirement,
     )
     print(f"is the fast path faithful? {faithful.verdict} {faithful.method}".rstrip())
     print(f"  {faithful.detail}")

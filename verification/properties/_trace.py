@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Iterable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -319,11 +320,17 @@ def requirement(trace: Trace, given: stl.Requirement) -> Verdict:
         detail += f"; the run ended before the horizon ({ended})"
     else:
         status = "holds"
-    return Verdict(given.name, status, margin, witness, detail, series, np.asarray(trace.t, float))
+    times = np.asarray(trace.t, float)
+    return Verdict(given.name, status, margin, witness, detail, series, times, given)
 
 
-def check_trace(trace: Trace, names: tuple[str, ...] = TRACE_PROPERTIES) -> dict[str, Verdict]:
-    """The trace properties among ``names``, by name."""
+def check_trace(
+    trace: Trace,
+    names: tuple[str, ...] = TRACE_PROPERTIES,
+    requirements: Iterable[stl.Requirement] = (),
+) -> dict[str, Verdict]:
+    """The trace properties among ``names``, by name: the built-in ones, and the STL
+    ``requirements`` named there."""
     tol = _step_tolerance(trace) if {"lyapunov", "bounded"} & set(names) else None
     table = {
         "barrier": lambda: barrier(trace),
@@ -333,8 +340,8 @@ def check_trace(trace: Trace, names: tuple[str, ...] = TRACE_PROPERTIES) -> dict
         "lyapunov": lambda: lyapunov(trace, tol),
         "convergence": lambda: convergence(trace),
     }
-    for name, given in stl.REGISTERED.items():  # STL requirements of this process
-        table[name] = functools.partial(requirement, trace, given)
+    for given in requirements:
+        table[given.name] = functools.partial(requirement, trace, given)
     return _dispatch(table, names, design_of(trace.scenario), "trace")
 
 

@@ -11,11 +11,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from controller.designs import Design
+
+if TYPE_CHECKING:
+    from verification.properties.stl import Requirement
 
 Array = NDArray[np.float64]
 
@@ -32,7 +36,9 @@ class Verdict:
     worst margin (negative when violated), ``time`` when it occurred (``nan`` for state
     properties), and ``series`` the margin at every accepted step, for trace properties; for
     state properties the margin at each sampled state (the least over its checks), at the
-    sampled times ``series_time``.
+    sampled times ``series_time``. ``requirement`` is the STL requirement a verdict is of,
+    for a property that is one: what the re-checks, the counterexample file and the recording
+    read its formula and unit from.
     """
 
     name: str
@@ -42,6 +48,7 @@ class Verdict:
     detail: str
     series: Array | None = field(default=None, repr=False, compare=False)
     series_time: Array | None = field(default=None, repr=False, compare=False)
+    requirement: Requirement | None = field(default=None, repr=False, compare=False)
 
     @property
     def violated(self) -> bool:

@@ -43,7 +43,7 @@ import logging
 import math
 import re
 import tomllib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -53,6 +53,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller import ScenarioError
+from verification import catalog
+from verification.catalog import Property
 
 Array = NDArray[np.float64]
 
@@ -520,17 +522,18 @@ def _atemporal(node: Node) -> bool:
     return kind.removeprefix("Timed") not in temporal and all(_atemporal(c) for c in operands)
 
 
-# -- registration ----------------------------------------------------------------------------
+# -- requirements as properties --------------------------------------------------------------
 
-#: The requirements of this process, by name: trace properties beside the built-in ones.
-REGISTERED: dict[str, Requirement] = {}
 #: The unit of a requirement's margin, its robustness: that of the formula's signals.
 UNIT = "robustness"
 
 
-def register(requirements: list[Requirement], horizon: float | None = None) -> tuple[str, ...]:
-    """Make each requirement a trace property of this process (checked, searched, re-checked
-    and recorded as a built-in one); their names.
+def checked(requirements: Iterable[Requirement], horizon: float | None = None) -> tuple[str, ...]:
+    """The names of requirements that can be checked beside the built-in properties.
+
+    A check, a search and a re-check take the requirements as an argument (so that they reach
+    another process, a Dask worker, with the work); this refuses, before any of it starts,
+    what would make a name ambiguous or a formula unmonitorable.
 
     Raises
     ------
@@ -538,24 +541,26 @@ def register(requirements: list[Requirement], horizon: float | None = None) -> t
         For a name a built-in property has, a name given twice, or a formula :func:`parse`
         refuses (its time bounds against ``horizon``).
     """
-    from verification import catalog as _catalog
-
     names: list[str] = []
     for requirement in requirements:
-        if requirement.name in _catalog.PROPERTIES:
+        if requirement.name in catalog.PROPERTIES:
             raise _refuse(requirement, "the name of a built-in property; choose another")
         if requirement.name in names:
             raise _refuse(requirement, "named twice")
         parse(requirement, horizon)
         names.append(requirement.name)
-    for requirement in requirements:
-        REGISTERED[requirement.name] = requirement
-        record = _catalog.Property(
-            requirement.name, f"STL requirement {requirement.formula}", "trace", UNIT
-        )
-        _catalog.BY_NAME[requirement.name] = record
-        _catalog.CLAIMS[requirement.name] = record.claim
     return tuple(names)
+
+
+def claim_of(name: str, requirement: Requirement | None = None) -> str:
+    """The claim a property states, as every table shows it: the catalog's for a built-in
+    property, ``STL requirement <formula>`` for a requirement."""
+    return catalog.CLAIMS[name] if requirement is None else as_property(requirement).claim
+
+
+def as_property(requirement: Requirement) -> Property:
+    """A requirement as the catalog's record of a trace property (its claim and unit)."""
+    return Property(requirement.name, f"STL requirement {requirement.formula}", "trace", UNIT)
 
 
 def monitor(requirement: Requirement, trace: Any) -> tuple[Array, float, bool]:
@@ -572,17 +577,19 @@ def monitor(requirement: Requirement, trace: Any) -> tuple[Array, float, bool]:
 
 
 __all__ = [
-    "REGISTERED",
     "TRACE_SIGNALS",
+    "UNIT",
     "Requirement",
     "RequirementError",
+    "as_property",
+    "checked",
+    "claim_of",
     "decided_at",
     "decided_on_prefix",
     "load_file",
     "monitor",
     "parse",
     "parse_option",
-    "register",
     "robustness",
     "signals_of",
 ]

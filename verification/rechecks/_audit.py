@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from controller import Scenario, law_named
 from verification import properties
-from verification.properties import Verdict
+from verification.properties import Verdict, stl
 from verification.rechecks._faithful import (
     NEAR_BARRIER,
     field_mismatch_at,
@@ -182,10 +182,14 @@ def interrupted_by(error: BaseException) -> bool:
 
 
 def judged_run(
-    audit: Audit | None, scenario: Scenario, names: tuple[str, ...], until: float | None = None
+    audit: Audit | None,
+    scenario: Scenario,
+    names: tuple[str, ...],
+    until: float | None = None,
+    requirements: tuple[stl.Requirement, ...] = (),
 ) -> tuple[Trace | None, dict[str, Verdict]]:
     """Simulate ``scenario`` on the fast path (up to ``until``), audit the run and judge the
-    trace properties ``names`` on it.
+    trace properties ``names`` on it (the STL ``requirements`` among them).
 
     A run the harness got wrong judges nothing: one that says it covered an interval it did
     not (:class:`verification.simulation.IncompleteRun`), or one that raised (a division by
@@ -203,7 +207,7 @@ def judged_run(
     if audit is not None:
         audit.add(scenario, *run_states(trace))
         audit.add_near(scenario, *near_states(trace, AUDIT_NEAR_STATES))
-    return trace, properties.check_trace(trace, names)
+    return trace, properties.check_trace(trace, names, requirements)
 
 
 def judged_states(

@@ -15,6 +15,7 @@ from controller import (
 )
 from controller.designs import design_of
 from verification import catalog, properties
+from verification.properties import stl
 from verification.rechecks._kinds import _at_the_barrier
 from verification.scenarios import SampledStates
 from verification.simulation import Trace, simulate
@@ -90,6 +91,7 @@ def confirm(
     on_step: Callable[[float], None] | None = None,
     until: float | None = None,
     at: float | None = None,
+    requirement: stl.Requirement | None = None,
 ) -> tuple[Confirmation, Trace | None]:
     """Is the violation a numerical artifact? Re-check it; see the module docstring.
 
@@ -99,7 +101,8 @@ def confirm(
     (:data:`catalog.INSTANT_PROPERTIES`) the re-check covers ``[0, until]`` first: a
     violation there is one of the whole run. Whatever it does not confirm is re-checked over
     the whole horizon. A re-check that did not get as far as the violation's time ``at`` (the
-    fast path's) calls nothing ``spurious``: its outcome is ``inconclusive``.
+    fast path's) calls nothing ``spurious``: its outcome is ``inconclusive``. ``requirement``
+    is the STL requirement ``name`` is, for one.
     """
     if name in catalog.STATE_PROPERTIES:
         if states is None:
@@ -109,17 +112,25 @@ def confirm(
         return Confirmation(outcome, verdict.margin, verdict.time, method, verdict.detail), None
     if until is not None and name in catalog.INSTANT_PROPERTIES and until < scenario.horizon:
         prefix = confirming_trace(replace(scenario, horizon=until), on_step=on_step)
-        found = _judge(prefix, name, f"compiled rhs, over [0, {until:.4g}] s")
+        found = _judge(prefix, name, f"compiled rhs, over [0, {until:.4g}] s", None, requirement)
         if found.outcome in ("confirmed", "unresolvable"):
             return found, prefix
     trace = confirming_trace(scenario, on_step=on_step)
-    return _judge(trace, name, "compiled rhs", at), trace
+    return _judge(trace, name, "compiled rhs", at, requirement), trace
 
 
-def _judge(trace: Trace, name: str, rhs: str, at: float | None = None) -> Confirmation:
-    """The re-check's outcome for trace property ``name`` on a confirming ``trace``; one that
-    ended before ``at`` (the violation's time) shows no artifact."""
-    verdict = properties.check_trace(trace, (name,))[name]
+def _judge(
+    trace: Trace,
+    name: str,
+    rhs: str,
+    at: float | None = None,
+    requirement: stl.Requirement | None = None,
+) -> Confirmation:
+    """The re-check's outcome for trace property ``name`` (the STL ``requirement``, for one)
+    on a confirming ``trace``; one that ended before ``at`` (the violation's time) shows no
+    artifact."""
+    given = () if requirement is None else (requirement,)
+    verdict = properties.check_trace(trace, (name,), given)[name]
     method = f"DOP853 rtol={CONFIRM_RTOL:g} ({rhs})"
     end = float(trace.t[-1])
     if verdict.status == "inconclusive":

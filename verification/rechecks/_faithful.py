@@ -17,6 +17,7 @@ from controller import (
 from controller.designs import design_of
 from verification import catalog, fastpath, properties
 from verification.fastpath import fast_path
+from verification.properties import stl
 from verification.rechecks._confirm import (
     Confirmation,
     Faithfulness,
@@ -39,8 +40,10 @@ def check_faithful(
     independent: bool = False,
     on_step: Callable[[float], None] | None = None,
     states: SampledStates | None = None,
+    requirement: stl.Requirement | None = None,
 ) -> Faithfulness:
-    """Is the fast path faithful to ``controller/`` on a confirmed violation of ``name``?
+    """Is the fast path faithful to ``controller/`` on a confirmed violation of ``name`` (the
+    STL ``requirement``, for one)?
 
     A state property is re-evaluated at the same ``states`` on ``controller/``'s own ``alpha``,
     ``g``, ``V1``, ``V2`` and field (:data:`verification.properties.CONTROLLER`): if it holds
@@ -62,11 +65,15 @@ def check_faithful(
             raise ValueError(f"{name} needs the sampled states of the violation")
         return _faithful_at_states(scenario, name, states)
     if confirming is not None and not independent:
-        along = along_the_run(confirming, name)
+        along = along_the_run(confirming, name, requirement)
         if along.verdict == "agrees":
             return along
     independent_run = _judge(
-        confirming_trace(scenario, independent=True, on_step=on_step), name, "controller rhs"
+        confirming_trace(scenario, independent=True, on_step=on_step),
+        name,
+        "controller rhs",
+        None,
+        requirement,
     )
     if independent_run.outcome == "inconclusive":
         return Faithfulness("inconclusive", independent_run.method, independent_run.detail)
@@ -252,7 +259,9 @@ def field_mismatch_at(
     return worst, int(both.sum()), int(len(t) - both.sum())
 
 
-def along_the_run(confirming: Trace, name: str) -> Faithfulness:
+def along_the_run(
+    confirming: Trace, name: str, requirement: stl.Requirement | None = None
+) -> Faithfulness:
     """The faithfulness question answered on the confirming run's own states (see
     :func:`check_faithful`): ``agrees``, or ``undecided`` with the reason."""
     share, compared, skipped, near = field_mismatch(confirming)
@@ -265,7 +274,9 @@ def along_the_run(confirming: Trace, name: str) -> Faithfulness:
             f"({compared} states compared, {near} of them near the barrier in ball arithmetic, "
             f"{skipped} not)",
         )
-    judged = _judge(with_controller_signals(confirming), name, "controller signals")
+    judged = _judge(
+        with_controller_signals(confirming), name, "controller signals", None, requirement
+    )
     if judged.outcome not in ("confirmed", "unresolvable"):
         return Faithfulness(
             "undecided", method, f"controller/'s signals give {judged.outcome}: {judged.detail}"

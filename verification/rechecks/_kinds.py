@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from verification.properties import Verdict, approach, stl
+from verification.properties import Verdict, approach
 from verification.simulation import Outcome, Trace
 
 Array = NDArray[np.float64]
@@ -120,8 +120,8 @@ def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple
         )
     t = np.asarray(trace.t)
     when = verdict.time
-    if verdict.name in stl.REGISTERED:
-        formula = stl.REGISTERED[verdict.name].formula
+    if verdict.requirement is not None:
+        formula = verdict.requirement.formula
         least = f"; its robustness is decided at t = {when:.6g} s" if when > t[0] else ""
         return "negative robustness", (
             f"the robustness of {formula} at t = 0 is {verdict.margin:.3g} < 0{least}"

@@ -50,10 +50,10 @@ def counterexample_json(
     """
     record: dict[str, Any] = {
         "property": name,
-        "claim": catalog.CLAIMS[name],
+        "claim": stl.claim_of(name, verdict.requirement),
         **(
-            {"requirement": dataclasses.asdict(stl.REGISTERED[name])}
-            if name in stl.REGISTERED
+            {"requirement": dataclasses.asdict(verdict.requirement)}
+            if verdict.requirement is not None
             else {}
         ),
         "scenario": scenario_to_json(scenario),
@@ -95,15 +95,7 @@ def load(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
     if not isinstance(record, dict):
         raise CounterexampleError(f"{path} is not a counterexample: a JSON object is expected")
     name = record.get("property")
-    given = record.get("requirement")
-    if isinstance(given, dict) and name not in catalog.PROPERTIES:
-        fields = {key: given.get(key) for key in ("name", "formula", "source", "claim")}
-        if fields["name"] != name or not all(isinstance(v, str) for v in fields.values()):
-            raise CounterexampleError(
-                f"{path}: 'requirement' must give the name, formula and source"
-            )
-        stl.register([stl.Requirement(**fields)])  # type: ignore[arg-type]
-    elif name not in catalog.PROPERTIES:
+    if requirement_in(record, path) is None and name not in catalog.PROPERTIES:
         raise CounterexampleError(
             f"{path}: 'property' must be one of {', '.join(catalog.PROPERTIES)}, got {name!r}"
         )
@@ -134,6 +126,31 @@ def load(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
     return record, scenario, states
 
 
+def requirement_in(record: dict[str, Any], path: Path) -> stl.Requirement | None:
+    """The STL requirement a counterexample's record is of, if it is of one (checked as a
+    check would check it).
+
+    Raises
+    ------
+    CounterexampleError
+        For a ``requirement`` entry without a name, formula and source, or one that names
+        another property, a built-in one, or a formula that cannot be monitored.
+    """
+    given = record.get("requirement")
+    name = record.get("property")
+    if not isinstance(given, dict) or name in catalog.PROPERTIES:
+        return None
+    fields = {key: given.get(key) for key in ("name", "formula", "source", "claim")}
+    if fields["name"] != name or not all(isinstance(v, str) for v in fields.values()):
+        raise CounterexampleError(f"{path}: 'requirement' must give the name, formula and source")
+    requirement = stl.Requirement(**fields)  # type: ignore[arg-type]
+    try:
+        stl.checked([requirement])
+    except stl.RequirementError as error:
+        raise CounterexampleError(f"{path}: {error}") from error
+    return requirement
+
+
 @dataclass(frozen=True)
 class Replayed:
     """A counterexample run again as the search ran it: the fast path's verdict on its
@@ -146,6 +163,7 @@ class Replayed:
     verdict: Verdict
     confirmation: Confirmation
     confirming: Trace | None
+    requirement: stl.Requirement | None = None
 
 
 def replay(path: Path, design: str | None = None) -> Replayed:
@@ -161,11 +179,15 @@ def replay(path: Path, design: str | None = None) -> Replayed:
     if design is not None:
         scenario = scenario.replace(design=design)
     name = record["property"]
+    requirement = requirement_in(record, path)
     if states is not None:
         verdict = properties.check_states(scenario, states, (name,))[name]
         until = None
     else:
-        verdict = properties.check_trace(simulate(scenario), (name,))[name]
+        given = () if requirement is None else (requirement,)
+        verdict = properties.check_trace(simulate(scenario), (name,), given)[name]
         until = 2.0 * verdict.time + PREFIX_SLACK if math.isfinite(verdict.time) else None
-    confirmation, confirming = confirm(scenario, name, states, until=until, at=verdict.time)
-    return Replayed(record, name, scenario, states, verdict, confirmation, confirming)
+    confirmation, confirming = confirm(
+        scenario, name, states, until=until, at=verdict.time, requirement=requirement
+    )
+    return Replayed(record, name, scenario, states, verdict, confirmation, confirming, requirement)

@@ -40,7 +40,7 @@ from verification import properties
 from verification.catalog import BY_NAME, CATALOG, STATE_PROPERTIES
 from verification.files import atomic_target
 from verification.panel import Panel
-from verification.properties import Verdict
+from verification.properties import Verdict, stl
 from verification.simulation import Trace
 
 #: Units of each property's margin, for the names of its series.
@@ -249,7 +249,10 @@ def _verdict_text(trace: Trace, verdict: Verdict, panel: Panel, at: tuple[float,
     moment, step = at
     k = _worst_step(trace, verdict)
     robot = trace.scenario.robot
-    unit = MARGIN_UNITS.get(verdict.name) or getattr(BY_NAME.get(verdict.name), "unit", "1")
+    if verdict.requirement is not None:
+        unit = stl.as_property(verdict.requirement).unit
+    else:
+        unit = MARGIN_UNITS.get(verdict.name) or getattr(BY_NAME.get(verdict.name), "unit", "1")
     state = verdict.name in STATE_PROPERTIES
     when = f"t = {moment:.10g} s" + (" (a sampled state)" if state else f" (step {step})")
     kind = f"**{panel.kind}**: " if panel.kind else ""

@@ -25,7 +25,7 @@ from hypothesis.control import current_build_context
 
 from controller import Scenario, ScenarioError
 from verification import catalog, properties
-from verification.properties import Verdict
+from verification.properties import Verdict, stl
 from verification.rechecks import (
     PREFIX_SLACK,
     Audit,
@@ -74,6 +74,7 @@ def _iid_phase(
     tallies: dict[str, Tally],
     progress: Callable[[int, int], None] | None,
     audit: Audit,
+    requirements: tuple[stl.Requirement, ...],
 ) -> IidResult:
     """The i.i.d. phase (:mod:`verification.iid`), its violations fed into the tallies.
 
@@ -82,7 +83,7 @@ def _iid_phase(
     """
     from verification.iid import run_iid
 
-    result = run_iid(base, law, n, seed, tuple(tallies), progress, audit)
+    result = run_iid(base, law, n, seed, tuple(tallies), progress, audit, requirements)
     for name, found in result.violating.items():
         tally = tallies[name]
         for scenario, states, verdict in found:
@@ -105,6 +106,7 @@ def run_check(
     recheck_limit: int = 5,
     on_update: Callable[[CheckSummary], None] | None = None,
     iid: int = 0,
+    requirements: tuple[stl.Requirement, ...] = (),
 ) -> CheckSummary:
     """Search ``examples`` scenarios per property around ``base`` for violations of ``names``.
 
@@ -127,7 +129,7 @@ def run_check(
     out
         Folder for the counterexample files.
     names
-        The properties to check.
+        The properties to check: built-in ones, and the names of ``requirements``.
     progress
         Called with the phase (``searching <property>``, ``shrinking <property>``,
         ``re-checking <property>``), the distinct examples run so far and the smallest margins.
@@ -147,6 +149,15 @@ def run_check(
         Scenarios of the i.i.d. phase (:mod:`verification.iid`), run after the searches with
         the same seed; 0 skips it. Its figures go into each property's ``iid`` entry, its
         distributions and the coverage of both phases into the summary.
+    requirements
+        STL requirements checked as trace properties beside the built-in ones (each named in
+        ``names``): they travel with the check, to every re-check and recording.
+
+    Raises
+    ------
+    RequirementError
+        For a requirement that cannot be checked (:func:`verification.properties.stl.checked`)
+        or a name in ``names`` that is neither a property nor a requirement, before any search.
 
     Notes
     -----
@@ -167,6 +178,7 @@ def run_check(
         recheck_limit=recheck_limit,
         on_update=on_update,
         iid=iid,
+        requirements=requirements,
     ).run()
 
 
@@ -191,8 +203,17 @@ class Check:
         recheck_limit: int,
         on_update: Callable[[CheckSummary], None] | None,
         iid: int,
+        requirements: tuple[stl.Requirement, ...] = (),
     ) -> None:
         from verification.fastpath import fast_path
+
+        given = stl.checked(requirements, base.horizon)
+        unknown = [n for n in names if n not in catalog.PROPERTIES and n not in given]
+        if unknown:
+            raise stl.RequirementError(
+                "property", f"{', '.join(unknown)}: neither a property nor a requirement given"
+            )
+        self.requirements = {r.name: r for r in requirements}
 
         # Refuses, before any search, a scenario the fast path cannot run, and writes a
         # plug-in design's fast path.
@@ -203,7 +224,9 @@ class Check:
         self.recheck_limit, self.on_update, self.iid = recheck_limit, on_update, iid
         self.tallies = {name: Tally() for name in names}
         self.audit = Audit()
-        self.verdicts = Verdicts(names, self.tallies, self.audit, self._judged)
+        self.verdicts = Verdicts(
+            names, self.tallies, self.audit, self._judged, tuple(self.requirements.values())
+        )
         # The latest violation time of each instant-wise property's search: its shrink target.
         self.latest: dict[str, float] = {}
         self.phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target]
@@ -350,7 +373,7 @@ class Check:
         results = {
             name: PropertyResult(
                 name,
-                catalog.CLAIMS[name],
+                stl.claim_of(name, self.requirements.get(name)),
                 property_status(name, tally, figures.get(name), self.audit),
                 tally.examples,
                 tally.min_margin,
@@ -411,7 +434,14 @@ class Check:
                         self.on_update(self.summary())
             if self.iid:
                 self.drawn = _iid_phase(
-                    self.base, self.law, self.iid, self.seed, tallies, self._drawing, self.audit
+                    self.base,
+                    self.law,
+                    self.iid,
+                    self.seed,
+                    tallies,
+                    self._drawing,
+                    self.audit,
+                    tuple(self.requirements.values()),
                 )
             # Violations other searches came across, and those the shrunk example did not
             # settle: none once the audit found the fast path unfaithful, when every status that

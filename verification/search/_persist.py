@@ -19,10 +19,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from controller import Scenario
-from verification import catalog, properties, rechecks, recordings
+from verification import properties, rechecks, recordings
 from verification.files import write_atomic
 from verification.panel import Panel, scenario_changes
-from verification.properties import Verdict
+from verification.properties import Verdict, stl
 from verification.rechecks import PREFIX_SLACK, Audit, harness_failure, interrupted_by
 from verification.scenarios import SampledStates
 from verification.search._results import Counterexample
@@ -145,6 +145,7 @@ def _rechecked(
             stepping(f"is {name}'s violation an artifact? DOP853"),
             until=2.0 * verdict.time + PREFIX_SLACK,
             at=verdict.time,
+            requirement=verdict.requirement,
         )
         if audit is not None and audit.disagrees:
             faithful = rechecks.Faithfulness("disagrees", "the search's audit", audit.describe())
@@ -156,6 +157,7 @@ def _rechecked(
                 confirming,
                 on_step=stepping(f"is the fast path faithful? controller/ on {name}"),
                 states=states,
+                requirement=verdict.requirement,
             )
     except Exception as error:
         # A re-check that says it covered what it did not, or that raised, decides nothing
@@ -195,7 +197,8 @@ class Shown:
         """The run the recording shows and the verdict on it (every sampled state's margin for
         a state property)."""
         if self.confirming is not None:
-            verdict = properties.check_trace(self.confirming, (self.name,))[self.name]
+            given = () if self.verdict.requirement is None else (self.verdict.requirement,)
+            verdict = properties.check_trace(self.confirming, (self.name,), given)[self.name]
             return self.confirming, verdict
         trace = self.trace if self.trace is not None else simulate(self.scenario)
         if self.states is not None:
@@ -237,7 +240,7 @@ def write_shown(path: Path, shown: Shown, base: Scenario) -> Path:
     scenario the search varied, whose changes the verdict panel lists."""
     described = rechecks.scenario_to_json(shown.scenario)
     panel = Panel(
-        claim=catalog.CLAIMS[shown.name],
+        claim=stl.claim_of(shown.name, shown.verdict.requirement),
         design=shown.scenario.design,
         law=shown.scenario.law,
         outcome=rechecks.outcome_of(shown.confirmation, shown.faithful),

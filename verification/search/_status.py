@@ -17,7 +17,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from controller import Scenario
-from verification.properties import Verdict, stl
+from verification import catalog
+from verification.properties import Verdict
 from verification.rechecks import Audit
 from verification.scenarios import SampledStates
 from verification.search._results import Counterexample
@@ -186,5 +187,6 @@ def property_status(name: str, tally: Tally, iid: dict[str, Any] | None, audit: 
     str
         One of :data:`verification.catalog.STATUSES`.
     """
-    share = REQUIREMENT_JUDGED_SHARE if name in stl.REGISTERED else JUDGED_SHARE
+    # A property the catalog does not hold is an STL requirement of the check.
+    share = JUDGED_SHARE if name in catalog.PROPERTIES else REQUIREMENT_JUDGED_SHARE
     return audited(judged_enough(status_of(tally), tally, iid, share), audit)

@@ -13,7 +13,7 @@ from dataclasses import replace
 
 from controller import Scenario
 from verification import catalog
-from verification.properties import Verdict
+from verification.properties import Verdict, stl
 from verification.rechecks import Audit, judged_run, judged_states
 from verification.scenarios import SampledStates
 from verification.search._status import Tally
@@ -32,8 +32,10 @@ class Verdicts:
         tallies: dict[str, Tally],
         audit: Audit,
         on_new: Callable[[], None] | None = None,
+        requirements: tuple[stl.Requirement, ...] = (),
     ) -> None:
         self.tallies, self.audit, self.on_new = tallies, audit, on_new
+        self.requirements = requirements
         self.trace_names = tuple(n for n in names if n not in catalog.STATE_PROPERTIES)
         self.state_names = tuple(n for n in names if n in catalog.STATE_PROPERTIES)
         # Trace verdicts depend on the scenario alone, state verdicts on the sampled states too.
@@ -68,7 +70,7 @@ class Verdicts:
         known = self.prefixed.get(key)
         if known is not None and (known[1].violated or known[0] >= until):
             return known[1]
-        _, judged = judged_run(self.audit, scenario, (name,), until)
+        _, judged = judged_run(self.audit, scenario, (name,), until, self.requirements)
         self.simulated.add(scenario)
         verdict = judged[name]
         if verdict.violated:
@@ -85,7 +87,9 @@ class Verdicts:
         new = False
         if self.trace_names:
             if scenario not in self.traced:
-                trace, found = judged_run(self.audit, scenario, self.trace_names)
+                trace, found = judged_run(
+                    self.audit, scenario, self.trace_names, requirements=self.requirements
+                )
                 new = True
                 self.simulated.add(scenario)
                 self.traced[scenario] = self.count(found, scenario, None)
