@@ -94,15 +94,19 @@ def _plugin_laws() -> tuple[AdaptationLaw, ...]:
 
 
 def laws() -> dict[str, AdaptationLaw]:
-    """Every law a scenario may name: :data:`LAWS`, then those of the installed plug-ins
-    (:data:`LAW_PLUGINS`; a plug-in cannot replace a law of :data:`LAWS`)."""
+    """Every law a scenario may name: :data:`LAWS`, then those of the installed plug-ins.
+
+    The plug-ins' laws come from :data:`LAW_PLUGINS`; a plug-in cannot replace a law of
+    :data:`LAWS`.
+    """
     added = {law.name: law for law in _plugin_laws() if law.name not in LAWS}
     return {**LAWS, **added}
 
 
 def law_named(name: str) -> AdaptationLaw:
-    """The law ``name`` of :func:`laws`, without building that table: what a right-hand side
-    evaluation reads, once per step.
+    """The law ``name`` of :func:`laws`, without building that table.
+
+    This is what a right-hand side evaluation reads, once per step.
 
     Raises
     ------

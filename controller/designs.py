@@ -89,9 +89,11 @@ DEFAULT = "tv-asymmetric-blf"
 
 
 class Setting(Protocol):
-    """What a design's start box depends on: the region, the reference and the horizon (a
-    :class:`~controller.Scenario` is one; so is anything with these three, before the
-    scenario it will be part of is built)."""
+    """What a design's start box depends on: the region, the reference and the horizon.
+
+    A :class:`~controller.Scenario` is one; so is anything with these three, before the
+    scenario it will be part of is built.
+    """
 
     @property
     def constraint(self) -> Constraint: ...
@@ -220,13 +222,17 @@ class Design(abc.ABC):
         return out
 
     def shape_slope_at(self, xi: Array, gap: Array) -> Array:
-        """``E'(xi)`` with ``gap = 1 - |xi|`` known more exactly than ``xi``; as
-        :meth:`shape_slope` unless a design gives a form that uses ``gap``."""
+        """``E'(xi)`` with ``gap = 1 - |xi|`` known more exactly than ``xi``.
+
+        As :meth:`shape_slope` unless a design gives a form that uses ``gap``.
+        """
         return self.shape_slope(xi)
 
     def shape_at(self, xi: Array, gap: Array) -> Array:
-        """``E(xi)`` with ``gap = 1 - |xi|`` known more exactly than ``xi``; as :meth:`shape`
-        unless a design gives a form that uses ``gap``."""
+        """``E(xi)`` with ``gap = 1 - |xi|`` known more exactly than ``xi``.
+
+        As :meth:`shape` unless a design gives a form that uses ``gap``.
+        """
         return self.shape(xi)
 
     def check_start(self, scenario: Placed) -> None:
@@ -561,8 +567,10 @@ FORM_DEPTH = 16
 
 
 def _check_exact_forms(design: Design, where: str, xi: Array, shape: Array, slope: Array) -> None:
-    """``shape_at(xi, 1 - |xi|) = shape(xi)`` and ``shape_slope_at(xi, 1 - |xi|) =
-    shape_slope(xi)`` to rounding: a form that uses the exact gap must be the same function.
+    """A form that uses the exact gap must be the same function as the form of ``xi``.
+
+    That is, ``shape_at(xi, 1 - |xi|) = shape(xi)`` and ``shape_slope_at(xi, 1 - |xi|) =
+    shape_slope(xi)`` to rounding.
 
     The two forms differ by how ``w = 1 - xi^2`` is formed: from ``xi`` it rounds by ``eps
     xi^2`` before the subtraction, from ``gap (2 - gap)`` (``gap = 1 - |xi|`` exact by
@@ -627,8 +635,10 @@ def _plugins() -> tuple[dict[str, Design], dict[str, str]]:
 
 
 def register_design(design: Design) -> None:
-    """Offer a design in this process as an installed plug-in's is offered (for a notebook or
-    a benchmark; a package declares :data:`DESIGN_PLUGINS` so that every process knows it).
+    """Offer a design in this process as an installed plug-in's is offered.
+
+    This is for a notebook or a benchmark; a package declares :data:`DESIGN_PLUGINS` so that
+    every process knows it.
 
     Raises
     ------
@@ -642,8 +652,11 @@ def register_design(design: Design) -> None:
 
 
 def designs() -> dict[str, Design]:
-    """Every design a scenario may name: :data:`DESIGNS`, then the installed plug-ins' that
-    meet :func:`check_design` (:data:`DESIGN_PLUGINS`)."""
+    """Every design a scenario may name: :data:`DESIGNS`, then the installed plug-ins'.
+
+    Of the plug-ins' designs (:data:`DESIGN_PLUGINS`), only those that meet
+    :func:`check_design` are named.
+    """
     return {**DESIGNS, **_plugins()[0]}
 
 
