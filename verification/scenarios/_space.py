@@ -174,8 +174,10 @@ def reference_room(constraint: Constraint) -> tuple[float, float, bool]:
 
 
 def fits(reference: Reference, r1: float, r2: float) -> bool:
-    """Whether ``reference`` is a circle within 98 % of the room ``r1``, ``r2``
-    (:func:`reference_room`)."""
+    """Whether ``reference`` is a circle within 98 % of the room ``r1``, ``r2``.
+
+    The room is that of :func:`reference_room`.
+    """
     if not isinstance(reference, Circle):
         return False
     reach = math.hypot(*reference.center) + abs(reference.radius)
@@ -183,8 +185,10 @@ def fits(reference: Reference, r1: float, r2: float) -> bool:
 
 
 def reachable(robot: Robot, bound: np.ndarray, r_low: float, r_high: float) -> bool:
-    """Whether the whole box ``|x_i| <= bound_i`` lies between the radii ``r_low`` and
-    ``r_high`` around ``robot``'s base, which keep ``|cos q2| <= COS_LIMIT``."""
+    """Whether the whole box ``|x_i| <= bound_i`` lies between the radii ``r_low``, ``r_high``.
+
+    The radii are around ``robot``'s base, and keep ``|cos q2| <= COS_LIMIT``.
+    """
     base = np.asarray(robot.base)
     nearest = np.clip(base, -bound, bound)
     corners = np.array([[sx * bound[0], sy * bound[1]] for sx in (-1, 1) for sy in (-1, 1)])
@@ -212,8 +216,10 @@ STATE_SCALES = {"rate": 3.0, "estimate": 8.0}
 
 
 def xi_fraction(band: str, magnitude: float, sign: float) -> float:
-    """The fraction of the way to the barrier that ``band`` (:data:`XI_BANDS`) puts ``xi_i`` at,
-    for a ``magnitude`` in ``[0, 1]`` and a ``sign`` of +-1."""
+    """Where ``band`` (:data:`XI_BANDS`) puts ``xi_i``: a fraction of the way to the barrier.
+
+    This is for a ``magnitude`` in ``[0, 1]`` and a ``sign`` of +-1.
+    """
     if band == "zero":
         return 0.0
     if band == "near zero":
@@ -224,7 +230,8 @@ def xi_fraction(band: str, magnitude: float, sign: float) -> float:
 
 
 def states_from_units(scenario: Scenario, table: Array, alpha: AlphaAt) -> SampledStates:
-    """The states a unit table (rows by :data:`STATE_UNITS`) describes for ``scenario``;
+    """The states a unit table (rows by :data:`STATE_UNITS`) describes for ``scenario``.
+
     ``alpha`` gives the stabilising function the velocity errors are placed against.
 
     The barrier is the design's, and never beyond the region ``|x_i| < kc_i`` (for the quadratic

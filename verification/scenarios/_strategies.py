@@ -1,5 +1,7 @@
-"""Hypothesis strategies for valid scenarios: Assumptions 1-3 and the design's start condition
-((33) for the paper's design) hold by construction.
+"""Hypothesis strategies for valid scenarios: the paper's conditions hold by construction.
+
+The conditions are Assumptions 1-3 and the design's start condition ((33) for the paper's
+design).
 
 Every piece shrinks toward the base scenario (one of the paper's): each choice is
 ``just(paper value) | varied values``, and Hypothesis shrinks a ``one_of`` toward its first branch.
@@ -123,8 +125,9 @@ _SIGNED_UNIT = st.floats(*span(_REFERENCE["lissajous_center"]))
 
 
 def references(draw: st.DrawFn, constraint: Constraint, paper: Reference) -> Reference:
-    """A circle or Lissajous curve strictly inside the region at all times (Assumption 2),
-    drawn with ``draw`` (a part of :func:`scenarios`).
+    """A circle or Lissajous curve strictly inside the region at all times (Assumption 2).
+
+    It is drawn with ``draw`` (a part of :func:`scenarios`).
 
     For a box the curve keeps ``|c_i| + A_i <= f room_i``; for an ellipse, a circle keeps
     ``|c| + R <= f min(a)`` and a Lissajous curve ``|c_i| + A_i <= f a_i / sqrt(2)``, with the
@@ -161,8 +164,9 @@ def references(draw: st.DrawFn, constraint: Constraint, paper: Reference) -> Ref
 
 
 def robots(draw: st.DrawFn, constraint: Constraint, paper: Robot) -> Robot:
-    """Masses and lengths, and a base below the region from which all of it is reachable,
-    drawn with ``draw`` (a part of :func:`scenarios`).
+    """Masses and lengths, and a base below the region from which all of it is reachable.
+
+    They are drawn with ``draw`` (a part of :func:`scenarios`).
 
     With the base at ``(b_x, -(C_2 + d))``, ``|b_x| <= C_1``, the nearest point of the box
     ``|x_i| <= C_i`` is at distance ``d`` and the farthest corner at
@@ -260,9 +264,11 @@ def initial_position(
     half: Array,
     inside_region: bool = False,
 ) -> tuple[float, float]:
-    """``x(0)``: ``start``, or anywhere in the design's box ``|x(0) - centre| < half`` (for the
-    paper's design (33), ``|x_i(0)| < kc_i(0)``), near its edges too; for the limits (41) also
-    inside the part of the box within the ellipse the region is stated to be, near its edge too.
+    """``x(0)``: ``start``, or anywhere in the design's box, near its edges too.
+
+    The box is ``|x(0) - centre| < half`` (for the paper's design (33), ``|x_i(0)| < kc_i(0)``).
+    For the limits (41), ``x(0)`` is also drawn inside the part of the box within the ellipse the
+    region is stated to be, near its edge too.
 
     (33) admits starts outside the ellipse, where ``region`` is not judged; a search for a
     run that leaves the region must start inside it, which box fractions reach only by chance.
@@ -290,7 +296,8 @@ def initial_position(
 def sampled_states(
     draw: st.DrawFn, scenario: Scenario, alpha: AlphaAt, count: int = 4
 ) -> SampledStates:
-    """States inside the barrier's domain at times within the horizon, where the proof is tight;
+    """States in the barrier's domain at times within the horizon, where the proof is tight.
+
     ``alpha`` gives the stabilising function as the run computes it (for the law as run:
     :func:`verification.properties.kernel_alpha`).
 
