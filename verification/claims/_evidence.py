@@ -191,8 +191,11 @@ RUN_SAMPLES = 120
 
 @cache
 def paper_run(scenario: str, law: str, independent: bool = False) -> Trace:
-    """The base scenario's own run under ``law``: on the fast path, or with ``independent`` by
-    DOP853 at the confirming tolerances (:func:`verification.rechecks.confirming_trace`)."""
+    """The base scenario's own run under ``law``.
+
+    The run is on the fast path, or with ``independent`` by DOP853 at the confirming tolerances
+    (:func:`verification.rechecks.confirming_trace`).
+    """
     from verification.rechecks import confirming_trace
     from verification.simulation import simulate
 
@@ -201,8 +204,9 @@ def paper_run(scenario: str, law: str, independent: bool = False) -> Trace:
 
 
 def tracking(trace: Trace) -> NumericalResult:
-    """ "The tracking error converges" (Figs. 1, 3, 5, 6) on the paper's run: ``not testable``,
-    with the figures that show why.
+    """ "The tracking error converges" (Figs. 1, 3, 5, 6) on the paper's run: ``not testable``.
+
+    The evidence comes with the figures that show why.
 
     The finite-horizon consequence within reach, ``max |z_i|`` over the last period of the
     reference below that over the period before, does not tell converging loops from others:
@@ -235,8 +239,11 @@ def tracking(trace: Trace) -> NumericalResult:
 
 
 def signals(trace: Trace) -> NumericalResult:
-    """``theta_hat`` and ``tau`` bounded on the run (Fig. 4): on a finite horizon, the run
-    completed (it did not stop at the barrier or diverge) with both finite at every step."""
+    """``theta_hat`` and ``tau`` bounded on the run (Fig. 4).
+
+    On a finite horizon this means the run completed (it did not stop at the barrier or
+    diverge) with both finite at every step.
+    """
     theta_hat, tau = np.asarray(trace.theta_hat), np.asarray(trace.tau)
     finite = bool(np.all(np.isfinite(theta_hat)) and np.all(np.isfinite(tau)))
     ok = finite and trace.status.completed
@@ -329,17 +336,22 @@ def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
 
 @cache
 def _workspace_check_of(check: str, scenario: str) -> NumericalResult:
-    """:func:`workspace_check` on a named base scenario, once per process: a campaign rebuilds
-    the registry as each cell ends, and these checks depend on no cell."""
+    """:func:`workspace_check` on a named base scenario, once per process.
+
+    A campaign rebuilds the registry as each cell ends, and these checks depend on no cell.
+    """
     return workspace_check(check, SCENARIOS[scenario].make())
 
 
 def workspace_check(
     check: str, scenario: Scenario, draws: int = WORKSPACE_DRAWS
 ) -> NumericalResult:
-    """A workspace check on the grid of :func:`workspace` and on ``draws`` i.i.d. states of
-    :func:`random_workspace`: ``violated`` if any state of either violates it; the i.i.d.
-    states' count and Clopper-Pearson bound go into ``iid``."""
+    """A workspace check on the grid of :func:`workspace` and on ``draws`` i.i.d. states.
+
+    The i.i.d. states are those of :func:`random_workspace`. The check is ``violated`` if any
+    state of either violates it; the i.i.d. states' count and Clopper-Pearson bound go into
+    ``iid``.
+    """
     from verification.iid import clopper_pearson_upper
 
     run = WORKSPACE_CHECKS[check]
@@ -364,9 +376,10 @@ def _areas(entry: Any) -> dict[str, dict[str, Any]]:
 
 
 def headline(claim: Claim, feasible_set: Path | None, base: Path) -> list[Evidence]:
-    """The headline claim's evidence from ``feasible-set.json`` (``{"scenarios": {scenario:
-    {design: {"guaranteed_area", "observed_area", ...}}}}``, areas in m^2, as
-    ``verification.search._feasible`` writes it), or ``not measured`` without it.
+    """The headline claim's evidence from ``feasible-set.json``; ``not measured`` without it.
+
+    The file is ``{"scenarios": {scenario: {design: {"guaranteed_area", "observed_area",
+    ...}}}}``, areas in m^2, as ``verification.search._feasible`` writes it.
 
     ``holds`` on a scenario when the paper's design's guaranteed area exceeds the
     constant-barrier design's; the detail gives both ratios, which say what "significantly"

@@ -42,8 +42,9 @@ class GalleryItem:
 
 
 def gallery(searches: Iterable[Search], base: Path) -> list[GalleryItem]:
-    """Every counterexample JSON the summaries refer to (each property's ``json`` and those of
-    its ``checked`` re-checks), once each, in the summaries' order.
+    """Every counterexample JSON the summaries refer to, once each, in the summaries' order.
+
+    These are each property's ``json`` and those of its ``checked`` re-checks.
 
     Raises
     ------

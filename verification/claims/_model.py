@@ -211,8 +211,10 @@ class ClaimCell:
         return "; ".join(parts)
 
     def _drawn(self) -> tuple[list[Evidence], list[Evidence]]:
-        """The evidence a ``holds`` counts, and those of it (and of other proof steps) with an
-        i.i.d. figure."""
+        """The evidence a ``holds`` counts, and those of it with an i.i.d. figure.
+
+        The second list also holds the evidence of other proof steps with an i.i.d. figure.
+        """
         counted = [e for e in self.evidence if e.counts and e.status == "holds"]
         # A proof_steps search violated at another step bears on a step's claim by its figure
         # for that step.

@@ -104,8 +104,9 @@ def build_registry(
     feasible_set: Path | None = None,
     claims: tuple[Claim, ...] = PAPER_CLAIMS,
 ) -> Registry:
-    """Derive every claim's status from the summaries under ``check_folder``, the numerical
-    checks and ``feasible_set``.
+    """Derive each claim's status from the summaries, numerical checks and feasible set.
+
+    The summaries are those under ``check_folder``, the feasible set is ``feasible_set``.
 
     Parameters
     ----------
@@ -142,10 +143,13 @@ def build_registry(
 def requirement_claims(
     requirements: Iterable[Any], searches: Iterable[Search]
 ) -> tuple[Claim, ...]:
-    """The claims a requirements file adds (:func:`verification.properties.stl.load_file`: the
-    tables with a ``claim``), each judged by the searches that checked its requirement: over the
-    scenarios, laws and designs they covered (none yet: the paper's scenarios, laws and design,
-    every cell ``not checked``)."""
+    """The claims a requirements file adds, each judged by the searches of its requirement.
+
+    The claims are the file's tables with a ``claim``
+    (:func:`verification.properties.stl.load_file`). Each is judged by the searches that checked
+    its requirement, over the scenarios, laws and designs they covered (none yet: the paper's
+    scenarios, laws and design, every cell ``not checked``).
+    """
     searched = list(searches)
     out = []
     for requirement in requirements:
@@ -168,8 +172,10 @@ def requirement_claims(
 
 
 def differences(committed: dict[str, Any], derived: Registry) -> list[str]:
-    """Where ``derived`` disagrees with a committed ``claims.json``: one line per claim and
-    column, naming both statuses; a claim or column missing on either side counts too."""
+    """Where ``derived`` and a committed ``claims.json`` disagree, a line per claim and column.
+
+    Each line names both statuses; a claim or column missing on either side counts too.
+    """
     rows = {c.get("id"): c for c in committed.get("claims", []) if isinstance(c, dict)}
     found = []
     for status in derived.claims:
@@ -197,8 +203,11 @@ def differences(committed: dict[str, Any], derived: Registry) -> list[str]:
 
 @dataclass(frozen=True)
 class Replay:
-    """A committed counterexample run again: ``violated`` on the fast path, and the outcome of
-    the independent re-check (:func:`verification.rechecks.confirm`) on property ``name``."""
+    """A committed counterexample run again, on the fast path and by the independent re-check.
+
+    ``violated`` is whether it is violated on the fast path again, ``outcome`` the outcome of the
+    independent re-check (:func:`verification.rechecks.confirm`) on property ``name``.
+    """
 
     name: str
     violated: bool
@@ -212,8 +221,9 @@ class Replay:
 
 
 def replay_evidence(path: Path) -> Replay:
-    """Re-simulate the counterexample in ``path`` (its JSON), check its property and re-check
-    it, as the search does (:func:`verification.rechecks.replay`), for a claim's evidence.
+    """Re-simulate the counterexample in ``path`` (its JSON), check its property, re-check it.
+
+    This is as the search does it (:func:`verification.rechecks.replay`), for a claim's evidence.
 
     Raises
     ------
