@@ -36,8 +36,10 @@ _WRITER: list[tuple[multiprocessing.process.BaseProcess, Connection]] = []
 
 
 def _serve(connection: Connection) -> None:
-    """The second process: load Rerun, then write each recording sent until the pipe closes
-    (or :func:`recordings_aside` stops it)."""
+    """The second process: load Rerun, then write each recording sent until the pipe closes.
+
+    It also ends when :func:`recordings_aside` stops it.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # an interrupt is the search's to handle
     from verification.recordings import _recording as recording
 
@@ -80,8 +82,10 @@ def recordings_aside() -> Iterator[None]:
 def write_aside(
     path: Path, trace: Trace, verdict: Verdict, scenario_json: dict[str, Any], panel: Panel
 ) -> Path:
-    """Write the recording of ``trace`` failing ``verdict`` to ``path`` (atomically) and return
-    ``path``: by the process of :func:`recordings_aside` if one is running, else here.
+    """Write the recording of ``trace`` failing ``verdict`` to ``path``, atomically.
+
+    It is written by the process of :func:`recordings_aside` if one is running, else here;
+    ``path`` is returned.
 
     Raises
     ------

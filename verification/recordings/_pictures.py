@@ -144,8 +144,11 @@ def _headless_viewer(port: int, log: Path) -> Iterator[subprocess.Popen[bytes]]:
 
 
 def _client(url: str) -> Any:
-    """A client driving the viewer at ``url``: ``rerun.Viewer`` (rerun-sdk 0.46 on), else the
-    same interface as ``rerun.experimental.ViewerClient`` (0.41 to 0.45)."""
+    """A client driving the viewer at ``url``.
+
+    It is ``rerun.Viewer`` (rerun-sdk 0.46 on), else the same interface as
+    ``rerun.experimental.ViewerClient`` (0.41 to 0.45).
+    """
     import rerun as rr
 
     client = getattr(rr, "Viewer", None)

@@ -100,9 +100,11 @@ def _kept(count: int, worst: int, limit: int) -> NDArray[np.intp]:
 
 
 def _worst_step(trace: Trace, verdict: Verdict) -> int:
-    """The step of the violation: the first at its time, or, where several steps share that
-    time (a run in the gap coordinates can take many at one time in a bounce or the last
-    approach), the one of them with the least margin."""
+    """The step of the violation: the first at its time, or the one with the least margin.
+
+    The least margin decides where several steps share that time (a run in the gap coordinates
+    can take many at one time in a bounce or the last approach).
+    """
     moment = _violation_time(trace, verdict)
     low = int(np.searchsorted(trace.t, moment, side="left"))
     high = int(np.searchsorted(trace.t, moment, side="right"))
