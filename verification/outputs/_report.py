@@ -430,8 +430,10 @@ def _gallery_table(items: list[GalleryItem]) -> list[str]:
 
 
 def _search_table(searches: list[Search], out: Path) -> list[str]:
-    """The per-search table: one row per property, one column per (scenario, law, design)
-    search, and seed when they differ."""
+    """The per-search table: one row per property, one column per search.
+
+    A column names its search's (scenario, law, design), and its seed when the seeds differ.
+    """
     checked = {name for s in searches for name in s.summary.properties}
     names = [n for n in CLAIMS if n in checked] + sorted(checked - set(CLAIMS))
     columns = [
