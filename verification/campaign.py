@@ -285,8 +285,9 @@ def run_cell(cell: Cell, digest: str) -> CellResult:
 
 
 def warm_up() -> float:
-    """Load what every cell needs (Hypothesis, the compiled kernel from its on-disk cache,
-    Rerun) into this process; return the seconds it took.
+    """Load what every cell needs into this process; return the seconds it took.
+
+    What every cell needs is Hypothesis, the compiled kernel from its on-disk cache, and Rerun.
 
     Run once per worker (``client.run(warm_up)``) before the cells, it is a worker's start-up
     cost, paid once per campaign, which then falls on no cell.
@@ -327,9 +328,12 @@ def measured_seconds(out: Path, cell: Cell) -> float | None:
 
 
 def base_evaluations(cell: Cell) -> float:
-    """Right-hand-side evaluations of one simulation of the cell's base scenario: the cost of a
-    run of the cell, by which :func:`submission_order` ranks cells never run (a constant-barrier
-    cell's run rings at 100 rad/s and takes about 10 times a quadratic one's)."""
+    """Right-hand-side evaluations of one simulation of the cell's base scenario.
+
+    This is the cost of a run of the cell, by which :func:`submission_order` ranks cells never
+    run (a constant-barrier cell's run rings at 100 rad/s and takes about 10 times a quadratic
+    one's).
+    """
     from verification.simulation import simulate
 
     return float(simulate(cell.base()).evaluations)
@@ -406,10 +410,13 @@ TABLE_INPUTS = "claims.inputs"
 
 
 def tables_digest(out: Path) -> str:
-    """A digest of what ``DIR/claims.md`` is rendered from: every file under ``DIR/cells/``
-    but the recordings and pictures (the summaries and counterexamples), the text of every
-    module of ``controller/`` and ``verification/`` (which render the tables and compute the
-    numerical checks), and the versions of the packages those checks run on."""
+    """A digest of what ``DIR/claims.md`` is rendered from.
+
+    That is every file under ``DIR/cells/`` but the recordings and pictures (the summaries and
+    counterexamples), the text of every module of ``controller/`` and ``verification/`` (which
+    render the tables and compute the numerical checks), and the versions of the packages those
+    checks run on.
+    """
     import hashlib
     import importlib.metadata
 
@@ -430,10 +437,13 @@ def tables_digest(out: Path) -> str:
 
 
 def write_claims_table(out: Path) -> None:
-    """``DIR/claims.md`` (and ``claims.json``) from the finished cells under ``DIR/cells/``,
-    if there is one: what the command line passes as ``on_merged``. Not rendered again when
-    both are there and :func:`tables_digest` of what they were rendered from is unchanged
-    (``DIR/claims.inputs``): the same inputs render the same bytes."""
+    """Render ``DIR/claims.md`` and ``claims.json`` from the finished cells in ``DIR/cells/``.
+
+    They are rendered if there is a finished cell; this is what the command line passes as
+    ``on_merged``. Not rendered again when both are there and :func:`tables_digest` of what
+    they were rendered from is unchanged (``DIR/claims.inputs``): the same inputs render the
+    same bytes.
+    """
     from verification.outputs import write_claims
 
     entries = json.loads((out / "campaign.json").read_text("utf-8"))["cells"]

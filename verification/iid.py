@@ -369,8 +369,11 @@ class IidProperty:
     steps: dict[str, dict[str, Any]] | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """The entry ``{"n", "violations", "inconclusive", "not_testable", "not_applicable",
-        "upper_95"}``, and ``"steps"`` when it has them."""
+        """The figures as one JSON entry, with ``"steps"`` when it has them.
+
+        The entry is ``{"n", "violations", "inconclusive", "not_testable", "not_applicable",
+        "upper_95"}``, and ``"steps"`` when it has them.
+        """
         out: dict[str, Any] = {
             "n": self.n,
             "violations": self.violations,

@@ -1,5 +1,7 @@
-"""What a recording's verdict panel says besides the trace: the outcome, the claim and both
-re-checks in words, and the scenario's changes from the search's base.
+"""What a recording's verdict panel says besides the trace.
+
+That is the outcome, the claim and both re-checks in words, and the scenario's changes from the
+search's base.
 
 Kept apart from :mod:`verification.recordings._recording`, which loads Rerun (half a second or
 more), so that a search can state a panel in its own process and have the file written in another
