@@ -69,8 +69,10 @@ def _rms(values: Array) -> float:
 def _field(
     y: Array, params: Array, reference: Array, kind: int, constraint: Array, out: Array
 ) -> int:
-    """The rescaled field into ``out``, and its status; ``nan`` (which any error norm rejects)
-    where undefined."""
+    """The rescaled field into ``out``, and its status.
+
+    The field is ``nan`` (which any error norm rejects) where undefined.
+    """
     status = rescaled(y, params, reference, kind, constraint, out)
     if status != OK:
         out[:] = np.nan
@@ -81,8 +83,11 @@ def _field(
 def _first_step(
     y: Array, f0: Array, rtol: float, atol: float, scale: Array, work: Array
 ) -> tuple[float, float]:
-    """scipy's ``select_initial_step``, its first half: ``scale`` of ``y`` filled in, the trial
-    step ``h0`` and ``d1`` (the RMS of the scaled field ``f0``) returned."""
+    """scipy's ``select_initial_step``, its first half.
+
+    ``scale`` of ``y`` is filled in, and the trial step ``h0`` and ``d1`` (the RMS of the scaled
+    field ``f0``) are returned.
+    """
     for i in range(y.size):
         scale[i] = atol + abs(y[i]) * rtol
         work[i] = y[i] / scale[i]
@@ -143,9 +148,11 @@ def _error_norm(y: Array, y_new: Array, k: Array, h: float, rtol: float, atol: f
 
 @numba.njit(cache=True, inline="always")
 def _largest(y: Array, lo: int) -> float:
-    """``max_i |y_i|`` over ``i >= lo``, as a loop: numba's array reductions (``np.max``) live
-    in ``numba.np.arraymath``, whose import (through its BLAS check, ``scipy.linalg``) a cached
-    load of this module would then pay."""
+    """``max_i |y_i|`` over ``i >= lo``, as a loop.
+
+    A loop, because numba's array reductions (``np.max``) live in ``numba.np.arraymath``, whose
+    import (through its BLAS check, ``scipy.linalg``) a cached load of this module would then pay.
+    """
     largest = 0.0
     for i in range(lo, y.size):
         largest = max(largest, abs(y[i]))
@@ -274,10 +281,12 @@ BETWEEN = 3
 def hermite5(
     q0: float, d0: float, a0: float, q1: float, d1: float, a1: float, h: float, theta: float
 ) -> float:
-    """The quintic Hermite interpolant at ``theta`` in ``[0, 1]`` of a step of length ``h``
-    whose ends have the values ``q0``, ``q1``, first derivatives ``d0``, ``d1`` and second
-    derivatives ``a0``, ``a1``: exact for polynomials of degree 5, and for a smooth ``q`` in
-    error at most ``h^6 max|q^(6)| / 46080`` (``max theta^3 (1 - theta)^3 / 6! = 1 / (64 6!)``).
+    """The quintic Hermite interpolant at ``theta`` in ``[0, 1]`` of a step of length ``h``.
+
+    The step's ends have the values ``q0``, ``q1``, first derivatives ``d0``, ``d1`` and second
+    derivatives ``a0``, ``a1``. The interpolant is exact for polynomials of degree 5, and for a
+    smooth ``q`` in error at most ``h^6 max|q^(6)| / 46080`` (``max theta^3 (1 - theta)^3 / 6! =
+    1 / (64 6!)``).
     """
     t2 = theta * theta
     t3 = t2 * theta
@@ -308,10 +317,13 @@ def _inside_between(
     row_t: Array,
     row_y: Array,
 ) -> bool:
-    """Whether ``|x_i| < kc_i`` at ``between`` evenly spaced points inside the step from ``(t,
-    y)`` to ``(t + h, y_new)``, ``q`` there from :func:`hermite5` (``qdot`` and ``qddot`` at both
-    ends are the fields ``f0``, ``f1``); ``row_t`` (1) and ``row_y`` (1 x n) are the caller's
-    room for each point, which :func:`inside_region_along` reads (``q`` only)."""
+    """Whether ``|x_i| < kc_i`` at ``between`` evenly spaced points inside a step.
+
+    The step is from ``(t, y)`` to ``(t + h, y_new)``; ``q`` there is from :func:`hermite5`
+    (``qdot`` and ``qddot`` at both ends are the fields ``f0``, ``f1``). ``row_t`` (1) and
+    ``row_y`` (1 x n) are the caller's room for each point, which :func:`inside_region_along`
+    reads (``q`` only).
+    """
     for j in range(1, between + 1):
         theta = j / (between + 1.0)
         for i in range(2):
@@ -336,8 +348,10 @@ def keeps_region(
     max_state: float,
     between: int,
 ) -> tuple[int, int, int, int, Array]:
-    """Whether the run from the joint state ``y0`` keeps ``|x_i| < kc_i`` until ``horizon``:
-    a feasible-set map's question, on a field without a kink (constant limits ``k_a = k_b``).
+    """Whether the run from the joint state ``y0`` keeps ``|x_i| < kc_i`` until ``horizon``.
+
+    This is a feasible-set map's question, on a field without a kink (constant limits ``k_a =
+    k_b``).
 
     DOP853's 8(5,3) pair with :func:`integrate`'s error norm and step control, in the joint
     coordinates ``[q, qdot, theta_hat]`` against ``t``, at the same tolerances as the fast path.

@@ -1,7 +1,9 @@
-"""The coefficients of the explicit 8(5,3) pair of Dormand and Prince (DOP853: Hairer, Norsett
-& Wanner, Solving ODEs I, II.10), as scipy's ``scipy.integrate._ivp.dop853_coefficients`` holds
-them, to the last bit (``tests/verification/test_dop853.py`` compares them). Kept here, because
-importing ``scipy.integrate`` takes ~0.4 s, which every process that re-checks a barrier
+"""The coefficients of the explicit 8(5,3) pair of Dormand and Prince (DOP853).
+
+The pair is that of Hairer, Norsett & Wanner, Solving ODEs I, II.10; the coefficients are as
+scipy's ``scipy.integrate._ivp.dop853_coefficients`` holds them, to the last bit
+(``tests/verification/test_dop853.py`` compares them). Kept here, because importing
+``scipy.integrate`` takes ~0.4 s, which every process that re-checks a barrier
 (:mod:`verification.fastpath._dop853`) would pay for them.
 
 ``A``: the 12 stages (row ``j`` combines stages ``< j``); ``B``: the eighth-order weights;

@@ -118,8 +118,11 @@ class FastPath:
         max_steps: int,
         max_state: float,
     ) -> int:
-        """Whether DOP853's run keeps ``|x_i| < kc_i`` on a field without a kink, as a status:
-        ``COMPLETED``, ``LEFT_REGION``, or another that leaves the answer to :meth:`integrate`."""
+        """Whether DOP853's run keeps ``|x_i| < kc_i`` on a field without a kink, as a status.
+
+        The status is ``COMPLETED``, ``LEFT_REGION``, or another that leaves the answer to
+        :meth:`integrate`.
+        """
         smooth: Any = _dop853  # numba's Dispatcher is typed without the function's signature
         found = smooth.keeps_region(
             y0, horizon, *self.packed, rtol, atol, max_steps, max_state, _dop853.BETWEEN
@@ -128,8 +131,9 @@ class FastPath:
 
 
 def fast_path(scenario: Scenario) -> FastPath:
-    """The fast path of ``scenario``: for a plug-in design, its module is written (or found in
-    the cache) and loaded first.
+    """The fast path of ``scenario``.
+
+    For a plug-in design, its module is written (or found in the cache) and loaded first.
 
     Raises
     ------

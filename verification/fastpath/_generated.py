@@ -58,8 +58,10 @@ def cache_dir() -> Path:
 
 
 def _function(cls: type, name: str) -> str | None:
-    """The import path of ``cls``'s static method ``name``, ``None`` where it is
-    :class:`Design`'s own default (which defers to the method without ``_at``).
+    """The import path of ``cls``'s static method ``name``.
+
+    It is ``None`` where the method is :class:`Design`'s own default (which defers to the method
+    without ``_at``).
 
     Raises
     ------
@@ -132,8 +134,11 @@ def _sources(cls: type) -> bytes:
 
 
 def _write_once(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically, unless it is there already: a file numba has
-    cached must keep its time stamp, so a second writer leaves the first's file alone."""
+    """Write ``text`` to ``path`` atomically, unless it is there already.
+
+    A file numba has cached must keep its time stamp, so a second writer leaves the first's file
+    alone.
+    """
     if path.exists():
         return
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -205,9 +210,11 @@ def _paths(design: Design) -> tuple[Path, Path]:
 
 
 def generate(design: Design, which: int = 0) -> ModuleType:
-    """The kernel (``which = 0``) or the DOP853 module (``1``) compiled for a plug-in design:
-    generated once per design and process, reused from :func:`cache_dir` across processes.
-    The DOP853 module (which imports the kernel's) loads only when asked for."""
+    """The kernel (``which = 0``) or the DOP853 module (``1``) compiled for a plug-in design.
+
+    It is generated once per design and process, reused from :func:`cache_dir` across processes.
+    The DOP853 module (which imports the kernel's) loads only when asked for.
+    """
     cls = type(design)
     if cls not in _PATHS:
         _PATHS[cls] = _paths(design)
@@ -222,8 +229,11 @@ def _is_built_in(scenario: Scenario) -> bool:
 
 
 def kernel_of(scenario: Scenario) -> ModuleType:
-    """The kernel that runs a scenario's design: :mod:`verification.fastpath._kernel` for a built-in
-    one, the generated module (:func:`generate`) for a plug-in."""
+    """The kernel that runs a scenario's design.
+
+    It is :mod:`verification.fastpath._kernel` for a built-in one, the generated module
+    (:func:`generate`) for a plug-in.
+    """
     return _kernel if _is_built_in(scenario) else generate(design_of(scenario))
 
 

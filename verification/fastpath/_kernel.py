@@ -327,8 +327,10 @@ def _frame(
     tuple[float, float, float, float, float, float, float, float, float, float],
     tuple[float, float, float, float, float, float, float, float, float, float],
 ]:
-    """Per axis at time ``t``: ``(xd, xd_dot, xd_ddot, kc, ka, kb, ka_dot, kb_dot, ka_ddot,
-    kb_ddot)``, the reference and the design's limits."""
+    """Per axis at time ``t``, the reference and the design's limits.
+
+    Each axis' is ``(xd, xd_dot, xd_ddot, kc, ka, kb, ka_dot, kb_dot, ka_ddot, kb_ddot)``.
+    """
     form = int(params[LIMITS_SLOT])
     mutation = int(params[MUTATION_SLOT])
     phase1, phase2 = reference[6], reference[7]
@@ -370,25 +372,32 @@ def _log1pexp(a: float) -> float:
 
 @numba.njit(cache=True, inline="always")
 def _log_rooms(u: float, half: float) -> tuple[float, float]:
-    """``(log(k_a + z), log(k_b - z))`` for ``z = c + half tanh(u)``, without cancellation or
-    underflow: ``k_b - z = half (1 - tanh u) = 2 half / (1 + e^(2u))`` and ``k_a + z = half (1
-    + tanh u) = 2 half / (1 + e^(-2u))``, so every bit of the distance is kept however small it
-    is (its logarithm, where the distance itself would underflow)."""
+    """``(log(k_a + z), log(k_b - z))`` for ``z = c + half tanh(u)``.
+
+    Both are formed without cancellation or underflow: ``k_b - z = half (1 - tanh u) = 2 half /
+    (1 + e^(2u))`` and ``k_a + z = half (1 + tanh u) = 2 half / (1 + e^(-2u))``, so every bit of
+    the distance is kept however small it is (its logarithm, where the distance itself would
+    underflow).
+    """
     log_twice = math.log(2.0 * half)
     return log_twice - _log1pexp(-2.0 * u), log_twice - _log1pexp(2.0 * u)
 
 
 @numba.njit(cache=True, inline="always")
 def _plugin_shape(xi: float, gap: float) -> float:
-    """A plug-in design's ``E(xi)``, ``gap = 1 - |xi|`` (exact in the gap coordinates): ``nan``
-    here, the design's own ``shape_at`` in its generated module."""
+    """A plug-in design's ``E(xi)``, ``gap = 1 - |xi|`` (exact in the gap coordinates).
+
+    It is ``nan`` here, the design's own ``shape_at`` in its generated module.
+    """
     return math.nan
 
 
 @numba.njit(cache=True, inline="always")
 def _plugin_slope(xi: float, gap: float) -> float:
-    """A plug-in design's ``E'(xi)``, ``gap = 1 - |xi|``: ``nan`` here, the design's own
-    ``shape_slope_at`` in its generated module."""
+    """A plug-in design's ``E'(xi)``, ``gap = 1 - |xi|``.
+
+    It is ``nan`` here, the design's own ``shape_slope_at`` in its generated module.
+    """
     return math.nan
 
 
@@ -403,8 +412,10 @@ def _energy(
     gap2: float,
     gap: bool,
 ) -> float:
-    """``V1 = E(xi_1) + E(xi_2)``; ``log_om_i = log(1 - xi_i^2)`` where the gap coordinates
-    carry it, ``gap_i = 1 - |xi_i|``."""
+    """``V1 = E(xi_1) + E(xi_2)``.
+
+    ``log_om_i = log(1 - xi_i^2)`` where the gap coordinates carry it, ``gap_i = 1 - |xi_i|``.
+    """
     if design == _QUADRATIC:
         return 0.5 * (xi1 * xi1 + xi2 * xi2)
     if design == PLUGIN:
@@ -416,8 +427,10 @@ def _energy(
 
 @numba.njit(cache=True, inline="always")
 def _coupling(design: int, xi: float, k: float, om: float) -> float:
-    """``g = -E'(xi) / k`` on the active limit ``k``, ``om = 1 - xi^2``; (31) for a log
-    barrier."""
+    """``g = -E'(xi) / k`` on the active limit ``k``, ``om = 1 - xi^2``.
+
+    This is (31) for a log barrier.
+    """
     if design == _QUADRATIC:
         return -xi / k
     if design == PLUGIN:
@@ -447,9 +460,11 @@ def _axis(
     gap_coordinates: bool,
     sampled: bool,
 ) -> tuple[int, float, float, float, float, float, float, float, float]:
-    """One axis of eqs. (16)-(20), (26), (31): ``(status, xi, gap, log_om, alpha, alpha_dot,
-    g, alpha_size, alpha_dot_size)``, ``gap = 1 - |xi|``, ``log_om = log(1 - xi^2)``, and the
-    sizes of the terms ``alpha`` and ``alpha_dot`` sum; ``status`` is :func:`evaluate`'s.
+    """One axis of eqs. (16)-(20), (26), (31).
+
+    It returns ``(status, xi, gap, log_om, alpha, alpha_dot, g, alpha_size, alpha_dot_size)``,
+    ``gap = 1 - |xi|``, ``log_om = log(1 - xi^2)``, and the sizes of the terms ``alpha`` and
+    ``alpha_dot`` sum; ``status`` is :func:`evaluate`'s.
 
     In the gap coordinates ``log_gap`` gives ``log(1 - |xi|)`` exactly, and ``g`` is returned
     times ``sigma = e^log_sigma`` (the rescaling of :func:`rescaled`): ``sigma / (1 - xi^2)``
@@ -545,8 +560,10 @@ def _unscaled(value: float, sigma: float) -> float:
 def _inverse_kinematics(
     x1: float, x2: float, l1: float, l2: float, bx: float, by: float, elbow: float
 ) -> tuple[float, float]:
-    """Joint angles on the branch ``sign(q2) = elbow`` with ``Omega(q) = x``, as
-    ``Robot.inverse_kinematics``; ``nan`` out of reach."""
+    """Joint angles on the branch ``sign(q2) = elbow`` with ``Omega(q) = x``.
+
+    As ``Robot.inverse_kinematics``; ``nan`` out of reach.
+    """
     r1, r2 = x1 - bx, x2 - by
     c2 = (r1 * r1 + r2 * r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
     if not abs(c2) <= 1.0:
@@ -821,8 +838,10 @@ def evaluate(
 def rhs(
     t: float, y: Array, params: Array, reference: Array, kind: int, constraint: Array, dy: Array
 ) -> int:
-    """:func:`evaluate` in the joint coordinates, without the signal row: the integrators'
-    right-hand side."""
+    """:func:`evaluate` in the joint coordinates, without the signal row.
+
+    This is the integrators' right-hand side.
+    """
     signals, joint = _at_run_time(False), _at_run_time(JOINT)
     return evaluate(t, y, params, reference, kind, constraint, dy, dy, signals, joint)
 
@@ -852,9 +871,11 @@ def signals_along(
 def inside_region_along(
     ts: Array, ys: Array, params: Array, reference: Array, kind: int, constraint: Array
 ) -> bool:
-    """Whether ``|x_i| < kc_i`` at every ``(ts[k], ys[k])`` in the joint coordinates: the
-    comparison the signals of :func:`signals_along` give, from ``x`` and ``kc`` formed by the
-    same operations as :func:`evaluate`'s, without the rest of the row."""
+    """Whether ``|x_i| < kc_i`` at every ``(ts[k], ys[k])`` in the joint coordinates.
+
+    This is the comparison the signals of :func:`signals_along` give, from ``x`` and ``kc``
+    formed by the same operations as :func:`evaluate`'s, without the rest of the row.
+    """
     l1, l2, bx, by = params[L1], params[L2], params[BASE_X], params[BASE_Y]
     for k in range(ts.size):
         q1, q2 = ys[k, 0], ys[k, 1]
@@ -889,8 +910,9 @@ def approach_profile(
     constraint: Array,
     out: Array,
 ) -> int:
-    """The physical field along the rest of an approach to the barrier, at depths the joint
-    angles cannot resolve.
+    """The physical field along the rest of an approach to the barrier.
+
+    It is taken at depths the joint angles cannot resolve.
 
     ``y = [u, qdot, theta_hat]`` is a state at ``t`` in the gap coordinates; row ``j`` of
     ``out`` describes it with ``u_axis`` moved ``offsets[j] >= 0`` further toward the barrier it
@@ -959,8 +981,11 @@ def approach_profile(
 def joint_states(
     ts: Array, ys: Array, params: Array, reference: Array, kind: int, constraint: Array
 ) -> Array:
-    """The states ``[q, qdot, theta_hat]`` of states ``[u, qdot, theta_hat]`` in the gap
-    coordinates (``q`` rounded: it cannot carry the distance to the barrier that ``u`` does)."""
+    """The states ``[q, qdot, theta_hat]`` of states ``[u, qdot, theta_hat]``.
+
+    The states ``[u, qdot, theta_hat]`` are in the gap coordinates; ``q`` is rounded: it cannot
+    carry the distance to the barrier that ``u`` does.
+    """
     out = ys.copy()
     dy = np.empty(ys.shape[1])
     row = np.empty(_N_SIGNALS)
@@ -1068,9 +1093,12 @@ def _difference(
     coordinates: int,
     first: float = 1.0,
 ) -> bool:
-    """``(f(input_j + h) - f) / h`` into ``out`` (``j = len(y)``: the time), or backward when
-    the forward neighbour leaves the barrier's domain (``first = -1``: backward first);
-    ``False`` when both do. ``f`` is :func:`evaluate`'s field in ``coordinates``."""
+    """The difference ``(f(input_j + h) - f) / h`` into ``out`` (``j = len(y)``: the time).
+
+    It is taken backward when the forward neighbour leaves the barrier's domain (``first = -1``:
+    backward first); ``False`` when both do. ``f`` is :func:`evaluate`'s field in
+    ``coordinates``.
+    """
     n = y.size
     shifted = np.empty(n)
     signals = _at_run_time(False)
@@ -1211,8 +1239,10 @@ KINK_STEP = 1e-9
 def _tracking_error(
     t: float, q1: float, q2: float, params: Array, reference: Array
 ) -> tuple[float, float]:
-    """``z = x - xd`` at ``t`` and the joint angles ``q``: forward kinematics of (39) less the
-    reference."""
+    """``z = x - xd`` at ``t`` and the joint angles ``q``.
+
+    That is the forward kinematics of (39) less the reference.
+    """
     l1, l2, bx, by = params[L1], params[L2], params[BASE_X], params[BASE_Y]
     x1 = bx + l1 * math.cos(q1) + l2 * math.cos(q1 + q2)
     x2 = by + l1 * math.sin(q1) + l2 * math.sin(q1 + q2)
@@ -1264,9 +1294,11 @@ _P = np.array(
 
 @numba.njit(cache=True, inline="always")
 def _dense(y: Array, k: Array, h: float, theta: float, i: int) -> float:
-    """Component ``i`` of the step's continuous extension at ``theta`` of it: ``y_i + h sum_j
-    k_ji b_j(theta)`` with the quartic weights ``b_j(theta) = sum_r P_jr theta^(r+1)`` of
-    :data:`_P`."""
+    """Component ``i`` of the step's continuous extension at ``theta`` of it.
+
+    It is ``y_i + h sum_j k_ji b_j(theta)`` with the quartic weights ``b_j(theta) = sum_r P_jr
+    theta^(r+1)`` of :data:`_P`.
+    """
     acc = 0.0
     for j in range(7):
         acc += k[j, i] * (
@@ -1373,8 +1405,10 @@ def _crossing(
 def rescaled(
     y: Array, params: Array, reference: Array, kind: int, constraint: Array, dy: Array
 ) -> int:
-    """The closed loop in the gap coordinates against a rescaled time ``s``: ``y = [t, u, qdot,
-    theta_hat]``, ``dt/ds = sigma = sech^2(u_1) sech^2(u_2)`` and ``dy/ds = sigma dy/dt``.
+    """The closed loop in the gap coordinates against a rescaled time ``s``.
+
+    ``y = [t, u, qdot, theta_hat]``, ``dt/ds = sigma = sech^2(u_1) sech^2(u_2)`` and ``dy/ds =
+    sigma dy/dt``.
 
     Near a barrier the closed loop is fast on the scale of the distance to it: the coupling
     ``g`` grows like ``1 / (1 - xi^2)``, and so do ``qddot`` and ``u_dot``. ``sigma`` shrinks
@@ -1400,8 +1434,10 @@ def rescaled(
 def to_gap(
     t: float, y: Array, params: Array, reference: Array, kind: int, constraint: Array, out: Array
 ) -> None:
-    """``out = [t, u, qdot, theta_hat]`` for the state ``y = [q, qdot, theta_hat]`` at ``t``:
-    ``u_i = 1/2 log((k_a + z_i) / (k_b - z_i))``, which inverts ``z = c + h tanh(u)``."""
+    """``out = [t, u, qdot, theta_hat]`` for the state ``y = [q, qdot, theta_hat]`` at ``t``.
+
+    ``u_i = 1/2 log((k_a + z_i) / (k_b - z_i))``, which inverts ``z = c + h tanh(u)``.
+    """
     a, b = _frame(t, params, reference, kind, constraint)
     z1, z2 = _tracking_error(t, y[0], y[1], params, reference)
     out[0] = t
@@ -1413,9 +1449,11 @@ def to_gap(
 
 @numba.njit(cache=True, inline="always")
 def _put(target: Array, source: Array, at: int) -> None:
-    """``target[at : at + source.size] = source``, as a loop: numba compiles a slice assignment
-    from an array with the formatting of its shape-mismatch message, about 5 s of the kernel's
-    compilation."""
+    """``target[at : at + source.size] = source``, as a loop.
+
+    A loop, because numba compiles a slice assignment from an array with the formatting of its
+    shape-mismatch message, about 5 s of the kernel's compilation.
+    """
     for i in range(source.size):
         target[at + i] = source[i]
 
@@ -1432,10 +1470,13 @@ def _switch(
     kind: int,
     constraint: Array,
 ) -> tuple[bool, float, float]:
-    """Turn the integrator's state ``y = [., q, qdot, theta_hat]`` at ``t`` into ``[t, u, qdot,
-    theta_hat]`` and ``k[0]`` into its rescaled field (:func:`rescaled`); the step ``h`` in
-    ``t`` becomes the step in ``s`` that covers the same time. Returns ``(switched, s, h)``;
-    nothing changes if the field is not defined there."""
+    """Turn the integrator's state at ``t`` into the gap coordinates against the rescaled time.
+
+    The state ``y = [., q, qdot, theta_hat]`` becomes ``[t, u, qdot, theta_hat]`` and ``k[0]``
+    its rescaled field (:func:`rescaled`); the step ``h`` in ``t`` becomes the step in ``s``
+    that covers the same time. Returns ``(switched, s, h)``; nothing changes if the field is not
+    defined there.
+    """
     to_gap(t, y[1:], params, reference, kind, constraint, work)
     if rescaled(work, params, reference, kind, constraint, k[0]) != OK:
         rhs(t, y[1:], params, reference, kind, constraint, k[0, 1:])
@@ -1459,9 +1500,12 @@ def _error_norm(err: Array, y: Array, y_new: Array, rtol: float, atol: float, lo
 
 @numba.njit(cache=True, inline="always")
 def smooth_field(params: Array) -> bool:
-    """Whether the field is one analytic field across ``z_i = 0``: with constant limits ``k_a =
-    k_b = K`` (rates zero) both sides evaluate the same expressions, so there is no kink to cut
-    at. A mutant or a plug-in's shape may have one there."""
+    """Whether the field is one analytic field across ``z_i = 0``.
+
+    With constant limits ``k_a = k_b = K`` (rates zero) both sides evaluate the same
+    expressions, so there is no kink to cut at. A mutant or a plug-in's shape may have one
+    there.
+    """
     return bool(
         params[LIMITS_SLOT] == LIMITS_CONSTANT
         and params[DESIGN_SLOT] != PLUGIN

@@ -93,10 +93,12 @@ BASE_LAW = "sign-corrected"
 
 
 def mutant_laws() -> tuple[AdaptationLaw, ...]:
-    """The mutants as adaptation laws, ``mutant-<name>`` on :data:`BASE_LAW`'s sign, then the
-    harness defects, ``defect-<name>`` on the sign of the law each is planted under: what the
-    entry point ``blf_harness.laws`` (:data:`controller.blf.LAW_PLUGINS`) adds to the laws
-    every scenario, process and worker knows, with no import of this module needed.
+    """The mutants, then the harness defects, as adaptation laws.
+
+    A mutant is ``mutant-<name>`` on :data:`BASE_LAW`'s sign, a harness defect
+    ``defect-<name>`` on the sign of the law it is planted under. They are what the entry point
+    ``blf_harness.laws`` (:data:`controller.blf.LAW_PLUGINS`) adds to the laws every scenario,
+    process and worker knows, with no import of this module needed.
 
     A defect's law carries no mutation code, so that ``controller/`` runs it as written; the
     fast path reads its code from :data:`DEFECT_CODES` by the law's name."""
@@ -115,8 +117,11 @@ def mutant_laws() -> tuple[AdaptationLaw, ...]:
 
 @dataclass(frozen=True)
 class HarnessDefect:
-    """A defect of the fast path alone: its name, the kernel's code, what it changes, and the
-    law ``mutants`` plants it under (one whose check exercises it)."""
+    """A defect of the fast path alone.
+
+    It holds its name, the kernel's code, what it changes, and the law ``mutants`` plants it
+    under (one whose check exercises it).
+    """
 
     name: str
     code: int
@@ -125,8 +130,10 @@ class HarnessDefect:
 
     @property
     def planted_law(self) -> str:
-        """The law under which the defect runs (:func:`mutant_laws`): ``law`` in
-        ``controller/``, ``law`` with the defect on the fast path."""
+        """The law under which the defect runs (:func:`mutant_laws`).
+
+        It is ``law`` in ``controller/``, ``law`` with the defect on the fast path.
+        """
         return f"defect-{self.name}"
 
 
@@ -185,8 +192,11 @@ CROSSABLE_FLOOR = 0.01
 
 
 class SteepPolynomial(TimeVaryingAsymmetricBarrier):
-    """``E = 0.01 xi^2 + xi^24`` on the paper's limits: a "barrier" of height 1.01 whose force
-    ``E' = 0.02 xi + 24 xi^23`` stays bounded, so that a start with more energy crosses it."""
+    """``E = 0.01 xi^2 + xi^24`` on the paper's limits: a "barrier" of height 1.01.
+
+    Its force ``E' = 0.02 xi + 24 xi^23`` stays bounded, so that a start with more energy
+    crosses it.
+    """
 
     name = "mutant-steep-polynomial"
     summary = (
@@ -216,9 +226,11 @@ class SteepPolynomial(TimeVaryingAsymmetricBarrier):
 
 
 class IntegrableBarrier(TimeVaryingAsymmetricBarrier):
-    """``E = 0.01 xi^2 + 1 - sqrt(1 - xi^24)`` on the paper's limits: a force that grows
-    without bound at the barrier, like ``(1 - |xi|)^(-1/2)``, but does finite work there (a
-    barrier of height 1.01), so that a start with more energy crosses it."""
+    """``E = 0.01 xi^2 + 1 - sqrt(1 - xi^24)`` on the paper's limits: a barrier of finite work.
+
+    Its force grows without bound at the barrier, like ``(1 - |xi|)^(-1/2)``, but does finite
+    work there (a barrier of height 1.01), so that a start with more energy crosses it.
+    """
 
     name = "mutant-integrable-barrier"
     summary = (
@@ -228,8 +240,10 @@ class IntegrableBarrier(TimeVaryingAsymmetricBarrier):
 
     @staticmethod
     def shape(xi: Any) -> Any:
-        """``E``, with ``1 - sqrt(1 - s) = s / (1 + sqrt(1 - s))``, ``s = xi^24``: no
-        cancellation where ``s`` is below the rounding of 1."""
+        """``E``, without cancellation where ``s = xi^24`` is below the rounding of 1.
+
+        It uses ``1 - sqrt(1 - s) = s / (1 + sqrt(1 - s))``, ``s = xi^24``.
+        """
         steep = xi**CROSSABLE_POWER
         return CROSSABLE_FLOOR * xi * xi + steep / (1.0 + np.sqrt(1.0 - steep))
 
