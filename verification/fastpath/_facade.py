@@ -52,6 +52,10 @@ class FastPath:
         rows: Array = self.kernel.signals_along(t, y, *self.packed, coordinates)
         return rows
 
+    def to_gap(self, t: float, y: Array, out: Array) -> None:
+        """``y`` at ``t`` in the gap coordinates: ``out = [t, u, qdot, theta_hat]``."""
+        self.kernel.to_gap(t, y, *self.packed, out)
+
     def joint_states(self, t: Array, y: Array) -> Array:
         """States in the gap coordinates as joint states ``[q, qdot, theta_hat]``."""
         states: Array = self.kernel.joint_states(t, y, *self.packed)

@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from verification.search._feasible import start_pool as start_pool
     from verification.search._feasible import to_json as to_json
     from verification.search._feasible import write_feasible as write_feasible
+    from verification.search._hypothesis import without_local_constants as without_local_constants
     from verification.search._kill import INTERRUPT_DELAYS as INTERRUPT_DELAYS
     from verification.search._kill import MUTANT_PROPERTIES as MUTANT_PROPERTIES
     from verification.search._kill import KillRow as KillRow

@@ -14,6 +14,7 @@ if TYPE_CHECKING:
     from verification.simulation._reference import RESOLUTION_REASON as RESOLUTION_REASON
     from verification.simulation._reference import SOLVERS as SOLVERS
     from verification.simulation._reference import ReferenceRun as ReferenceRun
+    from verification.simulation._reference import compiled_field as compiled_field
     from verification.simulation._reference import gap_state as gap_state
     from verification.simulation._reference import integrate as integrate
     from verification.simulation._run import DEFAULT_ATOL as DEFAULT_ATOL

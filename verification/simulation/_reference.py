@@ -56,7 +56,7 @@ class ReferenceRun:
     accepted: int
 
 
-def _compiled_field(scenario: Scenario, gap: bool = False) -> Callable[[float, Array], Array]:
+def compiled_field(scenario: Scenario, gap: bool = False) -> Callable[[float, Array], Array]:
     """The kernel's field, ``nan`` outside the barrier's domain: against ``t`` in the joint
     coordinates, or against the rescaled time ``s`` in the gap coordinates, on ``[t, u, qdot,
     theta_hat]`` (:func:`verification.fastpath._kernel.rescaled`)."""
@@ -128,7 +128,7 @@ def integrate(
         raise ValueError("the gap coordinates exist on the compiled right-hand side only")
     if gap and method == "DOP853":
         return _compiled_dop853(scenario, rtol, atol, max_evaluations, max_state)
-    field = _compiled_field(scenario, gap) if compiled else partial(vector_field, scenario)
+    field = compiled_field(scenario, gap) if compiled else partial(vector_field, scenario)
 
     def fun(t: float, y: Array) -> Array:
         nonlocal evaluations, outside_last
