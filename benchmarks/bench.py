@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import baseline
 import numpy as np
 
-import verification.fastpath._mutants
+import verification.fastpath
 from controller import (
     SCENARIOS,
     Gains,
@@ -41,9 +41,9 @@ from controller import (
     paper_static,
 )
 from verification import catalog, simulate
-from verification.fastpath import _kernel
+from verification.fastpath import fast_path
 from verification.rechecks import confirm
-from verification.search._check import run_check
+from verification.search import run_check
 
 
 def median_seconds(run: Callable[[], object], repeats: int) -> float:
@@ -68,12 +68,12 @@ def main() -> None:
     )
     args = parser.parse_args()
     scenario = paper_static(horizon=30.0)
-    packed = _kernel.pack(scenario)
+    path = fast_path(scenario)
     y0 = initial_state(scenario)
 
     def kernel_only() -> object:
-        return _kernel.integrate(
-            y0, scenario.horizon, *packed, 1e-8, 1e-10, 1_000_000, 1e6, scenario.horizon, False
+        return path.integrate(
+            y0, scenario.horizon, 1e-8, 1e-10, 1_000_000, 1e6, scenario.horizon, False
         )
 
     simulate(scenario)  # compile (or load the cached compilation) before timing
@@ -139,9 +139,9 @@ def map_starts(simulation: float, repeats: int) -> None:
     judged inside its steps where the field is smooth, else the 5(4) pair) against the fast
     path's run alone (the 5(4) pair with ``region``); the two take turns, medians of
     ``repeats`` each."""
-    from verification.fastpath import _dop853
+    from verification.fastpath import _dop853, _kernel
     from verification.search._feasible import _kept_run, _reference_start
-    from verification.simulation._run import DEFAULT_ATOL, DEFAULT_RTOL, fast_run
+    from verification.simulation import DEFAULT_ATOL, DEFAULT_RTOL, fast_run
 
     print("a feasible-set map's start (paper-static, at rest at xd(0), law sign-corrected):")
     base = paper_static(law="sign-corrected", initial_velocity=(0.0, 0.0))

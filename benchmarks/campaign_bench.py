@@ -32,12 +32,12 @@ from typing import Any
 
 from controller import initial_state, paper_static
 from verification import campaign, catalog
-from verification.fastpath import _kernel
+from verification.fastpath import fast_path
 from verification.iid import draw_scenarios, run_iid
 from verification.properties import _checks as properties
 from verification.search import _check as search
 from verification.search import _persist as persist
-from verification.simulation._run import simulate
+from verification.simulation import simulate
 
 #: ``simulate``'s defaults: rtol, atol, max_steps, max_state.
 BUDGET = (1e-8, 1e-10, 1_000_000, 1e6)
@@ -72,9 +72,7 @@ def iid_throughput(n: int) -> None:
         trace, seconds = _timed(lambda s=scenario: simulate(s))
 
         def integrate(s: Any = scenario) -> object:
-            return _kernel.integrate(
-                initial_state(s), s.horizon, *_kernel.pack(s), *BUDGET, s.horizon, False
-            )
+            return fast_path(s).integrate(initial_state(s), s.horizon, *BUDGET, s.horizon, False)
 
         alone = _timed(integrate)[1]
         parts["integrator"].append(alone)

@@ -24,9 +24,8 @@ import numpy as np
 
 from controller import paper_static
 from controller.designs import design_of
-from verification import simulate
-from verification.properties import _checks as properties
-from verification.scenarios._space import DISTRIBUTION, span
+from verification import properties, simulate
+from verification.scenarios import DISTRIBUTION, span
 
 #: The optimizers compared: PSY-TaLiRo's uniform random search, stopped at the first negative
 #: cost, and its dual annealing (scipy's), which stops when the cost goes below 0 too.
