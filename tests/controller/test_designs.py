@@ -143,12 +143,12 @@ def test_the_other_designs_refuse_a_start_outside_the_region(name: str) -> None:
 
 
 def test_unknown_designs_and_mutants_of_other_designs_are_refused() -> None:
-    from verification.fastpath import _mutants as mutants
+    from verification.fastpath import MUTANTS
 
     with pytest.raises(ScenarioError, match="unknown design 'lqr'; known: tv-asymmetric-blf"):
         Scenario(design="lqr")
     with pytest.raises(ScenarioError, match="is a mutant of the tv-asymmetric-blf design"):
-        start_for("quadratic").replace(law=mutants.MUTANTS[0].law)
+        start_for("quadratic").replace(law=MUTANTS[0].law)
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -6,8 +6,7 @@ them without importing ``verification.fastpath._mutants``, and importing it chan
 
 from __future__ import annotations
 
-import subprocess
-import sys
+from helpers import run_python
 
 from controller import LAWS, laws
 from controller.blf import LAW_PLUGINS
@@ -39,8 +38,7 @@ def test_a_fresh_process_knows_a_mutant_law_it_never_imported() -> None:
         "s = paper_static(law='mutant-kv-sign')\n"
         "print(s.law, sorted(LAWS))\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
+    done = run_python(code)
     assert done.stdout.strip() == "mutant-kv-sign ['paper', 'sign-corrected']"
 
 
@@ -65,6 +63,5 @@ def test_a_fresh_process_runs_a_harness_defect_by_its_law_alone() -> None:
         "except IncompleteRun as refused:\n"
         "    print('refused', 'does not cover its interval' in str(refused))\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
+    done = run_python(code)
     assert done.stdout.split() == ["True", "refused", "True"], done.stdout

@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 import pytest
+from helpers import REPORTS as COMMITTED_REPORTS
 
 from controller import SCENARIOS, Gains, Robot, paper_static
-from controller.robot import _matrix
 from verification import claims
 from verification.catalog import PROPERTIES
 from verification.claims import (
@@ -46,7 +46,7 @@ from verification.cli import main
 from verification.search import PAPER_DESIGN
 
 #: The committed reports; ``CLAIMS_REPORTS`` points the CI check at another copy of them.
-REPORTS = Path(os.environ.get("CLAIMS_REPORTS", Path(__file__).resolve().parents[2] / "reports"))
+REPORTS = Path(os.environ.get("CLAIMS_REPORTS", COMMITTED_REPORTS))
 COMMITTED = REPORTS / "claims.json"
 #: The committed searches: the cells of the claims campaign (``nox -s reports``).
 CHECKS = REPORTS / "campaign" / "cells"
@@ -110,7 +110,8 @@ class _SkewlessCoriolis(Robot):
     def coriolis_basis(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         h = self.l1 * self.l2 * np.sin(q[..., 1])
         qd1, qd2 = qdot[..., 0], qdot[..., 1]
-        return _matrix(-2 * h * qd2, -h * qd2, h * qd1, np.zeros_like(h))
+        rows = (np.stack((-2 * h * qd2, -h * qd2), -1), np.stack((h * qd1, np.zeros_like(h)), -1))
+        return np.stack(rows, -2)
 
 
 class _SwappedRegressor(Robot):
@@ -159,8 +160,7 @@ def test_property_1_fails_for_an_inertia_that_is_not_positive_definite(
 def test_tracking_reports_the_envelopes_and_decides_nothing_it_cannot() -> None:
     """The envelope falls from one period to the next for a loop that does not converge (the
     adaptation frozen) as for the corrected law: such a check cannot be ``holds``."""
-    import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
-    from verification.simulation._run import simulate
+    from verification.simulation import simulate
 
     period = 4 * np.pi
     for law in ("sign-corrected", "mutant-adaptation-frozen"):
@@ -524,7 +524,7 @@ def test_every_violated_status_replays_from_its_committed_counterexample(
 def test_every_holds_status_survives_a_small_search(
     derived: claims.Registry, tmp_path: Path
 ) -> None:
-    from verification.search._check import run_check
+    from verification.search import run_check
 
     wanted: dict[tuple[str, str], set[str]] = {}
     owners: dict[tuple[str, str, str], list[str]] = {}
@@ -621,7 +621,7 @@ def test_a_run_check_the_two_integrators_disagree_on_is_unresolved(
 ) -> None:
     """Figures' claims are judged on the base run under both integrators; planted here, a
     DOP853 run that leaves the region makes the check ``unresolved``, never ``holds``."""
-    from verification.simulation._run import simulate
+    from verification.simulation import simulate
 
     real = claims.paper_run
     outside = simulate(paper_static(design="quadratic", law="sign-corrected", horizon=2.0))

@@ -9,9 +9,11 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from helpers import run_python
 
-import verification.properties._checks
-import verification.search._check
+import verification.iid
+import verification.properties
+import verification.search
 from controller import Gains, paper_static
 from verification.catalog import CLOSED_OUTPUT, UNDECIDED
 from verification.cli import main
@@ -290,7 +292,7 @@ def test_help_shows_defaults_exit_codes_and_what_examples_means(
 def test_a_harness_defect_exits_3_loudly(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from verification.search._check import CheckSummary, PropertyResult
+    from verification.search import CheckSummary, PropertyResult
 
     def defect(*args: object, **kwargs: object) -> CheckSummary:
         result = PropertyResult("barrier", "claim", "harness defect", 3, -1.0, None, 1)
@@ -304,8 +306,6 @@ def test_a_harness_defect_exits_3_loudly(
 @pytest.mark.parametrize("argv", [["laws"], ["scenarios"], ["designs"], ["check", "--help"]])
 def test_listings_and_help_load_no_heavy_module(argv: list[str]) -> None:
     """Start-up: a command that needs no simulation loads no kernel, solver, viewer or plots."""
-    import subprocess
-    import sys
 
     heavy = ("numba", "scipy.integrate", "rerun", "matplotlib", "hypothesis")
     code = (
@@ -313,9 +313,7 @@ def test_listings_and_help_load_no_heavy_module(argv: list[str]) -> None:
         f"status = main({argv!r})\n"
         f"print([m for m in {heavy!r} if m in sys.modules])\n"
     )
-    result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True
-    )
+    result = run_python(code)
     assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout
 
 
@@ -327,8 +325,6 @@ def test_a_check_on_cached_kernels_loads_no_compiler_registries(tmp_path: Path) 
     A run that compiles imports them, rightly; while another test process fills the same cache,
     a later run may still find an entry missing, so the runs go on (four at most) until one
     loads every kernel from the cache. Where cache loads import the registries, none passes."""
-    import subprocess
-    import sys
 
     code = (
         "import sys\nfrom verification.cli import main\n"
@@ -337,12 +333,7 @@ def test_a_check_on_cached_kernels_loads_no_compiler_registries(tmp_path: Path) 
         "print(status, 'numba.np.arraymath' in sys.modules, 'scipy.linalg' in sys.modules)\n"
     )
     for run in range(4):
-        result = subprocess.run(
-            [sys.executable, "-c", code, str(tmp_path / str(run))],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
+        result = run_python(code, str(tmp_path / str(run)))
         if run > 0 and result.stdout.strip().splitlines()[-1] == "1 False False":
             break
     assert result.stdout.strip().splitlines()[-1] == "1 False False", result.stdout
@@ -352,8 +343,6 @@ def test_a_check_on_cached_kernels_loads_no_compiler_registries(tmp_path: Path) 
 def test_a_confirmed_barrier_counterexample_loads_no_scipy_solver(tmp_path: Path) -> None:
     """A check that finds, re-checks and records a barrier violation (the re-check's DOP853 is
     compiled) never imports ``scipy.integrate``, 0.4 s of its start-up."""
-    import subprocess
-    import sys
 
     code = (
         "import sys\nfrom verification.cli import main\n"
@@ -361,9 +350,7 @@ def test_a_confirmed_barrier_counterexample_loads_no_scipy_solver(tmp_path: Path
         f" 'barrier', '--examples', '20', '--seed', '1', '--out', {str(tmp_path)!r}])\n"
         "print(status, 'scipy.integrate' in sys.modules)\n"
     )
-    result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True
-    )
+    result = run_python(code)
     assert result.stdout.strip().splitlines()[-1] == "1 False", result.stdout
     assert "CONFIRMED" in result.stdout, result.stdout
 
@@ -438,7 +425,7 @@ def test_a_finding_and_its_summary_stay_whatever_fails_after_it(
     def broken(*args: object, **kwargs: object) -> None:
         raise RuntimeError("a bug after the searches")
 
-    monkeypatch.setattr(verification.search._check, "_iid_phase", broken)
+    monkeypatch.setattr(verification.iid, "run_iid", broken)  # the phase after the searches
     assert main(["check", "--law", "mutant-coupling-dropped", *FAST, "--iid", "3",
                  "--out", str(tmp_path / "late")]) == 3  # fmt: skip
     summary = json.loads((tmp_path / "late" / "summary.json").read_text())
@@ -472,8 +459,6 @@ def test_the_command_lines_default_design_is_the_controllers() -> None:
 
 
 def test_top_level_help_loads_neither_numpy_nor_the_controller() -> None:
-    import subprocess
-    import sys
 
     probe = (
         "import sys\n"
@@ -481,7 +466,7 @@ def test_top_level_help_loads_neither_numpy_nor_the_controller() -> None:
         "code = main(['--help'])\n"
         "print(code, 'numpy' in sys.modules, 'controller' in sys.modules)\n"
     )
-    found = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    found = run_python(probe)
     assert found.stdout.split()[-3:] == ["0", "False", "False"], found.stdout + found.stderr
 
 

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import CORPUS as CORPUS_FOLDER
 
-import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
 from verification import catalog, properties, simulate
 from verification.rechecks import scenario_from_json
-from verification.scenarios._space import SampledStates
+from verification.scenarios import SampledStates
 
-CORPUS = sorted((Path(__file__).parents[1] / "corpus").glob("*.json"))
+CORPUS = sorted(CORPUS_FOLDER.glob("*.json"))
 
 
 @pytest.mark.parametrize("path", CORPUS, ids=[p.stem for p in CORPUS])

@@ -8,17 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import CORPUS
 from hypothesis import given
 
 from controller import Gains, Scenario, paper_dynamic, paper_static
-from verification import Trace
+from verification import Trace, properties
 from verification.catalog import COUPLING_CAP
-from verification.fastpath import _kernel
-from verification.fastpath._mutants import MUTANTS
+from verification.fastpath import DEFECT_CODES, MUTANTS
 from verification.files import write_atomic
-from verification.properties import _checks as properties
-from verification.properties import approach
-from verification.properties._checks import Verdict
+from verification.properties import Verdict, approach
 from verification.rechecks import (
     KINDS,
     NEAR_STATES,
@@ -30,9 +28,7 @@ from verification.rechecks import (
     scenario_to_json,
     violation_kind,
 )
-from verification.scenarios._strategies import scenarios
-
-CORPUS = Path(__file__).parents[1] / "corpus"
+from verification.scenarios import scenarios
 
 
 @given(scenarios(paper_dynamic()))
@@ -203,9 +199,9 @@ def test_a_push_back_as_steep_as_one_over_the_distance_has_no_bound() -> None:
 
 def test_state_properties_are_rechecked_with_another_step_not_the_same_differences() -> None:
     """Re-running the identical finite differences would confirm any artifact."""
+    from verification import properties
     from verification.properties import STATE_RECHECK
-    from verification.properties import _checks as properties
-    from verification.scenarios._space import SampledStates
+    from verification.scenarios import SampledStates
 
     assert STATE_RECHECK["alpha_c1"][1] != properties.C1_OFFSET
     assert STATE_RECHECK["proof_steps"][1] != properties.FD_STEP
@@ -255,21 +251,14 @@ def test_field_mismatch_is_rounding_for_the_same_equations_and_large_for_others(
     assert compared > 100 and skipped <= 2 * near, (skipped, near)
     assert in_balls <= NEAR_STATES and (in_balls > 0) == bool(near_states(trace)[0].size)
     assert share <= 1.0, share
-    real = _kernel.pack
     capped = np.max(np.abs(trace.g), where=np.isfinite(trace.g), initial=0) > COUPLING_CAP
     for mutant in MUTANTS:
         if mutant.name == "coupling-capped" and not capped:
             continue  # the same field wherever |g| stays below the cap
-
-        def broken(s: Scenario, code: int = mutant.code) -> tuple:
-            params, reference, kind, constraint = real(s)
-            params = params.copy()
-            params[_kernel.MUTATION_SLOT] = code
-            return params, reference, kind, constraint
-
-        monkeypatch.setattr(_kernel, "pack", broken)
-        assert field_mismatch(trace)[0] > 1e10, mutant.name
-    monkeypatch.setattr(_kernel, "pack", real)
+        # Planted in the kernel alone, as a harness defect is: by the law's name.
+        with monkeypatch.context() as planted:
+            planted.setitem(DEFECT_CODES, scenario.law, mutant.code)
+            assert field_mismatch(trace)[0] > 1e10, mutant.name
 
 
 def test_faithfulness_is_answered_along_the_confirming_run() -> None:
@@ -328,7 +317,7 @@ def test_a_state_property_violation_is_re_evaluated_on_controller() -> None:
     a kernel-only defect's violation of (31) is not: the two implementations disagree."""
     from verification.fastpath import HARNESS_DEFECTS
     from verification.rechecks import Confirmation
-    from verification.scenarios._space import SampledStates
+    from verification.scenarios import SampledStates
 
     record = json.loads((CORPUS / "paper-static-paper-proof-steps.json").read_text())
     scenario = scenario_from_json(record["scenario"])

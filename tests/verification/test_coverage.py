@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from controller import Circle, EllipseConstraint, Lissajous, paper_static
-from verification.properties._checks import kernel_alpha
-from verification.search._coverage import BINS, coverage
+from verification.properties import kernel_alpha
+from verification.search import BINS, coverage
 
 
 def test_ranges_histograms_and_choices_match_the_scenarios() -> None:
@@ -55,7 +55,7 @@ def test_state_coverage_reads_each_states_barrier_variable_and_velocity_error() 
     """Against the strategies' own mapping: a state built at ``xi = (0.5, -0.25)`` with ``v``
     placed at 1e-5 m/s is reported there, at the time share it was drawn at."""
     from verification.scenarios import states_from_units
-    from verification.search._coverage import state_coverage
+    from verification.search import state_coverage
 
     scenario = paper_static(law="sign-corrected")
     # t share, xi fractions, v near 0, v = +-10^(-8 + 6 |u|) with |u| = 0.5, theta_hat.

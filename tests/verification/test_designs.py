@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_kernel_signals_are_controllers, run_python
 from hypothesis import given, settings
 from numpy.testing import assert_allclose
 
@@ -21,16 +22,13 @@ from controller import (
     vector_field,
 )
 from controller.designs import DESIGNS
-from verification import simulate
+from verification import properties, simulate
 from verification.cli import main
-from verification.fastpath import _kernel
-from verification.fastpath._generated import kernel_of
-from verification.properties import _checks as properties
-from verification.properties._checks import kernel_alpha
-from verification.scenarios._space import SampledStates
-from verification.scenarios._strategies import sampled_states, scenarios
-from verification.search._check import run_check
-from verification.simulation._run import position_deviation
+from verification.fastpath import CACHE_VARIABLE, GAP, OK, SIGNALS, fast_path
+from verification.properties import kernel_alpha
+from verification.scenarios import SampledStates, sampled_states, scenarios
+from verification.search import run_check
+from verification.simulation import position_deviation
 
 #: Every design: the built-in three and the installed plug-ins (in CI, the example of
 #: examples/rational-barrier, which the tests session installs).
@@ -102,25 +100,17 @@ def test_kernel_rhs_equals_controller_vector_field_for_every_design(
 ) -> None:
     """As tests/verification/test_kernel.py does for the paper's design: 1e-9 relative."""
     scenario = SCENARIOS[key]
-    packed = _kernel.pack(scenario)
+    path = fast_path(scenario)
     dy = np.empty(6)
     for t, state in states_inside(scenario, rng, 60):
-        assert kernel_of(scenario).rhs(t, state, *packed, dy) == _kernel.OK
+        assert path.rhs(t, state, dy) == OK
         expected = vector_field(scenario, t, state)
         assert_allclose(dy, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
 
 
 @pytest.mark.parametrize("key", list(SCENARIOS))
 def test_kernel_signals_equal_controller_signals_for_every_design(key: str) -> None:
-    from verification.simulation._run import _controller_signals, _kernel_signals
-
-    scenario = SCENARIOS[key].replace(horizon=3.0)
-    trace = simulate(scenario)
-    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
-    ours, theirs = _kernel_signals(scenario, trace.t, y), _controller_signals(scenario, trace.t, y)
-    for name in ours:
-        scale = max(np.abs(theirs[name]).max(), 1e-12)
-        assert_allclose(ours[name], theirs[name], rtol=1e-9, atol=1e-10 * scale, err_msg=name)
+    assert_kernel_signals_are_controllers(simulate(SCENARIOS[key].replace(horizon=3.0)))
 
 
 @pytest.mark.slow
@@ -176,14 +166,8 @@ def test_the_kernel_refuses_a_design_it_cannot_follow(
     monkeypatch.setitem(DESIGNS, design.name, design)
     scenario = Scenario(design=design.name)
     with pytest.raises(ScenarioError, match=f"has no compiled fast path|{named}") as raised:
-        _kernel.pack(scenario)
-        kernel_of(scenario)
+        fast_path(scenario)
     assert named in str(raised.value)
-
-
-def test_the_kernel_has_a_code_for_every_built_in_design() -> None:
-    assert set(_kernel.DESIGN_CODES) == set(DESIGNS)
-    assert len(set(_kernel.DESIGN_CODES.values())) == len(DESIGNS)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -276,8 +260,8 @@ def test_strategies_draw_starts_the_design_admits(name: str) -> None:
         assert scenario.design == name
         centre, half = designs.design_of(scenario).start_box(scenario)
         assert np.all(np.abs(np.asarray(scenario.initial_position) - centre) < half)
-        xi = properties._pairs(properties._signals(scenario, states.t, states.y), "xi")
-        assert np.all(np.abs(xi) < 1.0)
+        signals = properties.state_signals(scenario, states)
+        assert np.all(np.abs(np.column_stack((signals["xi1"], signals["xi2"]))) < 1.0)
 
     draw()
 
@@ -347,7 +331,6 @@ def test_replay_takes_another_design(tmp_path: Path, capsys: pytest.CaptureFixtu
 )
 def test_31_reads_the_coupling_the_kernel_feeds_back(law: str, broken: bool) -> None:
     """(31), ``g = -dV1/dz``, fails exactly for a controller whose ``g`` is not its ``V1``'s."""
-    import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
 
     scenario = Scenario(law=law)
     pairs = states_inside(scenario, np.random.default_rng(7), 16)
@@ -397,25 +380,23 @@ def test_the_gap_field_is_the_joint_field_for_every_design_with_a_barrier(
     d(qdot, theta_hat)/ds = sigma times the joint field, on each design's own kernel (for a
     plug-in, its generated module with the exact-gap forms of its shape)."""
     scenario = SCENARIOS[f"{name}-static"]
-    compiled, packed = kernel_of(scenario), _kernel.pack(scenario)
+    path = fast_path(scenario)
     joint, rescaled, gap = np.empty(6), np.empty(7), np.empty(7)
     for t, state in states_inside(scenario, rng, 30):
-        compiled.to_gap(t, np.ascontiguousarray(state), *packed, gap)
-        assert compiled.rescaled(gap, *packed, rescaled) == _kernel.OK
-        assert compiled.rhs(t, state, *packed, joint) == _kernel.OK
+        path.to_gap(t, np.ascontiguousarray(state), gap)
+        assert path.rescaled(gap, rescaled) == OK
+        assert path.rhs(t, state, joint) == OK
         sigma = np.prod(1.0 / np.cosh(gap[1:3]) ** 2)
         assert_allclose(rescaled[3:] / sigma, joint[2:], rtol=1e-9, atol=1e-12)
-        rows = compiled.signals_along(np.array([t]), gap[None, 1:], *packed, _kernel.GAP)[0]
-        joint_rows = compiled.signals_along(np.array([t]), state[None, :], *packed)[0]
+        rows = path.signals_along(np.array([t]), gap[None, 1:], GAP)[0]
+        joint_rows = path.signals_along(np.array([t]), state[None, :])[0]
         for signal in ("V1", "V2", "g1", "g2"):
-            column = _kernel.SIGNALS.index(signal)
+            column = SIGNALS.index(signal)
             assert rows[column] == pytest.approx(joint_rows[column], rel=1e-9), signal
 
 
 def test_a_second_process_loads_a_plugin_fast_path_from_the_cache() -> None:
     """The generated module is compiled once: a fresh process finds numba's cache of it."""
-    import subprocess
-    import sys
 
     if EXAMPLE_PLUGIN not in NAMES:
         pytest.skip("examples/rational-barrier is not installed")
@@ -423,31 +404,33 @@ def test_a_second_process_loads_a_plugin_fast_path_from_the_cache() -> None:
     probe = (
         "from controller import Scenario\n"
         "from verification import simulate\n"
-        "from verification.fastpath._generated import kernel_of\n"
+        "from verification.fastpath import fast_path\n"
         f"scenario = Scenario(design={EXAMPLE_PLUGIN!r}, horizon=0.5)\n"
         "simulate(scenario)\n"
-        "stats = kernel_of(scenario).integrate.stats\n"
+        "stats = fast_path(scenario).kernel.integrate.stats\n"
         "print(stats.cache_hits and sum(stats.cache_hits.values()), "
         "sum(stats.cache_misses.values()))\n"
     )
-    found = subprocess.run(
-        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, timeout=600
-    )
+    found = run_python(probe, timeout=600)
     hits, misses = (int(n) for n in found.stdout.split())
     assert (hits, misses) == (1, 0), found.stdout
 
 
-def test_an_unwritable_cache_is_refused_naming_the_variable(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_an_unwritable_cache_is_refused_naming_the_variable(tmp_path: Path) -> None:
     """A plug-in's fast path goes to $BLF_HARNESS_CACHE: where that cannot be written, the
-    check is refused (exit 2) naming the variable, not a traceback."""
-    from verification.fastpath import _generated
-
+    check is refused (exit 2) naming the variable, not a traceback. A fresh process: this one
+    may hold the plug-in's fast path already, and would not write it again."""
     if EXAMPLE_PLUGIN not in NAMES:
         pytest.skip("examples/rational-barrier is not installed")
     blocked = tmp_path / "a-file"
     blocked.write_text("not a folder")
-    monkeypatch.setenv(_generated.CACHE_VARIABLE, str(blocked))
-    with pytest.raises(ScenarioError, match="set BLF_HARNESS_CACHE to a writable folder"):
-        _generated._paths(designs.designs()[EXAMPLE_PLUGIN])
+    probe = (
+        "from controller import Scenario, ScenarioError\n"
+        "from verification.fastpath import fast_path\n"
+        "try:\n"
+        f"    fast_path(Scenario(design={EXAMPLE_PLUGIN!r}))\n"
+        "except ScenarioError as refused:\n"
+        "    print(refused)\n"
+    )
+    found = run_python(probe, env={CACHE_VARIABLE: str(blocked)})
+    assert "set BLF_HARNESS_CACHE to a writable folder" in found.stdout, found.stdout

@@ -9,14 +9,14 @@ from scipy.optimize import brentq
 
 from controller import Scenario, initial_state, paper_dynamic, paper_static
 from verification.fastpath import _dop853, _kernel
-from verification.simulation._reference import _compiled_field, gap_state
+from verification.simulation import compiled_field, gap_state
 
 
 def _scipy_run(scenario: Scenario, rtol: float, atol: float) -> tuple[int, np.ndarray]:
     """scipy's DOP853 over the rescaled field until t passes the horizon: its accepted steps,
     and its state where t is the horizon (from the last step's dense output)."""
     y0 = np.concatenate(([0.0], gap_state(scenario, initial_state(scenario))))
-    solver = DOP853(_compiled_field(scenario, gap=True), 0.0, y0, np.inf, rtol=rtol, atol=atol)
+    solver = DOP853(compiled_field(scenario, gap=True), 0.0, y0, np.inf, rtol=rtol, atol=atol)
     steps = 0
     while solver.y[0] < scenario.horizon and solver.status == "running":
         solver.step()
@@ -154,7 +154,7 @@ def test_the_maps_dop853_is_scipys_method_where_the_field_is_smooth(scenario: Sc
         assert status == _dop853.NOT_SMOOTH
         return
     assert status == _kernel.COMPLETED
-    solver = DOP853(_compiled_field(scenario), 0.0, y0, scenario.horizon, rtol=rtol, atol=atol)
+    solver = DOP853(compiled_field(scenario), 0.0, y0, scenario.horizon, rtol=rtol, atol=atol)
     steps, largest = 0, np.abs(y0)
     while solver.status == "running":
         solver.step()

@@ -8,8 +8,7 @@ import pytest
 from controller import Gains, paper_static, vector_field
 from verification.fastpath import HARNESS_DEFECTS
 from verification.rechecks import confirm, near_barrier_mismatch_at, near_states
-from verification.simulation import _extended
-from verification.simulation._run import Trace
+from verification.simulation import GUARD_BITS, Trace, bits_for, rescaled_field
 
 #: Under (28) as printed with Kv = 1e-3 I the end-effector bounces ever closer to the barrier,
 #: 1e-19 and deeper, before its energy blows up (tests/verification/test_simulation.py).
@@ -31,7 +30,7 @@ def test_far_from_the_barrier_the_balls_are_controllers_double_field(recheck: Tr
     for k in far[:: max(1, far.size // 10)]:
         u = recheck.u[k]
         y_gap = np.concatenate((u, recheck.qdot[k], recheck.theta_hat[k]))
-        middle, radius = _extended.rescaled_field(SMALL_KV, float(recheck.t[k]), y_gap)
+        middle, radius = rescaled_field(SMALL_KV, float(recheck.t[k]), y_gap)
         joint = np.concatenate((recheck.q[k], recheck.qdot[k], recheck.theta_hat[k]))
         sigma = float(np.prod(1.0 / np.cosh(u) ** 2))
         double = sigma * vector_field(SMALL_KV, np.asarray(recheck.t[k]), joint)[2:]
@@ -40,9 +39,9 @@ def test_far_from_the_barrier_the_balls_are_controllers_double_field(recheck: Tr
 
 
 def test_the_balls_hold_the_state_and_stop_where_their_precision_would_not() -> None:
-    assert _extended.bits_for(np.array([0.0, 1.0])) == _extended.GUARD_BITS + 3
-    assert _extended.bits_for(np.array([1e6, 0.0])) is None
-    deep = _extended.bits_for(np.array([-345.0, 2.0]))
+    assert bits_for(np.array([0.0, 1.0])) == GUARD_BITS + 3
+    assert bits_for(np.array([1e6, 0.0])) is None
+    deep = bits_for(np.array([-345.0, 2.0]))
     assert deep is not None and deep > 2 * 345 * 1.4  # a gap of e^-690 needs ~1000 bits
 
 

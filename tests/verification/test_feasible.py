@@ -12,7 +12,7 @@ import pytest
 from controller import paper_dynamic, paper_static
 from verification import simulate
 from verification.cli import main
-from verification.search._feasible import feasible, row_area, write_feasible
+from verification.search import feasible, row_area, write_feasible
 
 DISKS = [(0.0, 0.0, 0.1), (0.03, -0.02, 0.07), (0.0, 0.0, 0.1499), (0.1, 0.1, 0.04)]
 
@@ -99,7 +99,7 @@ def test_the_maps_membership_is_the_traces(make, design: str) -> None:
     same answer at starts across each design's box, its edges and, for the quadratic design,
     beyond the region, under both laws."""
     from controller.designs import designs as offered
-    from verification.search._feasible import kept, kept_by_trace
+    from verification.search import kept, kept_by_trace
 
     for law in ("sign-corrected", "paper"):
         base = make(law=law, horizon=4.0, initial_velocity=(0.0, 0.0))
@@ -124,8 +124,8 @@ def test_a_start_that_leaves_is_simulated_until_it_leaves() -> None:
     """The map's run (``fast_run(region=True)``) ends at the first accepted step outside
     ``|x_i| < kc_i``, having taken the full run's steps until then; a start that stays takes
     the full run, step for step. Outside is judged on the trace's own ``x`` and ``kc``."""
-    from verification.fastpath import _kernel
-    from verification.simulation._run import fast_run
+    from verification.fastpath import COMPLETED, LEFT_REGION
+    from verification.simulation import fast_run
 
     base = paper_dynamic(law="sign-corrected", initial_velocity=(0.0, 0.0))
     base = base.replace(design="quadratic", initial_position=_start(base))
@@ -133,14 +133,14 @@ def test_a_start_that_leaves_is_simulated_until_it_leaves() -> None:
     code, t, y, *_ = fast_run(leaving, region=True)
     full = simulate(leaving)
     outside = np.flatnonzero(np.any(np.abs(full.x) >= full.kc, axis=1))
-    assert code == _kernel.LEFT_REGION and outside.size
+    assert code == LEFT_REGION and outside.size
     assert len(t) == outside[0] + 1 < len(full.t) / 10
     np.testing.assert_array_equal(t, full.t[: len(t)])
     np.testing.assert_array_equal(y[:, :2], full.q[: len(t)])
     staying = base.replace(design="tv-asymmetric-blf")
     code, t, y, *_ = fast_run(staying, region=True)
     whole = fast_run(staying)
-    assert code == _kernel.COMPLETED
+    assert code == COMPLETED
     np.testing.assert_array_equal(t, whole[1])
     np.testing.assert_array_equal(y, whole[2])
 
@@ -186,7 +186,7 @@ def test_the_constant_barrier_rings_at_one_over_k_per_root_mass() -> None:
     ``sqrt(mu_i) / K`` within ``K^2 Kv s / 2 + (Re / Im)^2 + 3 max(xi^2)`` (the spring's
     stiffening, ``g'(z) = (1 + xi^2) / (K^2 (1 - xi^2)^2)``, ~ ``1 + 3 xi^2``).
     """
-    from verification.simulation import _reference
+    from verification.simulation import compiled_field
 
     scenario = paper_static(
         law="sign-corrected", design="constant-barrier", initial_position=(0.149, 0.0)
@@ -194,7 +194,7 @@ def test_the_constant_barrier_rings_at_one_over_k_per_root_mass() -> None:
     trace = simulate(scenario)
     k = int(np.searchsorted(trace.t, 25.0))
     y = np.concatenate((trace.q[k], trace.qdot[k], trace.theta_hat[k]))
-    field = _reference._compiled_field(scenario)
+    field = compiled_field(scenario)
     jacobian = np.empty((6, 6))
     for j in range(6):
         step = np.zeros(6)
@@ -222,7 +222,8 @@ def test_a_maps_start_is_kept_as_the_scenario_started_there_is(design: str) -> N
     import pickle
 
     from controller.designs import designs as offered
-    from verification.search._feasible import _Kept, kept
+    from verification.search import kept
+    from verification.search._feasible import _Kept
 
     base = paper_static(law="sign-corrected", horizon=3.0, initial_velocity=(0.0, 0.0))
     base = base.replace(design=design, initial_position=_start(base))
@@ -246,7 +247,7 @@ def test_the_maps_integrator_is_loaded_ahead() -> None:
     """:func:`load_map_integrator` (which :func:`start_pool` hands to one process) leaves the maps'
     DOP853 compiled in the process that ran it, on the signature the maps call."""
     from verification.fastpath import _dop853
-    from verification.search._feasible import load_map_integrator
+    from verification.search import load_map_integrator
 
     load_map_integrator()
     assert len(_dop853.keeps_region.signatures) == 1
@@ -268,17 +269,16 @@ def test_a_run_the_maps_pair_does_not_settle_is_the_fast_paths() -> None:
     left), and the answer is the fast path's, as its whole trace gives it."""
     from controller import initial_state
     from controller.designs import designs as offered
-    from verification.fastpath import _dop853, _kernel
-    from verification.search._feasible import kept, kept_by_trace
-    from verification.simulation._run import DEFAULT_ATOL, DEFAULT_RTOL
+    from verification.fastpath import COMPLETED, LEFT_REGION, fast_path
+    from verification.search import kept, kept_by_trace
+    from verification.simulation import DEFAULT_ATOL, DEFAULT_RTOL
 
     base = paper_static(law="paper", horizon=4.0, initial_velocity=(0.0, 0.0))
     base = base.replace(design="constant-barrier", initial_position=_start(base))
     centre, half = offered()["constant-barrier"].start_box(base)
     corner = base.replace(initial_position=tuple(float(v) for v in centre + 0.9999 * half))
-    status = _dop853.keeps_region(
-        initial_state(corner), corner.horizon, *_kernel.pack(corner), DEFAULT_RTOL, DEFAULT_ATOL,
-        10**6, 1e6, _dop853.BETWEEN,
-    )[0]  # fmt: skip
-    assert status not in (_kernel.COMPLETED, _kernel.LEFT_REGION)
+    status = fast_path(corner).keeps_region(
+        initial_state(corner), corner.horizon, DEFAULT_RTOL, DEFAULT_ATOL, 10**6, 1e6
+    )
+    assert status not in (COMPLETED, LEFT_REGION)
     assert kept(corner) is kept_by_trace(corner) is False

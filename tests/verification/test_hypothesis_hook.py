@@ -3,7 +3,7 @@
 Hypothesis draws, now and then, constants it found in the source of local modules imported so
 far; for one seed the examples would then depend on what else the process imported. There is
 no public setting to turn that off (the hook is internal to ``HypothesisProvider``), so
-:func:`verification.search._hypothesis.without_local_constants` swaps it for an empty set. When a
+:func:`verification.search.without_local_constants` swaps it for an empty set. When a
 Hypothesis release renames or reworks it, these tests fail first and say where to look,
 rather than the searches silently drawing other examples for the committed seeds.
 """
@@ -17,12 +17,12 @@ from pathlib import Path
 import hypothesis
 import pytest
 
-from verification.search._hypothesis import without_local_constants
+from verification.search import without_local_constants
 
 WHERE = (
     f"Hypothesis {hypothesis.__version__} changed the private hook "
     "hypothesis.internal.conjecture.providers._get_local_constants that "
-    "verification.search._hypothesis.without_local_constants replaces; rework it and re-pin "
+    "verification.search.without_local_constants replaces; rework it and re-pin "
     "constraints.txt"
 )
 

@@ -21,7 +21,7 @@ from verification.iid import (
     draw_states,
     run_iid,
 )
-from verification.properties._checks import Verdict
+from verification.properties import Verdict
 from verification.search import CheckSummary, run_check
 
 

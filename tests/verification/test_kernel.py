@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import assert_kernel_signals_are_controllers
 from numpy.testing import assert_allclose
 
 from controller import (
@@ -114,15 +115,7 @@ def test_pack_refuses_unknown_shapes() -> None:
 
 @pytest.mark.parametrize("scenario", SCENARIOS, ids=range(len(SCENARIOS)))
 def test_kernel_signals_equal_controller_signals(scenario: Scenario) -> None:
-    from verification.simulation._run import _controller_signals, _kernel_signals
-
-    trace = simulate(scenario.replace(horizon=3.0))
-    y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))
-    ours, theirs = _kernel_signals(scenario, trace.t, y), _controller_signals(scenario, trace.t, y)
-    assert ours.keys() == theirs.keys()
-    for name in ours:
-        scale = max(np.abs(theirs[name]).max(), 1e-12)
-        assert_allclose(ours[name], theirs[name], rtol=1e-9, atol=1e-10 * scale, err_msg=name)
+    assert_kernel_signals_are_controllers(simulate(scenario.replace(horizon=3.0)))
 
 
 def test_v2_step_tolerance_never_reads_a_row_nothing_wrote() -> None:

@@ -3,11 +3,10 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from typing import Any
 
 import pytest
+from helpers import run_python
 from numba.core import caching
 
 from verification.fastpath import _numba_cache
@@ -40,9 +39,7 @@ print(total, "numba.np.arraymath" in sys.modules)
 
 def _probe(restore: bool, after: str = "") -> list[str]:
     code = PROBE.format(restore=restore, after=after)
-    result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True
-    )
+    result = run_python(code)
     return result.stdout.split()
 
 

@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-import verification.fastpath._mutants  # registers the mutant laws
+import verification.fastpath
 from controller import EllipseConstraint, Gains, Robot, paper_dynamic, paper_static
 from verification import catalog, properties, simulate
 from verification.properties import _closed_loop, _proof, kernel_alpha
-from verification.scenarios._space import SampledStates
-from verification.scenarios._strategies import sampled_states, scenarios
+from verification.scenarios import SampledStates, sampled_states, scenarios
 
 HOLDING = tuple(p for p in catalog.TRACE_PROPERTIES if p != "region")
 

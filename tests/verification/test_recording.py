@@ -10,24 +10,27 @@ from typing import Any
 
 import numpy as np
 import pytest
+from helpers import CELLS
 from rerun.chunk import RrdReader
 
 from controller import Gains, paper_static
-from verification import Trace, catalog, simulate
+from verification import Trace, catalog, properties, simulate
 from verification.cli import main
 from verification.panel import Panel, scenario_changes
-from verification.properties import _checks as properties
-from verification.properties._checks import Verdict
+from verification.properties import Verdict
 from verification.rechecks import scenario_to_json
-from verification.recordings import _aside
-from verification.recordings._pictures import INSTALL, WIDTH, missing_tools
-from verification.recordings._recording import (
+from verification.recordings import (
+    INSTALL,
     MAX_STEPS,
+    WIDTH,
+    missing_tools,
+    recordings_aside,
     thinned,
     violation_window,
+    write_aside,
     write_recording,
 )
-from verification.scenarios._space import SampledStates
+from verification.scenarios import SampledStates
 
 NANOSECOND = 1e-9
 
@@ -407,9 +410,6 @@ def test_pictures_renders_each_recording_beside_it(
     assert shutil.which("xvfb-run")
 
 
-CELLS = Path(__file__).parents[2] / "reports" / "campaign" / "cells"
-
-
 def _committed(name: str) -> Path:
     """The first committed counterexample of ``name`` whose violation the re-checks confirmed."""
     for path in sorted(CELLS.glob(f"*/{name}-*.json")):
@@ -450,7 +450,7 @@ def test_a_committed_counterexample_rebuilds_its_recording(
     assert [p for p in found if p.startswith("/margin/") and p != "/margin/violation"]
 
 
-# -- recordings written by a second process (verification.recordings._aside) ------------
+# -- recordings written by a second process (verification.recordings.write_aside) -------
 
 
 def started(found: dict[str, list[dict[str, Any]]]) -> dict[str, list[dict[str, Any]]]:
@@ -470,8 +470,8 @@ def test_the_second_process_writes_what_this_one_writes(
     bare = dataclasses.replace(verdict, series=None)  # completed before it is sent
     panel = panel_for(trace, "barrier")
     here = write_recording(tmp_path / "here.rrd", trace, verdict, {"law": "paper"}, panel)
-    with _aside.recordings_aside():
-        aside = _aside.write_aside(tmp_path / "aside.rrd", trace, bare, {"law": "paper"}, panel)
+    with recordings_aside():
+        aside = write_aside(tmp_path / "aside.rrd", trace, bare, {"law": "paper"}, panel)
     assert aside == tmp_path / "aside.rrd"
     assert started(components(aside)) == started(components(here))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["aside.rrd", "here.rrd"]
@@ -483,22 +483,22 @@ def test_a_failure_in_the_second_process_is_raised_here(
     trace, verdict = crawl
     taken = tmp_path / "taken.rrd"  # a folder: the file cannot be renamed onto it
     (taken / "inside").mkdir(parents=True)
-    with _aside.recordings_aside(), pytest.raises(RuntimeError, match=r"taken\.rrd"):
-        _aside.write_aside(taken, trace, verdict, {}, panel_for(trace, "barrier"))
+    with recordings_aside(), pytest.raises(RuntimeError, match=r"taken\.rrd"):
+        write_aside(taken, trace, verdict, {}, panel_for(trace, "barrier"))
     assert [p.name for p in tmp_path.iterdir()] == ["taken.rrd"]
 
 
 def test_a_recording_is_written_here_once_the_second_process_is_gone(
     crawl: tuple[Trace, Verdict], tmp_path: Path
 ) -> None:
+    from verification.recordings import _aside  # its writer process, to kill it
+
     trace, verdict = crawl
-    with _aside.recordings_aside():
+    with recordings_aside():
         ((process, _),) = _aside._WRITER
         process.kill()
         process.join()
-        path = _aside.write_aside(
-            tmp_path / "r.rrd", trace, verdict, {}, panel_for(trace, "barrier")
-        )
+        path = write_aside(tmp_path / "r.rrd", trace, verdict, {}, panel_for(trace, "barrier"))
         assert _aside._WRITER == []
     here = write_recording(tmp_path / "s.rrd", trace, verdict, {}, panel_for(trace, "barrier"))
     assert started(components(path)) == started(components(here))

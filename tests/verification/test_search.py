@@ -7,15 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import run_python
 from rerun.chunk import RrdReader
 
-import verification.fastpath._mutants  # registers the mutant laws
+import verification.fastpath
 from controller import LAWS, AdaptationLaw, Scenario, paper_dynamic, paper_static
 from verification import Trace, catalog, properties
-from verification.fastpath import _kernel
-from verification.properties._checks import Verdict
+from verification.fastpath import DEFECT_CODES, MUTANTS
+from verification.properties import Verdict
 from verification.rechecks import scenario_from_json
-from verification.search._check import run_check
+from verification.search import run_check
 
 
 def test_a_mutant_is_caught_shrunk_confirmed_and_recorded(tmp_path: Path) -> None:
@@ -136,16 +137,10 @@ def test_a_defect_of_the_fast_path_alone_is_a_harness_defect_never_spurious(
     """
     law = "hidden-defect"
     monkeypatch.setitem(LAWS, law, AdaptationLaw(law, -1.0, "sign-corrected; kernel broken"))
-    real = _kernel.pack
-
-    def broken(scenario: Scenario) -> tuple:
-        params, reference, kind, constraint = real(scenario)
-        if scenario.law == law:
-            params = params.copy()
-            params[_kernel.MUTATION_SLOT] = _kernel.COUPLING_SIGN
-        return params, reference, kind, constraint
-
-    monkeypatch.setattr(_kernel, "pack", broken)
+    # A defect of the fast path alone, as a harness defect's law is: the kernel reads its code
+    # by the law's name; controller/ runs the law as written.
+    sign = next(m.code for m in MUTANTS if m.name == "coupling-sign")
+    monkeypatch.setitem(DEFECT_CODES, law, sign)
     summary = run_check(
         paper_static(law=law, horizon=5.0),
         scenario_name="paper-static",
@@ -172,7 +167,7 @@ def test_the_search_steers_toward_small_margins(
 
     (It used to observe the margin itself, steering every search away from violations.)
     """
-    import verification.search._check as search
+    import hypothesis
 
     seen: list[tuple[float, str]] = []
     margins: list[float] = []
@@ -184,9 +179,7 @@ def test_the_search_steers_toward_small_margins(
         return found
 
     monkeypatch.setattr(properties, "check_trace", recorded)
-    monkeypatch.setattr(
-        search.hypothesis, "target", lambda value, label: seen.append((value, label))
-    )
+    monkeypatch.setattr(hypothesis, "target", lambda value, label: seen.append((value, label)))
     run_check(
         paper_static(law="sign-corrected", horizon=1.0),
         scenario_name="paper-static",
@@ -202,7 +195,7 @@ def test_the_search_steers_toward_small_margins(
 
 def test_a_recording_holds_at_most_a_few_thousand_steps() -> None:
     """A crawl toward the barrier takes ~1e5 steps; a recording keeps its ends and the violation."""
-    from verification.recordings._recording import MAX_STEPS, thinned
+    from verification.recordings import MAX_STEPS, thinned
 
     trace = simulate_long()
     verdict = properties.check_trace(trace, ("barrier",))["barrier"]
@@ -227,7 +220,7 @@ if sys.argv[2] == "import more":
     import matplotlib.pyplot
     import many_numbers
 from controller import paper_static
-from verification.search._check import run_check
+from verification.search import run_check
 summary = run_check(
     paper_static(law="sign-corrected", horizon=3.0),
     scenario_name="paper-static",
@@ -250,8 +243,6 @@ def test_a_seed_gives_the_same_examples_whatever_the_process_imported(tmp_path: 
     Without that guard the second process, which imported a module of numbers inside the
     strategies' ranges (and matplotlib.pyplot), draws other examples.
     """
-    import subprocess
-    import sys
 
     numbers = np.linspace(-1.0, 5.0, 400)
     (tmp_path / "many_numbers.py").write_text(
@@ -261,13 +252,7 @@ def test_a_seed_gives_the_same_examples_whatever_the_process_imported(tmp_path: 
     for imports in ("import nothing", "import more"):
         out = tmp_path / imports.replace(" ", "-")
         out.mkdir()
-        done = subprocess.run(
-            [sys.executable, "-c", _SEARCH_IN_A_PROCESS, str(tmp_path), imports, str(out)],
-            capture_output=True,
-            text=True,
-            check=True,
-            timeout=300,
-        )
+        done = run_python(_SEARCH_IN_A_PROCESS, str(tmp_path), imports, str(out), timeout=300)
         found.append(json.loads(done.stdout.strip().splitlines()[-1]))
     assert found[0][0] >= 30, found
     assert found[0] == found[1]

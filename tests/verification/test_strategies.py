@@ -8,8 +8,8 @@ from hypothesis import find, given, settings
 
 from controller import paper_dynamic, paper_static
 from verification import simulate
-from verification.properties._checks import _signals, kernel_alpha
-from verification.scenarios._strategies import sampled_states, scenarios
+from verification.properties import kernel_alpha, state_signals
+from verification.scenarios import sampled_states, scenarios
 
 
 @given(scenarios(paper_static(), "sign-corrected"))
@@ -41,7 +41,7 @@ def test_search_shrinks_toward_the_paper_scenarios() -> None:
 
 
 def _signal(scenario, states, name):  # type: ignore[no-untyped-def]
-    rows = _signals(scenario, states.t, states.y)
+    rows = state_signals(scenario, states)
     return np.abs(np.column_stack((rows[f"{name}1"], rows[f"{name}2"])))
 
 

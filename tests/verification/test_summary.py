@@ -7,6 +7,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from helpers import CELLS
 
 from verification.search import (
     CheckSummary,
@@ -16,8 +17,6 @@ from verification.search import (
     Summary,
     SummaryError,
 )
-
-REPORTS = Path(__file__).resolve().parents[2] / "reports" / "campaign" / "cells"
 
 
 def _written() -> dict[str, object]:
@@ -63,7 +62,7 @@ def test_a_counterexample_the_search_writes_reads_back_with_its_figures() -> Non
     assert entry.checked == ("b.json", "c.json") and entry.files == ("b.json", "c.json")
 
 
-COMMITTED = sorted(REPORTS.glob("*/summary.json"))
+COMMITTED = sorted(CELLS.glob("*/summary.json"))
 
 
 @pytest.mark.parametrize("path", COMMITTED, ids=[p.parent.name for p in COMMITTED])
