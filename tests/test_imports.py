@@ -13,8 +13,8 @@ import functools
 from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("controller", "verification")
 #: Modules that exist to be run, not imported: they may import anything.
 ENTRY_POINTS = frozenset({"verification.__main__", "verification.cli"})
@@ -301,3 +301,82 @@ def test_the_private_name_rule_sees_a_private_import_across_packages(tmp_path: P
 def test_no_library_module_imports_a_private_name_of_another_package() -> None:
     found = [use for name, path in modules().items() for use in private_uses(name, path)]
     assert found == []
+
+
+#: Test and benchmark files outside the rule for now: being reworked.
+BEING_REWORKED = frozenset(
+    {"tests/verification/test_stl.py", "tests/verification/test_simulation.py"}
+)
+
+#: The private names a test or benchmark file may still import, each for a reason of its own:
+#: white-box tests of compiled internals and bit-for-bit tests of an internal optimisation,
+#: and monkeypatches of a name a private module looks up directly, with no public seam.
+PRIVATE_ALLOWED: dict[str, frozenset[str]] = {
+    # The compiled 5(4) pair itself: its tableau (_A, _P), dense output (_dense), status codes
+    # (_OUTSIDE), MUTATION_SLOT and _at_run_time, against scipy's RK45 and controller/.
+    "tests/verification/test_kernel.py": frozenset({"verification.fastpath._kernel"}),
+    # The compiled DOP853: hermite5, _inside_between, keeps_region's statuses on planted
+    # fields (MUTATION_SLOT) and its tableau against scipy's coefficients.
+    "tests/verification/test_dop853.py": frozenset(
+        {"verification.fastpath._dop853", "verification.fastpath._kernel",
+         "verification.fastpath._dop853_tableau"}
+    ),
+    # numba's cache loader patched by the fast path (_load_overload, install).
+    "tests/verification/test_numba_cache.py": frozenset({"verification.fastpath._numba_cache"}),
+    # The maps' picklable member (_Kept) and the maps' DOP853 compiled for one signature.
+    "tests/verification/test_feasible.py": frozenset(
+        {"verification.search._feasible._Kept", "verification.fastpath._dop853"}
+    ),
+    # Bit-for-bit tests of internal optimisations: the stencil evaluated in one call
+    # (_flow_rates), the margins' memo (_margins), the moved states in one call (_moved).
+    "tests/verification/test_properties.py": frozenset(
+        {"verification.properties._proof", "verification.properties._closed_loop"}
+    ),
+    # The recordings' writer process, killed to see the recording written here instead.
+    "tests/verification/test_recording.py": frozenset({"verification.recordings._aside"}),
+    # The evidence's own paper_run and random_workspace, planted: its callers use the names
+    # directly, and no argument plants a defect in the i.i.d. draws or one integrator alone.
+    "tests/verification/test_claims.py": frozenset({"verification.claims._evidence"}),
+    # The runs the audit and the recording make (simulate, looked up in those modules):
+    # interrupted on the third run, and their horizons recorded.
+    "tests/verification/test_cli.py": frozenset({"verification.rechecks._audit"}),
+    "tests/verification/test_search.py": frozenset(
+        {"verification.rechecks._audit", "verification.search._persist"}
+    ),
+    # The lazy facades' reader, checked against what mypy sees.
+    "tests/test_public_api.py": frozenset({"verification._lazy.exports"}),
+    # Timings of the maps' own run (_kept_run, _reference_start) and DOP853's step count.
+    "benchmarks/bench.py": frozenset(
+        {"verification.fastpath._dop853", "verification.fastpath._kernel",
+         "verification.search._feasible._kept_run",
+         "verification.search._feasible._reference_start"}
+    ),
+    # The campaign's cost broken down by stage, timing internal steps and patching record.
+    "benchmarks/campaign_bench.py": frozenset(
+        {"verification.properties._checks", "verification.search._check",
+         "verification.search._persist"}
+    ),
+}  # fmt: skip
+
+
+def checked_files() -> dict[str, Path]:
+    """Every test and benchmark file, by its path from the root, but those being reworked."""
+    paths = [*sorted((ROOT / "tests").rglob("*.py")), *sorted((ROOT / "benchmarks").rglob("*.py"))]
+    found = {path.relative_to(ROOT).as_posix(): path for path in paths}
+    return {name: path for name, path in found.items() if name not in BEING_REWORKED}
+
+
+def test_no_test_imports_a_private_name_but_those_allowed() -> None:
+    """A test file belongs to no package: any private name of controller/ or verification/
+    it imports counts, but those :data:`PRIVATE_ALLOWED` names with their reason."""
+    found, used = [], set()
+    for name, path in checked_files().items():
+        for use in private_uses(name.removesuffix(".py").replace("/", "."), path):
+            target = use.rpartition(" imports ")[2]
+            if target in PRIVATE_ALLOWED.get(name, frozenset()):
+                used.add((name, target))
+            else:
+                found.append(f"{name}: {use}")
+    assert found == []
+    allowed = {(name, target) for name, targets in PRIVATE_ALLOWED.items() for target in targets}
+    assert allowed - used == set(), "an allowed private name no test imports any more"
