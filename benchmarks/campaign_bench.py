@@ -31,10 +31,10 @@ from pathlib import Path
 from typing import Any
 
 from controller import initial_state, paper_static
-from verification import campaign, catalog
+from verification import campaign, catalog, properties
 from verification.fastpath import fast_path
 from verification.iid import draw_scenarios, run_iid
-from verification.properties import _checks as properties
+from verification.properties import _trace
 from verification.search import _check as search
 from verification.search import _persist as persist
 from verification.simulation import simulate
@@ -78,7 +78,7 @@ def iid_throughput(n: int) -> None:
         parts["integrator"].append(alone)
         parts["Trace"].append(seconds - alone)
         steps.append(trace.accepted)
-        tolerance, seconds = _timed(lambda t=trace: properties._step_tolerance(t))
+        tolerance, seconds = _timed(lambda t=trace: _trace._step_tolerance(t))
         parts["V2 tolerance"].append(seconds)
 
         def rest(t: Any = trace, tol: Any = tolerance) -> list[properties.Verdict]:

@@ -234,8 +234,8 @@ def test_the_layer_contract_sees_an_edge_that_goes_up() -> None:
     """The scenario space importing the properties (and through them the compiled kernel)
     is the edge the contract exists to refuse."""
     edges = {name: set(targets) for name, targets in graph().items()}
-    edges["verification.scenarios._space"].add("verification.properties._checks")
-    assert upward(edges) == [("verification.scenarios._space", "verification.properties._checks")]
+    edges["verification.scenarios._space"].add("verification.properties._trace")
+    assert upward(edges) == [("verification.scenarios._space", "verification.properties._trace")]
 
 
 def test_numba_stays_in_the_fast_path_and_the_renderers_in_the_outputs() -> None:
@@ -303,11 +303,6 @@ def test_no_library_module_imports_a_private_name_of_another_package() -> None:
     assert found == []
 
 
-#: Test and benchmark files outside the rule for now: being reworked.
-BEING_REWORKED = frozenset(
-    {"tests/verification/test_stl.py", "tests/verification/test_simulation.py"}
-)
-
 #: The private names a test or benchmark file may still import, each for a reason of its own:
 #: white-box tests of compiled internals and bit-for-bit tests of an internal optimisation,
 #: and monkeypatches of a name a private module looks up directly, with no public seam.
@@ -353,17 +348,17 @@ PRIVATE_ALLOWED: dict[str, frozenset[str]] = {
     ),
     # The campaign's cost broken down by stage, timing internal steps and patching record.
     "benchmarks/campaign_bench.py": frozenset(
-        {"verification.properties._checks", "verification.search._check",
+        {"verification.properties._trace", "verification.search._check",
          "verification.search._persist"}
     ),
 }  # fmt: skip
 
 
 def checked_files() -> dict[str, Path]:
-    """Every test and benchmark file, by its path from the root, but those being reworked."""
+    """Every test and benchmark file, by its path from the root."""
     paths = [*sorted((ROOT / "tests").rglob("*.py")), *sorted((ROOT / "benchmarks").rglob("*.py"))]
     found = {path.relative_to(ROOT).as_posix(): path for path in paths}
-    return {name: path for name, path in found.items() if name not in BEING_REWORKED}
+    return found
 
 
 def test_no_test_imports_a_private_name_but_those_allowed() -> None:

@@ -17,7 +17,7 @@ class Property:
     ``kind`` says what a check reads: a simulated run (``"trace"``) or sampled states of the
     closed loop (``"state"``). ``instant`` marks a claim at every instant, so that a violation
     on a prefix of the horizon is a violation of the run. ``unit`` is that of its margin (a
-    recording's series names). The check is :mod:`verification.properties._checks`' function of the
+    recording's series names). The check is :mod:`verification.properties` function of the
     same name.
     """
 
@@ -29,7 +29,7 @@ class Property:
 
 
 #: Every property, in the order tables show them: adding one is a line here and its check in
-#: :mod:`verification.properties._checks`.
+#: :mod:`verification.properties`.
 CATALOG: tuple[Property, ...] = (
     Property(
         "barrier", "Theorem 1 (i): |xi_i(t)| < 1, i.e. -ka_i < z_i < kb_i", "trace", "1", True

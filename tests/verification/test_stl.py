@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import verification.fastpath._mutants  # noqa: F401  (registers the mutant laws)
 from controller import paper_dynamic, paper_static
 from controller.designs import design_of
 from verification import properties, simulate

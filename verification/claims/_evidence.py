@@ -165,7 +165,7 @@ def _searched(
 # -- the numerical checks ----------------------------------------------------------------
 
 #: The numerical checks a claim may name, and what each computes. ``run:<property>`` takes any
-#: trace property of :data:`verification.properties._checks.TRACE_PROPERTIES`.
+#: trace property of :data:`verification.catalog.TRACE_PROPERTIES`.
 NUMERICAL_CHECKS = {
     "property-1": "Mx symmetric, equal to (J M^-1 J^T)^-1 and positive definite, within "
     "rounding, at a grid of states of the region (positions x velocities) and at 10,000 i.i.d. "
@@ -212,9 +212,9 @@ def tracking(trace: Trace) -> NumericalResult:
     reference below that over the period before, does not tell converging loops from others:
     at 30 s it holds for loops that do not converge (frozen adaptation, no feed-forward, the
     printed law: ratios 0.22-0.54), and at 60 s the corrected law passes it by 0.3 %, since its
-    error decays on the timescale of its adaptation (see :func:`verification.properties._checks.
-    convergence`, which says the same of Theorem 1 (iv)). A check that holds for loops that
-    break the claim decides nothing, so the run's envelopes are reported and the claim is
+    error decays on the timescale of its adaptation (see
+    :func:`verification.properties.convergence`, which says the same of Theorem 1 (iv)). A
+    check that holds for loops that break the claim decides nothing, so the run's envelopes are reported and the claim is
     ``not testable``. A run that ended early, which shows the error not converging, is
     ``violated``; one shorter than two periods is refused.
     """
@@ -277,7 +277,7 @@ def numerical_check(check: str, scenario: str, law: str) -> NumericalResult:
     :func:`tracking`, ``run:signals`` :func:`signals`. These judge the run as integrated by the
     fast path and by DOP853 at the confirming tolerances; ``unresolved`` when the two disagree.
     ``run:(19)`` ... ``run:(32)`` are the margins of that step of the proof
-    (:func:`verification.properties._checks.proof_margins`) at :data:`RUN_SAMPLES` states of the
+    (:func:`verification.properties.proof_margins`) at :data:`RUN_SAMPLES` states of the
     fast path's run. Computed once per process (it depends on no search).
     """
     from verification import properties

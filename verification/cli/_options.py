@@ -18,7 +18,8 @@ if TYPE_CHECKING:
     from controller import Scenario
 
 
-#: The paper's design, the default of --design (controller.designs.DEFAULT).
+#: The paper's design, the default of --design: controller.designs.DEFAULT, spelled out so
+#: that ``--help`` starts without importing controller/ (a test checks the two agree).
 DEFAULT_DESIGN = "tv-asymmetric-blf"
 
 

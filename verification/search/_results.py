@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from controller.designs import DEFAULT
 from verification.catalog import STATUSES
 
 
@@ -176,8 +177,9 @@ def _rounded(seconds: float | None) -> float | None:
     return None if seconds is None else round(seconds, 3)
 
 
-#: The design a summary without a ``design`` field is of (written before designs existed).
-PAPER_DESIGN = "tv-asymmetric-blf"
+#: The design a summary without a ``design`` field is of (written before designs existed): the
+#: paper's.
+PAPER_DESIGN = DEFAULT
 
 
 class SummaryError(ValueError):
