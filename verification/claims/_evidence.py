@@ -214,8 +214,8 @@ def tracking(trace: Trace) -> NumericalResult:
     printed law: ratios 0.22-0.54), and at 60 s the corrected law passes it by 0.3 %, since its
     error decays on the timescale of its adaptation (see
     :func:`verification.properties.convergence`, which says the same of Theorem 1 (iv)). A
-    check that holds for loops that break the claim decides nothing, so the run's envelopes are reported and the claim is
-    ``not testable``. A run that ended early, which shows the error not converging, is
+    check that holds for loops that break the claim decides nothing, so the run's envelopes
+    are reported and the claim is ``not testable``. A run that ended early, which shows the error not converging, is
     ``violated``; one shorter than two periods is refused.
     """
     period = 2 * math.pi / trace.scenario.reference.max_rate()
