@@ -215,8 +215,8 @@ def tracking(trace: Trace) -> NumericalResult:
     error decays on the timescale of its adaptation (see
     :func:`verification.properties.convergence`, which says the same of Theorem 1 (iv)). A
     check that holds for loops that break the claim decides nothing, so the run's envelopes
-    are reported and the claim is ``not testable``. A run that ended early, which shows the error not converging, is
-    ``violated``; one shorter than two periods is refused.
+    are reported and the claim is ``not testable``. A run that ended early, which shows the
+    error not converging, is ``violated``; one shorter than two periods is refused.
     """
     period = 2 * math.pi / trace.scenario.reference.max_rate()
     horizon = trace.scenario.horizon
