@@ -262,7 +262,7 @@ def _on_run(what: str, trace: Trace) -> NumericalResult:
         return tracking(trace)
     if what == "signals":
         return signals(trace)
-    verdict = properties.check_trace(trace, (what,))[what]
+    verdict = properties.trace_verdict(trace, what)
     detail = f"{verdict.detail}: margin {verdict.margin:.3g}" + (
         f" at t = {verdict.time:.4g} s" if math.isfinite(verdict.time) else ""
     )

@@ -72,8 +72,7 @@ def _replayed(args: argparse.Namespace) -> int:
     )
     print(f"  {confirmation.detail}")
     if confirming is not None:
-        given = () if replayed.requirement is None else (replayed.requirement,)
-        shown = checks.check_trace(confirming, (name,), given)[name]
+        shown = checks.trace_verdict(confirming, name, replayed.requirement)
         kind, happened = violation_kind(confirming, shown, confirmation.outcome)
         print(f"what happened: {kind or 'not violated'}" if shown.violated else "what happened:")
         print(f"  {happened if shown.violated else 'the re-check does not violate ' + name}")

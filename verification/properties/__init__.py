@@ -52,6 +52,7 @@ if TYPE_CHECKING:
     from verification.properties._trace import lyapunov as lyapunov
     from verification.properties._trace import region as region
     from verification.properties._trace import requirement as requirement
+    from verification.properties._trace import trace_verdict as trace_verdict
     from verification.properties._trace import v2_rounding as v2_rounding
     from verification.properties._trace import with_series as with_series
     from verification.properties._verdict import Verdict as Verdict

@@ -345,10 +345,16 @@ def check_trace(
     return _dispatch(table, names, design_of(trace.scenario), "trace")
 
 
+def trace_verdict(trace: Trace, name: str, requirement: stl.Requirement | None = None) -> Verdict:
+    """The verdict of one trace property on a trace: the built-in ``name``, or the STL
+    ``requirement`` of that name."""
+    return check_trace(trace, (name,), () if requirement is None else (requirement,))[name]
+
+
 def with_series(trace: Trace, verdict: Verdict) -> Verdict:
     """``verdict`` with its margin at every step of ``trace``: a trace property's verdict may
     come without it (a search keeps only what it decides on), and a recording plots it."""
     if verdict.series is None and verdict.name in TRACE_PROPERTIES:
-        series = check_trace(trace, (verdict.name,))[verdict.name].series
+        series = trace_verdict(trace, verdict.name).series
         return dataclasses.replace(verdict, series=series)
     return verdict

@@ -129,8 +129,7 @@ def _judge(
     """The re-check's outcome for trace property ``name`` (the STL ``requirement``, for one)
     on a confirming ``trace``; one that ended before ``at`` (the violation's time) shows no
     artifact."""
-    given = () if requirement is None else (requirement,)
-    verdict = properties.check_trace(trace, (name,), given)[name]
+    verdict = properties.trace_verdict(trace, name, requirement)
     method = f"DOP853 rtol={CONFIRM_RTOL:g} ({rhs})"
     end = float(trace.t[-1])
     if verdict.status == "inconclusive":

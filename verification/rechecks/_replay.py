@@ -184,8 +184,7 @@ def replay(path: Path, design: str | None = None) -> Replayed:
         verdict = properties.check_states(scenario, states, (name,))[name]
         until = None
     else:
-        given = () if requirement is None else (requirement,)
-        verdict = properties.check_trace(simulate(scenario), (name,), given)[name]
+        verdict = properties.trace_verdict(simulate(scenario), name, requirement)
         until = 2.0 * verdict.time + PREFIX_SLACK if math.isfinite(verdict.time) else None
     confirmation, confirming = confirm(
         scenario, name, states, until=until, at=verdict.time, requirement=requirement

@@ -197,8 +197,7 @@ class Shown:
         """The run the recording shows and the verdict on it (every sampled state's margin for
         a state property)."""
         if self.confirming is not None:
-            given = () if self.verdict.requirement is None else (self.verdict.requirement,)
-            verdict = properties.check_trace(self.confirming, (self.name,), given)[self.name]
+            verdict = properties.trace_verdict(self.confirming, self.name, self.verdict.requirement)
             return self.confirming, verdict
         trace = self.trace if self.trace is not None else simulate(self.scenario)
         if self.states is not None:
