@@ -33,12 +33,6 @@ class FastPath:
     kernel: ModuleType
     packed: tuple[Array, Array, int, Array]
 
-    def evaluate(
-        self, t: float, y: Array, dy: Array, signals: Array, want_signals: bool, coordinates: int
-    ) -> int:
-        """The field (and with ``want_signals`` the signals) at one state, as a status."""
-        return int(self.kernel.evaluate(t, y, *self.packed, dy, signals, want_signals, coordinates))
-
     def rhs(self, t: float, y: Array, dy: Array) -> int:
         """The field at one state in the joint coordinates, as a status."""
         return int(self.kernel.rhs(t, y, *self.packed, dy))
