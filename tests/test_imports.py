@@ -182,10 +182,7 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = (
 )  # fmt: skip
 #: The layers that render outputs (figures, recordings, the console), and the campaign, which
 #: loads Rerun in its workers before their first recording.
-OUTPUTS = frozenset(
-    {"verification.recordings", "verification.outputs", "verification.campaign",
-     "verification.search._feasible"}
-)  # fmt: skip
+OUTPUTS = frozenset({"verification.recordings", "verification.outputs", "verification.campaign"})
 
 
 def member(name: str, members: frozenset[str]) -> bool:

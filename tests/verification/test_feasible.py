@@ -12,7 +12,8 @@ import pytest
 from controller import paper_dynamic, paper_static
 from verification import simulate
 from verification.cli import main
-from verification.search import feasible, row_area, write_feasible
+from verification.outputs import write_feasible
+from verification.search import feasible, row_area
 
 DISKS = [(0.0, 0.0, 0.1), (0.03, -0.02, 0.07), (0.0, 0.0, 0.1499), (0.1, 0.1, 0.04)]
 

@@ -1,4 +1,10 @@
-"""claims: FACADE DOCSTRING."""
+"""The paper's claims as data, and their statuses derived from the evidence.
+
+:data:`PAPER_CLAIMS` states every claim with its source in the paper and the checks that bear
+on it; :func:`build_registry` reads the searches' summaries, the numerical checks and the
+feasible sets and derives each claim's status per law, a pure function of that evidence. The
+headline and the gallery of counterexamples come from the same evidence.
+"""
 
 from __future__ import annotations
 

@@ -21,7 +21,8 @@ from verification.cli._options import (
 
 def _feasible(args: argparse.Namespace) -> int:
     from controller.designs import DESIGNS
-    from verification.search import BASELINE, write_feasible
+    from verification.outputs import write_feasible
+    from verification.search import BASELINE
 
     if args.grid < 2:
         raise _UsageError(f"--grid must be at least 2, got {args.grid}")

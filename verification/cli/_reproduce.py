@@ -60,7 +60,7 @@ def _reproduce_with(
         traces[name] = trace
     written = []
     if args.feasible_grid:
-        from verification.search import write_feasible
+        from verification.outputs import write_feasible
 
         start = time.perf_counter()
         print(

@@ -1,4 +1,8 @@
-"""outputs: FACADE DOCSTRING."""
+"""The outputs people read: the paper's figures, the claims report and the feasible-set maps.
+
+The only layer besides the recordings that imports matplotlib; everything it draws is computed
+by the layers below it.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +11,9 @@ from typing import TYPE_CHECKING
 from verification._lazy import attach
 
 if TYPE_CHECKING:
+    from verification.outputs._feasible_maps import PROGRESS_EVERY as PROGRESS_EVERY
+    from verification.outputs._feasible_maps import draw_map as draw_map
+    from verification.outputs._feasible_maps import write_feasible as write_feasible
     from verification.outputs._report import ERRATA as ERRATA
     from verification.outputs._report import PAPER_FIGURES as PAPER_FIGURES
     from verification.outputs._report import PLOTS as PLOTS

@@ -1,4 +1,11 @@
-"""properties: FACADE DOCSTRING."""
+"""The paper's claims as checks: each returns a :class:`Verdict` with a margin.
+
+Trace properties read a simulated run (:func:`check_trace`), state properties sampled states
+of the closed loop (:func:`check_states`, the proof's steps (19)–(32) among them); Properties
+1–3 of the plant are checked on its workspace. STL requirements (:mod:`.stl`) are trace
+properties a check is given; :mod:`.approach` decides whether a stop at the barrier is a
+crossing, from the field alone.
+"""
 
 from __future__ import annotations
 

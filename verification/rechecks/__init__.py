@@ -1,4 +1,10 @@
-"""rechecks: FACADE DOCSTRING."""
+"""The re-checks of a violation and of the fast path itself.
+
+Is a violation a numerical artifact (:func:`confirm`: an independent integrator, tighter)? Is
+the fast path faithful to ``controller/`` (:func:`check_faithful`, and the :class:`Audit` of
+every run a search makes)? What did the run do (:func:`violation_kind`)? A counterexample is
+written as JSON that :func:`replay` runs again through the same re-checks.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,8 @@
-"""recordings: FACADE DOCSTRING."""
+"""The Rerun recording of a counterexample, and its picture rendered by the headless viewer.
+
+The only layer besides the outputs that imports Rerun; a search hands its recordings to a
+process of their own (:func:`recordings_aside`, :func:`write_aside`).
+"""
 
 from __future__ import annotations
 

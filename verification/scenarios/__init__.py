@@ -1,4 +1,9 @@
-"""scenarios: FACADE DOCSTRING."""
+"""The scenario space, stated once, and the ways to draw from it.
+
+:data:`DISTRIBUTION` and :data:`STATE_DISTRIBUTION` hold every range and probability;
+:func:`scenarios` and :func:`sampled_states` draw from the same ranges with Hypothesis. No
+compiled code: the velocity of a sampled state is placed against an ``alpha`` passed in.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,11 @@
-"""search: FACADE DOCSTRING."""
+"""The check: Hypothesis searches for violations of the claims, then re-checks and records them.
+
+:func:`run_check` runs one search per property around a base scenario (every example judged
+once, on every property), re-checks what it found, and returns the :class:`CheckSummary` that
+is ``summary.json`` (read back by :class:`Summary`); the status algebra that names each
+property's outcome is public (:func:`status_of`, :func:`property_status`). The feasible sets of
+initial positions and the kill campaign of the planted defects are searches too.
+"""
 
 from __future__ import annotations
 
@@ -18,10 +25,8 @@ if TYPE_CHECKING:
     from verification.search._feasible import BISECTIONS as BISECTIONS
     from verification.search._feasible import EDGE as EDGE
     from verification.search._feasible import GRID as GRID
-    from verification.search._feasible import PROGRESS_EVERY as PROGRESS_EVERY
     from verification.search._feasible import AreaEstimate as AreaEstimate
     from verification.search._feasible import Feasible as Feasible
-    from verification.search._feasible import draw_map as draw_map
     from verification.search._feasible import feasible as feasible
     from verification.search._feasible import kept as kept
     from verification.search._feasible import kept_by_trace as kept_by_trace
@@ -29,7 +34,6 @@ if TYPE_CHECKING:
     from verification.search._feasible import row_area as row_area
     from verification.search._feasible import start_pool as start_pool
     from verification.search._feasible import to_json as to_json
-    from verification.search._feasible import write_feasible as write_feasible
     from verification.search._hypothesis import without_local_constants as without_local_constants
     from verification.search._kill import INTERRUPT_DELAYS as INTERRUPT_DELAYS
     from verification.search._kill import MUTANT_PROPERTIES as MUTANT_PROPERTIES

@@ -1,4 +1,11 @@
-"""simulation: FACADE DOCSTRING."""
+"""Simulation: a scenario's closed loop run over its horizon, as a :class:`Trace`.
+
+:func:`simulate` runs the compiled fast path, or a ``scipy.integrate`` solver over
+``controller/`` (the reference path); the trace holds every signal of the controller and the
+proof at every accepted step, and the status and reason of how the run ended. ``controller/``'s
+field in ball arithmetic (:func:`rescaled_field`) answers next to the barrier, where double
+precision cannot.
+"""
 
 from __future__ import annotations
 
