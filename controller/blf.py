@@ -90,7 +90,9 @@ LAW_PLUGINS = "blf_harness.laws"
 def _plugin_laws() -> tuple[AdaptationLaw, ...]:
     from importlib.metadata import entry_points
 
-    return tuple(law for entry in entry_points(group=LAW_PLUGINS) for law in entry.load()())
+    # By name: the order of installed distributions differs from one environment to the next.
+    found = sorted(entry_points(group=LAW_PLUGINS), key=lambda e: (e.name, e.value))
+    return tuple(law for entry in found for law in entry.load()())
 
 
 def laws() -> dict[str, AdaptationLaw]:

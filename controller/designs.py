@@ -615,7 +615,8 @@ def _plugins() -> tuple[dict[str, Design], dict[str, str]]:
 
     offered: dict[str, Design] = {}
     refused: dict[str, str] = {}
-    for entry in entry_points(group=DESIGN_PLUGINS):
+    # By name: the order of installed distributions differs from one environment to the next.
+    for entry in sorted(entry_points(group=DESIGN_PLUGINS), key=lambda e: (e.name, e.value)):
         try:
             loaded = entry.load()
             design = loaded() if isinstance(loaded, type) else loaded

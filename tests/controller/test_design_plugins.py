@@ -251,3 +251,31 @@ def test_a_design_without_a_fast_path_is_refused_before_any_search(
     assert main(["check", "--design", "quartic-probe", "--out", str(out)]) == 2
     assert "Quartic.shape must be a @staticmethod" in capsys.readouterr().err
     assert not (out / "summary.json").exists()
+
+
+def test_plug_in_designs_are_listed_by_name_whatever_order_they_are_installed_in(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The order in which a Python environment finds its distributions differs between
+    machines; ``--design``'s help and the ``designs`` listing must not."""
+    real = importlib.metadata.entry_points
+    listed = []
+    for order in (1, -1):
+        found = list(real(group=DESIGN_PLUGINS))[::order]
+        assert len(found) >= 2, "needs two installed design plug-ins to mean anything"
+
+        def entry_points(found: list[Any] = found, **selection: Any) -> Any:
+            group = selection.get("group")
+            return (
+                importlib.metadata.EntryPoints(found)
+                if group == DESIGN_PLUGINS
+                else real(**selection)
+            )
+
+        monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
+        registry._plugins.cache_clear()
+        listed.append(list(registry.designs()))
+    registry._plugins.cache_clear()
+    assert listed[0] == listed[1]
+    plugins = listed[0][len(registry.DESIGNS) :]
+    assert plugins == sorted(plugins)
