@@ -41,18 +41,22 @@ MAX_BITS = 16_000
 
 
 def bits_for(u: Array) -> int | None:
-    """The precision that holds a state with gap coordinates ``u``; ``None`` past
-    :data:`MAX_BITS`."""
+    """The precision that holds a state with gap coordinates ``u``.
+
+    ``None`` past :data:`MAX_BITS`.
+    """
     needed = math.ceil(2.0 * float(np.max(np.abs(u))) * math.log2(math.e)) + GUARD_BITS
     return needed if needed <= MAX_BITS else None
 
 
 def rescaled_field(scenario: Scenario, t: float, y: Array) -> tuple[Array, Array] | None:
-    """``controller/``'s field against the rescaled time at ``y = [u, qdot, theta_hat]``, ``t``:
-    ``sigma [qddot, theta_hat_dot]`` with ``sigma = sech^2(u_1) sech^2(u_2)`` (the kernel's
-    components 2 to 5 in :data:`verification.fastpath.GAP`), as ``(midpoints, radii)``;
-    ``None`` where the state is deeper than :data:`MAX_BITS` hold or ``controller/`` leaves
-    its domain there."""
+    """``controller/``'s field against the rescaled time.
+
+    At ``y = [u, qdot, theta_hat]`` and ``t``, the field is ``sigma [qddot, theta_hat_dot]`` with
+    ``sigma = sech^2(u_1) sech^2(u_2)`` (the kernel's components 2 to 5 in
+    :data:`verification.fastpath.GAP`), as ``(midpoints, radii)``; ``None`` where the state is
+    deeper than :data:`MAX_BITS` hold or ``controller/`` leaves its domain there.
+    """
     import flint
 
     bits = bits_for(y[0:2])

@@ -1,4 +1,4 @@
-"""The reference path: a ``scipy.integrate`` solver stepped over ``controller/``'s closed loop."""
+"""The reference path: a ``scipy.integrate`` solver stepping ``controller/``'s closed loop."""
 
 from __future__ import annotations
 
@@ -36,8 +36,10 @@ SOLVERS = ("DOP853", "Radau", "RK45", "BDF", "LSODA")
 
 
 def _solver(method: str) -> type[OdeSolver]:
-    """``scipy.integrate``'s solver class ``method``, imported on first use (0.4 s): the barrier
-    re-check's DOP853 in the gap coordinates is the compiled one and needs none of it."""
+    """``scipy.integrate``'s solver class ``method``, imported on first use (0.4 s).
+
+    The barrier re-check's DOP853 in the gap coordinates is the compiled one and needs none of it.
+    """
     import scipy.integrate
 
     solver: type[OdeSolver] = getattr(scipy.integrate, method)
@@ -57,9 +59,12 @@ class ReferenceRun:
 
 
 def compiled_field(scenario: Scenario, gap: bool = False) -> Callable[[float, Array], Array]:
-    """The kernel's field, ``nan`` outside the barrier's domain: against ``t`` in the joint
-    coordinates, or against the rescaled time ``s`` in the gap coordinates, on ``[t, u, qdot,
-    theta_hat]`` (:func:`verification.fastpath._kernel.rescaled`)."""
+    """The kernel's field, ``nan`` outside the barrier's domain.
+
+    The field is against ``t`` in the joint coordinates, or against the rescaled time ``s`` in the
+    gap coordinates, on ``[t, u, qdot, theta_hat]``
+    (:func:`verification.fastpath._kernel.rescaled`).
+    """
     path = fast_path(scenario)
 
     def field(t: float, y: Array) -> Array:
@@ -78,9 +83,11 @@ def compiled_field(scenario: Scenario, gap: bool = False) -> Callable[[float, Ar
 
 
 def gap_state(scenario: Scenario, y: Array) -> Array:
-    """The initial state ``[q, qdot, theta_hat]`` in the gap coordinates ``[u, qdot,
-    theta_hat]`` of :func:`verification.fastpath._kernel.evaluate`: ``u_i = atanh((z_i - c_i) /
-    h_i)``."""
+    """The initial state ``[q, qdot, theta_hat]`` in the gap coordinates.
+
+    That is ``[u, qdot, theta_hat]``, the gap coordinates of
+    :func:`verification.fastpath._kernel.evaluate`: ``u_i = atanh((z_i - c_i) / h_i)``.
+    """
     from controller.designs import design_of
 
     t = np.array([0.0])
@@ -179,8 +186,11 @@ def integrate(
 
 
 def _at_horizon(solver: OdeSolver, horizon: float) -> Array:
-    """The state ``[t, ...]`` of the last step of a run against ``s`` where ``t = horizon``,
-    from the step's dense output (``t`` is monotone in ``s``: bisection, to ``t``'s spacing)."""
+    """The state ``[t, ...]`` of the last step of a run against ``s`` where ``t = horizon``.
+
+    It comes from the step's dense output (``t`` is monotone in ``s``: bisection, to ``t``'s
+    spacing).
+    """
     dense = solver.dense_output()
     low, high = float(solver.t_old), float(solver.t)
     for _ in range(200):
@@ -199,8 +209,10 @@ def _at_horizon(solver: OdeSolver, horizon: float) -> Array:
 def _compiled_dop853(
     scenario: Scenario, rtol: float, atol: float, max_evaluations: int, max_state: float
 ) -> ReferenceRun:
-    """The fast path's compiled DOP853 run (:meth:`~verification.fastpath.FastPath.recheck`)
-    from the scenario's initial state."""
+    """The fast path's compiled DOP853 run from the scenario's initial state.
+
+    This is the run of :meth:`~verification.fastpath.FastPath.recheck`.
+    """
     y0 = np.concatenate(([0.0], gap_state(scenario, initial_state(scenario))))
     code, t, y, accepted, evaluations = fast_path(scenario).recheck(
         y0, scenario.horizon, rtol, atol, max_evaluations, max_state

@@ -106,21 +106,27 @@ class Trace:
 
     @property
     def covers_horizon(self) -> bool:
-        """Whether the run completed and its last step is at the scenario's horizon: what a
-        claim over ``[0, T]`` (or a requirement's window in it) needs to be judged."""
+        """Whether the run completed and its last step is at the scenario's horizon.
+
+        That is what a claim over ``[0, T]`` (or a requirement's window in it) needs to be judged.
+        """
         return self.status.completed and reaches(float(self.t[-1]), self.scenario.horizon)
 
 
 class IncompleteRun(RuntimeError):
-    """A run whose integrator reported it complete before the end of its interval: a defect
-    of the harness, never a finding about the controller (its message names the scenario's
-    path, the last time and the interval)."""
+    """A run whose integrator reported it complete before the end of its interval.
+
+    It is a defect of the harness, never a finding about the controller (its message names the
+    scenario's path, the last time and the interval).
+    """
 
 
 def reaches(end: float, stop: float) -> bool:
-    """Whether a run's last time ``end`` is at ``stop`` or past it, up to the rounding of the
-    time steps that sum to it (``t + (stop - t)`` can round a few units in the last place
-    short of ``stop``)."""
+    """Whether a run's last time ``end`` is at ``stop`` or past it.
+
+    This holds up to the rounding of the time steps that sum to it (``t + (stop - t)`` can round a
+    few units in the last place short of ``stop``).
+    """
     return end >= stop - 4.0 * float(np.spacing(stop))
 
 
@@ -139,11 +145,13 @@ def fast_run(
     stop: float | None = None,
     region: bool = False,
 ) -> tuple[int, Array, Array, Array, int, int, int, int]:
-    """The compiled integrator's own run of a scenario (the fast path of :func:`simulate`,
-    before any signal is derived): ``(status, t, y, errors, accepted, rejected, evaluations,
-    switched)`` as :func:`verification.fastpath._kernel.integrate` returns it; with ``region``,
-    ended (``LEFT_REGION``) at the first step in the joint coordinates that leaves ``|x_i| <
-    kc_i``."""
+    """The compiled integrator's own run of a scenario, before any signal is derived.
+
+    It is the fast path of :func:`simulate` and returns ``(status, t, y, errors, accepted, rejected,
+    evaluations, switched)`` as :func:`verification.fastpath._kernel.integrate` returns it; with
+    ``region``, the run is ended (``LEFT_REGION``) at the first step in the joint coordinates that
+    leaves ``|x_i| < kc_i``.
+    """
     return fast_run_from(
         fast_path(scenario),
         initial_state(scenario),
@@ -169,8 +177,9 @@ def fast_run_from(
     stop: float | None = None,
     region: bool = False,
 ) -> tuple[int, Array, Array, Array, int, int, int, int]:
-    """:func:`fast_run` from the joint state ``state`` on a scenario's fast path ``path``: for
-    a caller that runs one scenario from many starts and finds its fast path once (a map).
+    """:func:`fast_run` from the joint state ``state`` on a scenario's fast path ``path``.
+
+    It is for a caller that runs one scenario from many starts and finds its fast path once (a map).
 
     Raises
     ------
@@ -337,9 +346,12 @@ def _check_arguments(
 
 @dataclass(frozen=True)
 class _Run:
-    """What one path integrated, before any signal is derived: its accepted states (the
-    position part in the gap coordinates on the rows ``in_gap``), their local errors, how the
-    run ended, and its counts (``rejected`` is -1 where the path does not count them)."""
+    """What one path integrated, before any signal is derived.
+
+    Its accepted states (the position part in the gap coordinates on the rows ``in_gap``), their
+    local errors, how the run ended, and its counts (``rejected`` is -1 where the path does not
+    count them).
+    """
 
     t: Array
     y: Array
@@ -402,8 +414,11 @@ def _reference_path_run(
     gap: bool,
     on_step: Callable[[float], None] | None,
 ) -> _Run:
-    """A ``scipy.integrate`` (or the compiled DOP853) run over ``controller/`` or the compiled
-    right-hand side; its local error is the tolerance allowed, not an estimate."""
+    """A ``scipy.integrate`` (or the compiled DOP853) run of the closed loop.
+
+    It runs over ``controller/`` or the compiled right-hand side; its local error is the tolerance
+    allowed, not an estimate.
+    """
     run = _reference.integrate(
         scenario,
         method=method,
@@ -427,8 +442,11 @@ def _reference_path_run(
 def _ended_as(
     scenario: Scenario, run: _Run, signals: dict[str, Array], barrier_tolerance: float
 ) -> tuple[Outcome, str]:
-    """The trace's outcome and reason: the path's, with a divergence at the barrier called a
-    barrier reached, non-finite signals a divergence, and the last ``|xi|`` said of any stop."""
+    """The trace's outcome and reason, from the path's.
+
+    A divergence at the barrier is called a barrier reached, non-finite signals a divergence, and
+    the last ``|xi|`` is said of any stop.
+    """
     outcome, reason, in_gap = run.outcome, run.reason, run.in_gap
     last_xi = float(np.max(np.abs(signals["xi"][-1])))
     last_gap = float(np.min(signals["gap"][-1]))
@@ -558,8 +576,11 @@ def _controller_signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Arr
 def _kernel_signals(
     scenario: Scenario, t: Array, y: Array, in_gap: NDArray[np.bool_] | None = None
 ) -> dict[str, Array]:
-    """The trace's signals computed by the compiled kernel (which also runs the mutants), at
-    states in the joint coordinates, or in the gap coordinates on the rows ``in_gap``."""
+    """The trace's signals computed by the compiled kernel (which also runs the mutants).
+
+    They are computed at states in the joint coordinates, or in the gap coordinates on the rows
+    ``in_gap``.
+    """
     path = fast_path(scenario)
     t, y = np.ascontiguousarray(t), np.ascontiguousarray(y)
     in_gap = np.zeros(len(t), bool) if in_gap is None else in_gap
