@@ -1,4 +1,4 @@
-"""The closed loop as the state properties read it: from the compiled kernel or ``controller/``."""
+"""The closed loop the state properties read: the compiled kernel's or ``controller/``'s."""
 
 from __future__ import annotations
 
@@ -51,8 +51,11 @@ def _controller_field(scenario: Scenario, t: Array, y: Array) -> Array:
 
 @dataclass(frozen=True)
 class Implementation:
-    """Where the state properties read the closed loop: its signals (by the names of
-    ``fastpath.SIGNALS``) and its field, at times ``t`` and states ``y``."""
+    """Where the state properties read the closed loop.
+
+    They read its signals (by the names of ``fastpath.SIGNALS``) and its field, at times ``t`` and
+    states ``y``.
+    """
 
     name: str
     signals: Callable[[Scenario, Array, Array], dict[str, Array]]
@@ -70,13 +73,18 @@ def _signals(scenario: Scenario, t: Array, y: Array) -> dict[str, Array]:
 
 
 def state_signals(scenario: Scenario, states: SampledStates) -> dict[str, Array]:
-    """Every closed-loop signal of the kernel (``xi1``, ``v1``, ``V2``, ... of
-    ``fastpath.SIGNALS``) at each sampled state."""
+    """Every closed-loop signal of the kernel at each sampled state.
+
+    The signals are ``xi1``, ``v1``, ``V2``, ... of ``fastpath.SIGNALS``.
+    """
     return _signals(scenario, states.t, states.y)
 
 
 def kernel_alpha(scenario: Scenario, t: Array, y: Array) -> Array:
-    """``alpha`` of (20) as the compiled kernel computes it for the law as run, shape ``(n, 2)``."""
+    """``alpha`` of (20) as the compiled kernel computes it for the law as run.
+
+    Its shape is ``(n, 2)``.
+    """
     return _pairs(_signals(scenario, t, y), "alpha")
 
 
@@ -90,9 +98,12 @@ def _moved(
     positions: list[Array],
     implementation: Implementation,
 ) -> list[dict[str, Array]]:
-    """The signals at each sample with the end-effector at each of ``positions`` (``(n, 2)``
-    each, the rest of the state as sampled), from one inverse kinematics and one call of the
-    closed loop: both are row by row, so the values are those of one call per position."""
+    """The signals at each sample with the end-effector at each of ``positions``.
+
+    Each of ``positions`` is ``(n, 2)``, the rest of the state as sampled. The signals come from one
+    inverse kinematics and one call of the closed loop: both are row by row, so the values are those
+    of one call per position.
+    """
     count = len(states.t)
     q = scenario.robot.inverse_kinematics(np.concatenate(positions), scenario.elbow)
     rest = np.tile(states.y[:, 2:], (len(positions), 1))

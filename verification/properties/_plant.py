@@ -1,4 +1,4 @@
-"""Properties 1-3 of the plant (Section II, eqs. (4)-(5)), checked numerically over a workspace.
+"""Properties 1-3 of the plant (Section II, eqs. (4)-(5)), checked numerically on a workspace.
 
 Each check takes a :class:`Workspace` (joint states of a region) and returns a
 :class:`NumericalResult` whose margin is in units of a derived rounding allowance: statements
@@ -44,9 +44,12 @@ class Workspace:
 def workspace(
     scenario: Scenario, grid: int = WORKSPACE_GRID, speeds: tuple[float, ...] = SPEEDS
 ) -> Workspace:
-    """The states of the box ``|x_i| <= C_i`` (the constraint's bound, which holds every position
-    the limits admit) on a ``grid`` x ``grid`` lattice, each at every velocity ``(s1, s2)`` of
-    ``speeds`` x ``speeds``, on the scenario's elbow branch."""
+    """The states of the box ``|x_i| <= C_i`` on a ``grid`` x ``grid`` lattice.
+
+    The box is the constraint's bound, which holds every position the limits admit. Each lattice
+    point is taken at every velocity ``(s1, s2)`` of ``speeds`` x ``speeds``, on the scenario's
+    elbow branch.
+    """
     bound = scenario.constraint.bound()
     axes = [np.linspace(-c, c, grid) for c in bound]
     x = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 2)
@@ -65,9 +68,12 @@ WORKSPACE_SPEED = 1.0
 
 
 def random_workspace(scenario: Scenario, n: int = WORKSPACE_DRAWS, seed: int = 0) -> Workspace:
-    """``n`` states drawn independently: the end-effector uniform on the box ``|x_i| <= C_i``
-    of :func:`workspace`, its velocity uniform on ``[-WORKSPACE_SPEED, WORKSPACE_SPEED]^2`` m/s,
-    on the scenario's elbow branch (the distribution a workspace check's bound is about)."""
+    """``n`` states drawn independently, on the scenario's elbow branch.
+
+    The end-effector is uniform on the box ``|x_i| <= C_i`` of :func:`workspace`, its velocity
+    uniform on ``[-WORKSPACE_SPEED, WORKSPACE_SPEED]^2`` m/s: the distribution a workspace check's
+    bound is about.
+    """
     rng = np.random.default_rng(seed)
     bound = np.asarray(scenario.constraint.bound())
     x = rng.uniform(-bound, bound, (n, 2))
@@ -108,8 +114,11 @@ def _inertia_rounding(space: Workspace) -> Array:
 
 @dataclass(frozen=True)
 class NumericalResult:
-    """A numerical check's outcome: ``status`` (``holds`` or ``violated``), its worst ``margin``
-    (in units of its tolerance: negative when violated) and a sentence."""
+    """A numerical check's outcome: its ``status``, its worst ``margin`` and a sentence.
+
+    ``status`` is ``holds`` or ``violated``; ``margin`` is in units of its tolerance (negative when
+    violated).
+    """
 
     status: str
     margin: float

@@ -89,8 +89,11 @@ def _keeps(side: dict[int, NDArray[np.bool_]], span: tuple[int, ...]) -> Array:
 
 
 def _v1_rate(stencil: _Stencil, m: int) -> Array:
-    """``V1_dot`` with step ``m h``: per axis central where ``z_i`` keeps its side over the
-    stencil, else forward or backward on the side it keeps (central if neither does)."""
+    """``V1_dot`` with step ``m h``.
+
+    Per axis it is central where ``z_i`` keeps its side over the stencil, else forward or backward
+    on the side it keeps (central if neither does).
+    """
     step = stencil.step
     total = np.zeros(stencil.count)
     for axis in ("1", "2"):
@@ -110,7 +113,10 @@ def _v1_rate(stencil: _Stencil, m: int) -> Array:
 
 
 def _smooth_rates(stencil: _Stencil, m: int) -> tuple[Array, Array]:
-    """The rates of ``V2 - V1`` and of ``alpha`` (C2 at ``z = 0``: central) with step ``m h``."""
+    """The rates of ``V2 - V1`` and of ``alpha`` with step ``m h``.
+
+    They are central differences: both are C2 at ``z = 0``.
+    """
     rows, step = stencil.rows, stencil.step
     rest = _central({k: rows[k]["V2"] - rows[k]["V1"] for k in _OFFSETS}, m, step)
     alpha = np.column_stack(
@@ -312,9 +318,11 @@ def _coupling_check(
 
 
 class _Last:
-    """The inputs and result of the last :func:`_margins`: the i.i.d. phase asks for a draw's
-    margins twice, for its verdict (:func:`proof_steps`) and for its tally per step
-    (:func:`proof_margins`), and they are a pure function of the same objects."""
+    """The inputs and result of the last :func:`_margins`.
+
+    The i.i.d. phase asks for a draw's margins twice, for its verdict (:func:`proof_steps`) and for
+    its tally per step (:func:`proof_margins`), and they are a pure function of the same objects.
+    """
 
     key: ClassVar[tuple[object, ...] | None] = None
     value: ClassVar[dict[str, tuple[Array, Array, Array]]] = {}
@@ -353,7 +361,7 @@ def proof_steps(
     step: float = FD_STEP,
     implementation: Implementation = KERNEL,
 ) -> Verdict:
-    """The derivation of Section III at sampled states, against finite differences along the flow.
+    """Section III's derivation at sampled states, against finite differences along the flow.
 
     ``V1_dot`` and ``V2_dot`` are central differences of ``V1`` and ``V2`` along the closed-loop
     vector field of the law as run; against them: the identity (19), the inequality (21) as the

@@ -28,7 +28,9 @@ def alpha_c1(
     offset: float = C1_OFFSET,
     implementation: Implementation = KERNEL,
 ) -> Verdict:
-    """``alpha_i`` and ``d alpha_i / d z_i`` continuous at ``z_i = 0`` (20), for the law as run.
+    """``alpha_i`` and ``d alpha_i / d z_i`` continuous at ``z_i = 0`` (20).
+
+    It checks the law as run.
 
     At each sampled time and axis, the end-effector is placed at ``z_i = 0`` and at
     ``z_i = +-eps`` (``eps = offset min(ka_i, kb_i)``), the other axis at its sampled position, and
@@ -73,8 +75,11 @@ def check_states(
     step: float = FD_STEP,
     implementation: Implementation = KERNEL,
 ) -> dict[str, Verdict]:
-    """The state properties among ``names``, by name; ``step`` is the finite-difference step,
-    ``implementation`` the closed loop they read (the compiled kernel, or ``controller/``)."""
+    """The state properties among ``names``, by name.
+
+    ``step`` is the finite-difference step, ``implementation`` the closed loop they read (the
+    compiled kernel, or ``controller/``).
+    """
     table = {
         "alpha_c1": lambda: alpha_c1(scenario, states, implementation=implementation),
         "proof_steps": lambda: proof_steps(scenario, states, step, implementation),
@@ -92,7 +97,10 @@ STATE_RECHECK = {"alpha_c1": ("offset", 1e-4), "proof_steps": ("step", FD_STEP *
 
 
 def recheck_states(scenario: Scenario, states: SampledStates, name: str) -> tuple[str, Verdict]:
-    """State property ``name`` again with its :data:`STATE_RECHECK` step: how, and the verdict."""
+    """State property ``name`` again with its :data:`STATE_RECHECK` step.
+
+    It returns how, and the verdict.
+    """
     what, value = STATE_RECHECK[name]
     checks: dict[str, Callable[[], Verdict]] = {
         "alpha_c1": lambda: alpha_c1(scenario, states, offset=value),

@@ -103,8 +103,9 @@ def admissible_outside_region(scenario: Scenario, grid: int = 801) -> tuple[floa
 
 
 def _ended_early(trace: Trace) -> bool:
-    """Whether the run ended before the horizon (or covers only a prefix of it): a claim over
-    ``[0, T]`` cannot hold on it.
+    """Whether the run ended before the horizon (or covers only a prefix of it).
+
+    A claim over ``[0, T]`` cannot hold on such a run.
 
     (``barrier`` and ``constraint`` are violated by a stop at the barrier; every other property
     is inconclusive on such a run unless a step before the stop violates it.)
@@ -157,8 +158,11 @@ def _step_tolerance(trace: Trace) -> Array:
 
 
 def _dissipation(trace: Trace) -> Array:
-    """``rho + v^T Kv v`` of (32) at every step, ``rho`` the design's (``sum kappa_z xi^4 / (1 -
-    xi^2)`` for a log barrier, with ``1 - xi^2`` from the run's exact ``1 - |xi|``)."""
+    """``rho + v^T Kv v`` of (32) at every step, ``rho`` the design's.
+
+    For a log barrier ``rho`` is ``sum kappa_z xi^4 / (1 - xi^2)``, with ``1 - xi^2`` from the run's
+    exact ``1 - |xi|``.
+    """
     kz, kv = np.asarray(trace.scenario.gains.Kz), np.asarray(trace.scenario.gains.Kv)
     rho = np.sum(design_of(trace.scenario).dissipation(trace.xi, kz, trace.gap), axis=1)
     out: Array = rho + np.sum(kv * trace.v**2, axis=1)
@@ -192,7 +196,9 @@ def _quadrature_error(t: Array, d: Array) -> Array:
 
 
 def lyapunov(trace: Trace, tolerance: Array | None = None) -> Verdict:
-    """(32) over each step: ``V2(t+h) - V2(t) <= -int_t^{t+h} d + tol``, ``d = rho + v^T Kv v``.
+    """(32) over each step: ``V2(t+h) - V2(t) <= -int_t^{t+h} d + tol``.
+
+    Here ``d = rho + v^T Kv v``.
 
     The integral is bounded below by the trapezoid rule less its error bound (see
     :mod:`verification.properties._tolerances`), ``tol`` is the step's local error effect on
@@ -300,8 +306,9 @@ def convergence(trace: Trace) -> Verdict:
 
 
 def requirement(trace: Trace, given: stl.Requirement) -> Verdict:
-    """An STL requirement (:mod:`verification.properties.stl`) on a trace: its margin is the
-    formula's robustness at ``t = 0``, its series the robustness at every step.
+    """An STL requirement (:mod:`verification.properties.stl`) on a trace.
+
+    Its margin is the formula's robustness at ``t = 0``, its series the robustness at every step.
 
     ``violated`` when the robustness is negative (or not finite: a signal that is not, as the
     built-in properties count it); on a run that ended early, only for a formula a prefix
@@ -329,8 +336,10 @@ def check_trace(
     names: tuple[str, ...] = TRACE_PROPERTIES,
     requirements: Iterable[stl.Requirement] = (),
 ) -> dict[str, Verdict]:
-    """The trace properties among ``names``, by name: the built-in ones, and the STL
-    ``requirements`` named there."""
+    """The trace properties among ``names``, by name.
+
+    They are the built-in ones, and the STL ``requirements`` named there.
+    """
     tol = _step_tolerance(trace) if {"lyapunov", "bounded"} & set(names) else None
     table = {
         "barrier": lambda: barrier(trace),
@@ -346,14 +355,19 @@ def check_trace(
 
 
 def trace_verdict(trace: Trace, name: str, requirement: stl.Requirement | None = None) -> Verdict:
-    """The verdict of one trace property on a trace: the built-in ``name``, or the STL
-    ``requirement`` of that name."""
+    """The verdict of one trace property on a trace.
+
+    The property is the built-in ``name``, or the STL ``requirement`` of that name.
+    """
     return check_trace(trace, (name,), () if requirement is None else (requirement,))[name]
 
 
 def with_series(trace: Trace, verdict: Verdict) -> Verdict:
-    """``verdict`` with its margin at every step of ``trace``: a trace property's verdict may
-    come without it (a search keeps only what it decides on), and a recording plots it."""
+    """``verdict`` with its margin at every step of ``trace``.
+
+    A trace property's verdict may come without it (a search keeps only what it decides on), and a
+    recording plots it.
+    """
     if verdict.series is None and verdict.name in TRACE_PROPERTIES:
         series = trace_verdict(trace, verdict.name).series
         return dataclasses.replace(verdict, series=series)

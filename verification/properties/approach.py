@@ -96,9 +96,10 @@ def _log(value: float) -> float:
 
 
 def _log_integral(log_depth: Array, values: Array) -> float:
-    """``log`` of an upper bound of ``int_0^d0 max(0, v) dd`` from samples ``values`` at the
-    decreasing depths ``d_j = e^log_depth[j]`` (their finite prefix), ``inf`` where there is no
-    finite one.
+    """``log`` of an upper bound of ``int_0^d0 max(0, v) dd`` from samples ``values``.
+
+    The samples are at the decreasing depths ``d_j = e^log_depth[j]`` (their finite prefix); the
+    result is ``inf`` where there is no finite one.
 
     Each interval ``[d_(j+1), d_j]`` counts at the larger of its end values (the field has no
     spike narrower than the grid); below the deepest sample the intervals' shares go on as a
@@ -131,8 +132,10 @@ def _log_integral(log_depth: Array, values: Array) -> float:
 
 
 def decide(trace: Trace) -> Approach | None:
-    """The approach of a run whose last accepted state is in the gap coordinates, decided by
-    the field (module docstring); ``None`` for a run whose last state is not."""
+    """The approach of a run whose last accepted state is in the gap coordinates.
+
+    It is decided by the field (module docstring); ``None`` for a run whose last state is not.
+    """
     u = np.asarray(trace.u)
     if not len(u) or not np.all(np.isfinite(u[-1])):
         return None

@@ -86,14 +86,19 @@ _UNITS = {"": 1.0, "s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
 
 
 class RequirementError(ScenarioError):
-    """A requirement that cannot be monitored: a syntax error, an unknown signal, bad bounds."""
+    """A requirement that cannot be monitored.
+
+    It has a syntax error, an unknown signal, or bad bounds.
+    """
 
 
 @dataclass(frozen=True)
 class Requirement:
-    """One STL requirement: its name, its formula, and where it was given (a file and line,
-    or ``--require``). ``claim``, from a requirements file, adds it to the claims registry
-    with that text."""
+    """One STL requirement: its name, its formula, and where it was given.
+
+    Where it was given is a file and line, or ``--require``. ``claim``, from a requirements file,
+    adds it to the claims registry with that text.
+    """
 
     name: str
     formula: str
@@ -268,8 +273,10 @@ def parse_option(text: str) -> Requirement:
 
 
 def load_file(path: Path) -> list[Requirement]:
-    """The requirements of a TOML file: ``[[requirement]]`` tables with ``name``, ``formula``
-    and, to add it to the claims registry, ``claim`` (the claim's text, with its source).
+    """The requirements of a TOML file.
+
+    They are ``[[requirement]]`` tables with ``name``, ``formula`` and, to add it to the claims
+    registry, ``claim`` (the claim's text, with its source).
 
     Raises
     ------
@@ -332,8 +339,11 @@ class _Windows:
         self.slack = 4.0 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(t))))
 
     def ranges(self, begin: float, end: float, past: bool) -> tuple[NDArray[np.intp], ...]:
-        """``(lo, hi)`` per step: the steps in its window, ``hi`` exclusive; an empty window
-        inside the trace takes the two steps around it, one past its end stays empty."""
+        """``(lo, hi)`` per step: the steps in its window, ``hi`` exclusive.
+
+        An empty window inside the trace takes the two steps around it; one past its end stays
+        empty.
+        """
         t, n = self.t, self.t.size
         if past:
             lo = np.searchsorted(t, t - end - self.slack, "left")
@@ -488,10 +498,12 @@ def robustness(requirement: Requirement, signals: Mapping[str, Array]) -> Array:
 
 
 def decided_on_prefix(node: Node, positive: bool = True) -> bool:
-    """Whether a violation seen on a prefix of a run is a violation of the whole run: a safety
-    formula (predicates under ``and``/``or``, future operators that can only fail more on a
-    longer run: ``always`` under an even number of negations, ``eventually`` under an odd one;
-    past operators, which a prefix decides)."""
+    """Whether a violation seen on a prefix of a run is a violation of the whole run.
+
+    That holds for a safety formula: predicates under ``and``/``or``, future operators that can only
+    fail more on a longer run (``always`` under an even number of negations, ``eventually`` under an
+    odd one), and past operators, which a prefix decides.
+    """
     kind, operands, _ = node
     if kind in ("predicate", "signal", "constant"):
         return True
@@ -553,8 +565,10 @@ def checked(requirements: Iterable[Requirement], horizon: float | None = None) -
 
 
 def claim_of(name: str, requirement: Requirement | None = None) -> str:
-    """The claim a property states, as every table shows it: the catalog's for a built-in
-    property, ``STL requirement <formula>`` for a requirement."""
+    """The claim a property states, as every table shows it.
+
+    It is the catalog's for a built-in property, ``STL requirement <formula>`` for a requirement.
+    """
     return catalog.CLAIMS[name] if requirement is None else as_property(requirement).claim
 
 
@@ -564,10 +578,13 @@ def as_property(requirement: Requirement) -> Property:
 
 
 def monitor(requirement: Requirement, trace: Any) -> tuple[Array, float, bool]:
-    """``(series, witness, decided)`` of a requirement on a trace: the formula's robustness at
-    every step, the time at which its robustness at ``t_0`` is decided (:func:`_witness`: for
-    ``always[10:30] p``, where ``p`` is least within the window), and whether a violation on
-    a prefix of the run is one of the whole run (:func:`decided_on_prefix`)."""
+    """``(series, witness, decided)`` of a requirement on a trace.
+
+    ``series`` is the formula's robustness at every step; ``witness`` the time at which its
+    robustness at ``t_0`` is decided (:func:`_witness`: for ``always[10:30] p``, where ``p`` is
+    least within the window); ``decided`` whether a violation on a prefix of the run is one of the
+    whole run (:func:`decided_on_prefix`).
+    """
     tree = parse(requirement)
     signals = signals_of(trace)
     windows = _Windows(signals["t"])
