@@ -54,9 +54,11 @@ AUDIT_NEAR_STATES = 2
 
 
 def run_states(trace: Trace) -> tuple[Array, Array]:
-    """:data:`AUDIT_STATES` of a run's accepted states, evenly spaced by step among those not
-    within reach of the barrier's rounding (:data:`verification.rechecks.NEAR_BARRIER`),
-    as ``(t, y)``."""
+    """:data:`AUDIT_STATES` of a run's accepted states, evenly spaced by step, as ``(t, y)``.
+
+    They are taken among those not within reach of the barrier's rounding
+    (:data:`verification.rechecks.NEAR_BARRIER`).
+    """
     far = np.flatnonzero(~(np.min(trace.gap, axis=1) < NEAR_BARRIER))  # nan is compared
     if not far.size:
         return np.empty(0), np.empty((0, 6))
@@ -88,18 +90,26 @@ class Audit:
 
     @property
     def disagrees(self) -> bool:
-        """Whether some state's fields differ by more than rounding, or some run of the
-        harness was not what it said it was (:meth:`flag`)."""
+        """Whether the implementations disagree, or the harness was wrong about a run.
+
+        That is, whether some state's fields differ by more than rounding, or some run of the
+        harness was not what it said it was (:meth:`flag`).
+        """
         return not self.worst <= 1.0 or bool(self.defects)
 
     def flag(self, scenario: Scenario, reason: str) -> None:
-        """Record a defect of the harness met on ``scenario``: every status that rests on the
-        fast path alone becomes ``harness defect``."""
+        """Record a defect of the harness met on ``scenario``.
+
+        Every status that rests on the fast path alone becomes ``harness defect``.
+        """
         self.defects.append({"reason": reason, "scenario": scenario_to_json(scenario)})
 
     def add(self, scenario: Scenario, t: Array, y: Array) -> None:
-        """Compare both implementations' fields at ``(t, y)`` of ``scenario`` (once per
-        scenario and set of states; not for a mutant law, which only the kernel runs)."""
+        """Compare both implementations' fields at ``(t, y)`` of ``scenario``.
+
+        This is done once per scenario and set of states; not for a mutant law, which only the
+        kernel runs.
+        """
         if law_named(scenario.law).mutation or not len(t):
             return
         if scenario not in self.seen:
@@ -108,8 +118,11 @@ class Audit:
         self._compare(scenario, field_mismatch_at, t, y, "comparing the fields")
 
     def add_near(self, scenario: Scenario, t: Array, y: Array) -> None:
-        """Compare both implementations' fields at states ``y = [u, qdot, theta_hat]`` within
-        reach of the barrier, in ball arithmetic (not for a mutant law)."""
+        """Compare both implementations' fields in ball arithmetic, near the barrier.
+
+        The states, within reach of the barrier, are ``y = [u, qdot, theta_hat]``. Not for a mutant
+        law.
+        """
         if law_named(scenario.law).mutation or not len(t):
             return
         where = "comparing the fields near the barrier"
@@ -123,8 +136,10 @@ class Audit:
         y: Array,
         where: str,
     ) -> int:
-        """Count one comparison (:func:`add`, :func:`add_near`); the states compared. A kernel
-        that raises at the states is flagged, a defect of it."""
+        """Count one comparison (:func:`add`, :func:`add_near`); the states compared.
+
+        A kernel that raises at the states is flagged, a defect of it.
+        """
         try:
             share, compared, skipped = mismatch(scenario, t, y)
         except Exception as error:
@@ -169,9 +184,11 @@ class Audit:
 
 
 def interrupted_by(error: BaseException) -> bool:
-    """Whether ``error`` is an interrupt, or was raised by one: a ``SIGINT`` or ``SIGTERM``
-    that lands inside a compiled call surfaces as numba's ``SystemError`` (a result "with an
-    exception set"), with the ``KeyboardInterrupt`` in its chain."""
+    """Whether ``error`` is an interrupt, or was raised by one.
+
+    A ``SIGINT`` or ``SIGTERM`` that lands inside a compiled call surfaces as numba's
+    ``SystemError`` (a result "with an exception set"), with the ``KeyboardInterrupt`` in its chain.
+    """
     seen: set[int] = set()
     while error is not None and id(error) not in seen:
         if isinstance(error, KeyboardInterrupt):
@@ -188,8 +205,10 @@ def judged_run(
     until: float | None = None,
     requirements: tuple[stl.Requirement, ...] = (),
 ) -> tuple[Trace | None, dict[str, Verdict]]:
-    """Simulate ``scenario`` on the fast path (up to ``until``), audit the run and judge the
-    trace properties ``names`` on it (the STL ``requirements`` among them).
+    """Simulate ``scenario`` on the fast path, audit the run and judge trace properties on it.
+
+    It runs up to ``until`` and judges the trace properties ``names`` (the STL ``requirements``
+    among them).
 
     A run the harness got wrong judges nothing: one that says it covered an interval it did
     not (:class:`verification.simulation.IncompleteRun`), or one that raised (a division by
@@ -213,8 +232,10 @@ def judged_run(
 def judged_states(
     audit: Audit | None, scenario: Scenario, states: SampledStates, names: tuple[str, ...]
 ) -> dict[str, Verdict]:
-    """The state properties ``names`` at ``states``, audited; as :func:`judged_run`, a
-    kernel that raises there judges nothing and is flagged."""
+    """The state properties ``names`` at ``states``, audited.
+
+    As :func:`judged_run`, a kernel that raises there judges nothing and is flagged.
+    """
     if audit is not None:
         audit.add(scenario, states.t, states.y)
     try:

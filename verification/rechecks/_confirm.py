@@ -1,5 +1,8 @@
-"""Is a violation a numerical artifact? Re-simulate it on the same compiled right-hand side at a
-tighter tolerance by DOP853 (:func:`confirm`), and name the outcome (:data:`OUTCOMES`)."""
+"""Is a violation a numerical artifact?
+
+Re-simulate it on the same compiled right-hand side at a tighter tolerance by DOP853
+(:func:`confirm`), and name the outcome (:data:`OUTCOMES`).
+"""
 
 from __future__ import annotations
 
@@ -126,9 +129,11 @@ def _judge(
     at: float | None = None,
     requirement: stl.Requirement | None = None,
 ) -> Confirmation:
-    """The re-check's outcome for trace property ``name`` (the STL ``requirement``, for one)
-    on a confirming ``trace``; one that ended before ``at`` (the violation's time) shows no
-    artifact."""
+    """The re-check's outcome for trace property ``name`` on a confirming ``trace``.
+
+    The property is ``name`` (the STL ``requirement``, for one); a trace that ended before ``at``
+    (the violation's time) shows no artifact.
+    """
     verdict = properties.trace_verdict(trace, name, requirement)
     method = f"DOP853 rtol={CONFIRM_RTOL:g} ({rhs})"
     end = float(trace.t[-1])
@@ -168,6 +173,8 @@ class Faithfulness:
 
 
 def outcome_of(confirmation: Confirmation, faithfulness: Faithfulness) -> str:
-    """The violation's outcome: ``disagreement`` when the implementations disagree, else the
-    artifact re-check's (:data:`OUTCOMES`)."""
+    """The violation's outcome (:data:`OUTCOMES`).
+
+    It is ``disagreement`` when the implementations disagree, else the artifact re-check's.
+    """
     return "disagreement" if faithfulness.verdict == "disagrees" else confirmation.outcome

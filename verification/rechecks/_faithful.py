@@ -1,6 +1,8 @@
-"""Is the fast path faithful? Re-run a confirmed violation on ``controller/``
-(:func:`check_faithful`) and compare the two implementations' fields, in double precision and,
-next to the barrier, in ball arithmetic."""
+"""Is the fast path faithful?
+
+Re-run a confirmed violation on ``controller/`` (:func:`check_faithful`) and compare the two
+implementations' fields, in double precision and, next to the barrier, in ball arithmetic.
+"""
 
 from __future__ import annotations
 
@@ -42,8 +44,9 @@ def check_faithful(
     states: SampledStates | None = None,
     requirement: stl.Requirement | None = None,
 ) -> Faithfulness:
-    """Is the fast path faithful to ``controller/`` on a confirmed violation of ``name`` (the
-    STL ``requirement``, for one)?
+    """Is the fast path faithful to ``controller/`` on a confirmed violation of ``name``?
+
+    The property is ``name`` (the STL ``requirement``, for one).
 
     A state property is re-evaluated at the same ``states`` on ``controller/``'s own ``alpha``,
     ``g``, ``V1``, ``V2`` and field (:data:`verification.properties.CONTROLLER`): if it holds
@@ -87,10 +90,12 @@ def check_faithful(
 
 
 def _fields_along(confirming: Trace | None, outcome: str) -> Faithfulness:
-    """Faithfulness where the re-check did not confirm the violation (``unresolvable``,
-    ``spurious``, ``inconclusive``): that outcome rests on the kernel's field along the
-    re-check, near the barrier included, so the fields are compared there
-    (:func:`field_mismatch`); ``disagrees`` is a defect of the harness."""
+    """Faithfulness where the re-check did not confirm the violation.
+
+    That outcome (``unresolvable``, ``spurious``, ``inconclusive``) rests on the kernel's field
+    along the re-check, near the barrier included, so the fields are compared there
+    (:func:`field_mismatch`); ``disagrees`` is a defect of the harness.
+    """
     if confirming is None:
         return Faithfulness("not checked", "", f"the violation was {outcome}; no run to compare")
     share, compared, skipped, near = field_mismatch(confirming)
@@ -167,9 +172,11 @@ def field_mismatch(trace: Trace) -> tuple[float, int, int, int]:
 
 
 def near_states(trace: Trace, most: int = NEAR_STATES) -> tuple[Array, Array]:
-    """Up to ``most`` accepted states of a run within :data:`NEAR_BARRIER` of its barrier that
-    it integrated in the gap coordinates, ``(t, [u, qdot, theta_hat])``: spread evenly over
-    them, the deepest (largest ``|u|``) always among them."""
+    """Up to ``most`` accepted states of a run within :data:`NEAR_BARRIER` of its barrier.
+
+    Only states it integrated in the gap coordinates count, each as ``(t, [u, qdot, theta_hat])``.
+    They are spread evenly over them, the deepest (largest ``|u|``) always among them.
+    """
     u = np.asarray(trace.u)
     rows = np.flatnonzero(
         np.all(np.isfinite(u), axis=1) & (np.min(trace.gap, axis=1) < NEAR_BARRIER)
@@ -184,8 +191,10 @@ def near_states(trace: Trace, most: int = NEAR_STATES) -> tuple[Array, Array]:
 
 
 def near_barrier_mismatch_at(scenario: Scenario, t: Array, y: Array) -> tuple[float, int, int]:
-    """How far ``controller/``'s field, in ball arithmetic, is from the kernel's at states ``y
-    = [u, qdot, theta_hat]`` in the gap coordinates, in units of the kernel's rounding bound.
+    """How far ``controller/``'s field, in ball arithmetic, is from the kernel's.
+
+    It is measured at states ``y = [u, qdot, theta_hat]`` in the gap coordinates, in units of the
+    kernel's rounding bound.
 
     Both against the rescaled time (:data:`verification.fastpath.GAP`): the kernel's ``sigma
     [qddot, theta_hat_dot]`` with its bound (:func:`verification.fastpath._kernel.field_rounding` in
@@ -219,8 +228,10 @@ def near_barrier_mismatch_at(scenario: Scenario, t: Array, y: Array) -> tuple[fl
 
 
 def _kernel_field(scenario: Scenario, t: Array, y: Array, coordinates: int) -> tuple[Array, Array]:
-    """The kernel's field at ``(t, y)`` in ``coordinates`` and its rounding bound
-    (:meth:`verification.fastpath.FastPath.field_rounding`)."""
+    """The kernel's field at ``(t, y)`` in ``coordinates`` and its rounding bound.
+
+    The bound is that of :meth:`verification.fastpath.FastPath.field_rounding`.
+    """
     return fast_path(scenario).field_rounding(
         np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(y, dtype=float), coordinates
     )
@@ -229,8 +240,9 @@ def _kernel_field(scenario: Scenario, t: Array, y: Array, coordinates: int) -> t
 def field_mismatch_at(
     scenario: Scenario, t: Array, y: Array, near: NDArray[np.bool_] | None = None
 ) -> tuple[float, int, int]:
-    """How far ``controller/``'s field is from the kernel's at states ``y = [q, qdot,
-    theta_hat]`` and times ``t``, in rounding bounds.
+    """How far ``controller/``'s field is from the kernel's, in rounding bounds.
+
+    It is measured at states ``y = [q, qdot, theta_hat]`` and times ``t``.
 
     Returns the largest ``|f_controller - f_kernel|_i / bound_i``
     (:meth:`verification.fastpath.FastPath.field_rounding`), the number of states compared, and the
@@ -262,8 +274,10 @@ def field_mismatch_at(
 def along_the_run(
     confirming: Trace, name: str, requirement: stl.Requirement | None = None
 ) -> Faithfulness:
-    """The faithfulness question answered on the confirming run's own states (see
-    :func:`check_faithful`): ``agrees``, or ``undecided`` with the reason."""
+    """The faithfulness question answered on the confirming run's own states.
+
+    The answer is ``agrees``, or ``undecided`` with the reason (see :func:`check_faithful`).
+    """
     share, compared, skipped, near = field_mismatch(confirming)
     method = "controller/ field and signals along the DOP853 re-check"
     if not share <= 1.0 or not compared:

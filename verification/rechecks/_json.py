@@ -1,5 +1,8 @@
-"""Scenarios as JSON: :func:`scenario_to_json` and :func:`scenario_from_json` round-trip a
-scenario exactly (floats included), so that a counterexample file is the scenario it names."""
+"""Scenarios as JSON, so that a counterexample file is the scenario it names.
+
+:func:`scenario_to_json` and :func:`scenario_from_json` round-trip a scenario exactly (floats
+included).
+"""
 
 from __future__ import annotations
 

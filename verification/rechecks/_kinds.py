@@ -1,5 +1,7 @@
-"""What a confirmed run did at its violation (:data:`KINDS`), in a word and a sentence: crossed,
-reached the barrier, blew up, violated at the start, negative robustness."""
+"""What a confirmed run did at its violation (:data:`KINDS`), in a word and a sentence.
+
+The kinds are: crossed, reached the barrier, blew up, violated at the start, negative robustness.
+"""
 
 from __future__ import annotations
 
@@ -66,9 +68,11 @@ BLOW_UP_GROWTH, BLOW_UP_WINDOW = 10.0, 0.01
 
 
 def _growth(trace: Trace) -> list[tuple[str, float, float]]:
-    """Signals that grew ``BLOW_UP_GROWTH``-fold over the last ``BLOW_UP_WINDOW`` of the run:
-    ``(name, at the window's start, at the end)``, the energy ``V2`` and the estimates
-    ``theta_hat`` first (:data:`ENERGY_SIGNALS`), then the largest growth first."""
+    """Signals that grew ``BLOW_UP_GROWTH``-fold over the last ``BLOW_UP_WINDOW`` of the run.
+
+    Each is ``(name, at the window's start, at the end)``; the energy ``V2`` and the estimates
+    ``theta_hat`` come first (:data:`ENERGY_SIGNALS`), then the largest growth first.
+    """
     t = np.asarray(trace.t)
     start = int(np.searchsorted(t, t[-1] * (1.0 - BLOW_UP_WINDOW)))
     if start >= len(t) - 1:
@@ -99,8 +103,10 @@ ENERGY_SIGNALS = ("V2", "theta_hat")
 
 
 def _blew_up(trace: Trace) -> bool:
-    """Whether an energy signal (:data:`ENERGY_SIGNALS`) grew ``BLOW_UP_GROWTH``-fold over
-    the last ``BLOW_UP_WINDOW`` of the run."""
+    """Whether an energy signal grew ``BLOW_UP_GROWTH``-fold over the last ``BLOW_UP_WINDOW``.
+
+    The energy signals are :data:`ENERGY_SIGNALS`, and the window is the last of the run.
+    """
     return any(name.startswith(ENERGY_SIGNALS) for name, _, _ in _growth(trace))
 
 

@@ -1,5 +1,8 @@
-"""A counterexample file: written (:func:`counterexample_json`), read back (:func:`load`) and
-run again through the same re-checks as the search (:func:`replay`)."""
+"""A counterexample file: written, read back and run again through the search's re-checks.
+
+It is written by :func:`counterexample_json`, read back by :func:`load` and run again by
+:func:`replay` through the same re-checks as the search.
+"""
 
 from __future__ import annotations
 
@@ -74,14 +77,18 @@ def counterexample_json(
 
 
 class CounterexampleError(ValueError):
-    """A counterexample file that cannot be replayed: the message names the file and the
-    field at fault."""
+    """A counterexample file that cannot be replayed.
+
+    The message names the file and the field at fault.
+    """
 
 
 def load(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
-    """A counterexample JSON file, checked field by field: its record, its scenario (checked
-    again, as any scenario) and, for a state property, its sampled states. An STL
-    requirement's counterexample registers its requirement in this process.
+    """A counterexample JSON file, checked field by field.
+
+    The fields are its record, its scenario (checked again, as any scenario) and, for a state
+    property, its sampled states. An STL requirement's counterexample registers its requirement in
+    this process.
 
     Raises
     ------
@@ -127,8 +134,9 @@ def load(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
 
 
 def requirement_in(record: dict[str, Any], path: Path) -> stl.Requirement | None:
-    """The STL requirement a counterexample's record is of, if it is of one (checked as a
-    check would check it).
+    """The STL requirement a counterexample's record is of, if it is of one.
+
+    It is checked as a check would check it.
 
     Raises
     ------
@@ -153,8 +161,11 @@ def requirement_in(record: dict[str, Any], path: Path) -> stl.Requirement | None
 
 @dataclass(frozen=True)
 class Replayed:
-    """A counterexample run again as the search ran it: the fast path's verdict on its
-    property, and the artifact re-check's (over the same prefix first, then the horizon)."""
+    """A counterexample run again as the search ran it.
+
+    It holds the fast path's verdict on its property, and the artifact re-check's (over the same
+    prefix first, then the horizon).
+    """
 
     record: dict[str, Any]
     name: str
@@ -167,8 +178,9 @@ class Replayed:
 
 
 def replay(path: Path, design: str | None = None) -> Replayed:
-    """Run the counterexample in ``path`` again (under ``design`` instead of its own, if
-    given): the one implementation behind the ``replay`` command and the claims' evidence.
+    """Run the counterexample in ``path`` again, under ``design`` instead of its own if given.
+
+    This is the one implementation behind the ``replay`` command and the claims' evidence.
 
     Raises
     ------
