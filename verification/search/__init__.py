@@ -1,4 +1,4 @@
-"""The check: Hypothesis searches for violations of the claims, then re-checks and records them.
+"""The check: Hypothesis searches for the claims' violations, then re-checks and records them.
 
 :func:`run_check` runs one search per property around a base scenario (every example judged
 once, on every property), re-checks what it found, and returns the :class:`CheckSummary` that

@@ -1,4 +1,4 @@
-"""Search: Hypothesis looks for scenarios that break the claims, shrinks them, and we record them.
+"""Search: Hypothesis seeks scenarios that break the claims, shrinks them, and we record them.
 
 Each example draws a valid scenario around a base, simulates it on the fast path and checks
 every selected property. Each property has a search of its own, steered by
@@ -50,8 +50,11 @@ class Violation(AssertionError):
 
 
 def _guarded(describe: Callable[[], dict[str, Any]]) -> dict[str, Any]:
-    """A part of the summary that must not take the summary down with it: what ``describe``
-    returns, or the error it raised (a summary is written whatever failed after a finding)."""
+    """A part of the summary that must not take the summary down with it.
+
+    It is what ``describe`` returns, or the error it raised (a summary is written whatever failed
+    after a finding).
+    """
     try:
         return describe()
     except Exception as error:  # any failure is reported in its place
@@ -183,9 +186,12 @@ def run_check(
 
 
 class Check:
-    """One check in progress (:func:`run_check`): a Hypothesis search per property around one
-    base, the verdicts they share (every example judged once, on every property), the tallies
-    and the audit, then the i.i.d. phase and the re-checks of what was left unconfirmed."""
+    """One check in progress (:func:`run_check`).
+
+    It holds a Hypothesis search per property around one base, the verdicts they share (every
+    example judged once, on every property), the tallies and the audit, then the i.i.d. phase and
+    the re-checks of what was left unconfirmed.
+    """
 
     def __init__(
         self,
@@ -264,7 +270,7 @@ class Check:
         self.progress(what, self.distinct(), self._margins())
 
     def search(self, name: str) -> None:
-        """``name``'s Hypothesis search: target small margins, shrink and record a violation."""
+        """``name``'s Hypothesis search: target small margins, shrink, record a violation."""
         self.phase = f"searching {name}"
         self.tallies[name].started = True
         with contextlib.suppress(Violation):
@@ -272,8 +278,10 @@ class Check:
         self.tallies[name].searched = True
 
     def _hypothesis_test(self, name: str) -> Callable[[], None]:
-        """The Hypothesis test that is ``name``'s search: :meth:`_example` on each draw, the
-        errors a valid scenario's drawing can raise flagged in the audit rather than shrunk."""
+        """The Hypothesis test that is ``name``'s search: :meth:`_example` on each draw.
+
+        The errors a valid scenario's drawing can raise are flagged in the audit rather than shrunk.
+        """
 
         @settings(
             max_examples=self.examples,
@@ -307,9 +315,12 @@ class Check:
         return body
 
     def _example(self, name: str, data: st.DataObject, drawn: list[Scenario]) -> None:
-        """One example of ``name``'s search: draw it (into ``drawn``), judge it (on a prefix
-        while shrinking an instant-wise violation), steer the target, and raise
-        :class:`Violation` on a violation, recording it on Hypothesis's final replay."""
+        """One example of ``name``'s search.
+
+        It draws the example (into ``drawn``), judges it (on a prefix while shrinking an
+        instant-wise violation), steers the target, and raises :class:`Violation` on a violation,
+        recording it on Hypothesis's final replay.
+        """
         scenario = data.draw(self.strategy[name], label="scenario")
         drawn.append(scenario)
         states = (
@@ -420,7 +431,10 @@ class Check:
             self.progress(f"i.i.d. phase: {i} of {n} draws", self.distinct(), self._margins())
 
     def run(self) -> CheckSummary:
-        """The searches, the i.i.d. phase, the re-checks; the summary (see :func:`run_check`)."""
+        """The searches, the i.i.d. phase, the re-checks; the summary.
+
+        See :func:`run_check`.
+        """
         self.start = time.perf_counter()
         tallies = self.tallies
         try:

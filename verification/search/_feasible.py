@@ -228,8 +228,10 @@ def kept(scenario: Scenario) -> bool:
 
 
 def _kept_run(path: FastPath, state: Array) -> bool:
-    """:func:`kept` of the run from ``state`` on a scenario's fast path: what :func:`kept`
-    and :class:`_Kept` share."""
+    """:func:`kept` of the run from ``state`` on a scenario's fast path.
+
+    It is what :func:`kept` and :class:`_Kept` share.
+    """
     from verification import fastpath
 
     horizon = path.scenario.horizon
@@ -268,8 +270,9 @@ class Feasible:
 
 @dataclass(frozen=True)
 class _Kept:
-    """Whether a start at rest at ``(x, y)`` keeps the constraint (:func:`kept`); picklable,
-    so that rows can be computed in other processes.
+    """Whether a start at rest at ``(x, y)`` keeps the constraint (:func:`kept`).
+
+    It is picklable, so that rows can be computed in other processes.
 
     Only the start differs from one start of a map to the next: the kernel and the scenario's
     packed arrays are found once per process, and the joint state at rest is the inverse
@@ -348,7 +351,10 @@ def feasible(
 
 
 def _reference_start(scenario: Scenario) -> tuple[float, float]:
-    """``xd(0)``: a start every design admits (Assumption 2), to build the design's scenario."""
+    """``xd(0)``: a start every design admits (Assumption 2).
+
+    It is used to build the design's scenario.
+    """
     xd0 = scenario.reference.sample(np.array([0.0])).xd[0]
     return float(xd0[0]), float(xd0[1])
 
@@ -394,9 +400,12 @@ def to_json(results: dict[str, dict[str, Feasible]], grid: int, bisections: int)
 
 
 def load_map_integrator() -> None:
-    """Load the maps' DOP853 (:meth:`verification.fastpath.FastPath.keeps_region`) from numba's
-    cache, compiling it there first if it is not: a run of one trial step on the paper's scenario
-    under the constant barrier. The 5(4) pair is loaded by the first run of any kind."""
+    """Load the maps' DOP853 from numba's cache, compiling it there first if it is not.
+
+    The integrator is :meth:`verification.fastpath.FastPath.keeps_region`; loading it is a run of
+    one trial step on the paper's scenario under the constant barrier. The 5(4) pair is loaded by
+    the first run of any kind.
+    """
     from controller import paper_static
     from verification.fastpath import fast_path
 
@@ -408,10 +417,12 @@ def load_map_integrator() -> None:
 
 
 def start_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` processes for :func:`write_feasible`, one of them already loading
-    (on a fresh install: compiling) the maps' DOP853 (:func:`load_map_integrator`), which
-    takes seconds and can overlap whatever the caller does before the maps (``reproduce``
-    compiles the kernel meanwhile)."""
+    """A pool of ``workers`` processes for :func:`write_feasible`.
+
+    One of them is already loading (on a fresh install: compiling) the maps' DOP853
+    (:func:`load_map_integrator`), which takes seconds and can overlap whatever the caller does
+    before the maps (``reproduce`` compiles the kernel meanwhile).
+    """
     pool = ProcessPoolExecutor(workers)
     pool.submit(load_map_integrator)
     return pool

@@ -38,8 +38,11 @@ INTERRUPT_DELAYS = (1.5, 2.5, 3.5)
 
 @dataclass(frozen=True)
 class KillRow:
-    """One planted defect: its name, the outcome that catches it, what was found (``SURVIVED``
-    or ``MISSED: ...`` when it was not caught), and what the defect is."""
+    """One planted defect.
+
+    It holds its name, the outcome that catches it, what was found (``SURVIVED`` or ``MISSED: ...``
+    when it was not caught), and what the defect is.
+    """
 
     name: str
     expected: str
@@ -50,8 +53,11 @@ class KillRow:
 
 @dataclass(frozen=True)
 class KillTable:
-    """What :func:`kill_mutants` found: one row per planted defect, in the order tried, and
-    the searches' budget, seed and the campaign's duration."""
+    """What :func:`kill_mutants` found.
+
+    It holds one row per planted defect, in the order tried, and the searches' budget, seed and the
+    campaign's duration.
+    """
 
     rows: tuple[KillRow, ...]
     examples: int
@@ -78,7 +84,7 @@ def kill_mutants(
     scenarios: Sequence[str] | None = None,
     progress: Callable[[int, int, str, str], None] | None = None,
 ) -> KillTable:
-    """Run the search on every planted defect, each until its first violation, without shrinking.
+    """Run the search on each planted defect until its first violation, without shrinking.
 
     Parameters
     ----------
@@ -170,9 +176,11 @@ def kill_mutants(
 
 
 def _interrupts(out: Path) -> str:
-    """Interrupt a check at :data:`INTERRUPT_DELAYS`, alternately by SIGTERM and SIGINT:
-    ``exit 130 ...`` when each ended with exit 130 and an interrupted summary (or finished
-    before its signal), else what went wrong."""
+    """Interrupt a check at :data:`INTERRUPT_DELAYS`, alternately by SIGTERM and SIGINT.
+
+    It returns ``exit 130 ...`` when each ended with exit 130 and an interrupted summary (or
+    finished before its signal), else what went wrong.
+    """
     import signal
 
     command = [sys.executable, "-m", "verification", "check", "--law", "paper"]

@@ -129,8 +129,11 @@ def _rechecked(
     on_step: Callable[[str, float], None] | None,
     audit: Audit | None,
 ) -> tuple[rechecks.Confirmation, Trace | None, rechecks.Faithfulness]:
-    """Both re-checks of a violation: the artifact re-check's confirmation and run, and the
-    faithfulness answer (the audit's, when it already found the fast path unfaithful)."""
+    """Both re-checks of a violation.
+
+    They are the artifact re-check's confirmation and run, and the faithfulness answer (the audit's,
+    when it already found the fast path unfaithful).
+    """
 
     def stepping(label: str) -> Callable[[float], None] | None:
         if on_step is None:
@@ -180,8 +183,11 @@ def _rechecked(
 
 @dataclass(frozen=True)
 class Shown:
-    """A re-checked violation, as its recording shows it: the run (the re-check's, when there is
-    one), what happened, and both re-checks in words."""
+    """A re-checked violation, as its recording shows it.
+
+    It holds the run (the re-check's, when there is one), what happened, and both re-checks in
+    words.
+    """
 
     name: str
     scenario: Scenario
@@ -194,8 +200,10 @@ class Shown:
 
     @functools.cached_property
     def run(self) -> tuple[Trace, Verdict]:
-        """The run the recording shows and the verdict on it (every sampled state's margin for
-        a state property)."""
+        """The run the recording shows and the verdict on it.
+
+        For a state property, the verdict has every sampled state's margin.
+        """
         if self.confirming is not None:
             verdict = properties.trace_verdict(self.confirming, self.name, self.verdict.requirement)
             return self.confirming, verdict
@@ -235,8 +243,10 @@ class Shown:
 
 
 def write_shown(path: Path, shown: Shown, base: Scenario) -> Path:
-    """Write the recording of a re-checked violation to ``path`` (atomically); ``base`` is the
-    scenario the search varied, whose changes the verdict panel lists."""
+    """Write the recording of a re-checked violation to ``path`` (atomically).
+
+    ``base`` is the scenario the search varied, whose changes the verdict panel lists.
+    """
     described = rechecks.scenario_to_json(shown.scenario)
     panel = Panel(
         claim=stl.claim_of(shown.name, shown.verdict.requirement),
@@ -254,8 +264,9 @@ def write_shown(path: Path, shown: Shown, base: Scenario) -> Path:
 
 
 def amend(record_path: Path, faithful: rechecks.Faithfulness) -> None:
-    """Write a later answer to 'is the fast path faithful?' into a counterexample's JSON and
-    into the ``summary.json`` beside it, if that summary lists it.
+    """Write a later answer to 'is the fast path faithful?' into a counterexample's JSON.
+
+    It also goes into the ``summary.json`` beside it, if that summary lists it.
 
     A disagreement turns the violation's outcome into ``disagreement`` and its property's status
     into ``harness defect``, whatever the search concluded before.

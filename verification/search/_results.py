@@ -162,8 +162,11 @@ class CheckSummary:
 
 
 def versions() -> dict[str, str]:
-    """Python's and the numerical packages' versions: a seed gives the same examples under
-    the same Hypothesis (its generation changes between releases) and the same numbers."""
+    """Python's and the numerical packages' versions.
+
+    A seed gives the same examples under the same Hypothesis (its generation changes between
+    releases) and the same numbers.
+    """
     import platform
     from importlib import metadata
 

@@ -1,4 +1,4 @@
-"""The algebra of statuses: what a property's status is, from everything the searches saw of it.
+"""The algebra of statuses: a property's status, from everything the searches saw of it.
 
 A check keeps one :class:`Tally` per property: every example any search (or the i.i.d. phase)
 judged, counted once, and the re-checks of its violations. Its status (one of
@@ -49,8 +49,10 @@ class Tally:
         return len(self.seen)
 
     def judge(self, scenario: Scenario, states: SampledStates | None, verdict: Verdict) -> None:
-        """Count one example's verdict, once however often (or on however much of its
-        horizon) it is evaluated."""
+        """Count one example's verdict, once however often it is evaluated.
+
+        It is counted once also however much of its horizon it is evaluated on.
+        """
         key = (scenario, None if states is None else states.t.tobytes() + states.y.tobytes())
         if key in self.judged:
             return
@@ -76,8 +78,10 @@ class Tally:
 
 
 def status_of(tally: Tally) -> str:
-    """A property's status from everything the searches saw of it, before the judged share and
-    the audit are weighed (:func:`judged_enough`, :func:`audited`).
+    """A property's status from everything the searches saw of it.
+
+    This is before the judged share and the audit are weighed (:func:`judged_enough`,
+    :func:`audited`).
 
     Violations decide first: one re-check that found the fast path unfaithful makes it
     ``harness defect``, one confirmed ``violated``; ``spurious-only`` needs every violation
@@ -120,9 +124,11 @@ JUDGED_SHARE = 0.5
 
 
 def judged_shares(tally: Tally, iid: dict[str, Any] | None) -> tuple[float, float | None]:
-    """The shares of a property's search examples and of its i.i.d. draws that were judged
-    (``holds`` or ``violated``), of those it applies to (``not testable`` and ``not
-    applicable`` by design are left out); 1 where there were none."""
+    """The shares of a property's search examples and of its i.i.d. draws that were judged.
+
+    Judged is ``holds`` or ``violated``; the shares are of those it applies to (``not testable`` and
+    ``not applicable`` by design are left out), and 1 where there were none.
+    """
     applicable = tally.examples - tally.untestable - tally.inapplicable
     search = (tally.held + tally.violated) / applicable if applicable > 0 else 1.0
     if iid is None:
@@ -142,9 +148,12 @@ REQUIREMENT_JUDGED_SHARE = 1.0
 def judged_enough(
     status: str, tally: Tally, iid: dict[str, Any] | None, share: float = JUDGED_SHARE
 ) -> str:
-    """``inconclusive`` for a ``holds`` that rests on fewer than ``share`` of its examples or
-    of its i.i.d. draws (:data:`JUDGED_SHARE`; :data:`REQUIREMENT_JUDGED_SHARE` for an STL
-    requirement); the status itself otherwise."""
+    """The status, or ``inconclusive`` for a ``holds`` that rests on too few judged examples.
+
+    ``inconclusive`` for a ``holds`` that rests on fewer than ``share`` of its examples or of its
+    i.i.d. draws (:data:`JUDGED_SHARE`; :data:`REQUIREMENT_JUDGED_SHARE` for an STL requirement);
+    the status itself otherwise.
+    """
     if status != "holds":
         return status
     search, drawn = judged_shares(tally, iid)
@@ -161,14 +170,18 @@ KERNEL_ONLY = (
 
 
 def audited(status: str, audit: Audit) -> str:
-    """``harness defect`` for a status that rests on the kernel alone when the audit found the
-    kernel's field to differ from ``controller/``'s; the status itself otherwise."""
+    """The status, or ``harness defect`` where the audit found the kernel unfaithful.
+
+    ``harness defect`` for a status that rests on the kernel alone when the audit found the kernel's
+    field to differ from ``controller/``'s; the status itself otherwise.
+    """
     return "harness defect" if audit.disagrees and status in KERNEL_ONLY else status
 
 
 def property_status(name: str, tally: Tally, iid: dict[str, Any] | None, audit: Audit) -> str:
-    """The status ``summary.json`` gives property ``name``: :func:`status_of` its tally, then
-    :func:`judged_enough`, then :func:`audited`.
+    """The status ``summary.json`` gives property ``name``.
+
+    It is :func:`status_of` its tally, then :func:`judged_enough`, then :func:`audited`.
 
     Parameters
     ----------

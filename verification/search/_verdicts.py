@@ -46,7 +46,10 @@ class Verdicts:
         self.visited: list[tuple[Scenario, SampledStates]] = []  # the states judged, for coverage
 
     def distinct(self) -> int:
-        """Distinct examples judged so far: simulated scenarios, or sampled (scenario, states)."""
+        """Distinct examples judged so far.
+
+        They are simulated scenarios, or sampled (scenario, states).
+        """
         return max(len(self.simulated), len(self.sampled))
 
     def scenarios(self) -> set[Scenario]:
@@ -62,10 +65,12 @@ class Verdicts:
         return {n: replace(v, series=None) for n, v in verdicts.items()}
 
     def on_prefix(self, scenario: Scenario, name: str, until: float) -> Verdict:
-        """``name``'s verdict on the run's first steps, up to ``until``; a violation there is
-        one of the whole run (``name`` is a claim at every instant, and the steps are the whole
-        run's), a prefix that holds decides nothing. A prefix already run is reused when it
-        reached as far or was violated, so one example never gets two verdicts."""
+        """``name``'s verdict on the run's first steps, up to ``until``.
+
+        A violation there is one of the whole run (``name`` is a claim at every instant, and the
+        steps are the whole run's); a prefix that holds decides nothing. A prefix already run is
+        reused when it reached as far or was violated, so one example never gets two verdicts.
+        """
         key = (scenario, name)
         known = self.prefixed.get(key)
         if known is not None and (known[1].violated or known[0] >= until):
