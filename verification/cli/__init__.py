@@ -44,8 +44,11 @@ def _epilog() -> str:
 
 @dataclass(frozen=True)
 class Command:
-    """One command of ``python -m verification``: its name, its help, how it reads its
-    arguments and what it runs (returning the exit status)."""
+    """One command of ``python -m verification``.
+
+    It holds its name, its help, how it reads its arguments and what it runs (returning the exit
+    status).
+    """
 
     name: str
     help: str
@@ -139,9 +142,12 @@ ALL = "*"
 
 
 def build_parser(only: str | None = ALL) -> argparse.ArgumentParser:
-    """The argument parser of ``python -m verification``: with the arguments of every command
-    (:data:`ALL`), of the command ``only``, or of none (``None``: enough for the top level's
-    ``--help``, which lists the commands; their arguments' choices need the controller)."""
+    """The argument parser of ``python -m verification``.
+
+    It has the arguments of every command (:data:`ALL`), of the command ``only``, or of none
+    (``None``: enough for the top level's ``--help``, which lists the commands; their arguments'
+    choices need the controller).
+    """
     formatter = argparse.ArgumentDefaultsHelpFormatter
     parser = _Parser(
         prog="python -m verification",
@@ -173,8 +179,10 @@ def _command_named(argv: Sequence[str]) -> str | None:
 
 
 def _refused(error: Exception) -> bool:
-    """Whether ``error`` is refused input (:class:`controller.ScenarioError`): loaded only if
-    the controller was, which raising one needs."""
+    """Whether ``error`` is refused input (:class:`controller.ScenarioError`).
+
+    That class is loaded only if the controller was, which raising one needs.
+    """
     if "controller.errors" not in sys.modules:
         return False
     from controller.errors import ScenarioError

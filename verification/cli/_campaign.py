@@ -75,7 +75,10 @@ def _campaign(args: argparse.Namespace) -> int:
 
 
 def _row(cell: Cell, out: Path) -> list[str]:
-    """One row of the final table: the cell's axes, and per property status and i.i.d. figure."""
+    """One row of the final table.
+
+    It holds the cell's axes, and per property status and i.i.d. figure.
+    """
     from verification.campaign import cell_summary
     from verification.iid import describe
 
@@ -139,8 +142,10 @@ def _run_shown(
     force: bool,
     console: Console,
 ) -> CampaignOutcome:
-    """:func:`verification.campaign.run_campaign` of the ``todo`` cells not finished, with a
-    bar over them and a line per running cell: its phase and examples so far."""
+    """:func:`verification.campaign.run_campaign` of the ``todo`` cells not finished.
+
+    It shows a bar over them and a line per running cell: its phase and examples so far.
+    """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
     from verification.campaign import connect, run_campaign, write_claims_table

@@ -103,8 +103,11 @@ def _check(args: argparse.Namespace) -> int:
 def _interrupted_before_any_summary(
     args: argparse.Namespace, names: tuple[str, ...], out: Path, requirements: list[Any]
 ) -> None:
-    """Leave an ``interrupted`` summary of a check stopped before it wrote one (while it
-    loaded its modules or compiled its kernel): every property ``not searched``."""
+    """Leave an ``interrupted`` summary of a check stopped before it wrote one.
+
+    It was stopped while it loaded its modules or compiled its kernel; every property is ``not
+    searched``.
+    """
     path = out / "summary.json"
     if path.exists():
         return

@@ -1,5 +1,7 @@
-"""``laws``, ``scenarios``, ``designs``: what ``--law``, ``--scenario`` and ``--design``
-accept, one per line, name first."""
+"""The ``laws``, ``scenarios`` and ``designs`` listings.
+
+They list what ``--law``, ``--scenario`` and ``--design`` accept, one per line, name first.
+"""
 
 from __future__ import annotations
 

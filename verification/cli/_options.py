@@ -1,5 +1,8 @@
-"""What the commands share: argument types, the controller's registries loaded on first
-use, and the refusal of bad usage (:class:`_UsageError`, exit 2)."""
+"""What the commands share.
+
+Argument types, the controller's registries loaded on first use, and the refusal of bad usage
+(:class:`_UsageError`, exit 2).
+"""
 
 from __future__ import annotations
 
@@ -120,8 +123,9 @@ def _position(text: str) -> tuple[float, float]:
 
 
 def _base(args: argparse.Namespace, name: str, **changes: object) -> Scenario:
-    """The named scenario under ``--law`` and ``--design``, from ``--initial-position`` and
-    ``--initial-velocity`` if given.
+    """The named scenario under ``--law`` and ``--design``.
+
+    It starts from ``--initial-position`` and ``--initial-velocity`` if given.
 
     Raises
     ------
@@ -166,8 +170,10 @@ def _property_names(given: list[str] | None) -> tuple[str, ...]:
 
 
 def _requirements(args: argparse.Namespace) -> list[Any]:
-    """The STL requirements of ``--require`` and ``--requirements``, parsed (exit 2 on a bad
-    formula, naming it and the column, before any simulation)."""
+    """The STL requirements of ``--require`` and ``--requirements``, parsed.
+
+    A bad formula exits 2, naming it and the column, before any simulation.
+    """
     if not (args.require or args.requirements):
         return []
     from verification.properties import stl

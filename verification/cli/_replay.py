@@ -16,9 +16,11 @@ if TYPE_CHECKING:
 
 
 def _search_base(path: Path, scenario: Scenario) -> Scenario:
-    """The scenario a counterexample's search varied, from the ``summary.json`` beside it: the
-    named paper scenario under its law and design (the counterexample itself when there is no
-    summary, or the design refuses that scenario's start)."""
+    """The scenario a counterexample's search varied, from the ``summary.json`` beside it.
+
+    It is the named paper scenario under its law and design (the counterexample itself when there is
+    no summary, or the design refuses that scenario's start).
+    """
     from verification.search import Summary
 
     try:
