@@ -1,7 +1,7 @@
 """What several test files share: the committed folders they read and one way to run Python.
 
-pytest puts ``tests/`` on the path (``pythonpath`` in pyproject.toml), so a test file imports
-this module as ``helpers``; ``conftest.py`` offers the same as fixtures.
+pytest puts ``tests/support/`` on the path (``pythonpath`` in pyproject.toml), so a test file
+imports this module as ``helpers``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from numpy.testing import assert_allclose
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: The committed reports (``python -m verification reproduce`` and the campaign write them).
 REPORTS = ROOT / "reports"
 #: The committed campaign's cells, one folder (``summary.json``, counterexamples) each.
