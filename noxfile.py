@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import nox
 
-nox.options.sessions = ["tests", "slow", "lint", "typecheck"]
+nox.options.sessions = ["tests", "slow", "lint", "typecheck", "docs"]
 nox.options.reuse_existing_virtualenvs = True
 
 ONE_CORE = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
@@ -79,6 +79,14 @@ def typecheck(session: nox.Session) -> None:
     """mypy --strict on controller/ and verification/."""
     session.install(*PINNED, "-e", ".[dev]")
     session.run("mypy")
+
+
+@nox.session
+def docs(session: nox.Session) -> None:
+    """Build the documentation site into site/ in strict mode: a warning or a broken link fails.
+    The reference pages are generated from the registries at every build (docs/reference.py)."""
+    session.install(*PINNED, "-e", ".[docs]", EXAMPLE_PLUGIN)
+    session.run("mkdocs", "build", "--strict", *session.posargs, env={"NO_MKDOCS_2_WARNING": "1"})
 
 
 @nox.session

@@ -414,6 +414,24 @@ def test_a_second_process_loads_a_plugin_fast_path_from_the_cache() -> None:
     found = run_python(probe, timeout=600)
     hits, misses = (int(n) for n in found.stdout.split())
     assert (hits, misses) == (1, 0), found.stdout
+    assert "compiling the fast path" not in found.stderr, found.stderr
+
+
+def test_a_new_plugin_fast_path_says_that_it_compiles_once(tmp_path: Path) -> None:
+    """A plug-in design's first run compiles its fast path (tens of seconds): the process says
+    so, with how long and where it is kept; a second process with the same cache is silent."""
+    if EXAMPLE_PLUGIN not in NAMES:
+        pytest.skip("examples/rational-barrier is not installed")
+    probe = (
+        "from controller import Scenario\n"
+        "from verification.fastpath import fast_path\n"
+        f"fast_path(Scenario(design={EXAMPLE_PLUGIN!r}, horizon=0.5))\n"
+    )
+    first = run_python(probe, env={CACHE_VARIABLE: str(tmp_path)})
+    assert f"compiling the fast path of design {EXAMPLE_PLUGIN!r}" in first.stderr, first.stderr
+    assert str(tmp_path) in first.stderr
+    again = run_python(probe, env={CACHE_VARIABLE: str(tmp_path)})
+    assert "compiling" not in again.stderr, again.stderr
 
 
 def test_an_unwritable_cache_is_refused_naming_the_variable(tmp_path: Path) -> None:

@@ -133,14 +133,14 @@ def _sources(cls: type) -> bytes:
     return b"\0".join(out)
 
 
-def _write_once(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically, unless it is there already.
+def _write_once(path: Path, text: str) -> bool:
+    """Write ``text`` to ``path`` atomically, unless it is there already; whether it wrote.
 
     A file numba has cached must keep its time stamp, so a second writer leaves the first's file
     alone.
     """
     if path.exists():
-        return
+        return False
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".py")
     try:
@@ -155,6 +155,7 @@ def _write_once(path: Path, text: str) -> None:
     finally:
         if os.path.exists(temporary):
             os.unlink(temporary)
+    return True
 
 
 def _load(name: str, path: Path) -> ModuleType:
@@ -198,7 +199,7 @@ def _paths(design: Design) -> tuple[Path, Path]:
     folder = cache_dir() / "kernels"
     paths = folder / f"blf_kernel_{tag}.py", folder / f"blf_dop853_{tag}.py"
     try:
-        _write_once(paths[0], kernel_text)
+        written = _write_once(paths[0], kernel_text)
         _write_once(paths[1], dop853_text)
     except OSError as error:
         raise ScenarioError(
@@ -206,6 +207,13 @@ def _paths(design: Design) -> tuple[Path, Path]:
             f"cannot write design {design.name!r}'s fast path into {folder} ({error}); set "
             f"{CACHE_VARIABLE} to a writable folder",
         ) from None
+    if written:
+        # A long wait should say what it is: a new fast path compiles at its first run.
+        print(
+            f"compiling the fast path of design {design.name!r} at its first run: once, about "
+            f"40 s on 2 cores (cached in {folder})",
+            file=sys.stderr,
+        )
     return paths
 
 
