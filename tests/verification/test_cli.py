@@ -9,7 +9,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from helpers import run_python
+from helpers import CELLS, run_python
 
 import verification.iid
 import verification.properties
@@ -614,3 +614,34 @@ def test_a_bounded_barrier_force_that_crosses_is_violated_on_the_search_and_on_r
     capsys.readouterr()
     assert main(["replay", str(out / entry["json"])]) == 1
     assert "what happened: reaches the barrier" in capsys.readouterr().out
+
+
+def test_a_summary_given_to_replay_is_named_as_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``replay summary.json`` says what the file is and what to replay instead."""
+    cell = next(p for p in sorted(CELLS.glob("*/summary.json")) if "violated" in p.read_text())
+    assert main(["replay", str(cell)]) == 2
+    err = capsys.readouterr().err
+    assert "is a check's summary, not a counterexample" in err, err
+    assert ".json beside it" in err, err
+
+
+def test_pictures_of_a_folder_without_recordings_say_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["pictures", str(tmp_path)]) == 0
+    assert "no recordings (.rrd) under" in capsys.readouterr().err
+
+
+def test_claims_of_one_check_folder_read_its_own_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A check's own --out folder is accepted as well as the folder above it; a folder with no
+    summary anywhere says what to give."""
+    cell = sorted(CELLS.iterdir())[0]
+    out = tmp_path / "claims.md"
+    assert main(["claims", str(cell), "--out", str(out)]) == 0
+    assert cell.name in out.read_text()
+    assert main(["claims", str(tmp_path / "empty"), "--out", str(out)]) == 2
+    assert "give a check's --out folder, or a folder of them" in capsys.readouterr().err

@@ -76,7 +76,9 @@ def read_summary(path: Path) -> Summary:
 
 
 def read_searches(check_folder: Path) -> list[Search]:
-    """Every ``*/summary.json`` under ``check_folder``, read and checked.
+    """Every ``summary.json`` of ``check_folder`` and of its folders, read and checked.
+
+    ``check_folder`` is a check's ``--out`` folder or a folder of them (a campaign's ``cells``).
 
     Raises
     ------
@@ -85,9 +87,13 @@ def read_searches(check_folder: Path) -> list[Search]:
     ValueError
         If one is not a summary.
     """
-    found = sorted(check_folder.glob("*/summary.json"))
+    own = check_folder / "summary.json"
+    found = [own] * own.is_file() + sorted(check_folder.glob("*/summary.json"))
     if not found:
-        raise FileNotFoundError(f"no */summary.json under {check_folder}")
+        raise FileNotFoundError(
+            f"no summary.json in {check_folder} or in its folders: give a check's --out folder, "
+            "or a folder of them"
+        )
     return [Search(path.parent, read_summary(path)) for path in found]
 
 

@@ -15,6 +15,9 @@ def _pictures(args: argparse.Namespace) -> int:
     folder = Path(args.folder)
     if not folder.is_dir():
         raise _UsageError(f"{folder} is not a folder")
+    if not any(folder.rglob("*.rrd")):
+        print(f"no recordings (.rrd) under {folder}: nothing to render", file=sys.stderr)
+        return 0
     failed = 0
     try:
         for recording, what, failure in pictures.render_folder(folder, args.force, args.timeout):

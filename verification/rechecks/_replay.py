@@ -101,6 +101,17 @@ def load(path: Path) -> tuple[dict[str, Any], Scenario, SampledStates | None]:
         raise CounterexampleError(f"cannot read {path}: {error}") from error
     if not isinstance(record, dict):
         raise CounterexampleError(f"{path} is not a counterexample: a JSON object is expected")
+    if "property" not in record and isinstance(record.get("properties"), dict):
+        listed = [
+            entry["json"]
+            for entry in record["properties"].values()
+            if isinstance(entry, dict) and isinstance(entry.get("json"), str)
+        ]
+        hint = f" (such as {listed[0]} beside it)" if listed else ""
+        raise CounterexampleError(
+            f"{path} is a check's summary, not a counterexample: replay one of the "
+            f"counterexample files it lists{hint}"
+        )
     name = record.get("property")
     if requirement_in(record, path) is None and name not in catalog.PROPERTIES:
         raise CounterexampleError(
