@@ -645,3 +645,19 @@ def test_claims_of_one_check_folder_read_its_own_summary(
     assert cell.name in out.read_text()
     assert main(["claims", str(tmp_path / "empty"), "--out", str(out)]) == 2
     assert "give a check's --out folder, or a folder of them" in capsys.readouterr().err
+
+
+def test_each_progress_line_gives_the_margin_of_the_property_it_is_about(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Margins of different properties are in different units: a line about the barrier's
+    search gives the barrier's margin, never the least margin of another property."""
+    argv = ["check", "--law", "sign-corrected", *FAST, "--out", str(tmp_path)]
+    main([*argv, "--properties", "barrier,proof_steps"])
+    lines = [line for line in capsys.readouterr().err.splitlines() if " examples (" in line]
+    assert lines, "no progress line"
+    for line in lines:
+        phase = line.split(":")[0]
+        about = phase.rpartition(" ")[2]
+        if "smallest margin" in line:
+            assert f"smallest margin of {about} so far:" in line, line

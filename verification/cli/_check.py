@@ -35,7 +35,9 @@ if TYPE_CHECKING:
 
 
 def _progress() -> Callable[[str, int, dict[str, float]], None]:
-    """A progress line on stderr: the phase, examples so far, rate, and the smallest margin."""
+    """A progress line on stderr: the phase, examples so far, rate, and the smallest margin
+    of the property the phase is about (margins of different properties are in different
+    units, so the least of them all would name another property's)."""
     start = time.perf_counter()
     interactive = sys.stderr.isatty()
     last_time, last_phase = 0.0, ""
@@ -46,11 +48,10 @@ def _progress() -> Callable[[str, int, dict[str, float]], None]:
         if phase == last_phase and now - last_time < (0.2 if interactive else 5.0):
             return
         last_time, last_phase = now, phase
-        worst = min(margins.items(), key=lambda item: item[1])
-        line = (
-            f"{phase}: {count} examples ({count / max(now - start, 1e-9):.1f}/s); "
-            f"smallest margin: {worst[0]} {worst[1]:.3g}"
-        )
+        line = f"{phase}: {count} examples ({count / max(now - start, 1e-9):.1f}/s)"
+        about = phase.rpartition(" ")[2]
+        if about in margins:
+            line += f"; smallest margin of {about} so far: {margins[about]:.3g}"
         print(
             ("\r" + line).ljust(100) if interactive else line,
             end="" if interactive else "\n",
