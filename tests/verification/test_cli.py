@@ -173,7 +173,7 @@ def test_claims_on_a_corrupt_summary_exits_2(
     assert main(["claims", str(tmp_path), "--out", str(tmp_path / "claims.md")]) == 2
     assert "summary.json is not a summary" in one_error_line(capsys)
     assert main(["claims", str(tmp_path / "empty"), "--out", str(tmp_path / "c.md")]) == 2
-    assert "no */summary.json" in one_error_line(capsys)
+    assert "no summary.json in" in one_error_line(capsys)
 
 
 def _summary(scenario: str, entries: dict[str, dict[str, object]]) -> str:
@@ -630,6 +630,12 @@ def test_a_summary_given_to_replay_is_named_as_one(
 def test_pictures_of_a_folder_without_recordings_say_so(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    """With the display tools installed (without them the command exits 4 naming them,
+    whatever the folder holds: another test)."""
+    from verification.recordings import missing_tools
+
+    if missing_tools():
+        pytest.skip(f"the display tools are missing: {missing_tools()}")
     assert main(["pictures", str(tmp_path)]) == 0
     assert "no recordings (.rrd) under" in capsys.readouterr().err
 

@@ -15,17 +15,17 @@ def _pictures(args: argparse.Namespace) -> int:
     folder = Path(args.folder)
     if not folder.is_dir():
         raise _UsageError(f"{folder} is not a folder")
-    if not any(folder.rglob("*.rrd")):
-        print(f"no recordings (.rrd) under {folder}: nothing to render", file=sys.stderr)
-        return 0
-    failed = 0
+    failed = seen = 0
     try:
         for recording, what, failure in pictures.render_folder(folder, args.force, args.timeout):
             print(f"{recording}: {what}", file=sys.stderr if failure else sys.stdout)
             failed += failure
+            seen += 1
     except pictures.ToolsMissing as error:
         print(f"error: {error}", file=sys.stderr)
         return 4
+    if not seen:
+        print(f"no recordings (.rrd) under {folder}: nothing to render", file=sys.stderr)
     return 3 if failed else 0
 
 
