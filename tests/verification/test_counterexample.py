@@ -270,6 +270,9 @@ def test_faithfulness_is_answered_along_the_confirming_run() -> None:
     assert "controller/'s own signals: confirmed" in faithful.detail
     full = check_faithful(scenario, "barrier", confirmation, trace, independent=True)
     assert full.verdict == "agrees" and "controller rhs" in full.method
+    # controller/'s own run stops at the barrier here: the verdict and its words agree.
+    assert full.detail.startswith("controller/'s own run stops at the barrier too"), full.detail
+    assert "does not contradict the fast path" in full.detail
 
 
 def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:

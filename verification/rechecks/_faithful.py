@@ -80,13 +80,28 @@ def check_faithful(
     )
     if independent_run.outcome == "inconclusive":
         return Faithfulness("inconclusive", independent_run.method, independent_run.detail)
-    agrees = independent_run.outcome in ("confirmed", "unresolvable")
-    return Faithfulness(
-        "agrees" if agrees else "disagrees",
-        independent_run.method,
-        f"{independent_run.outcome}: {independent_run.detail} "
-        f"(margin {independent_run.margin:.4g})",
+    return _independently(independent_run)
+
+
+#: What ``controller/``'s own run says of a violation the fast path's re-check confirmed, by
+#: that run's outcome: whether the two implementations agree, and the account in words.
+_INDEPENDENT = {
+    "confirmed": ("agrees", "controller/'s own run violates it too"),
+    "unresolvable": (
+        "agrees",
+        "controller/'s own run stops at the barrier too, where neither implementation shows a "
+        "crossing or an artifact; it does not contradict the fast path",
+    ),
+}
+
+
+def _independently(run: Confirmation) -> Faithfulness:
+    """The faithfulness answer of ``controller/``'s own run (not inconclusive), in one account:
+    the verdict, and what that run did to give it."""
+    verdict, account = _INDEPENDENT.get(
+        run.outcome, ("disagrees", f"controller/'s own run does not violate it ({run.outcome})")
     )
+    return Faithfulness(verdict, run.method, f"{account}: {run.detail} (margin {run.margin:.4g})")
 
 
 def _fields_along(confirming: Trace | None, outcome: str) -> Faithfulness:
