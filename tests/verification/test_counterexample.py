@@ -284,6 +284,12 @@ def test_each_kind_of_violation_is_named_for_what_the_run_did() -> None:
     verdict = properties.barrier(trace)
     kind, happened = violation_kind(trace, verdict, confirmation.outcome)
     assert kind == "finite-time blow-up" and "V2 " in happened and "theta_hat_" in happened
+    # Each listed signal reads with its sign, as the trace (and the recording's table) hold it.
+    for i in (0, 1):
+        end = float(trace.theta_hat[-1, i])
+        if f"theta_hat_{i + 1} [kg]" in happened:
+            listed = happened.split(f"theta_hat_{i + 1} [kg] ")[1].split(" -> ")[1]
+            assert float(listed.split(",")[0]) == pytest.approx(end, rel=1e-2), happened
     kind, happened = violation_kind(trace, verdict, "unresolvable")
     assert kind == "reached within round-off" and "closer than its coordinates" in happened
     exit_ = scenario_from_json(

@@ -70,8 +70,9 @@ BLOW_UP_GROWTH, BLOW_UP_WINDOW = 10.0, 0.01
 def _growth(trace: Trace) -> list[tuple[str, float, float]]:
     """Signals that grew ``BLOW_UP_GROWTH``-fold over the last ``BLOW_UP_WINDOW`` of the run.
 
-    Each is ``(name, at the window's start, at the end)``; the energy ``V2`` and the estimates
-    ``theta_hat`` come first (:data:`ENERGY_SIGNALS`), then the largest growth first.
+    Each is ``(name, at the window's start, at the end)``, signed as the signal is (the growth
+    is of its magnitude); the energy ``V2`` and the estimates ``theta_hat`` come first
+    (:data:`ENERGY_SIGNALS`), then the largest growth first.
     """
     t = np.asarray(trace.t)
     start = int(np.searchsorted(t, t[-1] * (1.0 - BLOW_UP_WINDOW)))
@@ -83,16 +84,19 @@ def _growth(trace: Trace) -> list[tuple[str, float, float]]:
         *(("tau", "N m"), ("qdot", "rad/s"), ("g", "")),
     )
     for name, unit in signals:
-        values = np.abs(np.asarray(getattr(trace, name)))
+        values = np.asarray(getattr(trace, name))
         for i in (0, 1) if values.ndim == 2 else (None,):
             column = values if i is None else values[:, i]
             before, after = float(column[start]), float(column[-1])
-            if after > BLOW_UP_GROWTH * max(before, 1e-12):
+            if abs(after) > BLOW_UP_GROWTH * max(abs(before), 1e-12):
                 label = name if i is None else f"{name}_{i + 1}"
                 found.append((label + (f" [{unit}]" if unit else ""), before, after))
     return sorted(
         found,
-        key=lambda item: (not item[0].startswith(ENERGY_SIGNALS), -item[2] / max(item[1], 1e-12)),
+        key=lambda item: (
+            not item[0].startswith(ENERGY_SIGNALS),
+            -abs(item[2]) / max(abs(item[1]), 1e-12),
+        ),
     )
 
 
