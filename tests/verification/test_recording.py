@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import shutil
 from pathlib import Path
 from typing import Any
@@ -21,10 +22,14 @@ from verification.properties import Verdict
 from verification.rechecks import scenario_to_json
 from verification.recordings import (
     INSTALL,
+    LEGIBLE_SHARE,
     MAX_STEPS,
+    TAIL,
     WIDTH,
     missing_tools,
+    readable_range,
     recordings_aside,
+    task_space,
     thinned,
     violation_window,
     write_aside,
@@ -218,15 +223,16 @@ def test_a_recording_reads_back_with_its_verdict_marks_and_layout(
         for p in layout
         if "ViewBlueprint:class_identifier" in latest(layout, p)
     }
-    assert views["verdict"] == "TextDocument" and views["task space (y up)"] == "2D"
-    for name in ("barrier margin", "barrier margin, around the violation", "xi with +-1"):
+    assert views["verdict"] == "TextDocument" and views[task_space(False)] == "2D"
+    assert "region" not in task_space(False) and "region (41) green" in task_space(True)
+    for name in ("barrier margin, around the violation", "xi, around the violation"):
         assert views[name] == "TimeSeries", name
-    for name in (
-        "xi, around the violation",
-        "z_1 between -ka_1 and kb_1",
-        "z_2 between -ka_2 and kb_2",
-    ):
-        assert views[name] == "TimeSeries", name
+    for start in ("barrier margin; 0 is the bound", "xi [1] between", "z_1 [m]", "z_2 [m]"):
+        assert any(v.startswith(start) and c == "TimeSeries" for v, c in views.items()), start
+    # No view shows a legend (they cover the data); the table names the axes' colours.
+    legends = [latest(layout, p) for p in layout if "PlotLegend:visible" in latest(layout, p)]
+    assert len(legends) == 9 and all(only(c, "PlotLegend:visible") is False for c in legends)
+    assert "| axis 1 (red) | axis 2 (blue) |" in text
     panel = latest(layout, "/time_panel")
     assert only(panel, "TimePanelBlueprint:play_state") == 1  # PlayState.Paused
     # At the end of the run: unlooped, so that the viewer opens with the cursor on it.
@@ -238,6 +244,68 @@ def test_a_recording_reads_back_with_its_verdict_marks_and_layout(
     ranges = [p for p in layout if "VisibleTimeRanges:ranges" in latest(layout, p)]
     assert len(ranges) == 2  # the zoomed margin and xi views
     assert not list(tmp_path.glob(".*")), "temporary files left behind"
+
+
+def test_a_blow_up_is_drawn_at_the_scale_of_the_run_before_it() -> None:
+    """Flat at +-1 up to 95 % of the run, then to 1e6 and infinity: drawn at +-1.1."""
+    t = np.linspace(0.0, 1.0, 101)
+    values = np.column_stack((np.sin(8 * t), np.cos(8 * t)))
+    values[96:, 0] = np.geomspace(10.0, 1e6, 5)
+    values[100, 1] = -np.inf
+    scale = readable_range(t, values, stopped_early=True)
+    assert scale is not None
+    before = values[t < 1.0 - TAIL]
+    pad = 0.05 * (before.max() - before.min())
+    assert scale.low == pytest.approx(before.min() - pad)
+    assert scale.high == pytest.approx(before.max() + pad)
+    assert scale.leaves_at == t[96] and scale.leaves_up and scale.extreme == -np.inf
+    # A run that reached its horizon is drawn whole, whatever it did.
+    assert readable_range(t, values, stopped_early=False) is None
+    # So is one whose whole span is within 1 / LEGIBLE_SHARE of the earlier padded span, 2.2.
+    assert LEGIBLE_SHARE == 0.25
+    mild = np.column_stack((np.sin(8 * t), np.cos(8 * t)))
+    mild[96:, 0] = 3.7  # whole span 4.7 < 4 x 2.2
+    assert readable_range(t, mild, stopped_early=True) is None
+    mild[96:, 0] = 9.0  # whole span 10 > 4 x 2.2
+    assert readable_range(t, mild, stopped_early=True) is not None
+
+
+def test_a_run_that_stops_early_marks_where_its_signals_leave_the_scale(
+    crawl: tuple[Trace, Verdict], tmp_path: Path
+) -> None:
+    """The crawl's estimates, torque and energy blow up at the barrier: each view is drawn at
+    the scale of the run before its last tenth, a triangle at the edge marks where it is left,
+    and nothing infinite reaches a plot."""
+    trace, verdict = crawl
+    path = write_recording(tmp_path / "b.rrd", trace, verdict, {}, panel_for(trace, "barrier"))
+    found, layout = components(path), components(path, blueprint=True)
+    shown, _ = thinned(trace, verdict)
+    titles = [
+        only(latest(layout, p), "ViewBlueprint:display_name")
+        for p in layout
+        if "ViewBlueprint:display_name" in latest(layout, p)
+    ]
+    for key, values, prefix in (
+        ("tau", shown.tau, "tau [N m]"),
+        ("theta_hat", shown.theta_hat, "theta_hat"),
+    ):
+        scale = readable_range(shown.t, values, stopped_early=True)
+        assert scale is not None and scale.leaves_at is not None, key
+        (title,) = [name for name in titles if name.startswith(prefix)]
+        assert title.endswith(f"off scale from {scale.leaves_at:.4g} s"), title
+        mark = temporal(found, f"/signals/{key}/off_scale")
+        assert mark["Scalars:scalars"] == [[scale.high if scale.leaves_up else scale.low]]
+        assert abs(seconds(mark["sim_time"])[0] - scale.leaves_at) <= NANOSECOND
+    ranges = [
+        only(latest(layout, p), "ScalarAxis:range")
+        for p in layout
+        if "ScalarAxis:range" in latest(layout, p)
+    ]
+    assert ranges, "no view was given a readable range"
+    for entity, chunks in found.items():
+        for chunk in chunks:
+            for row in chunk.get("Scalars:scalars", []):
+                assert not np.isinf(row).any(), entity
 
 
 def test_a_violation_before_the_end_loops_over_its_window(
@@ -453,14 +521,25 @@ def test_a_committed_counterexample_rebuilds_its_recording(
 # -- recordings written by a second process (verification.recordings.write_aside) -------
 
 
-def started(found: dict[str, list[dict[str, Any]]]) -> dict[str, list[dict[str, Any]]]:
+def _nan_named(value: Any) -> Any:
+    """``value`` with every NaN (a gap in a plot) as the string "nan", which equals itself."""
+    if isinstance(value, float) and math.isnan(value):
+        return "nan"
+    if isinstance(value, list):
+        return [_nan_named(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _nan_named(v) for k, v in value.items()}
+    return value
+
+
+def started(found: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
     """``found`` without the recording's start time, the one field two writings differ in."""
     kept = dict(found)
     kept["/__properties"] = [
         {k: v for k, v in chunk.items() if k != "RecordingInfo:start_time"}
         for chunk in found["/__properties"]
     ]
-    return kept
+    return _nan_named(kept)
 
 
 def test_the_second_process_writes_what_this_one_writes(

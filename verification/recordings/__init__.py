@@ -26,8 +26,13 @@ if TYPE_CHECKING:
     from verification.recordings._pictures import render_folder as render_folder
     from verification.recordings._pictures import viewer_binary as viewer_binary
     from verification.recordings._pictures import violation_time as violation_time
+    from verification.recordings._recording import LEGIBLE_SHARE as LEGIBLE_SHARE
     from verification.recordings._recording import MARGIN_UNITS as MARGIN_UNITS
     from verification.recordings._recording import MAX_STEPS as MAX_STEPS
+    from verification.recordings._recording import TAIL as TAIL
+    from verification.recordings._recording import Scale as Scale
+    from verification.recordings._recording import readable_range as readable_range
+    from verification.recordings._recording import task_space as task_space
     from verification.recordings._recording import thinned as thinned
     from verification.recordings._recording import violation_window as violation_window
     from verification.recordings._recording import write_recording as write_recording

@@ -7,12 +7,17 @@ The file opens on a layout that says what, when, where and why:
   its time, the scenario's changes from the base scenario, the true masses against
   ``theta_hat`` at the violation and both re-checks;
 - the task space the right way up (the 2-D view draws +y downward, so ``world`` carries a
-  transform flipping y): the arm, the limits box ``kc(t)`` and the stated region, labelled, the
-  reference, both paths and the violating point, marked and labelled;
+  transform flipping y): the arm, the limits box ``kc(t)`` and the stated region, the
+  reference, both paths and the violating point, labelled (the title names the rest: their
+  labels drawn in the view would cover each other and the arm);
 - the margin, ``xi`` with the lines +-1 and ``z_i`` between ``-ka_i`` and ``kb_i`` per axis,
   each with a mark at the violation; the margin and ``xi`` again, zoomed to a window around it
   (a blow-up at the end of a run swamps the full-length scales); ``theta_hat`` against the
-  true masses, ``tau``, ``V1`` and ``V2``. Every series is named with its unit;
+  true masses, ``tau``, ``V1`` and ``V2``. Every view's title names its series and units,
+  and the verdict panel's table their colours (the plots' legends would cover the data). A run that
+  stops before its horizon shows the signals at the scale of the run before its last tenth
+  (:func:`readable_range`); a signal leaving it is marked with a triangle at the edge, and
+  its title says from when;
 - the time panel paused, on ``sim_time``, looping over that window. A ``step`` timeline
   (the accepted step's number) stands beside ``sim_time``, since the last steps of a crawl
   toward the barrier can fall within one nanosecond. Every temporal row is sent with explicit
@@ -41,7 +46,7 @@ from verification.catalog import BY_NAME, CATALOG, STATE_PROPERTIES
 from verification.files import atomic_target
 from verification.panel import Panel
 from verification.properties import Verdict, stl
-from verification.simulation import Trace
+from verification.simulation import Outcome, Trace
 
 #: Units of each property's margin, for the names of its series.
 MARGIN_UNITS = {p.name: p.unit for p in CATALOG}
@@ -59,8 +64,17 @@ _RED, _GREY, _BLUE, _GREEN, _ORANGE = (
     [240, 150, 30],
 )
 _PURPLE, _LIGHT = [150, 80, 200], [200, 200, 200]
-#: The colours of axis 1 and axis 2.
+#: The colours of axis 1 and axis 2, as the views' titles name them.
 _AXES = ([230, 80, 60], [60, 160, 240])
+_AXIS_NAMES = ("red", "blue")
+
+#: The share of a run that stopped early its full-length views leave off their scale: the tail
+#: the zoomed views and :func:`violation_window` show, where a stop's crawl or blow-up happens.
+TAIL = 0.1
+
+#: A view keeps its own scale unless the values beyond the scale of the run before the tail
+#: would squeeze that run into less than this share of the plot's height.
+LEGIBLE_SHARE = 0.25
 
 
 def write_recording(
@@ -160,6 +174,70 @@ def violation_window(trace: Trace, moment: float) -> tuple[float, float]:
     return low, high
 
 
+@dataclasses.dataclass(frozen=True)
+class Scale:
+    """A view's vertical range, and where its values first leave it (``None``: they do not)."""
+
+    low: float
+    high: float
+    leaves_at: float | None
+    leaves_up: bool
+    extreme: float
+
+
+def readable_range(
+    t: NDArray[np.float64], values: NDArray[np.float64], stopped_early: bool
+) -> Scale | None:
+    """The range a full-length view of ``values`` is drawn on, or ``None`` to fit them all.
+
+    A run that reached its horizon is drawn whole. One that stopped early (at the barrier, a
+    blow-up) is drawn at the range of its finite values before the last :data:`TAIL` of its
+    duration, padded by a twentieth, when fitting them all would squeeze that part into less
+    than :data:`LEGIBLE_SHARE` of the height. ``leaves_at`` is the first time after which a
+    value lies off that range, ``extreme`` the farthest value (infinite ones included).
+    """
+    table = np.asarray(values, float).reshape(len(t), -1)
+    start, end = float(t[0]), float(t[-1])
+    before = t < end - TAIL * (end - start)
+    early = table[before]
+    early = early[np.isfinite(early)]
+    if not stopped_early or not early.size:
+        return None
+    low, high = float(early.min()), float(early.max())
+    pad = 0.05 * (high - low) or 0.05 * max(abs(high), 1e-12)
+    low, high = low - pad, high + pad
+    finite = table[np.isfinite(table)]
+    whole = float(finite.max() - finite.min()) if finite.size else 0.0
+    outside = (table < low) | (table > high)
+    beyond = np.isinf(table).any() or whole * LEGIBLE_SHARE > high - low
+    if not beyond or not outside.any():
+        return None
+    row = int(np.argmax(outside.any(axis=1)))
+    magnitude = np.where(np.isnan(table), -np.inf, np.abs(table))
+    extreme = float(table.flat[int(np.argmax(magnitude))])
+    return Scale(low, high, float(t[row]), bool((table[row] > high).any()), extreme)
+
+
+def task_space(ellipse: bool) -> str:
+    """The task space view's title, naming what its colours show."""
+    region = ", region (41) green" if ellipse else ""
+    return f"task space (y up): limits kc(t) grey{region}, reference red, hand blue"
+
+
+def _title(base: str, scale: Scale | None) -> str:
+    """A view's title, with where its values leave the drawn range when they do."""
+    if scale is None or scale.leaves_at is None:
+        return base
+    return f"{base}; off scale from {scale.leaves_at:.4g} s"
+
+
+def _scaled(scale: Scale | None) -> dict[str, Any]:
+    """The view arguments drawing ``scale``'s range (none: the viewer fits the data)."""
+    if scale is None:
+        return {}
+    return {"axis_y": rrb.ScalarAxis(range=(scale.low, scale.high), zoom_lock=False)}
+
+
 class _PausedTimePanel(rrb.TimePanel):
     """The time panel, paused: a recording opens still, not playing from the start.
 
@@ -190,45 +268,65 @@ def _seconds(value: float) -> rr.TimeRangeBoundary:
 
 
 def _blueprint(
-    name: str, window: tuple[float, float], *, state: bool, at_end: bool
+    name: str,
+    spans: tuple[tuple[float, float], tuple[float, float]],
+    scales: dict[str, Scale | None],
+    *,
+    at_end: bool,
+    ellipse: bool,
 ) -> rrb.Blueprint:
     """The layout: verdict and task space, the margin and ``xi`` (full and zoomed), per axis.
+
+    ``spans`` are the run's and the violation window's times; ``scales`` the drawn range of
+    each full-length view of signals (:func:`readable_range`); ``ellipse`` whether the stated
+    region is the ellipse (41). No view shows a legend (they
+    cover the data): titles name the series, the verdict panel's table the colours. Each time
+    axis reaches 8 % past its end, so the last tick's label is not cut.
 
     The viewer opens paused at the start of a looped selection, or at the end of the run when
     nothing loops; the blueprint cannot place the time cursor otherwise. So a violation at the
     end of the run (a stop at the barrier, a blow-up) is shown with the selection unlooped and
     the cursor on it; any other loops over the window, paused just before the violation.
     """
-    low, high = window
+    (start, end), (low, high) = spans
     pad = 0.05 * (high - low)
+    hidden = rrb.PlotLegend(visible=False)
     zoomed: dict[str, Any] = {
         "time_ranges": rr.VisibleTimeRange(
             "sim_time", start=_seconds(low), end=_seconds(high + pad)
         ),
         "axis_x": rrb.TimeAxis(view_range=rr.TimeRange(_seconds(low), _seconds(high + pad))),
-        "plot_legend": rrb.PlotLegend(visible=False),
+        "plot_legend": hidden,
     }
+    whole = rr.TimeRange(_seconds(start), _seconds(end + 0.08 * (end - start)))
+    full: dict[str, Any] = {"axis_x": rrb.TimeAxis(view_range=whole), "plot_legend": hidden}
+
+    def view(title: str, contents: str, key: str = "") -> rrb.TimeSeriesView:
+        scale = scales.get(key)
+        return rrb.TimeSeriesView(
+            name=_title(title, scale), contents=contents, **full, **_scaled(scale)
+        )
+
     signals = rrb.Vertical(
-        rrb.TimeSeriesView(name=f"{name} margin", contents="margin/**"),
+        view(f"{name} margin; 0 is the bound", "margin/**", "margin"),
         rrb.TimeSeriesView(
             name=f"{name} margin, around the violation", contents="margin/**", **zoomed
         ),
-        rrb.TimeSeriesView(name="xi with +-1", contents="signals/xi/**"),
+        view("xi [1] between -1 and +1", "signals/xi/**"),
         rrb.TimeSeriesView(name="xi, around the violation", contents="signals/xi/**", **zoomed),
     )
     axes = rrb.Vertical(
-        rrb.TimeSeriesView(name="z_1 between -ka_1 and kb_1", contents="signals/z/1/**"),
-        rrb.TimeSeriesView(name="z_2 between -ka_2 and kb_2", contents="signals/z/2/**"),
-        rrb.TimeSeriesView(name="theta_hat vs true masses", contents="signals/theta_hat/**"),
-        rrb.TimeSeriesView(name="tau", contents="signals/tau/**"),
-        rrb.TimeSeriesView(name="V1, V2", contents="signals/V/**"),
+        *(view(f"z_{i} [m] between -ka_{i} and kb_{i}", f"signals/z/{i}/**") for i in (1, 2)),
+        view("theta_hat, true masses thin [kg]", "signals/theta_hat/**", "theta_hat"),
+        view("tau [N m]", "signals/tau/**", "tau"),
+        view("V1 (purple), V2 (white) [1]", "signals/V/**", "V"),
     )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
                 rrb.TextDocumentView(name="verdict", contents="verdict"),
-                rrb.Spatial2DView(name="task space (y up)", contents="world/**"),
-                row_shares=[3, 2],
+                rrb.Spatial2DView(name=task_space(ellipse), contents="world/**"),
+                row_shares=[5, 2],
             ),
             signals,
             axes,
@@ -257,6 +355,13 @@ def _verdict_text(trace: Trace, verdict: Verdict, panel: Panel, at: tuple[float,
         unit = MARGIN_UNITS.get(verdict.name) or getattr(BY_NAME.get(verdict.name), "unit", "1")
     state = verdict.name in STATE_PROPERTIES
     when = f"t = {moment:.10g} s" + (" (a sampled state)" if state else f" (step {step})")
+    stopped = trace.status.outcome is Outcome.BARRIER_REACHED and moment >= trace.t[-1]
+    stop = (
+        ", the stop at the bound: the last step's distance to it, given a minus sign "
+        "(-1e-300 for any distance below 1e-300)"
+        if stopped and verdict.name in ("barrier", "constraint")
+        else ""
+    )
     kind = f"**{panel.kind}**: " if panel.kind else ""
     lines = [
         f"# {panel.headline}",
@@ -264,12 +369,15 @@ def _verdict_text(trace: Trace, verdict: Verdict, panel: Panel, at: tuple[float,
         "",
         f"{kind}{panel.what_happened}",
         "",
-        f"Margin **{verdict.margin:.4g}** [{unit}] ({verdict.detail}) at {when}.",
+        f"The run: {trace.status}.",
+        "",
+        f"Margin **{verdict.margin:.4g}** [{unit}] ({verdict.detail}) at {when}{stop}.",
         "",
         f"- *is it a numerical artifact?* {panel.confirmation}",
         f"- *is the fast path faithful?* {panel.faithfulness}",
         "",
-        f"| at t = {moment:.6g} s{' (trajectory)' if state else ''} | axis 1 | axis 2 |",
+        f"| at t = {moment:.6g} s{' (trajectory)' if state else ''} "
+        f"| axis 1 ({_AXIS_NAMES[0]}) | axis 2 ({_AXIS_NAMES[1]}) |",
         "|---|---|---|",
         f"| true mass m_i [kg] | {robot.m1:.4g} | {robot.m2:.4g} |",
         f"| theta_hat_i [kg] | {trace.theta_hat[k, 0]:.4g} | {trace.theta_hat[k, 1]:.4g} |",
@@ -278,8 +386,6 @@ def _verdict_text(trace: Trace, verdict: Verdict, panel: Panel, at: tuple[float,
         "",
         "**Changes from the base scenario:** "
         + ("; ".join(f"`{change}`" for change in panel.changes) or "none, the base scenario"),
-        "",
-        f"The run: {trace.status}.",
     ]
     if state:
         lines += [
@@ -315,7 +421,36 @@ def _lines(
     """
     rec.log(path, rr.SeriesLines(names=names, colors=colors, widths=width), static=True)
     table = np.asarray(values, float).reshape(len(values), -1)
+    table = np.where(np.isfinite(table), table, np.nan)  # a gap: no plot reaches infinity
     rec.send_columns(path, indexes=times, columns=rr.Scalars.columns(scalars=table))
+
+
+def _off_scale(
+    rec: rr.RecordingStream,
+    path: str,
+    trace: Trace,
+    steps: NDArray[np.intp],
+    scale: Scale,
+) -> None:
+    """A triangle at the edge of ``scale``'s range where its values leave it."""
+    assert scale.leaves_at is not None
+    row = int(np.searchsorted(trace.t, scale.leaves_at))
+    rec.log(
+        path,
+        rr.SeriesPoints(
+            names=f"off scale from t = {scale.leaves_at:.4g} s",
+            colors=[255, 0, 255],
+            markers="up" if scale.leaves_up else "down",
+            marker_sizes=8.0,
+        ),
+        static=True,
+    )
+    edge = scale.high if scale.leaves_up else scale.low
+    rec.send_columns(
+        path,
+        indexes=_times(trace.t[row : row + 1], steps[row : row + 1]),
+        columns=rr.Scalars.columns(scalars=[edge]),
+    )
 
 
 def _mark(
@@ -364,7 +499,7 @@ def _world(
     rec.log(
         "world/limits",
         rr.Boxes2D.from_fields(
-            centers=[[0.0, 0.0]], colors=_GREY, labels="limits |x_i| < kc_i(t)", show_labels=True
+            centers=[[0.0, 0.0]], colors=_GREY, labels="limits |x_i| < kc_i(t)", show_labels=False
         ),
         static=True,
     )
@@ -382,7 +517,7 @@ def _world(
                 colors=_GREEN,
                 radii=0.0015,
                 labels="stated region: ellipse (41)",
-                show_labels=True,
+                show_labels=False,
             ),
             static=True,
         )
@@ -393,7 +528,9 @@ def _world(
     )
     rec.log(
         "world/desired_path",
-        rr.LineStrips2D([trace.xd], colors=_RED, radii=0.001, labels="reference"),
+        rr.LineStrips2D(
+            [trace.xd], colors=_RED, radii=0.001, labels="reference", show_labels=False
+        ),
         static=True,
     )
     k, label, color = mark
@@ -433,7 +570,18 @@ def _write(
         ),
     )
     at_end = k == len(trace.t) - 1
-    rec.send_blueprint(_blueprint(verdict.name, window, state=state, at_end=at_end))
+    early = not trace.status.completed
+    scales = {
+        "theta_hat": readable_range(trace.t, trace.theta_hat, early),
+        "tau": readable_range(trace.t, trace.tau, early),
+        "V": readable_range(trace.t, np.column_stack((trace.V1, trace.V2)), early),
+    }
+    series = verdict.series
+    if series is not None and verdict.series_time is None and len(series) == len(trace.t):
+        scales["margin"] = readable_range(trace.t, series, early)
+    spans = ((float(trace.t[0]), float(trace.t[-1])), window)
+    ellipse = isinstance(trace.scenario.constraint, EllipseConstraint)
+    rec.send_blueprint(_blueprint(verdict.name, spans, scales, at_end=at_end, ellipse=ellipse))
     text = _verdict_text(trace, verdict, panel, (moment, int(keep[k])))
     rec.log("verdict", rr.TextDocument(text, media_type="text/markdown"), static=True)
     times = _times(trace.t, keep)
@@ -455,7 +603,7 @@ def _write(
             times,
             np.column_stack((trace.z[:, i], trace.kb[:, i], -trace.ka[:, i])),
             [f"z_{axis} [m]", f"kb_{axis} [m]", f"-ka_{axis} [m]"],
-            [_AXES[i], _GREEN, _ORANGE],
+            [_AXES[i], _GREY, _GREY],
         )
         if not state:
             _mark(rec, f"signals/z/{axis}/violation", at, float(trace.z[k, i]), label, color)
@@ -484,6 +632,10 @@ def _write(
     _lines(rec, "signals/V/V1", times, trace.V1, ["V1 [1]"], [_PURPLE])
     _lines(rec, "signals/V/V2", times, trace.V2, ["V2 [1]"], [_LIGHT])
     _margin(rec, trace, verdict, keep, (at, label, color))
+    paths = {"theta_hat": "signals/theta_hat", "tau": "signals/tau", "V": "signals/V"}
+    for key, scale in scales.items():
+        if scale is not None and scale.leaves_at is not None:
+            _off_scale(rec, f"{paths.get(key, 'margin')}/off_scale", trace, keep, scale)
     _events(rec, trace, verdict, keep, (moment, label))
     rec.flush()
     rec.disconnect()
