@@ -66,6 +66,19 @@ def draw_map(name: str, scenario: Scenario, by_design: dict[str, Feasible], path
     t = np.linspace(0, 4 * math.pi, 400)
     xd = scenario.reference.sample(t).xd
     ax.plot(xd[:, 0], xd[:, 1], color="k", lw=0.6, ls=":")
+    # What the shapes and marks are, after the designs' figures.
+    ax.plot([], [], color="k", lw=1.2, label="the limits |x_i| < kc_i at t = 0")
+    if isinstance(scenario.constraint, EllipseConstraint):
+        ax.plot([], [], color="k", lw=0.8, ls="-.", label="the ellipse of (41), as stated")
+    ax.plot([], [], color="k", lw=0.6, ls=":", label="the reference")
+    ax.plot(
+        [],
+        [],
+        color="tab:gray",
+        ls="--",
+        label="per design: guaranteed box (dashed), observed starts (dots), "
+        "bisected boundary points (x)",
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("x1(0) [m]")
     ax.set_ylabel("x2(0) [m]")

@@ -53,14 +53,20 @@ ERRATA = "errata/ERRATA.md"
 
 
 def _path(trace: Trace) -> Figure:
-    fig, ax = plt.subplots(figsize=(5.2, 4.8))
+    fig, ax = plt.subplots(figsize=(5.2, 5.4))
     constraint = trace.scenario.constraint
     if isinstance(constraint, StaticBox | BreathingBox):
         c = constraint.bound()
-        ax.add_patch(Rectangle((-c[0], -c[1]), 2 * c[0], 2 * c[1], fill=False, color="k", lw=1.2))
+        ax.add_patch(
+            Rectangle(
+                (-c[0], -c[1]), 2 * c[0], 2 * c[1], fill=False, color="k", lw=1.2, label="region"
+            )
+        )
     if isinstance(constraint, EllipseConstraint):
         a = constraint.semi_axes
-        ax.add_patch(Ellipse((0, 0), 2 * a[0], 2 * a[1], fill=False, color="k", lw=1.2))
+        ax.add_patch(
+            Ellipse((0, 0), 2 * a[0], 2 * a[1], fill=False, color="k", lw=1.2, label="ellipse (41)")
+        )
         kc = trace.kc[0]
         ax.add_patch(
             Rectangle(
@@ -80,38 +86,56 @@ def _path(trace: Trace) -> Figure:
     ax.set_aspect("equal")
     ax.set_xlabel("$x_1$ [m]")
     ax.set_ylabel("$x_2$ [m]")
-    ax.legend(loc="lower left", fontsize=8)
+    # Below the axes: inside, the legend would cover the path near the region's edge.
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8)
     ax.set_title("End-effector path in the constrained region")
+    fig.tight_layout()
+    return fig
+
+
+def _legend_below(fig: Figure) -> Figure:
+    """``fig`` with one legend of its lines below the plots, where it covers no data.
+
+    Lines of one label in several plots (the axes of ``x_i``) are listed once.
+    """
+    entries: dict[str, Any] = {}
+    for ax in fig.axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            entries.setdefault(label, handle)
+    fig.legend(
+        list(entries.values()),
+        list(entries),
+        loc="lower center",
+        ncol=min(len(entries), 4),
+        fontsize=8,
+    )
+    fig.tight_layout(rect=(0.0, 0.08, 1.0, 1.0))
     return fig
 
 
 def _position(trace: Trace) -> Figure:
     fig, axes = plt.subplots(2, 1, figsize=(6.4, 4.8), sharex=True)
     for i, ax in enumerate(axes):
-        ax.plot(trace.t, trace.x[:, i], color="tab:blue", lw=1.0, label=f"$x_{i + 1}$")
-        ax.plot(
-            trace.t, trace.xd[:, i], color="tab:red", lw=0.8, ls="--", label=f"$x_{{d{i + 1}}}$"
-        )
-        ax.plot(trace.t, trace.kc[:, i], color="k", lw=0.8, label=f"$\\pm k_{{c{i + 1}}}$")
+        ax.plot(trace.t, trace.x[:, i], color="tab:blue", lw=1.0, label="$x_i$")
+        ax.plot(trace.t, trace.xd[:, i], color="tab:red", lw=0.8, ls="--", label="$x_{di}$")
+        ax.plot(trace.t, trace.kc[:, i], color="k", lw=0.8, label="$\\pm k_{ci}$")
         ax.plot(trace.t, -trace.kc[:, i], color="k", lw=0.8)
         ax.set_ylabel(f"$x_{i + 1}$ [m]")
-        ax.legend(loc="upper right", fontsize=7, ncol=3)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title("End-effector position against the limits")
-    return fig
+    return _legend_below(fig)
 
 
 def _error(trace: Trace) -> Figure:
     fig, axes = plt.subplots(2, 1, figsize=(6.4, 4.8), sharex=True)
     for i, ax in enumerate(axes):
-        ax.plot(trace.t, trace.z[:, i], color="tab:blue", lw=1.0, label=f"$z_{i + 1}$")
-        ax.plot(trace.t, trace.kb[:, i], color="tab:green", lw=0.8, label=f"$k_{{b{i + 1}}}$")
-        ax.plot(trace.t, -trace.ka[:, i], color="tab:orange", lw=0.8, label=f"$-k_{{a{i + 1}}}$")
+        ax.plot(trace.t, trace.z[:, i], color="tab:blue", lw=1.0, label="$z_i$")
+        ax.plot(trace.t, trace.kb[:, i], color="tab:green", lw=0.8, label="$k_{bi}$")
+        ax.plot(trace.t, -trace.ka[:, i], color="tab:orange", lw=0.8, label="$-k_{ai}$")
         ax.set_ylabel(f"$z_{i + 1}$ [m]")
-        ax.legend(loc="upper right", fontsize=7, ncol=3)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(f"Tracking error between the limits of {trace.scenario.design}")
-    return fig
+    return _legend_below(fig)
 
 
 def _estimates_torque(trace: Trace) -> Figure:
@@ -122,14 +146,12 @@ def _estimates_torque(trace: Trace) -> Figure:
             trace.t, trace.theta_hat[:, i], color=color, lw=1.0, label=f"$\\hat\\theta_{i + 1}$"
         )
         top.axhline(theta[i], color=color, lw=0.6, ls=":", label=f"$\\theta_{i + 1}$ (true)")
-        bottom.plot(trace.t, trace.tau[:, i], color=color, lw=0.8, label=f"$\\tau_{i + 1}$")
+        bottom.plot(trace.t, trace.tau[:, i], color=color, lw=0.8, label=f"$\\tau_{i + 1}$ [N m]")
     top.set_ylabel("estimate [kg]")
     bottom.set_ylabel("torque [N m]")
     bottom.set_xlabel("t [s]")
-    top.legend(loc="best", fontsize=7, ncol=2)
-    bottom.legend(loc="best", fontsize=7)
     top.set_title("Parameter estimates and input torque")
-    return fig
+    return _legend_below(fig)
 
 
 PLOTS: dict[str, tuple[Callable[[Trace], Figure], str]] = {
@@ -254,7 +276,8 @@ def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path
             for plot, (draw, caption) in PLOTS.items():
                 fig = draw(trace)
                 file = f"{name}-{plot}.png"
-                fig.tight_layout()
+                if not fig.legends:  # a figure's own legend below the plots has its layout
+                    fig.tight_layout()
                 fig.savefig(staging / file, dpi=110)
                 plt.close(fig)
                 names.append(file)
