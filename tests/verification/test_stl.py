@@ -143,6 +143,33 @@ def test_a_violation_is_reported_where_the_formulas_robustness_is_decided() -> N
     assert 10 <= windowed <= 30
 
 
+def test_a_safety_violation_is_first_seen_where_its_prefix_violates_it() -> None:
+    """The bisection against a scan of every prefix, on random signals: the first time a
+    prefix of the run violates a safety formula (``always (abs(x1) < 2.5)``: where ``|x1|``
+    first reaches 2.5, before the decisive step where it is largest); ``None`` for a formula
+    a prefix does not decide or one the run satisfies."""
+    signals = _uniform_signals(n=301)
+    t = signals["t"]
+    for formula in (
+        "always (abs(x1) < 2.5)",
+        "always (abs(x1) < 2.5 and x2 < 2)",
+        "historically (x2 < 2) and always[1:3] (abs(z1) < 1.5)",
+        "not eventually (V1 > 2.2)",
+    ):
+        requirement = stl.Requirement("r", formula)
+        scanned = next(
+            float(t[end - 1])
+            for end in range(1, len(t) + 1)
+            if stl.robustness(requirement, {k: v[:end] for k, v in signals.items()})[0] < 0
+        )
+        assert stl.first_violated(requirement, signals) == scanned, formula
+    first = stl.first_violated(stl.Requirement("r", "always (abs(x1) < 2.5)"), signals)
+    assert first == t[int(np.argmax(np.abs(signals["x1"]) >= 2.5))]
+    assert first < stl.decided_at(stl.Requirement("r", "always (abs(x1) < 2.5)"), signals)
+    assert stl.first_violated(stl.Requirement("r", "eventually (x1 > 10)"), signals) is None
+    assert stl.first_violated(stl.Requirement("r", "always (abs(x1) < 100)"), signals) is None
+
+
 def test_a_windowed_requirements_verdict_is_timed_inside_its_window() -> None:
     """On the paper's static run: the margin of ``always[10:30] (...)`` is the tracking
     error's at the reported time, which lies inside the window (the errors are largest, over
@@ -336,8 +363,15 @@ def test_a_violated_requirement_is_shrunk_confirmed_recorded_and_counted(
     assert record["requirement"]["formula"] == "always (abs(tau1) < 3 and abs(tau2) < 3)"
     assert record["outcome"] == "confirmed" and record["kind"] == "negative robustness"
     assert record["margin"] < 0
+    # Where the bound is first crossed, and (when later) where the robustness is decided,
+    # both on the confirming re-check's run.
+    happened = record["what_happened"]
+    first = float(happened.split("first violated at t = ")[1].split(" s")[0])
+    if "decided at t = " in happened:
+        assert first < float(happened.split("decided at t = ")[1].split(" s")[0]), happened
     assert (out / record["recording"]).stat().st_size > 0
-    capsys.readouterr()
+    # The table says why its min margin is not the counterexample's.
+    assert "a counterexample is the\nminimal example shrinking reached" in capsys.readouterr().out
     assert main(["replay", str(found)]) == 1
     assert "negative robustness" in capsys.readouterr().out
 

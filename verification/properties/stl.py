@@ -490,6 +490,35 @@ def decided_at(requirement: Requirement, signals: Mapping[str, Array]) -> float:
     return float(t[_witness(parse(requirement), signals, _Windows(t), 0)])
 
 
+def first_violated(requirement: Requirement, signals: Mapping[str, Array]) -> float | None:
+    """The earliest time at which the run up to it already violates the formula, or ``None``.
+
+    Only for a formula a prefix decides (:func:`decided_on_prefix`), whose robustness at ``t_0``
+    is negative (or not a number) on the whole run: then a prefix that violates it makes every
+    longer one violate it too, so the shortest is found by bisection on the prefix's length.
+    For ``always (abs(tau1) < 60)`` it is where ``|tau1|`` first reaches 60, while the
+    robustness is decided (:func:`decided_at`) where ``|tau1|`` is largest.
+    """
+    tree = parse(requirement)
+    t = np.asarray(signals["t"], float)
+
+    def violates(end: int) -> bool:
+        prefix = {name: np.asarray(values)[:end] for name, values in signals.items()}
+        value = float(_evaluate(tree, prefix, _Windows(t[:end]))[0])
+        return not value >= 0.0
+
+    if not decided_on_prefix(tree) or not violates(len(t)):
+        return None
+    low, high = 1, len(t)  # violates(high) holds; find the least such length
+    while low < high:
+        middle = (low + high) // 2
+        if violates(middle):
+            high = middle
+        else:
+            low = middle + 1
+    return float(t[high - 1])
+
+
 def robustness(requirement: Requirement, signals: Mapping[str, Array]) -> Array:
     """The formula's robustness at every step of the trace whose signals these are."""
     tree = parse(requirement)
@@ -603,6 +632,7 @@ __all__ = [
     "claim_of",
     "decided_at",
     "decided_on_prefix",
+    "first_violated",
     "load_file",
     "monitor",
     "parse",

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from verification.properties import Verdict, approach
+from verification.properties import Verdict, approach, stl
 from verification.simulation import Outcome, Trace
 
 Array = NDArray[np.float64]
@@ -132,9 +132,12 @@ def violation_kind(trace: Trace | None, verdict: Verdict, outcome: str) -> tuple
     when = verdict.time
     if verdict.requirement is not None:
         formula = verdict.requirement.formula
-        least = f"; its robustness is decided at t = {when:.6g} s" if when > t[0] else ""
+        first = stl.first_violated(verdict.requirement, stl.signals_of(trace))
+        crossed = "" if first is None else f", first violated at t = {first:.6g} s"
+        decided = when > t[0] and when != first
+        least = f"; its robustness is decided at t = {when:.6g} s" if decided else ""
         return "negative robustness", (
-            f"the robustness of {formula} at t = 0 is {verdict.margin:.3g} < 0{least}"
+            f"the robustness of {formula} at t = 0 is {verdict.margin:.3g} < 0{crossed}{least}"
         )
     if math.isfinite(when) and when <= t[0]:
         return "at the initial condition", (
