@@ -76,7 +76,16 @@ def _table(summary: CheckSummary) -> str:
             f"{name:<13} {result.status:<14} {result.examples:>8} {share:>7} "
             f"{result.violations:>10} {len(result.checked):>7} {margin:>11}  {where}"
         )
+    if any(result.counterexample for result in summary.properties.values()):
+        lines.append(MARGINS_NOTE)
     return "\n".join(lines)
+
+
+#: Said under a table with counterexamples, whose margins (in the lines below it) differ.
+MARGINS_NOTE = (
+    "min margin: the least margin of every example run, shrinking included; a counterexample "
+    "is the\nminimal example shrinking reached, and its own margin, below, is usually nearer 0."
+)
 
 
 def _check(args: argparse.Namespace) -> int:
