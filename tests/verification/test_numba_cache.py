@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import importlib
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -63,7 +65,8 @@ def _cached(after: str = "") -> list[str]:
 
 
 def test_installed_where_numba_is_the_one_it_was_written_against() -> None:
-
+    """Loading the kernel installs the replacement (before its first dispatch)."""
+    importlib.import_module("verification.fastpath._kernel")
     assert caching.Cache.load_overload is _numba_cache._load_overload
     assert _numba_cache.install()
 
@@ -92,3 +95,38 @@ def test_left_alone_where_numba_changed(monkeypatch: pytest.MonkeyPatch) -> None
     monkeypatch.setattr(caching.Cache, "load_overload", load_overload)
     assert not _numba_cache.install()
     assert caching.Cache.load_overload is load_overload
+
+
+def test_compiling_is_said_once_and_a_plugins_notice_stands_for_its_functions(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setattr(_numba_cache, "_told", [])
+    _numba_cache.tell_compiling()
+    _numba_cache.tell_compiling()
+    assert capsys.readouterr().err == _numba_cache.COMPILING + "\n"
+    _numba_cache.tell_compiling("compiling the fast path of design 'a'")
+    _numba_cache.tell_compiling("compiling the fast path of design 'a'")
+    _numba_cache.tell_compiling("compiling the fast path of design 'b'")
+    assert capsys.readouterr().err.splitlines() == [
+        "compiling the fast path of design 'a'",
+        "compiling the fast path of design 'b'",
+    ]
+    monkeypatch.setattr(_numba_cache, "_told", [])
+    _numba_cache.tell_compiling("compiling the fast path of design 'a'")
+    _numba_cache.tell_compiling()  # the plug-in's own functions, compiled next
+    assert capsys.readouterr().err.splitlines() == ["compiling the fast path of design 'a'"]
+
+
+@pytest.mark.slow
+def test_a_first_run_says_that_it_compiles_and_a_cached_one_is_silent(tmp_path: Path) -> None:
+    """With an empty numba cache the built-in kernel compiles (tens of seconds): the process
+    says so on stderr, once; a second process finds the cache and says nothing."""
+    probe = (
+        "from controller import paper_static\n"
+        "from verification import simulate\n"
+        "simulate(paper_static(horizon=0.2))\n"
+    )
+    first = run_python(probe, env={"NUMBA_CACHE_DIR": str(tmp_path)}, timeout=900)
+    assert first.stderr.count(_numba_cache.COMPILING) == 1, first.stderr
+    again = run_python(probe, env={"NUMBA_CACHE_DIR": str(tmp_path)}, timeout=900)
+    assert "compiling" not in again.stderr, again.stderr

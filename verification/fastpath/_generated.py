@@ -32,6 +32,7 @@ import numba
 from controller import Scenario, ScenarioError
 from controller.designs import Design, design_of
 from verification.fastpath import _kernel
+from verification.fastpath._numba_cache import tell_compiling
 
 #: The environment variable naming the folder of generated modules (default: the user's cache,
 #: ``$XDG_CACHE_HOME/blf-harness`` or ``~/.cache/blf-harness``).
@@ -209,10 +210,9 @@ def _paths(design: Design) -> tuple[Path, Path]:
         ) from None
     if written:
         # A long wait should say what it is: a new fast path compiles at its first run.
-        print(
+        tell_compiling(
             f"compiling the fast path of design {design.name!r} at its first run: once, about "
-            f"40 s on 2 cores (cached in {folder})",
-            file=sys.stderr,
+            f"40 s on 2 cores (cached in {folder})"
         )
     return paths
 

@@ -9,7 +9,8 @@ environment imports the modules it names itself. What the loaded code does need 
 numba's runtime (NRT: the kernel allocates arrays), which ``refresh`` initialises first.
 
 :func:`install` makes a cache load initialise the runtime alone, for every cached function the
-process loads (the method of numba's class is replaced). Compiling is unaffected:
+process loads (the method of numba's class is replaced), and say once (:func:`tell_compiling`)
+that compiling starts when the cache does not hold a function. Compiling is unaffected:
 numba's compiler refreshes both contexts at the start of every compilation
 (``numba.core.compiler.CompilerBase.__init__``), so a cache miss, or a new signature, loads the
 registries then, as before. The replacement is installed only where ``load_overload`` is the
@@ -20,7 +21,33 @@ keeps its own.
 
 from __future__ import annotations
 
+import sys
 from typing import Any
+
+#: Said once per process, at the first function the cache does not hold: a wait of seconds
+#: should say what it is.
+COMPILING = (
+    "compiling the fast path at its first run here: once, about 20 s on 2 cores for the "
+    "built-in designs (numba caches it)"
+)
+_told: list[str] = []
+
+
+def tell_compiling(text: str | None = None) -> None:
+    """Say on stderr that compiling starts: ``text`` once, or :data:`COMPILING` if nothing yet.
+
+    A plug-in design's fast path names itself (its notice is said once per design); the
+    functions its first run then compiles add nothing to it.
+    """
+    if text is None:
+        if _told:
+            return
+        text = COMPILING
+    elif text in _told:
+        return
+    _told.append(text)
+    print(text, file=sys.stderr, flush=True)
+
 
 #: The names numba's own ``Cache.load_overload`` uses, and no others: the function this module
 #: replaces (numba 0.68).
@@ -33,7 +60,10 @@ def _load_overload(self: Any, sig: Any, target_context: Any) -> Any:
 
     rtsys.initialize(target_context)
     with self._guard_against_spurious_io_errors():
-        return self._load_overload(sig, target_context)
+        loaded = self._load_overload(sig, target_context)
+    if loaded is None:  # not cached: numba compiles it next
+        tell_compiling()
+    return loaded
 
 
 def install() -> bool:
