@@ -28,8 +28,12 @@ nav:
       - Triage a counterexample: how-to/triage.md
       - Develop the harness: how-to/development.md
   - Explanation:
-      - Architecture and data flow: explanation/architecture.md
-      - How a check decides: explanation/checks.md
+      - The architecture and its data flow: explanation/architecture.md
+      - The two implementations and the re-checks: explanation/rechecks.md
+      - Gap coordinates: explanation/gap-coordinates.md
+      - Tolerances and margins: explanation/tolerances.md
+      - Statuses, evidence and confidence: explanation/statuses.md
+      - The designs and their derivation: explanation/designs.md
       - The laws: explanation/laws.md
       - The paper's open choices: explanation/open-choices.md
       - Accuracy: explanation/accuracy.md
