@@ -1,6 +1,7 @@
 """Trace properties: the claims of Theorem 1 on one simulated run, with a margin at every step.
 
-Their tolerances, and why, are in :mod:`verification.properties._tolerances`.
+Their tolerances are named in :mod:`verification.properties._tolerances`.
+Derivation: docs/explanation/tolerances.md.
 """
 
 from __future__ import annotations
@@ -200,9 +201,10 @@ def lyapunov(trace: Trace, tolerance: Array | None = None) -> Verdict:
 
     Here ``d = rho + v^T Kv v``.
 
-    The integral is bounded below by the trapezoid rule less its error bound (see
-    :mod:`verification.properties._tolerances`), ``tol`` is the step's local error effect on
-    ``V2``. The margin is in units of ``V2(0)``.
+    The integral is bounded below by the trapezoid rule less its error bound, ``tol`` is the
+    step's local error effect on ``V2``. The margin is in units of ``V2(0)``.
+
+    Derivation: docs/explanation/tolerances.md.
     """
     tol = _step_tolerance(trace) if tolerance is None else tolerance
     if len(trace.t) < 2:
@@ -278,20 +280,12 @@ def _envelope(trace: Trace, start: float, end: float) -> float:
 def convergence(trace: Trace) -> Verdict:
     """Theorem 1 (iv), ``z -> 0``: ``not testable`` on a finite horizon, with the figures why.
 
-    The claim is asymptotic and the proof gives it no rate (Barbalat's lemma), so no finite
-    run contradicts it. Every finite-horizon consequence the proof does give, such as
-    ``int_0^T rho dt <= V2(0) - V2(T)``, is (32) summed over the run, so a check of it could
-    never fail where :func:`lyapunov` passes. Nor does the envelope of ``xi`` tell converging
-    from non-converging loops on affordable horizons: on the paper's scenarios the corrected
-    law's own envelope is flat over 480 s (``max|xi|`` 0.0320 -> 0.0315 on paper-static), as
-    flat as three loops that do not converge (frozen adaptation 0.0333, no feed-forward 0.0236,
-    the printed law 0.0372), because its error decays on the timescale of its adaptation
-    (``theta_hat_1`` moves from 0 to 0.04 of 1.5 kg in 480 s). A test that failed on those
-    three would fail on the correct controller too.
+    The claim is asymptotic without a rate, and every finite consequence of the proof is (32)
+    summed, which :func:`lyapunov` checks. The verdict is ``not testable`` on a completed run
+    (``inconclusive`` on a run that ended early), never ``holds``; its detail reports the
+    envelope over the first and last quarters of the horizon and how much ``V2`` fell.
 
-    The verdict is therefore ``not testable`` on a completed run (``inconclusive`` on a run
-    that ended early), never ``holds``; its detail reports the envelope over the first and
-    last quarters of the horizon and how much ``V2`` fell, so that a reader sees the figures.
+    Why: docs/explanation/statuses.md (Not testable: convergence).
     """
     horizon = trace.scenario.horizon
     if not trace.status.completed:
