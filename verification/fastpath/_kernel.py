@@ -1072,9 +1072,9 @@ FIELD_DEPTH = 32.0
 #: sigma`` and ``B`` the log of the shape's room (``log(1 - xi^2)`` or the log rooms), each a
 #: sum of a few logarithms of magnitude up to ``|log sigma| + 2``: the difference rounds by
 #: at most ``EXPONENT_ULPS eps (|log sigma| + 2)`` absolutely (eight roundings of such
-#: magnitudes), which the exponential turns into as much relative error (measured: 5.4e-13
-#: at ``|u| = 3758``, where this allows 1.3e-11). Only in :data:`GAP`, where it is not
-#: covered by the inputs' rounding: ``u`` enters through it with a slope near zero.
+#: magnitudes), which the exponential turns into as much relative error. Only in
+#: :data:`GAP`, where it is not covered by the inputs' rounding: ``u`` enters through it
+#: with a slope near zero. Derivation: docs/explanation/tolerances.md.
 EXPONENT_ULPS = 8.0
 
 
@@ -1139,28 +1139,21 @@ def field_rounding(
     and the rounding of the rescaled coupling's exponent (:data:`EXPONENT_ULPS`) besides.
     Where ``sigma`` underflows the sizes are not defined, and neither is the bound.
 
-    Two implementations of the same equations differ by rounding: every input of the field
-    (the six states and the time, through ``x = Omega(q)``, ``xd(t)`` and ``kc(t)``) is rounded
-    to ``eps |input|`` before the first operation that can amplify it (``z = x - xd`` is such
-    a cancellation, ``g ~ 1 / (1 - xi^2)`` such an amplification), so the outputs of two
-    orderings of the same arithmetic differ by about the field's change under a move of each
-    input by ``ulps`` units in its last place, plus the rounding of the operations themselves,
-    which scales with the size of the terms their sums add, not with the result (``theta_hat_dot
-    = -Gamma psi^T v`` can be the difference of two terms 200 times larger, measured in a
-    blow-up, and psi's own sums cancel too): at most ``FIELD_DEPTH eps`` of the absolute
-    evaluation ``size_i`` (the ``size`` signals of :data:`SIGNALS`, at least ``|f_i|``):
+    Two implementations of the same equations differ by rounding: by about the field's change
+    under a move of each input by ``ulps`` units in its last place, plus the rounding of the
+    operations themselves, at most ``FIELD_DEPTH eps`` of the absolute evaluation ``size_i``
+    (the ``size`` signals of :data:`SIGNALS`, at least ``|f_i|``):
 
         bound_i = ulps eps (sum_j |df_i/dy_j| max(1, |y_j|) + |df_i/dt| max(1, t))
                   + FIELD_DEPTH eps size_i.
 
-    ``max(1, |y_j|)`` also covers inputs near zero whose rounding enters through a term of
-    unit size (``q1 + q2``, ``w t + phi``). The partial derivatives are difference quotients
-    (backward next to the barrier) from a step of ``1e-7`` relative, cut by 4 until two
-    successive quotients agree within a quarter, at most eight times: next to the barrier the
-    field varies on the scale of the distance to it, and a longer step would see its secant,
-    not its slope. The larger of that quotient and the backward one at the final step is
-    taken: at ``z_i = 0`` the field has a kink, and a rounded input may fall on either side.
-    ``nan`` rows where the field or a partial derivative is undefined.
+    The partial derivatives are difference quotients (backward next to the barrier) from a
+    step of ``1e-7`` relative, cut by 4 until two successive quotients agree within a quarter,
+    at most eight times; the larger of that quotient and the backward one at the final step is
+    taken, since at ``z_i = 0`` the field has a kink. ``nan`` rows where the field or a partial
+    derivative is undefined.
+
+    Derivation: docs/explanation/tolerances.md.
     """
     n = ys.shape[1]
     count = ts.size

@@ -476,9 +476,10 @@ def _committed_error(estimate: Array, y: Array, rtol: float, atol: float) -> Arr
     The error control accepts a step on the norm ``||err / scale||_rms <= 1``, ``scale = atol
     + rtol max(|y_k|, |y_k+1|)``; the estimate is meaningful as that norm, not component by
     component: where a component's fourth- and fifth-order errors nearly agree, its estimate
-    is small while both are wrong (measured: theta_hat_2's error 30 times its estimate on a
-    converged loop). Each component is therefore credited with at least ``norm * scale_i``,
-    the error it would carry if the step's committed norm were spread evenly.
+    is small while both are wrong. Each component is therefore credited with at least ``norm *
+    scale_i``, the error it would carry if the step's committed norm were spread evenly.
+
+    Derivation: docs/explanation/tolerances.md.
     """
     scale = atol + rtol * np.maximum(np.abs(y), np.abs(np.roll(y, 1, axis=0)))
     norm = np.sqrt(np.mean((estimate / scale) ** 2, axis=1, keepdims=True))
@@ -495,10 +496,11 @@ def _kink_error(scenario: Scenario, t: Array, y: Array, signals: dict[str, Array
     it the rate of ``qddot = M^-1 J^T f`` by ``J_i = |M^-1 J^T e_i| |1/k_a,i^2 - 1/k_b,i^2|
     |z_dot_i|`` (``alpha`` (20) is C1 there, ``alpha_dot`` and ``psi`` smooth, so ``g`` is the
     only kink). An embedded error estimate assumes a smooth field and can miss such a step's
-    error by orders of magnitude (measured: 70 times on paper-static). Integrating a rate whose
-    slope jumps by ``J`` over a step of length ``h``, any quadrature exact for linear integrands
-    errs by at most ``J h^2 / 2`` (the integrand leaves the best line by at most ``J h / 4``);
-    the positions integrate that error once more, ``J h^3 / 2``. Zero on every other step.
+    error by orders of magnitude. Integrating a rate whose slope jumps by ``J`` over a step of
+    length ``h``, any quadrature exact for linear integrands errs by at most ``J h^2 / 2``; the
+    positions integrate that error once more, ``J h^3 / 2``. Zero on every other step.
+
+    Derivation: docs/explanation/tolerances.md.
     """
     out = np.zeros_like(y)
     z = signals["z"]
