@@ -1,46 +1,18 @@
 """Does a run that stopped at the barrier reach it? The approach decided by the field itself.
 
-A run in the gap coordinates that stops at the barrier (it came closer than its coordinates
-resolve, or every smaller step left the domain) ends at its closest resolved approach: the
-distance ``d*`` to the barrier it is nearest (``k_b - z`` or ``k_a + z``, exact however small)
-and the speed ``w = -d_dot > 0`` at which it closes. Whether the solution from there reaches
-the barrier is a question about the field, answered here without the theorem under test.
+A run in the gap coordinates that stops at the barrier ends at its closest resolved approach:
+the distance ``d*`` to the barrier it is nearest (``k_b - z`` or ``k_a + z``, exact however
+small) and the speed ``w = -d_dot > 0`` at which it closes. :func:`decide` reads the closed
+loop's physical field at :data:`OFFSETS` further depths
+(:func:`verification.fastpath._kernel.approach_profile`), bounds the work ``W`` the field can
+do against the approach over the rest of the way (:func:`_log_integral`), and calls it a
+crossing (``reaches``) when ``W <= eps w^2 / 4`` (:data:`SPEED_SHARE`) and no other component
+of the state moves by half a unit in its last place on the way. The theorem under test is not
+used; a log barrier's push back does unbounded work and decides nothing. An approach that
+fails says which condition failed. Everything is done in logarithms, since ``d*`` may be
+``e^-2e6``.
 
-*The argument.* While ``d > 0`` and ``d_dot < 0``, ``d(d_dot^2 / 2) / dd = d_ddot``, so
-``d_dot^2 / 2 >= w^2 / 2 - W`` all along the rest of the way, where ``W = int_0^d* max(0,
-d_ddot) dd`` is the most work the field can do against the approach there. With ``W < w^2 /
-2`` the speed never falls to zero and the barrier is reached in finite time: a crossing,
-whatever the design or the controller, however large the force, provided its work over the
-remaining distance is finite (a bounded force, or one unbounded but integrable, ``d^-p`` with
-``p < 1``: a barrier of finite height). A log barrier's push back grows like ``1 / d``, its
-work has no finite bound, and nothing is decided.
-
-*``W`` comes from the field.* :func:`verification.fastpath._kernel.approach_profile` evaluates the
-closed loop's physical field (against ``t``, unscaled) at the stop state with its depth moved
-further toward the barrier, at :data:`OFFSETS` of the gap coordinate ``u`` (``d ~ e^-2u``):
-from a twentieth of ``u`` near the stop, each a tenth further than the last, to 4,000, a depth
-of ``d* e^-8000``, or as far as the field stays finite. :func:`_log_integral` bounds the
-integral from these samples: each interval at the larger of its end values (assumed: no spike
-narrower than the grid), and below the deepest sample a geometric tail at the ratio of the
-deepest intervals' shares, which must be below 1.
-
-*Why the state may be frozen at the stop.* The profile is read at the stop state's
-velocities, estimates and time, so the argument needs them unchanged on the rest of the way.
-The closing speed stays above ``w (1 - eps)`` there (below), so the way lasts at most ``d* / (w
-(1 - eps))`` and each other component ``y_k`` moves by at most its rate's integral over the
-distance divided by that speed (the same bound, on the profile's rate columns). The approach
-is decided only where every such move is below half a unit in the last place of ``max(|y_k|,
-1)`` (``t`` included; the field is smooth in each on a scale of one unit or more, so it moves
-less than a rounding of ``y_k`` would move it): to double precision the rest of the way is
-then the profile's states. The closing speed itself changes: requiring ``W <= eps w^2 / 4``
-(:data:`SPEED_SHARE`), not just ``< w^2 / 2``, keeps ``d_dot`` within a quarter of its own
-rounding of ``w``, so that it too is frozen, and leaves ``W`` room to be wrong by a factor of
-``2 / eps`` (the field's rounding is ~1e-12 of it,
-:func:`verification.fastpath._kernel.field_rounding`). Everything is done in logarithms, since
-``d*`` may be ``e^-2e6``.
-
-An approach that passes these is ``reaches``; one that fails says which condition failed, and
-the stop is decided otherwise (a finite-time blow-up of the energy) or stays ``unresolvable``.
+Derivation: docs/explanation/gap-coordinates.md.
 """
 
 from __future__ import annotations
@@ -70,7 +42,7 @@ _COLUMN = {name: i for i, name in enumerate(fastpath.APPROACH_COLUMNS)}
 
 @dataclass(frozen=True)
 class Approach:
-    """The decision of one stop at the barrier (see the module docstring).
+    """The decision of one stop at the barrier (docs/explanation/gap-coordinates.md).
 
     ``reaches`` is whether the argument shows the solution reaching the barrier; ``detail``
     gives the figures, or the condition that failed. Logarithms are natural, of SI values.
@@ -134,7 +106,7 @@ def _log_integral(log_depth: Array, values: Array) -> float:
 def decide(trace: Trace) -> Approach | None:
     """The approach of a run whose last accepted state is in the gap coordinates.
 
-    It is decided by the field (module docstring); ``None`` for a run whose last state is not.
+    It is decided by the field (the module docstring); ``None`` for a run whose last state is not.
     """
     u = np.asarray(trace.u)
     if not len(u) or not np.all(np.isfinite(u[-1])):
