@@ -10,63 +10,17 @@ read by :class:`~controller.scenarios.Scenario`, the command line and the report
 
 Every design here has the same shape, so one derivation serves them all. Per axis, with an
 *active limit* ``k_i`` (the side ``z_i`` is on) and ``xi_i = z_i / k_i``, the energy is
-``V1 = sum_i E(xi_i)`` for a shape ``E`` with ``E(0) = 0`` and ``xi E'(xi) >= 0``. Then, with
-``z_dot = v + alpha - xd_dot``,
+``V1 = sum_i E(xi_i)`` for a shape ``E`` with ``E(0) = 0`` and ``xi E'(xi) >= 0``; ``alpha_i =
+-kappa_z z_i^3 / k_i^2 + xd_dot_i - z_i S_i`` (20) with a damping ``S_i + k_dot_i / k_i >= 0``
+(21) gives (19) and (22), and the coupling ``g_i = -dV1/dz_i = -E'(xi_i) / k_i`` cancels the
+coupling term of (27), so that under the sign-corrected adaptation law
+``V2_dot <= -sum rho_i - v^T Kv v``, ``rho_i = kappa_z xi_i^3 E'(xi_i)`` (32).
+``tv-asymmetric-blf`` is the paper's log barrier on the limits (12)-(13); ``constant-barrier``
+the same barrier on constant limits from the worst case over the horizon (the paper's refs.
+[11]-[12]); ``quadratic`` the barrier design with the barrier taken away, which keeps the
+signals bounded but not ``x`` in the region.
 
-- ``dV1/dz_i = E'(xi_i) / k_i`` and ``dV1/dt|_z = -E'(xi_i) xi_i k_dot_i / k_i``, so
-  ``V1_dot = sum_i E'(xi_i) / k_i (v_i + alpha_i - xd_dot_i - z_i k_dot_i / k_i)``, the form
-  of (19);
-- ``alpha_i = -kappa_z z_i^3 / k_i^2 + xd_dot_i - z_i S_i``, (20), gives
-  ``V1_dot = -sum rho_i - sum xi_i E'(xi_i) (S_i + k_dot_i / k_i) + sum E'(xi_i) v_i / k_i``
-  with ``rho_i = kappa_z xi_i^3 E'(xi_i)``; the middle sum is ``<= 0`` when
-  ``S_i + k_dot_i / k_i >= 0``, (21), which is (22);
-- ``g_i = -dV1/dz_i = -E'(xi_i) / k_i`` cancels the last sum in (27): with the sign-corrected
-  adaptation law, ``V2_dot = -sum rho_i - sum xi_i E'(xi_i) (S_i + k_dot_i / k_i) - v^T Kv v
-  <= -sum rho_i - v^T Kv v``, (32).
-
-The three designs, derived by hand:
-
-``tv-asymmetric-blf`` (the paper's). ``k_a = kc + xd``, ``k_b = kc - xd`` (12)-(13), the
-log barrier ``E(xi) = -1/2 log(1 - xi^2)``, ``E' = xi / (1 - xi^2)``, ``S = sqrt((k_a_dot /
-k_a)^2 + (k_b_dot / k_b)^2 + lambda)``, which makes (21) hold (``S >= |k_dot / k|``).
-``rho_i = kappa_z xi^4 / (1 - xi^2)``, ``g`` is (31). ``V2(t) <= V2(0)`` keeps ``V1`` finite,
-hence ``-k_a < z < k_b``, i.e. ``|x_i| < kc_i``, from every start with ``|x_i(0)| < kc_i(0)``,
-(33).
-
-``constant-barrier`` (the earlier approach, the paper's refs. [11]-[12]). Symmetric, constant
-limits from the worst case over the horizon, ``K_i = min_t (kc_i(t) - |xd_i(t)|)``
-(:func:`worst_case_bound`):
-
-- ``V1 = 1/2 sum_i log(K_i^2 / (K_i^2 - z_i^2))``, ``xi_i = z_i / K_i``, the same log barrier;
-- ``V1_dot = sum_i z_i z_dot_i / (K_i^2 - z_i^2) = sum_i xi_i / (K_i (1 - xi_i^2))
-  (v_i + alpha_i - xd_dot_i)``: ``K_dot = 0``, so (19) without its ``z k_dot / k`` terms;
-- ``alpha_i = -kappa_z z_i^3 / K_i^2 + xd_dot_i - z_i sqrt(lambda)``: no ``k_dot / k`` terms
-  are left to dominate, ``S = sqrt(lambda)`` and (21) reads ``sqrt(lambda) >= 0``;
-- ``V1_dot = -sum kappa_z xi^4 / (1 - xi^2) - sqrt(lambda) sum xi^2 / (1 - xi^2) + sum xi_i
-  v_i / (K_i (1 - xi_i^2))``;
-- ``g_i = -xi_i / (K_i (1 - xi_i^2))``, and ``V2_dot = -sum kappa_z xi^4 / (1 - xi^2) -
-  sqrt(lambda) sum xi^2 / (1 - xi^2) - v^T Kv v``.
-
-``V1`` finite keeps ``|z_i| < K_i``, so ``|x_i| <= |xd_i| + |z_i| < |xd_i| + K_i <= kc_i``: the
-constraint holds, from starts with ``|z_i(0)| < K_i`` only. Its barrier lies up to ``K_i``
-*inside* the constraint (``|z_i| = K_i`` is ``|x_i| < kc_i`` wherever ``|xd_i|`` is below its
-worst case), so a run that stops at this barrier has not reached ``kc``.
-
-``quadratic`` (no barrier). ``V1 = 1/2 sum_i (z_i / s_i)^2`` with the fixed scale
-``s_i = kc_i(0)``: near ``z = 0`` the log barrier on a half-width ``s`` is ``z^2 / (2 s^2) +
-O(z^4)``, so with this scale the design is the barrier design with the barrier taken away,
-not a design with other gains (with ``s = 1`` m the coupling would be ``kc^-2 ~ 44`` times
-weaker on the paper's box, and a comparison would measure that instead):
-
-- ``xi_i = z_i / s_i``, ``E(xi) = xi^2 / 2``, ``E' = xi``;
-- ``V1_dot = sum_i z_i z_dot_i / s_i^2 = sum_i xi_i / s_i (v_i + alpha_i - xd_dot_i)``;
-- ``alpha_i = -kappa_z z_i^3 / s_i^2 + xd_dot_i - z_i sqrt(lambda)``;
-- ``V1_dot = -sum kappa_z xi^4 - sqrt(lambda) sum xi^2 + sum xi_i v_i / s_i``;
-- ``g_i = -z_i / s_i^2``, and ``V2_dot = -sum kappa_z xi^4 - sqrt(lambda) sum xi^2 - v^T Kv v``.
-
-Every signal stays bounded, but nothing keeps ``x`` in the region: ``V2(t) <= V2(0)`` gives only
-``|z_i| <= s_i sqrt(2 V2(0))``, and ``V2(0)`` holds the whole parameter error. Its theorem
-applies from every start in the region, (33); the ``barrier`` property does not apply to it.
+Derivation: docs/explanation/designs.md.
 """
 
 from __future__ import annotations
@@ -131,7 +85,7 @@ class Design(abc.ABC):
     """One controller design: its limits, its energy ``V1`` and the properties that apply.
 
     Subclasses give :meth:`limits`, :meth:`shape`, :meth:`shape_slope` and :meth:`start_box`;
-    every other signal follows from them as the module docstring derives.
+    every other signal follows from them as docs/explanation/designs.md derives.
     """
 
     #: The name :data:`DESIGNS` and ``Scenario.design`` know it by.

@@ -192,7 +192,7 @@ def closed_loop_rates(
 
 
 def derived_rates(scenario: Scenario, t: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
-    """The module docstring's ``V1_dot`` and ``V2_dot`` of a design with constant limits."""
+    """``V1_dot`` and ``V2_dot`` of a design with constant limits (docs/explanation/designs.md)."""
     design = designs.design_of(scenario)
     s = closed_loop.evaluate(scenario, t, y[:, 0:2], y[:, 2:4], y[:, 4:6])
     kz, kv = np.asarray(scenario.gains.Kz), np.asarray(scenario.gains.Kv)
@@ -237,7 +237,7 @@ def along_motion(name: str) -> tuple[Scenario, np.ndarray, np.ndarray]:
 
 @pytest.mark.parametrize("name", ["constant-barrier", "quadratic"])
 def test_baseline_energy_rates_are_the_derived_ones_along_its_own_motion(name: str) -> None:
-    """(19)/(22) and (32) of each baseline, as its docstring derives them, with equality."""
+    """(19)/(22) and (32) of each baseline hold with equality (docs/explanation/designs.md)."""
     scenario, t, y = along_motion(name)
     assert np.all(identity_excess(scenario, t, y) <= 1.0)
 
