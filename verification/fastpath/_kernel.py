@@ -8,21 +8,15 @@ by state and trajectory by trajectory. A scenario reaches it packed into flat ar
 The controller design (:mod:`controller.designs`) is data: an integer code for its shape, the
 form of its limits, whether it has a barrier and its constant limits, packed into ``params``;
 :func:`_limits`, :func:`_energy` and :func:`_coupling` branch on them, and the plant and the
-integrator never see them. A design is not passed as a jitted function: numba keys its on-disk
-cache on the function argument's type, which is new in every process, so every process would
-compile the integrator again (measured on a toy integrator: a new cache entry per process and
-design, against none with a code). A design from an installed package (code :data:`PLUGIN`)
-reaches the kernel through :func:`_plugin_shape` and :func:`_plugin_slope`, which return
-``nan`` here: :mod:`verification.fastpath._generated` writes this module's text out again with the
-two bound to the design's own functions, once per design, so that its fast path is compiled, and
-cached on disk, as a module of its own.
+integrator never see them. A design is not passed as a jitted function, which numba's on-disk
+cache would compile again in every process (docs/explanation/performance.md). A design from an
+installed package (code :data:`PLUGIN`) reaches the kernel through :func:`_plugin_shape` and
+:func:`_plugin_slope`, which return ``nan`` here: :mod:`verification.fastpath._generated`
+writes this module's text out again with the two bound to the design's own functions, once per
+design, so that its fast path is compiled, and cached on disk, as a module of its own.
 
-The pair is the 5(4) one everywhere. DOP853's 8(5,3) pair would follow the constant barrier's
-ringing at ``sqrt(eig(Mx^-1)) / K`` (100 rad/s for K = 1 cm) with a sixth of the steps and 2.4
-times faster, but the properties are judged at the accepted steps: at ~6 steps a period
-``x``'s peaks between them go unseen, and the trapezoid bound of (32)'s dissipation integral
-no longer rests on resolved curvature (measured: a spurious ``lyapunov`` violation, margin
--4.6e-7, in the campaign's constant-barrier cell, which the re-check did not show). A
+The pair is the 5(4) one everywhere: the properties are judged at the accepted steps, which
+the 8(5,3) pair would space too widely on a ringing loop (docs/explanation/accuracy.md). A
 feasible-set map asks only whether ``x`` stays inside; on a smooth field it runs the 8(5,3)
 pair with the region judged at points inside its steps too
 (:func:`verification.fastpath._dop853.keeps_region`).

@@ -17,17 +17,12 @@ What a map simulates (:func:`kept`): where the limits are constant (the constant
 quadratic design) the field is smooth, and DOP853's 8(5,3) pair runs it in the joint
 coordinates at the fast path's tolerances, judging the region at every accepted step and at
 three points of the quintic Hermite interpolant inside each
-(:meth:`verification.fastpath.FastPath.keeps_region`).
-The constant barrier's loop rings at ``sqrt(eig(Mx^-1)) / K``, 62 and 100 rad/s for its ``K =
-1`` cm: the coupling term ``z / (K^2 - z^2)`` has the gain ``1 / K^2 = 10^4`` near ``z = 0``,
-and the ring decays slowly (from ``xd(0)`` on paper-static, ``v`` swings 0.11 m/s in the first
-second and 0.0005 m/s in the last), so a start rings through the whole horizon. The fast
-path's 5(4) pair follows that with ~12,000 steps (74,000 evaluations, 25 steps a period); the
-8(5,3) pair with ~2,600 steps and ~40,000 evaluations, and the points inside its steps judge
-~24 points a period. Anything that pair does not settle (a stage outside the barrier's domain,
-a step underflow, a state past its bound) and every kinked field (the paper's design, a
-plug-in) is run by the fast path's own integrator (:func:`verification.fastpath._kernel.integrate`
-with ``region``), judged at every accepted step.
+(:meth:`verification.fastpath.FastPath.keeps_region`), which the constant barrier's ringing
+needs (docs/explanation/accuracy.md). Anything that pair does not settle (a stage outside the
+barrier's domain, a step underflow, a state past its bound) and every kinked field (the paper's
+design, a plug-in) is run by the fast path's own integrator
+(:func:`verification.fastpath._kernel.integrate` with ``region``), judged at every accepted
+step.
 
 :func:`write_feasible` writes both areas in m^2, and their ratios to the constant barrier's, as
 JSON, and one map per scenario.
