@@ -580,9 +580,9 @@ else:
 
         A call of a compiled function with a constant argument (``True``, :data:`JOINT`)
         types it as a literal, and numba compiles the callee once per combination of literals
-        it is called with: :func:`evaluate` three times, about 6 s each. Its callers pass its
-        two flags through this, so that it is compiled once; its branches on them are taken
-        at run time.
+        it is called with: :func:`evaluate` three times (docs/explanation/performance.md).
+        Its callers pass its two flags through this, so that it is compiled once; its
+        branches on them are taken at run time.
         """
         unliteral = types.unliteral(value)
 
@@ -1439,7 +1439,8 @@ def _put(target: Array, source: Array, at: int) -> None:
     """``target[at : at + source.size] = source``, as a loop.
 
     A loop, because numba compiles a slice assignment from an array with the formatting of its
-    shape-mismatch message, about 5 s of the kernel's compilation.
+    shape-mismatch message, which lengthens the kernel's compilation
+    (docs/explanation/performance.md).
     """
     for i in range(source.size):
         target[at + i] = source[i]

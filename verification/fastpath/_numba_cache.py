@@ -1,21 +1,18 @@
 """Loading cached compiled functions without numba's compilation registries.
 
 numba's ``Cache.load_overload`` begins with ``target_context.refresh()``, which imports and
-installs every registry of implementations the *compiler* needs (about 40 modules, and, through
-``numba.np.arraymath``'s BLAS check, ``scipy.linalg``): 0.3-0.5 s, paid by the first dispatch of
-every process. Loading a function from the on-disk cache needs none of it. The object code is
-linked as it was compiled; the typed signature and the environment are unpickled, and the
-environment imports the modules it names itself. What the loaded code does need at run time is
-numba's runtime (NRT: the kernel allocates arrays), which ``refresh`` initialises first.
+installs every registry of implementations the *compiler* needs. Loading a function from the
+on-disk cache needs none of it, only numba's runtime (NRT: the kernel allocates arrays), which
+``refresh`` initialises first. :func:`install` makes a cache load initialise the runtime alone,
+for every cached function the process loads (the method of numba's class is replaced).
+Compiling is unaffected: numba's compiler refreshes both contexts at the start of every
+compilation (``numba.core.compiler.CompilerBase.__init__``), so a cache miss, or a new
+signature, loads the registries then. The replacement is installed only where
+``load_overload`` is the function it was written against (its code names ``refresh``,
+``_load_overload`` and ``_guard_against_spurious_io_errors`` and nothing else, as numba 0.68's
+does); any other numba keeps its own.
 
-:func:`install` makes a cache load initialise the runtime alone, for every cached function the
-process loads (the method of numba's class is replaced). Compiling is unaffected:
-numba's compiler refreshes both contexts at the start of every compilation
-(``numba.core.compiler.CompilerBase.__init__``), so a cache miss, or a new signature, loads the
-registries then, as before. The replacement is installed only where ``load_overload`` is the
-function it was written against (its code names ``refresh``, ``_load_overload`` and
-``_guard_against_spurious_io_errors`` and nothing else, as numba 0.68's does); any other numba
-keeps its own.
+Why, and what it saves: docs/explanation/performance.md.
 """
 
 from __future__ import annotations
