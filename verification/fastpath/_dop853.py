@@ -5,9 +5,9 @@ Norsett & Wanner II.10), with scipy's coefficients (:mod:`verification.fastpath.
 its error norm (``DOP853._estimate_error_norm``) and its step-size control
 (``RungeKutta._step_impl``, ``select_initial_step``) as scipy has them, stepped over the
 rescaled field of :func:`verification.fastpath._kernel.rescaled`. Compiled, because a re-check
-through a run of repeated bounces takes tens of thousands of steps, which cost ~0.3 ms each through
-scipy's Python loop (10 s for one run) and ~10 us here. ``tests/verification`` checks it against
-scipy's own ``DOP853`` on the same field.
+through a run of repeated bounces takes tens of thousands of steps, which scipy's Python loop
+makes slow (docs/explanation/performance.md). ``tests/verification`` checks it against scipy's
+own ``DOP853`` on the same field.
 
 Against the rescaled time ``s`` the run ends where ``t`` (the first component) reaches the
 horizon: a step whose ``t`` would pass it by more than ``1e-12`` of it is cut by the ratio of

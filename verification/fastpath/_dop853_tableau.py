@@ -2,9 +2,9 @@
 
 The pair is that of Hairer, Norsett & Wanner, Solving ODEs I, II.10; the coefficients are as
 scipy's ``scipy.integrate._ivp.dop853_coefficients`` holds them, to the last bit
-(``tests/verification/test_dop853.py`` compares them). Kept here, because importing
-``scipy.integrate`` takes ~0.4 s, which every process that re-checks a barrier
-(:mod:`verification.fastpath._dop853`) would pay for them.
+(``tests/verification/test_dop853.py`` compares them). Kept here, so that a process that
+re-checks a barrier (:mod:`verification.fastpath._dop853`) need not import ``scipy.integrate``
+for them (docs/explanation/performance.md).
 
 ``A``: the 12 stages (row ``j`` combines stages ``< j``); ``B``: the eighth-order weights;
 ``C``: the stages' times; ``E5``, ``E3``: the fifth- and third-order error weights over the 12

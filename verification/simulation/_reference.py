@@ -36,7 +36,7 @@ SOLVERS = ("DOP853", "Radau", "RK45", "BDF", "LSODA")
 
 
 def _solver(method: str) -> type[OdeSolver]:
-    """``scipy.integrate``'s solver class ``method``, imported on first use (0.4 s).
+    """``scipy.integrate``'s solver class ``method``, imported on first use (it is slow to import).
 
     The barrier re-check's DOP853 in the gap coordinates is the compiled one and needs none of it.
     """
@@ -121,7 +121,7 @@ def integrate(
     :func:`verification.fastpath._kernel.evaluate`). ``on_step`` is called with the time of every
     accepted step (for progress). DOP853 in the gap coordinates is the compiled one of
     :mod:`verification.fastpath._dop853` (the same method, scipy's coefficients and step control),
-    which reports no progress: it takes ~10 us a step where scipy's loop takes ~0.3 ms.
+    which reports no progress; it is compiled for speed (docs/explanation/performance.md).
 
     The right-hand side is ``nan`` outside the barrier's domain, which makes the solver reject
     the trial step (its error estimate is not finite) and cut the step size. The outcome is
