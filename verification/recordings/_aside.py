@@ -1,12 +1,12 @@
 """Recordings written by a second process, started before the work that precedes them.
 
-Loading Rerun costs more than the rest of a short ``check`` before its first counterexample:
-0.5-0.9 s measured, against 0.6-0.7 s from the start of the search to its first violation.
-Inside :func:`recordings_aside`, a process started at once loads
-:mod:`verification.recordings._recording` while this one searches; :func:`write_aside` then hands it
-each recording and waits until the file is in place, so that the files appear in the same order, and
-each is written exactly as :func:`~verification.recordings.write_recording` writes it in this
-process. Outside the context, or once that process has gone, :func:`write_aside` writes here.
+Loading Rerun costs about as much as a short ``check``'s search to its first counterexample
+(docs/explanation/performance.md), so the two overlap. Inside :func:`recordings_aside`, a
+process started at once loads :mod:`verification.recordings._recording` while this one
+searches; :func:`write_aside` then hands it each recording and waits until the file is in
+place, so that the files appear in the same order, and each is written exactly as
+:func:`~verification.recordings.write_recording` writes it in this process. Outside the
+context, or once that process has gone, :func:`write_aside` writes here.
 
 The job carries everything the file shows: the trace, the verdict with its series
 (:func:`~verification.properties.with_series`, completed here, where the process's STL
