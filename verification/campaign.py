@@ -345,10 +345,10 @@ def submission_order(
     """The cells longest first, by the seconds each took when it last ran under ``out``.
 
     A campaign's makespan is set by its longest cells: started last, one of them runs alone
-    while the other workers idle (a quadratic cell under the corrected law takes ~10 times a
-    paper-design cell). Cells never run come before the measured ones, since nothing says
-    they are short; among them the costliest first by ``cost`` (:func:`base_evaluations`), if
-    given, else in their order.
+    while the other workers idle (how much cells differ: docs/explanation/performance.md).
+    Cells never run come before the measured ones, since nothing says they are short; among
+    them the costliest first by ``cost`` (:func:`base_evaluations`), if given, else in their
+    order.
     """
     seconds = {c.id: measured_seconds(out, c) for c in cells}
     unknown = [c for c in cells if seconds[c.id] is None]

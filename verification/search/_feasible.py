@@ -272,8 +272,8 @@ class _Kept:
     Only the start differs from one start of a map to the next: the kernel and the scenario's
     packed arrays are found once per process, and the joint state at rest is the inverse
     kinematics of ``(x, y)``, as :func:`~controller.closed_loop.initial_state` makes it
-    (``qdot = J^-1 0 = 0``). Building and validating a scenario per start took 0.5-1 ms, 5-10 %
-    of a run. A start the arm cannot reach goes the whole way, through
+    (``qdot = J^-1 0 = 0``), rather than building and validating a scenario per start
+    (docs/explanation/performance.md). A start the arm cannot reach goes the whole way, through
     :meth:`~controller.Scenario.replace`, which says why it is refused.
     """
 
