@@ -21,13 +21,12 @@ the end of the trace (an empty window past it gives ``+inf``, ``-inf`` for ``eve
 RTAMT's does). On a uniformly sampled trace the two are the same function, which
 ``tests/verification/test_stl.py`` checks against RTAMT itself. The integrator's steps are
 not uniform, and RTAMT's discrete-time monitor counts samples, not seconds; its dense-time
-monitor interpolates linearly between samples, which the integrator's solution is not either,
-and costs ~100 ms per formula over a 3,000-step trace, ten times the simulation.
+monitor interpolates linearly between samples, which the integrator's solution is not either.
 
 **Cost.** The formula is compiled once into a tree of numpy operations; each temporal operator
 is a suffix or prefix minimum (unbounded) or a range-minimum query over a sparse table (bounded,
-``O(n log n)``): tens of microseconds per node over a 6,000-step trace, against ~16 ms for
-RTAMT's discrete-time monitor on 3,000 samples and ~10 ms for the simulation itself.
+``O(n log n)``). What that costs against RTAMT's monitors and the simulation, as ``nox -s
+bench`` measures it: docs/how-to/stl.md.
 
 **Between steps.** The robustness is that of the accepted steps, the samples the built-in
 ``barrier`` and ``constraint`` judge too; what the solution does inside a step is not seen. A
