@@ -215,14 +215,12 @@ def tracking(trace: Trace) -> NumericalResult:
     The evidence comes with the figures that show why.
 
     The finite-horizon consequence within reach, ``max |z_i|`` over the last period of the
-    reference below that over the period before, does not tell converging loops from others:
-    at 30 s it holds for loops that do not converge (frozen adaptation, no feed-forward, the
-    printed law: ratios 0.22-0.54), and at 60 s the corrected law passes it by 0.3 %, since its
-    error decays on the timescale of its adaptation (see
-    :func:`verification.properties.convergence`, which says the same of Theorem 1 (iv)). A
-    check that holds for loops that break the claim decides nothing, so the run's envelopes
-    are reported and the claim is ``not testable``. A run that ended early, which shows the
-    error not converging, is ``violated``; one shorter than two periods is refused.
+    reference below that over the period before, holds for loops that do not converge too
+    (as :func:`verification.properties.convergence` finds of Theorem 1 (iv)), so the run's
+    envelopes are reported and the claim is ``not testable``. A run that ended early, which
+    shows the error not converging, is ``violated``; one shorter than two periods is refused.
+
+    Why, with the figures: docs/explanation/statuses.md (Not testable: convergence).
     """
     period = 2 * math.pi / trace.scenario.reference.max_rate()
     horizon = trace.scenario.horizon
