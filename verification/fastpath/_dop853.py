@@ -357,10 +357,9 @@ def keeps_region(
     DOP853's 8(5,3) pair with :func:`integrate`'s error norm and step control, in the joint
     coordinates ``[q, qdot, theta_hat]`` against ``t``, at the same tolerances as the fast path.
     The region is judged at the start, at every accepted step and at ``between`` points inside
-    each (:func:`_inside_between`): the pair takes about a sixth of the 5(4) pair's steps
-    through the constant barrier's 100 rad/s ringing (~6 a period), whose peaks between its steps
-    it would not see; with ``between = 3`` it judges ~24 points a period, as many as the 5(4)
-    pair's ~25 steps.
+    each (:func:`_inside_between`): the pair's steps are too far apart on the constant
+    barrier's ringing to see its peaks, and with ``between = 3`` it judges about as many points
+    a period as the 5(4) pair takes steps (docs/explanation/accuracy.md).
 
     Returns ``(status, accepted, rejected, evaluations, y)``, ``y`` the last state accepted
     (at ``horizon`` if the run completed). The status answers the question:

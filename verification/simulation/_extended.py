@@ -1,23 +1,16 @@
 """``controller/``'s closed loop in ball arithmetic, at states the joint angles cannot hold.
 
-Next to the barrier double precision cannot compare the two implementations: the joint
-angles carry ``x`` to about ``5e-16`` m, so a state ``1e-20`` m from the barrier is no state
-of ``q``, and the kernel follows it in the gap coordinates ``u`` instead
-(:func:`verification.fastpath._kernel.evaluate`). This module evaluates ``controller/``'s own field,
-:func:`controller.vector_field` unchanged, on python-flint's ``arb`` balls (Arb: midpoint and
-radius, every operation rounded outward by the library) at a precision that holds the state:
-the true field of ``controller/``'s equations, to any accuracy asked.
-
-A state in the gap coordinates means the same thing to both: ``z_i = c_i + h_i tanh(u_i)``
-with ``c``, ``h`` from each implementation's own limits ``k_a``, ``k_b`` at ``t`` (doubles in
-both). Here ``x = xd + c + h tanh(u)`` is formed in balls from ``controller/``'s doubles,
-``q`` from it by the inverse kinematics on the scenario's elbow branch, and ``controller/``
-then measures ``z``, ``xi`` and ``1 - xi^2`` against the same doubles: its distance to its
-barrier is ``h (1 - tanh u)`` to the ball's precision, as the kernel's is to its. The two
-implementations' limits may differ by rounding (``eps`` of them), which moves the distance by
-``eps`` of itself: within the kernel's rounding bound. Precision: ``2 |u| log2(e)`` bits hold
-a gap of ``e^-2|u|``, plus :data:`GUARD_BITS`; states deeper than :data:`MAX_BITS` allow are
+Next to the barrier double precision cannot compare the two implementations: the kernel
+follows such a state in the gap coordinates ``u`` (:func:`verification.fastpath._kernel.evaluate`),
+which ``q`` cannot hold. This module evaluates ``controller/``'s own field,
+:func:`controller.vector_field` unchanged, on python-flint's ``arb`` balls at a precision that
+holds the state: ``x = xd + c + h tanh(u)`` is formed in balls from ``controller/``'s doubles
+(``c``, ``h`` from its own limits at ``t``), ``q`` from it by the inverse kinematics on the
+scenario's elbow branch. Precision:
+``2 |u| log2(e)`` bits plus :data:`GUARD_BITS`; states deeper than :data:`MAX_BITS` allow are
 not evaluated (``None``).
+
+Derivation: docs/explanation/rechecks.md.
 """
 
 from __future__ import annotations
