@@ -5,9 +5,9 @@ Norsett & Wanner II.10), with scipy's coefficients (:mod:`verification.fastpath.
 its error norm (``DOP853._estimate_error_norm``) and its step-size control
 (``RungeKutta._step_impl``, ``select_initial_step``) as scipy has them, stepped over the
 rescaled field of :func:`verification.fastpath._kernel.rescaled`. Compiled, because a re-check
-through a run of repeated bounces takes tens of thousands of steps, which cost ~0.3 ms each through
-scipy's Python loop (10 s for one run) and ~10 us here. ``tests/verification`` checks it against
-scipy's own ``DOP853`` on the same field.
+through a run of repeated bounces takes tens of thousands of steps, which scipy's Python loop
+makes slow (docs/explanation/performance.md). ``tests/verification`` checks it against scipy's
+own ``DOP853`` on the same field.
 
 Against the rescaled time ``s`` the run ends where ``t`` (the first component) reaches the
 horizon: a step whose ``t`` would pass it by more than ``1e-12`` of it is cut by the ratio of
@@ -357,10 +357,9 @@ def keeps_region(
     DOP853's 8(5,3) pair with :func:`integrate`'s error norm and step control, in the joint
     coordinates ``[q, qdot, theta_hat]`` against ``t``, at the same tolerances as the fast path.
     The region is judged at the start, at every accepted step and at ``between`` points inside
-    each (:func:`_inside_between`): the pair takes about a sixth of the 5(4) pair's steps
-    through the constant barrier's 100 rad/s ringing (~6 a period), whose peaks between its steps
-    it would not see; with ``between = 3`` it judges ~24 points a period, as many as the 5(4)
-    pair's ~25 steps.
+    each (:func:`_inside_between`): the pair's steps are too far apart on the constant
+    barrier's ringing to see its peaks, and with ``between = 3`` it judges about as many points
+    a period as the 5(4) pair takes steps (docs/explanation/accuracy.md).
 
     Returns ``(status, accepted, rejected, evaluations, y)``, ``y`` the last state accepted
     (at ``horizon`` if the run completed). The status answers the question:

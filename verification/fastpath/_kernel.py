@@ -8,21 +8,15 @@ by state and trajectory by trajectory. A scenario reaches it packed into flat ar
 The controller design (:mod:`controller.designs`) is data: an integer code for its shape, the
 form of its limits, whether it has a barrier and its constant limits, packed into ``params``;
 :func:`_limits`, :func:`_energy` and :func:`_coupling` branch on them, and the plant and the
-integrator never see them. A design is not passed as a jitted function: numba keys its on-disk
-cache on the function argument's type, which is new in every process, so every process would
-compile the integrator again (measured on a toy integrator: a new cache entry per process and
-design, against none with a code). A design from an installed package (code :data:`PLUGIN`)
-reaches the kernel through :func:`_plugin_shape` and :func:`_plugin_slope`, which return
-``nan`` here: :mod:`verification.fastpath._generated` writes this module's text out again with the
-two bound to the design's own functions, once per design, so that its fast path is compiled, and
-cached on disk, as a module of its own.
+integrator never see them. A design is not passed as a jitted function, which numba's on-disk
+cache would compile again in every process (docs/explanation/performance.md). A design from an
+installed package (code :data:`PLUGIN`) reaches the kernel through :func:`_plugin_shape` and
+:func:`_plugin_slope`, which return ``nan`` here: :mod:`verification.fastpath._generated`
+writes this module's text out again with the two bound to the design's own functions, once per
+design, so that its fast path is compiled, and cached on disk, as a module of its own.
 
-The pair is the 5(4) one everywhere. DOP853's 8(5,3) pair would follow the constant barrier's
-ringing at ``sqrt(eig(Mx^-1)) / K`` (100 rad/s for K = 1 cm) with a sixth of the steps and 2.4
-times faster, but the properties are judged at the accepted steps: at ~6 steps a period
-``x``'s peaks between them go unseen, and the trapezoid bound of (32)'s dissipation integral
-no longer rests on resolved curvature (measured: a spurious ``lyapunov`` violation, margin
--4.6e-7, in the campaign's constant-barrier cell, which the re-check did not show). A
+The pair is the 5(4) one everywhere: the properties are judged at the accepted steps, which
+the 8(5,3) pair would space too widely on a ringing loop (docs/explanation/accuracy.md). A
 feasible-set map asks only whether ``x`` stays inside; on a smooth field it runs the 8(5,3)
 pair with the region judged at points inside its steps too
 (:func:`verification.fastpath._dop853.keeps_region`).
@@ -586,9 +580,9 @@ else:
 
         A call of a compiled function with a constant argument (``True``, :data:`JOINT`)
         types it as a literal, and numba compiles the callee once per combination of literals
-        it is called with: :func:`evaluate` three times, about 6 s each. Its callers pass its
-        two flags through this, so that it is compiled once; its branches on them are taken
-        at run time.
+        it is called with: :func:`evaluate` three times (docs/explanation/performance.md).
+        Its callers pass its two flags through this, so that it is compiled once; its
+        branches on them are taken at run time.
         """
         unliteral = types.unliteral(value)
 
@@ -1072,9 +1066,9 @@ FIELD_DEPTH = 32.0
 #: sigma`` and ``B`` the log of the shape's room (``log(1 - xi^2)`` or the log rooms), each a
 #: sum of a few logarithms of magnitude up to ``|log sigma| + 2``: the difference rounds by
 #: at most ``EXPONENT_ULPS eps (|log sigma| + 2)`` absolutely (eight roundings of such
-#: magnitudes), which the exponential turns into as much relative error (measured: 5.4e-13
-#: at ``|u| = 3758``, where this allows 1.3e-11). Only in :data:`GAP`, where it is not
-#: covered by the inputs' rounding: ``u`` enters through it with a slope near zero.
+#: magnitudes), which the exponential turns into as much relative error. Only in
+#: :data:`GAP`, where it is not covered by the inputs' rounding: ``u`` enters through it
+#: with a slope near zero. Derivation: docs/explanation/tolerances.md.
 EXPONENT_ULPS = 8.0
 
 
@@ -1139,28 +1133,21 @@ def field_rounding(
     and the rounding of the rescaled coupling's exponent (:data:`EXPONENT_ULPS`) besides.
     Where ``sigma`` underflows the sizes are not defined, and neither is the bound.
 
-    Two implementations of the same equations differ by rounding: every input of the field
-    (the six states and the time, through ``x = Omega(q)``, ``xd(t)`` and ``kc(t)``) is rounded
-    to ``eps |input|`` before the first operation that can amplify it (``z = x - xd`` is such
-    a cancellation, ``g ~ 1 / (1 - xi^2)`` such an amplification), so the outputs of two
-    orderings of the same arithmetic differ by about the field's change under a move of each
-    input by ``ulps`` units in its last place, plus the rounding of the operations themselves,
-    which scales with the size of the terms their sums add, not with the result (``theta_hat_dot
-    = -Gamma psi^T v`` can be the difference of two terms 200 times larger, measured in a
-    blow-up, and psi's own sums cancel too): at most ``FIELD_DEPTH eps`` of the absolute
-    evaluation ``size_i`` (the ``size`` signals of :data:`SIGNALS`, at least ``|f_i|``):
+    Two implementations of the same equations differ by rounding: by about the field's change
+    under a move of each input by ``ulps`` units in its last place, plus the rounding of the
+    operations themselves, at most ``FIELD_DEPTH eps`` of the absolute evaluation ``size_i``
+    (the ``size`` signals of :data:`SIGNALS`, at least ``|f_i|``):
 
         bound_i = ulps eps (sum_j |df_i/dy_j| max(1, |y_j|) + |df_i/dt| max(1, t))
                   + FIELD_DEPTH eps size_i.
 
-    ``max(1, |y_j|)`` also covers inputs near zero whose rounding enters through a term of
-    unit size (``q1 + q2``, ``w t + phi``). The partial derivatives are difference quotients
-    (backward next to the barrier) from a step of ``1e-7`` relative, cut by 4 until two
-    successive quotients agree within a quarter, at most eight times: next to the barrier the
-    field varies on the scale of the distance to it, and a longer step would see its secant,
-    not its slope. The larger of that quotient and the backward one at the final step is
-    taken: at ``z_i = 0`` the field has a kink, and a rounded input may fall on either side.
-    ``nan`` rows where the field or a partial derivative is undefined.
+    The partial derivatives are difference quotients (backward next to the barrier) from a
+    step of ``1e-7`` relative, cut by 4 until two successive quotients agree within a quarter,
+    at most eight times; the larger of that quotient and the backward one at the final step is
+    taken, since at ``z_i = 0`` the field has a kink. ``nan`` rows where the field or a partial
+    derivative is undefined.
+
+    Derivation: docs/explanation/tolerances.md.
     """
     n = ys.shape[1]
     count = ts.size
@@ -1452,7 +1439,8 @@ def _put(target: Array, source: Array, at: int) -> None:
     """``target[at : at + source.size] = source``, as a loop.
 
     A loop, because numba compiles a slice assignment from an array with the formatting of its
-    shape-mismatch message, about 5 s of the kernel's compilation.
+    shape-mismatch message, which lengthens the kernel's compilation
+    (docs/explanation/performance.md).
     """
     for i in range(source.size):
         target[at + i] = source[i]
