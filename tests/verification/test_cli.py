@@ -320,7 +320,8 @@ def test_listings_and_help_load_no_heavy_module(argv: list[str]) -> None:
 def test_a_check_on_cached_kernels_loads_no_compiler_registries(tmp_path: Path) -> None:
     """A check that finds, re-checks and records a barrier violation with every kernel in
     numba's cache (the first run puts them there) imports neither the registries numba's
-    compiler needs nor, through their BLAS check, ``scipy.linalg``: 0.3-0.5 s of its start.
+    compiler needs nor, through their BLAS check, ``scipy.linalg`` (their cost at start-up is on
+    docs/explanation/performance.md).
 
     A run that compiles imports them, rightly; while another test process fills the same cache,
     a later run may still find an entry missing, so the runs go on (four at most) until one
