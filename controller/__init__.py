@@ -15,7 +15,7 @@ from controller.constraints import (
 from controller.errors import BlfHarnessError, ScenarioError
 from controller.references import Circle, Lissajous, Reference, ReferenceSample
 from controller.robot import Robot
-from controller.scenarios import SCENARIOS, Scenario, paper_dynamic, paper_static
+from controller.scenarios import SCENARIOS, Scenario, paper_dynamic, paper_static, saturated
 
 __all__ = [
     "LAWS",
@@ -43,5 +43,6 @@ __all__ = [
     "laws",
     "paper_dynamic",
     "paper_static",
+    "saturated",
     "vector_field",
 ]

@@ -17,7 +17,7 @@ from controller import blf
 from controller.blf import BarrierLimits
 from controller.designs import design_of
 from controller.robot import matvec
-from controller.scenarios import Scenario
+from controller.scenarios import Scenario, saturated
 
 Array = NDArray[np.float64]
 
@@ -120,13 +120,16 @@ def evaluate(
 def vector_field(scenario: Scenario, t: ArrayLike, state: Array) -> Array:
     """Time derivative of the closed-loop state ``[q, qdot, theta_hat]``.
 
+    The plant receives the law's ``tau`` cut to the scenario's torque limit, if it has one.
+
     Outside the barrier's domain (some ``|xi_i| >= 1``, for a design with a barrier) the
     controller is undefined and every component is ``nan``, so that an integrator rejects a trial
     step that leaves the domain.
     """
     q, qdot, theta_hat = state[..., 0:2], state[..., 2:4], state[..., 4:6]
     signals = evaluate(scenario, t, q, qdot, theta_hat)
-    qddot = scenario.robot.joint_acceleration(q, qdot, signals.tau)
+    applied = saturated(signals.tau, scenario.torque_limit)
+    qddot = scenario.robot.joint_acceleration(q, qdot, applied)
     out = np.concatenate((qdot, qddot, signals.theta_hat_dot), axis=-1)
     outside = ~design_of(scenario).inside(signals.xi)
     return np.where(outside[..., None], np.nan, out)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import types
 import typing
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -63,6 +64,10 @@ class Scenario:
     singularity_margin
         Smallest ``|sin q2|`` allowed anywhere in the region (Assumption 1): ``|det J| =
         l1 l2 |sin q2|``, so this floor keeps ``J^-1`` and hence ``Mx``, ``Cx`` well conditioned.
+    torque_limit
+        The actuators' limits ``tau_max_i`` in N m, or ``None`` (the paper's ideal actuators).
+        The law computes its ``tau``; the plant receives each ``tau_i`` cut to
+        ``[-tau_max_i, tau_max_i]`` (:func:`saturated`). Theorem 1 does not cover a limit.
 
     Raises
     ------
@@ -82,6 +87,7 @@ class Scenario:
     design: str = DEFAULT
     horizon: float = 30.0
     singularity_margin: float = 0.05
+    torque_limit: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         _check_types(self, "scenario")
@@ -102,7 +108,27 @@ class Scenario:
         return reference, self.constraint.limits(t, reference)
 
 
+def saturated(tau: Array, limit: tuple[float, float] | None) -> Array:
+    """The torque the plant receives: each ``tau_i`` cut to ``[-limit_i, limit_i]``.
+
+    ``None`` is no limit (``tau`` itself). On balls or other numbers (an ``object`` array) the
+    cut is ``(|tau + L| - |tau - L|) / 2``, which equals it in exact arithmetic and is rounded
+    outward as its parts are.
+    """
+    if limit is None:
+        return tau
+    bound = np.asarray(limit, dtype=float)
+    if np.asarray(tau).dtype == object:
+        balls: Array = (abs(tau + bound) - abs(tau - bound)) / 2
+        return balls
+    return np.clip(tau, -bound, bound)
+
+
 def _describe(hint: object) -> str:
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        return " or ".join(_describe(option) for option in typing.get_args(hint))
+    if hint is type(None):
+        return "None"
     if hint is float:
         return "a real number"
     if hint is int:
@@ -115,6 +141,10 @@ def _describe(hint: object) -> str:
 
 
 def _fits(value: object, hint: object) -> bool:
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        return any(_fits(value, option) for option in typing.get_args(hint))
+    if hint is type(None):
+        return value is None
     if hint is float:
         return isinstance(value, numbers.Real) and not isinstance(value, bool)
     if hint is int:
@@ -203,6 +233,11 @@ def _check_values(s: Scenario) -> None:
     for name, number in positive.items():
         if not number > 0:
             raise ScenarioError("positive masses, lengths, gains and horizon", f"{name} = {number}")
+    for i, limit in enumerate(s.torque_limit or ()):
+        if not limit > 0:
+            raise ScenarioError(
+                "torque limits", f"torque_limit[{i}] = {limit}: a limit must be positive"
+            )
     if s.elbow not in (1, -1):
         raise ScenarioError("elbow branch", f"elbow must be +1 or -1, got {s.elbow!r}")
     known = laws()

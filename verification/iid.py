@@ -66,6 +66,7 @@ from verification.properties import Verdict, stl
 from verification.rechecks import Audit, judged_run, judged_states
 from verification.scenarios import (
     COS_LIMIT,
+    TORQUE_LIMIT,
     SampledStates,
     fits,
     reachable,
@@ -283,6 +284,10 @@ def propose(base: Scenario, law: str, draw: _Sampler) -> Scenario:
         k = draw.pair(f"theta_hat0.{which}", estimate[which])
         theta_hat0 = (k[0] * robot.theta[0], k[1] * robot.theta[1])
     flipped = draw.choice("elbow", DISTRIBUTION["elbow"]["choices"]) == "flipped"
+    limit = base.torque_limit
+    if limit is not None and not draw.keep("torque_limit.keep", TORQUE_LIMIT["keep"]):
+        k = draw.pair("torque_limit", TORQUE_LIMIT)
+        limit = (limit[0] * k[0], limit[1] * k[1])
     return Scenario(
         robot=robot,
         theta_hat0=(float(theta_hat0[0]), float(theta_hat0[1])),
@@ -295,6 +300,7 @@ def propose(base: Scenario, law: str, draw: _Sampler) -> Scenario:
         law=law,
         design=base.design,
         horizon=base.horizon,
+        torque_limit=limit,
     )
 
 
@@ -425,6 +431,11 @@ class IidResult:
             "confidence": CONFIDENCE,
             "distribution": DISTRIBUTION,
             "state_distribution": STATE_DISTRIBUTION,
+            **(
+                {"torque_limit_distribution": TORQUE_LIMIT}
+                if any(s.torque_limit is not None for s in self.scenarios)
+                else {}
+            ),
             "properties": {n: p.to_json() for n, p in self.properties.items()},
         }
 

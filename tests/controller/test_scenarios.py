@@ -15,8 +15,12 @@ from controller import (
     Robot,
     ScenarioError,
     StaticBox,
+    evaluate,
+    initial_state,
     paper_dynamic,
     paper_static,
+    saturated,
+    vector_field,
 )
 
 
@@ -67,6 +71,9 @@ def test_overrides_are_checked_again() -> None:
         ({"law": "nope"}, "adaptation law", "'nope'"),
         ({"robot": Robot(l1=1e300)}, "finite values", "|scenario.robot.l1| = 1e+300 exceeds 1e+06"),
         ({"elbow": 0}, "elbow", "got 0"),
+        ({"torque_limit": (5.0, 0.0)}, "torque limits", "torque_limit[1] = 0.0"),
+        ({"torque_limit": (-1.0, 5.0)}, "torque limits", "torque_limit[0] = -1.0"),
+        ({"torque_limit": (math.inf, 5.0)}, "finite", "scenario.torque_limit[0] = inf"),
     ],
 )
 def test_broken_assumptions_are_refused_with_their_name_and_value(
@@ -109,6 +116,8 @@ def test_assumption_2_is_checked_over_the_whole_horizon() -> None:
         ({"robot": Robot(base=[0.0, -0.35])}, "scenario.robot.base", "a tuple of 2"),  # type: ignore[arg-type]
         ({"reference": Circle(radius=None)}, "scenario.reference.radius", "a real number"),  # type: ignore[arg-type]
         ({"constraint": "box"}, "scenario.constraint", "a Constraint"),
+        ({"torque_limit": (5.0,)}, "scenario.torque_limit", "a tuple of 2 real numbers or None"),
+        ({"torque_limit": 5.0}, "scenario.torque_limit", "a tuple of 2 real numbers or None"),
     ],
 )
 def test_every_field_has_its_type_and_length_checked(
@@ -119,3 +128,37 @@ def test_every_field_has_its_type_and_length_checked(
         paper_static(**changes)
     assert info.value.assumption == "field types"
     assert f"{field} must be {expected}" in str(info.value)
+
+
+def test_the_plant_receives_the_torque_cut_to_its_limit() -> None:
+    """``saturated`` is the clip on doubles, and on balls encloses it (its exact value at
+    points, a ball holding the clip of every point of a ball that straddles the limit)."""
+    import flint
+
+    tau = np.array([[-7.0, 0.5], [3.0, 2.0], [-1.0, -2.5]])
+    np.testing.assert_array_equal(saturated(tau, (2.0, 2.0)), np.clip(tau, -2.0, 2.0))
+    assert saturated(tau, None) is tau
+    np.testing.assert_array_equal(saturated(tau, (1.0, 3.0))[:, 1], [0.5, 2.0, -2.5])
+    balls = np.array([flint.arb(v) for v in (-7.0, 0.5)], dtype=object)
+    cut = saturated(balls, (2.0, 2.0))
+    assert cut[0] == -2 and cut[1] == flint.arb(0.5)
+    straddling = np.array([flint.arb(2.0, 0.5), flint.arb(0.0, 0.1)], dtype=object)
+    enclosed = saturated(straddling, (2.0, 2.0))
+    for value in (1.5, 1.8, 2.0):  # the clip of points of the first ball
+        assert enclosed[0].contains(min(value, 2.0))
+    assert enclosed[1].contains(0.05) and enclosed[1].contains(-0.1)
+
+
+def test_a_limited_scenario_runs_with_the_law_s_torque_cut_at_the_plant() -> None:
+    """The law still computes its torque; the plant's joint acceleration is that of the cut
+    torque, so the field differs from the unlimited one exactly where the law exceeds it."""
+    limited = paper_static(law="sign-corrected", torque_limit=(0.5, 0.5))
+    free = limited.replace(torque_limit=None)
+    y = initial_state(free) + np.array([0.0, 0.0, 3.0, -2.0, 0.5, 0.5])
+    signals = evaluate(free, 0.0, y[0:2], y[2:4], y[4:6])
+    assert np.all(np.abs(signals.tau) > 0.5)  # the law asks for more than the limit here
+    cut = free.robot.joint_acceleration(y[0:2], y[2:4], np.clip(signals.tau, -0.5, 0.5))
+    np.testing.assert_array_equal(vector_field(limited, 0.0, y)[2:4], cut)
+    np.testing.assert_array_equal(vector_field(limited, 0.0, y)[[0, 1, 4, 5]],
+                                  vector_field(free, 0.0, y)[[0, 1, 4, 5]])  # fmt: skip
+    assert not np.array_equal(vector_field(limited, 0.0, y), vector_field(free, 0.0, y))

@@ -37,6 +37,16 @@ def test_scenario_json_round_trip_is_exact(scenario) -> None:
     assert scenario_from_json(json.loads(text)) == scenario
 
 
+def test_a_torque_limit_is_described_and_no_limit_is_absent() -> None:
+    """No limit writes no key, so every description (and hash) made before the field is the
+    same; a limit round-trips."""
+    assert "torque_limit" not in scenario_to_json(paper_static())
+    limited = paper_static(torque_limit=(5.0, 2.5))
+    described = json.loads(json.dumps(scenario_to_json(limited)))
+    assert described["torque_limit"] == [5.0, 2.5]
+    assert scenario_from_json(described) == limited
+
+
 def test_write_atomic_replaces_whole_files(tmp_path: Path) -> None:
     target = tmp_path / "a" / "b.json"
     write_atomic(target, b"first")

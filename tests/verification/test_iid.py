@@ -260,6 +260,26 @@ def test_draws_are_valid_reproducible_and_around_the_base() -> None:
     assert len(set(first)) == 40
 
 
+def test_a_base_s_torque_limit_is_kept_or_scaled_and_an_unlimited_base_draws_nothing() -> None:
+    """Around a limited base about half the draws keep its limit and the others scale each
+    axis by a log-uniform factor in [1/2, 2]; around an unlimited base nothing is drawn for a
+    limit (the stream, and so every draw, is the one it was without limits) and the summary
+    states no limit distribution."""
+    limited, _, drawn = draw_scenarios(paper_static(torque_limit=(5.0, 2.0)), "paper", 200, 3)
+    kept = [s for s in limited if s.torque_limit == (5.0, 2.0)]
+    assert 60 < len(kept) < 140  # binomial(200, 1/2): 5 sigma either side of 100
+    for scenario in limited:
+        assert scenario.torque_limit is not None
+        assert all(
+            0.5 * b <= v <= 2.0 * b for v, b in zip(scenario.torque_limit, (5.0, 2.0), strict=True)
+        )
+    factors = np.log(np.asarray(drawn["torque_limit"]))
+    assert stats.kstest(factors, stats.uniform(math.log(0.5), math.log(4.0)).cdf).pvalue > 1e-3
+    free, _, drawn_free = draw_scenarios(paper_static(), "paper", 50, 3)
+    assert all(s.torque_limit is None for s in free)
+    assert not any(name.startswith("torque_limit") for name in drawn_free)
+
+
 def test_refusals_are_redrawn_and_counted(monkeypatch: pytest.MonkeyPatch) -> None:
     real = iid.propose
     calls = [0]

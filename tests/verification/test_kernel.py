@@ -26,6 +26,7 @@ from controller import (
 from controller.designs import DESIGNS
 from verification import simulate
 from verification.fastpath import _kernel
+from verification.rechecks import field_mismatch
 
 SCENARIOS = [
     Scenario(),
@@ -532,3 +533,21 @@ def test_a_flag_passed_at_run_time_compiles_one_callee_for_every_value() -> None
     assert len(callee.signatures) == 1
     assert as_literals() == through_run_time()
     assert len(callee.signatures) == 3  # the two literal combinations, compiled apart
+
+
+def test_the_fields_agree_under_a_torque_limit_and_a_kernel_blind_to_it_is_caught(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Along a run whose law asks for more than the limit, controller/'s field (which cuts the
+    torque at the plant) and the kernel's agree within their rounding bounds; a kernel packed
+    without the limit (planted in ``pack``) is a disagreement the audit measures."""
+    limited = paper_static(law="sign-corrected", horizon=3.0, torque_limit=(5.0, 3.0))
+    trace = simulate(limited)
+    assert np.any(np.abs(trace.tau) > np.asarray(limited.torque_limit))
+    assert np.all(np.abs(trace.tau_applied) <= np.asarray(limited.torque_limit))
+    share, compared, _, _ = field_mismatch(trace)
+    assert share <= 1.0 and compared >= 2 * len(trace.t) - 1 - 10
+    packed = _kernel.pack
+    monkeypatch.setattr(_kernel, "pack", lambda s: packed(s.replace(torque_limit=None)))
+    blind, _, _, _ = field_mismatch(trace)
+    assert blind > 1e6, blind

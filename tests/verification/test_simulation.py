@@ -78,6 +78,10 @@ RANDOM += [
         paper_static(law="sign-corrected", horizon=3.0), "constant-barrier", (5e-3, -4e-3)
     ),
     at_constant_limits(paper_dynamic(horizon=3.0), "quadratic", (0.05, 0.02)),
+    # Torque limits the law exceeds (8 % of the steps on paper-static): the cut is a kink of
+    # the field the fast path does not locate, as scipy's solvers do not.
+    paper_static(law="sign-corrected", horizon=3.0, torque_limit=(5.0, 3.0)),
+    paper_dynamic(horizon=3.0, torque_limit=(1.0, 0.5)),
 ]
 
 

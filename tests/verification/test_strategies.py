@@ -74,3 +74,20 @@ def test_sampled_states_reach_the_bands_where_the_proof_is_tight(band: str) -> N
         reached,
         settings=settings(database=None, max_examples=2000),
     )
+
+
+@settings(max_examples=40, deadline=None)
+@given(scenarios(paper_static(torque_limit=(5.0, 2.0))), scenarios(paper_static()))
+def test_a_base_s_torque_limit_is_kept_or_scaled_and_none_stays_none(limited, free) -> None:
+    """Around a limited base each axis' limit is the base's times a factor in [1/2, 2];
+    around an unlimited one no draw has a limit."""
+    assert free.torque_limit is None
+    assert limited.torque_limit is not None
+    for got, base in zip(limited.torque_limit, (5.0, 2.0), strict=True):
+        assert 0.5 * base <= got <= 2.0 * base
+
+
+def test_a_limited_search_shrinks_to_the_base_s_limit() -> None:
+    """A search for any scenario shrinks toward the base: its limit too."""
+    found = find(scenarios(paper_static(torque_limit=(5.0, 2.0))), lambda s: True)
+    assert found.torque_limit == (5.0, 2.0)

@@ -122,10 +122,26 @@ def _position(text: str) -> tuple[float, float]:
     return values[0], values[1]
 
 
+def _torque_limit(text: str) -> tuple[float, float]:
+    """``N`` (both axes) or ``N1,N2``: positive torque limits in N m."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not one or two numbers N[,N]: {text!r}") from None
+    if len(values) == 1:
+        values = values * 2
+    if len(values) != 2 or not all(math.isfinite(v) and v > 0 for v in values):
+        raise argparse.ArgumentTypeError(
+            f"must be one or two positive numbers N[,N] in N m, got {text!r}"
+        )
+    return values[0], values[1]
+
+
 def _base(args: argparse.Namespace, name: str, **changes: object) -> Scenario:
     """The named scenario under ``--law`` and ``--design``.
 
-    It starts from ``--initial-position`` and ``--initial-velocity`` if given.
+    It starts from ``--initial-position`` and ``--initial-velocity``, and has the actuators of
+    ``--torque-limit``, if given.
 
     Raises
     ------
@@ -136,6 +152,8 @@ def _base(args: argparse.Namespace, name: str, **changes: object) -> Scenario:
         changes["initial_position"] = args.initial_position
     if args.initial_velocity is not None:
         changes["initial_velocity"] = args.initial_velocity
+    if getattr(args, "torque_limit", None) is not None:
+        changes["torque_limit"] = args.torque_limit
     made: Scenario = _known_scenarios()[name].make(law=args.law, design=args.design, **changes)
     return made
 
@@ -206,4 +224,12 @@ def _design_options(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="VX,VY",
         help="start at this end-effector velocity in m/s instead of the scenario's (at rest)",
+    )
+    parser.add_argument(
+        "--torque-limit",
+        type=_torque_limit,
+        default=None,
+        metavar="N[,N]",
+        help="actuators that deliver at most N N m per joint (one value for both): the plant "
+        "receives the law's torque cut to it; Theorem 1 assumes none (the default)",
     )

@@ -115,12 +115,12 @@ LIMITS_TIME_VARYING, LIMITS_CONSTANT = 0, 1
 #: position), the gains (lambda, Gamma, Kv, Kz per axis), the law's sign and mutation code, the
 #: design's code and its constant limits per axis, the elbow branch (for the inverse
 #: kinematics of the gap coordinates), the form of the design's limits and whether it has a
-#: barrier (1) or not (0).
+#: barrier (1) or not (0), and the torque limit per axis (``inf``: none).
 M1, M2, L1, L2, BASE_X, BASE_Y = 0, 1, 2, 3, 4, 5
 LAMBDA, GAMMA_1, GAMMA_2, KV_1, KV_2, KZ_1, KZ_2 = 6, 7, 8, 9, 10, 11, 12
 LAW_SIGN, MUTATION_SLOT, DESIGN_SLOT, CONSTANT_1, CONSTANT_2, ELBOW_SLOT = 13, 14, 15, 16, 17, 18
-LIMITS_SLOT, BARRIER_SLOT = 19, 20
-PARAM_SLOTS = 21
+LIMITS_SLOT, BARRIER_SLOT, TORQUE_1, TORQUE_2 = 19, 20, 21, 22
+PARAM_SLOTS = 23
 #: The coordinates of the position part of a state: the joint angles ``q`` (the fast path and
 #: the plant's own), or the gap coordinates ``u`` (:func:`evaluate`), which carry the distance
 #: to the barrier with full relative precision. ``PHYSICAL``: the gap coordinates against ``t``
@@ -155,6 +155,7 @@ def pack(scenario: Scenario) -> tuple[Array, Array, int, Array]:
     params[[DESIGN_SLOT, CONSTANT_1, CONSTANT_2]] = (code, *design.constants(scenario))
     params[[LIMITS_SLOT, BARRIER_SLOT]] = (limits, float(design.has_barrier))
     params[ELBOW_SLOT] = float(scenario.elbow)
+    params[[TORQUE_1, TORQUE_2]] = scenario.torque_limit or (math.inf, math.inf)
     ref, con = scenario.reference, scenario.constraint
     pack_reference = REFERENCE_PACKERS.get(type(ref))
     if pack_reference is None:
@@ -727,16 +728,28 @@ def evaluate(
     f2 = (-kv2 * v2 + psi21 * th1 + psi22 * th2) * sigma + g2
     tau1 = j11 * f1 + j21 * f2
     tau2 = j12 * f1 + j22 * f2
+    # The torque the plant receives: the law's cut to the limit (against the rescaled time,
+    # the limit times sigma). A nan passes through, as the comparisons are false for it.
+    in1, in2 = tau1, tau2
+    cap1, cap2 = params[TORQUE_1] * sigma, params[TORQUE_2] * sigma
+    if in1 > cap1:
+        in1 = cap1
+    elif in1 < -cap1:
+        in1 = -cap1
+    if in2 > cap2:
+        in2 = cap2
+    elif in2 < -cap2:
+        in2 = -cap2
 
     # Plant (39): M qddot = tau - C qdot with the true masses.
     m11 = m1 * l1 * l1 + m2 * b11
     m12 = m2 * b12
     m22 = m2 * b22
-    rhs1 = tau1 - m2 * h * (-w2 * w1 - w12 * w2) * sigma
-    rhs2 = tau2 - m2 * h * w1 * w1 * sigma
+    rhs1 = in1 - m2 * h * (-w2 * w1 - w12 * w2) * sigma
+    rhs2 = in2 - m2 * h * w1 * w1 * sigma
     if mutation == PLANT_CORIOLIS:
-        rhs1 = tau1 + m2 * h * (-w2 * w1 - w12 * w2) * sigma
-        rhs2 = tau2 + m2 * h * w1 * w1 * sigma
+        rhs1 = in1 + m2 * h * (-w2 * w1 - w12 * w2) * sigma
+        rhs2 = in2 + m2 * h * w1 * w1 * sigma
     mdet = m11 * m22 - m12 * m12 if mutation != SINGULAR_PLANT else 0.0
     if gap_coordinates:
         # sigma u_dot = (z_dot - c_dot - h_dot tanh u) h sigma / ((k_a + z)(k_b - z)).

@@ -42,6 +42,9 @@ def scenario_to_json(scenario: Scenario) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for f in dataclasses.fields(scenario):
         value = getattr(scenario, f.name)
+        if value is None and f.default is None:
+            continue  # absent is the default (no torque limit): descriptions written before
+            # the field existed read the same, and so do their hashes
         if dataclasses.is_dataclass(value) and not isinstance(value, type):
             entry = {g.name: _plain(getattr(value, g.name)) for g in dataclasses.fields(value)}
             if type(value).__name__ in _SHAPES:

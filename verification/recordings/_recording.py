@@ -13,11 +13,11 @@ The file opens on a layout that says what, when, where and why:
 - the margin, ``xi`` with the lines +-1 and ``z_i`` between ``-ka_i`` and ``kb_i`` per axis,
   each with a mark at the violation; the margin and ``xi`` again, zoomed to a window around it
   (a blow-up at the end of a run swamps the full-length scales); ``theta_hat`` against the
-  true masses, ``tau``, ``V1`` and ``V2``. Every view's title names its series and units,
-  and the verdict panel's table their colours (the plots' legends would cover the data). A run that
-  stops before its horizon shows the signals at the scale of the run before its last tenth
-  (:func:`readable_range`); a signal leaving it is marked with a triangle at the edge, and
-  its title says from when;
+  true masses, ``tau`` (under a torque limit, the law's and the applied one), ``V1`` and
+  ``V2``. Every view's title names its series and units, and the verdict panel's table their
+  colours (the plots' legends would cover the data). A run that stops before its horizon
+  shows the signals at the scale of the run before its last tenth (:func:`readable_range`);
+  a signal leaving it is marked with a triangle at the edge, and its title says from when;
 - the time panel paused, on ``sim_time``, looping over that window. A ``step`` timeline
   (the accepted step's number) stands beside ``sim_time``, since the last steps of a crawl
   toward the barrier can fall within one nanosecond. Every temporal row is sent with explicit
@@ -274,12 +274,14 @@ def _blueprint(
     *,
     at_end: bool,
     ellipse: bool,
+    torque_limit: tuple[float, float] | None = None,
 ) -> rrb.Blueprint:
     """The layout: verdict and task space, the margin and ``xi`` (full and zoomed), per axis.
 
     ``spans`` are the run's and the violation window's times; ``scales`` the drawn range of
     each full-length view of signals (:func:`readable_range`); ``ellipse`` whether the stated
-    region is the ellipse (41). No view shows a legend (they
+    region is the ellipse (41); ``torque_limit`` the actuators' (the torque view then shows the
+    commanded and the applied torque). No view shows a legend (they
     cover the data): titles name the series, the verdict panel's table the colours. Each time
     axis reaches 8 % past its end, so the last tick's label is not cut.
 
@@ -318,7 +320,13 @@ def _blueprint(
     axes = rrb.Vertical(
         *(view(f"z_{i} [m] between -ka_{i} and kb_{i}", f"signals/z/{i}/**") for i in (1, 2)),
         view("theta_hat, true masses thin [kg]", "signals/theta_hat/**", "theta_hat"),
-        view("tau [N m]", "signals/tau/**", "tau"),
+        view(
+            "tau [N m]"
+            if torque_limit is None
+            else f"tau [N m], thin: applied within +-({torque_limit[0]:g}, {torque_limit[1]:g})",
+            "signals/tau/**",
+            "tau",
+        ),
         view("V1 (purple), V2 (white) [1]", "signals/V/**", "V"),
     )
     return rrb.Blueprint(
@@ -581,7 +589,10 @@ def _write(
         scales["margin"] = readable_range(trace.t, series, early)
     spans = ((float(trace.t[0]), float(trace.t[-1])), window)
     ellipse = isinstance(trace.scenario.constraint, EllipseConstraint)
-    rec.send_blueprint(_blueprint(verdict.name, spans, scales, at_end=at_end, ellipse=ellipse))
+    limit = trace.scenario.torque_limit
+    rec.send_blueprint(
+        _blueprint(verdict.name, spans, scales, at_end=at_end, ellipse=ellipse, torque_limit=limit)
+    )
     text = _verdict_text(trace, verdict, panel, (moment, int(keep[k])))
     rec.log("verdict", rr.TextDocument(text, media_type="text/markdown"), static=True)
     times = _times(trace.t, keep)
@@ -629,6 +640,9 @@ def _write(
         0.75,
     )
     _lines(rec, "signals/tau", times, trace.tau, ["tau_1 [N m]", "tau_2 [N m]"], list(_AXES))
+    if limit is not None:
+        applied = ["tau_1 applied [N m]", "tau_2 applied [N m]"]
+        _lines(rec, "signals/tau/applied", times, trace.tau_applied, applied, list(_AXES), 0.75)
     _lines(rec, "signals/V/V1", times, trace.V1, ["V1 [1]"], [_PURPLE])
     _lines(rec, "signals/V/V2", times, trace.V2, ["V2 [1]"], [_LIGHT])
     _margin(rec, trace, verdict, keep, (at, label, color))

@@ -18,6 +18,7 @@ if TYPE_CHECKING:
     from verification.scenarios._space import STATE_DISTRIBUTION as STATE_DISTRIBUTION
     from verification.scenarios._space import STATE_SCALES as STATE_SCALES
     from verification.scenarios._space import STATE_UNITS as STATE_UNITS
+    from verification.scenarios._space import TORQUE_LIMIT as TORQUE_LIMIT
     from verification.scenarios._space import XI_BANDS as XI_BANDS
     from verification.scenarios._space import AlphaAt as AlphaAt
     from verification.scenarios._space import SampledStates as SampledStates
@@ -34,6 +35,7 @@ if TYPE_CHECKING:
     from verification.scenarios._strategies import robots as robots
     from verification.scenarios._strategies import sampled_states as sampled_states
     from verification.scenarios._strategies import scenarios as scenarios
+    from verification.scenarios._strategies import torque_limits as torque_limits
 
 if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
     __getattr__, __dir__, __all__ = attach(__name__, __file__)

@@ -131,6 +131,19 @@ DISTRIBUTION: dict[str, Any] = {
 }
 
 
+#: How a base's torque limit is varied, per axis: kept, or scaled by a log-uniform factor.
+#: Around a base without a limit nothing is drawn, so no draw (and no search) has one, and
+#: :data:`DISTRIBUTION`, which summaries state, is as it was before limits existed.
+TORQUE_LIMIT: dict[str, Any] = {
+    "applies": "only around a base with a torque limit",
+    "keep": 0.5,
+    "law": "log-uniform",
+    "low": 0.5,
+    "high": 2.0,
+    "unit": "factor of the base's limit, per axis",
+}
+
+
 #: The distribution of the one state each draw gets for the state properties, as data (what
 #: :func:`draw_states` reads): the unit table of
 #: :func:`verification.scenarios._strategies.states_from_units`.

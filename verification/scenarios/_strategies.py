@@ -35,6 +35,7 @@ from verification.scenarios._space import (
     DISTRIBUTION,
     NEAR_ESTIMATE,
     STATE_DISTRIBUTION,
+    TORQUE_LIMIT,
     XI_BANDS,
     AlphaAt,
     SampledStates,
@@ -212,6 +213,7 @@ def scenarios(
     velocity = draw(_pair(base.initial_velocity, *span(DISTRIBUTION["initial_velocity"])))
     elbow = draw(_elbows(base.elbow))
     drawn_gains = draw(gains(base.gains))
+    limit = draw(torque_limits(base.torque_limit))
     centre, half = design_of(base).start_box(Parts(constraint, reference, base.horizon))
     own = np.asarray(base.initial_position)
     start = own if np.all(np.abs(own - centre) < half) else centre
@@ -229,7 +231,24 @@ def scenarios(
         law=law or base.law,
         design=base.design,
         horizon=base.horizon,
+        torque_limit=limit,
     )
+
+
+def torque_limits(
+    base: tuple[float, float] | None,
+) -> st.SearchStrategy[tuple[float, float] | None]:
+    """The base's torque limit, or each axis' scaled within :data:`TORQUE_LIMIT`'s factors.
+
+    Without a limit: none, drawing nothing (a search without limits is the one it was).
+    Shrinks toward the base's limit.
+    """
+    if base is None:
+        return st.just(None)
+    low, high = span(TORQUE_LIMIT)
+    factor = st.floats(low, high)
+    scaled = st.tuples(factor, factor).map(lambda f: (base[0] * f[0], base[1] * f[1]))
+    return st.just(base) | scaled
 
 
 #: Fractions of the way to an edge: a few next to it, or anywhere.

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import Scenario, evaluate, initial_state
+from controller import Scenario, evaluate, initial_state, saturated
 from controller.designs import design_of
 from verification import fastpath
 from verification.catalog import check_tolerances
@@ -103,6 +103,11 @@ class Trace:
     accepted: int
     rejected: int
     evaluations: int
+
+    @property
+    def tau_applied(self) -> Array:
+        """The torque the plant received at each step: ``tau`` (the law's) cut to the limit."""
+        return saturated(self.tau, self.scenario.torque_limit)
 
     @property
     def covers_horizon(self) -> bool:
