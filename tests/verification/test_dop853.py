@@ -169,3 +169,7 @@ def test_the_maps_dop853_is_scipys_method_where_the_field_is_smooth(scenario: Sc
         y0, scenario.horizon, mutated, reference, kind, constraint, *args
     )
     assert planted[0] == _dop853.NOT_SMOOTH
+    # A torque limit the law may exceed is a kink too: left to the 5(4) pair.
+    limited, *packed = _kernel.pack(scenario.replace(torque_limit=(50.0, 50.0)))
+    found = _dop853.keeps_region(y0, scenario.horizon, limited, *packed, *args)
+    assert found[0] == _dop853.NOT_SMOOTH

@@ -38,10 +38,10 @@ from verification.fastpath._kernel import (
     OK,
     RESOLUTION_REACHED,
     STEP_UNDERFLOW,
+    analytic_field,
     inside_region_along,
     rescaled,
     rhs,
-    smooth_field,
 )
 
 Array = NDArray[np.float64]
@@ -352,7 +352,7 @@ def keeps_region(
     """Whether the run from the joint state ``y0`` keeps ``|x_i| < kc_i`` until ``horizon``.
 
     This is a feasible-set map's question, on a field without a kink (constant limits ``k_a =
-    k_b``).
+    k_b``, and no torque limit: :func:`~verification.fastpath._kernel.analytic_field`).
 
     DOP853's 8(5,3) pair with :func:`integrate`'s error norm and step control, in the joint
     coordinates ``[q, qdot, theta_hat]`` against ``t``, at the same tolerances as the fast path.
@@ -371,7 +371,7 @@ def keeps_region(
     (``max_steps`` trial steps).
     """
     # One piece, as :func:`integrate`: a compiled step loop whose state lives in its locals.
-    if not smooth_field(params):
+    if not analytic_field(params):
         return NOT_SMOOTH, 0, 0, 0, y0.copy()
     n = y0.size
     k = np.empty((_STAGES + 1, n))

@@ -1514,6 +1514,16 @@ def smooth_field(params: Array) -> bool:
     )
 
 
+@numba.njit(cache=True, inline="always")
+def analytic_field(params: Array) -> bool:
+    """Whether the field is analytic everywhere: :func:`smooth_field`, and no torque limit.
+
+    A limit the law exceeds cuts the torque at the plant, a kink wherever ``|tau_i|`` crosses
+    it, which a high-order pair's error estimate does not see.
+    """
+    return smooth_field(params) and params[TORQUE_1] == math.inf and params[TORQUE_2] == math.inf
+
+
 @numba.njit(cache=True)
 def integrate(
     y0: Array,
