@@ -207,3 +207,8 @@ SHORT_RECHECK_END = 3e-3
 #: and the ``coupling-saturated`` one (``COUPLING_CAP tanh(g / COUPLING_CAP)``, smooth): barrier
 #: forces that stay bounded, so that the barrier can be crossed.
 COUPLING_CAP = 30.0
+
+
+#: The actuators' limits a feasible-set series runs by default, in N m (both joints): from
+#: hobby servos to industrial joints, for an arm of the paper's masses (1.5 kg and 1 kg).
+TORQUE_SERIES = (5.0, 10.0, 20.0, 50.0, 100.0, 200.0)

@@ -13,7 +13,7 @@ from controller import paper_dynamic, paper_static
 from verification import simulate
 from verification.cli import main
 from verification.outputs import write_feasible
-from verification.search import feasible, row_area
+from verification.search import AreaEstimate, Feasible, feasible, row_area, torque_series_to_json
 
 DISKS = [(0.0, 0.0, 0.1), (0.03, -0.02, 0.07), (0.0, 0.0, 0.1499), (0.1, 0.1, 0.04)]
 
@@ -283,3 +283,58 @@ def test_a_run_the_maps_pair_does_not_settle_is_the_fast_paths() -> None:
     )
     assert status not in (COMPLETED, LEFT_REGION)
     assert kept(corner) is kept_by_trace(corner) is False
+
+
+def _feasible_of(area: float, uncertainty: float, guaranteed: float = 0.0) -> Feasible:
+    empty = np.zeros(0)
+    observed = AreaEstimate(area, uncertainty, empty, empty, np.zeros(0, bool), empty, empty)
+    return Feasible("d", guaranteed, None, observed, ((0.0, 0.0), (1.0, 1.0)))
+
+
+def test_the_torque_series_says_where_the_papers_design_beats_the_constant_barrier() -> None:
+    """More, fewer or a tie (the difference within both uncertainties) per limit; no
+    guaranteed area under a limit; the smallest limit from which on the paper's design has
+    more at every larger one, and the largest at which it has not."""
+    paper, constant = "tv-asymmetric-blf", "constant-barrier"
+    series = {
+        None: {paper: _feasible_of(9e-2, 0.0, 9e-2), constant: _feasible_of(4e-4, 0.0, 4e-4)},
+        5.0: {paper: _feasible_of(1e-4, 1e-5), constant: _feasible_of(3e-4, 1e-5)},  # fewer
+        10.0: {paper: _feasible_of(3.1e-4, 1e-5), constant: _feasible_of(3e-4, 1e-5)},  # tie
+        20.0: {paper: _feasible_of(5e-2, 1e-3), constant: _feasible_of(4e-4, 1e-5)},
+        50.0: {paper: _feasible_of(8e-2, 1e-3), constant: _feasible_of(4e-4, 1e-5)},
+    }
+    found = torque_series_to_json({"s": series}, 41, 8)["scenarios"]["s"]
+    assert found["beats_constant_barrier"] == {
+        "none": "more", "5": "fewer", "10": "tie", "20": "more", "50": "more"
+    }  # fmt: skip
+    assert found["beats_it_at_every_limit_from"] == 20.0
+    assert found["largest_limit_it_does_not_beat_it"] == 10.0
+    assert found["limits"]["none"][paper]["guaranteed_area"] == 9e-2
+    assert found["limits"]["5"][paper]["guaranteed_area"] is None  # no theorem under a limit
+    assert found["limits"]["20"][paper]["observed_ratio_to_constant_barrier"] == 5e-2 / 4e-4
+    always = {k: {paper: v[paper], constant: _feasible_of(1e-6, 0.0)} for k, v in series.items()}
+    assert (
+        torque_series_to_json({"s": always}, 41, 8)["scenarios"]["s"][
+            "largest_limit_it_does_not_beat_it"
+        ]
+        is None
+    )
+
+
+@pytest.mark.slow
+def test_cli_feasible_runs_a_torque_series(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A small series on one scenario: a limit far below what the law asks loses starts the
+    unlimited set keeps, a limit far above changes none."""
+    code = main(
+        ["feasible", "--torque-limits", "0.2,1000", "--grid", "5", "--bisections", "2",
+         "--scenario", "paper-static", "--design", "tv-asymmetric-blf", "--out", str(tmp_path)]
+    )  # fmt: skip
+    assert code == 0
+    document = json.loads((tmp_path / "feasible-torque.json").read_text())
+    limits = document["scenarios"]["paper-static"]["limits"]
+    area = {k: v["tv-asymmetric-blf"]["observed_area"] for k, v in limits.items()}
+    assert area["0.2"] < area["none"] and area["1000"] == area["none"]
+    assert (tmp_path / "feasible-torque.png").stat().st_size > 0
+    assert not (tmp_path / "feasible-set.json").exists()  # the series, not the maps

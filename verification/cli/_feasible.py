@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
 
+from verification.catalog import TORQUE_SERIES
 from verification.cli._options import (
     _all_designs,
     _known_scenarios,
@@ -36,6 +38,25 @@ def _feasible(args: argparse.Namespace) -> int:
     if BASELINE not in chosen:  # every map is against the constant barrier
         chosen = (*chosen, BASELINE)
     start = time.perf_counter()
+
+    def progress(what: str) -> None:
+        print(f"[{time.perf_counter() - start:.0f} s] {what} ...", file=sys.stderr, flush=True)
+
+    if args.torque_limits is not None:
+        from verification.outputs import write_torque_series
+
+        files = write_torque_series(
+            scenarios,
+            out,
+            limits=args.torque_limits,
+            designs=chosen,
+            grid=args.grid,
+            bisections=args.bisections,
+            workers=args.workers,
+            progress=progress,
+        )
+        print(f"wrote {', '.join(str(f) for f in files)}")
+        return 0
     files = write_feasible(
         scenarios,
         out,
@@ -43,9 +64,7 @@ def _feasible(args: argparse.Namespace) -> int:
         grid=args.grid,
         bisections=args.bisections,
         workers=args.workers,
-        progress=lambda what: print(
-            f"[{time.perf_counter() - start:.0f} s] {what} ...", file=sys.stderr, flush=True
-        ),
+        progress=progress,
     )
     print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
@@ -73,4 +92,25 @@ def _feasible_arguments(feasible: argparse.ArgumentParser) -> None:
         help="only these designs (repeatable; see designs), each against the constant barrier; "
         "default: the built-in three",
     )
+    feasible.add_argument(
+        "--torque-limits",
+        type=_limits,
+        nargs="?",
+        const=TORQUE_SERIES,
+        default=None,
+        metavar="N,N,...",
+        help="instead of the maps, each design's observed set under each of these torque "
+        "limits per joint in N m and under none: feasible-torque.json and feasible-torque.png "
+        f"(without a list: {','.join(f'{v:g}' for v in TORQUE_SERIES)})",
+    )
     _workers_option(feasible)
+
+
+def _limits(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a list of numbers N,N,...: {text!r}") from None
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"every limit must be a positive number of N m: {text!r}")
+    return tuple(sorted(set(values)))

@@ -19,6 +19,8 @@ if TYPE_CHECKING:
     from verification.outputs._report import PLOTS as PLOTS
     from verification.outputs._report import write_claims as write_claims
     from verification.outputs._report import write_report as write_report
+    from verification.outputs._torque import draw_torque_series as draw_torque_series
+    from verification.outputs._torque import write_torque_series as write_torque_series
 
 if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
     __getattr__, __dir__, __all__ = attach(__name__, __file__)

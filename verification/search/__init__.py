@@ -34,6 +34,7 @@ if TYPE_CHECKING:
     from verification.search._feasible import row_area as row_area
     from verification.search._feasible import start_pool as start_pool
     from verification.search._feasible import to_json as to_json
+    from verification.search._feasible import torque_series_to_json as torque_series_to_json
     from verification.search._hypothesis import without_local_constants as without_local_constants
     from verification.search._kill import INTERRUPT_DELAYS as INTERRUPT_DELAYS
     from verification.search._kill import MUTANT_PROPERTIES as MUTANT_PROPERTIES

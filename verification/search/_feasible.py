@@ -394,6 +394,67 @@ def to_json(results: dict[str, dict[str, Feasible]], grid: int, bisections: int)
     return out
 
 
+def torque_series_to_json(
+    results: dict[str, dict[float | None, dict[str, Feasible]]], grid: int, bisections: int
+) -> dict[str, Any]:
+    """The observed areas per scenario, torque limit (``None``: none) and design, in m^2.
+
+    Under a limit no theorem applies, so a limit's entry has the observed set only (its
+    ``guaranteed_area`` is ``None``); the unlimited entry has both. Per scenario,
+    ``beats_constant_barrier`` says at each limit whether the paper's design observes
+    ``more`` starts than the constant barrier, ``fewer``, or a ``tie`` (the difference within
+    the two areas' uncertainties); ``beats_it_at_every_limit_from`` is the smallest limit of
+    the series from which on it has ``more`` at every larger one, and
+    ``largest_limit_it_does_not_beat_it`` the largest at which it has not (``None``: none).
+    """
+    out: dict[str, Any] = {
+        "description": "initial positions at rest from which each design keeps |x_i| < kc_i "
+        "under actuators that deliver at most tau_max N m per joint (law sign-corrected, "
+        f"{grid} x {grid} starts over each design's start box, boundary bisected {bisections} "
+        "times along rows); observed in simulation only where a limit is set, since Theorem 1 "
+        "assumes none; areas in m^2",
+        "grid": grid,
+        "bisections": bisections,
+        "scenarios": {},
+    }
+    for name, by_limit in results.items():
+        limits: dict[str, Any] = {}
+        beats: dict[str, str] = {}
+        for limit, by_design in by_limit.items():
+            key = "none" if limit is None else f"{limit:g}"
+            base = by_design.get(BASELINE)
+            limits[key] = {
+                design: {
+                    "guaranteed_area": f.guaranteed_area if limit is None else None,
+                    "observed_area": f.observed.area,
+                    "observed_uncertainty": f.observed.uncertainty,
+                    "observed_ratio_to_constant_barrier": _ratio(
+                        f.observed.area, base.observed.area if base else 0.0
+                    ),
+                }
+                for design, f in by_design.items()
+            }
+            paper, other = by_design.get("tv-asymmetric-blf"), base
+            if paper is not None and other is not None:
+                difference = paper.observed.area - other.observed.area
+                spread = paper.observed.uncertainty + other.observed.uncertainty
+                beats[key] = (
+                    "more" if difference > spread else "fewer" if -difference > spread else "tie"
+                )
+        finite = sorted(float(k) for k in beats if k != "none")
+        losing = [k for k in finite if beats[f"{k:g}"] != "more"]
+        out["scenarios"][name] = {
+            "limits": limits,
+            "beats_constant_barrier": beats,
+            "beats_it_at_every_limit_from": min(
+                (k for k in finite if all(beats[f"{j:g}"] == "more" for j in finite if j >= k)),
+                default=None,
+            ),
+            "largest_limit_it_does_not_beat_it": max(losing, default=None),
+        }
+    return out
+
+
 def load_map_integrator() -> None:
     """Load the maps' DOP853 from numba's cache, compiling it there first if it is not.
 
