@@ -194,16 +194,26 @@ def source_digest() -> str:
     Read once per process, when it first runs a cell: what the process imported, not what
     the files hold after an edit.
     """
+    digest = hashlib.sha256()
+    for name, path in source_files():
+        digest.update(f"{name}\0".encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def source_files() -> list[tuple[str, Path]]:
+    """Every module of ``controller/`` and ``verification/``, subpackages included, by its
+    name relative to the folder that holds both (``verification/search/_check.py``)."""
     import controller
     import verification
 
-    digest = hashlib.sha256()
+    out = []
     for package in (controller, verification):
         root = Path(str(package.__file__)).parent
-        for path in sorted(root.glob("*.py")):
-            digest.update(f"{package.__name__}/{path.name}\0".encode())
-            digest.update(path.read_bytes())
-    return digest.hexdigest()
+        out += [
+            (path.relative_to(root.parent).as_posix(), path) for path in sorted(root.rglob("*.py"))
+        ]
+    return out
 
 
 @dataclass(frozen=True)
@@ -420,16 +430,11 @@ def tables_digest(out: Path) -> str:
     import hashlib
     import importlib.metadata
 
-    import controller
-
     digest = hashlib.sha256()
-    sources = [Path(controller.__file__).parent, Path(__file__).parent]
-    files = [
-        *sorted(p for p in (out / "cells").rglob("*") if p.suffix in (".json",)),
-        *sorted(p for folder in sources for p in folder.glob("*.py")),
-    ]
-    for path in files:
-        digest.update(str(path.relative_to(path.parents[1])).encode() + b"\0")
+    cells = sorted(p for p in (out / "cells").rglob("*") if p.suffix in (".json",))
+    files = [(p.relative_to(out).as_posix(), p) for p in cells] + source_files()
+    for name, path in files:
+        digest.update(name.encode() + b"\0")
         digest.update(path.read_bytes() + b"\0")
     for package in ("numpy", "scipy", "numba", "hypothesis"):
         digest.update(f"{package}=={importlib.metadata.version(package)}\0".encode())

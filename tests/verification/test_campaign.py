@@ -278,6 +278,20 @@ def test_a_redone_cell_keeps_no_file_of_its_previous_run(tmp_path: Path) -> None
     assert campaign.finished(tmp_path, cell)
 
 
+def test_the_source_digest_covers_every_module_of_the_subpackages() -> None:
+    """A worker whose copy of a subpackage differs (the fast path's kernel, a search) must be
+    refused like one whose top-level module differs."""
+    names = {name for name, _ in campaign.source_files()}
+    root = Path(campaign.__file__).parents[1]
+    on_disk = {
+        p.relative_to(root).as_posix()
+        for package in ("controller", "verification")
+        for p in (root / package).rglob("*.py")
+    }
+    assert names == on_disk
+    assert {"verification/fastpath/_kernel.py", "verification/search/_check.py"} <= names
+
+
 def test_a_worker_with_other_sources_refuses_the_cell() -> None:
     cell = Cell("tv-asymmetric-blf", "paper", "paper-static", ("bounded",), 1, 1)
     assert len(campaign.source_digest()) == 64
