@@ -55,6 +55,8 @@ DEFAULTS: dict[str, Any] = {
     "examples": 200,
     "iid": 0,
     "horizon": None,
+    # Each cell also runs once per limit (N m on both joints): a column group of the claims.
+    "torque_limits": [],
 }
 
 #: Keys a ``--config`` TOML file may hold (those of :data:`DEFAULTS`, and ``workers``).
@@ -67,7 +69,8 @@ class CampaignError(ValueError):
 
 @dataclass(frozen=True)
 class Cell:
-    """One check of the matrix. ``horizon`` ``None`` keeps the scenario's own (30 s)."""
+    """One check of the matrix. ``horizon`` ``None`` keeps the scenario's own (30 s);
+    ``torque_limit`` ``None`` is the ideal actuator, else the limit in N m on both joints."""
 
     design: str
     law: str
@@ -77,6 +80,7 @@ class Cell:
     examples: int
     iid: int = 0
     horizon: float | None = None
+    torque_limit: float | None = None
 
     @property
     def id(self) -> str:
@@ -86,12 +90,15 @@ class Cell:
         takes a cell of another size for a finished one.
         """
         digest = hashlib.sha256(json.dumps(self.axes(), sort_keys=True).encode()).hexdigest()
-        return f"{self.design}-{self.scenario}-{self.law}-seed{self.seed}-{digest[:8]}"
+        limit = "" if self.torque_limit is None else f"-tau{self.torque_limit:g}"
+        return f"{self.design}-{self.scenario}-{self.law}{limit}-seed{self.seed}-{digest[:8]}"
 
     def axes(self) -> dict[str, Any]:
         """The cell's axes as plain data."""
         out = asdict(self)
         out["properties"] = list(self.properties)
+        if self.torque_limit is None:  # so that the ids of cells without one stay as they were
+            del out["torque_limit"]
         return out
 
     def base(self) -> Scenario:
@@ -104,6 +111,8 @@ class Cell:
         changes: dict[str, Any] = {"law": self.law, "design": self.design}
         if self.horizon is not None:
             changes["horizon"] = self.horizon
+        if self.torque_limit is not None:
+            changes["torque_limit"] = (self.torque_limit, self.torque_limit)
         make = SCENARIOS[self.scenario].make
         try:
             return make(**changes)
@@ -160,13 +169,36 @@ def matrix(settings: dict[str, Any]) -> list[Cell]:
         raise CampaignError(f"horizon must be a positive number of seconds, got {horizon!r}")
     if horizon is not None and not math.isfinite(horizon):
         raise CampaignError(f"horizon must be finite, got {horizon!r}")
+    limits = _limits(given["torque_limits"])
+    for limit in limits:  # refused here, with the scenario's reason, rather than in a worker
+        try:
+            Cell(designs[0], laws[0], scenarios[0], names, 1, examples, iid, horizon, limit).base()
+        except ScenarioError as error:
+            raise CampaignError(f"torque_limits: {limit:g} N m cannot run: {error}") from error
     return [
-        Cell(design, law, scenario, names, seed, examples, iid, horizon)
+        Cell(design, law, scenario, names, seed, examples, iid, horizon, limit)
+        for limit in [None, *limits]
         for design in designs
         for scenario in scenarios
         for law in laws
         for seed in range(1, seeds + 1)
     ]
+
+
+def _limits(value: Any) -> list[float]:
+    """``torque_limits``: numbers of N m (a list, or ``"5,50"``), sorted; a scenario judges
+    their values."""
+    if isinstance(value, str):
+        try:
+            value = [float(v) for v in value.split(",") if v.strip()]
+        except ValueError:
+            raise CampaignError(f"torque_limits must be numbers N,N,..., got {value!r}") from None
+    numbers = isinstance(value, list) and all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in value
+    )
+    if not numbers:
+        raise CampaignError(f"torque_limits must be a list of numbers of N m, got {value!r}")
+    return sorted({float(v) for v in value})
 
 
 def load_config(path: Path) -> dict[str, Any]:

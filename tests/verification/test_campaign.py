@@ -63,9 +63,26 @@ def test_the_default_matrix_is_the_claims_matrix() -> None:
     assert not {c.id for c in sized} & {c.id for c in cells}  # another size, another cell
 
 
+def test_torque_limits_add_a_cell_per_limit_and_leave_the_ideal_cells_as_they_were() -> None:
+    """The claims' column group per limit comes from these cells; the ideal cells keep their
+    ids (the committed campaign's folders) because an absent limit is not hashed."""
+    ideal = matrix({"designs": ["tv-asymmetric-blf"], "iid": 2000})
+    limited = matrix({"designs": ["tv-asymmetric-blf"], "iid": 2000, "torque_limits": "50,5"})
+    assert [c.id for c in limited[: len(ideal)]] == [c.id for c in ideal]
+    extra = limited[len(ideal) :]
+    assert [c.torque_limit for c in extra] == [5.0] * 4 + [50.0] * 4
+    assert all("-tau5-" in c.id for c in extra[:4])
+    assert extra[0].base().torque_limit == (5.0, 5.0)
+    assert ideal[0].base().torque_limit is None
+    assert "torque_limit" not in ideal[0].axes() and extra[0].axes()["torque_limit"] == 5.0
+
+
 @pytest.mark.parametrize(
     ("settings", "named"),
     [
+        ({"torque_limits": [-5]}, "torque_limits: -5 N m cannot run: torque limits"),
+        ({"torque_limits": ["x"]}, "torque_limits"),
+        ({"torque_limits": [2e6]}, "torque_limits: 2e"),
         ({"laws": ["nope"]}, "laws"),
         ({"designs": []}, "designs"),
         ({"seeds": 0}, "seeds"),

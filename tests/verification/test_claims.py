@@ -228,6 +228,44 @@ def test_a_claim_is_violated_under_the_law_that_has_a_confirmed_counterexample(
     assert status.cells["sign-corrected"].status == "holds"
 
 
+def test_a_search_under_a_torque_limit_has_its_own_column_and_never_the_theorems(
+    tmp_path: Path,
+) -> None:
+    """Theorem 1 assumes an ideal actuator: a saturated search's violation says nothing about
+    it, and must not turn the unlimited column; it is shown in its own column group."""
+    _write_summary(
+        tmp_path / "ideal", "paper-static", "sign-corrected", {"barrier": {"status": "holds"}}
+    )
+    limited = {"barrier": {"status": "violated", "json": "barrier-1.json", "min_margin": -1.0}}
+    (tmp_path / "limited").mkdir()
+    summary = {
+        "scenario": "paper-static",
+        "law": "sign-corrected",
+        "seed": 0,
+        "examples": 3,
+        "seconds": 1.0,
+        "properties": limited,
+        "torque_limit": [5.0, 5.0],
+    }
+    (tmp_path / "limited" / "summary.json").write_text(json.dumps(summary))
+    registry = build_registry(tmp_path, tmp_path, claims=(_BARRIER,))
+    status = registry.claims[0]
+    assert registry.limits == ((5.0, 5.0),)
+    assert status.cells["sign-corrected"].status == "holds"
+    under = status.cells["sign-corrected, tau_max 5 N m"]
+    assert under.status == "violated"
+    assert under.evidence[0].counterexample == "limited/barrier-1.json"
+    assert under.evidence[0].to_json()["torque_limit"] == [5.0, 5.0]
+    # The printed law has no search under the limit: that column is not measured.
+    assert status.cells["paper, tau_max 5 N m"].status == "not measured"
+    assert "torque_limit" not in status.cells["sign-corrected"].evidence[0].to_json()
+    # A malformed limit is refused with the file named.
+    summary["torque_limit"] = [5.0]
+    (tmp_path / "limited" / "summary.json").write_text(json.dumps(summary))
+    with pytest.raises(ValueError, match="torque_limit"):
+        build_registry(tmp_path, tmp_path, claims=(_BARRIER,))
+
+
 def test_a_scenario_no_summary_covers_is_not_measured(tmp_path: Path) -> None:
     _write_summary(tmp_path / "a", "paper-dynamic", "paper", {"barrier": {"status": "holds"}})
     status = build_registry(tmp_path, tmp_path, claims=(_BARRIER,)).claims[0]
@@ -626,8 +664,8 @@ def test_a_run_check_the_two_integrators_disagree_on_is_unresolved(
     real = claims.paper_run
     outside = simulate(paper_static(design="quadratic", law="sign-corrected", horizon=2.0))
 
-    def planted(scenario: str, law: str, independent: bool = False) -> Any:
-        return outside if independent else real(scenario, law)
+    def planted(scenario: str, law: str, independent: bool = False, limit: Any = None) -> Any:
+        return outside if independent else real(scenario, law, False, limit)
 
     monkeypatch.setattr(claims_evidence, "paper_run", planted)
     claims.numerical_check.cache_clear()

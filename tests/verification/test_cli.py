@@ -668,3 +668,21 @@ def test_each_progress_line_gives_the_margin_of_the_property_it_is_about(
         about = phase.rpartition(" ")[2]
         if "smallest margin" in line:
             assert f"smallest margin of {about} so far:" in line, line
+
+
+def test_a_check_under_a_torque_limit_says_so_in_its_summary_and_its_claims_column(
+    tmp_path: Path,
+) -> None:
+    """The claims registry keeps a saturated search out of the theorem's columns only if the
+    summary says the base was limited; one without a limit writes no such key."""
+    from verification.search import Summary
+
+    for name, extra in (("limited", ["--torque-limit", "5,2"]), ("ideal", [])):
+        argv = ["check", "--law", "sign-corrected", *FAST, "--properties", "region"]
+        assert main([*argv, *extra, "--out", str(tmp_path / name)]) in (0, 1, 5)
+    limited = Summary.read(tmp_path / "limited" / "summary.json")
+    assert limited.torque_limit == (5.0, 2.0)
+    assert "torque_limit" not in json.loads((tmp_path / "ideal" / "summary.json").read_text())
+    out = tmp_path / "claims.md"
+    assert main(["claims", str(tmp_path), "--out", str(out)]) in (0, 1)
+    assert "law `sign-corrected`, τmax 5,2 N·m" in out.read_text()

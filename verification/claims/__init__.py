@@ -38,12 +38,16 @@ if TYPE_CHECKING:
     from verification.claims._model import Evidence as Evidence
     from verification.claims._model import Source as Source
     from verification.claims._model import Space as Space
+    from verification.claims._model import TorqueLimit as TorqueLimit
+    from verification.claims._model import column_label as column_label
     from verification.claims._model import lemma_status as lemma_status
+    from verification.claims._model import limit_text as limit_text
     from verification.claims._model import worst as worst
     from verification.claims._paper import PAPER_CLAIMS as PAPER_CLAIMS
     from verification.claims._registry import Registry as Registry
     from verification.claims._registry import Replay as Replay
     from verification.claims._registry import build_registry as build_registry
+    from verification.claims._registry import columns_of as columns_of
     from verification.claims._registry import differences as differences
     from verification.claims._registry import replay_evidence as replay_evidence
     from verification.claims._registry import requirement_claims as requirement_claims

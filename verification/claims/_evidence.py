@@ -25,6 +25,7 @@ from verification.claims._model import (
     CONSTANT_BARRIER,
     Claim,
     Evidence,
+    TorqueLimit,
     _finite,
 )
 from verification.properties import (
@@ -62,6 +63,11 @@ class Search:
     def design(self) -> str:
         """The summary's ``design``; summaries written before designs existed are the paper's."""
         return self.summary.design
+
+    @property
+    def torque_limit(self) -> TorqueLimit:
+        """The actuators' limit its base scenario had (``None``: none)."""
+        return self.summary.torque_limit
 
 
 def read_summary(path: Path) -> Summary:
@@ -103,11 +109,17 @@ def relative(target: Path, start: Path) -> str:
 
 
 def _searched(
-    claim: Claim, name: str, law: str, searches: list[Search], base: Path
+    claim: Claim,
+    name: str,
+    law: str,
+    searches: list[Search],
+    base: Path,
+    limit: TorqueLimit = None,
 ) -> list[Evidence]:
-    """The summaries' evidence on property ``name`` for ``claim`` under ``law``.
+    """The summaries' evidence on property ``name`` for ``claim`` under ``law`` and ``limit``.
 
-    A scenario of the claim's space that no summary covers is ``not measured``.
+    Only searches whose base had that torque limit count (none: the ideal actuator the theorem
+    assumes). A scenario of the claim's space that no summary covers is ``not measured``.
     """
     out = []
     for scenario in claim.space.scenarios:
@@ -116,11 +128,22 @@ def _searched(
             for s in searches
             if s.scenario == scenario
             and s.law == law
+            and s.torque_limit == limit
             and s.design in claim.space.designs
             and name in s.summary.properties
         ]
         if not covering:
-            out.append(Evidence(name, scenario, law, PAPER_DESIGN, "not measured", "no summary"))
+            out.append(
+                Evidence(
+                    name,
+                    scenario,
+                    law,
+                    PAPER_DESIGN,
+                    "not measured",
+                    "no summary",
+                    torque_limit=limit,
+                )
+            )
         for search in covering:
             entry = search.summary.properties[name]
             status = entry.status
@@ -163,6 +186,7 @@ def _searched(
                     _finite(margin),
                     dict(iid) if isinstance(iid, dict) else None,
                     counts,
+                    limit,
                 )
             )
     return out
@@ -196,8 +220,10 @@ RUN_SAMPLES = 120
 
 
 @cache
-def paper_run(scenario: str, law: str, independent: bool = False) -> Trace:
-    """The base scenario's own run under ``law``.
+def paper_run(
+    scenario: str, law: str, independent: bool = False, limit: TorqueLimit = None
+) -> Trace:
+    """The base scenario's own run under ``law``, with actuators limited to ``limit`` if given.
 
     The run is on the fast path, or with ``independent`` by DOP853 at the confirming tolerances
     (:func:`verification.rechecks.confirming_trace`).
@@ -205,7 +231,7 @@ def paper_run(scenario: str, law: str, independent: bool = False) -> Trace:
     from verification.rechecks import confirming_trace
     from verification.simulation import simulate
 
-    base = SCENARIOS[scenario].make(law=law)
+    base = SCENARIOS[scenario].make(law=law, torque_limit=limit)
     return confirming_trace(base) if independent else simulate(base)
 
 
@@ -274,8 +300,10 @@ def _on_run(what: str, trace: Trace) -> NumericalResult:
 
 
 @cache
-def numerical_check(check: str, scenario: str, law: str) -> NumericalResult:
-    """A ``run:`` check on the base scenario's own run under ``law``.
+def numerical_check(
+    check: str, scenario: str, law: str, limit: TorqueLimit = None
+) -> NumericalResult:
+    """A ``run:`` check on the base scenario's own run under ``law`` (and torque ``limit``).
 
     ``run:<trace property>`` is that property's verdict on the run; ``run:tracking`` is
     :func:`tracking`, ``run:signals`` :func:`signals`. These judge the run as integrated by the
@@ -290,7 +318,7 @@ def numerical_check(check: str, scenario: str, law: str) -> NumericalResult:
     what = check.removeprefix("run:")
     if what in ("tracking", "signals") or what in catalog.TRACE_PROPERTIES:
         # A statement about one run: the run is integrated twice, and both must agree.
-        fast, dop853 = (_on_run(what, paper_run(scenario, law, i)) for i in (False, True))
+        fast, dop853 = (_on_run(what, paper_run(scenario, law, i, limit)) for i in (False, True))
         agreed = fast.status == dop853.status
         return NumericalResult(
             fast.status if agreed else "unresolved",
@@ -299,7 +327,7 @@ def numerical_check(check: str, scenario: str, law: str) -> NumericalResult:
             + ("the same" if fast.detail == dop853.detail else dop853.detail)
             + ("" if agreed else f" ({dop853.status}: the integrators disagree)"),
         )
-    trace = paper_run(scenario, law)
+    trace = paper_run(scenario, law, False, limit)
     picks = np.linspace(0, len(trace.t) - 1, RUN_SAMPLES).astype(int)
     y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))[picks]
     states = SampledStates(np.asarray(trace.t)[picks], y)
@@ -316,13 +344,13 @@ def numerical_check(check: str, scenario: str, law: str) -> NumericalResult:
     return NumericalResult(status, float(margin[k]), detail)
 
 
-def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
+def _numerical(claim: Claim, check: str, column: str, limit: TorqueLimit = None) -> list[Evidence]:
     out = []
     for scenario in claim.space.scenarios:
         if check in WORKSPACE_CHECKS:
             result = _workspace_check_of(check, scenario)
         else:
-            result = numerical_check(check, scenario, column)
+            result = numerical_check(check, scenario, column, limit)
         out.append(
             Evidence(
                 check,
@@ -333,6 +361,7 @@ def _numerical(claim: Claim, check: str, column: str) -> list[Evidence]:
                 result.detail,
                 min_margin=_finite(result.margin),
                 iid=result.iid,
+                torque_limit=limit,
             )
         )
     return out

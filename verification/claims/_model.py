@@ -22,6 +22,20 @@ ANY_LAW = "any law"
 #: The design the headline claim compares the paper's with (constant limits, refs [11]-[12]).
 CONSTANT_BARRIER = "constant-barrier"
 
+#: An actuator's limit per joint in N m, as a scenario holds it (``None``: unlimited).
+TorqueLimit = tuple[float, float] | None
+
+
+def limit_text(limit: tuple[float, float]) -> str:
+    """``5`` for the same limit on both joints, else ``5,20`` (N m)."""
+    return f"{limit[0]:g}" if limit[0] == limit[1] else f"{limit[0]:g},{limit[1]:g}"
+
+
+def column_label(law: str, limit: TorqueLimit) -> str:
+    """A claim's column: the law, and under a torque limit ``paper, tau_max 5 N m``."""
+    return law if limit is None else f"{law}, tau_max {limit_text(limit)} N m"
+
+
 #: A claim's statuses, the worst first: a claim's cell is the worst of the evidence that counts.
 CLAIM_STATUSES = {
     "violated": "a check found a confirmed violation (for searches: confirmed by an independent "
@@ -137,7 +151,8 @@ class Evidence:
     relative to the folder of the registry's JSON file (``None`` for numerical checks);
     ``counts`` is false when it is shown but does not bear on the claim (a ``proof_steps``
     violation at another step than the claim's); ``iid`` is a summary's i.i.d. campaign figure
-    ``{"n", "violations", "upper_95"}``, when it has one.
+    ``{"n", "violations", "upper_95"}``, when it has one. ``torque_limit`` is the actuators'
+    limit the evidence was obtained under (``None``: none, the theorem's ideal actuator).
     """
 
     check: str
@@ -151,9 +166,11 @@ class Evidence:
     min_margin: float | None = None
     iid: dict[str, Any] | None = None
     counts: bool = True
+    torque_limit: TorqueLimit = None
 
     def to_json(self) -> dict[str, Any]:
-        """Its entry in ``claims.json``."""
+        """Its entry in ``claims.json`` (``torque_limit`` only where there is one)."""
+        limit = {} if self.torque_limit is None else {"torque_limit": list(self.torque_limit)}
         return {
             "check": self.check,
             "scenario": self.scenario,
@@ -166,6 +183,7 @@ class Evidence:
             "min_margin": self.min_margin,
             "iid": self.iid,
             "counts": self.counts,
+            **limit,
         }
 
 

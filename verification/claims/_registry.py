@@ -14,16 +14,21 @@ read by :mod:`._evidence`:
 A claim about the paper's design is judged under the law the paper prints, (28) ``paper``: its
 ``status`` is that column's, and the ``sign-corrected`` column shows what the corrected law gives.
 Claims that do not depend on the law (Properties 1-3, the headline) have one column,
-:data:`ANY_LAW`.
+:data:`ANY_LAW`. Searches whose base scenario had a torque limit (``check --torque-limit``, a
+campaign's ``torque_limits``) make a column group per limit, ``paper, tau_max 5 N m``, for the
+claims that have law columns: Theorem 1 assumes an ideal actuator, so those columns say what is
+observed with real ones, and their evidence never enters the unlimited columns.
 
 ``claims.json`` (written by :func:`verification.outputs.write_claims` beside ``claims.md``)::
 
-    {"laws": ["paper", "sign-corrected"], "statuses": {status: meaning},
+    {"laws": ["paper", "sign-corrected"], ("torque_limits": [[N, N], ...],)
+     "statuses": {status: meaning},
      "claims": [{"id", "source": {"section", "equation", "figure"}, "statement", "checks",
                  "space": {"scenarios", "laws", "designs", "kind"}, "derivation", "status",
                  "columns": {column: {"status", "evidence": [
                      {"check", "scenario", "law", "design", "status", "detail", "summary",
-                      "counterexample", "min_margin", "iid", "counts"}]}}}],
+                      "counterexample", "min_margin", "iid", "counts",
+                      ("torque_limit")}]}}}],
      "gallery": [{"json", "picture", "scenario", "law", "design", "property", "outcome",
                   "kind", "what_happened", "time"}]}
 
@@ -47,6 +52,8 @@ from verification.claims._model import (
     ClaimStatus,
     Source,
     Space,
+    TorqueLimit,
+    column_label,
     lemma_status,
     worst,
 )
@@ -61,6 +68,8 @@ class Registry:
 
     claims: tuple[ClaimStatus, ...]
     searches: tuple[Search, ...] = field(default=())
+    #: The torque limits some search had, each a column group beside the unlimited columns.
+    limits: tuple[tuple[float, float], ...] = ()
 
     def by_id(self) -> dict[str, ClaimStatus]:
         """The claims by id."""
@@ -68,15 +77,37 @@ class Registry:
 
     def to_json(self) -> dict[str, Any]:
         """The ``claims.json`` content (without the gallery, which the report adds)."""
+        limits = {"torque_limits": [list(v) for v in self.limits]} if self.limits else {}
         return {
             "laws": list(JUDGED_LAWS),
+            **limits,
             "statuses": CLAIM_STATUSES,
             "claims": [c.to_json() for c in self.claims],
         }
 
 
+def columns_of(
+    claim: Claim, limits: Iterable[tuple[float, float]]
+) -> list[tuple[str, str, TorqueLimit]]:
+    """A claim's columns as ``(label, law, torque limit)``: one per law, then one per law and
+    limit of ``limits``.
+
+    A claim that does not depend on the law (the plant's properties, the headline's
+    guarantee for an ideal actuator) has no column under a limit.
+    """
+    out: list[tuple[str, str, TorqueLimit]] = [(c, c, None) for c in claim.columns]
+    if claim.space.laws and claim.derivation != "headline":
+        out += [(column_label(law, v), law, v) for v in limits for law in claim.space.laws]
+    return out
+
+
 def _cell(
-    claim: Claim, column: str, searches: list[Search], feasible: Path | None, base: Path
+    claim: Claim,
+    law: str,
+    limit: TorqueLimit,
+    searches: list[Search],
+    feasible: Path | None,
+    base: Path,
 ) -> ClaimCell:
     if claim.derivation == "headline":
         evidence = headline(claim, feasible, base)
@@ -84,9 +115,9 @@ def _cell(
     evidence = []
     for check in claim.checks:
         if check in WORKSPACE_CHECKS or check.startswith("run:"):
-            evidence += _numerical(claim, check, column)
+            evidence += _numerical(claim, check, law, limit)
         else:
-            evidence += _searched(claim, check, column, searches, base)
+            evidence += _searched(claim, check, law, searches, base, limit)
     if claim.derivation == "lemma":
         per_scenario = []
         for scenario in claim.space.scenarios:
@@ -127,17 +158,18 @@ def build_registry(
         If a summary or ``feasible_set`` is malformed.
     """
     searches = read_searches(check_folder)
+    limits = sorted({s.torque_limit for s in searches if s.torque_limit is not None})
     statuses = tuple(
         ClaimStatus(
             claim,
             {
-                column: _cell(claim, column, searches, feasible_set, base)
-                for column in claim.columns
+                label: _cell(claim, law, limit, searches, feasible_set, base)
+                for label, law, limit in columns_of(claim, limits)
             },
         )
         for claim in claims
     )
-    return Registry(statuses, tuple(searches))
+    return Registry(statuses, tuple(searches), tuple(limits))
 
 
 def requirement_claims(

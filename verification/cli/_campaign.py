@@ -44,6 +44,7 @@ def _campaign(args: argparse.Namespace) -> int:
         "examples": args.examples,
         "iid": args.iid,
         "horizon": args.horizon,
+        "torque_limits": args.torque_limits,
     }
     settings.update({k: v for k, v in given.items() if v is not None})
     workers = args.workers or settings.pop("workers", None) or os.cpu_count() or 1
@@ -230,6 +231,12 @@ def _campaign_arguments(campaign: argparse.ArgumentParser) -> None:
     )
     campaign.add_argument(
         "--horizon", type=_horizon, help="simulated time per example in s; default 30"
+    )
+    campaign.add_argument(
+        "--torque-limits",
+        metavar="N,N,...",
+        help="run every cell also with actuators limited to each of these torques in N m per "
+        "joint (a column group per limit in the claims table); default: none",
     )
     campaign.add_argument(
         "--workers", type=_positive_int, help="local workers; default: the number of cores"

@@ -36,8 +36,11 @@ from verification.claims import (
     Registry,
     Search,
     Source,
+    TorqueLimit,
     build_registry,
+    column_label,
     gallery,
+    limit_text,
     read_searches,
     relative,
     requirement_claims,
@@ -314,14 +317,36 @@ def _evidence_text(evidence: Evidence) -> str:
     return text
 
 
+def _limited(limit: TorqueLimit) -> str:
+    """``, τmax 5 N·m`` under a torque limit, else nothing."""
+    return "" if limit is None else f", τmax {limit_text(limit)} N·m"
+
+
 def _where(source: Source) -> str:
     """The shortest place a claim is made: its figure, else its equation, else its section."""
     return source.figure or source.equation or source.section
 
 
 def _glance(registry: Registry) -> list[str]:
-    """The one-screen matrix: one row per claim, one status word and figure per law."""
-    columns = " | ".join(f"law `{law}`" for law in JUDGED_LAWS)
+    """The one-screen matrix: one row per claim, one status word and figure per law (and per
+    law under each torque limit a search had)."""
+    groups: list[tuple[str, TorqueLimit]] = [(law, None) for law in JUDGED_LAWS]
+    groups += [(law, v) for v in registry.limits for law in JUDGED_LAWS]
+    columns = " | ".join(
+        f"law `{law}`" + ("" if v is None else f", τmax {limit_text(v)} N·m") for law, v in groups
+    )
+    under_limits = (
+        [
+            "",
+            "The columns with τmax are the same searches with actuators that deliver at most "
+            "that torque per joint (the law computes its torque, the plant receives it cut to the "
+            "limit). Theorem 1 assumes no limit, so these columns say what is observed with real "
+            "actuators, not what the paper claims; a claim about the plant alone or about the "
+            "ideal actuator's guarantee (the headline) has no such column (–).",
+        ]
+        if registry.limits
+        else []
+    )
     lines = [
         "## At a glance",
         "",
@@ -331,15 +356,19 @@ def _glance(registry: Registry) -> list[str]:
         "share judged where not all were), or what a deterministic claim rests on; beside "
         "`violated`: the most i.i.d. draws any of its searches saw violate it. "
         "[Details](#claims-in-detail) per claim below; the data in [claims.json](claims.json).",
+        *under_limits,
         "",
         f"| claim | where | {columns} |",
-        "|---|---|" + "---|" * len(JUDGED_LAWS),
+        "|---|---|" + "---|" * len(groups),
     ]
     for status in registry.claims:
         claim = status.claim
         cells = []
-        for law in JUDGED_LAWS:
-            column = law if claim.space.laws else ANY_LAW
+        for law, limit in groups:
+            if not claim.space.laws and limit is not None:
+                cells.append("–")
+                continue
+            column = column_label(law, limit) if claim.space.laws else ANY_LAW
             cell = status.cells.get(column)
             if cell is None:
                 cells.append("not claimed")
@@ -356,8 +385,10 @@ def _designs(searches: list[Search]) -> list[str]:
     designs = sorted({s.design for s in searches}, key=lambda d: (d != PAPER_DESIGN, d))
     laws = [law for law in JUDGED_LAWS if any(s.law == law for s in searches)]
     laws += sorted({s.law for s in searches} - set(laws))
-    pairs = [(d, law) for d in designs for law in laws if any(
-        s.design == d and s.law == law for s in searches
+    limits: list[TorqueLimit] = [None]
+    limits += sorted({s.torque_limit for s in searches if s.torque_limit is not None})
+    pairs = [(d, law, v) for v in limits for d in designs for law in laws if any(
+        s.design == d and s.law == law and s.torque_limit == v for s in searches
     )]  # fmt: skip
     checked = {name for s in searches for name in s.summary.properties}
     names = [n for n in CLAIMS if n in checked] + sorted(checked - set(CLAIMS))
@@ -367,16 +398,19 @@ def _designs(searches: list[Search]) -> list[str]:
         "Each property the searches check, per design and law: the worst status over the base "
         "scenarios searched (figures and counterexamples in [Searches](#searches)).",
         "",
-        "| property | " + " | ".join(f"`{d}`, `{law}`" for d, law in pairs) + " |",
+        "| property | " + " | ".join(f"`{d}`, `{law}`{_limited(v)}" for d, law, v in pairs) + " |",
         "|---|" + "---|" * len(pairs),
     ]
     for name in names:
         cells = []
-        for design, law in pairs:
+        for design, law, limit in pairs:
             found = [
                 s.summary.properties[name].status
                 for s in searches
-                if s.design == design and s.law == law and name in s.summary.properties
+                if s.design == design
+                and s.law == law
+                and s.torque_limit == limit
+                and name in s.summary.properties
             ]
             cells.append(worst(found) if found else "not checked")
         lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
@@ -412,7 +446,9 @@ def _details(registry: Registry) -> list[str]:
             "",
         ]
         for column, cell in status.cells.items():
-            heading = f"law `{column}`" if claim.space.laws else column
+            limit = cell.evidence[0].torque_limit if cell.evidence else None
+            law = cell.evidence[0].law if limit is not None else column
+            heading = f"law `{law}`{_limited(limit)}" if claim.space.laws else column
             confidence = f": {cell.confidence}" if cell.confidence else ""
             lines.append(f"- {heading}: **{cell.status}**{confidence}")
             lines += [f"  - {_evidence_text(e)}" for e in cell.evidence]
@@ -462,6 +498,7 @@ def _search_table(searches: list[Search], out: Path) -> list[str]:
     columns = [
         f"{s.scenario}, law `{s.law}`"
         + ("" if s.design == PAPER_DESIGN else f", design `{s.design}`")
+        + _limited(s.torque_limit)
         + (f", seed {s.summary.seed}" if len({t.summary.seed for t in searches}) > 1 else "")
         + ("" if s.summary.finished else f" ({s.summary.state})")
         for s in searches

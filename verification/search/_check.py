@@ -399,8 +399,10 @@ class Check:
             for name, tally in self.tallies.items()
         }
         searched = self.verdicts.scenarios()
-        extra: dict[str, Any] = {
-            "design": self.base.design,
+        extra: dict[str, Any] = {"design": self.base.design}
+        if self.base.torque_limit is not None:  # absent without one: older summaries stay valid
+            extra["torque_limit"] = list(self.base.torque_limit)
+        extra |= {
             "versions": versions(),
             "audit": self.audit.to_json(),
             "coverage": {"search": _guarded(lambda: coverage(searched))},

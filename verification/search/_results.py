@@ -274,6 +274,8 @@ class Summary:
     state: str = "finished"
     design: str = PAPER_DESIGN
     cell: dict[str, Any] | None = None
+    #: The actuators' limit per joint in N m the base scenario had (``None``: none).
+    torque_limit: tuple[float, float] | None = None
     raw: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
@@ -300,6 +302,13 @@ class Summary:
         if not isinstance(entries, dict):
             raise SummaryError(f"{where} is not a summary: 'properties' must map names to entries")
         cell = data.get("cell")
+        limit = data.get("torque_limit")
+        if limit is not None and not (
+            isinstance(limit, list) and len(limit) == 2 and all(_number(v) for v in limit)
+        ):
+            raise SummaryError(
+                f"{where} is not a summary: 'torque_limit' must be two numbers, got {limit!r}"
+            )
         return cls(
             scenario=data["scenario"],
             law=data["law"],
@@ -313,6 +322,7 @@ class Summary:
             state=str(data.get("state", "finished")),
             design=str(data.get("design", PAPER_DESIGN)),
             cell=cell if isinstance(cell, dict) else None,
+            torque_limit=None if limit is None else (float(limit[0]), float(limit[1])),
             raw=data,
         )
 
