@@ -26,6 +26,7 @@ nav:
       - Write a design plug-in: how-to/design-plugin.md
       - Write STL requirements: how-to/stl.md
       - Triage a counterexample: how-to/triage.md
+      - Check the claims with real actuators: how-to/torque-limits.md
       - Develop the harness: how-to/development.md
   - Explanation:
       - The architecture and its data flow: explanation/architecture.md

@@ -39,10 +39,11 @@ from typing import Any
 
 from controller import SCENARIOS, Scenario, ScenarioError
 from controller import laws as known_laws
-from controller.designs import DEFAULT, DESIGNS
+from controller.designs import DESIGNS
 from controller.designs import designs as known_designs
 from verification.catalog import PROPERTIES, verdict_exit
 from verification.files import write_atomic
+from verification.scenarios import design_base
 from verification.search import Summary
 
 #: The matrix behind ``reports/claims.md``: every design, both paper scenarios, both laws, seed 1.
@@ -102,25 +103,15 @@ class Cell:
         return out
 
     def base(self) -> Scenario:
-        """The base scenario of the cell, under its design, law and horizon.
-
-        A design other than the paper's that cannot start from the paper's start (the constant
-        barrier refuses the origin: its limits are the worst-case margin around ``xd``) starts
-        at rest at ``xd(0)``, which every design admits (Assumption 2).
+        """The base scenario of the cell, under its design, law, horizon and torque limit
+        (:func:`verification.scenarios.design_base`: the constant barrier starts at ``xd(0)``).
         """
-        changes: dict[str, Any] = {"law": self.law, "design": self.design}
+        changes: dict[str, Any] = {"law": self.law}
         if self.horizon is not None:
             changes["horizon"] = self.horizon
         if self.torque_limit is not None:
             changes["torque_limit"] = (self.torque_limit, self.torque_limit)
-        make = SCENARIOS[self.scenario].make
-        try:
-            return make(**changes)
-        except ScenarioError:
-            if self.design == DEFAULT:
-                raise
-            xd0 = make(**{**changes, "design": DEFAULT}).reference.sample(0.0).xd
-            return make(**changes, initial_position=(float(xd0[0]), float(xd0[1])))
+        return design_base(self.scenario, self.design, **changes)
 
 
 def _names(value: Any, key: str, known: Sequence[str]) -> list[str]:

@@ -664,8 +664,8 @@ def test_a_run_check_the_two_integrators_disagree_on_is_unresolved(
     real = claims.paper_run
     outside = simulate(paper_static(design="quadratic", law="sign-corrected", horizon=2.0))
 
-    def planted(scenario: str, law: str, independent: bool = False, limit: Any = None) -> Any:
-        return outside if independent else real(scenario, law, False, limit)
+    def planted(scenario: str, law: str, independent: bool, *where: Any) -> Any:
+        return outside if independent else real(scenario, law, False, *where)
 
     monkeypatch.setattr(claims_evidence, "paper_run", planted)
     claims.numerical_check.cache_clear()
@@ -674,3 +674,28 @@ def test_a_run_check_the_two_integrators_disagree_on_is_unresolved(
     finally:
         claims.numerical_check.cache_clear()
     assert result.status == "unresolved" and "the integrators disagree" in result.detail
+
+
+def test_the_torque_a_run_needs_is_its_peak_and_a_diverging_run_violates_it(
+    tmp_path: Path,
+) -> None:
+    """run:torque on the paper's runs: the peak is the trace's own largest |tau_i|; a run whose
+    torque diverges (the quadratic design under the printed law) is violated, and as another
+    design than the paper's it is shown beside the claim's evidence without counting."""
+    from verification.simulation import simulate
+
+    found = claims.numerical_check("run:torque", "paper-static", "sign-corrected")
+    peak = np.abs(np.asarray(simulate(paper_static(law="sign-corrected")).tau)).max(axis=0)
+    assert found.status == "holds"
+    assert found.detail.startswith(f"peak |tau| {[float(f'{v:.4g}') for v in peak]} N m")
+    diverging = claims.numerical_check("run:torque", "paper-static", "paper", None, "quadratic")
+    assert diverging.status == "violated" and "diverged" in diverging.detail
+    (claim,) = [c for c in PAPER_CLAIMS if c.id == "torque-need"]
+    _write_summary(tmp_path / "a", "paper-static", "paper", {"barrier": {"status": "holds"}})
+    picked = dataclasses.replace(
+        claim, space=dataclasses.replace(claim.space, scenarios=("paper-static",))
+    )
+    cell = build_registry(tmp_path, tmp_path, claims=(picked,)).claims[0].cells["paper"]
+    by_design = {e.design: e for e in cell.evidence}
+    assert by_design["quadratic"].status == "violated" and not by_design["quadratic"].counts
+    assert cell.status == by_design[PAPER_DESIGN].status == "holds"

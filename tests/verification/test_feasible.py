@@ -338,3 +338,57 @@ def test_cli_feasible_runs_a_torque_series(
     assert area["0.2"] < area["none"] and area["1000"] == area["none"]
     assert (tmp_path / "feasible-torque.png").stat().st_size > 0
     assert not (tmp_path / "feasible-set.json").exists()  # the series, not the maps
+    need = json.loads((tmp_path / "torque-need.json").read_text())["scenarios"]["paper-static"]
+    # Every start the series keeps without a limit needs less than 1000 N m: the same area.
+    assert need["tv-asymmetric-blf"]["largest_peak"] < 1000
+    assert (tmp_path / "torque-need-paper-static.png").stat().st_size > 0
+
+
+def test_the_torque_a_start_needs_is_its_runs_peak_and_none_outside_the_set() -> None:
+    """The grid's cell centres are the map's, each start's peak is the largest |tau_i| of its
+    own run (simulated here again, alone), and a start whose run leaves the region has none."""
+    from controller import paper_static
+    from verification.search import torque_need
+    from verification.simulation import simulate
+
+    base = paper_static()
+    need = torque_need(base, "tv-asymmetric-blf", grid=3)
+    assert need.columns.tolist() == pytest.approx([-0.1, 0.0, 0.1])
+    run = simulate(
+        base.replace(law="sign-corrected", initial_position=(0.1, -0.1), initial_velocity=(0, 0))
+    )
+    expected = np.abs(np.asarray(run.tau)).max(axis=0)
+    assert need.peak[0, 2].tolist() == expected.tolist()
+    assert need.kept.all()
+    leaves = torque_need(base, "quadratic", grid=3)  # its theorem does not keep x inside
+    assert not leaves.kept[0, 0] and np.isnan(leaves.peak[0, 0]).all()
+    assert leaves.summary()["kept"] == int(leaves.kept.sum())
+    with pytest.raises(ValueError, match="grid >= 1"):
+        torque_need(base, "quadratic", grid=0)
+
+
+def test_the_report_shows_the_series_and_the_torque_need_written_beside_it(
+    tmp_path: Path,
+) -> None:
+    """reproduce's README gains the torque tables where the series wrote its files, and says
+    per scenario whether the paper's design beats the constant barrier at every limit."""
+    from controller import paper_static
+    from verification.outputs import write_torque_series
+
+    write_torque_series(
+        {"paper-static": paper_static()},
+        tmp_path,
+        limits=(0.2,),
+        designs=("tv-asymmetric-blf", "constant-barrier"),
+        grid=3,
+        bisections=1,
+    )
+    argv = ["reproduce", "--scenario", "paper-static", "--feasible-grid", "0"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "README.md").read_text()
+    series = json.loads((tmp_path / "feasible-torque.json").read_text())["scenarios"]
+    beats = series["paper-static"]["beats_constant_barrier"]
+    assert "## The headline under torque limits" in text
+    assert "| paper-static | 0.2 |" in text and f"| {beats['0.2']} |" in text
+    assert "## The torque each feasible start needs" in text
+    assert "![the torque each start needs, paper-static](torque-need-paper-static.png)" in text

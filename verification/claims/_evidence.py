@@ -209,6 +209,8 @@ NUMERICAL_CHECKS = {
     "run:tracking": "not testable: the envelopes of |z_i| over the last two periods of the "
     "reference, which fall for loops that do not converge too; violated if the run ended early",
     "run:signals": "the run completes with theta_hat and tau finite at every step",
+    "run:torque": "the run completes with the law's torque finite at every step; the detail "
+    "gives its peak |tau_i| per joint, the limit an actuator needs for the run's accepted steps",
     "run:(19) ... run:(32)": "that step of the proof at 120 states of the base scenario's run, "
     "against finite differences",
     "feasible-set": "guaranteed area of the paper's design over that of the constant-barrier "
@@ -221,17 +223,24 @@ RUN_SAMPLES = 120
 
 @cache
 def paper_run(
-    scenario: str, law: str, independent: bool = False, limit: TorqueLimit = None
+    scenario: str,
+    law: str,
+    independent: bool = False,
+    limit: TorqueLimit = None,
+    design: str = PAPER_DESIGN,
 ) -> Trace:
     """The base scenario's own run under ``law``, with actuators limited to ``limit`` if given.
 
-    The run is on the fast path, or with ``independent`` by DOP853 at the confirming tolerances
+    Under another ``design`` than the paper's, the base is the campaign's
+    (:func:`verification.scenarios.design_base`). The run is on the fast path, or with
+    ``independent`` by DOP853 at the confirming tolerances
     (:func:`verification.rechecks.confirming_trace`).
     """
     from verification.rechecks import confirming_trace
+    from verification.scenarios import design_base
     from verification.simulation import simulate
 
-    base = SCENARIOS[scenario].make(law=law, torque_limit=limit)
+    base = design_base(scenario, design, law=law, torque_limit=limit)
     return confirming_trace(base) if independent else simulate(base)
 
 
@@ -284,14 +293,35 @@ def signals(trace: Trace) -> NumericalResult:
     return NumericalResult("holds" if ok else "violated", 1.0 if ok else -1.0, detail)
 
 
+def torque(trace: Trace) -> NumericalResult:
+    """The torque a run asks of the actuators: finite to the horizon, and its peak per joint.
+
+    ``holds`` when the run completes with the law's torque finite at every step (the paper
+    shows it bounded, Fig. 4, and gives no figure); the detail gives the peak ``|tau_i|`` and
+    when it comes, the limit a real actuator needs for the run to be the same at its accepted
+    steps. Under a torque limit the peak is still the law's torque, the commanded one.
+    """
+    tau = np.abs(np.asarray(trace.tau))
+    finite = bool(np.all(np.isfinite(tau)))
+    ok = finite and trace.status.completed
+    peak, when = tau.max(axis=0), np.asarray(trace.t)[np.argmax(tau, axis=0)]
+    detail = (
+        f"peak |tau| {[float(f'{v:.4g}') for v in peak]} N m at t = "
+        f"{[float(f'{v:.4g}') for v in when]} s; run {trace.status}"
+    )
+    return NumericalResult("holds" if ok else "violated", 1.0 if ok else -1.0, detail)
+
+
 def _on_run(what: str, trace: Trace) -> NumericalResult:
-    """``tracking``, ``signals`` or a trace property's verdict on one run."""
+    """``tracking``, ``signals``, ``torque`` or a trace property's verdict on one run."""
     from verification import properties
 
     if what == "tracking":
         return tracking(trace)
     if what == "signals":
         return signals(trace)
+    if what == "torque":
+        return torque(trace)
     verdict = properties.trace_verdict(trace, what)
     detail = f"{verdict.detail}: margin {verdict.margin:.3g}" + (
         f" at t = {verdict.time:.4g} s" if math.isfinite(verdict.time) else ""
@@ -301,13 +331,19 @@ def _on_run(what: str, trace: Trace) -> NumericalResult:
 
 @cache
 def numerical_check(
-    check: str, scenario: str, law: str, limit: TorqueLimit = None
+    check: str,
+    scenario: str,
+    law: str,
+    limit: TorqueLimit = None,
+    design: str = PAPER_DESIGN,
 ) -> NumericalResult:
-    """A ``run:`` check on the base scenario's own run under ``law`` (and torque ``limit``).
+    """A ``run:`` check on the base scenario's own run under ``law`` (and torque ``limit``, and
+    ``design``).
 
     ``run:<trace property>`` is that property's verdict on the run; ``run:tracking`` is
-    :func:`tracking`, ``run:signals`` :func:`signals`. These judge the run as integrated by the
-    fast path and by DOP853 at the confirming tolerances; ``unresolved`` when the two disagree.
+    :func:`tracking`, ``run:signals`` :func:`signals`, ``run:torque`` :func:`torque`. These
+    judge the run as integrated by the fast path and by DOP853 at the confirming tolerances;
+    ``unresolved`` when the two disagree.
     ``run:(19)`` ... ``run:(32)`` are the margins of that step of the proof
     (:func:`verification.properties.proof_margins`) at :data:`RUN_SAMPLES` states of the
     fast path's run. Computed once per process (it depends on no search).
@@ -316,9 +352,11 @@ def numerical_check(
     from verification.rechecks import CONFIRM_RTOL
 
     what = check.removeprefix("run:")
-    if what in ("tracking", "signals") or what in catalog.TRACE_PROPERTIES:
+    if what in ("tracking", "signals", "torque") or what in catalog.TRACE_PROPERTIES:
         # A statement about one run: the run is integrated twice, and both must agree.
-        fast, dop853 = (_on_run(what, paper_run(scenario, law, i, limit)) for i in (False, True))
+        fast, dop853 = (
+            _on_run(what, paper_run(scenario, law, i, limit, design)) for i in (False, True)
+        )
         agreed = fast.status == dop853.status
         return NumericalResult(
             fast.status if agreed else "unresolved",
@@ -327,7 +365,7 @@ def numerical_check(
             + ("the same" if fast.detail == dop853.detail else dop853.detail)
             + ("" if agreed else f" ({dop853.status}: the integrators disagree)"),
         )
-    trace = paper_run(scenario, law, False, limit)
+    trace = paper_run(scenario, law, False, limit, design)
     picks = np.linspace(0, len(trace.t) - 1, RUN_SAMPLES).astype(int)
     y = np.column_stack((trace.q, trace.qdot, trace.theta_hat))[picks]
     states = SampledStates(np.asarray(trace.t)[picks], y)
@@ -345,25 +383,33 @@ def numerical_check(
 
 
 def _numerical(claim: Claim, check: str, column: str, limit: TorqueLimit = None) -> list[Evidence]:
+    """The evidence of a workspace or ``run:`` check on each scenario of ``claim``'s space.
+
+    A ``run:`` check runs each design of the space; where the paper's design is among them, the
+    others are shown beside it and do not count.
+    """
+    designs = claim.space.designs if check.startswith("run:") else (PAPER_DESIGN,)
     out = []
     for scenario in claim.space.scenarios:
-        if check in WORKSPACE_CHECKS:
-            result = _workspace_check_of(check, scenario)
-        else:
-            result = numerical_check(check, scenario, column, limit)
-        out.append(
-            Evidence(
-                check,
-                scenario,
-                column,
-                PAPER_DESIGN,
-                result.status,
-                result.detail,
-                min_margin=_finite(result.margin),
-                iid=result.iid,
-                torque_limit=limit,
+        for design in designs:
+            if check in WORKSPACE_CHECKS:
+                result = _workspace_check_of(check, scenario)
+            else:
+                result = numerical_check(check, scenario, column, limit, design)
+            out.append(
+                Evidence(
+                    check,
+                    scenario,
+                    column,
+                    design if check.startswith("run:") else PAPER_DESIGN,
+                    result.status,
+                    result.detail,
+                    min_margin=_finite(result.margin),
+                    iid=result.iid,
+                    counts=design == PAPER_DESIGN or PAPER_DESIGN not in designs,
+                    torque_limit=limit,
+                )
             )
-        )
     return out
 
 

@@ -165,6 +165,15 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
         Space(_STATIC, kind="run"),
     ),
     Claim(
+        "torque-need",
+        Source("Section IV-A", "Section IV-B", "Fig. 4"),
+        "the torque the paper's own runs ask of the actuators stays finite; its peak per joint "
+        "is what an actuator must deliver (the paper shows it bounded and gives no figure; the "
+        "other designs are shown beside the paper's)",
+        ("run:torque",),
+        Space(_BOTH, designs=(PAPER_DESIGN, CONSTANT_BARRIER, "quadratic"), kind="run"),
+    ),
+    Claim(
         "section-iv-a-region",
         Source("Section IV-A", "Section V"),
         "the end-effector never transgresses the rectangular region, despite the transients of "

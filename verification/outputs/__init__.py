@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from verification.outputs._report import PLOTS as PLOTS
     from verification.outputs._report import write_claims as write_claims
     from verification.outputs._report import write_report as write_report
+    from verification.outputs._torque import draw_torque_need as draw_torque_need
     from verification.outputs._torque import draw_torque_series as draw_torque_series
     from verification.outputs._torque import write_torque_series as write_torque_series
 

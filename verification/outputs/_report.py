@@ -7,6 +7,7 @@ them exist, so an interrupted run leaves nothing half-written.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -232,6 +233,87 @@ def _feasible_section(out: Path) -> list[str]:
     return lines
 
 
+def _torque_section(out: Path) -> list[str]:
+    """The headline under torque limits and the torque each start needs, from
+    ``out/feasible-torque.json`` and ``out/torque-need.json``, where they are there."""
+    series, need = out / "feasible-torque.json", out / "torque-need.json"
+    lines: list[str] = []
+    if series.is_file():
+        document = json.loads(series.read_text(encoding="utf-8"))
+        lines += [
+            "",
+            "## The headline under torque limits",
+            "",
+            "Written by `python -m verification feasible --torque-limits --out "
+            f"{out.as_posix()}`: {document['description']}. Theorem 1 assumes an ideal actuator: "
+            "under a limit these are observations, not guarantees.",
+            "",
+            "| scenario | tau_max [N m] | "
+            + " | ".join(f"{d} observed [cm²]" for d in _series_designs(document))
+            + " | paper's design against constant-barrier |",
+            "|---|---|" + "---|" * len(_series_designs(document)) + "---|",
+        ]
+        for scenario, entry in document["scenarios"].items():
+            limits = entry["limits"]
+            for key in sorted(limits, key=lambda k: math.inf if k == "none" else float(k)):
+                areas = [
+                    f"{limits[key][d]['observed_area'] * 1e4:.3g} ± "
+                    f"{limits[key][d]['observed_uncertainty'] * 1e4:.2g}"
+                    if d in limits[key]
+                    else "-"
+                    for d in _series_designs(document)
+                ]
+                beats = entry["beats_constant_barrier"].get(key, "-")
+                lines.append(f"| {scenario} | {key} | {' | '.join(areas)} | {beats} |")
+        for scenario, entry in document["scenarios"].items():
+            below, start = (
+                entry["largest_limit_it_does_not_beat_it"],
+                entry["beats_it_at_every_limit_from"],
+            )
+            if below is None:
+                said = "at every limit of the series"
+            elif start is None:
+                said = f"not at the series' largest limit, {below:g} N m"
+            else:
+                said = f"at every limit from {start:g} N m on, not at {below:g} N m"
+            lines += [
+                "",
+                f"{scenario}: the paper's design observes more feasible starts than the "
+                f"constant barrier {said}.",
+            ]
+        if (out / "feasible-torque.png").is_file():
+            lines += ["", "![feasible starts against the torque limit](feasible-torque.png)"]
+    if need.is_file():
+        document = json.loads(need.read_text(encoding="utf-8"))
+        lines += [
+            "",
+            "## The torque each feasible start needs",
+            "",
+            f"From [torque-need.json](torque-need.json): {document['description']}.",
+            "",
+            "| scenario | design | starts kept | median peak [N m] | largest peak [N m] |",
+            "|---|---|---|---|---|",
+        ]
+        for scenario, designs in document["scenarios"].items():
+            for design, entry in designs.items():
+                median, largest = entry["median_peak"], entry["largest_peak"]
+                lines.append(
+                    f"| {scenario} | {design} | {entry['kept']} of {entry['starts']} | "
+                    + (f"{median:.3g} | {largest:.3g} |" if largest is not None else "- | - |")
+                )
+        for scenario in document["scenarios"]:
+            picture = f"torque-need-{scenario}.png"
+            if (out / picture).is_file():
+                lines += ["", f"![the torque each start needs, {scenario}]({picture})"]
+    return lines
+
+
+def _series_designs(document: dict[str, Any]) -> list[str]:
+    return list(
+        dict.fromkeys(d for e in document["scenarios"].values() for d in e["limits"]["none"])
+    )
+
+
 def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path]:
     """Write the figures of every trace and a ``README.md`` into ``out``.
 
@@ -274,6 +356,7 @@ def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path
                 + (f" and [ERRATA.md]({ERRATA})." if (out / ERRATA).exists() else "."),
             ]
         lines += _feasible_section(out)
+        lines += _torque_section(out)
         for name, trace in traces.items():
             lines += ["", f"## {name}", ""]
             for plot, (draw, caption) in PLOTS.items():
@@ -305,7 +388,8 @@ def _link(folder: Path, named: str, out: Path) -> str:
 
 
 def _evidence_text(evidence: Evidence) -> str:
-    where = f"{evidence.check} on {evidence.scenario}"
+    design = "" if evidence.design == PAPER_DESIGN else f", design `{evidence.design}`"
+    where = f"{evidence.check} on {evidence.scenario}{design}"
     text = f"{where}: {evidence.status}" + ("" if evidence.counts else " (does not count)")
     text += f" (i.i.d. {describe(evidence.iid)})" if isinstance(evidence.iid, dict) else ""
     if evidence.counterexample:

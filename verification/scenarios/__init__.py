@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from verification.scenarios._space import XI_BANDS as XI_BANDS
     from verification.scenarios._space import AlphaAt as AlphaAt
     from verification.scenarios._space import SampledStates as SampledStates
+    from verification.scenarios._space import design_base as design_base
     from verification.scenarios._space import fits as fits
     from verification.scenarios._space import reachable as reachable
     from verification.scenarios._space import reference_room as reference_room

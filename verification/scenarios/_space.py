@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller import (
+    SCENARIOS,
     BreathingBox,
     Circle,
     Constraint,
@@ -26,6 +27,7 @@ from controller import (
     Reference,
     Robot,
     Scenario,
+    ScenarioError,
 )
 from controller.designs import design_of
 
@@ -274,3 +276,29 @@ def states_from_units(scenario: Scenario, table: Array, alpha: AlphaAt) -> Sampl
         wanted = np.linalg.solve(robot.jacobian(q), (alpha_at + v)[..., None])[..., 0]
         qdot = np.where(near[:, None], wanted, qdot)
     return SampledStates(t, np.column_stack((q, qdot, theta_hat)))
+
+
+def design_base(name: str, design: str, **changes: Any) -> Scenario:
+    """The base scenario ``name`` under ``design`` (and ``changes``: law, horizon, ...).
+
+    A design that cannot start from the paper's start (the constant barrier refuses the origin:
+    its limits are the worst-case margin around ``xd``) starts at rest at ``xd(0)``, which every
+    design admits (Assumption 2). The campaign's cells and the claims' runs are built so.
+
+    Raises
+    ------
+    KeyError
+        For a name that is not one of :data:`controller.SCENARIOS`.
+    ScenarioError
+        If the changes break an assumption from either start.
+    """
+    from controller.designs import DEFAULT as PAPER
+
+    make = SCENARIOS[name].make
+    try:
+        return make(design=design, **changes)
+    except ScenarioError:
+        if design == PAPER:
+            raise
+        xd0 = make(**{**changes, "design": PAPER}).reference.sample(0.0).xd
+        return make(design=design, **changes, initial_position=(float(xd0[0]), float(xd0[1])))

@@ -61,6 +61,10 @@ if TYPE_CHECKING:
     from verification.search._status import judged_shares as judged_shares
     from verification.search._status import property_status as property_status
     from verification.search._status import status_of as status_of
+    from verification.search._torque_need import TorqueNeed as TorqueNeed
+    from verification.search._torque_need import torque_need as torque_need
+    from verification.search._torque_need import torque_need_on as torque_need_on
+    from verification.search._torque_need import torque_need_to_json as torque_need_to_json
 
 if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
     __getattr__, __dir__, __all__ = attach(__name__, __file__)
