@@ -130,6 +130,7 @@ def main() -> None:
     plugin_search(args.examples)
     stl_cost(args.fast_repeats)
     map_starts(fast, args.slow_repeats * 5)
+    torque_limits(args.slow_repeats * 5)
     waits(fast, helped, found, peers, args.long)
 
 
@@ -172,6 +173,41 @@ def map_starts(simulation: float, repeats: int) -> None:
             f"{on_own * 1e3:6.2f} ms ({fast_run(start, region=True)[4]} steps): "
             f"{on_own / on_map:4.2f} x; a start is {on_map / simulation:4.2f} simulations"
         )
+
+
+def torque_limits(repeats: int) -> None:
+    """The cost of a torque limit: each design's run of the paper's static scenario (law
+    sign-corrected, the campaign's start) ideal and under limits that cut its torque hard, a
+    little, and never; the runs take turns, medians of ``repeats`` each, and the accepted steps
+    say where the time goes (a cut torque is a kink the 5(4) pair steps through)."""
+    from verification.scenarios import design_base
+
+    print("a torque limit's cost (paper-static, law sign-corrected, simulate() with Trace):")
+    for design in ("tv-asymmetric-blf", "constant-barrier", "quadratic"):
+        ideal = design_base("paper-static", design, law="sign-corrected")
+        runs = {"none": ideal} | {
+            f"{v:g} N m": ideal.replace(torque_limit=(v, v)) for v in (0.5, 5.0, 1e3)
+        }
+        for scenario in runs.values():
+            simulate(scenario)  # load the kernel of this design first
+        times: dict[str, list[float]] = {key: [] for key in runs}
+        for _ in range(repeats):
+            for key, scenario in runs.items():
+                began = time.perf_counter()
+                simulate(scenario)
+                times[key].append(time.perf_counter() - began)
+        free = statistics.median(times["none"])
+        cells = []
+        for key, scenario in runs.items():
+            trace = simulate(scenario)
+            seconds = statistics.median(times[key])
+            cut = float(np.mean(np.any(np.asarray(trace.tau_applied) != trace.tau, axis=1)))
+            ended = "" if trace.status.completed else f", stops at {trace.t[-1]:.3g} s"
+            cells.append(
+                f"{key}: {seconds * 1e3:6.2f} ms, {trace.accepted} steps{ended}, cut at "
+                f"{cut:3.0%} of them" + ("" if key == "none" else f", {seconds / free:4.2f} x")
+            )
+        print(f"  {design:<18} " + "; ".join(cells))
 
 
 #: The searches a user runs first: the printed law into the barrier, a dynamic exit from the
