@@ -1,5 +1,8 @@
 """Campaigns: the matrix of checks (design x law x scenario x properties x seed) on Dask.
 
+``torque_limits`` adds one more run of every cell per actuator limit (N m on both joints); the
+claims table shows them as a column group per limit.
+
 One cell is one :func:`verification.search.run_check` (searches, then the i.i.d. phase) of one
 design, law, base scenario, property set and seed. Cells are independent, so they run as Dask
 tasks: on a :class:`distributed.LocalCluster` of single-threaded workers bound to 127.0.0.1,

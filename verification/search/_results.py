@@ -8,6 +8,10 @@ field when one is missing or of the wrong type; readers then use attributes, not
 counterexample's own fields), so nothing is lost in reading it. Both live here so that a change
 to one is seen next to the other; a test reads back through :class:`Summary` what
 :meth:`CheckSummary.to_json` writes.
+
+A top-level ``torque_limit`` (``[N, N]``, N m per joint) is written only when the check's base
+scenario had one: its absence is the ideal actuator the theorem assumes, so summaries written
+before limits existed read as they did.
 """
 
 from __future__ import annotations
