@@ -157,9 +157,9 @@ def test_no_two_modules_give_one_name_two_meanings() -> None:
 
 
 #: The layers of the packages, lowest first, as the data flows: scenario -> fast path ->
-#: simulate -> trace -> properties -> re-checks -> recording -> search -> claims -> outputs ->
-#: campaign -> command line. A layer is a set of subpackages and modules; a module imports
-#: only modules of its own layer or of layers below it.
+#: simulate -> trace -> properties -> proofs -> re-checks -> recording -> search -> claims ->
+#: outputs -> campaign -> command line. A layer is a set of subpackages and modules; a module
+#: imports only modules of its own layer or of layers below it.
 LAYERS: tuple[tuple[str, frozenset[str]], ...] = (
     ("the paper", frozenset({"controller"})),
     (
@@ -171,6 +171,7 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = (
     ("fast path", frozenset({"verification.fastpath"})),
     ("simulation", frozenset({"verification.simulation"})),
     ("properties", frozenset({"verification.properties"})),
+    ("proofs", frozenset({"verification.proofs"})),
     ("re-checks", frozenset({"verification.rechecks"})),
     ("recordings", frozenset({"verification.recordings"})),
     ("search", frozenset({"verification.search", "verification.iid"})),
