@@ -1,10 +1,12 @@
 """The paper's pointwise claims proved on their stated region, or refuted at a certified point.
 
-``controller/``'s own functions evaluated on python-flint's ``arb`` balls (:class:`Jet`:
-outward rounding by the library, comparisons decided on a whole ball or refused), and an
-interval branch-and-bound over boxes (:func:`bisect`). A claim's outcome is a :class:`Proof`:
-``proved`` on its region, ``refuted`` with a :class:`CounterPoint` whose ball excludes the
-claim, or ``not proved`` with the box where the method stuck.
+Everything is computed from ``controller/``'s own functions: evaluated on python-flint's
+``arb`` balls (:class:`Jet`: outward rounding by the library, comparisons decided on a whole
+ball or refused) inside an interval branch-and-bound (:func:`bisect`), and on sympy symbols
+(:class:`Symbolic`) for exact identities (:func:`vanishes`). Properties 1-3 of the plant:
+:func:`prove_property_1`, :func:`prove_property_2`, :func:`prove_property_3`. A claim's outcome
+is a :class:`Proof`: ``proved`` on its region, ``refuted`` with a :class:`CounterPoint` whose
+ball excludes the claim, or ``not proved`` with the box where the method stuck.
 """
 
 from __future__ import annotations
@@ -28,6 +30,15 @@ if TYPE_CHECKING:
     from verification.proofs._bisect import Bisection as Bisection
     from verification.proofs._bisect import Examined as Examined
     from verification.proofs._bisect import bisect as bisect
+    from verification.proofs._plant import EIGENVALUE_TOLERANCE as EIGENVALUE_TOLERANCE
+    from verification.proofs._plant import IDENTITY_POINTS as IDENTITY_POINTS
+    from verification.proofs._plant import PLANT_PRECISION as PLANT_PRECISION
+    from verification.proofs._plant import WORKSPACE_MIN_WIDTH as WORKSPACE_MIN_WIDTH
+    from verification.proofs._plant import inertia_invariants as inertia_invariants
+    from verification.proofs._plant import prove_inertia as prove_inertia
+    from verification.proofs._plant import prove_property_1 as prove_property_1
+    from verification.proofs._plant import prove_property_2 as prove_property_2
+    from verification.proofs._plant import prove_property_3 as prove_property_3
     from verification.proofs._result import NOT_PROVED as NOT_PROVED
     from verification.proofs._result import PROOF_STATUSES as PROOF_STATUSES
     from verification.proofs._result import PROVED as PROVED
@@ -35,6 +46,10 @@ if TYPE_CHECKING:
     from verification.proofs._result import CounterPoint as CounterPoint
     from verification.proofs._result import Interval as Interval
     from verification.proofs._result import Proof as Proof
+    from verification.proofs._symbolic import Symbolic as Symbolic
+    from verification.proofs._symbolic import evaluate_expression as evaluate_expression
+    from verification.proofs._symbolic import trig_variables as trig_variables
+    from verification.proofs._symbolic import vanishes as vanishes
 
 if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
     __getattr__, __dir__, __all__ = attach(__name__, __file__)
