@@ -4,7 +4,8 @@ Everything is computed from ``controller/``'s own functions: evaluated on python
 ``arb`` balls (:class:`Jet`: outward rounding by the library, comparisons decided on a whole
 ball or refused) inside an interval branch-and-bound (:func:`bisect`), and on sympy symbols
 (:class:`Symbolic`) for exact identities (:func:`vanishes`). Properties 1-3 of the plant:
-:func:`prove_property_1`, :func:`prove_property_2`, :func:`prove_property_3`. A claim's outcome
+:func:`prove_property_1`, :func:`prove_property_2`, :func:`prove_property_3`; Lemma 1's
+premises for a design's shape: :func:`prove_shape`. A claim's outcome
 is a :class:`Proof`: ``proved`` on its region, ``refuted`` with a :class:`CounterPoint` whose
 ball excludes the claim, or ``not proved`` with the box where the method stuck.
 """
@@ -46,6 +47,10 @@ if TYPE_CHECKING:
     from verification.proofs._result import CounterPoint as CounterPoint
     from verification.proofs._result import Interval as Interval
     from verification.proofs._result import Proof as Proof
+    from verification.proofs._shapes import NO_BARRIER_RANGE as NO_BARRIER_RANGE
+    from verification.proofs._shapes import SHAPE_MIN_WIDTH as SHAPE_MIN_WIDTH
+    from verification.proofs._shapes import TAIL as TAIL
+    from verification.proofs._shapes import prove_shape as prove_shape
     from verification.proofs._symbolic import Symbolic as Symbolic
     from verification.proofs._symbolic import evaluate_expression as evaluate_expression
     from verification.proofs._symbolic import trig_variables as trig_variables
