@@ -5,7 +5,8 @@ Everything is computed from ``controller/``'s own functions: evaluated on python
 ball or refused) inside an interval branch-and-bound (:func:`bisect`), and on sympy symbols
 (:class:`Symbolic`) for exact identities (:func:`vanishes`). Properties 1-3 of the plant:
 :func:`prove_property_1`, :func:`prove_property_2`, :func:`prove_property_3`; Lemma 1's
-premises for a design's shape: :func:`prove_shape`. A claim's outcome
+premises for a design's shape: :func:`prove_shape`; the steps (19)-(32) of the proof of
+Theorem 1, pointwise: :func:`prove_step`. A claim's outcome
 is a :class:`Proof`: ``proved`` on its region, ``refuted`` with a :class:`CounterPoint` whose
 ball excludes the claim, or ``not proved`` with the box where the method stuck.
 """
@@ -47,10 +48,13 @@ if TYPE_CHECKING:
     from verification.proofs._result import CounterPoint as CounterPoint
     from verification.proofs._result import Interval as Interval
     from verification.proofs._result import Proof as Proof
+    from verification.proofs._shapes import BARRIER_END as BARRIER_END
     from verification.proofs._shapes import NO_BARRIER_RANGE as NO_BARRIER_RANGE
     from verification.proofs._shapes import SHAPE_MIN_WIDTH as SHAPE_MIN_WIDTH
-    from verification.proofs._shapes import TAIL as TAIL
     from verification.proofs._shapes import prove_shape as prove_shape
+    from verification.proofs._steps import STEP_REGION as STEP_REGION
+    from verification.proofs._steps import STEPS as STEPS
+    from verification.proofs._steps import prove_step as prove_step
     from verification.proofs._symbolic import Symbolic as Symbolic
     from verification.proofs._symbolic import evaluate_expression as evaluate_expression
     from verification.proofs._symbolic import trig_variables as trig_variables

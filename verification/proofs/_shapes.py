@@ -6,15 +6,15 @@ term of (27)), and, for a design that claims a barrier, ``E -> inf`` as ``|xi| -
 decided from the design's own ``shape`` and ``shape_slope`` (:func:`prove_shape`):
 
 - ``E(0) = 0``: a ball evaluation at the exact 0.
-- The signs, on ``|xi| <= 1 - TAIL`` (or ``|xi| <= NO_BARRIER_RANGE`` without a barrier), by
+- The signs, on ``|xi| <= 1 - BARRIER_END`` (or ``|xi| <= NO_BARRIER_RANGE`` without a barrier), by
   branch-and-bound on jets: a box away from 0 is proved by the balls of ``E`` and ``xi E'``; a
   box that holds 0 by ``E'(0) = 0`` exactly and ``E'' > 0`` on the box (the jet's slope), since
   then ``E'(xi) = xi E''(c)`` and ``E(xi) = xi c E''(c')`` with ``c`` between 0 and ``xi``.
-- The ends ``1 - TAIL <= |xi| < 1``: ``E'`` of the design's code on sympy symbols at ``xi =
+- The ends ``1 - BARRIER_END <= |xi| < 1``: ``E'`` of the design's code on sympy symbols at ``xi =
   +-(1 - g)`` is a rational function of ``g``; times ``g^p`` (``p`` its pole order at ``g = 0``)
-  it is a rational ``h(g)`` continuous on ``[0, TAIL]``, whose sign is proved there by
+  it is a rational ``h(g)`` continuous on ``[0, BARRIER_END]``, whose sign is proved there by
   branch-and-bound. Then ``xi E' > 0`` on the end, ``E`` grows toward the barrier (so ``E > 0``),
-  and with ``p >= 1``, ``E(1 - g) >= E(1 - TAIL) + min h int_g^TAIL s^-p ds -> inf``.
+  and with ``p >= 1``, ``E(1 - g) >= E(1 - BARRIER_END) + min h int_g^BARRIER_END s^-p ds -> inf``.
 - ``E' = dE/dxi``: an identity of sympy on the design's code on a symbol whose domain is the
   interval; where the code's branches cannot be decided on it, or the identity fails, a
   counter-point is looked for in balls at :data:`CONSISTENCY_POINTS` exact points (the jet's
@@ -52,9 +52,9 @@ Array = NDArray[np.float64]
 
 #: Working precision of the shapes' balls, in bits.
 SHAPE_PRECISION = 128
-#: The width of each end ``1 - TAIL <= |xi| < 1`` decided by the rational form of ``E'``: a
-#: power of 2, so that ``1 - TAIL`` is exact.
-TAIL = 2.0**-10
+#: The width of each end ``1 - BARRIER_END <= |xi| < 1`` decided by the rational form of ``E'``: a
+#: power of 2, so that ``1 - BARRIER_END`` is exact.
+BARRIER_END = 2.0**-10
 #: The interval ``|xi| <= NO_BARRIER_RANGE`` a design without a barrier is proved on (that of
 #: :func:`controller.designs.check_design`).
 NO_BARRIER_RANGE = 3.0
@@ -126,7 +126,7 @@ def _symbolic(design_function: Callable[[Any], Any], xi: sp.Expr, domain: Any) -
 def _end_form(design: Design, side: int) -> tuple[sp.Expr, int] | str:
     """``(h(g), p)`` with ``side g^p E'(side (1 - g)) = h(g)`` rational and finite at ``g = 0``,
     or why the end has no such form."""
-    domain = (_GAP, sp.Interval.Lopen(0, sp.Rational(TAIL)))
+    domain = (_GAP, sp.Interval.Lopen(0, sp.Rational(BARRIER_END)))
     try:
         slope = _symbolic(design.shape_slope, side * (1 - _GAP), domain)
     except (Undecided, TypeError, ValueError) as error:
@@ -163,7 +163,7 @@ def _end_proof(design: Design) -> tuple[ProofStatus, str, int, CounterPoint | No
                 return CounterPoint(where, "xi E'(xi) g^p", "> 0", value.str(radius=True))
             return None
 
-        search = bisect([np.array([[0.0, TAIL]])], examine, refute, SHAPE_MIN_WIDTH)
+        search = bisect([np.array([[0.0, BARRIER_END]])], examine, refute, SHAPE_MIN_WIDTH)
         boxes += search.boxes
         if search.status != PROVED:
             return search.status, search.reason, boxes, search.counterpoint, False
@@ -173,17 +173,21 @@ def _end_proof(design: Design) -> tuple[ProofStatus, str, int, CounterPoint | No
 
 
 def _bounded_at_end(design: Design) -> CounterPoint | None:
-    """A ball of ``E`` over a closed end ``[1 - TAIL, 1]`` that is finite: ``E`` is bounded
+    """A ball of ``E`` over a closed end ``[1 - BARRIER_END, 1]`` that is finite: ``E`` is bounded
     toward that barrier, which it claims."""
     for side in (1, -1):
-        end = ball(1 - TAIL, 1.0) * side
+        end = ball(1 - BARRIER_END, 1.0) * side
         try:
             value = leaf(_jet(design.shape, end))
         except EVALUATION_ERRORS:
             continue
         if value.is_finite():
             where = (
-                Interval("xi", min(side * (1 - TAIL), side * 1.0), max(side * (1 - TAIL), side)),
+                Interval(
+                    "xi",
+                    min(side * (1 - BARRIER_END), side * 1.0),
+                    max(side * (1 - BARRIER_END), side),
+                ),
             )
             return CounterPoint(where, "E(xi)", "-> inf", value.str(radius=True))
     return None
@@ -259,7 +263,7 @@ def _prove_shape(design: Design) -> tuple[Proof, ...]:
     )
 
     start = time.perf_counter()
-    inner = edge - TAIL if barrier else edge
+    inner = edge - BARRIER_END if barrier else edge
     search = bisect(
         [np.array([[-inner, 0.0]]), np.array([[0.0, inner]])],
         _signs_examined(design),
@@ -272,7 +276,7 @@ def _prove_shape(design: Design) -> tuple[Proof, ...]:
     if status == PROVED and barrier:
         end_status, end_detail, end_boxes, counterpoint, unbounded = _end_proof(design)
         status, boxes = end_status, boxes + end_boxes
-        detail += f"; at the ends 1 - {TAIL:g} <= |xi| < 1: " + (
+        detail += f"; at the ends 1 - {BARRIER_END:g} <= |xi| < 1: " + (
             f"{end_detail}, so xi E' > 0 and E increasing toward the barrier"
             if status == PROVED
             else end_detail
@@ -321,7 +325,9 @@ def _prove_shape(design: Design) -> tuple[Proof, ...]:
         if unbounded and proofs[-1].status == PROVED:
             status = PROVED
             detail = "E' has a pole of order >= 1 at each end with g^p E' >= min h > 0, and E' = "
-            detail += "dE/dxi: E(1 - g) >= E(1 - TAIL) + min h int_g^TAIL s^-p ds -> inf"
+            detail += (
+                "dE/dxi: E(1 - g) >= E(1 - BARRIER_END) + min h int_g^BARRIER_END s^-p ds -> inf"
+            )
         elif bounded is not None:
             status, detail = REFUTED, "E is bounded on a closed end of the interval"
         else:

@@ -307,7 +307,8 @@ def evaluate_expression(expr: sp.Expr, values: dict[sp.Symbol, Any]) -> Any:
     """``expr`` with its symbols given ``values`` (balls, jets), by its own operations.
 
     Rational numbers become ``arb`` quotients of their integers, so that nothing is rounded to
-    a double on the way; only ``+``, ``*``, integer powers and the functions below are known.
+    a double on the way; only ``+``, ``*``, integer and half-integer powers, ``Abs`` and the
+    functions below are known.
 
     Raises
     ------
@@ -338,6 +339,11 @@ def evaluate_expression(expr: sp.Expr, values: dict[sp.Symbol, Any]) -> Any:
         if isinstance(e, sp.Pow) and isinstance(e.exp, sp.Integer):
             base, n = walk(e.base), int(e.exp)
             return 1 / power(base, -n) if n < 0 else power(base, n)
+        if isinstance(e, sp.Pow) and isinstance(e.exp, sp.Rational) and e.exp.q == 2:
+            root, n = walk(e.base).sqrt(), int(e.exp.p)
+            return 1 / power(root, -n) if n < 0 else power(root, n)
+        if isinstance(e, sp.Abs):
+            return abs(walk(e.args[0]))
         method = _FUNCTIONS.get(e.func)
         if method is not None:
             return getattr(walk(e.args[0]), method)()

@@ -9,7 +9,7 @@ from planted import WRONG_BAND, WrongBandSlope
 
 from controller import ScenarioError
 from controller.designs import DESIGNS, check_design, designs
-from verification.proofs import NOT_PROVED, PROVED, REFUTED, TAIL, Jet, objects, prove_shape
+from verification.proofs import BARRIER_END, NOT_PROVED, PROVED, REFUTED, Jet, objects, prove_shape
 
 #: The designs the harness offers that are meant to meet Lemma 1: the built-in three and the
 #: example plug-in, when it is installed.
@@ -35,7 +35,7 @@ def test_the_numeric_check_agrees_with_the_proofs(name: str) -> None:
     design = designs()[name]
     check_design(design)  # raises on a premise it finds broken
     rng = np.random.default_rng(5)
-    edge = 1.0 - TAIL / 2 if design.has_barrier else 3.0
+    edge = 1.0 - BARRIER_END / 2 if design.has_barrier else 3.0
     xi = rng.uniform(-edge, edge, 10_000)
     assert np.all(xi * design.shape_slope(xi) > 0) and np.all(design.shape(xi) > 0)
 
