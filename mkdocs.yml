@@ -35,6 +35,7 @@ nav:
       - Tolerances and margins: explanation/tolerances.md
       - Statuses, evidence and confidence: explanation/statuses.md
       - The designs and their derivation: explanation/designs.md
+      - Proofs of the pointwise claims: explanation/proofs.md
       - The laws: explanation/laws.md
       - The paper's open choices: explanation/open-choices.md
       - Accuracy: explanation/accuracy.md

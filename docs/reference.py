@@ -77,7 +77,7 @@ def properties() -> str:
 
 def claims() -> str:
     """The paper's claims as the registry holds them, and the statuses a claim can have."""
-    from verification.claims import CLAIM_STATUSES, PAPER_CLAIMS
+    from verification.claims import CLAIM_STATUSES, PAPER_CLAIMS, PROOF_CHECKS
 
     rows = []
     for claim in PAPER_CLAIMS:
@@ -87,6 +87,9 @@ def claims() -> str:
     text += _table(("id", "source", "statement", "checks"), rows)
     text += "\n## Statuses of a claim\n\n"
     text += _table(("status", "meaning"), list(CLAIM_STATUSES.items()))
+    text += "\n## Proofs a claim may name\n\n"
+    text += "How each is done: [Proofs](../explanation/proofs.md).\n\n"
+    text += _table(("check", "what it proves"), list(PROOF_CHECKS.items()))
     return text
 
 

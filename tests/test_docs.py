@@ -62,10 +62,12 @@ def test_every_exit_status_property_status_and_outcome_has_its_row(pages: dict[s
 def test_every_claim_of_the_paper_and_every_claim_status_has_its_row(
     pages: dict[str, str],
 ) -> None:
-    from verification.claims import CLAIM_STATUSES, PAPER_CLAIMS
+    from verification.claims import CLAIM_STATUSES, PAPER_CLAIMS, PROOF_CHECKS
 
     for claim in PAPER_CLAIMS:
         assert f"| {claim.id} |" in pages["claims.md"], claim.id
+    for check in PROOF_CHECKS:
+        assert f"| {check} |" in pages["claims.md"], check
     for status in CLAIM_STATUSES:
         assert f"| {status} |" in pages["claims.md"], status
 

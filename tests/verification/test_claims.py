@@ -60,12 +60,14 @@ SMALL_EXAMPLES, SMALL_HORIZON = 3, 2.0
 def test_every_claim_has_a_unique_id_a_source_and_known_checks() -> None:
     ids = [c.id for c in PAPER_CLAIMS]
     assert len(ids) == len(set(ids))
-    numerical = set(claims.WORKSPACE_CHECKS) | {"feasible-set"}
+    numerical = set(claims.WORKSPACE_CHECKS) | set(claims.PROOF_CHECKS) | {"feasible-set"}
     for claim in PAPER_CLAIMS:
         assert claim.source.section and claim.statement and claim.checks
         for check in claim.checks:
             assert check in PROPERTIES or check in numerical or check.startswith("run:"), check
         assert set(claim.space.scenarios) <= set(SCENARIOS)
+        if any(c.startswith("proof:") for c in claim.checks):  # a sampled check stays beside
+            assert any(not c.startswith("proof:") for c in claim.checks), claim.id
 
 
 def test_the_papers_claims_are_all_there() -> None:
@@ -82,6 +84,7 @@ def test_the_papers_claims_are_all_there() -> None:
 
 def test_worst_orders_statuses_and_refuses_unknown_ones() -> None:
     assert worst(["holds", "violated", "unresolved"]) == "violated"
+    assert worst(["proved", "holds"]) == "holds" and worst(["proved"]) == "proved"
     assert worst(["holds", "not testable"]) == "not testable"
     assert worst(["holds", "holds"]) == "holds"
     assert worst([]) == "not measured"
@@ -176,6 +179,64 @@ def test_tracking_reports_the_envelopes_and_decides_nothing_it_cannot() -> None:
     assert claims.tracking(ended).status == "violated"
     with pytest.raises(ValueError, match="shorter than two periods"):
         claims.tracking(simulate(paper_static(law="sign-corrected", horizon=5.0)))
+
+
+# -- proofs: proved above holds, a refuted proof is a violation --------------------------
+
+
+def _proof_piece(check: str, status: str, counts: bool = True) -> Evidence:
+    return Evidence(check, "paper-static", ANY_LAW, PAPER_DESIGN, status, counts=counts)
+
+
+def test_a_cell_is_proved_only_where_every_proof_goes_through_and_the_samples_hold() -> None:
+    proof, sampled = "proof:property-2", "property-2"
+    assert (
+        claims.proved_or_worst([_proof_piece(proof, "proved"), _proof_piece(sampled, "holds")])
+        == "proved"
+    )
+    assert claims.proved_or_worst([_proof_piece(sampled, "holds")]) == "holds"
+    not_through = _proof_piece(proof, "not measured", counts=False)
+    assert (
+        claims.proved_or_worst(
+            [_proof_piece(proof, "proved"), not_through, _proof_piece(sampled, "holds")]
+        )
+        == "holds"
+    )
+    assert (
+        claims.proved_or_worst([_proof_piece(proof, "violated"), _proof_piece(sampled, "holds")])
+        == "violated"
+    )
+    assert (
+        claims.proved_or_worst([_proof_piece(proof, "proved"), _proof_piece(sampled, "violated")])
+        == "violated"
+    )
+    assert claims.proved_or_worst([_proof_piece(proof, "proved")]) == "proved"
+
+
+def test_the_plant_properties_are_proved_with_region_method_and_time(tmp_path: Path) -> None:
+    _write_summary(tmp_path / "a", "paper-static", "paper", {"barrier": {"status": "holds"}})
+    picked = tuple(c for c in PAPER_CLAIMS if c.id in ("property-2", "lemma-1-premises"))
+    by_id = build_registry(tmp_path, tmp_path, claims=picked).by_id()
+    cell = by_id["property-2"].cells[ANY_LAW]
+    assert cell.status == "proved" and cell.figure == "proof, p ≤ 3.0e-4"
+    assert cell.confidence == (
+        "proved by proof:property-2 on the region each states; sampled beside it: 0 of 10,000; "
+        "p ≤ 3.0e-4 (property-2 on paper-static, the weakest of 2)"
+    )
+    proof = next(e for e in cell.evidence if e.check == "proof:property-2")
+    assert " on q1 in (-inf, inf)" in proof.detail and " s): " in proof.detail
+    premises = by_id["lemma-1-premises"].cells[ANY_LAW]
+    installed = "rational-blf" in claims_designs()
+    assert premises.status == ("proved" if installed else "not measured")
+    shapes = [e for e in premises.evidence if e.check == "proof:lemma-1-premises"]
+    assert [e.design for e in shapes] == list(by_id["lemma-1-premises"].claim.space.designs)
+    assert all("xi in (-1, 1)" in e.detail for e in shapes if e.design != "quadratic")
+
+
+def claims_designs() -> dict[str, Any]:
+    from controller.designs import designs
+
+    return designs()
 
 
 # -- derivation from summaries, feasible-set.json, the report -----------------------------

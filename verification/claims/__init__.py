@@ -44,11 +44,15 @@ if TYPE_CHECKING:
     from verification.claims._model import limit_text as limit_text
     from verification.claims._model import worst as worst
     from verification.claims._paper import PAPER_CLAIMS as PAPER_CLAIMS
+    from verification.claims._proved import ANY_SCENARIO as ANY_SCENARIO
+    from verification.claims._proved import PROOF_CHECKS as PROOF_CHECKS
+    from verification.claims._proved import proof_evidence as proof_evidence
     from verification.claims._registry import Registry as Registry
     from verification.claims._registry import Replay as Replay
     from verification.claims._registry import build_registry as build_registry
     from verification.claims._registry import columns_of as columns_of
     from verification.claims._registry import differences as differences
+    from verification.claims._registry import proved_or_worst as proved_or_worst
     from verification.claims._registry import replay_evidence as replay_evidence
     from verification.claims._registry import requirement_claims as requirement_claims
     from verification.properties import MX_DOT_STEP as MX_DOT_STEP

@@ -12,11 +12,16 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
+from controller.designs import CHECK_POINTS
 from verification.catalog import PROPERTIES
 from verification.search import PAPER_DESIGN
 
 #: The laws a claim is judged under: the printed law (28) first, then the sign-corrected one.
 JUDGED_LAWS = ("paper", "sign-corrected")
+#: The sampled check of a design's shape beside the proof of Lemma 1's premises, and the points
+#: of xi it samples (:func:`controller.designs.check_design`).
+DESIGN_CHECK = "design-check"
+SHAPE_POINTS = CHECK_POINTS
 #: The one column of a claim that does not depend on the adaptation law.
 ANY_LAW = "any law"
 #: The design the headline claim compares the paper's with (constant limits, refs [11]-[12]).
@@ -53,6 +58,8 @@ CLAIM_STATUSES = {
     "not applicable": "the property does not apply to the design searched",
     "spurious-only": "every violation seen was re-checked and shown to be a numerical artifact",
     "holds": "every check that bears on it found no violation",
+    "proved": "a proof covers it on the region its evidence states (an exact identity, or ball "
+    "arithmetic over boxes that cover the region), and every sampled check beside it holds",
 }
 _ORDER = {status: rank for rank, status in enumerate(CLAIM_STATUSES)}
 
@@ -90,6 +97,7 @@ SPACE_KINDS = {
     "run": "the run of",
     "workspace": "the workspace (states of the region) of",
     "feasible set": "the initial positions at rest of",
+    "shape": "each design's shape E(xi) on the interval of xi, whatever the scenario, as in",
 }
 
 
@@ -202,8 +210,14 @@ class ClaimCell:
         1,992; p <= 1.5e-3 (bounded on paper-static, the weakest of 4)"); a search without an
         i.i.d. phase is named as carrying none. Where only the base runs or exact areas bear on
         it, the claim is about those runs (a figure of the paper) and is said to be
-        deterministic: checked on the runs themselves, under two integrators.
+        deterministic: checked on the runs themselves, under two integrators. A ``proved``
+        names its proofs and the sampled checks beside it.
         """
+        if self.status == "proved":
+            proofs = sorted({e.check for e in self.evidence if e.check.startswith("proof:")})
+            sampled = self._sampled().confidence
+            beside = f"; sampled beside it: {sampled}" if self._sampled().evidence else ""
+            return f"proved by {', '.join(proofs)} on the region each states{beside}"
         if self.status != "holds":
             return None
         from verification.iid import describe
@@ -217,6 +231,9 @@ class ClaimCell:
             where = f"{weakest.check} on {weakest.scenario}{among}"
             parts.append(f"{describe(weakest.iid or {})} ({where})")
         parts += [f"no i.i.d. figure for {e.check} on {e.scenario}" for e in bare]
+        shapes = sorted({e.design for e in counted if e.check == DESIGN_CHECK})
+        if shapes:
+            parts.append(f"{DESIGN_CHECK} at {SHAPE_POINTS:,} points of xi of {', '.join(shapes)}")
         if not parts:  # a claim about the base runs, or the headline's exact areas
             runs = sorted({e.check for e in counted if e.check.startswith("run:")})
             integrated = [r for r in runs if not r.startswith("run:(")]
@@ -227,6 +244,11 @@ class ClaimCell:
                 else "deterministic: exact areas of the designs' start boxes"
             )
         return "; ".join(parts)
+
+    def _sampled(self) -> ClaimCell:
+        """A ``proved`` cell's sampled evidence, as the ``holds`` it is on its own."""
+        rest = tuple(e for e in self.evidence if not e.check.startswith("proof:"))
+        return ClaimCell("holds", rest)
 
     def _drawn(self) -> tuple[list[Evidence], list[Evidence]]:
         """The evidence a ``holds`` counts, and those of it with an i.i.d. figure.
@@ -247,8 +269,12 @@ class ClaimCell:
         A ``holds``: the weakest i.i.d. bound ("p ≤ 1.5e-3", with the judged share where not
         every draw was judged), "no i.i.d." if a search bearing on it drew none, or what a
         deterministic claim rests on. A ``violated``: the largest i.i.d. share of violations
-        among its searches ("870 of 1,982"), or "confirmed". Other statuses: nothing.
+        among its searches ("870 of 1,982"), or "confirmed". A ``proved``: "proof". Other
+        statuses: nothing.
         """
+        if self.status == "proved":
+            sampled = self._sampled()
+            return "proof" + (f", {sampled.figure}" if sampled.evidence else "")
         if self.status == "violated":
             seen = [
                 e.iid
@@ -273,6 +299,8 @@ class ClaimCell:
             return text
         if any(e.check in PROPERTIES for e in counted):
             return "no i.i.d."
+        if any(e.check == DESIGN_CHECK for e in counted):
+            return "sampled xi"
         return "paper's runs" if any(e.check.startswith("run:") for e in counted) else "exact"
 
 

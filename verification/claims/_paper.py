@@ -11,6 +11,9 @@ from verification.search import PAPER_DESIGN
 
 _BOTH = ("paper-static", "paper-dynamic")
 _STATIC, _DYNAMIC = ("paper-static",), ("paper-dynamic",)
+#: The designs whose shapes Lemma 1's premises are proved for: the built-in three and the
+#: example plug-in (examples/rational-barrier), which the test session installs.
+_SHAPED = (PAPER_DESIGN, CONSTANT_BARRIER, "quadratic", "rational-blf")
 
 #: Every claim of the paper, in the paper's order.
 PAPER_CLAIMS: tuple[Claim, ...] = (
@@ -18,14 +21,14 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
         "property-1",
         Source("Section II", "Property 1, eq. (4)"),
         "the task-space inertia Mx = J^-T M J^-1 is symmetric positive definite",
-        ("property-1",),
+        ("property-1", "proof:property-1"),
         Space(_BOTH, laws=(), kind="workspace"),
     ),
     Claim(
         "property-2",
         Source("Section II", "Property 2, eq. (4)"),
         "Mx_dot - 2 Cx is skew-symmetric",
-        ("property-2",),
+        ("property-2", "proof:property-2"),
         Space(_BOTH, laws=(), kind="workspace"),
     ),
     Claim(
@@ -33,7 +36,7 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
         Source("Section II", "Property 3, eq. (5)"),
         "Mx phi1 + Cx phi2 (+ Gx + Fx, zero here) = psi(phi1, phi2, x, xdot) theta for any "
         "phi1, phi2",
-        ("property-3",),
+        ("property-3", "proof:property-3"),
         Space(_BOTH, laws=(), kind="workspace"),
     ),
     Claim(
@@ -45,10 +48,19 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
         derivation="lemma",
     ),
     Claim(
+        "lemma-1-premises",
+        Source("Section II", "Lemma 1, eqs. (11), (18)"),
+        "each design's V1 = sum E(xi_i) meets Lemma 1's premises: E(0) = 0, E > 0 and "
+        "xi E'(xi) > 0 for xi != 0, E' = dE/dxi, and E -> inf as |xi| -> 1 where it claims a "
+        "barrier",
+        ("design-check", "proof:lemma-1-premises"),
+        Space(_BOTH, laws=(), designs=_SHAPED, kind="shape"),
+    ),
+    Claim(
         "eq-19",
         Source("Section III", "eq. (19)"),
         "the time derivative of V1 is (19)",
-        ("proof_steps", "run:(19)"),
+        ("proof_steps", "run:(19)", "proof:(19)"),
         Space(_BOTH),
         step="(19)",
     ),
@@ -64,7 +76,7 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
         Source("Section III", "eq. (21)"),
         "sqrt((ka_dot/ka)^2 + (kb_dot/kb)^2 + lambda) + p kb_dot/kb + (1-p) ka_dot/ka >= 0, so "
         "the last term of (20) dominates -z k_dot/k in (19)",
-        ("proof_steps", "run:(21)"),
+        ("proof_steps", "run:(21)", "proof:(21)"),
         Space(_BOTH),
         step="(21)",
     ),
@@ -72,7 +84,7 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
         "eq-22",
         Source("Section III", "eq. (22)"),
         "with alpha of (20), V1_dot <= -sum kz xi^4 / (1 - xi^2) + the coupling term in v",
-        ("proof_steps", "run:(22)"),
+        ("proof_steps", "run:(22)", "proof:(22)"),
         Space(_BOTH),
         step="(22)",
     ),
@@ -81,7 +93,7 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
         Source("Section III", "eq. (27)"),
         "V2_dot = v^T (-psi(alpha_dot, alpha, x, xdot) theta + f) + theta_tilde^T Gamma^-1 "
         "theta_hat_dot + V1_dot",
-        ("proof_steps", "run:(27)"),
+        ("proof_steps", "run:(27)", "proof:(27)"),
         Space(_BOTH),
         step="(27)",
     ),
@@ -89,7 +101,7 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
         "eq-32",
         Source("Section III", "eq. (32)"),
         "under (28)-(31), V2_dot <= -rho - v^T Kv v: V2 never increases",
-        ("lyapunov", "proof_steps", "run:(32)"),
+        ("lyapunov", "proof_steps", "run:(32)", "proof:(32)"),
         Space(_BOTH),
         step="(32)",
     ),

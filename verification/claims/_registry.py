@@ -1,10 +1,13 @@
 """The claims registry: every claim's status per law, derived from its evidence, never typed in.
 
-:func:`build_registry` derives it, for each adaptation law, from three kinds of evidence, each
-read by :mod:`._evidence`:
+:func:`build_registry` derives it, for each adaptation law, from four kinds of evidence, each
+read by :mod:`._evidence` (the proofs by :mod:`._proved`):
 
 - the searches' ``summary.json`` files (the harness's properties, searched around a base
   scenario under one law and design);
+- proofs (:mod:`._proved`, ``proof:...``): Properties 1-3, Lemma 1's premises per design and
+  the proof's pointwise steps, each ``proved`` on a stated region or refuted at a certified
+  point; a cell whose proofs all go through, and whose sampled checks hold, is ``proved``;
 - named numerical checks: Properties 1-3 of Section II over the workspace of each paper region
   (:mod:`verification.properties`: ``property_1``, ``property_2``, ``property_3``), the steps
   of the proof at the states of the paper's own runs (``run:(19)`` ...), and the paper's own
@@ -50,6 +53,7 @@ from verification.claims._model import (
     Claim,
     ClaimCell,
     ClaimStatus,
+    Evidence,
     Source,
     Space,
     TorqueLimit,
@@ -58,6 +62,7 @@ from verification.claims._model import (
     worst,
 )
 from verification.claims._paper import _BOTH, PAPER_CLAIMS
+from verification.claims._proved import PROOF_CHECKS, proof_evidence
 from verification.properties import WORKSPACE_CHECKS
 from verification.search import PAPER_DESIGN
 
@@ -114,7 +119,10 @@ def _cell(
         return ClaimCell(worst(e.status for e in evidence), tuple(evidence))
     evidence = []
     for check in claim.checks:
-        if check in WORKSPACE_CHECKS or check.startswith("run:"):
+        if check in PROOF_CHECKS:
+            # The proofs are of the theorem's ideal actuators: no evidence under a limit.
+            evidence += proof_evidence(claim, check, law) if limit is None else []
+        elif check in WORKSPACE_CHECKS or check.startswith("run:"):
             evidence += _numerical(claim, check, law, limit)
         else:
             evidence += _searched(claim, check, law, searches, base, limit)
@@ -126,7 +134,19 @@ def _cell(
             conclusion = worst(e.status for e in mine if e.check == "barrier")
             per_scenario.append(lemma_status(premise, conclusion))
         return ClaimCell(worst(per_scenario), tuple(evidence))
-    return ClaimCell(worst(e.status for e in evidence if e.counts), tuple(evidence))
+    return ClaimCell(proved_or_worst(evidence), tuple(evidence))
+
+
+def proved_or_worst(evidence: list[Evidence]) -> str:
+    """``proved`` where every proof among ``evidence`` went through and every other counted
+    piece holds; else the worst status of the counted evidence (a refuted proof is
+    ``violated``; one that did not go through does not count)."""
+    found = worst(e.status for e in evidence if e.counts)
+    proofs = [e for e in evidence if e.check.startswith("proof:")]
+    rest = [e.status for e in evidence if e.counts and e not in proofs]
+    if proofs and all(e.status == "proved" for e in proofs) and worst(rest) == "holds":
+        return "proved"
+    return found
 
 
 def build_registry(

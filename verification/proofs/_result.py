@@ -32,11 +32,12 @@ class Interval:
     open_high: bool = False
 
     def __str__(self) -> str:
+        # repr: the shortest decimal that reads back as the same double.
         if self.low == self.high and not (self.open_low or self.open_high):
-            return f"{self.name} = {self.low:.17g}"
+            return f"{self.name} = {self.low!r}"
         left = "(" if self.open_low else "["
         right = ")" if self.open_high else "]"
-        return f"{self.name} in {left}{self.low:.17g}, {self.high:.17g}{right}"
+        return f"{self.name} in {left}{self.low!r}, {self.high!r}{right}"
 
     @classmethod
     def real_line(cls, name: str) -> Interval:
@@ -118,7 +119,8 @@ class Proof:
 
     def __str__(self) -> str:
         text = f"{self.claim}: {self.status} on {box_text(self.region)} ({self.method}; "
-        text += f"{self.boxes} boxes, {self.seconds:.2f} s): {self.detail}"
+        width = "" if self.min_width is None else f", min width {self.min_width:g}"
+        text += f"{self.boxes} boxes{width}, {self.seconds:.2f} s): {self.detail}"
         if self.counterpoint is not None:
             text += f"; counter-point {self.counterpoint}"
         if self.stuck is not None:

@@ -271,7 +271,7 @@ def _prove_shape(design: Design) -> tuple[Proof, ...]:
         SHAPE_MIN_WIDTH,
     )
     status, boxes, counterpoint = search.status, search.boxes, search.counterpoint
-    detail = f"on |xi| <= {inner:.17g}: E > 0 and xi E' > 0 off 0 on every box"
+    detail = f"on |xi| <= {inner!r}: E > 0 and xi E' > 0 off 0 on every box"
     unbounded = False
     if status == PROVED and barrier:
         end_status, end_detail, end_boxes, counterpoint, unbounded = _end_proof(design)
@@ -326,7 +326,8 @@ def _prove_shape(design: Design) -> tuple[Proof, ...]:
             status = PROVED
             detail = "E' has a pole of order >= 1 at each end with g^p E' >= min h > 0, and E' = "
             detail += (
-                "dE/dxi: E(1 - g) >= E(1 - BARRIER_END) + min h int_g^BARRIER_END s^-p ds -> inf"
+                f"dE/dxi: E(1 - g) >= E(1 - {BARRIER_END:g}) + min h int_g^{BARRIER_END:g} s^-p ds "
+                "-> inf"
             )
         elif bounded is not None:
             status, detail = REFUTED, "E is bounded on a closed end of the interval"
