@@ -218,7 +218,7 @@ def test_the_plant_properties_are_proved_with_region_method_and_time(tmp_path: P
     picked = tuple(c for c in PAPER_CLAIMS if c.id in ("property-2", "lemma-1-premises"))
     by_id = build_registry(tmp_path, tmp_path, claims=picked).by_id()
     cell = by_id["property-2"].cells[ANY_LAW]
-    assert cell.status == "proved" and cell.figure == "proof, p ≤ 3.0e-4"
+    assert cell.status == "proved" and cell.figure == "p ≤ 3.0e-4"
     assert cell.confidence == (
         "proved by proof:property-2 on the region each states; sampled beside it: 0 of 10,000; "
         "p ≤ 3.0e-4 (property-2 on paper-static, the weakest of 2)"
@@ -230,7 +230,7 @@ def test_the_plant_properties_are_proved_with_region_method_and_time(tmp_path: P
     assert premises.status == ("proved" if installed else "not measured")
     shapes = [e for e in premises.evidence if e.check == "proof:lemma-1-premises"]
     assert [e.design for e in shapes] == list(by_id["lemma-1-premises"].claim.space.designs)
-    assert all("xi in (-1, 1)" in e.detail for e in shapes if e.design != "quadratic")
+    assert all("xi in (-1.0, 1.0)" in e.detail for e in shapes if e.design != "quadratic")
 
 
 def claims_designs() -> dict[str, Any]:
@@ -540,8 +540,12 @@ def test_a_claim_about_one_step_of_the_proof_carries_that_steps_figure(tmp_path:
         _write_summary(tmp_path / scenario, scenario, "paper", {"proof_steps": entry})
     eq_19 = next(c for c in claims.PAPER_CLAIMS if c.id == "eq-19")
     cell = build_registry(tmp_path, tmp_path, claims=(eq_19,)).claims[0].cells["paper"]
-    assert cell.status == "holds"
-    assert cell.confidence == "0 of 500; p ≤ 6.0e-3 (proof_steps on paper-static, the weakest of 2)"
+    # (19) is proved; the figure of the step's draws stands beside the proof.
+    assert cell.status == "proved"
+    assert cell.confidence == (
+        "proved by proof:(19) on the region each states; sampled beside it: 0 of 500; "
+        "p ≤ 6.0e-3 (proof_steps on paper-static, the weakest of 2)"
+    )
     # Draws that broke (19) itself, though the shrunk counterexample is at (32): never holds.
     steps["(19)"] = {"n": 500, "violations": 2, "upper_95": clopper_pearson_upper(2, 500)}
     _write_summary(tmp_path / "paper-static", "paper-static", "paper", {"proof_steps": entry})

@@ -269,12 +269,11 @@ class ClaimCell:
         A ``holds``: the weakest i.i.d. bound ("p ≤ 1.5e-3", with the judged share where not
         every draw was judged), "no i.i.d." if a search bearing on it drew none, or what a
         deterministic claim rests on. A ``violated``: the largest i.i.d. share of violations
-        among its searches ("870 of 1,982"), or "confirmed". A ``proved``: "proof". Other
-        statuses: nothing.
+        among its searches ("870 of 1,982"), or "confirmed". A ``proved``: that of the sampled
+        checks beside its proofs, as a ``holds``. Other statuses: nothing.
         """
         if self.status == "proved":
-            sampled = self._sampled()
-            return "proof" + (f", {sampled.figure}" if sampled.evidence else "")
+            return self._sampled().figure
         if self.status == "violated":
             seen = [
                 e.iid

@@ -438,7 +438,7 @@ def _glance(registry: Registry) -> list[str]:
         "(28) `paper`, and under the corrected law. Beside `holds`: the weakest Clopper-Pearson "
         "95 % bound on the violation probability of the i.i.d. draws that bear on it (with the "
         "share judged where not all were), or what a deterministic claim rests on; beside "
-        "`proved`: the same of the sampled checks beside its proof; beside "
+        "`proved` (a proof on its stated region): the same of the sampled checks beside it; beside "
         "`violated`: the most i.i.d. draws any of its searches saw violate it. "
         "[Details](#claims-in-detail) per claim below; the data in [claims.json](claims.json).",
         *under_limits,
