@@ -24,7 +24,7 @@ from verification.proofs import (
     prove_property_2,
     prove_property_3,
 )
-from verification.properties import random_workspace
+from verification.properties import property_1, property_2, property_3, random_workspace, workspace
 
 
 def arb_robot(robot: Robot) -> Robot:
@@ -110,3 +110,28 @@ def test_a_regressor_with_one_wrong_entry_is_refuted_at_a_certified_state() -> N
     assert any(not r.contains(0) for r in wrong)  # the ball excludes the claimed 0
     assert all(r.contains(0) for r in right)
     assert prove_property_2(WrongRegressor()).status == PROVED  # the regressor is not in it
+
+
+AGREEING = [
+    ("paper arm", Robot(), ("proved", "proved", "proved")),
+    ("negative mass", Robot(m1=-1.4), ("refuted", "proved", "proved")),
+    ("wrong regressor", WrongRegressor(), ("proved", "proved", "refuted")),
+]
+
+
+@pytest.mark.parametrize(("name", "robot", "verdicts"), AGREEING, ids=[a[0] for a in AGREEING])
+def test_the_proofs_and_the_sampled_checks_agree(
+    name: str, robot: Robot, verdicts: tuple[str, str, str]
+) -> None:
+    """A second derivation of each verdict: the harness's sampled checks of Properties 1-3 on
+    the paper-static workspace find violated exactly what the proofs refute."""
+    scenario = SCENARIOS["paper-static"].make()
+    proofs = (
+        prove_inertia(robot, scenario.constraint.bound().tolist(), scenario.elbow),
+        prove_property_2(robot),
+        prove_property_3(robot),
+    )
+    assert tuple(p.status for p in proofs) == verdicts
+    space = dataclasses.replace(workspace(scenario), robot=robot)
+    sampled = tuple(check(space).status for check in (property_1, property_2, property_3))
+    assert sampled == tuple("violated" if v == REFUTED else "holds" for v in verdicts)
