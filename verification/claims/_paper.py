@@ -68,7 +68,7 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
         "alpha-c1",
         Source("Section III", "eq. (20)"),
         "alpha_i and d alpha_i / d z_i are continuous at z_i = 0, so alpha is C1",
-        ("alpha_c1",),
+        ("alpha_c1", "proof:(20)"),
         Space(_BOTH),
     ),
     Claim(

@@ -33,6 +33,7 @@ PROOF_CHECKS = {
     "by the rational form of E')",
     "proof:(19)": "(19) an identity of controller's V1 and its slope on symbols, each side of "
     "z = 0",
+    "proof:(20)": "(20) alpha and d alpha/dz polynomials in z on each side, equal at z = 0",
     "proof:(21)": "(21) S^2 - (k_dot/k)^2 > 0 by sympy's assumptions, and S >= 0",
     "proof:(22)": "(22) an identity to -sum xi E' (S + k_dot/k), <= 0 by Lemma 1's premises "
     "and (21)",

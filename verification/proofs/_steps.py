@@ -8,6 +8,9 @@ of ``z_i = 0`` (the code's branches decided on the side's domain):
 
 - (19): ``d/dt V1 = sum_i w_i (z_dot_i - z_i k_dot_i / k_i)``, ``w = dV1/dz``, by the chain rule
   through ``z`` and both limits: an identity.
+- (20): ``alpha_i`` and ``d alpha_i / d z_i`` (sympy's derivative of
+  ``blf.stabilising_function``, and ``blf.stabilising_function_dz``) are polynomials in
+  ``z_i`` on each side whose values at ``z_i = 0`` agree: ``alpha`` is C1 there.
 - (21): ``S + k_dot / k > 0``: ``S^2 - (k_dot / k)^2`` is the other ratio squared plus
   ``lambda`` (an identity), positive, and ``S >= 0``.
 - (22): with ``z_dot = v + alpha - xd_dot``, ``V1_dot + rho - w v = -sum_i xi_i E'(xi_i) (S_i
@@ -62,7 +65,7 @@ from verification.proofs._symbolic import Symbolic, evaluate_expression, express
 Array = NDArray[np.float64]
 
 #: The steps proved here, in the paper's order.
-STEPS = ("(19)", "(21)", "(22)", "(27)", "(32)")
+STEPS = ("(19)", "(20)", "(21)", "(22)", "(27)", "(32)")
 
 #: The counter-state of a failing (32): each ``z_i`` this share of its active limit below 0,
 #: ``v`` this velocity error (m/s), and ``theta_tilde = c psi^T v`` with ``2 c |psi^T v|^2``
@@ -221,6 +224,33 @@ def _rate_residual(terms: _Terms) -> sp.Expr:
         sp.diff(terms.v1, k) * kd for k, kd in zip(_KA + _KB, _KA_DOT + _KB_DOT, strict=True)
     )
     return chain - terms.v1_rate(_Z_DOT)
+
+
+def _smooth_alpha() -> tuple[ProofStatus, str, CounterPoint | None]:
+    """(20): ``alpha`` C1 at ``z_i = 0``, from its two sides' expressions."""
+    above, below = (_Terms(DESIGNS[DEFAULT], (up, up)) for up in (True, False))
+    limits, gains = _limits(), _gains()
+    for i, z in enumerate(_Z):
+        sides = []
+        for terms, up in ((above, True), (below, False)):
+            alpha = terms.alpha[i]
+            coded = _list(blf.stabilising_function_dz(_sides((up, up)), limits, gains))[i]
+            if not (alpha.is_polynomial(z) and _zero(sp.diff(alpha, z) - coded)):
+                why = f"alpha_{i + 1} is not a polynomial in z_{i + 1} whose slope is coded"
+                return NOT_PROVED, why, None
+            sides.append((alpha.subs(z, 0), coded.subs(z, 0)))
+        (a, da), (b, db) = sides
+        for jump in (a - b, da - db):
+            if not _zero(jump):
+                found = _witness(jump, (True, True))
+                why = f"alpha_{i + 1} or its slope jumps at z_{i + 1} = 0 by {sp.simplify(jump)}"
+                return (REFUTED if found else NOT_PROVED), why, found
+    return (
+        PROVED,
+        "on each side alpha_i is a polynomial in z_i, its slope is blf.stabilising_function_dz, "
+        "and both agree at z_i = 0 (alpha = xd_dot, d alpha/dz = -S)",
+        None,
+    )
 
 
 @functools.cache
@@ -417,6 +447,8 @@ def _decide(
     if step == "(19)":
         status, detail, found = _rate(design)
         return status, f"dV1/dt by the chain rule - (19): {detail}", found
+    if step == "(20)":
+        return _smooth_alpha()
     if step == "(21)":
         return (*_damping_proof(), None)
     if step == "(27)":

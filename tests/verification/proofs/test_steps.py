@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from planted import WrongBandSlope
 
-from controller import SCENARIOS, Scenario
+from controller import SCENARIOS, Scenario, blf
 from controller.designs import DESIGNS, TimeVaryingAsymmetricBarrier, designs
 from verification.proofs import NOT_PROVED, PROVED, REFUTED, STEPS, Proof, prove_step
 from verification.properties import proof_margins
@@ -76,3 +76,16 @@ def test_a_step_it_does_not_know_or_a_torque_limit_is_refused() -> None:
         prove_step("(30)", scenario("sign-corrected"))
     with pytest.raises(ValueError, match="cuts the torque"):
         prove_step("(32)", scenario("sign-corrected").replace(torque_limit=(10.0, 10.0)))
+
+
+def test_an_alpha_that_jumps_at_z_0_is_refuted(monkeypatch: pytest.MonkeyPatch) -> None:
+    """(20) is proved for the controller's alpha, and refuted for one with a step at z = 0."""
+    assert prove_step("(20)", scenario("paper")).status == PROVED
+    coded = blf.stabilising_function
+
+    def jumping(z: Any, limits: Any, xd_dot: Any, gains: Any) -> Any:
+        return coded(z, limits, xd_dot, gains) + np.where(z > 0, 0.0, 1e-3)
+
+    monkeypatch.setattr(blf, "stabilising_function", jumping)
+    proof = prove_step("(20)", scenario("paper"))
+    assert proof.status == REFUTED and "jumps" in proof.detail
