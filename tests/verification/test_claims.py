@@ -7,8 +7,10 @@ committed under ``reports/`` (never from statuses written here), on a small fixe
   numerical checks (Properties 1-3, the paper's own runs) and ``feasible-set.json``;
 - a ``violated`` status is replayed from its committed counterexample JSON and must still be
   violated on the fast path and confirmed by the independent re-check;
-- a ``holds`` status gets a small search (3 examples per property, a short horizon) that must not
-  confirm a violation.
+- a ``holds`` status, and the sampled evidence of a ``proved`` one, gets a small search (3
+  examples per property, a short horizon) that must not confirm a violation;
+- a ``proved`` status is re-derived by running its proofs again: one that no longer goes
+  through turns the cell back to its samples' status, which the first check reports.
 """
 
 from __future__ import annotations
@@ -584,13 +586,15 @@ def derived() -> claims.Registry:
     return build_registry(CHECKS, REPORTS, REPORTS / "feasible-set.json")
 
 
-def _evidence(registry: dict[str, Any], status: str) -> list[tuple[str, str, Evidence]]:
+def _evidence(
+    registry: dict[str, Any], status: str, cells: tuple[str, ...] = ()
+) -> list[tuple[str, str, Evidence]]:
     """``(claim, column, evidence)`` of every counting evidence of ``status`` in cells of that
-    status, from a ``claims.json`` document."""
+    status (or of one of ``cells``), from a ``claims.json`` document."""
     out = []
     for claim in registry["claims"]:
         for column, cell in claim["columns"].items():
-            if cell["status"] != status:
+            if cell["status"] not in (status, *cells):
                 continue
             for entry in cell["evidence"]:
                 if entry["counts"] and entry["status"] == status:
@@ -631,7 +635,8 @@ def test_every_holds_status_survives_a_small_search(
 
     wanted: dict[tuple[str, str], set[str]] = {}
     owners: dict[tuple[str, str, str], list[str]] = {}
-    for claim, column, evidence in _evidence(_document(derived), "holds"):
+    # A proved cell's sampled evidence is searched as a holds cell's is.
+    for claim, column, evidence in _evidence(_document(derived), "holds", ("proved",)):
         if evidence.check in PROPERTIES and column != ANY_LAW:
             wanted.setdefault((evidence.scenario, column), set()).add(evidence.check)
             owners.setdefault((evidence.scenario, column, evidence.check), []).append(claim)
