@@ -228,17 +228,10 @@ def test_the_plant_properties_are_proved_with_region_method_and_time(tmp_path: P
     proof = next(e for e in cell.evidence if e.check == "proof:property-2")
     assert " on q1 in (-inf, inf)" in proof.detail and " s): " in proof.detail
     premises = by_id["lemma-1-premises"].cells[ANY_LAW]
-    installed = "rational-blf" in claims_designs()
-    assert premises.status == ("proved" if installed else "not measured")
+    assert premises.status == "proved"
     shapes = [e for e in premises.evidence if e.check == "proof:lemma-1-premises"]
     assert [e.design for e in shapes] == list(by_id["lemma-1-premises"].claim.space.designs)
     assert all("xi in (-1.0, 1.0)" in e.detail for e in shapes if e.design != "quadratic")
-
-
-def claims_designs() -> dict[str, Any]:
-    from controller.designs import designs
-
-    return designs()
 
 
 # -- derivation from summaries, feasible-set.json, the report -----------------------------

@@ -6,14 +6,16 @@ Each names its source, its checks and the space they cover; none carries a statu
 
 from __future__ import annotations
 
+from controller.designs import DESIGNS
 from verification.claims._model import CONSTANT_BARRIER, Claim, Source, Space
 from verification.search import PAPER_DESIGN
 
 _BOTH = ("paper-static", "paper-dynamic")
 _STATIC, _DYNAMIC = ("paper-static",), ("paper-dynamic",)
-#: The designs whose shapes Lemma 1's premises are proved for: the built-in three and the
-#: example plug-in (examples/rational-barrier), which the test session installs.
-_SHAPED = (PAPER_DESIGN, CONSTANT_BARRIER, "quadratic", "rational-blf")
+#: The designs whose shapes Lemma 1's premises are proved for here: the built-in three, which
+#: every environment has (the reports are regenerated without plug-ins; the example plug-in's
+#: proof is tests/verification/proofs/test_shapes.py's).
+_SHAPED = tuple(DESIGNS)
 
 #: Every claim of the paper, in the paper's order.
 PAPER_CLAIMS: tuple[Claim, ...] = (
