@@ -397,17 +397,12 @@ def _identity_proof(
     )
     status: ProofStatus = PROVED
     detail, counterpoint = "", None
-    try:
-        residual = residual_expr(symbolic_robot(robot))
-    except ValueError as error:
-        status, detail = NOT_PROVED, str(error)
+    decided = _vanishing(_canonical(robot), residual_expr)
+    if isinstance(decided, str):
+        status, detail = NOT_PROVED, decided
     else:
-        denominators = []
-        for entry in residual:
-            zero, denominator = vanishes(entry, _ANGLES)
-            denominators.append(denominator)
-            if not zero:
-                status = NOT_PROVED
+        zero, denominators = decided
+        status = PROVED if zero else NOT_PROVED
         detail = (
             f"{quantity} = 0 identically, for every m1, m2, l1, l2, {where_nonzero(denominators)}"
         )
@@ -428,6 +423,25 @@ def _identity_proof(
         detail,
         counterpoint=counterpoint,
     )
+
+
+def _canonical(robot: Robot) -> Robot:
+    """``robot`` with unit parameters: the key of an identity whose parameters are symbols."""
+    return dataclasses.replace(robot, m1=1.0, m2=1.0, l1=1.0, l2=1.0)
+
+
+@functools.lru_cache(maxsize=32)
+def _vanishing(
+    robot: Robot, residual_expr: Callable[[Robot], sp.Matrix]
+) -> tuple[bool, tuple[sp.Expr, ...]] | str:
+    """Whether every entry of ``residual_expr`` on ``robot``'s class with symbolic parameters
+    vanishes, with the denominators where it may not be defined; or why it cannot be formed."""
+    try:
+        residual = residual_expr(symbolic_robot(robot))
+    except ValueError as error:
+        return str(error)
+    found = [vanishes(entry, _ANGLES) for entry in residual]
+    return all(zero for zero, _ in found), tuple(d for _, d in found)
 
 
 def _joint_region(*groups: Sequence[sp.Symbol]) -> Box:
