@@ -49,7 +49,7 @@ from controller.closed_loop import evaluate
 from controller.designs import DEFAULT, DESIGNS, Design, design_of
 from controller.robot import matvec
 from verification.proofs._balls import Jet, ball_robot, leaf, objects, precision
-from verification.proofs._plant import PLANT_PRECISION, _matrix, symbolic_robot
+from verification.proofs._plant import PLANT_PRECISION, _canonical, _matrix, symbolic_robot
 from verification.proofs._result import (
     NOT_PROVED,
     PROVED,
@@ -452,7 +452,7 @@ def _decide(
     if step == "(21)":
         return (*_damping_proof(), None)
     if step == "(27)":
-        status, detail = _kinetic(scenario.robot)
+        status, detail = _kinetic(_canonical(scenario.robot))
         return status, f"d/dt (v^T Mx v / 2) - v^T (f - psi theta), along (1): {detail}", None
     if step == "(22)":
         return _dissipation(design)
