@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from controller import blf
 from controller.blf import BarrierLimits
 from controller.designs import design_of
+from controller.references import as_times
 from controller.robot import matvec
 from controller.scenarios import Scenario, saturated
 
@@ -72,7 +73,7 @@ def evaluate(
     if law.mutation:
         raise ValueError(f"law {law.name!r} is a mutant of the harness; only the fast path runs it")
     robot, gains, design = scenario.robot, scenario.gains, design_of(scenario)
-    reference, constraint = scenario.signals_at(np.asarray(t, dtype=float))
+    reference, constraint = scenario.signals_at(as_times(t))
     limits = design.limits(scenario, constraint, reference)
     jac = robot.jacobian(q)
     x = robot.forward_kinematics(q)

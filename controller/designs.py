@@ -137,8 +137,9 @@ class Design(abc.ABC):
 
     def inside(self, xi: Array) -> NDArray[np.bool_]:
         """Whether the controller is defined at ``xi`` (every axis inside a barrier's domain)."""
+        # |xi| < inf rather than np.isfinite: the same test evaluates ball arithmetic.
         inside: NDArray[np.bool_] = np.all(
-            np.abs(xi) < 1.0 if self.has_barrier else np.isfinite(xi), axis=-1
+            np.abs(xi) < (1.0 if self.has_barrier else np.inf), axis=-1
         )
         return inside
 

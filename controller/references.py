@@ -20,6 +20,16 @@ class ReferenceSample:
     xd_ddot: Array
 
 
+def as_times(t: ArrayLike) -> Array:
+    """``t`` as an array of doubles, or as it is if it holds objects (balls of ball arithmetic).
+
+    Every signal of time goes through this, so that the closed loop can be evaluated on an
+    interval of time in ball arithmetic as well as at doubles.
+    """
+    out = np.asarray(t)
+    return out if out.dtype == object else out.astype(float)
+
+
 def sinusoids(
     t: ArrayLike,
     offset: tuple[float, float],
@@ -28,7 +38,7 @@ def sinusoids(
     phase: tuple[float, float],
 ) -> tuple[Array, Array, Array]:
     """``offset + amplitude sin(rate t + phase)`` per axis and its first two time derivatives."""
-    t = np.asarray(t, dtype=float)[..., None]
+    t = as_times(t)[..., None]
     amp, w = np.asarray(amplitude, dtype=float), np.asarray(rate, dtype=float)
     angle = w * t + np.asarray(phase)
     sin, cos = np.sin(angle), np.cos(angle)
@@ -68,7 +78,7 @@ class Circle(Reference):
     center: tuple[float, float] = (0.0, 0.0)
 
     def sample(self, t: ArrayLike) -> ReferenceSample:
-        angle = self.rate * np.asarray(t, dtype=float) + self.phase
+        angle = self.rate * as_times(t) + self.phase
         cos, sin = np.cos(angle), np.sin(angle)
         r, w = self.radius, self.rate
         return ReferenceSample(
