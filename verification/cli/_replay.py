@@ -47,13 +47,17 @@ def _replayed(args: argparse.Namespace) -> int:
     from verification import properties as checks
     from verification.rechecks import (
         CounterexampleError,
+        certify,
         check_faithful,
         replay,
         violation_kind,
+        write_certificate,
     )
     from verification.search import Shown, amend, write_shown
 
     path = Path(args.file)
+    if args.certify and args.design is not None:
+        raise _UsageError("--certify encloses the file's own run: it cannot go with --design")
     try:
         replayed = replay(path, args.design)
     except CounterexampleError as error:
@@ -91,6 +95,17 @@ def _replayed(args: argparse.Namespace) -> int:
     print(f"  {faithful.detail}")
     if args.independent:
         amend(path, faithful)
+    if args.certify:
+        certificate = certify(path)
+        low, high = certificate.margin
+        print(
+            f"is the violation certain? {certificate.outcome} at t = {certificate.time:.6g} s "
+            f"(margin in [{low:.4g}, {high:.4g}], width {certificate.width:.3g}, "
+            f"{certificate.steps} steps, {certificate.seconds:.1f} s; {certificate.method})"
+        )
+        print(f"  {certificate.reason}")
+        write_certificate(path, certificate)
+        print(f"certificate written into {path}")
     if not recording.is_file() and (verdict.violated or confirmation.confirmed):
         # Recordings are rebuilt from the JSON, which is what a report keeps.
         again = Shown(name, scenario, verdict, None, states, confirmation, confirming, faithful)
@@ -125,6 +140,13 @@ def _replay_arguments(replay: argparse.ArgumentParser) -> None:
         action="store_true",
         help="answer 'is the fast path faithful?' by a full re-simulation on controller/ "
         "(slow), and write its verdict into the .json and the summary.json beside it",
+    )
+    replay.add_argument(
+        "--certify",
+        action="store_true",
+        help="answer 'is the violation certain?' by a validated integration on balls of "
+        "controller/'s closed loop from the exact initial state (up to 60 s), and write the "
+        "certificate into the .json",
     )
     replay.add_argument(
         "--design",

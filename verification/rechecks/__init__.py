@@ -3,7 +3,9 @@
 Is a violation a numerical artifact (:func:`confirm`: an independent integrator, tighter)? Is
 the fast path faithful to ``controller/`` (:func:`check_faithful`, and the :class:`Audit` of
 every run a search makes)? What did the run do (:func:`violation_kind`)? A counterexample is
-written as JSON that :func:`replay` runs again through the same re-checks.
+written as JSON that :func:`replay` runs again through the same re-checks. Is the violation
+certain, whatever the rounding and truncation (:func:`certify`: a validated integration on
+balls, :func:`enclose`)?
 """
 
 from __future__ import annotations
@@ -21,6 +23,15 @@ if TYPE_CHECKING:
     from verification.rechecks._audit import judged_run as judged_run
     from verification.rechecks._audit import judged_states as judged_states
     from verification.rechecks._audit import run_states as run_states
+    from verification.rechecks._certify import CERTIFIABLE as CERTIFIABLE
+    from verification.rechecks._certify import CERTIFICATE_OUTCOMES as CERTIFICATE_OUTCOMES
+    from verification.rechecks._certify import CERTIFY_BUDGET as CERTIFY_BUDGET
+    from verification.rechecks._certify import CERTIFY_MAX_WIDTH as CERTIFY_MAX_WIDTH
+    from verification.rechecks._certify import Certificate as Certificate
+    from verification.rechecks._certify import certify as certify
+    from verification.rechecks._certify import certify_all as certify_all
+    from verification.rechecks._certify import certify_run as certify_run
+    from verification.rechecks._certify import write_certificate as write_certificate
     from verification.rechecks._confirm import CONFIRM_ATOL as CONFIRM_ATOL
     from verification.rechecks._confirm import (
         CONFIRM_EVALUATIONS_PER_SECOND as CONFIRM_EVALUATIONS_PER_SECOND,
@@ -53,6 +64,13 @@ if TYPE_CHECKING:
     from verification.rechecks._replay import counterexample_json as counterexample_json
     from verification.rechecks._replay import load as load
     from verification.rechecks._replay import replay as replay
+    from verification.rechecks._validated import ENCLOSE_MAX_STEP as ENCLOSE_MAX_STEP
+    from verification.rechecks._validated import ENCLOSE_MIN_STEP as ENCLOSE_MIN_STEP
+    from verification.rechecks._validated import ENCLOSE_ORDER as ENCLOSE_ORDER
+    from verification.rechecks._validated import ENCLOSE_PRECISION as ENCLOSE_PRECISION
+    from verification.rechecks._validated import ENCLOSE_TOLERANCE as ENCLOSE_TOLERANCE
+    from verification.rechecks._validated import Tube as Tube
+    from verification.rechecks._validated import enclose as enclose
 
 if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
     __getattr__, __dir__, __all__ = attach(__name__, __file__)

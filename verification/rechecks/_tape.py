@@ -520,7 +520,8 @@ class Tape:
         """
         out: list[Any] = []
         self._walk(self._root, list(inputs), None, (), out, series=True)
-        return out[0]
+        first: list[Any] = out[0]
+        return first
 
     def _walk(
         self,

@@ -1,95 +1,57 @@
-"""Is a violation certain? Enclose the closed loop's solution rigorously until it shows one.
+"""A validated integrator on Arb balls: Lohner's method with a QR-factored parallelepiped.
 
-:func:`certify` integrates ``controller/``'s closed loop (:func:`controller.vector_field`,
-recorded on a :class:`~verification.rechecks._tape.Tape`) from a counterexample's exact initial
-state with a validated integrator on Arb balls, whose rounding python-flint guarantees, until
-the enclosure of the property's margin lies below zero: the true solution of the equations
-violates the property at that time, whatever the rounding and truncation errors.
-
-The method (Lohner's, of order 2, with a QR-factored parallelepiped). At ``t_k`` the set of
-states is ``Y_k = {c_k + A_k r : r in R_k}``: ``c_k`` a vector of doubles, ``A_k`` a matrix of
-doubles, ``R_k`` a box of balls that holds 0 (so ``c_k`` lies in ``Y_k``). One step of
-``h = t_{k+1} - t_k``:
-
-1. *A priori enclosure* (Picard-Lindelof). A box ``B`` with ``[Y_k] + [0, h] f([t_k, t_{k+1}],
-   B)`` inside ``B``'s interior holds every solution from ``Y_k`` on the whole step (they
-   exist there and cannot leave ``B``: each is ``y(t_k) + int f``, and the integral lies in
-   ``[0, h]`` times the hull of ``f`` on ``B``); so does the image, which becomes ``B``.
-2. *Taylor with the remainder of order 2*. ``y(t_{k+1}) = y(t_k) + h f(t_k, y(t_k)) +
-   int_{t_k}^{t_{k+1}} (t_{k+1} - s) y''(s) ds`` and the weight integrates to ``h^2 / 2``, so
-   the last term lies in ``rho = h^2 / 2 y''([t_k, t_{k+1}], B)``, ``y'' = J f + df/dt``
-   (``J = df/dy``, by forward differentiation on the tape).
-3. *Mean value form* against wrapping. With ``T(y) = y + h f(t_k, y)``, ``T(y) - T(c_k)`` lies
-   in ``S (y - c_k)`` for ``S = I + h J(t_k, [Y_k])``, and ``y - c_k`` in ``A_k R_k``: every
-   solution lies in ``u + S A_k R_k`` with ``u = c_k + h f(t_k, c_k) + rho`` (balls).
-4. *Re-factoring*. ``c_{k+1} = mid(u)``, ``A_{k+1}`` the ``Q`` of ``mid(S A_k)`` (columns
-   ordered by how much of the set they carry), and ``R_{k+1} = (A_{k+1}^-1 S A_k) R_k +
-   A_{k+1}^-1 (u - c_{k+1})`` with ``A_{k+1}^-1`` enclosed by Arb. The set turns with the
-   flow instead of being boxed at every step, and ``R_{k+1}`` holds 0 again.
-
-Why order 2 and no higher. ``controller/``'s field is piecewise: ``z_i > 0`` picks the active
-limit, and the coupling (31) has a kink at ``z_i = 0`` (``dg/dz = -1/k_b^2`` or ``-1/k_a^2``).
-It is continuous and piecewise smooth, hence Lipschitz: the solution is ``C^1`` with ``y''``
-bounded, not ``C^2``, across ``z_i = 0``. The remainder of order 2 needs only that: where a
-ball holds both sides, the tape follows both branches, and ``y''`` at almost every time is
-one branch's ``J f + df/dt`` (on the switching surface itself the branches agree, and so do
-their derivatives along it), so the union of the branches' values holds it; the mean value
-form holds likewise with the union of their Jacobians. A Taylor term of order 3 would need
-``y'''``, which does not exist at a crossing.
-
-Step size: ``h`` is chosen so that the width ``rho`` adds, ``h^2 / 2 wid(y'')`` (about
-``h^3 |y'''| / 2``), stays near ``tolerance``, between ``min_step`` and ``max_step``; a step
-with no a priori enclosure is halved. The run stops, ``not certified``, when the enclosure
-grows wider than ``max_width`` (next to a barrier blow-up it does), when no step of
-``min_step`` has an a priori enclosure (the field is undefined on any box that reaches the
-barrier), at the horizon, or when ``budget`` seconds are spent.
-
-The enclosed system is ``controller/``'s code on real numbers: its state- and
-time-dependent operations in ball arithmetic, the constants it combines them with (products
-of the scenario's parameters) as the doubles it forms, a few units of the last place of
-those products away from the exact ones.
+:func:`enclose` encloses every solution of ``y' = f(t, y)`` from a box of balls, with
+python-flint's outward rounding; :func:`verification.rechecks.certify` runs it on
+``controller/``'s closed loop. The set at ``t_k`` is ``{c + A r : r in R}`` (doubles ``c``,
+``A``; balls ``R`` that hold 0). A step of ``h`` takes an a priori box by Picard-Lindelof,
+the centre's Taylor series of order ``order`` with its Lagrange remainder on that box (of
+order 2 with the union of the branches' ``y''`` where the field has a kink on the box), the
+flow's linearisation ``I + h [J] W`` (Gronwall) for the rest of the set, and a QR
+re-factoring against wrapping. The derivation, and why each step control is what it is:
+``docs/explanation/certification.md``.
 """
 
 from __future__ import annotations
 
+import functools
 import math
-import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import Scenario, evaluate, vector_field
-from controller.designs import design_of
-from controller.robot import solve2
 from verification.rechecks._tape import Kink, Tape, union
 
 Array = NDArray[np.float64]
 
-#: The seconds one certification may take (the budget the issue sets on a 2-core machine).
-CERTIFY_BUDGET = 60.0
-#: The width a step's remainder may add to the enclosure, per state component.
-CERTIFY_TOLERANCE = 1e-9
-#: The enclosure's largest diameter (rad, rad/s, kg) past which nothing is certified.
-CERTIFY_MAX_WIDTH = 1.0
-#: The Taylor order of a step where the field is smooth on the step's box.
-CERTIFY_ORDER = 10
-#: Bits of the balls' midpoints.
-CERTIFY_PRECISION = 64
-#: The longest and shortest step, in s.
-CERTIFY_MAX_STEP, CERTIFY_MIN_STEP = 2e-2, 1e-9
-#: The properties whose violation :func:`certify` encloses: the trace properties of a run.
-CERTIFIABLE = ("barrier", "constraint", "region", "bounded", "lyapunov")
+#: The width a step may add to the enclosure, per component: 1e-7, so that the 10^4 steps a
+#: budget of 60 s allows add at most 1e-3 (rad, rad/s, kg), below the committed
+#: counterexamples' margins (2e-3 m and more, 1e-3 rad being 3e-4 m at the arm's 0.3 m links).
+ENCLOSE_TOLERANCE = 1e-7
+#: The Taylor order of a step where the field is smooth on the step's box: the remainder
+#: falls as ``h^(order + 1)``, and order 10 lets the steps be limited by the set's spread
+#: (which falls only as ``h^2``), not by the remainder.
+ENCLOSE_ORDER = 10
+#: Bits of the balls' midpoints: 64, eleven more than a double's, so that the rounding
+#: (2^-64 relative) stays far below any tolerance above.
+ENCLOSE_PRECISION = 64
+#: The longest step, in s: the reference's and the limits' period is 4 pi s; 2e-2 s keeps
+#: the time span of a step's box short next to it.
+ENCLOSE_MAX_STEP = 2e-2
+#: The shortest step, in s: 1e-9, so that a step still moves ``t`` (about 1e-16 s at 30 s)
+#: by far more than the spacing of doubles.
+ENCLOSE_MIN_STEP = 1e-9
 
 
 @dataclass(frozen=True)
 class Tube:
-    """The enclosure a certification computed: boxes at the step ends and over each step.
+    """An enclosure of every solution: boxes at the step ends and over each step.
 
-    ``lower``, ``upper`` have shape ``(n + 1, 6)`` at the times ``t``; ``step_lower``,
-    ``step_upper`` shape ``(n, 6)``, holding the solution on ``[t[k], t[k + 1]]``.
+    ``lower``, ``upper`` have shape ``(n + 1, d)`` at the times ``t``; ``step_lower``,
+    ``step_upper`` shape ``(n, d)``, holding the solutions on ``[t[k], t[k + 1]]``.
+    ``stopped`` says why the enclosure ended before ``until`` (empty if it did not).
     """
 
     t: Array
@@ -97,68 +59,18 @@ class Tube:
     upper: Array
     step_lower: Array
     step_upper: Array
+    stopped: str
 
 
 @dataclass(frozen=True)
-class Certification:
-    """A validated integration of a counterexample's run, and what it showed.
+class Step:
+    """One step's end: the time, the hull of the set there, the box over the step and the
+    method of its centre (``Taylor`` or ``order 2 across a kink``)."""
 
-    ``status`` is ``certified`` (the property's margin, enclosed, lies below zero at ``time``:
-    the true solution violates it) or ``not certified`` (``detail`` says why: the enclosure
-    grew too wide, the budget ran out, the horizon was reached). ``margin`` is the enclosure
-    ``(lower, upper)`` of the margin at ``time``, in the property's unit; ``width`` the
-    largest diameter of the state's enclosure there; ``time`` the certifying time or the
-    time reached.
-    """
-
-    name: str
-    status: str
-    detail: str
-    margin: tuple[float, float]
-    time: float
-    width: float
-    steps: int
-    seconds: float
+    t: float
+    box: list[Any]
+    over: list[Any]
     method: str
-    tube: Tube | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def certified(self) -> bool:
-        """Whether the violation is certain."""
-        return self.status == "certified"
-
-
-def _signals(scenario: Scenario, v: list[Any]) -> Any:
-    y = np.array(v[1:], dtype=object)
-    return evaluate(scenario, v[0], y[0:2], y[2:4], y[4:6])
-
-
-def _energy(scenario: Scenario, v: list[Any]) -> list[Any]:
-    """``V1``, the kinetic part and the adaptive part of ``V2``, and ``V2``."""
-    signals = _signals(scenario, v)
-    theta = scenario.robot.theta
-    tilde = np.array(v[5:7], dtype=object) - theta
-    adaptive = 0.5 * np.sum(tilde**2 / np.asarray(scenario.gains.Gamma))
-    return [signals.V1, signals.V2 - signals.V1 - adaptive, adaptive, signals.V2]
-
-
-def _dissipation(scenario: Scenario, v: list[Any]) -> list[Any]:
-    """``rho + v^T Kv v`` of (32), ``rho`` the design's."""
-    signals = _signals(scenario, v)
-    kz, kv = np.asarray(scenario.gains.Kz), np.asarray(scenario.gains.Kv)
-    rho = np.sum(design_of(scenario).dissipation(signals.xi, kz))
-    return [rho + np.sum(kv * signals.v**2)]
-
-
-#: Each certifiable property's margin (in its unit, negative where violated) as a function of
-#: ``[t, state]``, or the signals its margin is formed from.
-_MARGINS: dict[str, Callable[[Scenario, list[Any]], list[Any]]] = {
-    "barrier": lambda s, v: [np.min(1.0 - np.abs(_signals(s, v).xi))],
-    "constraint": lambda s, v: [np.min((lambda g: g.kc - np.abs(g.x))(_signals(s, v)))],
-    "region": lambda s, v: [s.constraint.region_margin(_signals(s, v).x, v[0])],
-    "bounded": _energy,
-    "lyapunov": _energy,
-}
 
 
 def _rad(x: Any) -> float:
@@ -169,63 +81,9 @@ def _finite(balls: Sequence[Any]) -> bool:
     return all(b.is_finite() for b in balls)
 
 
-class _Margin:
-    """A property's margin along the enclosure, as balls, from the exact start on.
-
-    For ``bounded``, ``1 - max(V1, kinetic, adaptive) / V2(0)``. For ``lyapunov``, (32) as
-    ``W = V2 + int_0^t (rho + v^T Kv v)`` non-increasing: ``(W(t_i) - W(t_k)) / V2(0)`` for
-    the earlier step end ``t_i`` of the least upper bound (``int`` summed from each step's
-    ``h`` times the dissipation's enclosure on its box).
-    """
-
-    def __init__(self, scenario: Scenario, name: str, start: list[Any]) -> None:
-        import flint
-
-        self._name, self._arb = name, flint.arb
-        self._tape = Tape(lambda v: _MARGINS[name](scenario, v), 7)
-        self._v2 = union(self._tape.values(start))[3] if name in ("bounded", "lyapunov") else None
-        self._dissipation = (
-            Tape(lambda v: _dissipation(scenario, v), 7) if name == "lyapunov" else None
-        )
-        self._integral = flint.arb(0)
-        self._least: Any = None
-
-    def at(self, point: list[Any], step: list[Any] | None, h: Any) -> Any:
-        """The margin at ``point`` (``[t, state]``); ``step`` is the box of the step before."""
-        values = union(self._tape.values(point))
-        if self._v2 is None:
-            return values[0]
-        if self._name == "bounded":
-            largest = values[0].max(values[1]).max(values[2])
-            return 1 - largest / self._v2
-        if step is not None and self._dissipation is not None:
-            d = union(self._dissipation.values(step))[0]
-            self._integral += h * d
-        w = values[3] + self._integral
-        least = self._least
-        if least is None or w.upper() < least.upper():
-            self._least = w
-        return self._arb(0) if least is None else (least - w) / self._v2
-
-
-def _initial(scenario: Scenario) -> list[Any]:
-    """The exact initial state's balls: joint angles by ``controller/``'s inverse kinematics.
-
-    From the task-space position, velocity and estimates the scenario gives (doubles, exact).
-    """
-    import flint
-
-    robot, elbow = scenario.robot, scenario.elbow
-
-    def state(v: list[Any]) -> list[Any]:
-        x = np.array(v[0:2], dtype=object)
-        q = robot.inverse_kinematics(x, elbow)
-        qdot = solve2(robot.jacobian(q), np.array(v[2:4], dtype=object))
-        return [*q, *qdot]
-
-    given = (*scenario.initial_position, *scenario.initial_velocity)
-    joint = union(Tape(state, 4).values([flint.arb(float(g)) for g in given]))
-    return [*joint, *(flint.arb(float(e)) for e in scenario.theta_hat0)]
+def width(box: Sequence[Any]) -> float:
+    """The largest diameter of a box of balls."""
+    return max(2.0 * _rad(b) for b in box)
 
 
 @dataclass
@@ -312,6 +170,9 @@ class _Lohner:
         flint = self._flint
         arb = flint.arb
         box, t = s.hull(), arb(s.t)
+        a = flint.arb_mat(s.A.tolist())
+        n = len(s.R)
+        size = np.array([float(abs(r).upper()) for r in s.R])
         centre = [arb(float(v)) for v in s.c]
         try:
             f0 = union(self._field.values([t, *box]))
@@ -324,7 +185,7 @@ class _Lohner:
         except Kink:
             coefficients = None
         while True:
-            t1 = s.t + h
+            t1 = float(s.t + h)
             if not h >= self._min_step or t1 <= s.t:
                 return (
                     f"no step of {self._min_step:g} s or longer has an a priori enclosure at "
@@ -339,22 +200,28 @@ class _Lohner:
                 h *= 0.5
                 continue
             u, jacobian, excess, order = taken
-            if excess > 8.0 * self._tolerance and h > 2.0 * self._min_step:
-                h *= max(0.2, 0.9 * (self._tolerance / excess) ** (1 / (order + 1)))
+            flow = self._flow(length, jacobian)
+            moved = flow * a
+            # The width the flow's interval part adds to the set, |R| times its radii: it
+            # falls as h^2 (the Jacobian's range over a box of width about h |f|).
+            spread = max(
+                sum(_rad(moved[i, k]) * size[k] for k in range(n) if size[k]) for i in range(n)
+            )
+            worst, power = max((excess, order + 1), (spread, 2))
+            if worst > 8.0 * self._tolerance and h > 2.0 * self._min_step:
+                h *= max(0.2, 0.9 * (self._tolerance / worst) ** (1 / power))
                 continue
             break
-        flow = self._flow(length, jacobian)
-        moved = flow * flint.arb_mat(s.A.tolist())
-        middle = np.array([[float(moved[i, k].mid()) for k in range(6)] for i in range(6)])
-        spread = np.linalg.norm(middle, axis=0) * np.array([_rad(r) for r in s.R])
-        q, _ = np.linalg.qr(middle[:, np.argsort(-spread, kind="stable")])
+        middle = np.array([[float(moved[i, k].mid()) for k in range(n)] for i in range(n)])
+        spread_of = np.linalg.norm(middle, axis=0) * size
+        q, _ = np.linalg.qr(middle[:, np.argsort(-spread_of, kind="stable")])
         inverse = flint.arb_mat(q.tolist()).inv()
         c = np.array([float(v.mid()) for v in u])
         rest = flint.arb_mat([[v - float(m)] for v, m in zip(u, c, strict=True)])
         r = (inverse * moved) * flint.arb_mat([[v] for v in s.R]) + inverse * rest
-        grown = 0.9 * (self._tolerance / max(excess, 1e-300)) ** (1 / (order + 1))
+        grown = 0.9 * (self._tolerance / max(worst, 1e-300)) ** (1 / power)
         method = "Taylor" if order > 1 else "order 2 across a kink"
-        out = _Set(t1, c, q, [r[i, 0] for i in range(6)])
+        out = _Set(t1, c, q, [r[i, 0] for i in range(n)])
         return out, step, h * min(2.0, max(0.5, grown)), method
 
     def _centre(
@@ -376,7 +243,8 @@ class _Lohner:
             jets = self._field.jets([span, *step])
         except ValueError:
             return None
-        jacobian = [union([[g[i][k] for k in range(1, 7)] for _, g in jets]) for i in range(6)]
+        n = len(step)
+        jacobian = [union([[g[i][k] for k in range(1, n + 1)] for _, g in jets]) for i in range(n)]
         if not all(_finite(row) for row in jacobian):
             return None
         if coefficients is not None:
@@ -394,7 +262,7 @@ class _Lohner:
                 return u, jacobian, max(_rad(r) for r in rest), self._order
         second = union(
             [
-                [sum((g[i][k + 1] * f[k] for k in range(6)), g[i][0]) for i in range(6)]
+                [sum((g[i][k + 1] * f[k] for k in range(n)), g[i][0]) for i in range(n)]
                 for f, g in jets
             ]
         )
@@ -414,167 +282,115 @@ class _Lohner:
         ``W = I + [-d, d]`` entrywise with ``d = exp(h ||[J]||) - 1`` holds it over the step
         (Gronwall's bound on ``Phi' = M Phi``, ``M`` in ``[J]``).
         """
-        flint = self._flint
-        norm = max(sum(float(abs(v).upper()) for v in row) for row in jacobian)
-        spread = float((length * norm).exp().upper()) - 1.0
-        w = flint.arb_mat(
-            [[int(i == k) + flint.arb(0, spread) for k in range(6)] for i in range(6)]
+        flint, n = self._flint, len(jacobian)
+        norm = functools.reduce(
+            lambda a, b: a.max(b), (sum((abs(v) for v in row), flint.arb(0)) for row in jacobian)
         )
-        return _identity(flint) + flint.arb_mat(jacobian) * w * length
+        spread = flint.arb(0, ((length * norm).exp() - 1).upper())
+        w = flint.arb_mat([[int(i == k) + spread for k in range(n)] for i in range(n)])
+        return _identity(flint, n) + flint.arb_mat(jacobian) * w * length
 
 
-def _identity(flint: Any) -> Any:
-    return flint.arb_mat([[int(i == k) for k in range(6)] for i in range(6)])
+def _identity(flint: Any, n: int) -> Any:
+    return flint.arb_mat([[int(i == k) for k in range(n)] for i in range(n)])
 
 
-def _width(box: Sequence[Any]) -> float:
-    return max(2.0 * _rad(b) for b in box)
-
-
-@dataclass(frozen=True)
-class _Settings:
-    until: float
-    order: int
-    tolerance: float
-    max_width: float
-    budget: float
-    max_step: float
-    min_step: float
-    keep_tube: bool
-
-
-def certify(
-    scenario: Scenario,
-    name: str,
+def march(
+    field: Tape,
+    start: Sequence[Any],
+    until: float,
     *,
-    until: float | None = None,
-    order: int = CERTIFY_ORDER,
-    tolerance: float = CERTIFY_TOLERANCE,
-    max_width: float = CERTIFY_MAX_WIDTH,
-    budget: float = CERTIFY_BUDGET,
-    precision: int = CERTIFY_PRECISION,
-    max_step: float = CERTIFY_MAX_STEP,
-    min_step: float = CERTIFY_MIN_STEP,
-    keep_tube: bool = False,
-) -> Certification:
-    """Enclose the run of ``scenario`` until property ``name`` is violated for certain.
+    order: int = ENCLOSE_ORDER,
+    tolerance: float = ENCLOSE_TOLERANCE,
+    max_step: float = ENCLOSE_MAX_STEP,
+    min_step: float = ENCLOSE_MIN_STEP,
+) -> Iterator[Step | str]:
+    """The steps of the enclosure from the balls ``start`` at ``t = 0`` until ``until``.
+
+    ``field`` is a tape of ``f`` on ``[t, *y]``. Each item is a :class:`Step`, or the reason
+    no further step could be taken (the last item then). The caller sets the precision.
+    """
+    c = np.array([float(v.mid()) for v in start])
+    s = _Set(0.0, c, np.eye(len(c)), [v - float(m) for v, m in zip(start, c, strict=True)])
+    lohner = _Lohner(field, order, tolerance, min_step)
+    h = max_step * 1e-2
+    while s.t < until:
+        taken = lohner.step(s, min(h, max_step, until - s.t))
+        if isinstance(taken, str):
+            yield taken
+            return
+        s, over, h, method = taken
+        yield Step(s.t, s.hull(), over, method)
+
+
+def enclose(
+    function: Callable[[list[Any]], Sequence[Any]],
+    start: Sequence[float | Any],
+    until: float,
+    *,
+    order: int = ENCLOSE_ORDER,
+    tolerance: float = ENCLOSE_TOLERANCE,
+    max_step: float = ENCLOSE_MAX_STEP,
+    min_step: float = ENCLOSE_MIN_STEP,
+    precision: int = ENCLOSE_PRECISION,
+) -> Tube:
+    """Enclose every solution of ``y' = f(t, y)`` from ``start`` at ``t = 0`` until ``until``.
 
     Parameters
     ----------
-    scenario
-        The counterexample's scenario; its initial state is taken exactly.
-    name
-        A property of :data:`CERTIFIABLE`; any other is ``not certified``, saying why.
+    function
+        ``f`` as a function of the list ``[t, *y]``, written with arithmetic, numpy's
+        functions of object arrays, or ``controller/``'s code (see
+        :class:`~verification.rechecks._tape.Tape`).
+    start
+        The initial state: doubles (exact) or balls.
     until
-        The last time to integrate to; the scenario's horizon by default.
-    order
-        The Taylor order of the centre's steps where the field is smooth.
-    tolerance, max_width, max_step, min_step
-        The width a step's remainder may add, the enclosure's largest diameter, and the
-        longest and shortest step (see the module docstring).
-    budget
-        Seconds of wall time before giving up.
-    precision
-        Bits of the balls' midpoints.
-    keep_tube
-        Keep the enclosure itself, as :attr:`Certification.tube`.
+        The last time, in the field's unit.
+    order, tolerance, max_step, min_step, precision
+        The Taylor order where the field is smooth, the width a step may add, the longest
+        and shortest step, and the balls' bits (see the constants' comments).
 
     Returns
     -------
-    Certification
-        ``certified`` at the first step end whose enclosed margin lies below zero, or ``not
-        certified`` with the reason.
+    Tube
+        The boxes; ``stopped`` says why it ended early, if it did.
+
+    Raises
+    ------
+    ValueError
+        For an empty ``start`` or a negative ``until``.
     """
     import flint
 
-    method = (
-        f"Lohner with QR, Taylor order {order} (2 across kinks), on Arb balls of "
-        f"{precision} bits: controller/'s field, tolerance {tolerance:g}"
-    )
-    if name not in CERTIFIABLE:
-        reason = f"{name} is not a property of one run that this method encloses"
-        nothing = (math.nan, math.nan)
-        return Certification(name, "not certified", reason, nothing, 0.0, 0.0, 0, 0.0, method)
-    end = scenario.horizon if until is None else until
-    settings = _Settings(end, order, tolerance, max_width, budget, max_step, min_step, keep_tube)
+    if not len(start) or not until >= 0:
+        raise ValueError(f"enclose needs a state and until >= 0, got {len(start)} and {until!r}")
     before = flint.ctx.prec
     flint.ctx.prec = precision
     try:
-        return _run(scenario, name, settings, method)
+        balls = [flint.arb(v) if isinstance(v, int | float) else v for v in start]
+        tape = Tape(function, len(balls) + 1)
+        boxes: list[Step] = [Step(0.0, balls, balls, "start")]
+        stopped = ""
+        for item in march(tape, balls, until, order=order, tolerance=tolerance,
+                          max_step=max_step, min_step=min_step):  # fmt: skip
+            if isinstance(item, str):
+                stopped = item
+            else:
+                boxes.append(item)
+        return _tube(boxes, stopped)
     finally:
         flint.ctx.prec = before
 
 
-def _run(scenario: Scenario, name: str, settings: _Settings, method: str) -> Certification:
-    import flint
-
-    arb = flint.arb
-    started = time.perf_counter()
-    field_tape = Tape(
-        lambda v: list(vector_field(scenario, v[0], np.array(v[1:], dtype=object))), 7
-    )
-    start = _initial(scenario)
-    c = np.array([float(v.mid()) for v in start])
-    s = _Set(0.0, c, np.eye(6), [v - float(m) for v, m in zip(start, c, strict=True)])
-    watch = _Margin(scenario, name, [arb(0.0), *start])
-    lohner = _Lohner(field_tape, settings.order, settings.tolerance, settings.min_step)
-    margin = watch.at([arb(0.0), *start], None, None)
-    tube: list[tuple[float, list[Any], list[Any] | None]] = [(0.0, start, None)]
-    kinds: dict[str, int] = {}
-    h, box = settings.max_step * 1e-2, start
-
-    def result(status: str, why: str) -> Certification:
-        kept = _tube(tube) if settings.keep_tube else None
-        finite = margin.is_finite()
-        bounds = (float(margin.lower()), float(margin.upper())) if finite else (-math.inf, math.inf)
-        steps = ", ".join(f"{n} {kind}" for kind, n in kinds.items()) or "no step"
-        detail = f"{why} ({steps})"
-        seconds = time.perf_counter() - started
-        count = sum(kinds.values())
-        return Certification(
-            name, status, detail, bounds, s.t, _width(box), count, seconds, method, kept
-        )
-
-    while True:
-        width, shown = _width(box), margin.str(4, radius=True)
-        if margin < 0:
-            return result("certified", f"the enclosed margin {shown} < 0 at t = {s.t:.6g} s")
-        if width > settings.max_width:
-            return result(
-                "not certified",
-                f"the enclosure widened to {width:.3g} at t = {s.t:.6g} s before the margin "
-                f"was decided: {shown}",
-            )
-        if time.perf_counter() - started > settings.budget:
-            return result(
-                "not certified",
-                f"budget: {settings.budget:g} s spent at t = {s.t:.6g} s, width {width:.3g}, "
-                f"margin {shown}",
-            )
-        if s.t >= settings.until:
-            return result(
-                "not certified",
-                f"the margin's enclosure never lay below zero up to t = {s.t:.6g} s (last {shown})",
-            )
-        taken = lohner.step(s, min(h, settings.max_step, settings.until - s.t))
-        if isinstance(taken, str):
-            return result("not certified", f"{taken}, width {width:.3g}, margin {shown}")
-        previous = arb(s.t)
-        s, step, h, kind = taken
-        kinds[kind] = kinds.get(kind, 0) + 1
-        box = s.hull()
-        length, span = arb(s.t) - previous, previous.union(arb(s.t))
-        margin = watch.at([arb(s.t), *box], [span, *step], length)
-        if settings.keep_tube:
-            tube.append((s.t, box, step))
-
-
-def _tube(tube: list[tuple[float, list[Any], list[Any] | None]]) -> Tube:
+def _tube(steps: list[Step], stopped: str) -> Tube:
     def bounds(boxes: list[list[Any]]) -> tuple[Array, Array]:
-        lower = np.array([[float(b.lower()) for b in box] for box in boxes]).reshape(-1, 6)
-        upper = np.array([[float(b.upper()) for b in box] for box in boxes]).reshape(-1, 6)
-        return lower, upper
+        d = len(steps[0].box)
+        # A double's nearest to an endpoint, moved one ulp outward: the bounds still hold.
+        lower = np.array([[float(b.lower()) for b in box] for box in boxes]).reshape(-1, d)
+        upper = np.array([[float(b.upper()) for b in box] for box in boxes]).reshape(-1, d)
+        return np.nextafter(lower, -np.inf), np.nextafter(upper, np.inf)
 
-    lower, upper = bounds([box for _, box, _ in tube])
-    step_lower, step_upper = bounds([step for _, _, step in tube[1:] if step is not None])
-    return Tube(np.array([t for t, _, _ in tube]), lower, upper, step_lower, step_upper)
+    lower, upper = bounds([s.box for s in steps])
+    step_lower, step_upper = bounds([s.over for s in steps[1:]])
+    t = np.array([s.t for s in steps])
+    return Tube(t, lower, upper, step_lower, step_upper, stopped)

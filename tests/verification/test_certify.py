@@ -1,0 +1,239 @@
+"""The validated integrator and the certification of counterexamples (verification.rechecks).
+
+Every enclosure is checked against a second derivation: exact solutions of fields with a
+closed form (one with a kink), scipy's DOP853 and Radau at ``rtol = 1e-12`` on
+``controller.vector_field``, and the harness's reference integrator on the compiled kernel.
+Each containment is also required to be narrow, so that it says something.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from helpers import CORPUS
+from scipy.integrate import solve_ivp
+
+from controller import initial_state, paper_static, vector_field
+from verification import properties
+from verification.cli import main
+from verification.rechecks import (
+    CERTIFY_MAX_WIDTH,
+    ENCLOSE_MAX_STEP,
+    ENCLOSE_TOLERANCE,
+    certify,
+    certify_all,
+    certify_run,
+    enclose,
+    load,
+    write_certificate,
+)
+from verification.simulation import integrate, simulate
+
+#: The committed region exit of the sign-corrected law that certifies within the budget.
+REGION = CORPUS / "paper-dynamic-sign-corrected-region.json"
+#: How long the closed loop is enclosed against the independent solutions, in s: as far as
+#: the certification of :data:`REGION` goes (it certifies at about 0.023 s).
+SPAN = 0.02
+
+
+def _linear(v: list[Any]) -> list[Any]:
+    return [-v[1] + 2 * v[2], -2 * v[1] - v[2]]
+
+
+def _linear_exact(t: float) -> list[float]:
+    return [math.exp(-t) * math.cos(2 * t), -math.exp(-t) * math.sin(2 * t)]
+
+
+def _kinked(v: list[Any]) -> list[Any]:
+    return [abs(v[0] - 1)]
+
+
+def _kinked_exact(t: float) -> list[float]:
+    return [t - t * t / 2 if t <= 1 else 0.5 + (t - 1) ** 2 / 2]
+
+
+def _periodic(v: list[Any]) -> list[Any]:
+    return [np.cos(v[0]) * v[1]]
+
+
+def _periodic_exact(t: float) -> list[float]:
+    return [math.exp(math.sin(t))]
+
+
+@pytest.mark.parametrize(
+    ("field", "start", "exact"),
+    [
+        (_linear, [1.0, 0.0], _linear_exact),
+        (_kinked, [0.0], _kinked_exact),
+        (_periodic, [1.0], _periodic_exact),
+    ],
+    ids=["linear", "kink-in-time", "time-varying"],
+)
+def test_the_enclosure_holds_the_exact_solution(field: Any, start: list[float], exact: Any) -> None:
+    tube = enclose(field, start, 2.0)
+    assert tube.stopped == ""
+    assert tube.t[-1] == 2.0
+    solution = np.array([exact(t) for t in tube.t])
+    assert np.all(tube.lower <= solution) and np.all(solution <= tube.upper)
+    # Narrow: each step adds at most about the tolerance (eight times it, the acceptance's
+    # slack), so the width stays below steps x 8 x tolerance.
+    assert np.max(tube.upper - tube.lower) < len(tube.t) * 8 * ENCLOSE_TOLERANCE
+
+
+def test_the_kink_is_crossed_at_order_2_and_still_enclosed() -> None:
+    """At ``t = 1`` the field ``|t - 1|`` has a kink: the steps there fall back to order 2
+    and the step boxes still hold the exact solution on their spans."""
+    tube = enclose(_kinked, [0.0], 2.0)
+    for k in range(len(tube.t) - 1):
+        middle = 0.5 * (tube.t[k] + tube.t[k + 1])
+        value = _kinked_exact(middle)[0]
+        assert tube.step_lower[k, 0] <= value <= tube.step_upper[k, 0]
+
+
+def test_an_enclosure_refuses_an_empty_state() -> None:
+    with pytest.raises(ValueError, match="needs a state"):
+        enclose(_linear, [], 1.0)
+
+
+@pytest.fixture(scope="module")
+def closed_loop() -> tuple[Any, Any]:
+    _, scenario, _ = load(REGION)
+    y0 = initial_state(scenario)
+
+    def field(v: list[Any]) -> list[Any]:
+        return list(vector_field(scenario, v[0], np.array(v[1:], dtype=object)))
+
+    return scenario, enclose(field, list(y0), SPAN)
+
+
+@pytest.mark.parametrize("method", ["DOP853", "Radau"])
+def test_the_closed_loop_enclosure_holds_scipy_solutions(
+    closed_loop: tuple[Any, Any], method: str
+) -> None:
+    scenario, tube = closed_loop
+    assert tube.stopped == "" and tube.t[-1] == SPAN
+    solution = solve_ivp(
+        lambda t, y: vector_field(scenario, t, y),
+        (0.0, SPAN),
+        initial_state(scenario),
+        method=method,
+        rtol=1e-12,
+        atol=1e-14,
+        dense_output=True,
+    )
+    at_ends = solution.sol(tube.t).T
+    # scipy's error is about rtol |y| (1e-12 x 6 rad/s): the enclosure's boxes, 1e-9 and
+    # wider, must hold its solution with that slack.
+    slack = 1e-12 * (1.0 + np.abs(at_ends))
+    assert np.all(tube.lower - slack <= at_ends) and np.all(at_ends <= tube.upper + slack)
+    middles = 0.5 * (tube.t[:-1] + tube.t[1:])
+    inside = solution.sol(middles).T
+    assert np.all(tube.step_lower <= inside) and np.all(inside <= tube.step_upper)
+    assert np.max(tube.upper - tube.lower) < 1e-4
+
+
+def test_the_closed_loop_enclosure_holds_the_compiled_kernels_reference(
+    closed_loop: tuple[Any, Any],
+) -> None:
+    """The fast path's kernel is an implementation of its own: its DOP853 solution at
+    ``rtol = 1e-12`` lies in the step boxes of ``controller/``'s enclosure."""
+    scenario, tube = closed_loop
+    run = integrate(
+        scenario.replace(horizon=SPAN),
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-14,
+        max_evaluations=100_000,
+        compiled=True,
+    )
+    assert run.outcome == "completed"
+    k = np.clip(np.searchsorted(tube.t, run.t, side="right") - 1, 0, len(tube.t) - 2)
+    slack = 1e-11 * (1.0 + np.abs(run.y))
+    assert np.all(tube.step_lower[k] - slack <= run.y) and np.all(
+        run.y <= tube.step_upper[k] + slack
+    )
+
+
+def _first_crossing(path: Path) -> tuple[float, float]:
+    """The fast path's last sample inside and first outside, in s."""
+    _, scenario, _ = load(path)
+    trace = simulate(scenario)
+    verdict = properties.trace_verdict(trace, "region")
+    assert verdict.series is not None
+    t = trace.t if verdict.series_time is None else verdict.series_time
+    first = int(np.argmax(verdict.series < 0))
+    assert first > 0, "the run starts outside"
+    return float(t[first - 1]), float(t[first])
+
+
+def test_a_committed_region_exit_is_certified_at_its_crossing() -> None:
+    certificate = certify(REGION)
+    assert certificate.certified, certificate.reason
+    assert certificate.margin[1] < 0
+    assert certificate.width < CERTIFY_MAX_WIDTH
+    # The true exit lies after the fast path's last sample inside; the certificate comes at
+    # the first step end after it whose margin is enclosed below zero, at most a step later.
+    before, after = _first_crossing(REGION)
+    assert before <= certificate.time <= after + ENCLOSE_MAX_STEP
+    assert certificate.time <= json.loads(REGION.read_text())["time"]
+
+
+def test_a_run_that_stays_inside_is_not_certified() -> None:
+    """A planted 'counterexample' of the region whose run stays inside: the margin's
+    enclosure stays above zero, and the reason says so."""
+    scenario = paper_static().replace(law="sign-corrected")
+    certificate = certify_run(scenario, "region", until=0.05)
+    assert certificate.outcome == "not certified"
+    assert "never lay below zero up to t = 0.05" in certificate.reason
+    assert certificate.margin[0] > 0
+
+
+def test_a_start_at_the_barrier_is_never_certified() -> None:
+    """``xi_1(0) = 0.99`` and the hand moving out at 1 m/s: the field grows without bound at
+    the barrier, so the enclosure stops before any margin is decided, with its reason."""
+    scenario = paper_static().replace(initial_position=(0.1499, 0.0), initial_velocity=(1.0, 0.0))
+    for name in ("barrier", "constraint", "region"):
+        certificate = certify_run(scenario, name, budget=30.0)
+        assert certificate.outcome == "not certified"
+        assert any(
+            why in certificate.reason
+            for why in ("a priori enclosure", "widened", "undefined", "branches")
+        ), certificate.reason
+        assert certificate.margin[0] > 0
+
+
+def test_a_property_of_no_state_is_not_certified_and_says_why() -> None:
+    certificate = certify_run(paper_static(), "convergence")
+    assert certificate.outcome == "not certified"
+    assert "convergence is not a property" in certificate.reason
+    assert certificate.steps == 0
+
+
+def test_replay_certify_prints_the_account_and_writes_the_certificate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    copy = tmp_path / REGION.name
+    copy.write_text(REGION.read_text())
+    assert main(["replay", str(copy), "--certify"]) == 1
+    printed = capsys.readouterr().out
+    assert "is the violation certain? certified at t = " in printed, printed
+    written = json.loads(copy.read_text())
+    assert written["certificate"]["outcome"] == "certified"
+    assert written["certificate"]["margin"][1] < 0
+    assert written["outcome"] == json.loads(REGION.read_text())["outcome"]
+    again = certify_all(tmp_path)
+    assert list(again) == [copy]
+    write_certificate(copy, again[copy])
+    assert json.loads(copy.read_text())["certificate"]["time"] == again[copy].time
+
+
+def test_replay_certify_refuses_another_design(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["replay", str(REGION), "--certify", "--design", "quadratic"]) == 2
+    assert "--certify encloses the file's own run" in capsys.readouterr().err
