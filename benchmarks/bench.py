@@ -5,7 +5,8 @@ path (scipy's DOP853 on ``controller``) and the numpy + ``solve_ivp`` baseline o
 ``baseline.py``, then the ratios, all measured in this one run; then the examples per second of
 the property search, the time to a minimal, confirmed, recorded counterexample on the two
 searches users run first, and the barrier: each re-check of an approach to it decided (in the
-gap coordinates) and how fast the corrected-law barrier search runs. Run with ``nox -s bench``.
+gap coordinates) and how fast the corrected-law barrier search runs; and the median time to
+certify the committed region exits on balls. Run with ``nox -s bench``.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from controller import (
 )
 from verification import catalog, simulate
 from verification.fastpath import fast_path
-from verification.rechecks import confirm
+from verification.rechecks import CERTIFY_BUDGET, certify_all, confirm
 from verification.search import run_check
 
 
@@ -131,6 +132,7 @@ def main() -> None:
     stl_cost(args.fast_repeats)
     map_starts(fast, args.slow_repeats * 5)
     torque_limits(args.slow_repeats * 5)
+    certifications()
     waits(fast, helped, found, peers, args.long)
 
 
@@ -399,6 +401,30 @@ def barrier_rechecks() -> None:
     print(
         f"  median {statistics.median(seconds):.2f} s, slowest {max(seconds):.2f} s "
         "(target: each <= 5 s)"
+    )
+
+
+def certifications() -> None:
+    """The median time to certify the committed region exits (the corpus's and the committed
+    campaign's cells'), each with the budget of 60 s; how many certify, and the slowest."""
+    root = Path(__file__).resolve().parents[1]
+    paths = sorted((root / "tests" / "corpus").glob("*region*.json"))
+    paths += sorted((root / "reports" / "campaign" / "cells").glob("*/region-*.json"))
+    print(
+        f"certification of the committed region exits ({len(paths)}, budget {CERTIFY_BUDGET:g} s):"
+    )
+    found = certify_all(paths)
+    for path, certificate in found.items():
+        print(
+            f"  {path.parent.name[:44]:<44} {certificate.seconds:6.1f} s  "
+            f"{certificate.outcome:<13} t = {certificate.time:.4g} s"
+        )
+    seconds = [c.seconds for c in found.values()]
+    certified = [c.seconds for c in found.values() if c.certified]
+    shown = f"{statistics.median(certified):.1f} s" if certified else "none certified"
+    print(
+        f"  median {statistics.median(seconds):.1f} s over all, {shown} over the "
+        f"{len(certified)} certified (target: each <= {CERTIFY_BUDGET:g} s)"
     )
 
 

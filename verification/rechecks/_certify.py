@@ -237,6 +237,14 @@ def certify_run(
         flint.ctx.prec = before
 
 
+def _bounds(ball: Any) -> tuple[float, float]:
+    """A ball's endpoints as doubles, each moved one ulp outward from the nearest."""
+    if not ball.is_finite():
+        return (-math.inf, math.inf)
+    low, high = float(ball.lower()), float(ball.upper())
+    return (float(np.nextafter(low, -np.inf)), float(np.nextafter(high, np.inf)))
+
+
 def _watch(
     scenario: Scenario,
     name: str,
@@ -256,8 +264,7 @@ def _watch(
     kinds: dict[str, int] = {}
 
     def result(outcome: str, why: str) -> Certificate:
-        finite = margin.is_finite()
-        bounds = (float(margin.lower()), float(margin.upper())) if finite else (-math.inf, math.inf)
+        bounds = _bounds(margin)
         taken = ", ".join(f"{n} {kind}" for kind, n in kinds.items()) or "no step"
         seconds = time.perf_counter() - started
         return Certificate(name, outcome, f"{why} ({taken})", t, bounds, width(box), count,
@@ -265,7 +272,7 @@ def _watch(
 
     iterator = iter(steps)
     while True:
-        wide, shown = width(box), margin.str(4, radius=True)
+        wide, shown = width(box), "[{:.4g}, {:.4g}]".format(*_bounds(margin))
         if margin < 0:
             return result("certified", f"the enclosed margin {shown} < 0 at t = {t:.6g} s")
         if wide > max_width:

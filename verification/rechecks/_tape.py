@@ -324,9 +324,18 @@ def _compile(ops: list[_Op], size: int, arb: Any) -> tuple[Any, Any]:
 
 
 def _sign(x: Any) -> Any:
-    """``d|x|/dx`` on a ball: its sign, or ``[-1, 1]`` where it holds 0 (``|x|`` is 1-Lipschitz)."""
+    """``d|x|/dx`` on a ball: its sign, or ``[-1, 1]`` where it holds 0 (``|x|`` is 1-Lipschitz).
+
+    On a series, the sign of its constant term, which must not hold 0 (:class:`Kink`).
+    """
     import flint
 
+    if _series(x):
+        if x[0] > 0:
+            return flint.arb(1)
+        if x[0] < 0:
+            return flint.arb(-1)
+        raise Kink("d|x|/dx of a series whose constant term holds 0")
     if x > 0:
         return flint.arb(1)
     if x < 0:
@@ -521,6 +530,19 @@ class Tape:
         out: list[Any] = []
         self._walk(self._root, list(inputs), None, (), out, series=True)
         first: list[Any] = out[0]
+        return first
+
+    def series_jets(self, inputs: Sequence[Any]) -> tuple[list[Any], list[tuple[Any, ...]]]:
+        """The outputs and their gradients on truncated power series (see :meth:`series`).
+
+        Raises
+        ------
+        Kink
+            As :meth:`series`.
+        """
+        out: list[Any] = []
+        self._walk(self._root, list(inputs), list(self._unit), (), out, series=True)
+        first: tuple[list[Any], list[tuple[Any, ...]]] = out[0]
         return first
 
     def _walk(

@@ -200,7 +200,9 @@ class _Lohner:
                 h *= 0.5
                 continue
             u, jacobian, excess, order = taken
-            flow = self._flow(length, jacobian)
+            flow, bound = self._flow(length, jacobian)
+            if coefficients is not None:
+                flow = self._second_order(flow, bound, t, box, span, step, length)
             moved = flow * a
             # The width the flow's interval part adds to the set, |R| times its radii: it
             # falls as h^2 (the Jacobian's range over a box of width about h |f|).
@@ -276,8 +278,9 @@ class _Lohner:
         u = [c + length * v + r for c, v, r in zip(centre, slope, rest, strict=True)]
         return u, jacobian, max(_rad(r) for r in rest), 1
 
-    def _flow(self, length: Any, jacobian: list[list[Any]]) -> Any:
-        """Every matrix the flow's linearisation over the step can be: ``I + h [J] W``.
+    def _flow(self, length: Any, jacobian: list[list[Any]]) -> tuple[Any, Any]:
+        """Every matrix the flow's linearisation over the step can be: ``I + h [J] W``; and
+        ``W``.
 
         ``W = I + [-d, d]`` entrywise with ``d = exp(h ||[J]||) - 1`` holds it over the step
         (Gronwall's bound on ``Phi' = M Phi``, ``M`` in ``[J]``).
@@ -288,7 +291,59 @@ class _Lohner:
         )
         spread = flint.arb(0, ((length * norm).exp() - 1).upper())
         w = flint.arb_mat([[int(i == k) + spread for k in range(n)] for i in range(n)])
-        return _identity(flint, n) + flint.arb_mat(jacobian) * w * length
+        return _identity(flint, n) + flint.arb_mat(jacobian) * w * length, w
+
+    def _second_order(
+        self,
+        flow: Any,
+        bound: Any,
+        start: Any,
+        box: list[Any],
+        span: Any,
+        step: list[Any],
+        length: Any,
+    ) -> Any:
+        """``flow`` narrowed by ``Phi(h) in I + h J(t_k, [Y_k]) + h^2 / 2 [Phi'']``.
+
+        ``Phi''`` is enclosed on the step's box, from ``Phi`` in ``bound`` over the step, by
+        the second coefficient of the variational equation's series; ``flow`` itself where the
+        field is not twice differentiable on the box.
+        """
+        flint = self._flint
+        series, before, n = flint.arb_series, flint.ctx.cap, len(box)
+        try:
+            at_start = self._field.jets([start, *box])
+            if len(at_start) > 1:
+                return flow
+            slope = at_start[0][1]
+            first = flint.arb_mat([[slope[i][k + 1] for k in range(n)] for i in range(n)])
+            phi0 = [[series([bound[i, k]]) for k in range(n)] for i in range(n)]
+            clock, y0 = series([span, 1]), [series([v]) for v in step]
+            y, phi = y0, phi0
+            for cap in (2, 3):
+                flint.ctx.cap = cap
+                f, g = self._field.series_jets([clock, *y])
+                y = [a + series([v]).integral() if not isinstance(v, series) else a + v.integral()
+                     for a, v in zip(y0, f, strict=True)]  # fmt: skip
+                phi = [
+                    [
+                        phi0[i][k]
+                        + sum((g[i][j + 1] * phi[j][k] for j in range(n)), series([0])).integral()
+                        for k in range(n)
+                    ]
+                    for i in range(n)
+                ]
+        except Kink:
+            return flow
+        finally:
+            flint.ctx.cap = before
+        second = flint.arb_mat([[phi[i][k][2] * 2 for k in range(n)] for i in range(n)])
+        narrow = _identity(flint, n) + first * length + second * (length * length / 2)
+        if not all(narrow[i, k].is_finite() for i in range(n) for k in range(n)):
+            return flow
+        return flint.arb_mat(
+            [[flow[i, k].intersection(narrow[i, k]) for k in range(n)] for i in range(n)]
+        )
 
 
 def _identity(flint: Any, n: int) -> Any:
