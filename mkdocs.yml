@@ -31,6 +31,7 @@ nav:
   - Explanation:
       - The architecture and its data flow: explanation/architecture.md
       - The two implementations and the re-checks: explanation/rechecks.md
+      - Certified counterexamples: explanation/certification.md
       - Gap coordinates: explanation/gap-coordinates.md
       - Tolerances and margins: explanation/tolerances.md
       - Statuses, evidence and confidence: explanation/statuses.md
