@@ -18,7 +18,7 @@ import pytest
 from helpers import CORPUS
 from scipy.integrate import solve_ivp
 
-from controller import initial_state, paper_static, vector_field
+from controller import Scenario, initial_state, paper_static, vector_field
 from verification import properties
 from verification.cli import main
 from verification.rechecks import (
@@ -160,9 +160,8 @@ def test_the_closed_loop_enclosure_holds_the_compiled_kernels_reference(
     )
 
 
-def _first_crossing(path: Path) -> tuple[float, float]:
-    """The fast path's last sample inside and first outside, in s."""
-    _, scenario, _ = load(path)
+def _first_crossing(scenario: Scenario) -> tuple[float, float]:
+    """The fast path's last sample inside the region and first outside, in s."""
     trace = simulate(scenario)
     verdict = properties.trace_verdict(trace, "region")
     assert verdict.series is not None
@@ -179,9 +178,23 @@ def test_a_committed_region_exit_is_certified_at_its_crossing() -> None:
     assert certificate.width < CERTIFY_MAX_WIDTH
     # The true exit lies after the fast path's last sample inside; the certificate comes at
     # the first step end after it whose margin is enclosed below zero, at most a step later.
-    before, after = _first_crossing(REGION)
+    before, after = _first_crossing(load(REGION)[1])
     assert before <= certificate.time <= after + ENCLOSE_MAX_STEP
     assert certificate.time <= json.loads(REGION.read_text())["time"]
+
+
+@pytest.mark.slow
+def test_a_torque_limited_region_exit_is_certified_across_the_cuts_kinks() -> None:
+    """The same start with the actuators cut to 0.5 N m: the cut, ``(|tau + L| - |tau - L|)
+    / 2`` on balls, has kinks where ``|tau_i| = L_i``; the steps that meet one are of order 2,
+    and the exit still certifies, after the fast path's last sample inside (about 1 min)."""
+    limited = load(REGION)[1].replace(torque_limit=(0.5, 0.5))
+    certificate = certify_run(limited, "region")
+    assert certificate.certified, certificate.reason
+    assert certificate.margin[1] < 0
+    assert "order 2 across a kink" in certificate.reason
+    before, after = _first_crossing(limited)
+    assert before <= certificate.time <= after + ENCLOSE_MAX_STEP
 
 
 def test_a_run_that_stays_inside_is_not_certified() -> None:

@@ -6,8 +6,9 @@ python-flint's outward rounding; :func:`verification.rechecks.certify` runs it o
 ``A``; balls ``R`` that hold 0). A step of ``h`` takes an a priori box by Picard-Lindelof,
 the centre's Taylor series of order ``order`` with its Lagrange remainder on that box (of
 order 2 with the union of the branches' ``y''`` where the field has a kink on the box), the
-flow's linearisation ``I + h [J] W`` (Gronwall) for the rest of the set, and a QR
-re-factoring against wrapping. The derivation, and why each step control is what it is:
+flow's linearisation ``I + h [J] W`` (Gronwall) for the rest of the set, narrowed to
+``I + h J(t_k, [Y_k]) + h^2 / 2 [Phi'']`` where the field is twice differentiable on the box,
+and a QR re-factoring against wrapping. The derivation, and why each step control is what it is:
 ``docs/explanation/certification.md``.
 """
 
