@@ -416,7 +416,7 @@ def certifications() -> None:
     found = certify_all(paths)
     for path, certificate in found.items():
         print(
-            f"  {path.parent.name[:44]:<44} {certificate.seconds:6.1f} s  "
+            f"  {(path.parent.name + '/' + path.name)[-60:]:<60} {certificate.seconds:6.1f} s  "
             f"{certificate.outcome:<13} t = {certificate.time:.4g} s"
         )
     seconds = [c.seconds for c in found.values()]

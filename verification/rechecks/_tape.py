@@ -407,13 +407,19 @@ _HELPERS: dict[str, Any] = {
 }
 
 
+def _ball(value: Any) -> Any:
+    """A ball, or a series' constant term."""
+    return value[0] if _series(value) else value
+
+
 def _decide(test: _Test, e: list[Any], arb: Any) -> bool | None:
-    """The outcome of ``test`` on the balls ``e``: ``None`` if the balls do not decide it."""
+    """The outcome of ``test`` on the balls ``e`` (series: on their constant terms); ``None``
+    if they do not decide it."""
     code, a, b = test
-    x = e[a]
+    x = _ball(e[a])
     if b == a and code in ("eq", "ne"):  # x != x: the test for nan
         return bool(x.is_nan()) == (code == "ne")
-    y = arb(b[1]) if isinstance(b, tuple) else e[b]
+    y = arb(b[1]) if isinstance(b, tuple) else _ball(e[b])
     yes, no = {
         "gt": (x > y, x <= y),
         "ge": (x >= y, x < y),
@@ -563,7 +569,7 @@ class Tape:
             out.append(self._outputs(path.outputs, e, g))
             return
         if series:
-            outcome = _decide(path.test, [v[0] if _series(v) else v for v in e], self._arb)
+            outcome = _decide(path.test, e, self._arb)
             if outcome is None:
                 raise Kink(f"the constant terms do not decide {path.test}")
         else:
