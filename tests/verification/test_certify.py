@@ -18,7 +18,8 @@ import pytest
 from helpers import CORPUS
 from scipy.integrate import solve_ivp
 
-from controller import Scenario, initial_state, paper_static, vector_field
+from controller import Scenario, evaluate, initial_state, paper_dynamic, paper_static, vector_field
+from controller.designs import design_of
 from verification import properties
 from verification.cli import main
 from verification.rechecks import (
@@ -195,6 +196,35 @@ def test_a_torque_limited_region_exit_is_certified_across_the_cuts_kinks() -> No
     assert "order 2 across a kink" in certificate.reason
     before, after = _first_crossing(limited)
     assert before <= certificate.time <= after + ENCLOSE_MAX_STEP
+
+
+def test_a_lyapunov_increase_is_certified_where_radau_sees_it() -> None:
+    """The committed campaign's (32) violation of the printed law under the constant barrier,
+    from rest at ``xd(0)``: ``W = V2 + int (rho + v^T Kv v)`` grows from the start. The
+    certified margin's enclosure holds the margin Radau (``rtol = 1e-12``) gives at that time."""
+    scenario = paper_dynamic().replace(design="constant-barrier", initial_position=(0.14, 0.0))
+    certificate = certify_run(scenario, "lyapunov", until=0.01)
+    assert certificate.certified, certificate.reason
+    kz, kv = np.asarray(scenario.gains.Kz), np.asarray(scenario.gains.Kv)
+
+    def with_dissipation(t: float, y: Any) -> Any:
+        s = evaluate(scenario, t, y[0:2], y[2:4], y[4:6])
+        rho = np.sum(design_of(scenario).dissipation(s.xi, kz))
+        return np.concatenate((vector_field(scenario, t, y[:6]), [rho + np.sum(kv * s.v**2)]))
+
+    y0 = initial_state(scenario)
+    solution = solve_ivp(
+        with_dissipation, (0.0, certificate.time), [*y0, 0.0], method="Radau", rtol=1e-12,
+        atol=1e-15,
+    )  # fmt: skip
+    y = solution.y[:, -1]
+    v2 = evaluate(scenario, certificate.time, y[0:2], y[2:4], y[4:6]).V2
+    v20 = evaluate(scenario, 0.0, y0[0:2], y0[2:4], y0[4:6]).V2
+    margin = (v20 - (v2 + y[6])) / v20
+    # Radau's error in W: rtol |W| per step at most, summed over its steps.
+    slack = len(solution.t) * 1e-12 * 2
+    assert certificate.margin[0] - slack <= margin <= certificate.margin[1] + slack
+    assert margin < 0
 
 
 def test_a_run_that_stays_inside_is_not_certified() -> None:
