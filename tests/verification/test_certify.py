@@ -101,6 +101,12 @@ def test_an_enclosure_refuses_an_empty_state() -> None:
         enclose(_linear, [], 1.0)
 
 
+@pytest.mark.parametrize("settings", [{"until": -1.0}, {"budget": 0.0}, {"max_width": -1.0}])
+def test_a_certification_refuses_settings_that_mean_nothing(settings: dict[str, float]) -> None:
+    with pytest.raises(ValueError, match="certify needs 0 <= until < inf"):
+        certify_run(paper_static(), "region", **settings)
+
+
 @pytest.fixture(scope="module")
 def closed_loop() -> tuple[Any, Any]:
     _, scenario, _ = load(REGION)

@@ -212,6 +212,12 @@ def certify_run(
     Certificate
         ``certified`` at the first step end whose enclosed margin lies below zero, or ``not
         certified`` with the reason.
+
+    Raises
+    ------
+    ValueError
+        For a negative or infinite ``until``, or a ``budget`` or ``max_width`` that is not
+        positive.
     """
     import flint
 
@@ -224,6 +230,11 @@ def certify_run(
         return Certificate(name, "not certified", reason, 0.0, (math.nan, math.nan), 0.0, 0,
                            0.0, method)  # fmt: skip
     end = scenario.horizon if until is None else until
+    if not (0 <= end < math.inf and budget > 0 and max_width > 0):
+        raise ValueError(
+            f"certify needs 0 <= until < inf, budget > 0 and max_width > 0, got until = {end!r}, "
+            f"budget = {budget!r}, max_width = {max_width!r}"
+        )
     before = flint.ctx.prec
     flint.ctx.prec = precision
     try:
