@@ -26,6 +26,7 @@ from verification.rechecks import (
     CERTIFY_MAX_WIDTH,
     ENCLOSE_MAX_STEP,
     ENCLOSE_TOLERANCE,
+    Certificate,
     certify,
     certify_all,
     certify_run,
@@ -281,7 +282,25 @@ def test_replay_certify_prints_the_account_and_writes_the_certificate(
     again = certify_all(tmp_path)
     assert list(again) == [copy]
     write_certificate(copy, again[copy])
-    assert json.loads(copy.read_text())["certificate"]["time"] == again[copy].time
+    assert Certificate.from_json(json.loads(copy.read_text())["certificate"]) == again[copy]
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        ({"steps": "many"}, "'steps'"),
+        ({"outcome": "likely"}, "'outcome'"),
+        ({"margin": [0]}, "'margin'"),
+    ],
+)
+def test_a_malformed_certificate_entry_is_refused_naming_its_field(
+    change: dict[str, Any], named: str
+) -> None:
+    entry = Certificate(
+        "region", "certified", "why", 0.1, (-1.0, -0.5), 1e-6, 3, 1.0, "m"
+    ).to_json()
+    with pytest.raises(ValueError, match=named):
+        Certificate.from_json({**entry, **change})
 
 
 def test_replay_certify_refuses_another_design(

@@ -81,6 +81,41 @@ class Certificate:
         """Whether the violation is certain."""
         return self.outcome == "certified"
 
+    def to_json(self) -> dict[str, Any]:
+        """The certificate as the counterexample file's ``certificate`` entry."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, entry: object) -> Certificate:
+        """A counterexample file's ``certificate`` entry, checked field by field.
+
+        Raises
+        ------
+        ValueError
+            Naming the field that is missing or of the wrong kind.
+        """
+        if not isinstance(entry, dict):
+            raise ValueError(f"a certificate must be a JSON object, got {entry!r}")
+        text, number = ("name", "outcome", "reason", "method"), ("time", "width", "seconds")
+        kinds: dict[str, Any] = {**dict.fromkeys(text, str), **dict.fromkeys(number, float)}
+        kinds["steps"] = int
+        for key, kind in kinds.items():
+            value = entry.get(key)
+            if not isinstance(value, kind) and not (kind is float and isinstance(value, int)):
+                raise ValueError(
+                    f"a certificate's {key!r} must be a {kind.__name__}, got {value!r}"
+                )
+        if entry["outcome"] not in CERTIFICATE_OUTCOMES:
+            raise ValueError(f"a certificate's 'outcome' must be one of {CERTIFICATE_OUTCOMES}")
+        margin = entry.get("margin")
+        if not (isinstance(margin, list | tuple) and len(margin) == 2):
+            raise ValueError(f"a certificate's 'margin' must be [lower, upper], got {margin!r}")
+        return cls(
+            entry["name"], entry["outcome"], entry["reason"], float(entry["time"]),
+            (float(margin[0]), float(margin[1])), float(entry["width"]), entry["steps"],
+            float(entry["seconds"]), entry["method"],
+        )  # fmt: skip
+
 
 def _signals(scenario: Scenario, v: list[Any]) -> Any:
     y = np.array(v[1:], dtype=object)
@@ -358,5 +393,5 @@ def certify_all(
 def write_certificate(path: Path, certificate: Certificate) -> None:
     """Write ``certificate`` into the counterexample JSON ``path``, atomically."""
     written = json.loads(path.read_text(encoding="utf-8"))
-    written["certificate"] = dataclasses.asdict(certificate)
+    written["certificate"] = certificate.to_json()
     write_atomic(path, (json.dumps(written, indent=2, allow_nan=True) + "\n").encode())
