@@ -130,9 +130,27 @@ class _Lohner:
                 return None
             image = [y + reach * v for y, v in zip(box, f, strict=True)]
             if all(g.contains_interior(i) for g, i in zip(guess, image, strict=True)):
-                return image
+                return self._narrowed(span, reach, box, image)
             guess = [_inflated(i.union(g), 0.5) for i, g in zip(image, guess, strict=True)]
         return None
+
+    def _narrowed(self, span: Any, reach: Any, box: list[Any], step: list[Any]) -> list[Any]:
+        """``step``, which holds every solution over the step, narrowed by Picard's operator.
+
+        The solutions stay in ``step``, so their slopes lie in ``f(span, step)`` and they lie
+        in ``box + [0, h] f(span, step)`` too: twice, each intersected with the last. A
+        narrower box meets fewer of the field's kinks and narrows every enclosure on it.
+        """
+        for _ in range(2):
+            try:
+                f = union(self._field.values([span, *step]))
+            except ValueError:
+                return step
+            if not _finite(f):
+                return step
+            image = [y + reach * v for y, v in zip(box, f, strict=True)]
+            step = [s.intersection(i) for s, i in zip(step, image, strict=True)]
+        return step
 
     def _taylor(self, time: Any, state: list[Any], order: int) -> list[list[Any]]:
         """The Taylor coefficients of the solutions through ``state`` at ``time``, to ``order``.
