@@ -1,0 +1,310 @@
+"""The validated integrator and the certification of counterexamples (verification.rechecks).
+
+Every enclosure is checked against a second derivation: exact solutions of fields with a
+closed form (one with a kink), scipy's DOP853 and Radau at ``rtol = 1e-12`` on
+``controller.vector_field``, and the harness's reference integrator on the compiled kernel.
+Each containment is also required to be narrow, so that it says something.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from helpers import CORPUS
+from scipy.integrate import solve_ivp
+
+from controller import Scenario, evaluate, initial_state, paper_dynamic, paper_static, vector_field
+from controller.designs import design_of
+from verification import properties
+from verification.cli import main
+from verification.rechecks import (
+    CERTIFY_MAX_WIDTH,
+    ENCLOSE_MAX_STEP,
+    ENCLOSE_TOLERANCE,
+    Certificate,
+    certify,
+    certify_all,
+    certify_run,
+    enclose,
+    load,
+    write_certificate,
+)
+from verification.simulation import integrate, simulate
+
+#: The committed region exit of the sign-corrected law that certifies within the budget.
+REGION = CORPUS / "paper-dynamic-sign-corrected-region.json"
+#: How long the closed loop is enclosed against the independent solutions, in s: as far as
+#: the certification of :data:`REGION` goes (it certifies at about 0.023 s).
+SPAN = 0.02
+
+
+def _linear(v: list[Any]) -> list[Any]:
+    return [-v[1] + 2 * v[2], -2 * v[1] - v[2]]
+
+
+def _linear_exact(t: float) -> list[float]:
+    return [math.exp(-t) * math.cos(2 * t), -math.exp(-t) * math.sin(2 * t)]
+
+
+def _kinked(v: list[Any]) -> list[Any]:
+    return [abs(v[0] - 1)]
+
+
+def _kinked_exact(t: float) -> list[float]:
+    return [t - t * t / 2 if t <= 1 else 0.5 + (t - 1) ** 2 / 2]
+
+
+def _periodic(v: list[Any]) -> list[Any]:
+    return [np.cos(v[0]) * v[1]]
+
+
+def _periodic_exact(t: float) -> list[float]:
+    return [math.exp(math.sin(t))]
+
+
+@pytest.mark.parametrize(
+    ("field", "start", "exact"),
+    [
+        (_linear, [1.0, 0.0], _linear_exact),
+        (_kinked, [0.0], _kinked_exact),
+        (_periodic, [1.0], _periodic_exact),
+    ],
+    ids=["linear", "kink-in-time", "time-varying"],
+)
+def test_the_enclosure_holds_the_exact_solution(field: Any, start: list[float], exact: Any) -> None:
+    tube = enclose(field, start, 2.0)
+    assert tube.stopped == ""
+    assert tube.t[-1] == 2.0
+    solution = np.array([exact(t) for t in tube.t])
+    assert np.all(tube.lower <= solution) and np.all(solution <= tube.upper)
+    # Narrow: each step adds at most about the tolerance (eight times it, the acceptance's
+    # slack), so the width stays below steps x 8 x tolerance.
+    assert np.max(tube.upper - tube.lower) < len(tube.t) * 8 * ENCLOSE_TOLERANCE
+
+
+def test_the_kink_is_crossed_at_order_2_and_still_enclosed() -> None:
+    """At ``t = 1`` the field ``|t - 1|`` has a kink: the steps there fall back to order 2
+    and the step boxes still hold the exact solution on their spans."""
+    tube = enclose(_kinked, [0.0], 2.0)
+    for k in range(len(tube.t) - 1):
+        middle = 0.5 * (tube.t[k] + tube.t[k + 1])
+        value = _kinked_exact(middle)[0]
+        assert tube.step_lower[k, 0] <= value <= tube.step_upper[k, 0]
+
+
+def test_an_enclosure_refuses_an_empty_state() -> None:
+    with pytest.raises(ValueError, match="needs a state"):
+        enclose(_linear, [], 1.0)
+
+
+@pytest.mark.parametrize("settings", [{"until": -1.0}, {"budget": 0.0}, {"max_width": -1.0}])
+def test_a_certification_refuses_settings_that_mean_nothing(settings: dict[str, float]) -> None:
+    with pytest.raises(ValueError, match="certify needs 0 <= until < inf"):
+        certify_run(paper_static(), "region", **settings)
+
+
+@pytest.fixture(scope="module")
+def closed_loop() -> tuple[Any, Any]:
+    _, scenario, _ = load(REGION)
+    y0 = initial_state(scenario)
+
+    def field(v: list[Any]) -> list[Any]:
+        return list(vector_field(scenario, v[0], np.array(v[1:], dtype=object)))
+
+    return scenario, enclose(field, list(y0), SPAN)
+
+
+@pytest.mark.parametrize("method", ["DOP853", "Radau"])
+def test_the_closed_loop_enclosure_holds_scipy_solutions(
+    closed_loop: tuple[Any, Any], method: str
+) -> None:
+    scenario, tube = closed_loop
+    assert tube.stopped == "" and tube.t[-1] == SPAN
+    solution = solve_ivp(
+        lambda t, y: vector_field(scenario, t, y),
+        (0.0, SPAN),
+        initial_state(scenario),
+        method=method,
+        rtol=1e-12,
+        atol=1e-14,
+        dense_output=True,
+    )
+    at_ends = solution.sol(tube.t).T
+    # scipy's error: rtol |y| per step at most, summed over its steps (the flow amplifies it
+    # by at most exp(20 / s x 0.02 s) < 2 here, the field's spectral radius being below 20/s).
+    slack = 2 * len(solution.t) * 1e-12 * (1.0 + np.abs(at_ends))
+    assert np.all(tube.lower - slack <= at_ends) and np.all(at_ends <= tube.upper + slack)
+    middles = 0.5 * (tube.t[:-1] + tube.t[1:])
+    inside = solution.sol(middles).T
+    assert np.all(tube.step_lower <= inside) and np.all(inside <= tube.step_upper)
+    # Narrow: each step adds at most eight times the tolerance (the acceptance's slack).
+    assert np.max(tube.upper - tube.lower) < len(tube.t) * 8 * ENCLOSE_TOLERANCE
+
+
+def test_the_closed_loop_enclosure_holds_the_compiled_kernels_reference(
+    closed_loop: tuple[Any, Any],
+) -> None:
+    """The fast path's kernel is an implementation of its own: its DOP853 solution at
+    ``rtol = 1e-12`` lies in the step boxes of ``controller/``'s enclosure."""
+    scenario, tube = closed_loop
+    run = integrate(
+        scenario.replace(horizon=SPAN),
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-14,
+        max_evaluations=100_000,
+        compiled=True,
+    )
+    assert run.outcome == "completed"
+    k = np.clip(np.searchsorted(tube.t, run.t, side="right") - 1, 0, len(tube.t) - 2)
+    slack = 1e-11 * (1.0 + np.abs(run.y))
+    assert np.all(tube.step_lower[k] - slack <= run.y) and np.all(
+        run.y <= tube.step_upper[k] + slack
+    )
+
+
+def _first_crossing(scenario: Scenario) -> tuple[float, float]:
+    """The fast path's last sample inside the region and first outside, in s."""
+    trace = simulate(scenario)
+    verdict = properties.trace_verdict(trace, "region")
+    assert verdict.series is not None
+    t = trace.t if verdict.series_time is None else verdict.series_time
+    first = int(np.argmax(verdict.series < 0))
+    assert first > 0, "the run starts outside"
+    return float(t[first - 1]), float(t[first])
+
+
+def test_a_committed_region_exit_is_certified_at_its_crossing() -> None:
+    certificate = certify(REGION)
+    assert certificate.certified, certificate.reason
+    assert certificate.margin[1] < 0
+    assert certificate.width < CERTIFY_MAX_WIDTH
+    # The true exit lies after the fast path's last sample inside; the certificate comes at
+    # the first step end after it whose margin is enclosed below zero, at most a step later.
+    before, after = _first_crossing(load(REGION)[1])
+    assert before <= certificate.time <= after + ENCLOSE_MAX_STEP
+    assert certificate.time <= json.loads(REGION.read_text())["time"]
+
+
+@pytest.mark.slow
+def test_a_torque_limited_region_exit_is_certified_across_the_cuts_kinks() -> None:
+    """The same start with the actuators cut to 0.5 N m: the cut, ``(|tau + L| - |tau - L|)
+    / 2`` on balls, has kinks where ``|tau_i| = L_i``; the steps that meet one are of order 2,
+    and the exit still certifies, after the fast path's last sample inside (about 1 min)."""
+    limited = load(REGION)[1].replace(torque_limit=(0.5, 0.5))
+    certificate = certify_run(limited, "region")
+    assert certificate.certified, certificate.reason
+    assert certificate.margin[1] < 0
+    assert "order 2 across a kink" in certificate.reason
+    before, after = _first_crossing(limited)
+    assert before <= certificate.time <= after + ENCLOSE_MAX_STEP
+
+
+def test_a_lyapunov_increase_is_certified_where_radau_sees_it() -> None:
+    """The committed campaign's (32) violation of the printed law under the constant barrier,
+    from rest at ``xd(0)``: ``W = V2 + int (rho + v^T Kv v)`` grows from the start. The
+    certified margin's enclosure holds the margin Radau (``rtol = 1e-12``) gives at that time."""
+    scenario = paper_dynamic().replace(design="constant-barrier", initial_position=(0.14, 0.0))
+    certificate = certify_run(scenario, "lyapunov", until=0.01)
+    assert certificate.certified, certificate.reason
+    kz, kv = np.asarray(scenario.gains.Kz), np.asarray(scenario.gains.Kv)
+
+    def with_dissipation(t: float, y: Any) -> Any:
+        s = evaluate(scenario, t, y[0:2], y[2:4], y[4:6])
+        rho = np.sum(design_of(scenario).dissipation(s.xi, kz))
+        return np.concatenate((vector_field(scenario, t, y[:6]), [rho + np.sum(kv * s.v**2)]))
+
+    y0 = initial_state(scenario)
+    solution = solve_ivp(
+        with_dissipation, (0.0, certificate.time), [*y0, 0.0], method="Radau", rtol=1e-12,
+        atol=1e-15,
+    )  # fmt: skip
+    y = solution.y[:, -1]
+    v2 = evaluate(scenario, certificate.time, y[0:2], y[2:4], y[4:6]).V2
+    v20 = evaluate(scenario, 0.0, y0[0:2], y0[2:4], y0[4:6]).V2
+    margin = (v20 - (v2 + y[6])) / v20
+    # Radau's error in W: rtol |W| per step at most, summed over its steps.
+    slack = len(solution.t) * 1e-12 * 2
+    assert certificate.margin[0] - slack <= margin <= certificate.margin[1] + slack
+    assert margin < 0
+
+
+def test_a_run_that_stays_inside_is_not_certified() -> None:
+    """A planted 'counterexample' of the region whose run stays inside: the margin's
+    enclosure stays above zero, and the reason says so."""
+    scenario = paper_static().replace(law="sign-corrected")
+    certificate = certify_run(scenario, "region", until=0.05)
+    assert certificate.outcome == "not certified"
+    assert "never lay below zero up to t = 0.05" in certificate.reason
+    assert certificate.margin[0] > 0
+
+
+def test_a_start_at_the_barrier_is_never_certified() -> None:
+    """``xi_1(0) = 0.99`` and the hand moving out at 1 m/s: the field grows without bound at
+    the barrier, the steps shrink with it, and the run stops before any margin is decided,
+    saying why (here the budget; closer in, no a priori enclosure or the width)."""
+    scenario = paper_static().replace(initial_position=(0.1499, 0.0), initial_velocity=(1.0, 0.0))
+    for name in ("barrier", "constraint", "region"):
+        certificate = certify_run(scenario, name, budget=5.0)
+        assert certificate.outcome == "not certified"
+        assert any(
+            why in certificate.reason
+            for why in ("budget", "a priori enclosure", "widened", "undefined", "branches")
+        ), certificate.reason
+        assert certificate.margin[0] > 0
+        assert certificate.time < 1e-3
+
+
+def test_a_property_of_no_state_is_not_certified_and_says_why() -> None:
+    certificate = certify_run(paper_static(), "convergence")
+    assert certificate.outcome == "not certified"
+    assert "convergence is not a property" in certificate.reason
+    assert certificate.steps == 0
+
+
+def test_replay_certify_prints_the_account_and_writes_the_certificate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    copy = tmp_path / REGION.name
+    copy.write_text(REGION.read_text())
+    assert main(["replay", str(copy), "--certify"]) == 1
+    printed = capsys.readouterr().out
+    assert "is the violation certain? certified at t = " in printed, printed
+    written = json.loads(copy.read_text())
+    assert written["certificate"]["outcome"] == "certified"
+    assert written["certificate"]["margin"][1] < 0
+    assert written["outcome"] == json.loads(REGION.read_text())["outcome"]
+    again = certify_all(tmp_path)
+    assert list(again) == [copy]
+    write_certificate(copy, again[copy])
+    assert Certificate.from_json(json.loads(copy.read_text())["certificate"]) == again[copy]
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        ({"steps": "many"}, "'steps'"),
+        ({"outcome": "likely"}, "'outcome'"),
+        ({"margin": [0]}, "'margin'"),
+    ],
+)
+def test_a_malformed_certificate_entry_is_refused_naming_its_field(
+    change: dict[str, Any], named: str
+) -> None:
+    entry = Certificate(
+        "region", "certified", "why", 0.1, (-1.0, -0.5), 1e-6, 3, 1.0, "m"
+    ).to_json()
+    with pytest.raises(ValueError, match=named):
+        Certificate.from_json({**entry, **change})
+
+
+def test_replay_certify_refuses_another_design(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["replay", str(REGION), "--certify", "--design", "quadratic"]) == 2
+    assert "--certify encloses the file's own run" in capsys.readouterr().err
