@@ -124,11 +124,12 @@ def campaign_bench(session: nox.Session) -> None:
 @nox.session
 def reports(session: nox.Session) -> None:
     """Regenerate everything under reports/: the claims matrix as a campaign (every design,
-    both paper scenarios, both laws, 200 examples per search and 2,000 i.i.d. draws, seed 1),
-    the claims table and registry, the figures and feasible sets, under the pinned versions
-    (constraints.txt). The counterexamples' recordings are written beside their JSON and stay
-    out of git (``replay FILE.json`` rebuilds one; ``python -m verification pictures
-    reports/campaign/cells`` renders them)."""
+    both paper scenarios, both laws, 200 examples per search and 2,000 i.i.d. draws, seed 1;
+    the paper's design again under 5 and 50 N m torque limits), the certificates of its
+    violations, the claims table and registry, the figures, feasible sets and the series under
+    torque limits, under the pinned versions (constraints.txt). The counterexamples' recordings
+    are written beside their JSON and stay out of git (``replay FILE.json`` rebuilds one;
+    ``python -m verification pictures reports/campaign/cells`` renders them)."""
     session.install(*PINNED, "-e", ".")
     verify = ("python", "-m", "verification")
     # Exit 1 (a violation confirmed) and 5 (some property undecided) are findings, which the
@@ -138,5 +139,16 @@ def reports(session: nox.Session) -> None:
         *verify, "campaign", "--out", "reports/campaign", "--iid", "2000", *session.posargs,
         env=ONE_CORE, success_codes=[0, 1, 5],
     )  # fmt: skip
-    session.run(*verify, "reproduce", "--out", "reports")
+    # The campaign again with actuators limited to 5 and 50 N m: the claims' column groups.
+    session.run(
+        *verify, "campaign", "--out", "reports/campaign", "--iid", "2000",
+        "--designs", "tv-asymmetric-blf", "--torque-limits", "5,50", *session.posargs,
+        env=ONE_CORE, success_codes=[0, 1, 5],
+    )  # fmt: skip
+    # Every confirmed violation that a validated integration can reach, enclosed (60 s each).
+    session.run(*verify, "certify", "reports/campaign/cells", env=ONE_CORE)
+    session.run(
+        *verify, "feasible", "--torque-limits", "--workers", "2", "--out", "reports", env=ONE_CORE
+    )
+    session.run(*verify, "reproduce", "--out", "reports")  # its README reads the series
     session.run(*verify, "claims", "reports/campaign/cells", "--out", "reports/claims.md")

@@ -308,3 +308,118 @@ def test_replay_certify_refuses_another_design(
 ) -> None:
     assert main(["replay", str(REGION), "--certify", "--design", "quadratic"]) == 2
     assert "--certify encloses the file's own run" in capsys.readouterr().err
+
+
+def test_certify_writes_a_certificate_per_confirmed_file_and_skips_what_it_cannot_enclose(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A folder: the region exit is certified and its file amended; a proof_steps file (a
+    property of sampled states, not of one run's margin) is skipped and left as it was."""
+    steps = CORPUS / "paper-static-paper-proof-steps.json"
+    for source in (REGION, steps):
+        (tmp_path / source.name).write_text(source.read_text())
+    assert main(["certify", str(tmp_path)]) == 0
+    printed = capsys.readouterr()
+    assert f"{tmp_path / REGION.name}: certified at t = " in printed.out
+    assert "skipped (property 'proof_steps': nothing to certify)" in printed.out
+    assert "1 certified of 2 files" in printed.err
+    assert json.loads((tmp_path / REGION.name).read_text())["certificate"]["outcome"] == (
+        "certified"
+    )
+    assert (tmp_path / steps.name).read_text() == steps.read_text()
+    assert main(["certify", str(tmp_path / "nothing")]) == 2
+    assert "no such file or folder" in capsys.readouterr().err
+    assert main(["certify", str(tmp_path), "--budget", "0"]) == 2
+
+
+def test_the_claims_matrix_says_certified_only_where_a_counting_file_is(tmp_path: Path) -> None:
+    """The figure of a violated cell reads the certificate in its counterexample file; a file
+    without one says nothing more, and a malformed one is refused with the file named."""
+    from verification.claims import Claim, Source, Space, build_registry
+
+    claim = Claim("c", Source("Section III"), "x", ("region",), Space(("paper-dynamic",)))
+    folder = tmp_path / "a"
+    folder.mkdir()
+    record = json.loads(REGION.read_text())
+    summary = {
+        "scenario": "paper-dynamic",
+        "law": "sign-corrected",
+        "seed": 0,
+        "examples": 3,
+        "seconds": 1.0,
+        "properties": {"region": {"status": "violated", "json": REGION.name}},
+    }
+    (folder / "summary.json").write_text(json.dumps(summary))
+    (folder / REGION.name).write_text(json.dumps(record))
+
+    def figure() -> str:
+        registry = build_registry(tmp_path, tmp_path, claims=(claim,))
+        return registry.claims[0].cells["sign-corrected"].figure
+
+    assert figure() == "confirmed"
+    certificate = Certificate("region", "certified", "r", 0.02, (-2.0, -1.0), 1e-9, 5, 2.0, "m")
+    (folder / REGION.name).write_text(json.dumps({**record, "certificate": certificate.to_json()}))
+    assert figure() == "confirmed, certified"
+    not_yet = {**certificate.to_json(), "outcome": "not certified"}
+    (folder / REGION.name).write_text(json.dumps({**record, "certificate": not_yet}))
+    assert figure() == "confirmed"
+    (folder / REGION.name).write_text(json.dumps({**record, "certificate": {"outcome": 1}}))
+    with pytest.raises(ValueError, match=REGION.name):
+        figure()
+
+
+def _committed_counterexamples() -> list[tuple[Path, dict[str, Any]]]:
+    from helpers import REPORTS
+
+    cells = REPORTS / "campaign" / "cells"
+    paths = sorted(p for p in cells.rglob("*.json") if p.name != "summary.json")
+    return [(p, json.loads(p.read_text())) for p in paths]
+
+
+def test_every_committed_violation_of_the_printed_law_is_certified_or_says_why_not() -> None:
+    """Each confirmed counterexample of law (28) as printed, without a torque limit, either
+    has a certificate in its file (certified, or not with the reason), or is of a kind no
+    enclosure can reach (the run's end at the barrier or a blow-up), or is of a property that
+    is not one run's margin (proof_steps, certified pointwise by the proofs instead)."""
+    from verification.rechecks import AT_THE_BARRIER, CERTIFIABLE
+
+    printed = [
+        (path, record)
+        for path, record in _committed_counterexamples()
+        if record.get("outcome") == "confirmed"
+        and record["scenario"].get("law") == "paper"
+        and record["scenario"].get("torque_limit") is None
+    ]
+    assert printed, "no committed counterexample of the printed law"
+    certified = 0
+    for path, record in printed:
+        if "certificate" in record:
+            certificate = Certificate.from_json(record["certificate"])
+            certified += certificate.certified
+            assert certificate.certified or certificate.reason, path
+        else:
+            assert record["property"] not in CERTIFIABLE or record["kind"] in AT_THE_BARRIER, path
+    assert certified, "not one printed-law violation is certified"
+
+
+def _certified_files() -> list[Path]:
+    return [
+        path
+        for path, record in _committed_counterexamples()
+        if record.get("certificate", {}).get("outcome") == "certified"
+    ]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "path", _certified_files(), ids=lambda p: p.parent.name[:40] + "/" + p.name
+)
+def test_every_committed_certificate_is_derived_again(path: Path) -> None:
+    """CI encloses each committed certified violation again, with time to spare (the budget
+    only ends an enclosure early; it never changes a step), and finds it certified at the
+    same step."""
+    committed = Certificate.from_json(json.loads(path.read_text())["certificate"])
+    again = certify(path, budget=600.0)
+    assert again.certified, again.reason
+    assert (again.time, again.steps) == (committed.time, committed.steps)
+    assert again.margin[1] < 0

@@ -762,3 +762,31 @@ def test_the_torque_a_run_needs_is_its_peak_and_a_diverging_run_violates_it(
     by_design = {e.design: e for e in cell.evidence}
     assert by_design["quadratic"].status == "violated" and not by_design["quadratic"].counts
     assert cell.status == by_design[PAPER_DESIGN].status == "holds"
+
+
+def test_a_proof_step_on_a_run_that_stops_at_the_barrier_judges_only_its_domain(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The printed law under a 5 N m limit drives the paper's own static run into the barrier
+    at 27.16 s: the sample there (|xi| = 1) is outside every step's domain and is not judged,
+    and says so; a margin undefined inside the domain is inconclusive, never a silent NaN."""
+    from verification import properties
+
+    found = claims.numerical_check("run:(19)", "paper-static", "paper", (5.0, 5.0))
+    assert found.status == "holds"
+    assert "1 at the barrier, where the run stopped (|xi| = 1)" in found.detail
+    real = properties.proof_margins
+
+    def planted(*args: Any) -> Any:
+        margins = real(*args)
+        margins["(19)"][3] = np.nan
+        return margins
+
+    monkeypatch.setattr(properties, "proof_margins", planted)
+    claims.numerical_check.cache_clear()
+    try:
+        undefined = claims.numerical_check("run:(19)", "paper-static", "sign-corrected")
+    finally:
+        claims.numerical_check.cache_clear()
+    assert undefined.status == "inconclusive"
+    assert "undefined at 1 of 120 states of the run inside the barrier's domain" in undefined.detail

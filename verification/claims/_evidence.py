@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from controller import SCENARIOS, Scenario
+from controller.designs import design_of
 from verification import catalog
 from verification.claims._model import (
     ANY_LAW,
@@ -173,6 +174,7 @@ def _searched(
                     detail = f"violated at another step, says nothing on {claim.step}: {detail}"
             iid = own if isinstance(own, dict) else iid
             margin = entry.min_margin
+            certified = _certified(search.folder / json_name) if json_name else None
             out.append(
                 Evidence(
                     name,
@@ -187,9 +189,32 @@ def _searched(
                     dict(iid) if isinstance(iid, dict) else None,
                     counts,
                     limit,
+                    certified,
                 )
             )
     return out
+
+
+def _certified(path: Path) -> bool | None:
+    """Whether the counterexample file's certificate certifies it; ``None`` without one.
+
+    Raises
+    ------
+    ValueError
+        If the file holds a certificate that is not one (naming the file).
+    """
+    from verification.rechecks import Certificate
+
+    if not path.is_file():
+        return None
+    record = json.loads(path.read_text(encoding="utf-8"))
+    entry = record.get("certificate") if isinstance(record, dict) else None
+    if entry is None:
+        return None
+    try:
+        return Certificate.from_json(entry).certified
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from error
 
 
 # -- the numerical checks ----------------------------------------------------------------
@@ -373,11 +398,32 @@ def numerical_check(
     if what not in margins:
         raise ValueError(f"unknown check {check!r}: no step {what} among {', '.join(margins)}")
     margin = margins[what]
-    k = int(np.argmin(margin))
+    # A step is a statement on the barrier's domain: a sample at the barrier (the last one of
+    # a run that stopped there) is outside it, and its margin is undefined.
+    domain = design_of(trace.scenario).inside(np.asarray(trace.xi)[picks])
+    undefined = domain & ~np.isfinite(margin)
+    if undefined.any() or not domain.any():
+        where = states.t[undefined][0] if undefined.any() else math.nan
+        return NumericalResult(
+            "inconclusive",
+            math.nan,
+            f"{what} is undefined at {int(undefined.sum())} of {RUN_SAMPLES} states of the run "
+            f"inside the barrier's domain (first at t = {where:.4g} s)"
+            if undefined.any()
+            else f"{what}: none of the run's {RUN_SAMPLES} states is inside the barrier's domain",
+        )
+    k = int(np.flatnonzero(domain)[np.argmin(margin[domain])])
     status = "holds" if margin[k] >= 0 else "violated"
+    outside = int((~domain).sum())
     detail = (
-        f"{what} at {RUN_SAMPLES} states of the run; worst margin {margin[k]:.3g} "
+        f"{what} at {RUN_SAMPLES - outside} states of the run; worst margin {margin[k]:.3g} "
         f"(units of its allowance) at t = {states.t[k]:.4g} s"
+        + (
+            f"; {outside} at the barrier, where the run stopped (|xi| = 1), outside the step's "
+            "domain and not judged"
+            if outside
+            else ""
+        )
     )
     return NumericalResult(status, float(margin[k]), detail)
 

@@ -35,10 +35,15 @@ class GalleryItem:
     kind: str
     what_happened: str
     time: float | None
+    #: The file's certificate (``verification.rechecks.Certificate.to_json``), if it has one.
+    certificate: dict[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """Its entry in ``claims.json``."""
-        return dict(self.__dict__)
+        """Its entry in ``claims.json`` (``certificate`` only where the file has one)."""
+        out = dict(self.__dict__)
+        if self.certificate is None:
+            del out["certificate"]
+        return out
 
 
 def gallery(searches: Iterable[Search], base: Path) -> list[GalleryItem]:
@@ -82,6 +87,11 @@ def gallery(searches: Iterable[Search], base: Path) -> list[GalleryItem]:
                         kind=str(record.get("kind", "")),
                         what_happened=str(record.get("what_happened", "")),
                         time=_finite(record.get("time")),
+                        certificate=(
+                            record["certificate"]
+                            if isinstance(record.get("certificate"), dict)
+                            else None
+                        ),
                     )
                 )
     return items

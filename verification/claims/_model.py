@@ -175,10 +175,17 @@ class Evidence:
     iid: dict[str, Any] | None = None
     counts: bool = True
     torque_limit: TorqueLimit = None
+    #: Whether the counterexample's violation is certified by a validated integration
+    #: (``None``: no certificate in its file).
+    certified: bool | None = None
 
     def to_json(self) -> dict[str, Any]:
         """Its entry in ``claims.json`` (``torque_limit`` only where there is one)."""
-        limit = {} if self.torque_limit is None else {"torque_limit": list(self.torque_limit)}
+        limit: dict[str, Any] = {}
+        if self.torque_limit is not None:
+            limit["torque_limit"] = list(self.torque_limit)
+        if self.certified is not None:
+            limit["certified"] = self.certified
         return {
             "check": self.check,
             "scenario": self.scenario,
@@ -269,8 +276,9 @@ class ClaimCell:
         A ``holds``: the weakest i.i.d. bound ("p ≤ 1.5e-3", with the judged share where not
         every draw was judged), "no i.i.d." if a search bearing on it drew none, or what a
         deterministic claim rests on. A ``violated``: the largest i.i.d. share of violations
-        among its searches ("870 of 1,982"), or "confirmed". A ``proved``: that of the sampled
-        checks beside its proofs, as a ``holds``. Other statuses: nothing.
+        among its searches ("870 of 1,982"), or "confirmed", followed by ", certified" where a
+        counterexample that counts has a validated enclosure below zero. A ``proved``: that of
+        the sampled checks beside its proofs, as a ``holds``. Other statuses: nothing.
         """
         if self.status == "proved":
             return self._sampled().figure
@@ -280,10 +288,12 @@ class ClaimCell:
                 for e in self.evidence
                 if e.status == "violated" and isinstance(e.iid, dict) and e.iid.get("n")
             ]
+            certain = any(e.certified for e in self.evidence if e.counts and e.status == "violated")
+            suffix = ", certified" if certain else ""
             if not seen:
-                return "confirmed"
+                return "confirmed" + suffix
             most = max(seen, key=lambda f: f["violations"] / f["n"])
-            return f"{most['violations']:,} of {most['n']:,}"
+            return f"{most['violations']:,} of {most['n']:,}{suffix}"
         if self.status != "holds":
             return ""
         counted, drawn = self._drawn()

@@ -21,6 +21,7 @@ from typing import Any
 from verification import catalog
 from verification.catalog import CLOSED_OUTPUT, EXIT_CODES, STATUSES
 from verification.cli._campaign import _campaign, _campaign_arguments
+from verification.cli._certify import _certify, _certify_arguments
 from verification.cli._check import _check, _check_arguments
 from verification.cli._claims import _claims, _claims_arguments
 from verification.cli._feasible import _feasible, _feasible_arguments
@@ -100,6 +101,18 @@ COMMANDS: tuple[Command, ...] = (
         "re-simulate and re-check a counterexample",
         arguments=_replay_arguments,
         run=_replay,
+    ),
+    Command(
+        "certify",
+        "enclose confirmed violations rigorously and write each certificate into its file",
+        description="For each counterexample .json of a certifiable property (barrier, "
+        "constraint, region, bounded, lyapunov) that a re-check confirmed: a validated "
+        "integration on Arb balls of controller/'s closed loop from the file's exact initial "
+        "state, until the property's margin is enclosed below zero (certified) or the budget, "
+        "the enclosure's width or the horizon ends it (not certified, with the reason). The "
+        "certificate is written into the .json atomically, as replay --certify does.",
+        arguments=_certify_arguments,
+        run=_certify,
     ),
     Command(
         "mutants",

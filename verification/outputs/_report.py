@@ -560,11 +560,19 @@ def _gallery_table(items: list[GalleryItem]) -> list[str]:
     for item in items:
         picture = f"![{item.property}]({item.picture})" if item.picture else "no picture"
         when = f"{item.time:.4g}" if item.time is not None else "-"
+        outcome = item.outcome
+        if item.certificate is not None:
+            certificate = item.certificate
+            outcome += (
+                f", certified at t = {certificate['time']:.4g} s"
+                if certificate["outcome"] == "certified"
+                else f", not certified: {certificate['reason']}"
+            )
         row = [
             picture,
             f"{item.scenario}, law `{item.law}`",
             f"[`{item.property}`]({item.json})",
-            item.outcome,
+            outcome,
             item.kind or "-",
             item.what_happened or "-",
             when,

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from verification.rechecks._audit import judged_run as judged_run
     from verification.rechecks._audit import judged_states as judged_states
     from verification.rechecks._audit import run_states as run_states
+    from verification.rechecks._certify import AT_THE_BARRIER as AT_THE_BARRIER
     from verification.rechecks._certify import CERTIFIABLE as CERTIFIABLE
     from verification.rechecks._certify import CERTIFICATE_OUTCOMES as CERTIFICATE_OUTCOMES
     from verification.rechecks._certify import CERTIFY_BUDGET as CERTIFY_BUDGET

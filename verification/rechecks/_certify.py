@@ -51,6 +51,11 @@ CERTIFY_MAX_WIDTH = 1e-2
 #: The properties whose violation :func:`certify` encloses: the properties of one run whose
 #: margin is a function of the state (and, for ``lyapunov``, of its integral).
 CERTIFIABLE = ("barrier", "constraint", "region", "bounded", "lyapunov")
+#: Kinds of violation (``verification.rechecks.KINDS``) that are the end of the run: the
+#: barrier, where the closed loop's field is undefined, or a blow-up, where the enclosure's
+#: width grows with the signals; a validated integration, which bounds the field over each
+#: step, cannot reach either (docs/explanation/certification.md).
+AT_THE_BARRIER = ("reaches the barrier", "finite-time blow-up")
 #: The outcomes of a certification.
 CERTIFICATE_OUTCOMES = ("certified", "not certified")
 
