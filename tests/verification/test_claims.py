@@ -626,17 +626,20 @@ def test_every_holds_status_survives_a_small_search(
 ) -> None:
     from verification.search import run_check
 
-    wanted: dict[tuple[str, str], set[str]] = {}
-    owners: dict[tuple[str, str, str], list[str]] = {}
-    # A proved cell's sampled evidence is searched as a holds cell's is.
+    wanted: dict[tuple[str, str, Any], set[str]] = {}
+    owners: dict[tuple[str, str, Any, str], list[str]] = {}
+    # A proved cell's sampled evidence is searched as a holds cell's is; a column under a
+    # torque limit is searched under that limit.
     for claim, column, evidence in _evidence(_document(derived), "holds", ("proved",)):
         if evidence.check in PROPERTIES and column != ANY_LAW:
-            wanted.setdefault((evidence.scenario, column), set()).add(evidence.check)
-            owners.setdefault((evidence.scenario, column, evidence.check), []).append(claim)
+            limit = tuple(evidence.torque_limit) if evidence.torque_limit else None
+            key = (evidence.scenario, evidence.law, limit)
+            wanted.setdefault(key, set()).add(evidence.check)
+            owners.setdefault((*key, evidence.check), []).append(claim)
     failures = []
-    for (scenario, law), names in sorted(wanted.items()):
-        base = SCENARIOS[scenario][0](law=law, horizon=SMALL_HORIZON)
-        out = tmp_path / f"{scenario}-{law}"
+    for (scenario, law, limit), names in sorted(wanted.items(), key=str):
+        base = SCENARIOS[scenario][0](law=law, horizon=SMALL_HORIZON, torque_limit=limit)
+        out = tmp_path / f"{scenario}-{law}-{limit}"
         out.mkdir()
         summary = run_check(
             base,
@@ -650,9 +653,10 @@ def test_every_holds_status_survives_a_small_search(
         )
         for name, result in summary.properties.items():
             if result.status in ("violated", "harness defect", "unresolved"):
-                for claim in owners[(scenario, law, name)]:
+                for claim in owners[(scenario, law, limit, name)]:
                     failures.append(
-                        f"claim {claim}, column {law}: {name} {result.status} on {scenario}"
+                        f"claim {claim}, law {law}, torque limit {limit}: {name} "
+                        f"{result.status} on {scenario}"
                     )
     assert not failures, "\n".join(failures)
 
