@@ -130,3 +130,14 @@ def test_a_first_run_says_that_it_compiles_and_a_cached_one_is_silent(tmp_path: 
     assert first.stderr.count(_numba_cache.COMPILING) == 1, first.stderr
     again = run_python(probe, env={"NUMBA_CACHE_DIR": str(tmp_path)}, timeout=900)
     assert "compiling" not in again.stderr, again.stderr
+    # reproduce's pool compiles the maps' integrator meanwhile: the command says it once.
+    pooled = (
+        "from verification.search import start_pool\n"
+        "from verification import simulate\n"
+        "from controller import paper_static\n"
+        "with start_pool(2) as pool:\n"
+        "    simulate(paper_static(horizon=0.2))\n"
+    )
+    fresh = tmp_path / "fresh"
+    both = run_python(pooled, env={"NUMBA_CACHE_DIR": str(fresh)}, timeout=900)
+    assert both.stderr.count(_numba_cache.COMPILING) == 1, both.stderr

@@ -41,6 +41,7 @@ if TYPE_CHECKING:
     from verification.fastpath._mutants import Mutant as Mutant
     from verification.fastpath._mutants import SteepPolynomial as SteepPolynomial
     from verification.fastpath._mutants import mutant_laws as mutant_laws
+    from verification.fastpath._numba_cache import hush_compiling as hush_compiling
 
 if not TYPE_CHECKING:  # a type checker reads the imports above, and refuses any other name
     __getattr__, __dir__, __all__ = attach(__name__, __file__)

@@ -47,6 +47,13 @@ def tell_compiling(text: str | None = None) -> None:
     print(text, file=sys.stderr, flush=True)
 
 
+def hush_compiling() -> None:
+    """Say nothing of compiling in this process: a pool's worker, whose parent says it once
+    for the whole command (the time it gives covers both)."""
+    if COMPILING not in _told:
+        _told.append(COMPILING)
+
+
 #: The names numba's own ``Cache.load_overload`` uses, and no others: the function this module
 #: replaces (numba 0.68).
 EXPECTED_NAMES = frozenset({"refresh", "_guard_against_spurious_io_errors", "_load_overload"})

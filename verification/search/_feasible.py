@@ -479,6 +479,9 @@ def start_pool(workers: int) -> ProcessPoolExecutor:
     (:func:`load_map_integrator`), which takes seconds and can overlap whatever the caller does
     before the maps (``reproduce`` compiles the kernel meanwhile).
     """
-    pool = ProcessPoolExecutor(workers)
+    from verification.fastpath import hush_compiling
+
+    # The command's own process says once that it compiles; its workers say nothing more.
+    pool = ProcessPoolExecutor(workers, initializer=hush_compiling)
     pool.submit(load_map_integrator)
     return pool
