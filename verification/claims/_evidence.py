@@ -447,7 +447,7 @@ def _numerical(claim: Claim, check: str, column: str, limit: TorqueLimit = None)
                     check,
                     scenario,
                     column,
-                    design if check.startswith("run:") else PAPER_DESIGN,
+                    design,
                     result.status,
                     result.detail,
                     min_margin=_finite(result.margin),

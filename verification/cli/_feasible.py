@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from verification.catalog import TORQUE_SERIES
@@ -42,22 +44,12 @@ def _feasible(args: argparse.Namespace) -> int:
     def progress(what: str) -> None:
         print(f"[{time.perf_counter() - start:.0f} s] {what} ...", file=sys.stderr, flush=True)
 
+    write: Callable[..., list[Path]] = write_feasible
     if args.torque_limits is not None:
         from verification.outputs import write_torque_series
 
-        files = write_torque_series(
-            scenarios,
-            out,
-            limits=args.torque_limits,
-            designs=chosen,
-            grid=args.grid,
-            bisections=args.bisections,
-            workers=args.workers,
-            progress=progress,
-        )
-        print(f"wrote {', '.join(str(f) for f in files)}")
-        return 0
-    files = write_feasible(
+        write = functools.partial(write_torque_series, limits=args.torque_limits)
+    files = write(
         scenarios,
         out,
         designs=chosen,

@@ -240,6 +240,9 @@ def _torque_section(out: Path) -> list[str]:
     lines: list[str] = []
     if series.is_file():
         document = json.loads(series.read_text(encoding="utf-8"))
+        designs = list(
+            dict.fromkeys(d for e in document["scenarios"].values() for d in e["limits"]["none"])
+        )
         lines += [
             "",
             "## The headline under torque limits",
@@ -249,9 +252,9 @@ def _torque_section(out: Path) -> list[str]:
             "under a limit these are observations, not guarantees.",
             "",
             "| scenario | tau_max [N m] | "
-            + " | ".join(f"{d} observed [cm²]" for d in _series_designs(document))
+            + " | ".join(f"{d} observed [cm²]" for d in designs)
             + " | paper's design against constant-barrier |",
-            "|---|---|" + "---|" * len(_series_designs(document)) + "---|",
+            "|---|---|" + "---|" * len(designs) + "---|",
         ]
         for scenario, entry in document["scenarios"].items():
             limits = entry["limits"]
@@ -261,7 +264,7 @@ def _torque_section(out: Path) -> list[str]:
                     f"{limits[key][d]['observed_uncertainty'] * 1e4:.2g}"
                     if d in limits[key]
                     else "-"
-                    for d in _series_designs(document)
+                    for d in designs
                 ]
                 beats = entry["beats_constant_barrier"].get(key, "-")
                 lines.append(f"| {scenario} | {key} | {' | '.join(areas)} | {beats} |")
@@ -306,12 +309,6 @@ def _torque_section(out: Path) -> list[str]:
             if (out / picture).is_file():
                 lines += ["", f"![the torque each start needs, {scenario}]({picture})"]
     return lines
-
-
-def _series_designs(document: dict[str, Any]) -> list[str]:
-    return list(
-        dict.fromkeys(d for e in document["scenarios"].values() for d in e["limits"]["none"])
-    )
 
 
 def write_report(traces: dict[str, Trace], out: Path, command: str) -> list[Path]:

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from controller import Scenario
+from controller import Scenario, ScenarioError
 from controller.designs import design_of
 from verification.search._feasible import GRID, _reference_start
 
@@ -70,7 +70,7 @@ def _peak_of_row(base: Scenario, columns: Array, y: float) -> list[list[float]]:
     for x in columns:
         try:
             trace = simulate(base.replace(initial_position=(float(x), float(y))))
-        except ValueError:  # a start the arm cannot reach: refused, so not in the set
+        except ScenarioError:  # a start the arm cannot reach: refused, so not in the set
             out.append([np.nan, np.nan])
             continue
         inside = trace.status.completed and bool(np.all(np.abs(trace.x) < trace.kc))
