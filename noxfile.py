@@ -127,10 +127,12 @@ def reports(session: nox.Session) -> None:
     both paper scenarios, both laws, 200 examples per search and 2,000 i.i.d. draws, seed 1;
     the paper's design again under 5 and 50 N m torque limits), the certificates of its
     violations, the claims table and registry, the figures, feasible sets and the series under
-    torque limits, under the pinned versions (constraints.txt). The counterexamples' recordings
+    torque limits, under the pinned versions (constraints.txt), with the example design plug-in
+    installed. The counterexamples' recordings
     are written beside their JSON and stay out of git (``replay FILE.json`` rebuilds one;
     ``python -m verification pictures reports/campaign/cells`` renders them)."""
-    session.install(*PINNED, "-e", ".")
+    # The example plug-in too: the registry proves Lemma 1's premises for its shape.
+    session.install(*PINNED, "-e", ".", EXAMPLE_PLUGIN)
     verify = ("python", "-m", "verification")
     # Exit 1 (a violation confirmed) and 5 (some property undecided) are findings, which the
     # claims table reports, not failures of the session.

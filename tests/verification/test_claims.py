@@ -28,10 +28,12 @@ import pytest
 from helpers import REPORTS as COMMITTED_REPORTS
 
 from controller import SCENARIOS, Gains, Robot, paper_static
+from controller.designs import designs
 from verification import claims
 from verification.catalog import PROPERTIES
 from verification.claims import (
     ANY_LAW,
+    EXAMPLE_PLUGIN,
     JUDGED_LAWS,
     PAPER_CLAIMS,
     Claim,
@@ -570,6 +572,8 @@ def test_workspace_checks_add_iid_states_and_their_bound(monkeypatch: pytest.Mon
 def _committed() -> dict[str, Any]:
     if not COMMITTED.is_file():
         pytest.skip(f"{COMMITTED} is not committed: regenerate it with nox -s reports")
+    if EXAMPLE_PLUGIN not in designs():  # the committed registry proves its shape too
+        pytest.skip(f"the example plug-in {EXAMPLE_PLUGIN} is not installed (nox installs it)")
     data: dict[str, Any] = json.loads(COMMITTED.read_text(encoding="utf-8"))
     return data
 

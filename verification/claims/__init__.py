@@ -43,6 +43,7 @@ if TYPE_CHECKING:
     from verification.claims._model import lemma_status as lemma_status
     from verification.claims._model import limit_text as limit_text
     from verification.claims._model import worst as worst
+    from verification.claims._paper import EXAMPLE_PLUGIN as EXAMPLE_PLUGIN
     from verification.claims._paper import PAPER_CLAIMS as PAPER_CLAIMS
     from verification.claims._proved import ANY_SCENARIO as ANY_SCENARIO
     from verification.claims._proved import PROOF_CHECKS as PROOF_CHECKS

@@ -12,10 +12,12 @@ from verification.search import PAPER_DESIGN
 
 _BOTH = ("paper-static", "paper-dynamic")
 _STATIC, _DYNAMIC = ("paper-static",), ("paper-dynamic",)
-#: The designs whose shapes Lemma 1's premises are proved for here: the built-in three, which
-#: every environment has (the reports are regenerated without plug-ins; the example plug-in's
-#: proof is tests/verification/proofs/test_shapes.py's).
-_SHAPED = tuple(DESIGNS)
+#: The example design plug-in (examples/rational-barrier), installed where the reports are
+#: made and the tests run; where it is not, its shape's evidence is ``not measured``.
+EXAMPLE_PLUGIN = "rational-blf"
+#: The designs whose shapes Lemma 1's premises are proved for: the built-in three and the
+#: example plug-in.
+_SHAPED = (*DESIGNS, EXAMPLE_PLUGIN)
 
 #: Every claim of the paper, in the paper's order.
 PAPER_CLAIMS: tuple[Claim, ...] = (
