@@ -325,6 +325,9 @@ PRIVATE_ALLOWED: dict[str, frozenset[str]] = {
     "tests/verification/test_properties.py": frozenset(
         {"verification.properties._proof", "verification.properties._closed_loop"}
     ),
+    # The kill table's interrupts (checks in subprocesses, signalled) stubbed, to see its rows
+    # of the planted false claims alone.
+    "tests/verification/proofs/test_planted.py": frozenset({"verification.search._kill"}),
     # The recordings' writer process, killed to see the recording written here instead.
     "tests/verification/test_recording.py": frozenset({"verification.recordings._aside"}),
     # The evidence's own paper_run and random_workspace, planted: its callers use the names

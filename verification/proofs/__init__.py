@@ -8,7 +8,9 @@ ball or refused) inside an interval branch-and-bound (:func:`bisect`), and on sy
 premises for a design's shape: :func:`prove_shape`; the steps (19)-(32) of the proof of
 Theorem 1, pointwise: :func:`prove_step`. A claim's outcome
 is a :class:`Proof`: ``proved`` on its region, ``refuted`` with a :class:`CounterPoint` whose
-ball excludes the claim, or ``not proved`` with the box where the method stuck.
+ball excludes the claim, or ``not proved`` with the box where the method stuck. Planted false
+claims (:data:`PLANTED_CLAIMS`), which the proofs must refute, are run by
+:func:`refute_planted`.
 """
 
 from __future__ import annotations
@@ -41,6 +43,15 @@ if TYPE_CHECKING:
     from verification.proofs._plant import prove_property_1 as prove_property_1
     from verification.proofs._plant import prove_property_2 as prove_property_2
     from verification.proofs._plant import prove_property_3 as prove_property_3
+    from verification.proofs._planted import CENTRED_ARM as CENTRED_ARM
+    from verification.proofs._planted import PLANTED_CLAIMS as PLANTED_CLAIMS
+    from verification.proofs._planted import SINGULAR_WORKSPACE as SINGULAR_WORKSPACE
+    from verification.proofs._planted import WRONG_BAND as WRONG_BAND
+    from verification.proofs._planted import PlantedClaim as PlantedClaim
+    from verification.proofs._planted import Refutation as Refutation
+    from verification.proofs._planted import WrongBandSlope as WrongBandSlope
+    from verification.proofs._planted import WrongRegressor as WrongRegressor
+    from verification.proofs._planted import refute_planted as refute_planted
     from verification.proofs._result import NOT_PROVED as NOT_PROVED
     from verification.proofs._result import PROOF_STATUSES as PROOF_STATUSES
     from verification.proofs._result import PROVED as PROVED

@@ -4,9 +4,11 @@ A mutant of the controller (:data:`verification.fastpath.MUTANTS`) and a design 
 can be crossed (:data:`verification.fastpath.CROSSABLE_DESIGNS`) must be found ``violated`` by
 some property; a defect planted in the fast path alone
 (:data:`verification.fastpath.HARNESS_DEFECTS`) must come out ``harness defect``, never
-``violated`` nor ``holds``; and an interrupt, wherever it lands in a check, must end it with
-exit 130 and an interrupted summary. :func:`kill_mutants` tries each and returns a
-:class:`KillTable`, one :class:`KillRow` per planted defect.
+``violated`` nor ``holds``; a planted false claim of the proofs
+(:data:`verification.proofs.PLANTED_CLAIMS`) must come out ``refuted`` at a certified
+counter-point; and an interrupt, wherever it lands in a check, must end it with exit 130 and an
+interrupted summary. :func:`kill_mutants` tries each and returns a :class:`KillTable`, one
+:class:`KillRow` per planted defect.
 """
 
 from __future__ import annotations
@@ -104,18 +106,21 @@ def kill_mutants(
     Returns
     -------
     KillTable
-        One row per defect: mutants and crossable designs, harness defects, then interrupts.
+        One row per defect: mutants and crossable designs, harness defects, planted false
+        claims of the proofs, then interrupts.
     """
     from controller import SCENARIOS
     from controller.designs import DEFAULT
     from verification import fastpath as mutants
+    from verification.proofs import PLANTED_CLAIMS, refute_planted
     from verification.search._check import run_check
 
     # One piece: the three kinds of defect share the searches' settings and the count.
     start = time.perf_counter()
     bases = list(scenarios or SCENARIOS)
     crossable = mutants.CROSSABLE_DESIGNS
-    total = len(mutants.MUTANTS) + len(crossable) + len(mutants.HARNESS_DEFECTS) + 1
+    total = len(mutants.MUTANTS) + len(crossable) + len(mutants.HARNESS_DEFECTS)
+    total += len(PLANTED_CLAIMS) + 1
     rows: list[KillRow] = []
 
     def done(label: str, found: str) -> None:
@@ -166,6 +171,13 @@ def kill_mutants(
         )
         rows.append(KillRow(f"harness: {defect.name}", "harness defect", caught, defect.defect, ok))
         done(defect.name, caught)
+    # A planted false claim must be refuted, at a counter-point whose ball excludes the claim.
+    for claim in PLANTED_CLAIMS:
+        refutation = refute_planted(claim)
+        refuted = bool(refutation.refuted)
+        outcome = refutation.found + (f" ({refutation.seconds:.1f} s)" if refuted else "")
+        rows.append(KillRow(f"proof: {claim.name}", "refuted", outcome, claim.defect, refuted))
+        done(claim.name, outcome)
     # An interrupt, wherever it lands in a check (its searches, a compiled call, a re-check),
     # ends it with exit 130 and an interrupted summary.
     caught = _interrupts(out / "interrupts")

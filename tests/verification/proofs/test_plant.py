@@ -7,16 +7,18 @@ import dataclasses
 import numpy as np
 import pytest
 from flint import arb
-from planted import SINGULAR_PLANT, SINGULAR_WORKSPACE, WrongRegressor
 
 from controller import SCENARIOS, Robot
 from controller.robot import matvec
 from verification.proofs import (
+    CENTRED_ARM,
     EIGENVALUE_TOLERANCE,
     NOT_PROVED,
     PROVED,
     REFUTED,
+    SINGULAR_WORKSPACE,
     Proof,
+    WrongRegressor,
     objects,
     precision,
     prove_inertia,
@@ -64,12 +66,12 @@ def test_the_proved_least_eigenvalue_bound_holds_on_draws_and_is_tight(name: str
 
 
 def test_a_workspace_holding_a_singular_configuration_is_refuted_at_it() -> None:
-    proof = prove_inertia(SINGULAR_PLANT, SINGULAR_WORKSPACE)
+    proof = prove_inertia(CENTRED_ARM, SINGULAR_WORKSPACE)
     assert proof.status == REFUTED and proof.bound is None
     x = point_of(proof)
     assert all(abs(x[f"x{i + 1}"]) <= c for i, c in enumerate(SINGULAR_WORKSPACE))
     with precision(128):
-        c2 = arb_robot(SINGULAR_PLANT).elbow_cosine(objects([arb(x["x1"]), arb(x["x2"])]))
+        c2 = arb_robot(CENTRED_ARM).elbow_cosine(objects([arb(x["x1"]), arb(x["x2"])]))
         sine_squared = 1 - c2 * c2
     assert sine_squared <= 0  # the ball excludes sin^2 q2 > 0: J is singular there
 

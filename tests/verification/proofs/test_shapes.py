@@ -5,11 +5,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from flint import arb
-from planted import WRONG_BAND, WrongBandSlope
 
 from controller import ScenarioError
 from controller.designs import DESIGNS, check_design, designs
-from verification.proofs import BARRIER_END, NOT_PROVED, PROVED, REFUTED, Jet, objects, prove_shape
+from verification.proofs import (
+    BARRIER_END,
+    NOT_PROVED,
+    PROVED,
+    REFUTED,
+    WRONG_BAND,
+    Jet,
+    WrongBandSlope,
+    objects,
+    prove_shape,
+)
 
 #: The designs the harness offers that are meant to meet Lemma 1: the built-in three and the
 #: example plug-in, when it is installed.

@@ -7,11 +7,18 @@ from typing import Any
 
 import numpy as np
 import pytest
-from planted import WrongBandSlope
 
 from controller import SCENARIOS, Scenario, blf
 from controller.designs import DESIGNS, TimeVaryingAsymmetricBarrier, designs
-from verification.proofs import NOT_PROVED, PROVED, REFUTED, STEPS, Proof, prove_step
+from verification.proofs import (
+    NOT_PROVED,
+    PROVED,
+    REFUTED,
+    STEPS,
+    Proof,
+    WrongBandSlope,
+    prove_step,
+)
 from verification.properties import proof_margins
 from verification.scenarios import SampledStates
 
