@@ -310,23 +310,35 @@ def test_replay_certify_refuses_another_design(
     assert "--certify encloses the file's own run" in capsys.readouterr().err
 
 
-def test_certify_writes_a_certificate_per_confirmed_file_and_skips_what_it_cannot_enclose(
+def test_certify_writes_a_certificate_per_confirmed_file_saying_why_where_it_cannot_enclose(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """A folder: the region exit is certified and its file amended; a proof_steps file (a
-    property of sampled states, not of one run's margin) is skipped and left as it was."""
+    """A folder: the region exit is certified; a proof_steps file (a property of sampled
+    states, not of one run's margin) and a blow-up (which no enclosure follows) are not, each
+    without an integration and saying why; a file a re-check did not confirm is skipped."""
     steps = CORPUS / "paper-static-paper-proof-steps.json"
-    for source in (REGION, steps):
-        (tmp_path / source.name).write_text(source.read_text())
+    (tmp_path / REGION.name).write_text(REGION.read_text())
+    confirmed = json.loads(steps.read_text()) | {"outcome": "confirmed"}
+    (tmp_path / steps.name).write_text(json.dumps(confirmed))
+    blow_up = json.loads(REGION.read_text()) | {"kind": "finite-time blow-up"}
+    (tmp_path / "blow-up.json").write_text(json.dumps(blow_up))
+    unconfirmed = json.loads(REGION.read_text()) | {"outcome": "inconclusive"}
+    (tmp_path / "unconfirmed.json").write_text(json.dumps(unconfirmed))
     assert main(["certify", str(tmp_path)]) == 0
     printed = capsys.readouterr()
     assert f"{tmp_path / REGION.name}: certified at t = " in printed.out
-    assert "skipped (property 'proof_steps': nothing to certify)" in printed.out
-    assert "1 certified of 2 files" in printed.err
-    assert json.loads((tmp_path / REGION.name).read_text())["certificate"]["outcome"] == (
-        "certified"
-    )
-    assert (tmp_path / steps.name).read_text() == steps.read_text()
+    assert "unconfirmed.json: skipped (region: not a confirmed violation)" in printed.out
+    assert "1 certified of 4 files" in printed.err
+    written = {p.name: json.loads(p.read_text()) for p in tmp_path.glob("*.json")}
+    assert written[REGION.name]["certificate"]["outcome"] == "certified"
+    for name, why in (
+        (steps.name, "the proofs decide its steps"),
+        ("blow-up.json", "no enclosure"),
+    ):
+        certificate = Certificate.from_json(written[name]["certificate"])
+        assert certificate.outcome == "not certified" and certificate.steps == 0, name
+        assert why in certificate.reason, certificate.reason
+    assert "certificate" not in written["unconfirmed.json"]
     assert main(["certify", str(tmp_path / "nothing")]) == 2
     assert "no such file or folder" in capsys.readouterr().err
     assert main(["certify", str(tmp_path), "--budget", "0"]) == 2
@@ -377,10 +389,10 @@ def _committed_counterexamples() -> list[tuple[Path, dict[str, Any]]]:
 
 
 def test_every_committed_violation_of_the_printed_law_is_certified_or_says_why_not() -> None:
-    """Each confirmed counterexample of law (28) as printed, without a torque limit, either
-    has a certificate in its file (certified, or not with the reason), or is of a kind no
-    enclosure can reach (the run's end at the barrier or a blow-up), or is of a property that
-    is not one run's margin (proof_steps, certified pointwise by the proofs instead)."""
+    """Each confirmed counterexample of law (28) as printed, without a torque limit, has a
+    certificate in its file: certified, or not with the reason; one not integrated at all is
+    of a kind no enclosure can reach (the run's end at the barrier or a blow-up) or of a
+    property that is not one run's margin (proof_steps, decided pointwise by the proofs)."""
     from verification.rechecks import AT_THE_BARRIER, CERTIFIABLE
 
     printed = [
@@ -393,11 +405,10 @@ def test_every_committed_violation_of_the_printed_law_is_certified_or_says_why_n
     assert printed, "no committed counterexample of the printed law"
     certified = 0
     for path, record in printed:
-        if "certificate" in record:
-            certificate = Certificate.from_json(record["certificate"])
-            certified += certificate.certified
-            assert certificate.certified or certificate.reason, path
-        else:
+        certificate = Certificate.from_json(record["certificate"])
+        certified += certificate.certified
+        assert certificate.certified or certificate.reason, path
+        if certificate.steps == 0 and not certificate.certified:  # not integrated: why
             assert record["property"] not in CERTIFIABLE or record["kind"] in AT_THE_BARRIER, path
     assert certified, "not one printed-law violation is certified"
 

@@ -105,12 +105,14 @@ COMMANDS: tuple[Command, ...] = (
     Command(
         "certify",
         "enclose confirmed violations rigorously and write each certificate into its file",
-        description="For each counterexample .json of a certifiable property (barrier, "
-        "constraint, region, bounded, lyapunov) that a re-check confirmed: a validated "
+        description="For each counterexample .json that a re-check confirmed, of a "
+        "certifiable property (barrier, constraint, region, bounded, lyapunov): a validated "
         "integration on Arb balls of controller/'s closed loop from the file's exact initial "
         "state, until the property's margin is enclosed below zero (certified) or the budget, "
-        "the enclosure's width or the horizon ends it (not certified, with the reason). The "
-        "certificate is written into the .json atomically, as replay --certify does.",
+        "the enclosure's width or the horizon ends it (not certified, with the reason). A "
+        "violation at the barrier or in a blow-up, and any other property, is not certified "
+        "without an integration, saying why. The certificate is written into the .json "
+        "atomically, as replay --certify does.",
         arguments=_certify_arguments,
         run=_certify,
     ),

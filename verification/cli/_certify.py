@@ -25,7 +25,7 @@ def _files(paths: list[Path]) -> list[Path]:
 
 
 def _certify(args: argparse.Namespace) -> int:
-    from verification.rechecks import AT_THE_BARRIER, CERTIFIABLE, certify, write_certificate
+    from verification.rechecks import certify, write_certificate
 
     if not args.budget > 0:
         raise _UsageError(f"--budget must be a positive number of seconds, got {args.budget}")
@@ -37,16 +37,8 @@ def _certify(args: argparse.Namespace) -> int:
     for i, path in enumerate(files, 1):
         record = json.loads(path.read_text(encoding="utf-8"))
         name = record.get("property") if isinstance(record, dict) else None
-        if name not in CERTIFIABLE or record.get("outcome") != "confirmed":
-            what = "not a confirmed violation" if name in CERTIFIABLE else f"property {name!r}"
-            print(f"[{i}/{len(files)}] {path}: skipped ({what}: nothing to certify)")
-            continue
-        if record.get("kind") in AT_THE_BARRIER:
-            print(
-                f"[{i}/{len(files)}] {path}: skipped ({record['kind']}: the run ends where its "
-                "signals grow without bound, at the barrier where the field ends or in a "
-                "divergence, and no enclosure follows it there; it stays confirmed)"
-            )
+        if record.get("outcome") != "confirmed":
+            print(f"[{i}/{len(files)}] {path}: skipped ({name}: not a confirmed violation)")
             continue
         certificate = certify(path, budget=args.budget)
         write_certificate(path, certificate)

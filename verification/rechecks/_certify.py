@@ -67,8 +67,9 @@ class Certificate:
     ``name`` is the property's. ``outcome`` is ``certified`` (the property's margin,
     enclosed, lies below zero at ``time``: the exact solution violates it) or ``not
     certified`` (``reason`` says why). ``margin`` is the enclosure ``(lower, upper)`` of the
-    margin at ``time``, in the property's unit; ``width`` the largest diameter of the state's
-    enclosure there; ``time`` the certifying time, or the time reached.
+    margin at ``time``, in the property's unit (``nan`` where nothing was integrated, ``null``
+    in JSON); ``width`` the largest diameter of the state's enclosure there; ``time`` the
+    certifying time, or the time reached.
     """
 
     name: str
@@ -88,7 +89,10 @@ class Certificate:
 
     def to_json(self) -> dict[str, Any]:
         """The certificate as the counterexample file's ``certificate`` entry."""
-        return dataclasses.asdict(self)
+        out = dataclasses.asdict(self)
+        if any(math.isnan(m) for m in self.margin):
+            out["margin"] = None
+        return out
 
     @classmethod
     def from_json(cls, entry: object) -> Certificate:
@@ -113,8 +117,10 @@ class Certificate:
         if entry["outcome"] not in CERTIFICATE_OUTCOMES:
             raise ValueError(f"a certificate's 'outcome' must be one of {CERTIFICATE_OUTCOMES}")
         margin = entry.get("margin")
+        if margin is None:
+            margin = (math.nan, math.nan)
         if not (isinstance(margin, list | tuple) and len(margin) == 2):
-            raise ValueError(f"a certificate's 'margin' must be [lower, upper], got {margin!r}")
+            raise ValueError(f"a certificate's 'margin' must be [lower, upper] or null, got {margin!r}")
         return cls(
             entry["name"], entry["outcome"], entry["reason"], float(entry["time"]),
             (float(margin[0]), float(margin[1])), float(entry["width"]), entry["steps"],
@@ -266,9 +272,7 @@ def certify_run(
         f"bits, on controller.vector_field; tolerance {tolerance:g} per step"
     )
     if name not in CERTIFIABLE:
-        reason = f"{name} is not a property of one run's state that this method encloses"
-        return Certificate(name, "not certified", reason, 0.0, (math.nan, math.nan), 0.0, 0,
-                           0.0, method)  # fmt: skip
+        return _not_enclosed(name, _not_certifiable(name), method)
     end = scenario.horizon if until is None else until
     if not (0 <= end < math.inf and budget > 0 and max_width > 0):
         raise ValueError(
@@ -286,6 +290,31 @@ def certify_run(
         return _watch(scenario, name, start, steps, budget, max_width, started, method)
     finally:
         flint.ctx.prec = before
+
+
+def _not_certifiable(name: str) -> str:
+    """Why property ``name``, not one of :data:`CERTIFIABLE`, has no certificate."""
+    from verification import catalog
+
+    if name == "proof_steps":
+        return (
+            "proof_steps is a property of sampled states, not of one run, which this method "
+            "does not enclose; without a torque limit the proofs decide its steps pointwise "
+            "instead (verification.proofs.prove_step, claims eq-19 to eq-32)"
+        )
+    if name not in catalog.PROPERTIES:
+        return (
+            f"{name} is an STL requirement, whose robustness the harness judges on the accepted "
+            "steps (discrete time); this method encloses the continuous solution, and no STL "
+            "robustness"
+        )
+    return f"{name} is not a property of one run's state that this method encloses"
+
+
+def _not_enclosed(name: str, reason: str, method: str) -> Certificate:
+    """A certificate of what was not integrated at all, saying why."""
+    return Certificate(name, "not certified", reason, 0.0, (math.nan, math.nan), 0.0, 0, 0.0,
+                       method)  # fmt: skip
 
 
 def _bounds(ball: Any) -> tuple[float, float]:
@@ -361,7 +390,8 @@ def certify(
     """Certify the counterexample in the JSON file ``path`` (what ``check`` writes).
 
     The run is enclosed from the file's exact initial state until the violation is certain,
-    or until the scenario's horizon (see :func:`certify_run`).
+    or until the scenario's horizon (see :func:`certify_run`). A violation of a kind in
+    :data:`AT_THE_BARRIER` is not integrated: it is ``not certified``, saying why.
 
     Raises
     ------
@@ -369,6 +399,13 @@ def certify(
         For a file :func:`~verification.rechecks.load` refuses.
     """
     record, scenario, _ = load(Path(path))
+    if record.get("kind") in AT_THE_BARRIER:
+        reason = (
+            f"{record['kind']}: the run ends where its signals grow without bound, at the "
+            "barrier where the field ends or in a divergence; no enclosure follows it there, so "
+            "it stays confirmed"
+        )
+        return _not_enclosed(record["property"], reason, "none: not integrated")
     return certify_run(scenario, record["property"], budget=budget, max_width=max_width,
                        tolerance=tolerance)  # fmt: skip
 
