@@ -97,6 +97,58 @@ def test_the_kink_is_crossed_at_order_2_and_still_enclosed() -> None:
         assert tube.step_lower[k, 0] <= value <= tube.step_upper[k, 0]
 
 
+def _one_rate(v: list[Any]) -> list[Any]:
+    """``b' = -b`` whichever way ``a > 0`` goes: both outcomes pick the same constant."""
+    rate = np.where(v[1] > 0, 1.0, 1.0)
+    return [0 * v[1], -rate * v[2]]
+
+
+def _kinked_rate(v: list[Any]) -> list[Any]:
+    """``b' = |a| - b``, with ``|a|`` written as a comparison: a kink at ``a = 0``."""
+    return [0 * v[1], np.where(v[1] > 0, v[1], -v[1])[()] - v[2]]
+
+
+def _kinked_later(v: list[Any]) -> list[Any]:
+    """The outcomes of ``a > 0`` pick the same constant, then, asked again, ``a`` or ``-a``."""
+    rate = np.where(v[1] > 0, 1.0, 1.0)
+    return [0 * v[1], rate * (np.where(v[1] > 0, v[1], -v[1])[()] - v[2])]
+
+
+@pytest.mark.parametrize(
+    ("field", "smooth"),
+    [(_one_rate, True), (_kinked_rate, False), (_kinked_later, False)],
+    ids=["same-constant", "kink", "apart-later"],
+)
+def test_a_comparison_whose_outcomes_apply_the_same_operations_is_no_kink(
+    field: Any, smooth: bool
+) -> None:
+    """``a`` is a ball about 0 for all time, so ``a > 0`` is never decided. Where both
+    outcomes apply the same operations the field is one formula, stepped at full order; where
+    they part, at once or later, it has a kink, and is stepped at order 2. The solutions stay
+    enclosed either way."""
+    import flint
+
+    spread = 1e-9
+    tube = enclose(field, [flint.arb(0, spread), 1.0], 1.0)
+    assert tube.stopped == "" and tube.t[-1] == 1.0
+    decay = np.exp(-tube.t)
+    for a in (-spread, 0.0, spread):
+        exact = decay if smooth else decay + abs(a) * (1 - decay)
+        assert np.all(tube.lower[:, 1] <= exact) and np.all(exact <= tube.upper[:, 1])
+    steps = len(tube.t) - 1
+    # At full order the remainder of a step of 2e-2 s is about 2e-2^11 / 11!, far below the
+    # tolerance: the steps double from 2e-4 s to the longest allowed and stay there.
+    full_order = 1.0 / ENCLOSE_MAX_STEP + math.log2(100) + 1  # and a last, shorter one
+    # At order 2 the remainder h^2 / 2 [y''] is as wide as h^2 / 2 times the range of
+    # y'' = b over the step, h |b'| <= h: the steps are of about (16 tolerance)^(1/3) s, the
+    # width a step may add being 8 times the tolerance.
+    order_2 = 1.0 / (16 * ENCLOSE_TOLERANCE) ** (1 / 3)
+    if smooth:
+        assert steps <= full_order
+    else:
+        assert steps > order_2 / 2
+
+
 def test_an_enclosure_refuses_an_empty_state() -> None:
     with pytest.raises(ValueError, match="needs a state"):
         enclose(_linear, [], 1.0)

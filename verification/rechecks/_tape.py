@@ -17,7 +17,10 @@ paths are traced again, lazily, for each outcome the evaluation meets. On a ball
 comparison is decided when every point of the ball decides it the same way; when it is not,
 both outcomes are followed, and the results of every path reached are returned (their union
 encloses the function on the ball: each point of the ball takes one of the paths, and the
-formulas of a path, evaluated on the whole ball, enclose their values there). A comparison
+formulas of a path, evaluated on the whole ball, enclose their values there). Paths whose
+operations are the same from where their decisions part, with the same constants on the same
+values, are one formula: evaluated once, and smooth across the comparison (``z_i > 0`` picking
+``k_b`` or ``k_a`` where the two limits are the same constant). A comparison
 is made once per value and operand on a path: ``z_i > 0`` asked again gives the same answer.
 
 A traced function that converts a value to a double (``float(t)``) or branches on it with an
@@ -27,6 +30,7 @@ the ball.
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -323,10 +327,24 @@ def _compile(ops: list[_Op], size: int, arb: Any) -> tuple[Any, Any]:
     return compiled[0], compiled[1]
 
 
+def _unknown_beyond(constant: Any) -> Any:
+    """A series whose constant term is ``constant`` and whose other terms are unbounded.
+
+    What ``|x|`` (or its slope) is on a series whose constant term holds 0: the constant
+    term is right, which a comparison reads; a value computed from it has unbounded terms too,
+    so an output that depends on it is not finite, and :meth:`Tape.series` says it is a kink.
+    """
+    import flint
+
+    unknown = flint.arb(0, math.inf)
+    return flint.arb_series([constant, *[unknown] * (flint.ctx.cap - 1)])
+
+
 def _sign(x: Any) -> Any:
     """``d|x|/dx`` on a ball: its sign, or ``[-1, 1]`` where it holds 0 (``|x|`` is 1-Lipschitz).
 
-    On a series, the sign of its constant term, which must not hold 0 (:class:`Kink`).
+    On a series, the sign of its constant term; where that holds 0, ``[-1, 1]`` with unbounded
+    further terms (:func:`_unknown_beyond`).
     """
     import flint
 
@@ -335,7 +353,7 @@ def _sign(x: Any) -> Any:
             return flint.arb(1)
         if x[0] < 0:
             return flint.arb(-1)
-        raise Kink("d|x|/dx of a series whose constant term holds 0")
+        return _unknown_beyond(flint.arb(0, 1))
     if x > 0:
         return flint.arb(1)
     if x < 0:
@@ -364,7 +382,7 @@ def _absolute(x: Any) -> Any:
         return x
     if x[0] < 0:
         return -x
-    raise Kink("|x| of a series whose constant term holds 0")
+    return _unknown_beyond(abs(x[0]))
 
 
 def _log1p(x: Any) -> Any:
@@ -445,6 +463,10 @@ class _Path:
     outputs: list[Any] | None
     values: Callable[[list[Any]], None]
     jets: Callable[[list[Any], list[Any]], None]
+    #: The formula of each value, inputs first (:meth:`Tape._formulas`), and what the path
+    #: does in those terms: its operations' formulas, its comparison and its outputs.
+    formulas: list[int] = field(default_factory=list)
+    signature: tuple[Any, ...] = ()
     children: dict[bool, _Path] = field(default_factory=dict)
 
 
@@ -470,6 +492,7 @@ class Tape:
 
         self._function, self._inputs, self._arb = function, inputs, flint.arb
         self._unit = [tuple(flint.arb(int(i == k)) for k in range(inputs)) for i in range(inputs)]
+        self._formula_ids: dict[tuple[Any, ...], int] = {}
         self._root = self._trace((), None)
 
     @property
@@ -498,10 +521,46 @@ class Tape:
             raise RuntimeError("the traced function did not repeat its operations")
         ops = trace.ops[start:]
         values, jets = _compile(ops, self._inputs, self._arb)
-        return _Path(trace.ops, ops, trace.test, outputs, values, jets)
+        before = list(range(self._inputs)) if parent is None else parent.formulas
+        formulas = self._formulas(before, ops)
+        signature = (
+            tuple(formulas[len(before) :]),
+            None if trace.test is None else self._canonical(trace.test, formulas, True),
+            None if outputs is None else tuple(self._operand_formula(o, formulas) for o in outputs),
+        )
+        return _Path(trace.ops, ops, trace.test, outputs, values, jets, formulas, signature)
+
+    def _formulas(self, before: list[int], ops: list[_Op]) -> list[int]:
+        """``before`` extended by a number per operation of ``ops``, the same number for the
+        same operation applied to values of the same numbers (with the same constant): values
+        of the same number are the same function of the inputs (inputs ``i`` are ``i``)."""
+        formulas = list(before)
+        for op in ops:
+            key = self._canonical(op, formulas, op[0] in _BINARY)
+            formulas.append(
+                self._formula_ids.setdefault(key, self._inputs + len(self._formula_ids))
+            )
+        return formulas
+
+    @staticmethod
+    def _operand_formula(operand: Any, formulas: list[int]) -> Any:
+        """A value's formula number, or a constant as its type and exact digits."""
+        if isinstance(operand, tuple):  # a constant: -0.0 and 0.0 stay apart
+            return ("c", type(operand[1]).__name__, repr(operand[1]))
+        return formulas[operand]
+
+    def _canonical(self, item: tuple[str, int, Any], formulas: list[int], pair: bool) -> Any:
+        """An operation or comparison with its values replaced by their formulas' numbers;
+        ``pair`` says its second operand is a value (else a constant or a parameter)."""
+        code, a, b = item
+        second = self._operand_formula(b, formulas) if pair or isinstance(b, tuple) else b
+        return (code, formulas[a], second)
 
     def values(self, inputs: Sequence[Any]) -> list[list[Any]]:
-        """The outputs on the balls ``inputs``, one list per path the balls reach.
+        """The outputs on the balls ``inputs``, one list per formula the balls reach.
+
+        Paths whose operations are the same from where their decisions part (an undecided
+        comparison whose outcomes pick equal constants, say) are one formula, evaluated once.
 
         Raises
         ------
@@ -509,7 +568,7 @@ class Tape:
             If the balls reach more than :data:`MAX_PATHS` paths.
         """
         out: list[Any] = []
-        self._walk(self._root, list(inputs), None, (), out)
+        self._walk([self._root], list(inputs), None, [()], out)
         return out
 
     def jets(self, inputs: Sequence[Any]) -> list[tuple[list[Any], list[tuple[Any, ...]]]]:
@@ -518,24 +577,25 @@ class Tape:
         Each gradient is a tuple of balls, one per input; see :meth:`values`.
         """
         out: list[Any] = []
-        self._walk(self._root, list(inputs), list(self._unit), (), out)
+        self._walk([self._root], list(inputs), list(self._unit), [()], out)
         return out
 
     def series(self, inputs: Sequence[Any]) -> list[Any]:
         """The outputs on truncated power series of balls (python-flint's ``arb_series``).
 
-        The function must be smooth where the series' constant terms lie: one path, taken for
-        every point of them.
+        The function must be smooth where the series' constant terms lie: one formula for
+        every point of them (one path, or paths that apply the same operations).
 
         Raises
         ------
         Kink
-            If their constant terms do not decide a comparison, or hold 0 where it takes
-            ``|x|``.
+            If their constant terms do not decide a comparison whose outcomes lead to
+            different operations, or hold 0 where it takes ``|x|``.
         """
         out: list[Any] = []
-        self._walk(self._root, list(inputs), None, (), out, series=True)
+        self._walk([self._root], list(inputs), None, [()], out, series=True)
         first: list[Any] = out[0]
+        _smooth(first)
         return first
 
     def series_jets(self, inputs: Sequence[Any]) -> tuple[list[Any], list[tuple[Any, ...]]]:
@@ -547,19 +607,23 @@ class Tape:
             As :meth:`series`.
         """
         out: list[Any] = []
-        self._walk(self._root, list(inputs), list(self._unit), (), out, series=True)
+        self._walk([self._root], list(inputs), list(self._unit), [()], out, series=True)
         first: tuple[list[Any], list[tuple[Any, ...]]] = out[0]
+        _smooth([*first[0], *(d for gradient in first[1] for d in gradient)])
         return first
 
     def _walk(
         self,
-        path: _Path,
+        group: list[_Path],
         e: list[Any],
         g: list[Any] | None,
-        decisions: tuple[bool, ...],
+        decisions: list[tuple[bool, ...]],
         out: list[Any],
         series: bool = False,
     ) -> None:
+        """Evaluate ``group``, paths that apply the same operations to the same values (so
+        one is evaluated for all), and the paths below it that the balls ``e`` reach."""
+        path = group[0]
         if g is None:
             path.values(e)
         else:
@@ -568,21 +632,42 @@ class Tape:
             assert path.outputs is not None
             out.append(self._outputs(path.outputs, e, g))
             return
-        if series:
-            outcome = _decide(path.test, e, self._arb)
-            if outcome is None:
-                raise Kink(f"the constant terms do not decide {path.test}")
-        else:
-            outcome = _decide(path.test, e, self._arb)
+        outcome = _decide(path.test, e, self._arb)
         choices = (False, True) if outcome is None else (outcome,)
-        for choice in choices:
-            if len(out) >= MAX_PATHS:
-                raise ValueError(f"the balls reach more than {MAX_PATHS} paths")
-            if choice not in path.children:
-                path.children[choice] = self._trace((*decisions, choice), path)
-            last = choice == choices[-1]
+        reached = [
+            (self._child(member, made, choice), (*made, choice))
+            for member, made in zip(group, decisions, strict=True)
+            for choice in choices
+        ]
+        if len(reached) + len(out) > MAX_PATHS:
+            raise ValueError(f"the balls reach more than {MAX_PATHS} paths")
+        classes: list[list[tuple[_Path, tuple[bool, ...]]]] = []
+        for child in reached:
+            same = next((c for c in classes if self._same(c[0][0], child[0])), None)
+            if same is None:
+                classes.append([child])
+            else:
+                same.append(child)
+        if series and len(classes) > 1:
+            raise Kink(f"the constant terms do not decide {path.test}")
+        for i, members in enumerate(classes):
+            last = i == len(classes) - 1
             here, gradients = (e, g) if last else (list(e), None if g is None else list(g))
-            self._walk(path.children[choice], here, gradients, (*decisions, choice), out, series)
+            children, made = [m[0] for m in members], [m[1] for m in members]
+            self._walk(children, here, gradients, made, out, series)
+
+    def _child(self, path: _Path, decisions: tuple[bool, ...], choice: bool) -> _Path:
+        """``path``'s child for the outcome ``choice`` of its comparison, traced if new."""
+        if choice not in path.children:
+            path.children[choice] = self._trace((*decisions, choice), path)
+        return path.children[choice]
+
+    @staticmethod
+    def _same(one: _Path, other: _Path) -> bool:
+        """Whether two paths whose values so far are the same functions apply the same
+        operations next, with the same constants, to the same functions, and end alike: then
+        every point that takes either takes one formula."""
+        return one is other or one.signature == other.signature
 
     def _outputs(self, outputs: list[Any], e: list[Any], g: list[Any] | None) -> Any:
         arb = self._arb
@@ -591,6 +676,21 @@ class Tape:
             return values
         zero = (arb(0),) * self._inputs
         return values, [zero if isinstance(o, tuple) else g[o] for o in outputs]
+
+
+def _smooth(outputs: Sequence[Any]) -> None:
+    """Raise :class:`Kink` unless every term of every output series is finite.
+
+    An unbounded term comes from ``|x|`` of a series whose constant term holds 0
+    (:func:`_unknown_beyond`), or from a division by one: either way the function has no
+    bounded Taylor coefficients on the balls.
+    """
+    import flint
+
+    for value in outputs:
+        terms = [value[k] for k in range(flint.ctx.cap)] if _series(value) else [value]
+        if not all(term.is_finite() for term in terms):
+            raise Kink("an output's series has an unbounded term: |x| at its kink, or a pole")
 
 
 def union(results: Sequence[Sequence[Any]]) -> list[Any]:
