@@ -419,11 +419,14 @@ def certifications() -> None:
             f"  {(path.parent.name + '/' + path.name)[-60:]:<60} {certificate.seconds:6.1f} s  "
             f"{certificate.outcome:<13} t = {certificate.time:.4g} s"
         )
-    seconds = [c.seconds for c in found.values()]
+    # A run that ends at the barrier or in a blow-up is not integrated (0 steps): not timed.
+    seconds = [c.seconds for c in found.values() if c.steps]
     certified = [c.seconds for c in found.values() if c.certified]
     shown = f"{statistics.median(certified):.1f} s" if certified else "none certified"
+    overall = f"{statistics.median(seconds):.1f} s" if seconds else "none integrated"
     print(
-        f"  median {statistics.median(seconds):.1f} s over all, {shown} over the "
+        f"  median {overall} over the {len(seconds)} integrated ({len(found) - len(seconds)} "
+        f"ending at the barrier or in a blow-up, not integrated), {shown} over the "
         f"{len(certified)} certified (target: each <= {CERTIFY_BUDGET:g} s)"
     )
 

@@ -19,12 +19,13 @@ from helpers import CORPUS
 from scipy.integrate import solve_ivp
 
 from controller import Scenario, evaluate, initial_state, paper_dynamic, paper_static, vector_field
-from controller.designs import design_of
+from controller.designs import TimeVaryingAsymmetricBarrier, design_of
 from verification import properties
 from verification.cli import main
 from verification.rechecks import (
     CERTIFY_MAX_WIDTH,
     ENCLOSE_MAX_STEP,
+    ENCLOSE_RELATIVE,
     ENCLOSE_TOLERANCE,
     Certificate,
     certify,
@@ -41,6 +42,19 @@ REGION = CORPUS / "paper-dynamic-sign-corrected-region.json"
 #: How long the closed loop is enclosed against the independent solutions, in s: as far as
 #: the certification of :data:`REGION` goes (it certifies at about 0.023 s).
 SPAN = 0.02
+
+
+def _widest(steps: int, dimension: int) -> float:
+    """How wide an enclosure may be after ``steps`` steps of a flow that does not widen it.
+
+    Narrow: each step adds at most eight times (the acceptance's slack) the larger of the
+    tolerance and its fraction of the set's radius ``|R|``; the hull of ``c + A R`` (``A``
+    orthogonal, ``|A_ik| <= 1``) is then at most ``2 dimension |R|`` wide.
+    """
+    radius = 0.0
+    for _ in range(steps):
+        radius += 8 * max(ENCLOSE_TOLERANCE, ENCLOSE_RELATIVE * radius)
+    return 2 * dimension * radius
 
 
 def _linear(v: list[Any]) -> list[Any]:
@@ -82,9 +96,7 @@ def test_the_enclosure_holds_the_exact_solution(field: Any, start: list[float], 
     assert tube.t[-1] == 2.0
     solution = np.array([exact(t) for t in tube.t])
     assert np.all(tube.lower <= solution) and np.all(solution <= tube.upper)
-    # Narrow: each step adds at most about the tolerance (eight times it, the acceptance's
-    # slack), so the width stays below steps x 8 x tolerance.
-    assert np.max(tube.upper - tube.lower) < len(tube.t) * 8 * ENCLOSE_TOLERANCE
+    assert np.max(tube.upper - tube.lower) <= _widest(len(tube.t) - 1, len(start))
 
 
 def test_the_kink_is_crossed_at_order_2_and_still_enclosed() -> None:
@@ -194,8 +206,7 @@ def test_the_closed_loop_enclosure_holds_scipy_solutions(
     middles = 0.5 * (tube.t[:-1] + tube.t[1:])
     inside = solution.sol(middles).T
     assert np.all(tube.step_lower <= inside) and np.all(inside <= tube.step_upper)
-    # Narrow: each step adds at most eight times the tolerance (the acceptance's slack).
-    assert np.max(tube.upper - tube.lower) < len(tube.t) * 8 * ENCLOSE_TOLERANCE
+    assert np.max(tube.upper - tube.lower) <= _widest(len(tube.t) - 1, 6)
 
 
 def test_the_closed_loop_enclosure_holds_the_compiled_kernels_reference(
@@ -486,3 +497,56 @@ def test_every_committed_certificate_is_derived_again(path: Path) -> None:
     assert again.certified, again.reason
     assert (again.time, again.steps) == (committed.time, committed.steps)
     assert again.margin[1] < 0
+
+
+def _jumping_rate(v: list[Any]) -> list[Any]:
+    """``b' = -b`` where ``a > 0``, ``-2 b`` elsewhere: a field with a jump at ``a = 0``."""
+    return [0 * v[1], np.where(v[1] > 0, -v[2], -2 * v[2])[()]]
+
+
+def test_across_a_jump_the_enclosure_misses_a_solution() -> None:
+    """Why certification needs a continuous field: from ``a`` in a ball about 0, the
+    solutions with ``a > 0`` decay as ``e^-t``, the rest as ``e^-2t``; the mean-value form
+    bounds their difference by the branches' Jacobians (0 in ``a``), which the jump escapes,
+    and the enclosure holds only the centre's branch."""
+    import flint
+
+    tube = enclose(_jumping_rate, [flint.arb(0, 1e-9), 1.0], 1.0)
+    assert tube.lower[-1, 1] <= math.exp(-2.0) <= tube.upper[-1, 1]
+    assert not tube.lower[-1, 1] <= math.exp(-1.0) <= tube.upper[-1, 1]
+
+
+class _OffsetSlope(TimeVaryingAsymmetricBarrier):
+    """The paper's barrier with ``E'`` raised by 0.1: ``E'(0) = 0.1``."""
+
+    name = "planted-offset-slope"
+
+    def shape_slope(self, xi: Any) -> Any:
+        return super().shape_slope(xi) + 0.1
+
+
+class _SignSlope(TimeVaryingAsymmetricBarrier):
+    """The paper's barrier with ``0.1 sign(xi)`` added to ``E'``: 0 at 0, a jump across it."""
+
+    name = "planted-sign-slope"
+
+    def shape_slope(self, xi: Any) -> Any:
+        sign = np.where(xi > 0, 1.0, np.where(xi < 0, -1.0, 0.0))
+        return super().shape_slope(xi) + 0.1 * sign
+
+
+@pytest.mark.parametrize(
+    ("design", "why"),
+    [(_OffsetSlope(), "E'(0) = "), (_SignSlope(), "one smooth function")],
+    ids=["offset", "sign"],
+)
+def test_a_design_whose_coupling_jumps_at_z_0_is_not_certified(design: Any, why: str) -> None:
+    """Each design offered is continuous at 0; a planted one whose ``E'`` is not (the
+    coupling ``g = -E'/k`` then jumps where ``k`` switches) is refused, saying why."""
+    from controller.designs import designs
+    from verification.rechecks import field_jump
+
+    assert all(field_jump(d) == "" for d in designs().values())
+    reason = field_jump(design)
+    assert why in reason and "mean-value form" in reason, reason
+    assert design.name in reason

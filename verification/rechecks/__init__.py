@@ -28,10 +28,12 @@ if TYPE_CHECKING:
     from verification.rechecks._certify import CERTIFICATE_OUTCOMES as CERTIFICATE_OUTCOMES
     from verification.rechecks._certify import CERTIFY_BUDGET as CERTIFY_BUDGET
     from verification.rechecks._certify import CERTIFY_MAX_WIDTH as CERTIFY_MAX_WIDTH
+    from verification.rechecks._certify import CONTINUITY_BALL as CONTINUITY_BALL
     from verification.rechecks._certify import Certificate as Certificate
     from verification.rechecks._certify import certify as certify
     from verification.rechecks._certify import certify_all as certify_all
     from verification.rechecks._certify import certify_run as certify_run
+    from verification.rechecks._certify import field_jump as field_jump
     from verification.rechecks._certify import write_certificate as write_certificate
     from verification.rechecks._confirm import CONFIRM_ATOL as CONFIRM_ATOL
     from verification.rechecks._confirm import (
@@ -69,6 +71,7 @@ if TYPE_CHECKING:
     from verification.rechecks._validated import ENCLOSE_MIN_STEP as ENCLOSE_MIN_STEP
     from verification.rechecks._validated import ENCLOSE_ORDER as ENCLOSE_ORDER
     from verification.rechecks._validated import ENCLOSE_PRECISION as ENCLOSE_PRECISION
+    from verification.rechecks._validated import ENCLOSE_RELATIVE as ENCLOSE_RELATIVE
     from verification.rechecks._validated import ENCLOSE_TOLERANCE as ENCLOSE_TOLERANCE
     from verification.rechecks._validated import Tube as Tube
     from verification.rechecks._validated import enclose as enclose

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from controller import Scenario, evaluate, vector_field
-from controller.designs import design_of
+from controller.designs import Design, design_of
 from controller.robot import solve2
 from verification.files import write_atomic
 from verification.rechecks._replay import load
@@ -36,6 +36,7 @@ from verification.rechecks._validated import (
     ENCLOSE_MIN_STEP,
     ENCLOSE_ORDER,
     ENCLOSE_PRECISION,
+    ENCLOSE_RELATIVE,
     ENCLOSE_TOLERANCE,
     Step,
     march,
@@ -58,6 +59,10 @@ CERTIFIABLE = ("barrier", "constraint", "region", "bounded", "lyapunov")
 AT_THE_BARRIER = ("reaches the barrier", "finite-time blow-up")
 #: The outcomes of a certification.
 CERTIFICATE_OUTCOMES = ("certified", "not certified")
+#: The half-width of the ball about ``xi = 0`` on which a design's ``E'`` must have a
+#: derivative (:func:`field_jump`): any ball about 0 shows continuity there; 2^-20 keeps it
+#: inside every design's smooth part near 0 (the log barrier's ``E''`` changes by 2^-40 on it).
+CONTINUITY_BALL = 2.0**-20
 
 
 @dataclass(frozen=True)
@@ -120,7 +125,9 @@ class Certificate:
         if margin is None:
             margin = (math.nan, math.nan)
         if not (isinstance(margin, list | tuple) and len(margin) == 2):
-            raise ValueError(f"a certificate's 'margin' must be [lower, upper] or null, got {margin!r}")
+            raise ValueError(
+                f"a certificate's 'margin' must be [lower, upper] or null, got {margin!r}"
+            )
         return cls(
             entry["name"], entry["outcome"], entry["reason"], float(entry["time"]),
             (float(margin[0]), float(margin[1])), float(entry["width"]), entry["steps"],
@@ -231,6 +238,7 @@ def certify_run(
     budget: float = CERTIFY_BUDGET,
     max_width: float = CERTIFY_MAX_WIDTH,
     tolerance: float = ENCLOSE_TOLERANCE,
+    relative: float = ENCLOSE_RELATIVE,
     order: int = ENCLOSE_ORDER,
     precision: int = ENCLOSE_PRECISION,
     max_step: float = ENCLOSE_MAX_STEP,
@@ -250,7 +258,7 @@ def certify_run(
         Seconds of wall time before giving up.
     max_width
         The enclosure's largest diameter past which nothing is decided.
-    tolerance, order, precision, max_step, min_step
+    tolerance, relative, order, precision, max_step, min_step
         The validated integrator's (:func:`~verification.rechecks.enclose`).
 
     Returns
@@ -269,7 +277,8 @@ def certify_run(
 
     method = (
         f"Lohner with QR, Taylor order {order} (2 across kinks), Arb balls of {precision} "
-        f"bits, on controller.vector_field; tolerance {tolerance:g} per step"
+        f"bits, on controller.vector_field; tolerance {tolerance:g} per step, or {relative:g} "
+        "of the set's width"
     )
     if name not in CERTIFIABLE:
         return _not_enclosed(name, _not_certifiable(name), method)
@@ -279,17 +288,60 @@ def certify_run(
             f"certify needs 0 <= until < inf, budget > 0 and max_width > 0, got until = {end!r}, "
             f"budget = {budget!r}, max_width = {max_width!r}"
         )
+    jump = field_jump(design_of(scenario))
+    if jump:
+        return _not_enclosed(name, jump, method)
     before = flint.ctx.prec
     flint.ctx.prec = precision
     try:
         started = time.perf_counter()
         field = Tape(lambda v: list(vector_field(scenario, v[0], np.array(v[1:], dtype=object))), 7)
         start = _initial(scenario)
-        steps = march(field, start, end, order=order, tolerance=tolerance, max_step=max_step,
-                      min_step=min_step)  # fmt: skip
+        steps = march(field, start, end, order=order, tolerance=tolerance, relative=relative,
+                      max_step=max_step, min_step=min_step)  # fmt: skip
         return _watch(scenario, name, start, steps, budget, max_width, started, method)
     finally:
         flint.ctx.prec = before
+
+
+def field_jump(design: Design) -> str:
+    """Why the closed loop's field may jump where ``z_i = 0`` under ``design``; ``""`` if not.
+
+    The validated integrator needs a continuous field (its mean-value form bounds the
+    difference of two solutions by the branches' Jacobians, which a jump escapes). The
+    coupling ``g = -E'(xi) / k`` switches ``k`` where ``z_i = 0``, so it is continuous there
+    when ``E'(0) = 0`` and ``E'`` is continuous at 0: shown by ``E'`` of the exact 0, a ball
+    that is exactly 0, and ``E'`` with its derivative, both finite, on a ball about 0 (jets of
+    :mod:`verification.proofs`; a branch the ball does not decide shows nothing). ``alpha``
+    is C¹ there (step (20), proved) and the torque's cut is continuous.
+    """
+    import flint
+
+    from verification.proofs import Jet, Undecided, leaf, objects, precision
+
+    where = f"design {design.name!r}"
+    with precision(64):
+        try:
+            at_zero = leaf(design.shape_slope(objects([Jet(flint.arb(0))]))[0])
+            near = design.shape_slope(objects(Jet.variables([flint.arb(0, CONTINUITY_BALL)])))[0]
+        except (Undecided, ArithmeticError, AttributeError, TypeError, ValueError) as error:
+            return (
+                f"{where}: E' on a ball about 0 could not be evaluated as one smooth function "
+                f"({type(error).__name__}: {error}), so the field may jump where z_i = 0; the "
+                "enclosure's mean-value form does not hold across a jump"
+            )
+    if not (at_zero.is_exact() and at_zero == 0):
+        return (
+            f"{where}: E'(0) = {at_zero} is not 0, so the coupling g = -E'(0) / k jumps where "
+            "z_i = 0 and k switches; the enclosure's mean-value form does not hold across a jump"
+        )
+    slope = near.slopes[0] if isinstance(near, Jet) and near.slopes else None
+    if slope is None or not (leaf(near).is_finite() and leaf(slope).is_finite()):
+        return (
+            f"{where}: E' has no bounded derivative on a ball about 0, so it may jump where "
+            "z_i = 0; the enclosure's mean-value form does not hold across a jump"
+        )
+    return ""
 
 
 def _not_certifiable(name: str) -> str:

@@ -27,10 +27,18 @@ from verification.rechecks._tape import Kink, Tape, union
 
 Array = NDArray[np.float64]
 
-#: The width a step may add to the enclosure, per component: 1e-7, so that the 10^4 steps a
-#: budget of 60 s allows add at most 1e-3 (rad, rad/s, kg), below the committed
-#: counterexamples' margins (2e-3 m and more, 1e-3 rad being 3e-4 m at the arm's 0.3 m links).
-ENCLOSE_TOLERANCE = 1e-7
+#: The width a step may add to the enclosure, per component, beyond the spread the set's own
+#: width causes (which no step size changes; ``max_width`` bounds it), while the set is
+#: narrower than ``tolerance / relative``: 1e-10. The flow amplifies a width the longer, the
+#: earlier it is added, by ``dw/dt ~ |J'| w^2`` where the Jacobian's range over the set decides
+#: (a width that doubles its own growth rate): the first steps' widths decide how far the
+#: enclosure can follow. 10^4 steps at 1e-10 add 1e-6 (rad, rad/s, kg).
+ENCLOSE_TOLERANCE = 1e-10
+#: The width a step may add, as a fraction of the set's width, once that is more than the
+#: absolute ``tolerance``: 1e-3, so that a step's own error grows the set by at most 0.1 %, and
+#: 10^3 steps by at most e-fold beyond what the flow does to it; holding a wide set to an
+#: absolute 1e-10 would take steps that leave the flow's growth of it as it is.
+ENCLOSE_RELATIVE = 1e-3
 #: The Taylor order of a step where the field is smooth on the step's box: the remainder
 #: falls as ``h^(order + 1)``, and order 10 lets the steps be limited by the set's spread
 #: (which falls only as ``h^2``), not by the remainder.
@@ -112,11 +120,13 @@ def _inflated(x: Any, share: float) -> Any:
 class _Lohner:
     """The steps of the method of the module docstring on one tape of the field."""
 
-    def __init__(self, field: Tape, order: int, tolerance: float, min_step: float) -> None:
+    def __init__(
+        self, field: Tape, order: int, tolerance: float, relative: float, min_step: float
+    ) -> None:
         import flint
 
         self._field, self._order = field, order
-        self._tolerance, self._min_step = tolerance, min_step
+        self._tolerance, self._relative, self._min_step = tolerance, relative, min_step
         self._flint = flint
 
     def _a_priori(self, span: Any, reach: Any, box: list[Any], guess: list[Any]) -> Any:
@@ -203,6 +213,8 @@ class _Lohner:
             coefficients: list[list[Any]] | None = self._taylor(t, centre, self._order)
         except Kink:
             coefficients = None
+        intrinsic = self._intrinsic(t, box, a, size)
+        tolerance = max(self._tolerance, self._relative * float(np.max(size)))
         while True:
             t1 = float(s.t + h)
             if not h >= self._min_step or t1 <= s.t:
@@ -228,9 +240,12 @@ class _Lohner:
             spread = max(
                 sum(_rad(moved[i, k]) * size[k] for k in range(n) if size[k]) for i in range(n)
             )
-            worst, power = max((excess, order + 1), (spread, 2))
-            if worst > 8.0 * self._tolerance and h > 2.0 * self._min_step:
-                h *= max(0.2, 0.9 * (self._tolerance / worst) ** (1 / power))
+            # Of the spread, h * intrinsic comes with the set's width whatever h is: per unit
+            # time it is the same for any step, so only the rest (the motion over the step,
+            # which falls as h^2) is held to the tolerance.
+            worst, power = max((excess, order + 1), (max(spread - h * intrinsic, 0.0), 2))
+            if worst > 8.0 * tolerance and h > 2.0 * self._min_step:
+                h *= max(0.2, 0.9 * (tolerance / worst) ** (1 / power))
                 continue
             break
         middle = np.array([[float(moved[i, k].mid()) for k in range(n)] for i in range(n)])
@@ -240,10 +255,25 @@ class _Lohner:
         c = np.array([float(v.mid()) for v in u])
         rest = flint.arb_mat([[v - float(m)] for v, m in zip(u, c, strict=True)])
         r = (inverse * moved) * flint.arb_mat([[v] for v in s.R]) + inverse * rest
-        grown = 0.9 * (self._tolerance / max(worst, 1e-300)) ** (1 / power)
+        grown = 0.9 * (tolerance / max(worst, 1e-300)) ** (1 / power)
         method = "Taylor" if order > 1 else "order 2 across a kink"
         out = _Set(t1, c, q, [r[i, 0] for i in range(n)])
         return out, step, h * min(2.0, max(0.5, grown)), method
+
+    def _intrinsic(self, t: Any, box: list[Any], a: Any, size: Array) -> float:
+        """The spread per unit of step that the set's own width causes: ``sum_k rad((J A)_ik)
+        |R_k|`` (its largest over ``i``) with ``J`` the field's Jacobian at ``t_k`` over the
+        set's hull, the part of ``h [J] A`` no shorter step narrows; 0 where it is undefined."""
+        try:
+            jets = self._field.jets([t, *box])
+        except ValueError:
+            return 0.0
+        n = len(box)
+        jacobian = [union([[g[i][k] for k in range(1, n + 1)] for _, g in jets]) for i in range(n)]
+        if not all(_finite(row) for row in jacobian):
+            return 0.0
+        moved = self._flint.arb_mat(jacobian) * a
+        return max(sum(_rad(moved[i, k]) * size[k] for k in range(n) if size[k]) for i in range(n))
 
     def _centre(
         self,
@@ -376,6 +406,7 @@ def march(
     *,
     order: int = ENCLOSE_ORDER,
     tolerance: float = ENCLOSE_TOLERANCE,
+    relative: float = ENCLOSE_RELATIVE,
     max_step: float = ENCLOSE_MAX_STEP,
     min_step: float = ENCLOSE_MIN_STEP,
 ) -> Iterator[Step | str]:
@@ -386,7 +417,7 @@ def march(
     """
     c = np.array([float(v.mid()) for v in start])
     s = _Set(0.0, c, np.eye(len(c)), [v - float(m) for v, m in zip(start, c, strict=True)])
-    lohner = _Lohner(field, order, tolerance, min_step)
+    lohner = _Lohner(field, order, tolerance, relative, min_step)
     h = max_step * 1e-2
     while s.t < until:
         taken = lohner.step(s, min(h, max_step, until - s.t))
@@ -404,6 +435,7 @@ def enclose(
     *,
     order: int = ENCLOSE_ORDER,
     tolerance: float = ENCLOSE_TOLERANCE,
+    relative: float = ENCLOSE_RELATIVE,
     max_step: float = ENCLOSE_MAX_STEP,
     min_step: float = ENCLOSE_MIN_STEP,
     precision: int = ENCLOSE_PRECISION,
@@ -420,9 +452,10 @@ def enclose(
         The initial state: doubles (exact) or balls.
     until
         The last time, in the field's unit.
-    order, tolerance, max_step, min_step, precision
-        The Taylor order where the field is smooth, the width a step may add, the longest
-        and shortest step, and the balls' bits (see the constants' comments).
+    order, tolerance, relative, max_step, min_step, precision
+        The Taylor order where the field is smooth, the width a step may add (absolute, and
+        as a fraction of the set's width), the longest and shortest step, and the balls' bits
+        (see the constants' comments).
 
     Returns
     -------
@@ -446,7 +479,8 @@ def enclose(
         boxes: list[Step] = [Step(0.0, balls, balls, "start")]
         stopped = ""
         for item in march(tape, balls, until, order=order, tolerance=tolerance,
-                          max_step=max_step, min_step=min_step):  # fmt: skip
+                          relative=relative, max_step=max_step,
+                          min_step=min_step):  # fmt: skip
             if isinstance(item, str):
                 stopped = item
             else:
