@@ -10,6 +10,7 @@ campaign (:func:`verification.search.kill_mutants`) lists them beside the mutant
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -18,7 +19,9 @@ import numpy as np
 
 from controller import Robot
 from controller.designs import TimeVaryingAsymmetricBarrier
+from verification.proofs._plant import prove_inertia, prove_property_3
 from verification.proofs._result import REFUTED, Proof
+from verification.proofs._shapes import prove_shape
 
 #: The paper's arm with its base at the centre of the static box |x_i| <= 0.15 m: with
 #: l1 = l2 the arm folds onto its base there, q2 = pi, a singular configuration (det J =
@@ -66,40 +69,22 @@ class PlantedClaim:
     prove: Callable[[], tuple[Proof, ...]]
 
 
-def _shape_premises() -> tuple[Proof, ...]:
-    from verification.proofs._shapes import prove_shape
-
-    return prove_shape(WrongBandSlope())
-
-
-def _singular() -> tuple[Proof, ...]:
-    from verification.proofs._plant import prove_inertia
-
-    return (prove_inertia(CENTRED_ARM, SINGULAR_WORKSPACE),)
-
-
-def _regressor() -> tuple[Proof, ...]:
-    from verification.proofs._plant import prove_property_3
-
-    return (prove_property_3(WrongRegressor()),)
-
-
 #: The planted false claims, in the order the kill campaign tries them.
 PLANTED_CLAIMS = (
     PlantedClaim(
         "singular workspace",
         "Property 1 on |x_i| <= 0.15 m about the arm's base: q2 = pi (det J = 0) is inside",
-        _singular,
+        lambda: (prove_inertia(CENTRED_ARM, SINGULAR_WORKSPACE),),
     ),
     PlantedClaim(
         "wrong regressor",
         "Property 3 for a regressor (5) whose entry (2, 1) has the wrong sign",
-        _regressor,
+        lambda: (prove_property_3(WrongRegressor()),),
     ),
     PlantedClaim(
         "wrong slope band",
         f"Lemma 1 for a log barrier whose E' has the wrong sign for |xi| in {WRONG_BAND}",
-        _shape_premises,
+        lambda: prove_shape(WrongBandSlope()),
     ),
 )
 
@@ -129,8 +114,6 @@ class Refutation:
 
 def refute_planted(claim: PlantedClaim) -> Refutation:
     """Run the proofs of ``claim`` and time them."""
-    import time
-
     start = time.perf_counter()
     proofs = claim.prove()
     return Refutation(claim, proofs, time.perf_counter() - start)

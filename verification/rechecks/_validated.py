@@ -213,7 +213,11 @@ class _Lohner:
             coefficients: list[list[Any]] | None = self._taylor(t, centre, self._order)
         except Kink:
             coefficients = None
-        intrinsic = self._intrinsic(t, box, a, size)
+        try:  # the field's jets at t_k on the set's hull: its own spread, and (27)'s first term
+            at_start: list[Any] | None = self._field.jets([t, *box])
+        except ValueError:
+            at_start = None
+        intrinsic = self._intrinsic(at_start, a, size)
         tolerance = max(self._tolerance, self._relative * float(np.max(size)))
         while True:
             t1 = float(s.t + h)
@@ -233,13 +237,11 @@ class _Lohner:
             u, jacobian, excess, order = taken
             flow, bound = self._flow(length, jacobian)
             if coefficients is not None:
-                flow = self._second_order(flow, bound, t, box, span, step, length)
+                flow = self._second_order(flow, bound, at_start, span, step, length)
             moved = flow * a
             # The width the flow's interval part adds to the set, |R| times its radii: it
             # falls as h^2 (the Jacobian's range over a box of width about h |f|).
-            spread = max(
-                sum(_rad(moved[i, k]) * size[k] for k in range(n) if size[k]) for i in range(n)
-            )
+            spread = _spread(moved, size)
             # Of the spread, h * intrinsic comes with the set's width whatever h is: per unit
             # time it is the same for any step, so only the rest (the motion over the step,
             # which falls as h^2) is held to the tolerance.
@@ -260,20 +262,17 @@ class _Lohner:
         out = _Set(t1, c, q, [r[i, 0] for i in range(n)])
         return out, step, h * min(2.0, max(0.5, grown)), method
 
-    def _intrinsic(self, t: Any, box: list[Any], a: Any, size: Array) -> float:
+    def _intrinsic(self, at_start: list[Any] | None, a: Any, size: Array) -> float:
         """The spread per unit of step that the set's own width causes: ``sum_k rad((J A)_ik)
         |R_k|`` (its largest over ``i``) with ``J`` the field's Jacobian at ``t_k`` over the
-        set's hull, the part of ``h [J] A`` no shorter step narrows; 0 where it is undefined."""
-        try:
-            jets = self._field.jets([t, *box])
-        except ValueError:
+        set's hull (from its jets ``at_start``), the part of ``h [J] A`` no shorter step
+        narrows; 0 where it is undefined."""
+        if at_start is None:
             return 0.0
-        n = len(box)
-        jacobian = [union([[g[i][k] for k in range(1, n + 1)] for _, g in jets]) for i in range(n)]
+        jacobian = _jacobian(at_start, len(size))
         if not all(_finite(row) for row in jacobian):
             return 0.0
-        moved = self._flint.arb_mat(jacobian) * a
-        return max(sum(_rad(moved[i, k]) * size[k] for k in range(n) if size[k]) for i in range(n))
+        return _spread(self._flint.arb_mat(jacobian) * a, size)
 
     def _centre(
         self,
@@ -295,7 +294,7 @@ class _Lohner:
         except ValueError:
             return None
         n = len(step)
-        jacobian = [union([[g[i][k] for k in range(1, n + 1)] for _, g in jets]) for i in range(n)]
+        jacobian = _jacobian(jets, n)
         if not all(_finite(row) for row in jacobian):
             return None
         if coefficients is not None:
@@ -346,24 +345,23 @@ class _Lohner:
         self,
         flow: Any,
         bound: Any,
-        start: Any,
-        box: list[Any],
+        at_start: list[Any] | None,
         span: Any,
         step: list[Any],
         length: Any,
     ) -> Any:
         """``flow`` narrowed by ``Phi(h) in I + h J(t_k, [Y_k]) + h^2 / 2 [Phi'']``.
 
+        ``J(t_k, [Y_k])`` is from ``at_start``, the field's jets on the set's hull at ``t_k``.
         ``Phi''`` is enclosed on the step's box, from ``Phi`` in ``bound`` over the step, by
         the second coefficient of the variational equation's series; ``flow`` itself where the
         field is not twice differentiable on the box.
         """
         flint = self._flint
-        series, before, n = flint.arb_series, flint.ctx.cap, len(box)
+        series, before, n = flint.arb_series, flint.ctx.cap, len(step)
+        if at_start is None or len(at_start) > 1:
+            return flow
         try:
-            at_start = self._field.jets([start, *box])
-            if len(at_start) > 1:
-                return flow
             slope = at_start[0][1]
             first = flint.arb_mat([[slope[i][k + 1] for k in range(n)] for i in range(n)])
             phi0 = [[series([bound[i, k]]) for k in range(n)] for i in range(n)]
@@ -393,6 +391,18 @@ class _Lohner:
         return flint.arb_mat(
             [[flow[i, k].intersection(narrow[i, k]) for k in range(n)] for i in range(n)]
         )
+
+
+def _jacobian(jets: list[Any], n: int) -> list[list[Any]]:
+    """The union over the paths of the field's Jacobian rows, from :meth:`Tape.jets`."""
+    return [union([[g[i][k] for k in range(1, n + 1)] for _, g in jets]) for i in range(n)]
+
+
+def _spread(moved: Any, size: Array) -> float:
+    """The width ``moved``'s interval part adds to a set of radii ``size``: the largest over
+    ``i`` of ``sum_k rad(moved_ik) |R_k|``."""
+    n = len(size)
+    return max(sum(_rad(moved[i, k]) * size[k] for k in range(n) if size[k]) for i in range(n))
 
 
 def _identity(flint: Any, n: int) -> Any:
